@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(Flotsam VERSION 0.1.0 LANGUAGES CXX)
+
+option(FLOTSAM_DOUBLE "Use double precision for the fluid core and Bullet's -float64 libraries" OFF)
+option(FLOTSAM_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
+option(FLOTSAM_BUILD_DEMOS "Build the demo programs" ${PROJECT_IS_TOP_LEVEL})
+option(FLOTSAM_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(FLOTSAM_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+
+list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
+include(FlotsamWarnings)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(FlotsamBullet REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+add_subdirectory(src)
+add_subdirectory(coupling)
+if(EXISTS ${PROJECT_SOURCE_DIR}/cli/CMakeLists.txt)
+  add_subdirectory(cli)
+endif()
+
+if(FLOTSAM_BUILD_DEMOS)
+  add_subdirectory(demos)
+endif()
+if(FLOTSAM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(FLOTSAM_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+
+include(FlotsamInstall)

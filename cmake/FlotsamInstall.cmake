@@ -1,0 +1,20 @@
+# Installs the libraries and a package config, so that a game project can call
+# find_package(Flotsam) and link flotsam::fluid / flotsam::coupling.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+install(TARGETS flotsam_fluid flotsam_coupling EXPORT FlotsamTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY src/include/flotsam coupling/include/flotsam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT FlotsamTargets NAMESPACE flotsam:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Flotsam)
+configure_package_config_file(cmake/FlotsamConfig.cmake.in
+                              "${PROJECT_BINARY_DIR}/FlotsamConfig.cmake"
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Flotsam)
+write_basic_package_version_file("${PROJECT_BINARY_DIR}/FlotsamConfigVersion.cmake"
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES "${PROJECT_BINARY_DIR}/FlotsamConfig.cmake"
+              "${PROJECT_BINARY_DIR}/FlotsamConfigVersion.cmake"
+              cmake/FindFlotsamBullet.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Flotsam)

@@ -1,0 +1,11 @@
+# flotsam_set_warnings(target): the project's warning set and per-target options.
+function(flotsam_set_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  # Fused multiply-add changes rounding depending on what the compiler fuses;
+  # keeping it off keeps results bit-identical across builds and thread counts.
+  target_compile_options(${target} PRIVATE -ffp-contract=off)
+  if(FLOTSAM_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()

@@ -1,0 +1,39 @@
+#pragma once
+/// @file static_walls.h
+/// A container's walls as static Bullet bodies, so that rigid bodies collide
+/// with the same walls the fluid sees as boundary particles.
+
+#include <flotsam/real.h>
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+class btDiscreteDynamicsWorld;
+class btRigidBody;
+class btCollisionShape;
+
+namespace flotsam::coupling {
+
+/// Static box walls (floor, sides, optional lid) added to a Bullet world.
+/// Owns the bodies and shapes it creates (they are Flotsam's, not the user's)
+/// and removes them from the world on destruction; the world must outlive it.
+class StaticWalls {
+ public:
+  /// Adds slabs of `thickness` (m) outside each chosen face of `box`
+  /// (`faces` as flotsam::BoxFace bits) to `world`.
+  StaticWalls(btDiscreteDynamicsWorld& world, const Aabb& box, std::uint32_t faces, Real thickness);
+  ~StaticWalls();
+  StaticWalls(const StaticWalls&) = delete;
+  StaticWalls& operator=(const StaticWalls&) = delete;
+
+  /// Number of wall bodies added.
+  [[nodiscard]] std::size_t size() const { return m_bodies.size(); }
+
+ private:
+  btDiscreteDynamicsWorld* m_world;
+  std::vector<std::unique_ptr<btCollisionShape>> m_shapes;
+  std::vector<std::unique_ptr<btRigidBody>> m_bodies;
+};
+
+}  // namespace flotsam::coupling

@@ -1,0 +1,72 @@
+// Non-pressure accelerations.
+//
+// Viscosity: the Laplacian approximation that needs only first kernel
+// derivatives (Monaghan 2005, "Smoothed particle hydrodynamics", Rep. Prog.
+// Phys. 68, eq. 6.5; as used by Bender & Koschier 2015):
+//   a_i = 2(d+2) ν Σ_j (m_j/ρ_j) (v_ij · x_ij) / (|x_ij|² + 0.01 h²) ∇W_ij,
+// d = 3. It conserves linear and angular momentum pairwise. Against a solid
+// (Akinci et al. 2012, sec. 4.2 in spirit) the sample b stands in for fluid of
+// mass Ψ_b = ρ0 V_b at ρ0, with the solid's velocity, which gives wall friction.
+//
+// Cohesion (Becker & Teschner 2007, "Weakly compressible SPH for free surface
+// flows", eq. 11): a_i = −(α / m_i) Σ_j m_j (x_i − x_j) W_ij.
+#include "non_pressure.h"
+
+namespace flotsam {
+
+void computeNonPressureAccelerations(KernelType kernel, Real support, const NonPressureParams& p,
+                                     FluidWorld::State& s, int threads) {
+  const std::size_t n = s.x.size();
+  const int nthreads = threads > 0 ? threads : 0;
+  const bool viscous = p.viscosity > 0;
+  const bool wallFriction = p.boundaryViscosity > 0;
+  const bool cohesive = p.surfaceTension > 0;
+  const bool recordPairs = s.anyLoadReported;
+  if (recordPairs) s.boundaryPairAccel.assign(s.boundaryNbrs.indices.size(), Vec3::Zero());
+  constexpr Real kDim = 3;
+  const Real eps = Real(0.01) * p.smoothingLength * p.smoothingLength;
+  const Real viscFactor = 2 * (kDim + 2) * p.viscosity;
+  const Real wallFactor = 2 * (kDim + 2) * p.boundaryViscosity;
+
+  visitKernel(kernel, support, [&](const auto& K) {
+#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
+    for (std::size_t i = 0; i < n; ++i) {
+      Vec3 a = p.gravity;
+      const Vec3 xi = s.x[i];
+      const Vec3 vi = s.v[i];
+      // Each term is skipped, loop and all, when its coefficient is zero.
+      if (viscous || cohesive) {
+        Vec3 visc = Vec3::Zero();
+        Vec3 coh = Vec3::Zero();
+        for (std::uint32_t j : s.fluidNbrs.of(i)) {
+          const Vec3 xij = xi - s.x[j];
+          const Real r2 = xij.squaredNorm();
+          const Real r = std::sqrt(r2);
+          if (viscous) {
+            const Real vx = (vi - s.v[j]).dot(xij);
+            visc += (p.mass / s.rho[j]) * vx / (r2 + eps) * K.gradW(xij, r);
+          }
+          if (cohesive) coh += xij * K.W(r);
+        }
+        a += viscFactor * visc - p.surfaceTension * coh;
+      }
+      if (wallFriction) {
+        const std::uint32_t begin = s.boundaryNbrs.offsets[i];
+        const auto list = s.boundaryNbrs.of(i);
+        for (std::size_t k = 0; k < list.size(); ++k) {
+          const std::uint32_t b = list[k];
+          const Vec3 xib = xi - s.bx[b];
+          const Real r2 = xib.squaredNorm();
+          const Real vx = (vi - s.bv[b]).dot(xib);
+          const Vec3 ab = wallFactor * (s.bpsi[b] / s.rho[i]) * vx / (r2 + eps) *
+                          K.gradW(xib, std::sqrt(r2));
+          a += ab;
+          if (recordPairs) s.boundaryPairAccel[begin + k] = ab;
+        }
+      }
+      s.a[i] = a;
+    }
+  });
+}
+
+}  // namespace flotsam

@@ -1,0 +1,69 @@
+#pragma once
+/// @file boundary.h
+/// Boundary particles after Akinci et al. 2012, "Versatile rigid-fluid coupling
+/// for incompressible SPH", ACM TOG 31(4). A boundary set is a cloud of samples
+/// on a solid's surface, kept in the solid's own frame. Each sample b carries a
+/// volume V_b = 1 / Σ_k W_bk over the samples k of all solids near it (eq. 4),
+/// so that a fluid particle sees Ψ_b = ρ0 V_b as the mass of the missing fluid
+/// and dense or sparse sampling does not change what the fluid feels.
+
+#include <flotsam/kernels.h>
+#include <flotsam/real.h>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace flotsam {
+
+/// Handle of a boundary set in a FluidWorld: index + generation, null when
+/// index is zero. A handle to a removed set is stale and is refused.
+struct BoundaryId {
+  std::uint32_t index = 0;       ///< 1-based slot, 0 = null
+  std::uint32_t generation = 0;  ///< bumped when the slot is reused
+  [[nodiscard]] bool isNull() const { return index == 0; }
+  friend bool operator==(BoundaryId, BoundaryId) = default;
+};
+
+/// How a boundary set moves.
+enum class BoundaryMotion {
+  Static,  ///< never moves; volumes computed together with every other static set
+  Rigid,   ///< moves as a rigid body (pose and velocities set every step)
+};
+
+/// Settings for a boundary set.
+struct BoundaryDef {
+  /// Sample positions in the set's own frame, m. Spacing at most one fluid
+  /// particle diameter so that no fluid particle slips between samples.
+  std::vector<Vec3> localPoints;
+  BoundaryMotion motion = BoundaryMotion::Static;
+  /// Initial pose: world = rotation · local + translation.
+  Quat rotation = Quat::Identity();
+  Vec3 translation = Vec3::Zero();
+  /// Sum the fluid's force and torque on this set each step (bodies.csv reads
+  /// them). Off for container walls, whose load nobody reads: it costs a pass
+  /// over the fluid–boundary pairs.
+  bool reportLoad = true;
+};
+
+/// Pose and velocity of a rigid set for the coming step.
+struct RigidState {
+  Quat rotation = Quat::Identity();   ///< body frame to world
+  Vec3 translation = Vec3::Zero();    ///< origin of the body frame (its centre of mass), m
+  Vec3 linearVelocity = Vec3::Zero(); ///< velocity of the frame origin, m/s
+  Vec3 angularVelocity = Vec3::Zero();///< rad/s, world frame
+};
+
+/// The fluid's load on a boundary set during the last step.
+struct BoundaryLoad {
+  Vec3 force = Vec3::Zero();   ///< N, world frame
+  Vec3 torque = Vec3::Zero();  ///< N·m about the set's frame origin, world frame
+};
+
+/// Akinci volumes V_b = 1/Σ_k W_bk for `points` (self term included), computed
+/// with the given kernel support. Exposed for tests and for the coupling,
+/// which computes a rigid body's volumes once in its own frame.
+[[nodiscard]] std::vector<Real> akinciVolumes(std::span<const Vec3> points, KernelType kernel,
+                                              Real support, int threads);
+
+}  // namespace flotsam

@@ -1,0 +1,197 @@
+#pragma once
+/// @file fluid_world.h
+/// The SPH fluid: particles, boundary sets and the time step.
+///
+/// Data flow of one step (FluidWorld::step):
+///   neighbour search → density → non-pressure accelerations (gravity,
+///   viscosity, cohesion) → pressure solve → symplectic Euler → loads on
+///   boundary sets → diagnostics.
+/// The core knows nothing of Bullet: rigid bodies appear only as boundary sets
+/// whose pose is set before a step and whose load is read after it.
+
+#include <flotsam/boundary.h>
+#include <flotsam/kernels.h>
+#include <flotsam/real.h>
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace flotsam {
+
+class PressureSolver;
+
+/// Settings of a fluid world. Every field has a valid default but the radius.
+struct FluidDef {
+  /// Particle radius r, m, > 0. Lattice spacing 2r, mass ρ0 (2r)³, support 4r.
+  Real particleRadius = 0;
+  /// Smoothing kernel.
+  KernelType kernel = KernelType::CubicSpline;
+  /// Pressure solver by name: "wcsph" (equation of state). Unknown names are
+  /// refused by FluidWorld::create.
+  std::string solver = "wcsph";
+  /// Rest density ρ0, kg/m³, > 0.
+  Real restDensity = 1000;
+  /// Kinematic viscosity ν, m²/s, ≥ 0; 0 skips the term.
+  Real viscosity = Real(0.01);
+  /// Kinematic viscosity between fluid and boundaries (wall friction), m²/s,
+  /// ≥ 0; negative means "same as viscosity".
+  Real boundaryViscosity = -1;
+  /// Cohesion coefficient (Becker & Teschner 2007), 1/s², ≥ 0; 0 skips the term.
+  Real surfaceTension = 0;
+  /// WCSPH stiffness κ in p = κ (ρ − ρ0), m²/s² (κ = c², c the speed of sound).
+  /// ≤ 0: derived from c = 10 × the expected maximum speed (see expectedSpeed).
+  Real stiffness = 0;
+  /// Expected maximum speed, m/s, used to derive κ; ≤ 0: √(2 |g| H + v0²),
+  /// H the drop from the highest fluid particle to the lowest solid or fluid point.
+  Real expectedSpeed = 0;
+  /// Target average density error (fraction of ρ0) for iterative solvers.
+  Real maxDensityError = Real(0.001);
+  /// Iteration cap for iterative solvers.
+  int maxIterations = 100;
+  /// CFL number: dt ≤ cfl · 2r / v_max.
+  Real cfl = Real(0.4);
+  /// Largest time step, s, > 0.
+  Real dtMax = Real(0.005);
+  /// Fixed time step, s; ≤ 0 means adaptive.
+  Real fixedDt = 0;
+  /// Gravity, m/s².
+  Vec3 gravity = Vec3(0, Real(-9.81), 0);
+  /// Fluid particles outside this box count as escaped; more than
+  /// `escapeFraction` of them flags divergence. Unset: no domain check.
+  std::optional<Aabb> domain;
+  /// Fraction of escaped fluid particles that counts as divergence.
+  Real escapeFraction = Real(0.01);
+  /// Steps between reorderings of the particles along a Z-curve (locality).
+  int reorderInterval = 32;
+};
+
+/// What went wrong in a step, each naming the setting to change.
+enum StepFlag : std::uint32_t {
+  kStepOk = 0,
+  kStepNonFinite = 1u << 0,         ///< NaN or inf in positions or velocities: lower dt_max or cfl
+  kStepEscaped = 1u << 1,           ///< fluid left the domain in bulk: lower cfl, raise stiffness
+  kStepDtCollapsed = 1u << 2,       ///< adaptive step fell below 1e-6·dt_max: the fluid blew up
+  kStepSolverNotConverged = 1u << 3,///< iterative solver hit max_iterations
+};
+
+/// Figures of the last step.
+struct StepStats {
+  double dt = 0;                 ///< s
+  int solverIterations = 0;      ///< pressure solver iterations (1 for WCSPH)
+  double avgDensityError = 0;    ///< mean of max(0, ρ−ρ0)/ρ0 over fluid particles
+  double maxDensityError = 0;    ///< max of the same
+  double maxSpeed = 0;           ///< m/s, after the step
+  double kineticEnergy = 0;      ///< J, after the step
+  std::size_t escapedParticles = 0;
+  std::size_t activeBoundaryParticles = 0; ///< boundary samples in this step's search
+  std::uint32_t flags = kStepOk;
+};
+
+/// Dependencies of a step, passed in rather than taken from globals.
+struct StepContext {
+  /// Largest dt this step may take, s (e.g. to land on an output time); ≤ 0: none.
+  double dtLimit = 0;
+  /// OpenMP threads for this step; ≤ 0 uses OpenMP's default.
+  int threads = 0;
+};
+
+/// The fluid. Create with FluidWorld::create; not copyable.
+class FluidWorld {
+ public:
+  /// Checks `def` and builds an empty world; nullptr and a message in `error`
+  /// when a setting is out of range or a name is unknown.
+  [[nodiscard]] static std::unique_ptr<FluidWorld> create(const FluidDef& def, std::string* error);
+  ~FluidWorld();
+  FluidWorld(const FluidWorld&) = delete;
+  FluidWorld& operator=(const FluidWorld&) = delete;
+
+  /// Appends fluid particles at `positions` (m) with `velocities` (m/s, or
+  /// zero when empty). Returns the index of the first new particle.
+  std::size_t addParticles(std::span<const Vec3> positions, std::span<const Vec3> velocities = {});
+
+  /// Fills the box [lo, hi] with particles on a cubic lattice of spacing 2r,
+  /// the first at lo + r and none past hi − r (tolerance 1e-6·2r). Lattice
+  /// points that already hold a particle (overlapping blocks) or for which
+  /// `keep` returns false (e.g. inside a solid) are skipped. Returns the
+  /// number of particles added.
+  std::size_t addBlock(const Vec3& lo, const Vec3& hi, const Vec3& velocity = Vec3::Zero(),
+                       const std::function<bool(const Vec3&)>& keep = {});
+
+  /// Adds a boundary set; its Akinci volumes are computed here (static sets
+  /// together with every other static set).
+  BoundaryId addBoundary(const BoundaryDef& def);
+  /// Removes a boundary set; the handle becomes stale. False if it was stale.
+  bool removeBoundary(BoundaryId id);
+  /// Sets a rigid set's pose and velocity for the next step. False if stale or static.
+  bool setRigidState(BoundaryId id, const RigidState& state);
+  /// The fluid's force and torque on the set in the last step. nullopt if stale.
+  [[nodiscard]] std::optional<BoundaryLoad> load(BoundaryId id) const;
+  /// World positions of a set's samples (as of the last step). Empty if stale.
+  [[nodiscard]] std::span<const Vec3> boundaryPositions(BoundaryId id) const;
+
+  /// Advances one time step, adaptive unless fixed_dt is set.
+  StepStats step(const StepContext& ctx);
+  /// The step size the next step would take, s (CFL, dt_max, solver bounds).
+  [[nodiscard]] double nextTimeStep() const;
+
+  /// Simulated time, s, and steps taken.
+  [[nodiscard]] double time() const { return m_time; }
+  [[nodiscard]] std::uint64_t steps() const { return m_steps; }
+
+  [[nodiscard]] const FluidDef& def() const { return m_def; }
+  [[nodiscard]] Real particleMass() const { return m_mass; }
+  [[nodiscard]] Real supportRadius() const { return 4 * m_def.particleRadius; }
+  /// WCSPH stiffness in use (derived or given), m²/s²; 0 before the first step.
+  [[nodiscard]] Real stiffness() const { return m_stiffness; }
+
+  /// Fluid particle data, structure of arrays. Order changes when particles
+  /// are reordered for locality; ids() maps a slot to the particle's id
+  /// (its creation index), which never changes.
+  [[nodiscard]] std::size_t particleCount() const;
+  [[nodiscard]] std::span<const Vec3> positions() const;
+  [[nodiscard]] std::span<const Vec3> velocities() const;
+  [[nodiscard]] std::span<const Real> densities() const;
+  [[nodiscard]] std::span<const Real> pressures() const;
+  [[nodiscard]] std::span<const std::uint32_t> ids() const;
+  [[nodiscard]] std::size_t boundaryParticleCount() const;
+
+  /// Recomputes densities (and pressures) for the current positions without
+  /// advancing; for diagnostics and tests.
+  void computeDensities(int threads);
+
+  /// Fixed-order hash of positions and velocities (bit patterns), for
+  /// determinism checks.
+  [[nodiscard]] std::uint64_t stateHash() const;
+
+  /// Particle and neighbour state shared with the solvers (src/world_state.h).
+  struct State;
+
+ private:
+  explicit FluidWorld(const FluidDef& def);
+
+  void prepareStep(int threads);
+  void computeNonPressure(int threads);
+  void integrate(double dt, int threads);
+  void computeLoads();
+  void diagnose(StepStats& stats) const;
+  void reorder();
+  void updateBoundaryVolumes(int threads);
+  [[nodiscard]] Real deriveStiffness() const;
+  [[nodiscard]] double maxSpeed() const;
+
+  FluidDef m_def;
+  Real m_mass = 0;
+  Real m_stiffness = 0;
+  double m_time = 0;
+  std::uint64_t m_steps = 0;
+
+  std::unique_ptr<State> m_s;
+  std::unique_ptr<PressureSolver> m_solver;
+};
+
+}  // namespace flotsam

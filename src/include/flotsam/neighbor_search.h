@@ -1,0 +1,91 @@
+#pragma once
+/// @file neighbor_search.h
+/// Uniform-grid neighbour search with contiguous neighbour lists.
+///
+/// The grid's cells are at least the search radius wide, so every neighbour of
+/// a point lies in the 3×3×3 block of cells around it. Points are sorted by cell
+/// with a stable counting sort (O(n), deterministic). Cells are clamped to the
+/// grid: a point outside the grid's box lands in a border cell. Clamping is
+/// monotone and moves no coordinate across more than it already differed, so
+/// two points within the radius still fall in adjacent cells and the search
+/// stays exact for points anywhere; a far-away stray only costs time.
+
+#include <flotsam/real.h>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace flotsam {
+
+/// Points sorted into a uniform grid.
+class UniformGrid {
+ public:
+  /// Sorts `points` into cells of at least `radius` (m) covering `region`.
+  /// Points outside `region` are skipped when `skipOutside` is true (a boundary
+  /// sample farther than the radius from every fluid particle is never a
+  /// neighbour) and clamped into border cells otherwise. At most `maxCells`
+  /// cells are used: cells widen beyond `radius` when the region is large.
+  void build(std::span<const Vec3> points, Real radius, const Aabb& region, bool skipOutside,
+             std::size_t maxCells = std::size_t(1) << 24);
+
+  /// Calls f(j) for every point j in the 27 cells around x (a superset of the
+  /// points within the radius, in a fixed order); the caller tests the distance.
+  template <class F>
+  void forEachCandidate(const Vec3& x, F&& f) const {
+    int c[3];
+    cellOf(x, c);
+    const int x0 = c[0] > 0 ? c[0] - 1 : 0, x1 = c[0] + 1 < m_dims[0] ? c[0] + 1 : c[0];
+    const int y0 = c[1] > 0 ? c[1] - 1 : 0, y1 = c[1] + 1 < m_dims[1] ? c[1] + 1 : c[1];
+    const int z0 = c[2] > 0 ? c[2] - 1 : 0, z1 = c[2] + 1 < m_dims[2] ? c[2] + 1 : c[2];
+    for (int z = z0; z <= z1; ++z)
+      for (int y = y0; y <= y1; ++y) {
+        // Cells adjacent in x are adjacent in memory: one contiguous run.
+        const std::size_t row = (std::size_t(z) * m_dims[1] + y) * m_dims[0];
+        const std::uint32_t begin = m_cellStart[row + x0];
+        const std::uint32_t end = m_cellStart[row + x1 + 1];
+        for (std::uint32_t s = begin; s < end; ++s) f(m_sorted[s]);
+      }
+  }
+
+  /// Number of points that were sorted in (skipped ones excluded).
+  [[nodiscard]] std::size_t size() const { return m_sorted.size(); }
+  /// Cell coordinates of x, clamped to the grid.
+  void cellOf(const Vec3& x, int c[3]) const;
+  [[nodiscard]] const int* dims() const { return m_dims; }
+
+ private:
+  Vec3 m_origin = Vec3::Zero();
+  Vec3 m_invCell = Vec3::Ones();
+  int m_dims[3] = {1, 1, 1};
+  std::vector<std::uint32_t> m_cellStart;  ///< prefix sums, one more than cells
+  std::vector<std::uint32_t> m_sorted;     ///< point indices, by cell
+  std::vector<std::uint32_t> m_cellOfPoint;
+};
+
+/// Neighbour lists stored contiguously: the neighbours of query i are
+/// indices[offsets[i] .. offsets[i+1]), in the grid's fixed cell order.
+struct NeighborLists {
+  std::vector<std::uint32_t> offsets;
+  std::vector<std::uint32_t> indices;
+
+  [[nodiscard]] std::span<const std::uint32_t> of(std::size_t i) const {
+    return {indices.data() + offsets[i], indices.data() + offsets[i + 1]};
+  }
+  [[nodiscard]] std::size_t queryCount() const { return offsets.empty() ? 0 : offsets.size() - 1; }
+};
+
+/// For each query point, the points of `grid` (indexing `points`) closer than
+/// `radius`. With `excludeSelf`, queries and points are the same set and i is
+/// left out of its own list. `threads` ≤ 0 uses OpenMP's default.
+void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
+                        std::span<const Vec3> queries, Real radius, bool excludeSelf,
+                        NeighborLists& out, int threads);
+
+/// A permutation that orders points along a Z-order (Morton) curve of cells of
+/// width `cellSize`: perm[k] is the old index of the point that goes to k.
+/// Ties keep index order, so the permutation is deterministic.
+[[nodiscard]] std::vector<std::uint32_t> zOrderPermutation(std::span<const Vec3> points,
+                                                           Real cellSize);
+
+}  // namespace flotsam

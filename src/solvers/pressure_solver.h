@@ -1,0 +1,34 @@
+#pragma once
+// Private to the fluid core: the interface every pressure solver implements,
+// and the registry that maps a scene's solver name to one.
+
+#include <flotsam/fluid_world.h>
+
+#include <memory>
+#include <string_view>
+
+namespace flotsam {
+
+/// A pressure solver adds the pressure acceleration to State::a, given
+/// densities, neighbour lists and the non-pressure accelerations already in a,
+/// and records per fluid–boundary pair the part it caused when loads are
+/// reported (State::boundaryPairAccel).
+class PressureSolver {
+ public:
+  virtual ~PressureSolver() = default;
+  /// Called once before the first step with the world fully populated.
+  virtual void initialize(FluidWorld& world, FluidWorld::State& s) = 0;
+  /// Adds pressure accelerations for a step of `dt`; returns iterations taken.
+  virtual int solve(FluidWorld& world, FluidWorld::State& s, double dt, int threads) = 0;
+  /// Upper bound on dt from the solver (e.g. the speed of sound), s.
+  [[nodiscard]] virtual double maxTimeStep(const FluidWorld& world) const = 0;
+  /// Whether the last solve reached its tolerance.
+  [[nodiscard]] virtual bool converged() const { return true; }
+};
+
+/// The registry: a solver by its scene name, or nullptr for an unknown name.
+[[nodiscard]] std::unique_ptr<PressureSolver> makePressureSolver(std::string_view name);
+/// Names the registry knows, for error messages ("wcsph").
+[[nodiscard]] const char* pressureSolverNames();
+
+}  // namespace flotsam

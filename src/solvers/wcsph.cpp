@@ -1,0 +1,87 @@
+// Weakly compressible SPH (Becker & Teschner 2007) with a linear equation of
+// state, p_i = κ max(0, ρ_i − ρ0): clamping at zero keeps the free surface
+// from pulling particles together (tensile instability). Pressure
+// acceleration in the symmetric form that conserves linear momentum (Monaghan
+// 1992, eq. 3.3):
+//   a_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij
+// and against solids (Akinci et al. 2012, eq. 10, with mirrored pressure
+// p_b = p_i, ρ_b = ρ_i, as if the sample were the fluid particle's image):
+//   a_i −= Σ_b Ψ_b (2 p_i/ρ_i²) ∇W_ib.
+// The mirrored form makes a wall push back as hard as the fluid pushes on it;
+// Akinci's one-sided form gives half that, and the first layer sinks into
+// the wall until compression makes up the difference.
+#include "pressure_solver.h"
+
+#include "../world_state.h"
+
+#include <cmath>
+#include <limits>
+
+namespace flotsam {
+
+namespace {
+
+class Wcsph final : public PressureSolver {
+ public:
+  void initialize(FluidWorld&, FluidWorld::State&) override {}
+
+  int solve(FluidWorld& world, FluidWorld::State& s, double, int threads) override {
+    const FluidDef& def = world.def();
+    const Real kappa = world.stiffness();
+    const Real rho0 = def.restDensity;
+    const Real m = world.particleMass();
+    const std::size_t n = s.x.size();
+    const int nthreads = threads > 0 ? threads : 0;
+#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
+    for (std::size_t i = 0; i < n; ++i) s.p[i] = std::max(Real(0), kappa * (s.rho[i] - rho0));
+    // p/ρ² per particle, reused by every pair.
+    std::vector<Real>& dp = s.scratch0;
+#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
+    for (std::size_t i = 0; i < n; ++i) dp[i] = s.p[i] / (s.rho[i] * s.rho[i]);
+    const bool recordPairs = s.anyLoadReported;
+    visitKernel(def.kernel, world.supportRadius(), [&](const auto& K) {
+#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
+      for (std::size_t i = 0; i < n; ++i) {
+        const Real dpi = dp[i];
+        const Vec3 xi = s.x[i];
+        Vec3 a = Vec3::Zero();
+        for (std::uint32_t j : s.fluidNbrs.of(i)) {
+          const Vec3 xij = xi - s.x[j];
+          a -= m * (dpi + dp[j]) * K.gradW(xij, xij.norm());
+        }
+        if (dpi > 0) {
+          const std::uint32_t begin = s.boundaryNbrs.offsets[i];
+          const auto list = s.boundaryNbrs.of(i);
+          for (std::size_t k = 0; k < list.size(); ++k) {
+            const std::uint32_t b = list[k];
+            const Vec3 xib = xi - s.bx[b];
+            const Vec3 ab = -s.bpsi[b] * 2 * dpi * K.gradW(xib, xib.norm());
+            a += ab;
+            if (recordPairs) s.boundaryPairAccel[begin + k] += ab;
+          }
+        }
+        s.a[i] += a;
+      }
+    });
+    return 1;
+  }
+
+  // Acoustic CFL: a pressure wave crosses at most cfl particle diameters.
+  [[nodiscard]] double maxTimeStep(const FluidWorld& world) const override {
+    const double c = std::sqrt(double(world.stiffness()));
+    if (!(c > 0)) return std::numeric_limits<double>::infinity();
+    return double(world.def().cfl) * 2.0 * double(world.def().particleRadius) / c;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<PressureSolver> makePressureSolver(std::string_view name) {
+  // The registry: one entry per scene name.
+  if (name == "wcsph") return std::make_unique<Wcsph>();
+  return nullptr;
+}
+
+const char* pressureSolverNames() { return "wcsph"; }
+
+}  // namespace flotsam

@@ -1,0 +1,54 @@
+#pragma once
+// Private to the fluid core: the state a FluidWorld shares with its solvers.
+
+#include <flotsam/fluid_world.h>
+#include <flotsam/neighbor_search.h>
+
+#include <vector>
+
+namespace flotsam {
+
+/// One boundary set's slot.
+struct BoundarySlot {
+  bool alive = false;
+  std::uint32_t generation = 0;
+  BoundaryMotion motion = BoundaryMotion::Static;
+  bool reportLoad = true;
+  std::vector<Vec3> local;    ///< samples in the set's frame
+  std::vector<Real> volume;   ///< Akinci V_b, m³
+  std::vector<Vec3> world;    ///< samples in the world, as of the last update
+  RigidState state;
+  Aabb localBounds;
+  BoundaryLoad load;
+  bool active = false;        ///< near the fluid in this step
+};
+
+struct FluidWorld::State {
+  // Fluid particles, one array per attribute (see FluidWorld for why).
+  std::vector<Vec3> x, v, a;
+  std::vector<Real> rho, p;
+  std::vector<std::uint32_t> id;
+  // Scratch of the solvers, sized with the particles.
+  std::vector<Real> scratch0, scratch1;
+
+  std::vector<BoundarySlot> sets;
+
+  // Boundary samples taking part in this step, gathered from the active sets.
+  // Ψ_b = ρ0 V_b is stored so that the loops multiply once.
+  std::vector<Vec3> bx, bv;
+  std::vector<Real> bpsi;
+  std::vector<std::uint32_t> bset;  ///< slot of the sample's set
+  bool anyLoadReported = false;
+
+  UniformGrid fluidGrid, boundaryGrid;
+  NeighborLists fluidNbrs, boundaryNbrs;
+  /// Acceleration of fluid particle i caused by boundary sample k, one per
+  /// entry of boundaryNbrs (filled only when a set reports its load). The
+  /// sample's force is −m a, summed per set in a fixed order after the step.
+  std::vector<Vec3> boundaryPairAccel;
+
+  Aabb fluidBounds;
+  bool staticVolumesDirty = true;
+};
+
+}  // namespace flotsam
