@@ -5,6 +5,7 @@ option(FLOTSAM_DOUBLE "Use double precision for the fluid core and Bullet's -flo
 option(FLOTSAM_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
 option(FLOTSAM_BUILD_DEMOS "Build the demo programs" ${PROJECT_IS_TOP_LEVEL})
 option(FLOTSAM_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(FLOTSAM_BUILD_CLI "Build the flotsam program and its scene reader" ON)
 option(FLOTSAM_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
@@ -17,11 +18,11 @@ find_package(nlohmann_json 3.10 REQUIRED)
 
 add_subdirectory(src)
 add_subdirectory(coupling)
-if(EXISTS ${PROJECT_SOURCE_DIR}/cli/CMakeLists.txt)
+if(FLOTSAM_BUILD_CLI)
   add_subdirectory(cli)
 endif()
 
-if(FLOTSAM_BUILD_DEMOS)
+if(FLOTSAM_BUILD_DEMOS AND FLOTSAM_BUILD_CLI)
   add_subdirectory(demos)
 endif()
 if(FLOTSAM_BUILD_TESTS)

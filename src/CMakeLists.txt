@@ -4,6 +4,7 @@ add_library(flotsam_fluid
   sampling/sampling.cpp
   boundary/akinci2012.cpp
   forces/non_pressure.cpp
+  solvers/registry.cpp
   solvers/wcsph.cpp
   fluid_world.cpp
 )

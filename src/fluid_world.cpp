@@ -66,7 +66,7 @@ std::unique_ptr<FluidWorld> FluidWorld::create(const FluidDef& def, std::string*
   if (!positive(def.particleRadius)) return fail("particle_radius: must be > 0 m");
   if (!positive(def.restDensity)) return fail("rest_density: must be > 0 kg/m³");
   if (!nonNegative(def.viscosity)) return fail("viscosity: must be >= 0 m²/s");
-  if (!std::isfinite(def.boundaryViscosity)) return fail("boundary viscosity: must be finite");
+  if (!std::isfinite(def.boundaryViscosity)) return fail("boundary_viscosity: must be finite");
   if (!nonNegative(def.surfaceTension)) return fail("surface_tension: must be >= 0");
   if (!std::isfinite(def.stiffness)) return fail("stiffness: must be finite");
   if (!positive(def.cfl)) return fail("cfl: must be > 0");
@@ -77,8 +77,11 @@ std::unique_ptr<FluidWorld> FluidWorld::create(const FluidDef& def, std::string*
   if (!def.gravity.allFinite()) return fail("gravity: must be finite");
   auto solver = makePressureSolver(def.solver);
   if (!solver)
-    return fail("solver: unknown solver \"" + def.solver + "\" (available: " +
-                pressureSolverNames() + ")");
+  {
+    std::string names;
+    for (std::string_view n : pressureSolverNames()) names += (names.empty() ? "" : ", ") + std::string(n);
+    return fail("solver: unknown solver \"" + def.solver + "\" (available: " + names + ")");
+  }
   std::unique_ptr<FluidWorld> world(new FluidWorld(def));
   world->m_solver = std::move(solver);
   return world;
@@ -262,6 +265,28 @@ void FluidWorld::reorder() {
   applyPermutation(s.scratch1, perm);
 }
 
+namespace {
+// World bounds of a set from its local bounds' eight corners.
+Aabb worldBounds(const BoundarySlot& set) {
+  const Mat3 R = set.state.rotation.toRotationMatrix();
+  Aabb world{Vec3::Constant(std::numeric_limits<Real>::max()),
+             Vec3::Constant(std::numeric_limits<Real>::lowest())};
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 corner((c & 1) ? set.localBounds.hi[0] : set.localBounds.lo[0],
+                      (c & 2) ? set.localBounds.hi[1] : set.localBounds.lo[1],
+                      (c & 4) ? set.localBounds.hi[2] : set.localBounds.lo[2]);
+    const Vec3 p = R * corner + set.state.translation;
+    world.lo = world.lo.cwiseMin(p);
+    world.hi = world.hi.cwiseMax(p);
+  }
+  return world;
+}
+
+bool overlaps(const Aabb& a, const Aabb& b) {
+  return (a.lo.array() <= b.hi.array()).all() && (a.hi.array() >= b.lo.array()).all();
+}
+}  // namespace
+
 void FluidWorld::prepareStep(int threads) {
   State& s = *m_s;
   const int nthreads = threads > 0 ? threads : 0;
@@ -295,19 +320,7 @@ void FluidWorld::prepareStep(int threads) {
     set.active = false;
     if (!set.alive || set.local.empty()) continue;
     const Mat3 R = set.state.rotation.toRotationMatrix();
-    Aabb world{Vec3::Constant(std::numeric_limits<Real>::max()),
-               Vec3::Constant(std::numeric_limits<Real>::lowest())};
-    for (int c = 0; c < 8; ++c) {
-      const Vec3 corner((c & 1) ? set.localBounds.hi[0] : set.localBounds.lo[0],
-                        (c & 2) ? set.localBounds.hi[1] : set.localBounds.lo[1],
-                        (c & 4) ? set.localBounds.hi[2] : set.localBounds.lo[2]);
-      const Vec3 p = R * corner + set.state.translation;
-      world.lo = world.lo.cwiseMin(p);
-      world.hi = world.hi.cwiseMax(p);
-    }
-    const bool near = (world.lo.array() <= reach.hi.array()).all() &&
-                      (world.hi.array() >= reach.lo.array()).all();
-    if (!near || n == 0) continue;
+    if (n == 0 || !overlaps(worldBounds(set), reach)) continue;
     set.active = true;
     s.anyLoadReported = s.anyLoadReported || set.reportLoad;
     const std::size_t first = s.bx.size();
@@ -385,6 +398,9 @@ Real FluidWorld::deriveStiffness() const {
     const Real g = m_def.gravity.norm();
     Real v0 = 0;
     for (const Vec3& v : s.v) v0 = std::max(v0, v.norm());
+    for (const BoundarySlot& set : s.sets)
+      if (set.alive && set.motion == BoundaryMotion::Rigid)
+        v0 = std::max(v0, set.state.linearVelocity.norm());
     Real drop = 0;
     if (g > 0 && !s.x.empty()) {
       const Vec3 up = -m_def.gravity / g;
@@ -393,9 +409,13 @@ Real FluidWorld::deriveStiffness() const {
         top = std::max(top, up.dot(p));
         bottom = std::min(bottom, up.dot(p));
       }
+      // A solid above the fluid may fall into it: its height counts too.
       for (const BoundarySlot& set : s.sets)
         if (set.alive)
-          for (const Vec3& p : set.world) bottom = std::min(bottom, up.dot(p));
+          for (const Vec3& p : set.world) {
+            bottom = std::min(bottom, up.dot(p));
+            if (set.motion == BoundaryMotion::Rigid) top = std::max(top, up.dot(p));
+          }
       drop = std::max(Real(0), top - bottom);
     }
     speed = std::max(kMinExpectedSpeed, std::sqrt(2 * g * drop + v0 * v0));
@@ -404,11 +424,30 @@ Real FluidWorld::deriveStiffness() const {
   return c * c;
 }
 
+Real FluidWorld::stiffness() const {
+  if (m_stiffness > 0) return m_stiffness;
+  return m_def.stiffness > 0 ? m_def.stiffness : deriveStiffness();
+}
+
 double FluidWorld::nextTimeStep() const {
   if (m_def.fixedDt > 0) return m_def.fixedDt;
   double dt = m_def.dtMax;
   const double v = maxSpeed();
   if (v > 0) dt = std::min(dt, double(m_def.cfl) * 2.0 * double(m_def.particleRadius) / v);
+  // Solids near the fluid move its particles too: a fast body must not cross
+  // more than the CFL fraction of a particle per step either.
+  const State& s = *m_s;
+  const Aabb reach = s.fluidBounds.inflated(supportRadius());
+  double solidSpeed = 0;
+  for (const BoundarySlot& set : s.sets) {
+    if (!set.alive || set.motion != BoundaryMotion::Rigid || set.local.empty()) continue;
+    if (!overlaps(worldBounds(set), reach)) continue;
+    const Real arm = set.localBounds.lo.cwiseAbs().cwiseMax(set.localBounds.hi.cwiseAbs()).norm();
+    solidSpeed = std::max(solidSpeed, double(set.state.linearVelocity.norm() +
+                                             set.state.angularVelocity.norm() * arm));
+  }
+  if (solidSpeed > 0)
+    dt = std::min(dt, double(m_def.cfl) * 2.0 * double(m_def.particleRadius) / solidSpeed);
   dt = std::min(dt, m_solver->maxTimeStep(*this));
   const double nu = std::max(m_def.viscosity, m_def.boundaryViscosity);
   if (nu > 0) {
@@ -431,6 +470,34 @@ void FluidWorld::integrate(double dt, int threads) {
   }
 }
 
+std::size_t FluidWorld::confine(int threads) {
+  if (!m_def.confinement) return 0;
+  State& s = *m_s;
+  const Aabb box = *m_def.confinement;
+  const int nthreads = threads > 0 ? threads : 0;
+  const std::ptrdiff_t n = std::ptrdiff_t(s.x.size());
+  std::size_t rescued = 0;
+#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1) reduction(+ : rescued)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    Vec3& x = s.x[std::size_t(i)];
+    Vec3& v = s.v[std::size_t(i)];
+    bool moved = false;
+    for (int a = 0; a < 3; ++a) {
+      if (x[a] < box.lo[a]) {
+        x[a] = box.lo[a];
+        v[a] = std::max(v[a], Real(0));
+        moved = true;
+      } else if (x[a] > box.hi[a]) {
+        x[a] = box.hi[a];
+        v[a] = std::min(v[a], Real(0));
+        moved = true;
+      }
+    }
+    rescued += moved ? 1 : 0;
+  }
+  return rescued;
+}
+
 void FluidWorld::computeLoads() {
   State& s = *m_s;
   if (!s.anyLoadReported) return;
@@ -438,6 +505,7 @@ void FluidWorld::computeLoads() {
   // thread count (no per-thread partial sums).
   std::vector<Eigen::Vector3d> force(s.sets.size(), Eigen::Vector3d::Zero());
   std::vector<Eigen::Vector3d> torque(s.sets.size(), Eigen::Vector3d::Zero());
+  std::vector<std::size_t> contacts(s.sets.size(), 0);
   const double m = m_mass;
   const std::size_t n = s.x.size();
   for (std::size_t i = 0; i < n; ++i) {
@@ -451,11 +519,13 @@ void FluidWorld::computeLoads() {
       const Eigen::Vector3d arm = (s.bx[b] - s.sets[slot].state.translation).cast<double>();
       force[slot] += f;
       torque[slot] += arm.cross(f);
+      ++contacts[slot];
     }
   }
   for (std::size_t slot = 0; slot < s.sets.size(); ++slot) {
     s.sets[slot].load.force = force[slot].cast<Real>();
     s.sets[slot].load.torque = torque[slot].cast<Real>();
+    s.sets[slot].load.contacts = contacts[slot];
   }
 }
 
@@ -500,6 +570,7 @@ StepStats FluidWorld::step(const StepContext& ctx) {
   stats.solverIterations = m_solver->solve(*this, *m_s, dt, ctx.threads);
   if (!m_solver->converged()) stats.flags |= kStepSolverNotConverged;
   integrate(dt, ctx.threads);
+  stats.rescuedParticles = confine(ctx.threads);
   computeLoads();
   m_time += dt;
   ++m_steps;

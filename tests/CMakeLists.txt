@@ -1,6 +1,6 @@
 include(GoogleTest)
 add_subdirectory(fluid)
 add_subdirectory(coupling)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
+if(FLOTSAM_BUILD_CLI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
   add_subdirectory(cli)
 endif()

@@ -2,9 +2,13 @@
 //
 // Viscosity: the Laplacian approximation that needs only first kernel
 // derivatives (Monaghan 2005, "Smoothed particle hydrodynamics", Rep. Prog.
-// Phys. 68, eq. 6.5; as used by Bender & Koschier 2015):
-//   a_i = 2(d+2) ν Σ_j (m_j/ρ_j) (v_ij · x_ij) / (|x_ij|² + 0.01 h²) ∇W_ij,
-// d = 3. It conserves linear and angular momentum pairwise. Against a solid
+// Phys. 68, eq. 6.5; as used by Bender & Koschier 2015), written with the
+// dynamic viscosity μ = ρ0 ν:
+//   a_i = 2(d+2) ν Σ_j m_j ρ0/(ρ_i ρ_j) (v_ij · x_ij) / (|x_ij|² + 0.01 h²) ∇W_ij,
+// d = 3. At ρ_i = ρ0 it is the familiar (m_j/ρ_j) form; unlike that form its
+// pair weight is symmetric in i and j, so m_i a_ij = −m_j a_ji and the term
+// conserves linear and angular momentum exactly (with m_j/ρ_j, particles of
+// unequal density, e.g. at the free surface, exchange unequal forces). Against a solid
 // (Akinci et al. 2012, sec. 4.2 in spirit) the sample b stands in for fluid of
 // mass Ψ_b = ρ0 V_b at ρ0, with the solid's velocity, which gives wall friction.
 //
@@ -48,7 +52,8 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
           }
           if (cohesive) coh += xij * K.W(r);
         }
-        a += viscFactor * visc - p.surfaceTension * coh;
+        // The ρ0/ρ_i of the symmetric weight, taken out of the sum.
+        a += (viscFactor * p.restDensity / s.rho[i]) * visc - p.surfaceTension * coh;
       }
       if (wallFriction) {
         const std::uint32_t begin = s.boundaryNbrs.offsets[i];

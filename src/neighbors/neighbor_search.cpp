@@ -8,10 +8,12 @@ namespace flotsam {
 
 void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& region,
                         bool skipOutside, std::size_t maxCells) {
-  m_origin = region.lo;
-  const Vec3 extent = (region.hi - region.lo).cwiseMax(Vec3::Zero());
+  constexpr double kCellMargin = 1e-6;
+  m_origin = region.lo.cast<double>();
+  const Eigen::Vector3d extent =
+      (region.hi.cast<double>() - m_origin).cwiseMax(Eigen::Vector3d::Zero());
   // Widen the cells until the grid fits in maxCells; wider cells stay correct.
-  Real cell = radius;
+  double cell = double(radius) * (1 + kCellMargin);
   for (;;) {
     std::size_t total = 1;
     for (int a = 0; a < 3; ++a) {
@@ -19,9 +21,9 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
       total *= std::size_t(m_dims[a]);
     }
     if (total <= maxCells) break;
-    cell *= Real(1.25);
+    cell *= 1.25;
   }
-  m_invCell = Vec3::Constant(Real(1) / cell);
+  m_invCell = Eigen::Vector3d::Constant(1 / cell);
   const std::size_t cells = std::size_t(m_dims[0]) * m_dims[1] * m_dims[2];
 
   const Aabb inside = region;
@@ -52,9 +54,9 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
 
 void UniformGrid::cellOf(const Vec3& x, int c[3]) const {
   for (int a = 0; a < 3; ++a) {
-    const Real f = (x[a] - m_origin[a]) * m_invCell[a];
+    const double f = (double(x[a]) - m_origin[a]) * m_invCell[a];
     // NaN compares false everywhere and lands in cell 0.
-    int i = f >= 0 ? (f < Real(m_dims[a]) ? int(f) : m_dims[a] - 1) : 0;
+    int i = f >= 0 ? (f < double(m_dims[a]) ? int(f) : m_dims[a] - 1) : 0;
     c[a] = i;
   }
 }

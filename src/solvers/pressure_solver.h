@@ -28,7 +28,5 @@ class PressureSolver {
 
 /// The registry: a solver by its scene name, or nullptr for an unknown name.
 [[nodiscard]] std::unique_ptr<PressureSolver> makePressureSolver(std::string_view name);
-/// Names the registry knows, for error messages ("wcsph").
-[[nodiscard]] const char* pressureSolverNames();
 
 }  // namespace flotsam

@@ -76,12 +76,6 @@ class Wcsph final : public PressureSolver {
 
 }  // namespace
 
-std::unique_ptr<PressureSolver> makePressureSolver(std::string_view name) {
-  // The registry: one entry per scene name.
-  if (name == "wcsph") return std::make_unique<Wcsph>();
-  return nullptr;
-}
-
-const char* pressureSolverNames() { return "wcsph"; }
+std::unique_ptr<PressureSolver> makeWcsph() { return std::make_unique<Wcsph>(); }
 
 }  // namespace flotsam

@@ -58,6 +58,8 @@ struct RigidState {
 struct BoundaryLoad {
   Vec3 force = Vec3::Zero();   ///< N, world frame
   Vec3 torque = Vec3::Zero();  ///< N·m about the set's frame origin, world frame
+  /// Fluid–sample pairs that produced the load; 0 when no fluid touched the set.
+  std::size_t contacts = 0;
 };
 
 /// Akinci volumes V_b = 1/Σ_k W_bk for `points` (self term included), computed

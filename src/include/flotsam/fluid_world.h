@@ -19,11 +19,16 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace flotsam {
 
 class PressureSolver;
+
+/// Names of the pressure solvers this build has, as a scene names them
+/// ("wcsph"), in registry order.
+[[nodiscard]] std::span<const std::string_view> pressureSolverNames();
 
 /// Settings of a fluid world. Every field has a valid default but the radius.
 struct FluidDef {
@@ -38,8 +43,12 @@ struct FluidDef {
   Real restDensity = 1000;
   /// Kinematic viscosity ν, m²/s, ≥ 0; 0 skips the term.
   Real viscosity = Real(0.01);
-  /// Kinematic viscosity between fluid and boundaries (wall friction), m²/s,
-  /// ≥ 0; negative means "same as viscosity".
+  /// Kinematic viscosity between fluid and boundaries (wall friction), m²/s;
+  /// 0 is free slip and skips the term; negative (the default) means "the
+  /// fluid's own ν", the consistent no-slip-like choice: it is what damps a
+  /// sloshing tank to rest. Free slip suits a thin slab that stands for a
+  /// wide channel: with ν = 0.01 m²/s its walls brake a dam break like a
+  /// Hele-Shaw cell.
   Real boundaryViscosity = -1;
   /// Cohesion coefficient (Becker & Teschner 2007), 1/s², ≥ 0; 0 skips the term.
   Real surfaceTension = 0;
@@ -64,6 +73,13 @@ struct FluidDef {
   /// Fluid particles outside this box count as escaped; more than
   /// `escapeFraction` of them flags divergence. Unset: no domain check.
   std::optional<Aabb> domain;
+  /// A box the fluid's particle centres may not leave: a centre found past a
+  /// face after a step is put back on it and its velocity into the face is
+  /// removed (counted in StepStats::rescuedParticles). A safety net, not the
+  /// wall: the wall's samples push fluid back only while the fluid is
+  /// compressed, and a particle below rest density meets a wall with no
+  /// pressure to stop it. Use ±infinity for open sides. Unset: none.
+  std::optional<Aabb> confinement;
   /// Fraction of escaped fluid particles that counts as divergence.
   Real escapeFraction = Real(0.01);
   /// Steps between reorderings of the particles along a Z-curve (locality).
@@ -88,13 +104,16 @@ struct StepStats {
   double maxSpeed = 0;           ///< m/s, after the step
   double kineticEnergy = 0;      ///< J, after the step
   std::size_t escapedParticles = 0;
+  std::size_t rescuedParticles = 0;        ///< put back inside the confinement this step
   std::size_t activeBoundaryParticles = 0; ///< boundary samples in this step's search
   std::uint32_t flags = kStepOk;
 };
 
 /// Dependencies of a step, passed in rather than taken from globals.
 struct StepContext {
-  /// Largest dt this step may take, s (e.g. to land on an output time); ≤ 0: none.
+  /// Largest dt this step may take, s (e.g. to land on an output time); ≤ 0:
+  /// none. A step shortened by this limit never raises kStepDtCollapsed: that
+  /// flag looks at the step the fluid itself asked for.
   double dtLimit = 0;
   /// OpenMP threads for this step; ≤ 0 uses OpenMP's default.
   int threads = 0;
@@ -146,8 +165,9 @@ class FluidWorld {
   [[nodiscard]] const FluidDef& def() const { return m_def; }
   [[nodiscard]] Real particleMass() const { return m_mass; }
   [[nodiscard]] Real supportRadius() const { return 4 * m_def.particleRadius; }
-  /// WCSPH stiffness in use (derived or given), m²/s²; 0 before the first step.
-  [[nodiscard]] Real stiffness() const { return m_stiffness; }
+  /// WCSPH stiffness, m²/s²: given, or derived from the particles and
+  /// solids as they are now until the first step fixes it.
+  [[nodiscard]] Real stiffness() const;
 
   /// Fluid particle data, structure of arrays. Order changes when particles
   /// are reordered for locality; ids() maps a slot to the particle's id
@@ -160,8 +180,8 @@ class FluidWorld {
   [[nodiscard]] std::span<const std::uint32_t> ids() const;
   [[nodiscard]] std::size_t boundaryParticleCount() const;
 
-  /// Recomputes densities (and pressures) for the current positions without
-  /// advancing; for diagnostics and tests.
+  /// Recomputes densities (not pressures, which belong to the solver) for the
+  /// current positions without advancing; for diagnostics and tests.
   void computeDensities(int threads);
 
   /// Fixed-order hash of positions and velocities (bit patterns), for
@@ -177,6 +197,7 @@ class FluidWorld {
   void prepareStep(int threads);
   void computeNonPressure(int threads);
   void integrate(double dt, int threads);
+  [[nodiscard]] std::size_t confine(int threads);
   void computeLoads();
   void diagnose(StepStats& stats) const;
   void reorder();

@@ -54,7 +54,7 @@ struct CubicSplineKernel {
   }
   /// ∇_x W(|x|), 1/m⁴, for x = x_i − x_j at distance r = |x|.
   [[nodiscard]] Vec3 gradW(const Vec3& x, Real r) const { return x * dWdrOverR(r); }
-  [[nodiscard]] Real W0() const { return alpha * Real(2) / 3; }
+  [[nodiscard]] Real W0() const { return alpha * (Real(2) / 3); }
 };
 
 /// Wendland C2 (Wendland 1995) in 3-D with support R:

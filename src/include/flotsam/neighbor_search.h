@@ -55,8 +55,12 @@ class UniformGrid {
   [[nodiscard]] const int* dims() const { return m_dims; }
 
  private:
-  Vec3 m_origin = Vec3::Zero();
-  Vec3 m_invCell = Vec3::Ones();
+  // Cell coordinates are computed in double from cells a millionth wider
+  // than the radius: in float, (x − origin)/cell rounds by up to ε·(cells
+  // from the origin), and a pair just inside the radius could land two cells
+  // apart. In double that error is ~1e-16 per cell, far inside the margin.
+  Eigen::Vector3d m_origin = Eigen::Vector3d::Zero();
+  Eigen::Vector3d m_invCell = Eigen::Vector3d::Ones();
   int m_dims[3] = {1, 1, 1};
   std::vector<std::uint32_t> m_cellStart;  ///< prefix sums, one more than cells
   std::vector<std::uint32_t> m_sorted;     ///< point indices, by cell

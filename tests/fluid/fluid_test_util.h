@@ -1,0 +1,58 @@
+#pragma once
+// Small helpers shared by the fluid tests: building worlds and containers and
+// finding particles. Kept here so that each test reads as its physics.
+
+#include <flotsam/boundary.h>
+#include <flotsam/fluid_world.h>
+#include <flotsam/sampling.h>
+
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <memory>
+#include <string>
+
+namespace flotsam::test {
+
+/// A world for `def`; fails the test (non-fatally) and returns null if refused.
+inline std::unique_ptr<FluidWorld> createWorld(const FluidDef& def) {
+  std::string error;
+  auto world = FluidWorld::create(def, &error);
+  EXPECT_NE(world, nullptr) << "FluidWorld::create refused the test's settings: " << error;
+  return world;
+}
+
+/// Static Akinci walls on `faces` of the box the fluid lives in.
+inline BoundaryId addContainer(FluidWorld& world, const Aabb& inner, std::uint32_t faces) {
+  BoundaryDef walls;
+  walls.localPoints = sampleContainerWalls(inner, world.def().particleRadius, faces);
+  walls.reportLoad = false;
+  return world.addBoundary(walls);
+}
+
+/// Slot of the particle nearest to `target` (particles are reordered, so
+/// tests look particles up by where they are or by id).
+inline std::size_t nearestParticle(const FluidWorld& world, const Vec3& target) {
+  std::size_t best = 0;
+  Real bestD2 = std::numeric_limits<Real>::max();
+  const auto x = world.positions();
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const Real d2 = (x[i] - target).squaredNorm();
+    if (d2 < bestD2) {
+      bestD2 = d2;
+      best = i;
+    }
+  }
+  return best;
+}
+
+/// Slot of the particle with stable id `id`.
+inline std::size_t slotOfId(const FluidWorld& world, std::uint32_t id) {
+  const auto ids = world.ids();
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    if (ids[i] == id) return i;
+  ADD_FAILURE() << "no particle has id " << id;
+  return 0;
+}
+
+}  // namespace flotsam::test

@@ -1,0 +1,244 @@
+// Densities of particles at rest and the Akinci boundary volumes behind them,
+// against the continuum (a rest lattice is at ρ0; a wall stands in for the
+// fluid it displaces) and against direct sums written out here.
+#include "fluid_test_util.h"
+
+#include <flotsam/boundary.h>
+#include <flotsam/fluid_world.h>
+#include <flotsam/kernels.h>
+#include <flotsam/sampling.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <vector>
+
+namespace flotsam {
+namespace {
+
+using test::createWorld;
+using test::nearestParticle;
+
+constexpr Real kRadius = Real(0.01);
+constexpr double kRho0 = 1000;
+// A density is a float sum of ~30–60 kernel terms of one sign: relative
+// rounding ≤ n ε ≈ 7e-6; anything above 1e-5 is a different sum.
+constexpr double kSumRelTol = 1e-5;
+
+FluidDef restDef(KernelType kernel) {
+  FluidDef def;
+  def.particleRadius = kRadius;
+  def.kernel = kernel;
+  def.gravity = Vec3::Zero();
+  return def;
+}
+
+// m Σ_j W(|x_i − x_j|) over every particle (self included), in double.
+double bruteForceDensity(const FluidWorld& world, std::size_t i) {
+  const auto x = world.positions();
+  return visitKernel(world.def().kernel, world.supportRadius(), [&](const auto& K) {
+    double sum = 0;
+    for (const Vec3& xj : x) sum += double(K.W((x[i] - xj).norm()));
+    return double(world.particleMass()) * sum;
+  });
+}
+
+// A 12³ rest lattice, 24r on a side: the centre particles are 5 spacings
+// (2.5 supports) from the free faces, so they see a full neighbourhood.
+constexpr int kLatticeSide = 12;
+const Vec3 kLatticeHi = Vec3::Constant(kLatticeSide * 2 * kRadius);
+const Vec3 kInterior = Vec3::Constant(kRadius + 5 * 2 * kRadius);
+
+TEST(Density, IsRestDensityWhenInteriorOfCubicSplineRestLattice) {
+  // Truth: a lattice of spacing 2r and mass ρ0 (2r)³ is fluid at ρ0. The cubic
+  // spline at spacing h is a partition of unity to better than 1e-4 (its
+  // lattice sum's error is the kernel's Fourier transform at the reciprocal
+  // lattice vector 2π/h, which is tiny for a C² spline); 1% is the standard
+  // of the issue and leaves room for the float sum.
+  constexpr double kRestDensityTol = 0.01;  // fraction of ρ0
+  auto world = createWorld(restDef(KernelType::CubicSpline));
+  ASSERT_TRUE(world);
+  ASSERT_EQ(world->addBlock(Vec3::Zero(), kLatticeHi), std::size_t(kLatticeSide * kLatticeSide * kLatticeSide));
+  world->computeDensities(1);
+  const std::size_t i = nearestParticle(*world, kInterior);
+  ASSERT_LT((world->positions()[i] - kInterior).norm(), Real(1e-6));
+  const double rho = world->densities()[i];
+  EXPECT_NEAR(rho / kRho0, 1.0, kRestDensityTol) << "rho = " << rho;
+  EXPECT_NEAR(rho, bruteForceDensity(*world, i), kSumRelTol * rho);
+}
+
+TEST(Density, IsTwoToFivePercentHighWhenInteriorOfWendlandRestLattice) {
+  // Not a bug, a property of the kernel at this resolution: with support 4r
+  // the Wendland C2 kernel spans only two lattice spacings, and its lattice
+  // sum is not a partition of unity there. The self term W(0) = 21/(2πR³) is
+  // large and the sum overshoots by ~3.4% (1033.8 kg/m³ measured). Dehnen &
+  // Aly 2012 (MNRAS 425, 1068, sec. 5) describe this bias of Wendland kernels
+  // at low neighbour counts. So a Wendland rest lattice starts ~3% compressed
+  // and WCSPH pushes it apart until it settles; the band brackets the
+  // analytic lattice sum and fails if the kernel or the mass changes.
+  constexpr double kWendlandLow = 1.02, kWendlandHigh = 1.05;  // × ρ0, the lattice-sum bias
+  auto world = createWorld(restDef(KernelType::WendlandC2));
+  ASSERT_TRUE(world);
+  world->addBlock(Vec3::Zero(), kLatticeHi);
+  world->computeDensities(1);
+  const std::size_t i = nearestParticle(*world, kInterior);
+  const double rho = world->densities()[i];
+  EXPECT_GT(rho / kRho0, kWendlandLow) << "rho = " << rho;
+  EXPECT_LT(rho / kRho0, kWendlandHigh) << "rho = " << rho;
+  EXPECT_NEAR(rho, bruteForceDensity(*world, i), kSumRelTol * rho);
+}
+
+TEST(Density, IsNearRestDensityWhenFirstLayerNextToSampledWalls) {
+  // Truth: Akinci walls stand in for the missing fluid, so a particle r from
+  // a wall (the first layer of a filled container) should be at ρ0. The
+  // two-layer sampling gives it within ~1.3% (sampling.h); 2% allows for the
+  // rest of the Akinci approximation (V_b from a sum over samples, not fluid).
+  constexpr double kWallDensityTol = 0.02;  // fraction of ρ0
+  auto world = createWorld(restDef(KernelType::CubicSpline));
+  ASSERT_TRUE(world);
+  const Aabb inner{Vec3::Zero(), kLatticeHi};
+  world->addBlock(inner.lo, inner.hi);
+  test::addContainer(*world, inner, kAllFaces);
+  world->computeDensities(1);
+  const Real mid = kInterior[0];
+  const Real first = kRadius, last = kLatticeHi[0] - kRadius;
+  const struct {
+    const char* wall;
+    Vec3 at;
+  } probes[] = {{"floor", Vec3(mid, first, mid)},    {"ceiling", Vec3(mid, last, mid)},
+                {"x min", Vec3(first, mid, mid)},    {"x max", Vec3(last, mid, mid)},
+                {"z min", Vec3(mid, mid, first)},    {"z max", Vec3(mid, mid, last)},
+                {"interior", Vec3(mid, mid, mid)}};
+  for (const auto& probe : probes) {
+    const std::size_t i = nearestParticle(*world, probe.at);
+    ASSERT_LT((world->positions()[i] - probe.at).norm(), Real(1e-6)) << probe.wall;
+    const double rho = world->densities()[i];
+    EXPECT_NEAR(rho / kRho0, 1.0, kWallDensityTol) << probe.wall << ": rho = " << rho;
+  }
+}
+
+TEST(Density, IsLowWhenFirstLayerAtAnOpenFace) {
+  // The counterpart of the wall test: without walls the first layer misses
+  // the fluid beyond the face. The cubic spline's half-space integral at r
+  // from the face is ~0.85 of the full one (the kernel mass beyond a plane at
+  // distance h/2), so the face particle sits well below ρ0.
+  constexpr double kOpenFaceMax = 0.9;  // × ρ0: well below rest, the walls' contribution is real
+  auto world = createWorld(restDef(KernelType::CubicSpline));
+  ASSERT_TRUE(world);
+  world->addBlock(Vec3::Zero(), kLatticeHi);
+  world->computeDensities(1);
+  const std::size_t i = nearestParticle(*world, Vec3(kInterior[0], kRadius, kInterior[2]));
+  EXPECT_LT(world->densities()[i] / kRho0, kOpenFaceMax);
+}
+
+// ∫∫ W(√(ρ² + d²)) dA over the plane at distance d, by Simpson's rule on the
+// radial integral in double: what a plane of infinitely fine samples sums to.
+template <class K>
+double planeIntegral(const K& kernel, double d) {
+  const double R = kernel.support;
+  if (d >= R) return 0;
+  const double rhoMax = std::sqrt(R * R - d * d);
+  constexpr int kIntervals = 20000;  // even; the kinks of W cost O(Δ²) ≈ 1e-9
+  const double step = rhoMax / kIntervals;
+  double sum = 0;
+  for (int k = 0; k <= kIntervals; ++k) {
+    const double rho = k * step;
+    const double f = double(kernel.W(Real(std::sqrt(rho * rho + d * d)))) * rho;
+    sum += f * (k == 0 || k == kIntervals ? 1 : (k % 2 ? 4 : 2));
+  }
+  return 2 * std::numbers::pi * sum * step / 3;
+}
+
+// A square plane of samples y = 0, spacing s, out to `extent` in x and z.
+std::vector<Vec3> planeSamples(Real spacing, Real extent) {
+  std::vector<Vec3> points;
+  const int n = int(std::round(extent / spacing));
+  for (int i = -n; i <= n; ++i)
+    for (int k = -n; k <= n; ++k) points.emplace_back(spacing * Real(i), 0, spacing * Real(k));
+  return points;
+}
+
+TEST(AkinciVolumes, EqualsInverseOfBruteForceKernelSumWhenPointsAreIrregular) {
+  // Eq. 4 of Akinci et al. 2012 written out: V_b = 1 / Σ_k W(|x_b − x_k|),
+  // k over every sample (b included), for a noisy wall and a loose cluster.
+  std::mt19937 rng(11);
+  std::normal_distribution<Real> noise(0, Real(0.3) * kRadius);
+  std::vector<Vec3> points;
+  for (const Vec3& p : planeSamples(2 * kRadius, 10 * kRadius))
+    points.push_back(p + Vec3(noise(rng), noise(rng), noise(rng)));
+  std::uniform_real_distribution<Real> box(-5 * kRadius, 5 * kRadius);
+  for (int k = 0; k < 300; ++k) points.emplace_back(box(rng), 8 * kRadius + box(rng), box(rng));
+  const Real support = 4 * kRadius;
+  for (KernelType type : {KernelType::CubicSpline, KernelType::WendlandC2})
+    for (int threads : {1, 2}) {
+      const std::vector<Real> volume = akinciVolumes(points, type, support, threads);
+      ASSERT_EQ(volume.size(), points.size());
+      visitKernel(type, support, [&](const auto& K) {
+        for (std::size_t b = 0; b < points.size(); ++b) {
+          double sum = 0;
+          for (const Vec3& xk : points)
+            if ((xk - points[b]).squaredNorm() < support * support) sum += double(K.W((xk - points[b]).norm()));
+          ASSERT_NEAR(double(volume[b]) * sum, 1.0, kSumRelTol)
+              << kernelName(type) << " sample " << b << " threads " << threads;
+        }
+      });
+    }
+}
+
+TEST(AkinciVolumes, ApproachesAreaPerSampleOverPlaneIntegralWhenPlaneIsFinelySampled) {
+  // For a plane of spacing s the kernel sum at a sample is Σ_k W ≈ I(0)/s²
+  // (I(0) = ∫∫W dA over the plane), so V_b ≈ s² / I(0): halving the spacing
+  // quarters the volume. The 2-D lattice sum's error decays fast with s/R
+  // (as in 3-D, where spacing h already gives 3e-5): measured 4e-5 (cubic)
+  // and 1.2e-3 (Wendland, whose W is less smooth at r = 0) at s = h/2, and
+  // less at h/4. A volume that does not scale with the sampling is off by
+  // 4× between the two spacings.
+  constexpr double kPlaneSumTol = 0.005;  // relative; 4× the worst lattice-sum error above
+  const Real support = 4 * kRadius;
+  for (KernelType type : {KernelType::CubicSpline, KernelType::WendlandC2})
+    for (Real spacing : {kRadius, kRadius / 2}) {
+      const auto points = planeSamples(spacing, 3 * support);
+      const std::vector<Real> volume = akinciVolumes(points, type, support, 1);
+      const std::size_t centre = points.size() / 2;
+      ASSERT_EQ(points[centre], Vec3::Zero());
+      const double I0 = visitKernel(type, support, [](const auto& K) { return planeIntegral(K, 0); });
+      EXPECT_NEAR(double(volume[centre]) * I0 / (double(spacing) * spacing), 1.0, kPlaneSumTol)
+          << kernelName(type) << " s=" << spacing;
+    }
+}
+
+TEST(AkinciVolumes, GiveTheFluidTheSameWallWhenSamplingIsRefined) {
+  // The point of eq. 4: a fluid particle at distance d from a wall feels
+  // Σ_b ρ0 V_b W_ib ≈ ρ0 I(d)/I(0) whatever the spacing — I(d) the plane
+  // integral of W at distance d. Measured through the world: the particle's
+  // density minus its self term m W(0). Spacings 2r (what the container
+  // walls use), r and r/2; d = r and 2r (the first fluid layer sees the two
+  // wall layers at these distances). At s = 2r = h the 2-D lattice sum of the
+  // cubic spline still holds the integral to ~2e-3 ρ0 (measured 1.4e-3 at
+  // d = r); 1% allows for it, while a wall whose volumes ignore the
+  // neighbouring samples (V_b = 1/W(0)) or is counted twice fails by far.
+  constexpr double kWallFeelTol = 0.01;  // of ρ0: 2-D lattice-sum error at spacing ≤ h
+  for (Real spacing : {2 * kRadius, kRadius, kRadius / 2})
+    for (Real d : {kRadius, 2 * kRadius}) {
+      auto world = createWorld(restDef(KernelType::CubicSpline));
+      ASSERT_TRUE(world);
+      const Vec3 at(0, d, 0);
+      world->addParticles(std::vector<Vec3>{at});
+      BoundaryDef plane;
+      plane.localPoints = planeSamples(spacing, 3 * world->supportRadius());
+      plane.reportLoad = false;
+      world->addBoundary(plane);
+      world->computeDensities(1);
+      const CubicSplineKernel K(world->supportRadius());
+      const double wall = double(world->densities()[0]) - double(world->particleMass()) * K.W0();
+      const double expected = kRho0 * planeIntegral(K, d) / planeIntegral(K, 0);
+      EXPECT_NEAR(wall / kRho0, expected / kRho0, kWallFeelTol)
+          << "s=" << spacing << " d=" << d << ": wall adds " << wall << ", plane integral says "
+          << expected;
+    }
+}
+
+}  // namespace
+}  // namespace flotsam

@@ -1,0 +1,121 @@
+// Determinism: the same scene gives the same bits whatever the thread count,
+// and a pinned state hash catches any change of the numbers on purpose
+// (Box2D test/test_determinism.c; Jolt PhysicsDeterminismTests.cpp).
+#include "fluid_test_util.h"
+
+#include <flotsam/fluid_world.h>
+#include <flotsam/sampling.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <type_traits>
+#include <vector>
+
+namespace flotsam {
+namespace {
+
+constexpr Real kRadius = Real(0.005);
+// Past two reorderings (steps 0, 32, 64), so slots move while we compare.
+constexpr int kSteps = 80;
+
+// A small dam break with a moving rigid paddle that reports its load: every
+// code path of a step (fluid and boundary search, viscosity and wall
+// friction, cohesion, pressure, loads, reordering) runs.
+struct SceneRun {
+  std::uint64_t hash = 0;
+  std::vector<StepStats> stats;
+  std::vector<BoundaryLoad> loads;
+  std::vector<std::uint32_t> ids;
+};
+
+SceneRun runScene(int threads) {
+  FluidDef def;
+  def.particleRadius = kRadius;
+  def.surfaceTension = 1;
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.16), Real(0.12), Real(0.03))};
+  def.domain = inner.inflated(2 * kRadius);
+  auto world = test::createWorld(def);
+  SceneRun run;
+  if (!world) return run;
+  // The paddle sits inside the column, so it is loaded from the first step.
+  const Vec3 paddleAt(Real(0.05), Real(0.03), Real(0.015));
+  const Aabb paddleBox{Vec3::Constant(-Real(0.01)), Vec3::Constant(Real(0.01))};
+  const Aabb paddleHole{paddleBox.lo + paddleAt, paddleBox.hi + paddleAt};
+  world->addBlock(inner.lo, Vec3(Real(0.06), Real(0.1), inner.hi.z()), Vec3::Zero(),
+                  [&](const Vec3& p) { return !paddleHole.inflated(kRadius).contains(p); });
+  test::addContainer(*world, inner, kAllFaces);
+  BoundaryDef paddle;
+  paddle.localPoints = sampleBoxSurface(paddleBox, 2 * kRadius, kAllFaces);
+  paddle.motion = BoundaryMotion::Rigid;
+  paddle.translation = paddleAt;
+  const BoundaryId id = world->addBoundary(paddle);
+  for (int k = 0; k < kSteps; ++k) {
+    // A scripted pose and velocity (they need not agree for this test).
+    RigidState state;
+    state.translation = paddleAt + Vec3(-Real(0.0001) * Real(k), 0, 0);
+    state.linearVelocity = Vec3(-Real(0.05), 0, 0);
+    state.angularVelocity = Vec3(0, 0, Real(1));
+    state.rotation = Quat(Eigen::AngleAxis<Real>(Real(0.002) * Real(k), Vec3::UnitZ()));
+    EXPECT_TRUE(world->setRigidState(id, state));
+    run.stats.push_back(world->step({.threads = threads}));
+    run.loads.push_back(*world->load(id));
+  }
+  run.hash = world->stateHash();
+  run.ids.assign(world->ids().begin(), world->ids().end());
+  return run;
+}
+
+bool sameBits(const StepStats& a, const StepStats& b) {
+  return std::memcmp(&a.dt, &b.dt, sizeof(double)) == 0 && a.solverIterations == b.solverIterations &&
+         std::memcmp(&a.avgDensityError, &b.avgDensityError, sizeof(double)) == 0 &&
+         std::memcmp(&a.maxDensityError, &b.maxDensityError, sizeof(double)) == 0 &&
+         std::memcmp(&a.maxSpeed, &b.maxSpeed, sizeof(double)) == 0 &&
+         std::memcmp(&a.kineticEnergy, &b.kineticEnergy, sizeof(double)) == 0 &&
+         a.escapedParticles == b.escapedParticles &&
+         a.activeBoundaryParticles == b.activeBoundaryParticles && a.flags == b.flags;
+}
+
+bool sameBits(const BoundaryLoad& a, const BoundaryLoad& b) {
+  return std::memcmp(a.force.data(), b.force.data(), 3 * sizeof(Real)) == 0 &&
+         std::memcmp(a.torque.data(), b.torque.data(), 3 * sizeof(Real)) == 0;
+}
+
+TEST(Determinism, GivesBitIdenticalStateWhenRunOnOneTwoOrThreeThreads) {
+  const SceneRun one = runScene(1);
+  ASSERT_EQ(one.stats.size(), std::size_t(kSteps));
+  for (int threads : {2, 3}) {
+    const SceneRun many = runScene(threads);
+    ASSERT_EQ(many.stats.size(), one.stats.size());
+    EXPECT_EQ(many.hash, one.hash) << std::hex << "1 thread: 0x" << one.hash << ", " << std::dec
+                                   << threads << " threads: 0x" << std::hex << many.hash;
+    for (int k = 0; k < kSteps; ++k) {
+      EXPECT_TRUE(sameBits(many.stats[std::size_t(k)], one.stats[std::size_t(k)]))
+          << "step stats differ at step " << k << " with " << threads << " threads";
+      EXPECT_TRUE(sameBits(many.loads[std::size_t(k)], one.loads[std::size_t(k)]))
+          << "paddle load differs at step " << k << " with " << threads << " threads";
+    }
+    EXPECT_EQ(many.ids, one.ids);
+  }
+  // The scene does something: the fluid moves, the paddle is pushed, and the
+  // particles were reordered (slots no longer in creation order).
+  EXPECT_FALSE(std::is_sorted(one.ids.begin(), one.ids.end())) << "no reordering happened";
+  EXPECT_GT(one.stats.back().kineticEnergy, 0);
+  EXPECT_GT(one.loads.back().force.norm(), 0);
+}
+
+TEST(Determinism, MatchesThePinnedHashWhenBuiltInFloat) {
+  // The hash of positions and velocities after kSteps steps of the scene
+  // above. It changes whenever the numbers do: if a change is intended,
+  // update the constant to the value printed here, in the same commit.
+  // Pinned for float builds (double builds compute other bits).
+  constexpr std::uint64_t kPinnedHash = 0x772d109911a711bbULL;
+  if constexpr (!std::is_same_v<Real, float>) GTEST_SKIP() << "hash pinned for float builds";
+  const std::uint64_t hash = runScene(2).hash;
+  EXPECT_EQ(hash, kPinnedHash) << "state hash after " << kSteps << " steps is 0x" << std::hex
+                               << hash << "; pinned 0x" << kPinnedHash;
+}
+
+}  // namespace
+}  // namespace flotsam

@@ -1,0 +1,260 @@
+// The grid search against the definition of a neighbour list: every point
+// closer than the radius, found by brute force over all pairs.
+#include <flotsam/neighbor_search.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <vector>
+
+namespace flotsam {
+namespace {
+
+using List = std::vector<std::uint32_t>;
+
+// Pairs closer than the radius, by the same test the grid uses
+// (|x_j − x_i|² < R², in Real), so the comparison is exact.
+std::vector<List> bruteForce(std::span<const Vec3> points, std::span<const Vec3> queries,
+                             Real radius, bool excludeSelf) {
+  std::vector<List> out(queries.size());
+  const Real r2 = radius * radius;
+  for (std::size_t i = 0; i < queries.size(); ++i)
+    for (std::size_t j = 0; j < points.size(); ++j) {
+      if (excludeSelf && i == j) continue;
+      if ((points[j] - queries[i]).squaredNorm() < r2) out[i].push_back(std::uint32_t(j));
+    }
+  return out;
+}
+
+std::vector<List> sortedLists(const NeighborLists& lists) {
+  std::vector<List> out(lists.queryCount());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const auto of = lists.of(i);
+    out[i].assign(of.begin(), of.end());
+    std::sort(out[i].begin(), out[i].end());
+  }
+  return out;
+}
+
+Aabb boundsOf(std::span<const Vec3> points) {
+  Aabb box{points[0], points[0]};
+  for (const Vec3& p : points) {
+    box.lo = box.lo.cwiseMin(p);
+    box.hi = box.hi.cwiseMax(p);
+  }
+  return box;
+}
+
+std::vector<Vec3> uniformPoints(std::size_t n, const Aabb& box, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::vector<Vec3> points(n);
+  for (Vec3& p : points)
+    for (int a = 0; a < 3; ++a)
+      p[a] = std::uniform_real_distribution<Real>(box.lo[a], box.hi[a])(rng);
+  return points;
+}
+
+// Gaussian blobs: cells with dozens of points next to empty ones.
+std::vector<Vec3> clusteredPoints(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  const Vec3 centres[] = {Vec3(0, 0, 0), Vec3(0.3f, 0.1f, 0), Vec3(0.1f, 0.5f, -0.2f)};
+  std::normal_distribution<Real> gauss(0, Real(0.03));
+  std::vector<Vec3> points(n);
+  for (std::size_t i = 0; i < n; ++i)
+    points[i] = centres[i % 3] + Vec3(gauss(rng), gauss(rng), gauss(rng));
+  return points;
+}
+
+struct SearchCase {
+  const char* name;
+  std::vector<Vec3> points;
+  Aabb region;
+  Real radius;
+  std::size_t maxCells = std::size_t(1) << 24;
+};
+
+std::vector<SearchCase> searchCases() {
+  std::vector<SearchCase> cases;
+  const Aabb unit{Vec3::Zero(), Vec3::Ones()};
+  auto uniform = uniformPoints(3000, unit, 1);
+  cases.push_back({"uniform", uniform, boundsOf(uniform), Real(0.08)});
+  auto blobs = clusteredPoints(3000, 2);
+  cases.push_back({"clustered", blobs, boundsOf(blobs), Real(0.04)});
+  // Points far outside the grid's region: the grid covers only the middle of
+  // the cloud, and strays 100 radii away are clamped into border cells.
+  auto strays = uniformPoints(2000, unit, 3);
+  const auto far = uniformPoints(300, Aabb{Vec3::Constant(-8), Vec3::Constant(9)}, 4);
+  strays.insert(strays.end(), far.begin(), far.end());
+  // A few pairs of strays within the radius of each other, outside the region.
+  for (int k = 0; k < 20; ++k) {
+    const Vec3 p = Vec3(-5 + Real(0.5) * k, 7, -3);
+    strays.push_back(p);
+    strays.push_back(p + Vec3(Real(0.03), Real(-0.02), Real(0.01)));
+  }
+  cases.push_back({"outside region", strays,
+                   Aabb{Vec3::Constant(Real(0.3)), Vec3::Constant(Real(0.7))}, Real(0.08)});
+  // A cell budget so small that the grid must widen its cells beyond the
+  // radius (12³ cells of 0.08 wanted, at most 512 allowed).
+  auto wide = uniformPoints(2000, unit, 5);
+  cases.push_back({"widened cells", wide, boundsOf(wide), Real(0.08), 512});
+  return cases;
+}
+
+TEST(NeighborSearch, EqualsBruteForceWhenPointsAreUniformClusteredOrOutsideTheRegion) {
+  for (const SearchCase& c : searchCases())
+    for (bool excludeSelf : {true, false}) {
+      UniformGrid grid;
+      grid.build(c.points, c.radius, c.region, false, c.maxCells);
+      ASSERT_EQ(grid.size(), c.points.size()) << c.name;
+      EXPECT_LE(std::size_t(grid.dims()[0]) * grid.dims()[1] * grid.dims()[2], c.maxCells);
+      NeighborLists lists;
+      buildNeighborLists(grid, c.points, c.points, c.radius, excludeSelf, lists, 1);
+      ASSERT_EQ(lists.queryCount(), c.points.size());
+      const auto expected = bruteForce(c.points, c.points, c.radius, excludeSelf);
+      const auto found = sortedLists(lists);
+      std::size_t pairs = 0, wrong = 0;
+      for (std::size_t i = 0; i < expected.size(); ++i) {
+        pairs += expected[i].size();
+        if (found[i] != expected[i]) ++wrong;
+      }
+      EXPECT_EQ(wrong, 0u) << c.name << " excludeSelf=" << excludeSelf << ": " << wrong
+                           << " of " << expected.size() << " lists differ";
+      EXPECT_GT(pairs, c.points.size()) << c.name << ": the case must have neighbours to find";
+    }
+}
+
+TEST(NeighborSearch, FindsPairsJustInsideTheRadiusWhenTheyStraddleCellBorders) {
+  // The adversarial case for the claim "two points within the radius fall in
+  // adjacent cells": pairs along x whose separation is the largest float
+  // below the radius, the first point just below a cell border, the second
+  // just below the next-but-one border. In exact arithmetic they are in
+  // cells k−1 and k; (x − origin)·(1/cell) rounds, so with cells exactly one
+  // radius wide the second can land in cell k+1 and the pair is missed.
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<Real> u(0, 1);
+  std::size_t pairs = 0, missed = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Real radius = Real(0.04) * (1 + u(rng));
+    const Vec3 origin(3 * u(rng) - Real(1.5), u(rng), u(rng));
+    std::vector<Vec3> points;
+    for (int k = 0; k < 500; ++k) {
+      const Real border = origin.x() + Real(1 + int(20 * u(rng))) * radius;
+      Real x1 = std::nextafter(border, Real(-1e9));
+      for (int t = int(8 * u(rng)); t > 0; --t) x1 = std::nextafter(x1, Real(-1e9));
+      Vec3 p1(x1, origin.y() + Real(0.5), origin.z() + Real(0.5)), p2 = p1;
+      p2.x() = x1 + radius;
+      while (!((p2 - p1).squaredNorm() < radius * radius)) p2.x() = std::nextafter(p2.x(), Real(-1e9));
+      points.push_back(p1);
+      points.push_back(p2);
+    }
+    UniformGrid grid;
+    grid.build(points, radius, Aabb{origin, origin + Vec3::Constant(22 * radius)}, false);
+    NeighborLists lists;
+    buildNeighborLists(grid, points, points, radius, true, lists, 1);
+    for (std::size_t i = 0; i < points.size(); i += 2) {
+      ++pairs;
+      const auto of = lists.of(i);
+      if (std::find(of.begin(), of.end(), std::uint32_t(i + 1)) == of.end()) ++missed;
+    }
+  }
+  EXPECT_EQ(missed, 0u) << "missed " << missed << " of " << pairs << " pairs";
+}
+
+TEST(NeighborSearch, EqualsBruteForceWhenQueriesAreAnotherSet) {
+  // Fluid queries against boundary points, as the world does it.
+  const Aabb unit{Vec3::Zero(), Vec3::Ones()};
+  const auto points = uniformPoints(2000, unit, 6);
+  const auto queries = uniformPoints(500, Aabb{Vec3::Constant(-1), Vec3::Constant(2)}, 7);
+  UniformGrid grid;
+  grid.build(points, Real(0.1), boundsOf(points), false);
+  NeighborLists lists;
+  buildNeighborLists(grid, points, queries, Real(0.1), false, lists, 2);
+  EXPECT_EQ(sortedLists(lists), bruteForce(points, queries, Real(0.1), false));
+}
+
+TEST(NeighborSearch, GivesIdenticalListsWhenRunOnOneOrTwoThreads) {
+  for (const SearchCase& c : searchCases()) {
+    UniformGrid grid;
+    grid.build(c.points, c.radius, c.region, false, c.maxCells);
+    NeighborLists one, two;
+    buildNeighborLists(grid, c.points, c.points, c.radius, true, one, 1);
+    buildNeighborLists(grid, c.points, c.points, c.radius, true, two, 2);
+    // Not just the same sets: the same order, which the solvers' sums follow.
+    EXPECT_EQ(one.offsets, two.offsets) << c.name;
+    EXPECT_EQ(one.indices, two.indices) << c.name;
+  }
+}
+
+TEST(NeighborSearch, DropsExactlyThePointsOutsideTheRegionWhenSkipOutside) {
+  const auto points = uniformPoints(4000, Aabb{Vec3::Zero(), Vec3::Ones()}, 8);
+  const Aabb region{Vec3(Real(0.2), Real(0.1), Real(0.3)), Vec3(Real(0.7), Real(0.9), Real(0.6))};
+  const Real radius = Real(0.07);
+  UniformGrid grid;
+  grid.build(points, radius, region, true);
+  std::vector<Vec3> inside;
+  std::vector<std::uint32_t> insideIndex;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (region.contains(points[i])) {
+      inside.push_back(points[i]);
+      insideIndex.push_back(std::uint32_t(i));
+    }
+  ASSERT_GT(inside.size(), 100u);
+  ASSERT_LT(inside.size(), points.size());
+  EXPECT_EQ(grid.size(), inside.size());
+  // Queries anywhere find exactly the inside points within the radius.
+  const auto queries = uniformPoints(800, Aabb{Vec3::Zero(), Vec3::Ones()}, 9);
+  NeighborLists lists;
+  buildNeighborLists(grid, points, queries, radius, false, lists, 1);
+  auto expected = bruteForce(inside, queries, radius, false);
+  for (List& l : expected)
+    for (std::uint32_t& k : l) k = insideIndex[k];
+  EXPECT_EQ(sortedLists(lists), expected);
+}
+
+TEST(NeighborSearch, ReturnsEmptyListsWhenThereAreNoPoints) {
+  UniformGrid grid;
+  const std::vector<Vec3> none;
+  grid.build(none, Real(0.1), Aabb{Vec3::Zero(), Vec3::Ones()}, false);
+  EXPECT_EQ(grid.size(), 0u);
+  const std::vector<Vec3> queries = {Vec3::Zero(), Vec3::Constant(Real(0.5))};
+  NeighborLists lists;
+  buildNeighborLists(grid, none, queries, Real(0.1), false, lists, 1);
+  ASSERT_EQ(lists.queryCount(), 2u);
+  EXPECT_TRUE(lists.of(0).empty());
+  EXPECT_TRUE(lists.of(1).empty());
+}
+
+TEST(ZOrder, IsAPermutationWhenPointsAreClustered) {
+  auto points = clusteredPoints(5000, 10);
+  // Duplicates exercise the tie rule.
+  points.insert(points.end(), points.begin(), points.begin() + 100);
+  const auto perm = zOrderPermutation(points, Real(0.04));
+  ASSERT_EQ(perm.size(), points.size());
+  std::vector<std::uint32_t> sorted = perm;
+  std::sort(sorted.begin(), sorted.end());
+  std::vector<std::uint32_t> identity(points.size());
+  std::iota(identity.begin(), identity.end(), 0u);
+  EXPECT_EQ(sorted, identity);
+}
+
+TEST(ZOrder, KeepsIndexOrderWhenPointsShareACell) {
+  const std::vector<Vec3> points(10, Vec3(Real(0.01), Real(0.02), Real(0.03)));
+  const auto perm = zOrderPermutation(points, Real(1));
+  std::vector<std::uint32_t> identity(points.size());
+  std::iota(identity.begin(), identity.end(), 0u);
+  EXPECT_EQ(perm, identity);
+}
+
+TEST(ZOrder, VisitsTheFourQuadrantsOfASquareInMortonOrder) {
+  // One point per cell of a 2×2×1 block, given in reverse order: the Morton
+  // order of cells (x bit lowest) is (0,0), (1,0), (0,1), (1,1).
+  const std::vector<Vec3> points = {Vec3(1.5f, 1.5f, 0.5f), Vec3(0.5f, 1.5f, 0.5f),
+                                    Vec3(1.5f, 0.5f, 0.5f), Vec3(0.5f, 0.5f, 0.5f)};
+  EXPECT_EQ(zOrderPermutation(points, Real(1)), (std::vector<std::uint32_t>{3, 2, 1, 0}));
+}
+
+}  // namespace
+}  // namespace flotsam

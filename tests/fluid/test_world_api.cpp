@@ -1,0 +1,313 @@
+// The FluidWorld API: settings are checked at the edge, boundary handles are
+// generation-checked, particles keep their ids through reordering.
+#include "fluid_test_util.h"
+
+#include <flotsam/boundary.h>
+#include <flotsam/fluid_world.h>
+#include <flotsam/kernels.h>
+#include <flotsam/sampling.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <ranges>
+#include <string>
+#include <vector>
+
+namespace flotsam {
+namespace {
+
+using test::createWorld;
+
+constexpr Real kRadius = Real(0.01);
+
+FluidDef validDef() {
+  FluidDef def;
+  def.particleRadius = kRadius;
+  return def;
+}
+
+// Creates a world from `def`, expects a refusal and returns the message.
+std::string refusal(const FluidDef& def) {
+  std::string error;
+  auto world = FluidWorld::create(def, &error);
+  EXPECT_EQ(world, nullptr) << "accepted a bad setting";
+  EXPECT_FALSE(error.empty());
+  return error;
+}
+
+TEST(FluidDefCheck, AcceptsTheDefaultsWhenOnlyTheRadiusIsSet) {
+  std::string error;
+  EXPECT_NE(FluidWorld::create(validDef(), &error), nullptr) << error;
+  EXPECT_TRUE(error.empty()) << error;
+}
+
+TEST(FluidDefCheck, RefusesRadiusAndNamesTheFieldWhenNotPositive) {
+  for (Real r : {Real(0), Real(-0.01), std::numeric_limits<Real>::quiet_NaN(),
+                 std::numeric_limits<Real>::infinity()}) {
+    FluidDef def = validDef();
+    def.particleRadius = r;
+    EXPECT_NE(refusal(def).find("particle_radius"), std::string::npos) << "r = " << r;
+  }
+  FluidDef def;  // the default radius is 0: a world needs a radius
+  EXPECT_NE(refusal(def).find("particle_radius"), std::string::npos);
+}
+
+TEST(FluidDefCheck, RefusesViscosityAndNamesTheFieldWhenNegative) {
+  FluidDef def = validDef();
+  def.viscosity = Real(-1e-3);
+  EXPECT_NE(refusal(def).find("viscosity"), std::string::npos);
+  def.viscosity = std::numeric_limits<Real>::quiet_NaN();
+  EXPECT_NE(refusal(def).find("viscosity"), std::string::npos);
+}
+
+TEST(FluidDefCheck, RefusesSolverAndNamesTheFieldAndTheChoicesWhenNameIsUnknown) {
+  for (const char* name : {"dfsph", "", "WCSPH", "iisph"}) {
+    FluidDef def = validDef();
+    def.solver = name;
+    const std::string error = refusal(def);
+    EXPECT_NE(error.find("solver"), std::string::npos) << error;
+    EXPECT_NE(error.find(std::string("\"") + name + "\""), std::string::npos) << error;
+    EXPECT_NE(error.find("wcsph"), std::string::npos) << "should list the known solvers: " << error;
+  }
+}
+
+TEST(FluidDefCheck, RefusesOtherOutOfRangeSettingsAndNamesEachField) {
+  struct Case {
+    const char* field;
+    void (*set)(FluidDef&);
+  };
+  const Case cases[] = {
+      {"rest_density", [](FluidDef& d) { d.restDensity = 0; }},
+      {"surface_tension", [](FluidDef& d) { d.surfaceTension = -1; }},
+      {"cfl", [](FluidDef& d) { d.cfl = 0; }},
+      {"dt_max", [](FluidDef& d) { d.dtMax = -1; }},
+      {"max_iterations", [](FluidDef& d) { d.maxIterations = 0; }},
+      {"gravity", [](FluidDef& d) { d.gravity.x() = std::numeric_limits<Real>::infinity(); }},
+  };
+  for (const Case& c : cases) {
+    FluidDef def = validDef();
+    c.set(def);
+    const std::string error = refusal(def);
+    EXPECT_NE(error.find(c.field), std::string::npos) << c.field << ": " << error;
+  }
+}
+
+std::vector<Vec3> someSamples() { return sampleBoxSurface(Aabb{Vec3::Zero(), Vec3::Constant(Real(0.1))}, Real(0.02), kAllFaces); }
+
+TEST(BoundaryHandles, AreNonNullAndDistinctWhenAdded) {
+  auto world = createWorld(validDef());
+  ASSERT_TRUE(world);
+  BoundaryDef def;
+  def.localPoints = someSamples();
+  const BoundaryId a = world->addBoundary(def);
+  const BoundaryId b = world->addBoundary(def);
+  EXPECT_FALSE(a.isNull());
+  EXPECT_FALSE(b.isNull());
+  EXPECT_NE(a, b);
+  EXPECT_TRUE(world->load(a).has_value());
+  EXPECT_EQ(world->boundaryPositions(a).size(), def.localPoints.size());
+  EXPECT_EQ(world->boundaryParticleCount(), 2 * def.localPoints.size());
+  EXPECT_TRUE(BoundaryId{}.isNull());
+}
+
+TEST(BoundaryHandles, BecomeStaleWhenRemoved) {
+  auto world = createWorld(validDef());
+  ASSERT_TRUE(world);
+  BoundaryDef def;
+  def.localPoints = someSamples();
+  def.motion = BoundaryMotion::Rigid;
+  const BoundaryId id = world->addBoundary(def);
+  ASSERT_TRUE(world->setRigidState(id, RigidState{}));
+  EXPECT_TRUE(world->removeBoundary(id));
+  EXPECT_EQ(world->load(id), std::nullopt);
+  EXPECT_FALSE(world->setRigidState(id, RigidState{}));
+  EXPECT_TRUE(world->boundaryPositions(id).empty());
+  EXPECT_FALSE(world->removeBoundary(id)) << "a second remove must be refused";
+  EXPECT_EQ(world->boundaryParticleCount(), 0u);
+}
+
+TEST(BoundaryHandles, StayStaleWhenTheirSlotIsReused) {
+  auto world = createWorld(validDef());
+  ASSERT_TRUE(world);
+  BoundaryDef def;
+  def.localPoints = someSamples();
+  def.motion = BoundaryMotion::Rigid;
+  const BoundaryId old = world->addBoundary(def);
+  ASSERT_TRUE(world->removeBoundary(old));
+  const BoundaryId reused = world->addBoundary(def);
+  EXPECT_EQ(reused.index, old.index) << "the test expects the free slot to be reused";
+  EXPECT_NE(reused.generation, old.generation);
+  EXPECT_NE(reused, old);
+  EXPECT_EQ(world->load(old), std::nullopt);
+  EXPECT_FALSE(world->setRigidState(old, RigidState{}));
+  EXPECT_FALSE(world->removeBoundary(old));
+  EXPECT_TRUE(world->load(reused).has_value()) << "removing through the old handle must not touch the new set";
+  EXPECT_TRUE(world->setRigidState(reused, RigidState{}));
+}
+
+TEST(BoundaryHandles, AreRefusedWhenNullOrOutOfRange) {
+  auto world = createWorld(validDef());
+  ASSERT_TRUE(world);
+  EXPECT_EQ(world->load(BoundaryId{}), std::nullopt);
+  EXPECT_FALSE(world->removeBoundary(BoundaryId{}));
+  EXPECT_EQ(world->load(BoundaryId{7, 1}), std::nullopt);
+  EXPECT_FALSE(world->setRigidState(BoundaryId{7, 1}, RigidState{}));
+}
+
+TEST(BoundaryHandles, RefuseRigidStateWhenTheSetIsStatic) {
+  auto world = createWorld(validDef());
+  ASSERT_TRUE(world);
+  BoundaryDef def;
+  def.localPoints = someSamples();
+  const BoundaryId id = world->addBoundary(def);
+  EXPECT_FALSE(world->setRigidState(id, RigidState{}));
+}
+
+// A small tank at rest, a few steps in: enough to cross a reordering.
+std::unique_ptr<FluidWorld> smallTank(int reorderInterval) {
+  FluidDef def = validDef();
+  def.reorderInterval = reorderInterval;
+  auto world = createWorld(def);
+  if (!world) return world;
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.12), Real(0.2), Real(0.06))};
+  world->addBlock(inner.lo, Vec3(inner.hi.x(), Real(0.1), inner.hi.z()));
+  test::addContainer(*world, inner, kAllFaces & ~kFaceYMax);
+  return world;
+}
+
+TEST(Reordering, KeepsEveryIdOnceWhenParticlesAreReordered) {
+  auto world = smallTank(32);
+  ASSERT_TRUE(world);
+  const std::size_t n = world->particleCount();
+  std::vector<std::uint32_t> identity(n);
+  std::iota(identity.begin(), identity.end(), 0u);
+  EXPECT_TRUE(std::ranges::equal(world->ids(), identity)) << "ids are creation indices";
+  for (int k = 0; k < 40; ++k) world->step({.threads = 1});
+  std::vector<std::uint32_t> ids(world->ids().begin(), world->ids().end());
+  EXPECT_NE(ids, identity) << "40 steps cross two reorderings (steps 0 and 32); the lattice's "
+                              "x-fastest order is not a Z-curve, so the order must change";
+  std::sort(ids.begin(), ids.end());
+  EXPECT_EQ(ids, identity);
+}
+
+TEST(Reordering, LeavesTrajectoriesByIdUnchangedWhenOnOrOff) {
+  // Reordering changes only the order in which neighbour sums are added, so
+  // each particle (found by id) follows the same path up to float rounding:
+  // ~1e-7 relative per step, far below 1e-4 r after 40 quiet steps.
+  constexpr Real kPathTol = Real(1e-4) * kRadius;  // rounding of reordered sums, not physics
+  auto reordered = smallTank(32);
+  auto fixed = smallTank(0);
+  ASSERT_TRUE(reordered && fixed);
+  for (int k = 0; k < 40; ++k) {
+    reordered->step({.threads = 1});
+    fixed->step({.threads = 1});
+  }
+  ASSERT_TRUE(std::ranges::equal(fixed->ids(), std::views::iota(0u, std::uint32_t(fixed->particleCount()))));
+  Real worst = 0;
+  for (std::size_t i = 0; i < reordered->particleCount(); ++i) {
+    const std::uint32_t id = reordered->ids()[i];
+    worst = std::max(worst, (reordered->positions()[i] - fixed->positions()[id]).norm());
+  }
+  EXPECT_LT(worst, kPathTol) << "largest difference of a particle's position, m";
+  EXPECT_EQ(reordered->time(), fixed->time());
+}
+
+TEST(ComputeDensities, MatchesBruteForceSumsWhenCalledAfterParticlesMoved) {
+  // fluid_world.h: computeDensities recomputes densities for the current
+  // positions. Truth, written out (Akinci et al. 2012, eq. 6):
+  //   ρ_i = m Σ_j W_ij (j over all fluid particles, i included)
+  //       + Σ_b ρ0 V_b W_ib, V_b = 1/Σ_k W_bk over the wall samples.
+  // After steps the particles have moved off the lattice, and the densities
+  // the last step stored belong to the positions before its integration.
+  constexpr double kSumRelTol = 1e-5;  // float sums of ~60 positive terms: n ε ≈ 7e-6
+  auto world = smallTank(32);
+  ASSERT_TRUE(world);
+  for (int k = 0; k < 20; ++k) world->step({.threads = 1});
+  world->computeDensities(2);
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.12), Real(0.2), Real(0.06))};
+  const std::vector<Vec3> samples = sampleContainerWalls(inner, kRadius, kAllFaces & ~kFaceYMax);
+  const std::vector<Real> volume =
+      akinciVolumes(samples, world->def().kernel, world->supportRadius(), 1);
+  const CubicSplineKernel K(world->supportRadius());
+  const auto x = world->positions();
+  const double m = world->particleMass(), rho0 = world->def().restDensity;
+  std::size_t wrong = 0;
+  double worst = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    double rho = 0;
+    for (const Vec3& xj : x) rho += m * double(K.W((x[i] - xj).norm()));
+    for (std::size_t b = 0; b < samples.size(); ++b)
+      rho += rho0 * double(volume[b]) * double(K.W((x[i] - samples[b]).norm()));
+    const double diff = std::abs(double(world->densities()[i]) - rho);
+    worst = std::max(worst, diff / rho);
+    if (diff > kSumRelTol * rho) ++wrong;
+  }
+  EXPECT_EQ(wrong, 0u) << wrong << " of " << x.size() << " densities differ; worst by "
+                       << worst << " relative";
+}
+
+TEST(Stepping, AdvancesTimeByTheReportedStepWhenAdaptive) {
+  auto world = smallTank(32);
+  ASSERT_TRUE(world);
+  double t = 0;
+  for (int k = 0; k < 10; ++k) {
+    const double next = world->nextTimeStep();
+    const StepStats stats = world->step({.threads = 1});
+    EXPECT_EQ(stats.flags, kStepOk);
+    EXPECT_GT(stats.dt, 0);
+    if (k > 0) {
+      EXPECT_EQ(stats.dt, next) << "step " << k << " took another dt than announced";
+    }
+    t += stats.dt;
+  }
+  EXPECT_DOUBLE_EQ(world->time(), t);
+  EXPECT_EQ(world->steps(), 10u);
+}
+
+TEST(Stepping, TakesNoLongerStepThanDtLimitWhenGiven) {
+  auto world = smallTank(32);
+  ASSERT_TRUE(world);
+  world->step({.threads = 1});
+  const double limit = world->nextTimeStep() / 3;
+  const StepStats stats = world->step({.dtLimit = limit, .threads = 1});
+  EXPECT_EQ(stats.dt, limit);
+}
+
+}  // namespace
+}  // namespace flotsam
+
+namespace flotsam {
+namespace {
+
+TEST(Confinement, PutsAnEscapedCentreBackOnTheFaceAndStopsItsOutwardMotion) {
+  // One free particle (no neighbours, no gravity) flying out through x = 0
+  // and up through an open top: the x face puts it back and removes only the
+  // outward velocity; the open side (+inf) lets it go.
+  FluidDef def;
+  def.particleRadius = Real(0.01);
+  def.gravity = Vec3::Zero();
+  def.viscosity = 0;
+  def.fixedDt = Real(0.01);
+  def.confinement = Aabb{Vec3(0, 0, 0), Vec3(1, std::numeric_limits<Real>::infinity(), 1)};
+  auto world = test::createWorld(def);
+  const Vec3 x0(Real(0.005), Real(0.5), Real(0.5));
+  const Vec3 v0(Real(-1), Real(2), Real(0.25));
+  world->addParticles(std::span(&x0, 1), std::span(&v0, 1));
+  const StepStats stats = world->step({});
+  EXPECT_EQ(stats.rescuedParticles, 1u);
+  const Vec3 x = world->positions()[0];
+  const Vec3 v = world->velocities()[0];
+  EXPECT_EQ(x.x(), 0);                                   // back on the face
+  EXPECT_EQ(v.x(), 0);                                   // no motion into the wall
+  EXPECT_FLOAT_EQ(x.y(), Real(0.5) + Real(0.02));        // tangential motion kept
+  EXPECT_EQ(v.y(), v0.y());
+  EXPECT_EQ(v.z(), v0.z());
+  EXPECT_EQ(world->step({}).rescuedParticles, 0u);       // moving along the face: inside
+}
+
+}  // namespace
+}  // namespace flotsam
