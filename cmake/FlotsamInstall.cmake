@@ -18,3 +18,6 @@ install(FILES "${PROJECT_BINARY_DIR}/FlotsamConfig.cmake"
               "${PROJECT_BINARY_DIR}/FlotsamConfigVersion.cmake"
               cmake/FindFlotsamBullet.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Flotsam)
+if(FLOTSAM_BUILD_CLI)
+  install(TARGETS flotsam RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

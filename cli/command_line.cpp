@@ -1,0 +1,157 @@
+#include "command_line.h"
+
+#include <charconv>
+#include <string_view>
+
+namespace flotsam::cli {
+
+namespace {
+
+// More threads than this is a typo, not a machine.
+constexpr int kMaxThreads = 4096;
+
+std::optional<int> parseThreads(std::string_view text) {
+  int n = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), n);
+  if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size() || n < 1 ||
+      n > kMaxThreads)
+    return std::nullopt;
+  return n;
+}
+
+std::string shown(std::string_view text) {
+  std::string out = "\"";
+  for (char c : text.substr(0, 100)) out += (static_cast<unsigned char>(c) < 0x20) ? '?' : c;
+  if (text.size() > 100) out += "...";
+  return out + "\"";
+}
+
+}  // namespace
+
+const char* usageText() {
+  return "usage:\n"
+         "  flotsam run SCENE.json [--out DIR] [--set KEY=VALUE]... [--threads N] [--vtk] [--png] [--quiet]\n"
+         "  flotsam check SCENE.json [--set KEY=VALUE]...\n"
+         "  flotsam --help | --version\n"
+         "\n"
+         "run     simulates the scene and writes fluid.csv, bodies.csv and summary.json\n"
+         "check   validates the scene and prints what it holds; simulates nothing\n"
+         "\n"
+         "  --out DIR          output folder (default out/<scene name>); created if missing\n"
+         "  --set KEY=VALUE    override a scene value by its dotted path, e.g.\n"
+         "                     --set simulation.particle_radius=0.03 --set bodies.0.density=800\n"
+         "                     (VALUE is JSON, or a string when it is not JSON); repeatable\n"
+         "  --threads N        OpenMP threads (N >= 1; default: all)\n"
+         "  --vtk              write frames/fluid_NNNNN.vtu, bodies_NNNNN.vtu and .pvd collections\n"
+         "  --png              write frames/frame_NNNNN.png previews\n"
+         "  --quiet            no progress bar and no report on stdout\n"
+         "\n"
+         "exit codes: 0 finished, 1 other failure, 2 bad input, 3 the simulation diverged\n";
+}
+
+ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
+  ParsedCommandLine result;
+  std::vector<std::string_view> args(argv + 1, argv + argc);
+  for (std::string_view a : args) {
+    if (a == "--") break;
+    if (a == "--help" || a == "-h") {
+      result.value = CommandLine{};
+      result.value->command = Command::Help;
+      return result;
+    }
+    if (a == "--version") {
+      result.value = CommandLine{};
+      result.value->command = Command::Version;
+      return result;
+    }
+  }
+  const auto fail = [&](std::string message) {
+    result.error = std::move(message) + " (see flotsam --help)";
+    result.value.reset();
+    return result;
+  };
+  if (args.empty()) return fail("no command given: expected run or check");
+
+  CommandLine cl;
+  if (args[0] == "run")
+    cl.command = Command::Run;
+  else if (args[0] == "check")
+    cl.command = Command::Check;
+  else if (args[0] == "help")
+    cl.command = Command::Help;
+  else if (!args[0].empty() && args[0][0] == '-')
+    return fail("unknown option " + shown(args[0]) + ": expected the command run or check first");
+  else
+    return fail("unknown command " + shown(args[0]) + " (expected run or check)");
+  if (cl.command == Command::Help) {
+    result.value = cl;
+    return result;
+  }
+  const bool run = cl.command == Command::Run;
+
+  bool optionsEnded = false;
+  std::vector<std::string_view> positional;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    std::string_view a = args[i];
+    if (optionsEnded || a.empty() || a[0] != '-' || a == "-") {
+      positional.push_back(a);
+      continue;
+    }
+    if (a == "--") {
+      optionsEnded = true;
+      continue;
+    }
+    // --name=value or --name value
+    std::string_view name = a, inlineValue;
+    bool hasInline = false;
+    if (const std::size_t eq = a.find('='); eq != std::string_view::npos && a.starts_with("--")) {
+      name = a.substr(0, eq);
+      inlineValue = a.substr(eq + 1);
+      hasInline = true;
+    }
+    const bool takesValue = name == "--out" || name == "--set" || name == "--threads";
+    std::string_view value;
+    if (takesValue) {
+      if (hasInline) {
+        value = inlineValue;
+      } else if (i + 1 < args.size()) {
+        value = args[++i];
+      } else {
+        return fail(std::string(name) + " needs a value");
+      }
+    } else if (hasInline) {
+      return fail("option " + std::string(name) + " takes no value");
+    }
+    const auto onlyRun = [&]() { return fail("option " + std::string(name) + " is for run, not check"); };
+    if (name == "--set") {
+      cl.overrides.emplace_back(value);
+    } else if (name == "--out") {
+      if (!run) return onlyRun();
+      if (value.empty()) return fail("--out needs a folder");
+      cl.outDir = std::string(value);
+    } else if (name == "--threads") {
+      if (!run) return onlyRun();
+      const auto n = parseThreads(value);
+      if (!n) return fail("--threads: expected a whole number from 1 to " + std::to_string(kMaxThreads) +
+                          ", got " + shown(value));
+      cl.threads = *n;
+    } else if (name == "--vtk") {
+      if (!run) return onlyRun();
+      cl.vtk = true;
+    } else if (name == "--png") {
+      if (!run) return onlyRun();
+      cl.png = true;
+    } else if (name == "--quiet" || name == "-q") {
+      cl.quiet = true;
+    } else {
+      return fail("unknown option " + shown(a));
+    }
+  }
+  if (positional.empty()) return fail("missing the scene file");
+  if (positional.size() > 1) return fail("unexpected argument " + shown(positional[1]) + " (one scene file at a time)");
+  cl.scene = std::string(positional[0]);
+  result.value = std::move(cl);
+  return result;
+}
+
+}  // namespace flotsam::cli

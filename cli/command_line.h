@@ -1,0 +1,37 @@
+#pragma once
+// The `flotsam` program's command line (shared/scene-format.md, "Command line").
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace flotsam::cli {
+
+/// What the user asked for.
+enum class Command { Run, Check, Help, Version };
+
+/// A parsed command line.
+struct CommandLine {
+  Command command = Command::Help;
+  std::string scene;                   ///< the scene file, as given
+  std::optional<std::string> outDir;   ///< --out
+  std::vector<std::string> overrides;  ///< --set, in order
+  int threads = 0;                     ///< --threads (≥ 1), 0 when not given
+  bool vtk = false;                    ///< --vtk
+  bool png = false;                    ///< --png
+  bool quiet = false;                  ///< --quiet
+};
+
+/// A command line, or what is wrong with it (no "error: " prefix).
+struct [[nodiscard]] ParsedCommandLine {
+  std::optional<CommandLine> value;
+  std::string error;
+};
+
+/// Parses argv[1..argc).
+[[nodiscard]] ParsedCommandLine parseCommandLine(int argc, const char* const* argv);
+
+/// The text of `flotsam --help`.
+[[nodiscard]] const char* usageText();
+
+}  // namespace flotsam::cli

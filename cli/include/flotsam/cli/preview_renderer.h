@@ -1,0 +1,59 @@
+#pragma once
+/// @file preview_renderer.h
+/// A small software renderer for preview frames: an orthographic view along
+/// −z (x to the right, y up), fluid particles as shaded discs coloured by
+/// speed, boundary samples as a translucent grey that darkens where many lie
+/// behind one another (so a container reads as a glass tank: its side walls
+/// and floor as lines, its front and back walls as a light tint).
+
+#include <flotsam/real.h>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace flotsam::cli {
+
+/// Renders particle frames into an RGB image.
+class PreviewRenderer {
+ public:
+  /// Frames `region` (its x and y extent; z only orders the particles).
+  /// `particleRadius` (m) sets the disc size; `speedScale` (m/s) is the speed
+  /// drawn in the hottest colour. Width and height in pixels, > 0.
+  PreviewRenderer(const Aabb& region, Real particleRadius, Real speedScale, int width = 640,
+                  int height = 480);
+
+  /// Fills the image with the background.
+  void clear();
+  /// Adds boundary samples (m), drawn behind all fluid.
+  void drawBoundary(std::span<const Vec3> points);
+  /// Draws fluid particles (m) with their velocities (m/s), nearest (largest z) in front.
+  void drawFluid(std::span<const Vec3> positions, std::span<const Vec3> velocities);
+  /// Draws a thin bar along the bottom edge, `fraction` (0…1) of the width long.
+  void drawTimeBar(double fraction);
+
+  /// The image, 3 bytes per pixel, rows top to bottom.
+  [[nodiscard]] const std::vector<std::uint8_t>& rgb() const { return m_rgb; }
+  /// Width in pixels.
+  [[nodiscard]] int width() const { return m_width; }
+  /// Height in pixels.
+  [[nodiscard]] int height() const { return m_height; }
+
+ private:
+  /// Pixel coordinates of a world point (x right, y up).
+  void project(const Vec3& p, double& px, double& py) const;
+  /// Whether a disc of `reach` pixels around (px, py) can touch the image (false for NaN).
+  [[nodiscard]] bool onCanvas(double px, double py, int reach) const;
+
+  int m_width;
+  int m_height;
+  double m_scale = 1;      ///< pixels per metre
+  double m_originX = 0;    ///< pixel x of world x = 0
+  double m_originY = 0;    ///< pixel y of world y = 0 (y grows downwards in the image)
+  double m_discRadius = 1; ///< pixels
+  Real m_speedScale = 1;
+  std::vector<std::uint8_t> m_rgb;
+  std::vector<float> m_depth;  ///< z of the fluid drawn at each pixel
+};
+
+}  // namespace flotsam::cli

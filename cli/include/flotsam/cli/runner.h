@@ -1,0 +1,88 @@
+#pragma once
+/// @file runner.h
+/// Runs a validated Scene to its duration and writes the outputs of
+/// shared/scene-format.md into a folder: fluid.csv and bodies.csv (a row per
+/// output frame, the first at t = 0, flushed row by row), summary.json (at
+/// the end, also after a divergence) and, on request, VTK and PNG frames.
+/// Output frames land at t_k = k / output_fps (computed from k, never
+/// accumulated), the last at `duration`; the step before a frame is limited
+/// so that it ends there.
+
+#include <flotsam/cli/scene.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+namespace flotsam::cli {
+
+/// How to run a scene.
+struct RunOptions {
+  /// Folder for the outputs; created (with its parents) when missing.
+  std::filesystem::path outDir;
+  /// OpenMP threads per step, ≥ 1; 0 uses OpenMP's default (omp_get_max_threads()).
+  int threads = 0;
+  /// Write frames/fluid_NNNNN.vtu, frames/bodies_NNNNN.vtu and their .pvd collections.
+  bool vtk = false;
+  /// Write frames/frame_NNNNN.png previews.
+  bool png = false;
+  /// Draw a progress bar on stderr (only when stderr is a terminal).
+  bool progress = false;
+};
+
+/// How a run ended.
+enum class RunStatus {
+  Ok,        ///< reached the duration
+  Diverged,  ///< stopped at a step flagged non-finite, escaped or collapsed; outputs valid up to it
+  Failed,    ///< could not run or write its outputs (e.g. the folder is not writable)
+};
+
+/// Figures of a run, as written to summary.json.
+struct RunSummary {
+  double wallSeconds = 0;          ///< wall-clock time of the whole run, s
+  double simulatedSeconds = 0;     ///< simulated time reached, s
+  std::uint64_t steps = 0;         ///< time steps taken
+  std::size_t fluidParticles = 0;  ///< fluid particles
+  std::size_t boundaryParticles = 0;  ///< boundary samples of all sets
+  double avgSolverIterations = 0;  ///< mean pressure-solver iterations per step
+  double avgDensityError = 0;      ///< time average (weighted by dt) of the per-step average density error
+  double maxDensityError = 0;      ///< largest per-step maximum density error
+  int threads = 0;                 ///< OpenMP threads used
+  std::uint64_t frames = 0;        ///< output frames (fluid.csv rows) written
+  std::uint64_t unconvergedSteps = 0;  ///< steps whose iterative solver stopped at max_iterations
+};
+
+/// The result of runScene.
+struct [[nodiscard]] RunResult {
+  /// How the run ended.
+  RunStatus status = RunStatus::Failed;
+  /// For Diverged: the time, the step, the reason and the setting to change;
+  /// for Failed: what went wrong. Empty when Ok. No "error: " prefix.
+  std::string message;
+  /// The run's figures (as far as it got).
+  RunSummary summary;
+};
+
+/// The output frame times of a run: t_k = k / fps for k = 0, 1, … while below
+/// the duration (within a millionth of a frame interval), and the duration last.
+struct FrameSchedule {
+  double duration = 0;  ///< s, > 0
+  double fps = 0;       ///< frames per simulated second, > 0
+
+  /// Frames including the one at t = 0.
+  [[nodiscard]] std::uint64_t count() const;
+  /// Time of frame k (0 ≤ k < count()), s.
+  [[nodiscard]] double time(std::uint64_t k) const;
+};
+
+/// A frame's time and the world's are taken as equal within this fraction of
+/// a frame interval: the world adds up its steps in floating point, and
+/// without a tolerance a rounding residue would cost a step of 1e-17 s.
+inline constexpr double kFrameTimeTolerance = 1e-6;
+
+/// Builds the scene's world and runs it, writing the outputs into
+/// `options.outDir`. Nothing is created or written when the world cannot be
+/// built. Never throws for a bad folder or a blow-up; see RunResult.
+[[nodiscard]] RunResult runScene(const Scene& scene, const RunOptions& options);
+
+}  // namespace flotsam::cli

@@ -1,0 +1,206 @@
+#pragma once
+/// @file scene.h
+/// A scene file (JSON, see shared/scene-format.md) read and validated into
+/// plain settings structs, in SI units. Reading never throws and never exits:
+/// it returns the scene or every problem it found, one line per problem, in
+/// the form `error: <file>: <key path>: <problem>`.
+///
+/// Scene values are kept in double, whatever flotsam::Real is: frame times,
+/// durations and box bounds are compared and counted here, and float would
+/// round `0.3` before the lattice count is taken. They are converted to Real
+/// once, when the world is built (world_builder.h).
+
+#include <flotsam/kernels.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace flotsam::cli {
+
+/// A vector as read from a scene file (double precision, SI units).
+using SceneVec = Eigen::Vector3d;
+
+/// The `simulation` object.
+struct SimulationSettings {
+  /// Fluid particle radius r, m, > 0. Required. Lattice spacing 2r, particle
+  /// mass ρ0 (2r)³, kernel support 4r.
+  double particleRadius = 0;
+  /// Smoothing kernel; key `kernel`, "cubic" (default) or "wendland".
+  KernelType kernel = KernelType::CubicSpline;
+  /// Pressure solver by registry name. Default "wcsph": the format's default
+  /// is "dfsph", which is refused until that solver is built.
+  std::string solver = "wcsph";
+  /// WCSPH stiffness κ, m²/s², > 0; nullopt (key absent or null): derived by
+  /// the core from 10 × the expected maximum speed.
+  std::optional<double> stiffness;
+  /// Target average density error of iterative solvers, fraction of ρ0, > 0. Default 0.001.
+  double maxDensityError = 0.001;
+  /// Iteration cap of iterative solvers, ≥ 1. Default 100.
+  int maxIterations = 100;
+  /// CFL number of the adaptive step, > 0. Default 0.4.
+  double cfl = 0.4;
+  /// Largest time step, s, > 0. Default 0.005.
+  double dtMax = 0.005;
+  /// Fixed time step, s, > 0; nullopt (default, or null): adaptive.
+  std::optional<double> fixedDt;
+  /// Gravity, m/s². Default (0, −9.81, 0).
+  SceneVec gravity = SceneVec(0, -9.81, 0);
+  /// Simulated time, s, > 0. Required.
+  double duration = 0;
+  /// Output frames (CSV rows, VTK and PNG frames) per simulated second, > 0. Default 50.
+  double outputFps = 50;
+};
+
+/// One entry of `fluid.blocks`: a box filled with fluid particles.
+struct FluidBlock {
+  SceneVec min = SceneVec::Zero();  ///< lower corner, m
+  SceneVec max = SceneVec::Zero();  ///< upper corner, m; > min on every axis
+};
+
+/// The `fluid` object.
+struct FluidSettings {
+  /// Rest density ρ0, kg/m³, > 0. Default 1000.
+  double restDensity = 1000;
+  /// Kinematic viscosity ν, m²/s, ≥ 0 (0 disables the term). Default 0.01.
+  double viscosity = 0.01;
+  /// Kinematic viscosity between fluid and solids (wall friction), m²/s, ≥ 0;
+  /// 0 is free slip. Absent: the fluid's `viscosity` (an extra key; see
+  /// FluidDef::boundaryViscosity).
+  std::optional<double> boundaryViscosity;
+  /// Cohesion coefficient, ≥ 0 (0 disables the term). Default 0.
+  double surfaceTension = 0;
+  /// Boxes filled with fluid; overlapping blocks do not double particles.
+  std::vector<FluidBlock> blocks;
+};
+
+/// The `container` object: a static box whose walls are boundary particles.
+struct ContainerSettings {
+  SceneVec min = SceneVec::Zero();  ///< lower corner, m
+  SceneVec max = SceneVec::Zero();  ///< upper corner, m; > min on every axis
+  /// Leave out the lid (the face against gravity). Default true.
+  bool openTop = true;
+};
+
+/// `bodies[i].shape.type`.
+enum class ShapeType { Box, Sphere, Capsule, Cylinder, Convex, Mesh };
+
+/// The scene name of a shape type ("box", "sphere", …).
+[[nodiscard]] const char* shapeTypeName(ShapeType type);
+
+/// `bodies[i].shape`. Only the fields of `type` are set; the others keep their defaults.
+struct ShapeSettings {
+  /// Which shape; decides which of the fields below were read.
+  ShapeType type = ShapeType::Box;
+  /// Box half extents, m, each > 0.
+  SceneVec halfExtents = SceneVec::Zero();
+  /// Sphere, capsule and cylinder radius, m, > 0.
+  double radius = 0;
+  /// Capsule and cylinder height along the local y axis, m, > 0.
+  double height = 0;
+  /// Convex and mesh: the mesh file, resolved against the scene file's folder.
+  std::filesystem::path file;
+  /// Convex and mesh: scale per axis (a number in the file means all three), each > 0.
+  SceneVec scale = SceneVec::Ones();
+};
+
+/// One entry of `bodies`: a rigid body for the coupling with Bullet.
+struct BodySettings {
+  /// Unique name, used in bodies.csv (no commas, quotes or control characters).
+  std::string name;
+  /// Collision and sampling shape.
+  ShapeSettings shape;
+  /// False: a static obstacle. Default: true when density or mass is given.
+  bool dynamic = false;
+  /// Density, kg/m³, > 0 (a dynamic body has density or mass, not both).
+  std::optional<double> density;
+  /// Mass, kg, > 0.
+  std::optional<double> mass;
+  /// Centre of mass of a primitive, or a mesh's local origin, m. Default 0.
+  SceneVec position = SceneVec::Zero();
+  /// Orientation, from `rotation.axis` (non-zero) and `rotation.angle_deg`. Default identity.
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+  /// Initial linear velocity, m/s. Default 0.
+  SceneVec linearVelocity = SceneVec::Zero();
+  /// Initial angular velocity, rad/s, world frame. Default 0.
+  SceneVec angularVelocity = SceneVec::Zero();
+  /// Body–body friction coefficient in Bullet, ≥ 0. Default 0.5.
+  double friction = 0.5;
+  /// Body–body restitution in Bullet, in [0, 1]. Default 0.
+  double restitution = 0;
+};
+
+/// A whole scene, validated.
+struct Scene {
+  /// `name`; default: the scene file's stem. Names the default output folder.
+  std::string name;
+  /// `description`, free text; empty when absent.
+  std::string description;
+  /// The `simulation` object.
+  SimulationSettings simulation;
+  /// The `fluid` object.
+  FluidSettings fluid;
+  /// The `container` object; nullopt: no walls.
+  std::optional<ContainerSettings> container;
+  /// The `bodies` list.
+  std::vector<BodySettings> bodies;
+  /// The file as given (on the command line), used in messages.
+  std::string sourceName;
+  /// Folder that relative paths in the scene are resolved against.
+  std::filesystem::path baseDir;
+  /// The `--set KEY=VALUE` strings applied, in order.
+  std::vector<std::string> overrides;
+};
+
+/// A scene or the problems that kept it from being read.
+struct [[nodiscard]] SceneResult {
+  /// The scene; set exactly when `errors` is empty.
+  std::optional<Scene> scene;
+  /// Every problem found, each a full line `error: <file>: <key path>: <problem>`.
+  std::vector<std::string> errors;
+  /// True when the scene was read without problems.
+  [[nodiscard]] bool ok() const { return scene.has_value(); }
+};
+
+/// Choices of what a reader accepts.
+struct SceneReadOptions {
+  /// Accept a non-empty `bodies` list. Off until the coupling is built: the
+  /// bodies are still read and checked, then refused with one more error.
+  bool acceptBodies = false;
+};
+
+/// Reads, overrides and validates the scene file at `path`. `overrides` are
+/// `--set` strings: `KEY=VALUE`, KEY a dotted path (`bodies.0.density`),
+/// VALUE parsed as JSON or else taken as a string. `path` is shown in messages
+/// as given.
+[[nodiscard]] SceneResult loadScene(const std::filesystem::path& path,
+                                    std::span<const std::string> overrides = {},
+                                    const SceneReadOptions& options = {});
+
+/// As loadScene, from text in memory. `displayName` stands for the file in
+/// messages; its stem is the default name and its folder the base of relative
+/// paths.
+[[nodiscard]] SceneResult parseSceneText(std::string_view text, std::string_view displayName,
+                                         std::span<const std::string> overrides = {},
+                                         const SceneReadOptions& options = {});
+
+/// Lattice points one block holds at radius r (spacing 2r, the first at
+/// min + r, none past max − r with a tolerance of 1e-6·2r), not counting
+/// overlaps with other blocks. Saturates at SIZE_MAX.
+[[nodiscard]] std::size_t blockLatticeCount(const FluidBlock& block, double particleRadius);
+
+/// Largest number of fluid or boundary particles a scene may ask for: the
+/// core indexes particles with 32-bit integers.
+inline constexpr double kMaxSceneParticles = 2.0e9;
+
+/// Largest number of output frames (duration × output_fps + 1) a scene may ask for.
+inline constexpr double kMaxOutputFrames = 1.0e8;
+
+}  // namespace flotsam::cli

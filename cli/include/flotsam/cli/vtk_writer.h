@@ -1,0 +1,62 @@
+#pragma once
+/// @file vtk_writer.h
+/// Particle frames for ParaView: VTK XML UnstructuredGrid files (.vtu) with
+/// one vertex cell per point, so that ParaView shows the points without a
+/// Glyph filter, and a .pvd collection that gives each frame its time.
+/// Arrays are stored inline as base64 of the raw little- or big-endian
+/// values (as the machine has them) behind a UInt64 byte count.
+
+#include <flotsam/real.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace flotsam::cli {
+
+/// One point-data array of a .vtu file.
+struct VtkPointData {
+  /// Array name as ParaView lists it ("velocity", "density").
+  std::string name;
+  /// Values per point: 1 (a scalar) or 3 (a vector).
+  int components = 1;
+  /// components × point count values, point by point.
+  std::span<const Real> values;
+};
+
+/// Writes `points` (m) and `data` to `path` as a .vtu file (through a
+/// temporary and a rename). False and a message in `error` when a size
+/// disagrees or the file cannot be written.
+[[nodiscard]] bool writeVtuPoints(const std::filesystem::path& path, std::span<const Vec3> points,
+                                  std::span<const VtkPointData> data, std::string& error);
+
+/// A .pvd collection: the list of frames with their times. The file is valid
+/// after every add(): each entry is written over the closing tags, which are
+/// then written again (a run that stops early leaves a collection ParaView
+/// opens, and a long run does not rewrite the whole list per frame).
+class PvdCollection {
+ public:
+  /// A collection with no file yet; call open().
+  PvdCollection() = default;
+  /// Closes the file; what was added stays valid.
+  ~PvdCollection();
+  PvdCollection(const PvdCollection&) = delete;
+  PvdCollection& operator=(const PvdCollection&) = delete;
+
+  /// Creates (or truncates) the collection at `path`, empty. False and `error` on failure.
+  [[nodiscard]] bool open(const std::filesystem::path& path, std::string& error);
+  /// Adds a frame: `file` relative to the collection's folder, at `time` s.
+  /// False and `error` on failure.
+  [[nodiscard]] bool add(double time, std::string_view file, std::string& error);
+  /// Closes the file.
+  void close();
+
+ private:
+  std::FILE* m_file = nullptr;
+  std::filesystem::path m_path;
+};
+
+}  // namespace flotsam::cli

@@ -1,0 +1,59 @@
+#pragma once
+/// @file world_builder.h
+/// Builds a FluidWorld from a validated Scene: the fluid settings, the
+/// container's walls as a static boundary set, and the fluid blocks. Used by
+/// `flotsam run` and `flotsam check`, and by demos and benchmarks that start
+/// from a scene file.
+
+#include <flotsam/cli/scene.h>
+#include <flotsam/fluid_world.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace flotsam::cli {
+
+/// How far beyond the container's box (in particle radii) a fluid particle
+/// counts as escaped: the walls' samples lie in two layers up to 2r outside
+/// the box (sampleContainerWalls), so a particle there is pressed into the
+/// wall, not gone.
+inline constexpr double kDomainMarginInRadii = 2.0;
+
+/// A world built from a scene, with the handles of what was added.
+struct SceneWorld {
+  /// The fluid world, populated and ready to step.
+  std::unique_ptr<FluidWorld> world;
+  /// Every boundary set added, container walls first (for output of their samples).
+  std::vector<BoundaryId> boundaries;
+  /// The container's walls; null when the scene has no container.
+  BoundaryId container;
+  /// Fluid lattice points left out because they lie in or near a body (0 until bodies are built).
+  std::size_t skippedInBodies = 0;
+};
+
+/// A built world, or why it could not be built.
+struct [[nodiscard]] SceneWorldResult {
+  /// The world; set exactly when `error` is empty.
+  std::optional<SceneWorld> value;
+  /// What went wrong (a setting the core refused), without the "error: " prefix.
+  std::string error;
+  /// True when the world was built.
+  [[nodiscard]] bool ok() const { return value.has_value(); }
+};
+
+/// The core's settings for a scene: simulation and fluid keys, and the
+/// domain (the container's box grown by kDomainMarginInRadii · r, reaching
+/// beyond an open top by the container's height as well, so that splashes
+/// above the walls are not "escaped"; unset without a container).
+[[nodiscard]] FluidDef fluidDefFromScene(const Scene& scene);
+
+/// Samples of the container's walls (all faces, less the lid when open_top),
+/// from sampleContainerWalls: two layers outside the box; empty without a container.
+[[nodiscard]] std::vector<Vec3> containerWallSamples(const Scene& scene);
+
+/// Creates the world, adds the container's walls and fills the blocks.
+[[nodiscard]] SceneWorldResult buildSceneWorld(const Scene& scene);
+
+}  // namespace flotsam::cli

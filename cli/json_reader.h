@@ -1,0 +1,120 @@
+#pragma once
+// Private to flotsam::scene: typed reads from a JSON tree that collect every
+// problem as a message naming the key path, the rule, the unit and the value.
+//
+// The tree is nlohmann::ordered_json so that unknown keys are reported in the
+// order the user wrote them, not alphabetically.
+
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Core>
+
+#include <span>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace flotsam::cli {
+
+using Json = nlohmann::ordered_json;
+
+/// Collects `error: <file>: <path>: <problem>` lines.
+class Diagnostics {
+ public:
+  explicit Diagnostics(std::string file) : m_file(std::move(file)) {}
+
+  /// Adds a problem at `path` (`a.b[1].c`; empty for the whole file).
+  void error(std::string_view path, std::string_view problem);
+  /// Paths that came from --set; problems under them say so.
+  void markOverridden(std::string path) { m_overridden.push_back(std::move(path)); }
+
+  [[nodiscard]] bool empty() const { return m_lines.empty(); }
+  [[nodiscard]] std::size_t count() const { return m_lines.size(); }
+  [[nodiscard]] std::vector<std::string> take() { return std::move(m_lines); }
+  [[nodiscard]] const std::string& file() const { return m_file; }
+
+ private:
+  std::string m_file;
+  std::vector<std::string> m_lines;
+  std::vector<std::string> m_overridden;
+};
+
+/// `parent.key`, or `key` at the top.
+[[nodiscard]] std::string childPath(std::string_view parent, std::string_view key);
+/// `parent[index]`.
+[[nodiscard]] std::string indexPath(std::string_view parent, std::size_t index);
+
+/// A user string for a message: quoted, control characters escaped, long ones cut.
+[[nodiscard]] std::string quoteText(std::string_view text);
+/// What a JSON value is, for "expected X, got Y": `string "abc"`, `-3`, `null`, `an object`.
+[[nodiscard]] std::string describe(const Json& value);
+/// A number for a message, shortest round-trip form.
+[[nodiscard]] std::string numberText(double value);
+
+/// Reports every key of `object` (an object) that is not in `known`, with a
+/// suggestion when a known key is close or the key belongs to another
+/// section. Keys starting with '_' are comments and always allowed.
+void checkKnownKeys(const Json& object, std::string_view path,
+                    std::span<const std::string_view> known, Diagnostics& diag);
+
+/// The closest of `candidates` to `word` when close enough to be a likely
+/// typo (edit distance ≤ max(1, |word|/3), ignoring case); empty otherwise.
+[[nodiscard]] std::string closestMatch(std::string_view word,
+                                       std::span<const std::string_view> candidates);
+
+/// Typed reads of `object[key]` (`object` must be an object). Each returns
+/// nullopt and reports a problem when the value is there but of the wrong
+/// type or not finite; a missing key returns nullopt silently, unless
+/// `required`, in which case "missing (required)" is reported.
+class ObjectReader {
+ public:
+  ObjectReader(const Json& object, std::string path, Diagnostics& diag)
+      : m_object(object), m_path(std::move(path)), m_diag(diag) {}
+
+  /// The value at `key`, or nullptr.
+  [[nodiscard]] const Json* find(std::string_view key) const;
+  /// Whether `key` is present (null counts as present).
+  [[nodiscard]] bool has(std::string_view key) const { return find(key) != nullptr; }
+  /// Path of a child key, for messages.
+  [[nodiscard]] std::string pathOf(std::string_view key) const { return childPath(m_path, key); }
+  [[nodiscard]] const std::string& path() const { return m_path; }
+  [[nodiscard]] Diagnostics& diag() const { return m_diag; }
+
+  /// A finite number.
+  [[nodiscard]] std::optional<double> number(std::string_view key, bool required = false) const;
+  /// A finite number > 0 (`unit` is printed after the bound, may be empty).
+  [[nodiscard]] std::optional<double> positive(std::string_view key, std::string_view unit,
+                                               bool required = false) const;
+  /// A finite number ≥ 0.
+  [[nodiscard]] std::optional<double> nonNegative(std::string_view key, std::string_view unit) const;
+  /// A whole number in [lo, hi].
+  [[nodiscard]] std::optional<int> integer(std::string_view key, int lo, int hi) const;
+  /// A boolean.
+  [[nodiscard]] std::optional<bool> boolean(std::string_view key) const;
+  /// A string.
+  [[nodiscard]] std::optional<std::string> string(std::string_view key, bool required = false) const;
+  /// An array of exactly three finite numbers.
+  [[nodiscard]] std::optional<Eigen::Vector3d> vec3(std::string_view key, bool required = false) const;
+  /// An object (returned for a nested reader), reporting a type mismatch.
+  [[nodiscard]] const Json* object(std::string_view key, bool required = false) const;
+  /// An array, reporting a type mismatch.
+  [[nodiscard]] const Json* array(std::string_view key, bool required = false) const;
+
+  /// Reports "missing (required)" for `key`.
+  void missing(std::string_view key) const;
+
+ private:
+  const Json& m_object;
+  std::string m_path;
+  Diagnostics& m_diag;
+};
+
+/// A finite number from `value`, reporting a problem at `path` otherwise.
+[[nodiscard]] std::optional<double> readNumber(const Json& value, std::string_view path,
+                                               Diagnostics& diag);
+/// Three finite numbers from `value`, reporting problems at `path` otherwise.
+[[nodiscard]] std::optional<Eigen::Vector3d> readVec3(const Json& value, std::string_view path,
+                                                      Diagnostics& diag);
+
+}  // namespace flotsam::cli

@@ -1,0 +1,154 @@
+// flotsam: runs and checks scene files (shared/scene-format.md).
+// Exit codes: 0 finished, 1 other failure, 2 bad input, 3 diverged.
+
+#include <flotsam/cli/runner.h>
+#include <flotsam/cli/scene.h>
+#include <flotsam/cli/world_builder.h>
+#include <flotsam/real.h>
+
+#include "command_line.h"
+
+#include <cstdio>
+#include <exception>
+#include <new>
+#include <string>
+
+#ifndef FLOTSAM_VERSION
+#define FLOTSAM_VERSION "unknown"
+#endif
+
+namespace {
+
+using namespace flotsam;
+using namespace flotsam::cli;
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitBadInput = 2;
+constexpr int kExitDiverged = 3;
+
+void printErrors(const std::vector<std::string>& lines) {
+  for (const std::string& line : lines) std::fprintf(stderr, "%s\n", line.c_str());
+}
+
+std::string vecText(const SceneVec& v) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "[%g, %g, %g]", v.x(), v.y(), v.z());
+  return buf;
+}
+
+int checkScene(const CommandLine& cl) {
+  const SceneResult loaded = loadScene(cl.scene, cl.overrides);
+  if (!loaded.ok()) {
+    printErrors(loaded.errors);
+    return kExitBadInput;
+  }
+  const Scene& scene = *loaded.scene;
+  const SceneWorldResult built = buildSceneWorld(scene);
+  if (!built.ok()) {
+    std::fprintf(stderr, "error: %s: %s\n", scene.sourceName.c_str(), built.error.c_str());
+    return kExitBadInput;
+  }
+  if (cl.quiet) return kExitOk;
+  const SimulationSettings& sim = scene.simulation;
+  const FluidWorld& world = *built.value->world;
+  const FrameSchedule schedule{sim.duration, sim.outputFps};
+  std::printf("scene:              %s (%s)\n", scene.name.c_str(), scene.sourceName.c_str());
+  std::printf("solver:             %s\n", sim.solver.c_str());
+  std::printf("kernel:             %s\n", kernelName(sim.kernel));
+  std::printf("particle radius:    %g m\n", sim.particleRadius);
+  std::printf("fluid particles:    %zu\n", world.particleCount());
+  std::printf("boundary particles: %zu\n", world.boundaryParticleCount());
+  std::printf("skipped in bodies:  %zu\n", built.value->skippedInBodies);
+  if (scene.container)
+    std::printf("container:          %s to %s, %s\n", vecText(scene.container->min).c_str(),
+                vecText(scene.container->max).c_str(),
+                scene.container->openTop ? "open top" : "closed");
+  else
+    std::printf("container:          none\n");
+  std::printf("bodies:             %zu\n", scene.bodies.size());
+  std::printf("duration:           %g s, %llu output frames at %g frames/s\n", sim.duration,
+              static_cast<unsigned long long>(schedule.count()), sim.outputFps);
+  return kExitOk;
+}
+
+int runSceneCommand(const CommandLine& cl) {
+  const SceneResult loaded = loadScene(cl.scene, cl.overrides);
+  if (!loaded.ok()) {
+    printErrors(loaded.errors);
+    return kExitBadInput;
+  }
+  const Scene& scene = *loaded.scene;
+  RunOptions options;
+  options.outDir = cl.outDir ? std::filesystem::path(*cl.outDir)
+                             : std::filesystem::path("out") / scene.name;
+  options.threads = cl.threads;
+  options.vtk = cl.vtk;
+  options.png = cl.png;
+  options.progress = !cl.quiet;
+
+  const RunResult result = runScene(scene, options);
+  const RunSummary& s = result.summary;
+  const std::string out = options.outDir.string();
+  switch (result.status) {
+    case RunStatus::Ok:
+      if (!cl.quiet) {
+        const double rate = s.wallSeconds > 0 ? s.simulatedSeconds / s.wallSeconds : 0;
+        std::printf("flotsam: finished %s\n", scene.name.c_str());
+        std::printf("  particles:          %zu fluid, %zu boundary\n", s.fluidParticles,
+                    s.boundaryParticles);
+        std::printf("  steps:              %llu in %.3g wall s (%d thread%s)\n",
+                    static_cast<unsigned long long>(s.steps), s.wallSeconds, s.threads,
+                    s.threads == 1 ? "" : "s");
+        std::printf("  speed:              %.3g simulated s per wall s\n", rate);
+        std::printf("  avg density error:  %.3g %% (max %.3g %%)\n", 100 * s.avgDensityError,
+                    100 * s.maxDensityError);
+        std::printf("  outputs:            %s\n", out.c_str());
+      }
+      return kExitOk;
+    case RunStatus::Diverged:
+      std::fprintf(stderr, "error: %s: %s\n", scene.sourceName.c_str(), result.message.c_str());
+      std::fprintf(stderr, "flotsam: the outputs in %s are complete up to the last frame before that\n",
+                   out.c_str());
+      return kExitDiverged;
+    case RunStatus::Failed:
+      break;
+  }
+  std::fprintf(stderr, "error: %s\n", result.message.c_str());
+  return kExitFailure;
+}
+
+int flotsamMain(int argc, const char* const* argv) {
+  const ParsedCommandLine parsed = parseCommandLine(argc, argv);
+  if (!parsed.value) {
+    std::fprintf(stderr, "error: %s\n", parsed.error.c_str());
+    return kExitBadInput;
+  }
+  const CommandLine& cl = *parsed.value;
+  switch (cl.command) {
+    case Command::Help:
+      std::fputs(usageText(), stdout);
+      return kExitOk;
+    case Command::Version:
+      std::printf("flotsam %s (%s precision)\n", FLOTSAM_VERSION, kPrecisionName);
+      return kExitOk;
+    case Command::Check:
+      return checkScene(cl);
+    case Command::Run:
+      return runSceneCommand(cl);
+  }
+  return kExitFailure;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return flotsamMain(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "error: out of memory\n");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: internal error: %s\n", e.what());
+  }
+  return kExitFailure;
+}

@@ -1,0 +1,63 @@
+#pragma once
+// Private to flotsam::scene: everything a run writes into its output folder,
+// frame by frame (fluid.csv, bodies.csv, VTK and PNG frames) and at the end
+// (summary.json). The runner decides when; this decides what and where.
+
+#include <flotsam/cli/preview_renderer.h>
+#include <flotsam/cli/runner.h>
+#include <flotsam/cli/vtk_writer.h>
+#include <flotsam/cli/world_builder.h>
+
+#include "output_files.h"
+
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace flotsam::cli {
+
+/// Where and why a run stopped early, for summary.json.
+struct DivergedAt {
+  double time = 0;          ///< s, after the flagged step
+  std::uint64_t step = 0;   ///< the flagged step's number
+  std::string reason;       ///< what happened and which setting to change
+};
+
+/// The output folder of one run.
+class RunOutputs {
+ public:
+  RunOutputs(const Scene& scene, const RunOptions& options, const SceneWorld& world);
+
+  /// Creates the folder (and frames/ when frames are asked for), removes a
+  /// summary.json left by an earlier run (so a run that dies leaves none
+  /// that looks current) and starts fluid.csv, bodies.csv and the .pvd
+  /// collections. False and `error` when any of it fails.
+  [[nodiscard]] bool open(std::string& error);
+
+  /// Writes frame `index` at `row.time`: its fluid.csv row, and the VTK and
+  /// PNG frames when asked for. False and `error` on failure.
+  [[nodiscard]] bool writeFrame(std::uint64_t index, const FluidRow& row, std::string& error);
+
+  /// Writes summary.json (through a temporary and a rename).
+  [[nodiscard]] bool writeSummary(const RunResult& result, const std::optional<DivergedAt>& diverged,
+                                  std::string& error);
+
+  /// Closes the files; false and `error` when the last bytes could not be written.
+  [[nodiscard]] bool close(std::string& error);
+
+ private:
+  [[nodiscard]] bool writeVtkFrame(std::uint64_t index, double time, std::string& error);
+  [[nodiscard]] bool writePngFrame(std::uint64_t index, double time, std::string& error);
+
+  const Scene& m_scene;
+  const RunOptions& m_options;
+  const SceneWorld& m_world;
+  std::filesystem::path m_frames;
+  CsvFile m_fluidCsv;
+  CsvFile m_bodiesCsv;
+  PvdCollection m_fluidPvd;
+  PvdCollection m_bodiesPvd;
+  std::unique_ptr<PreviewRenderer> m_renderer;
+};
+
+}  // namespace flotsam::cli

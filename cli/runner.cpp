@@ -1,0 +1,245 @@
+// The run loop: steps to each output time, watches for divergence, and hands
+// the frames to RunOutputs.
+
+#include <flotsam/cli/runner.h>
+
+#include <flotsam/cli/progress.h>
+#include <flotsam/cli/world_builder.h>
+
+#include "run_outputs.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace flotsam::cli {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr std::uint32_t kDivergenceFlags = kStepNonFinite | kStepEscaped | kStepDtCollapsed;
+
+double secondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// Bounds, speed and energy of the fluid as it is now, for the t = 0 row.
+FluidRow initialRow(const FluidWorld& world) {
+  FluidRow row;
+  const double rho0 = double(world.def().restDensity);
+  const auto rho = world.densities();
+  double sum = 0, maxErr = 0;
+  for (Real r : rho) {
+    const double e = std::max(0.0, (double(r) - rho0) / rho0);
+    sum += e;
+    maxErr = std::max(maxErr, e);
+  }
+  row.avgDensityError = rho.empty() ? 0 : sum / double(rho.size());
+  row.maxDensityError = maxErr;
+  double v2sum = 0, v2max = 0;
+  for (const Vec3& v : world.velocities()) {
+    const double q = v.cast<double>().squaredNorm();
+    v2sum += q;
+    v2max = std::max(v2max, q);
+  }
+  row.maxSpeed = std::sqrt(v2max);
+  row.kineticEnergy = 0.5 * double(world.particleMass()) * v2sum;
+  return row;
+}
+
+// Fills the parts of a row that are read off the world: counts and bounds.
+// False when a bound is not finite (the row must not be written).
+bool finishRow(const FluidWorld& world, double time, FluidRow& row) {
+  row.time = time;
+  row.step = world.steps();
+  row.fluidParticles = world.particleCount();
+  row.boundaryParticles = world.boundaryParticleCount();
+  const auto x = world.positions();
+  row.lo = x.empty() ? Vec3::Zero() : x[0];
+  row.hi = row.lo;
+  for (const Vec3& p : x) {
+    row.lo = row.lo.cwiseMin(p);
+    row.hi = row.hi.cwiseMax(p);
+  }
+  const bool finite = row.lo.allFinite() && row.hi.allFinite() && std::isfinite(row.dt) &&
+                      std::isfinite(row.avgDensityError) && std::isfinite(row.maxDensityError) &&
+                      std::isfinite(row.maxSpeed) && std::isfinite(row.kineticEnergy);
+  // cwiseMin skips NaN on some paths; check every particle once when the bounds look fine.
+  if (!finite) return false;
+  for (const Vec3& p : x)
+    if (!p.allFinite()) return false;
+  return true;
+}
+
+// What went wrong in a step, and which setting to change.
+std::string divergenceReason(std::uint32_t flags, const StepStats& stats, const FluidWorld& world,
+                             const Scene& scene) {
+  const bool fixed = scene.simulation.fixedDt.has_value();
+  std::string reason;
+  const auto add = [&](const std::string& part) {
+    if (!reason.empty()) reason += "; ";
+    reason += part;
+  };
+  if (flags & kStepNonFinite)
+    add(std::string("positions or velocities became NaN or infinite: lower ") +
+        (fixed ? "simulation.fixed_dt" : "simulation.dt_max or simulation.cfl"));
+  if (flags & kStepEscaped)
+    add(std::to_string(stats.escapedParticles) + " of " + std::to_string(world.particleCount()) +
+        " fluid particles left the " + (scene.container ? "container" : "domain") + ": lower " +
+        (fixed ? "simulation.fixed_dt" : "simulation.cfl") + " or raise simulation.stiffness");
+  if (flags & kStepDtCollapsed)
+    add("the adaptive time step fell below a millionth of dt_max (the fluid blew up): lower "
+        "simulation.cfl or raise simulation.stiffness");
+  if (reason.empty()) add("the time step did not advance: check simulation.dt_max and simulation.fixed_dt");
+  return reason;
+}
+
+// Running figures over the good steps of a run.
+struct StepTotals {
+  std::uint64_t steps = 0;
+  double iterations = 0;
+  double errorTimesDt = 0;
+  double time = 0;
+  double maxError = 0;
+  std::uint64_t unconverged = 0;
+
+  void add(const StepStats& s) {
+    ++steps;
+    if (s.flags & kStepSolverNotConverged) ++unconverged;
+    iterations += s.solverIterations;
+    errorTimesDt += s.avgDensityError * s.dt;
+    time += s.dt;
+    maxError = std::max(maxError, s.maxDensityError);
+  }
+};
+
+}  // namespace
+
+std::uint64_t FrameSchedule::count() const {
+  if (!(duration > 0) || !(fps > 0)) return 1;
+  // Frames k/fps strictly before the duration (less the tolerance), then the duration.
+  const double x = duration * fps;
+  const double last = std::ceil(x - kFrameTimeTolerance) - 1;
+  return static_cast<std::uint64_t>(std::max(0.0, last)) + 2;
+}
+
+double FrameSchedule::time(std::uint64_t k) const {
+  return k + 1 >= count() ? duration : double(k) / fps;
+}
+
+RunResult runScene(const Scene& scene, const RunOptions& options) {
+  const auto start = Clock::now();
+  RunResult result;
+  RunSummary& summary = result.summary;
+
+  SceneWorldResult built = buildSceneWorld(scene);
+  if (!built.ok()) {
+    result.status = RunStatus::Failed;
+    result.message = built.error;
+    return result;
+  }
+  const SceneWorld& sceneWorld = *built.value;
+  FluidWorld& world = *sceneWorld.world;
+  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  summary.threads = threads;
+  summary.fluidParticles = world.particleCount();
+  summary.boundaryParticles = world.boundaryParticleCount();
+
+  RunOutputs outputs(scene, options, sceneWorld);
+  std::string error;
+  const auto fail = [&](std::string message) {
+    result.status = RunStatus::Failed;
+    result.message = std::move(message);
+    summary.wallSeconds = secondsSince(start);
+    return result;
+  };
+  if (!outputs.open(error)) return fail(error);
+
+  world.computeDensities(threads);
+  FluidRow row = initialRow(world);
+  if (!finishRow(world, 0.0, row)) return fail("the initial fluid state is not finite");
+  if (!outputs.writeFrame(0, row, error)) return fail(error);
+  summary.frames = 1;
+
+  const FrameSchedule schedule{scene.simulation.duration, scene.simulation.outputFps};
+  const std::uint64_t frames = schedule.count();
+  const double tolerance = kFrameTimeTolerance / scene.simulation.outputFps;
+  // No step is longer than this, so steps far from a frame need no look-ahead.
+  const double longestStep = scene.simulation.fixedDt.value_or(scene.simulation.dtMax);
+  ProgressBar progress(scene.simulation.duration, options.progress && ProgressBar::stderrIsTerminal());
+  StepTotals totals;
+  std::uint64_t rescuedSinceRow = 0;  // confinement rescues since the last fluid.csv row
+  std::optional<DivergedAt> diverged;
+  StepStats stats;  // of the last step taken
+
+  for (std::uint64_t k = 1; k < frames && !diverged; ++k) {
+    const double target = schedule.time(k);
+    while (target - world.time() > tolerance) {
+      const double remaining = target - world.time();
+      double limit = remaining;
+      if (remaining < 2 * longestStep) {
+        // Two even steps rather than a full one and a sliver. A remainder
+        // within half the tolerance of one step is one step: the core rounds
+        // dt_max through Real, and the residue it leaves is under the tolerance.
+        const double next = world.nextTimeStep();
+        if (remaining > next * (1 + 0.5 * kFrameTimeTolerance) && remaining < 2 * next)
+          limit = remaining / 2;
+      }
+      const double before = world.time();
+      stats = world.step(StepContext{limit, threads});
+      std::uint32_t bad = stats.flags & kDivergenceFlags;
+      if (!(world.time() > before)) bad |= kStepDtCollapsed;
+      if (bad) {
+        diverged = DivergedAt{world.time(), world.steps(), divergenceReason(bad, stats, world, scene)};
+        break;
+      }
+      totals.add(stats);
+      rescuedSinceRow += stats.rescuedParticles;
+      progress.update(world.time(), world.steps());
+    }
+    if (diverged) break;
+    row = FluidRow{};
+    row.rescuedParticles = rescuedSinceRow;
+    rescuedSinceRow = 0;
+    if (totals.steps > 0) {
+      row.dt = stats.dt;
+      row.avgDensityError = stats.avgDensityError;
+      row.maxDensityError = stats.maxDensityError;
+      row.solverIterations = stats.solverIterations;
+      row.maxSpeed = stats.maxSpeed;
+      row.kineticEnergy = stats.kineticEnergy;
+    }
+    if (!finishRow(world, target, row)) {
+      diverged = DivergedAt{world.time(), world.steps(), divergenceReason(kStepNonFinite, stats, world, scene)};
+      break;
+    }
+    if (!outputs.writeFrame(k, row, error)) return fail(error);
+    summary.frames = k + 1;
+  }
+  progress.finish();
+
+  summary.simulatedSeconds = world.time();
+  summary.steps = world.steps();
+  summary.avgSolverIterations = totals.steps ? totals.iterations / double(totals.steps) : 0;
+  summary.avgDensityError = totals.time > 0 ? totals.errorTimesDt / totals.time : row.avgDensityError;
+  summary.maxDensityError = totals.maxError;
+  summary.unconvergedSteps = totals.unconverged;
+  if (diverged) {
+    result.status = RunStatus::Diverged;
+    char when[96];
+    std::snprintf(when, sizeof when, "diverged at t = %.6g s (step %llu): ", diverged->time,
+                  static_cast<unsigned long long>(diverged->step));
+    result.message = when + diverged->reason;
+  } else {
+    result.status = RunStatus::Ok;
+  }
+  summary.wallSeconds = secondsSince(start);
+  if (!outputs.writeSummary(result, diverged, error) || !outputs.close(error)) return fail(error);
+  return result;
+}
+
+}  // namespace flotsam::cli

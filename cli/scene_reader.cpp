@@ -1,0 +1,273 @@
+// The top level, `simulation`, `fluid` and `container` of a scene file, and
+// the checks that span them (blocks inside the container, an empty scene,
+// sizes the core cannot hold). Bodies are read in body_reader.cpp.
+
+#include "scene_reader.h"
+
+#include "scene_keys.h"
+
+#include <flotsam/fluid_world.h>
+
+#include <algorithm>
+#include <array>
+#include <climits>
+#include <cmath>
+
+namespace flotsam::cli {
+
+namespace {
+
+// Solvers the core's registry builds, and names the format reserves for
+// solvers still to come (refused with "not built yet" rather than "unknown").
+// The core's registry is private to src/, so the list is kept here.
+// Solvers the scene format names that this build does not have yet; the
+// built ones come from the core's registry (pressureSolverNames).
+constexpr std::array<std::string_view, 1> kPlannedSolvers = {"dfsph"};
+
+// A fluid block may touch the container's walls; this absorbs the rounding of
+// numbers written in decimal (0.1 + 0.2).
+constexpr double kContainerTolerance = 1e-9;
+
+constexpr const char* kAxisNames[3] = {"x", "y", "z"};
+
+std::string joinNames(std::span<const std::string_view> names) {
+  std::string out;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (i > 0) out += i + 1 == names.size() ? " or " : ", ";
+    out += names[i];
+  }
+  return out;
+}
+
+// "min must be < max on every axis: y 0.5 >= 0.2"; empty when it is.
+std::string boxOrderProblem(const SceneVec& lo, const SceneVec& hi) {
+  std::string axes;
+  for (int a = 0; a < 3; ++a)
+    if (!(lo[a] < hi[a])) {
+      if (!axes.empty()) axes += ", ";
+      axes += std::string(kAxisNames[a]) + " " + numberText(lo[a]) + " >= " + numberText(hi[a]);
+    }
+  return axes.empty() ? std::string() : "min must be < max on every axis, got " + axes;
+}
+
+void readName(const ObjectReader& top, Scene& scene) {
+  const auto name = top.string("name");
+  if (!name) return;
+  const bool dots = *name == "." || *name == "..";
+  bool bad = name->empty() || dots;
+  for (char c : *name)
+    bad = bad || c == '/' || c == '\\' || static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
+  if (bad) {
+    top.diag().error("name",
+                     "must be usable as a folder name (not empty, \".\" or \"..\", no \"/\", "
+                     "\"\\\" or control characters), got " + quoteText(*name));
+    return;
+  }
+  scene.name = *name;
+}
+
+void readSimulation(const Json& object, Diagnostics& diag, SimulationSettings& sim,
+                    bool& radiusOk) {
+  checkKnownKeys(object, "simulation", keys::kSimulation, diag);
+  const ObjectReader r(object, "simulation", diag);
+
+  const auto radius = r.positive("particle_radius", "m", /*required=*/true);
+  radiusOk = radius.has_value();
+  if (radius) sim.particleRadius = *radius;
+
+  if (const auto kernel = r.string("kernel")) {
+    if (const auto type = kernelFromName(*kernel))
+      sim.kernel = *type;
+    else
+      diag.error(r.pathOf("kernel"), "unknown kernel " + quoteText(*kernel) + " (expected cubic or wendland)");
+  }
+
+  if (const auto solver = r.string("solver")) {
+    const auto is = [&](std::string_view n) { return n == *solver; };
+    const std::span<const std::string_view> kBuiltSolvers = pressureSolverNames();
+    if (std::any_of(kBuiltSolvers.begin(), kBuiltSolvers.end(), is))
+      sim.solver = *solver;
+    else if (std::any_of(kPlannedSolvers.begin(), kPlannedSolvers.end(), is))
+      diag.error(r.pathOf("solver"), quoteText(*solver) + " is not built yet (available: " +
+                                         joinNames(kBuiltSolvers) + ")");
+    else
+      diag.error(r.pathOf("solver"),
+                 "unknown solver " + quoteText(*solver) + " (available: " + joinNames(kBuiltSolvers) + ")");
+  }
+
+  if (const Json* k = r.find("stiffness"); k && !k->is_null())
+    sim.stiffness = r.positive("stiffness", "m²/s²");
+  if (const auto v = r.positive("max_density_error", "")) sim.maxDensityError = *v;
+  if (const auto v = r.integer("max_iterations", 1, INT_MAX)) sim.maxIterations = *v;
+  if (const auto v = r.positive("cfl", "")) sim.cfl = *v;
+  if (const auto v = r.positive("dt_max", "s")) sim.dtMax = *v;
+  if (const Json* f = r.find("fixed_dt"); f && !f->is_null()) {
+    if (f->is_number() && !(f->get<double>() > 0))
+      diag.error(r.pathOf("fixed_dt"), "must be > 0 s (or null for the adaptive step), got " +
+                                           numberText(f->get<double>()));
+    else
+      sim.fixedDt = r.positive("fixed_dt", "s");
+  }
+  if (const auto v = r.vec3("gravity")) sim.gravity = *v;
+
+  const auto duration = r.positive("duration", "s", /*required=*/true);
+  if (duration) sim.duration = *duration;
+  const auto fps = r.positive("output_fps", "frames/s");
+  if (fps) sim.outputFps = *fps;
+  if (duration && (fps || !r.has("output_fps"))) {
+    const double frames = sim.duration * sim.outputFps + 1;
+    if (!(frames <= kMaxOutputFrames))
+      diag.error(r.pathOf("output_fps"),
+                 "duration × output_fps asks for " + numberText(std::floor(frames)) +
+                     " output frames, more than " + numberText(kMaxOutputFrames));
+  }
+}
+
+// Reads one box with `min` and `max`; false when either is missing or wrong.
+bool readBox(const Json& object, const std::string& path, std::span<const std::string_view> known,
+             Diagnostics& diag, SceneVec& lo, SceneVec& hi) {
+  checkKnownKeys(object, path, known, diag);
+  const ObjectReader r(object, path, diag);
+  const auto mn = r.vec3("min", true);
+  const auto mx = r.vec3("max", true);
+  if (!mn || !mx) return false;
+  lo = *mn;
+  hi = *mx;
+  if (const std::string problem = boxOrderProblem(lo, hi); !problem.empty()) {
+    diag.error(path, problem);
+    return false;
+  }
+  return true;
+}
+
+// Reads `fluid`; `blocksOk` tells whether every block was read.
+void readFluid(const Json& object, Diagnostics& diag, FluidSettings& fluid, bool& blocksOk) {
+  checkKnownKeys(object, "fluid", keys::kFluid, diag);
+  const ObjectReader r(object, "fluid", diag);
+  if (const auto v = r.positive("rest_density", "kg/m³")) fluid.restDensity = *v;
+  if (const auto v = r.nonNegative("viscosity", "m²/s")) fluid.viscosity = *v;
+  if (const auto v = r.nonNegative("boundary_viscosity", "m²/s")) fluid.boundaryViscosity = *v;
+  if (const auto v = r.nonNegative("surface_tension", "")) fluid.surfaceTension = *v;
+  blocksOk = true;
+  const Json* blocks = r.array("blocks");
+  if (!blocks) {
+    blocksOk = !r.has("blocks");
+    return;
+  }
+  for (std::size_t i = 0; i < blocks->size(); ++i) {
+    const std::string path = indexPath("fluid.blocks", i);
+    const Json& b = (*blocks)[i];
+    if (!b.is_object()) {
+      diag.error(path, "expected an object with min and max, got " + describe(b));
+      blocksOk = false;
+      continue;
+    }
+    FluidBlock block;
+    if (readBox(b, path, keys::kBlock, diag, block.min, block.max))
+      fluid.blocks.push_back(block);
+    else
+      blocksOk = false;
+  }
+}
+
+std::optional<ContainerSettings> readContainer(const Json& object, Diagnostics& diag) {
+  ContainerSettings c;
+  const ObjectReader r(object, "container", diag);
+  const bool boxOk = readBox(object, "container", keys::kContainer, diag, c.min, c.max);
+  if (const auto v = r.boolean("open_top")) c.openTop = *v;
+  if (!boxOk) return std::nullopt;
+  return c;
+}
+
+// Blocks that reach outside the container (within kContainerTolerance).
+void checkBlocksInContainer(const Scene& scene, Diagnostics& diag) {
+  const ContainerSettings& c = *scene.container;
+  for (std::size_t i = 0; i < scene.fluid.blocks.size(); ++i) {
+    const FluidBlock& b = scene.fluid.blocks[i];
+    std::string out;
+    for (int a = 0; a < 3; ++a) {
+      const auto add = [&](const char* end, double v, const char* rel, double bound) {
+        if (!out.empty()) out += ", ";
+        out += std::string(end) + "." + kAxisNames[a] + " = " + numberText(v) + " " + rel +
+               " container." + end + "." + kAxisNames[a] + " = " + numberText(bound);
+      };
+      if (b.min[a] < c.min[a] - kContainerTolerance) add("min", b.min[a], "<", c.min[a]);
+      if (b.max[a] > c.max[a] + kContainerTolerance) add("max", b.max[a], ">", c.max[a]);
+    }
+    if (!out.empty()) diag.error(indexPath("fluid.blocks", i), "lies outside the container: " + out);
+  }
+}
+
+// An empty scene, and scenes larger than the core can index.
+// Called with at least one block, all valid, and a valid radius.
+void checkParticleCounts(const Scene& scene, Diagnostics& diag) {
+  const double r = scene.simulation.particleRadius;
+  double total = 0;
+  for (const FluidBlock& b : scene.fluid.blocks) total += double(blockLatticeCount(b, r));
+  if (total == 0) {
+    diag.error("fluid.blocks", "the blocks hold no fluid particles at particle_radius = " +
+                                   numberText(r) + " m (a block must be at least 2r = " +
+                                   numberText(2 * r) + " m wide on every axis)");
+  } else if (total > kMaxSceneParticles) {
+    diag.error("fluid.blocks", "the blocks hold about " + numberText(total) +
+                                   " particles at particle_radius = " + numberText(r) +
+                                   " m, more than " + numberText(kMaxSceneParticles));
+  }
+  if (scene.container) {
+    const SceneVec size = scene.container->max - scene.container->min;
+    // Two layers of wall samples at most 2r apart: below area / r², the bound used.
+    const double area = 2 * (size.x() * size.y() + size.y() * size.z() + size.z() * size.x());
+    const double samples = area / (r * r);
+    if (!(samples <= kMaxSceneParticles))
+      diag.error("container", "its walls would take about " + numberText(samples) +
+                                  " boundary particles at particle_radius = " + numberText(r) +
+                                  " m, more than " + numberText(kMaxSceneParticles));
+  }
+}
+
+}  // namespace
+
+void readScene(const Json& root, const SceneReadOptions& options, Diagnostics& diag, Scene& scene) {
+  if (!root.is_object()) {
+    diag.error("", "expected a JSON object at the top level, got " + describe(root));
+    return;
+  }
+  checkKnownKeys(root, "", keys::kTop, diag);
+  const ObjectReader top(root, "", diag);
+  readName(top, scene);
+  if (const auto d = top.string("description")) scene.description = *d;
+
+  bool radiusOk = false;
+  if (const Json* sim = top.object("simulation", /*required=*/true))
+    readSimulation(*sim, diag, scene.simulation, radiusOk);
+
+  bool blocksOk = true;
+  if (const Json* fluid = top.object("fluid")) {
+    readFluid(*fluid, diag, scene.fluid, blocksOk);
+  } else if (top.has("fluid")) {
+    blocksOk = false;
+  }
+
+  bool containerOk = true;
+  if (const Json* container = top.object("container")) {
+    scene.container = readContainer(*container, diag);
+    containerOk = scene.container.has_value();
+  } else if (top.has("container")) {
+    containerOk = false;
+  }
+
+  if (const Json* bodies = top.array("bodies")) {
+    readBodies(*bodies, "bodies", scene.baseDir, diag, scene.bodies);
+    if (!bodies->empty() && !options.acceptBodies)
+      diag.error("bodies", "rigid bodies are not built yet");
+  }
+
+  if (scene.container && blocksOk) checkBlocksInContainer(scene, diag);
+  if (blocksOk && scene.fluid.blocks.empty())
+    diag.error("fluid.blocks", "the scene has no fluid: add a block, e.g. "
+                               "{\"min\": [0, 0, 0], \"max\": [0.2, 0.2, 0.2]}");
+  else if (blocksOk && radiusOk && containerOk)
+    checkParticleCounts(scene, diag);
+}
+
+}  // namespace flotsam::cli

@@ -1,0 +1,236 @@
+// The `flotsam` program as scripts see it: exit codes 0/1/2/3, errors on
+// stderr starting with "error: ", the exact CSV headers, rows at
+// k / output_fps, and a bad scene that leaves an existing output folder alone.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#ifndef FLOTSAM_EXE
+#error "FLOTSAM_EXE must name the flotsam binary"
+#endif
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// The columns of shared/scene-format.md, in order, then the extra column
+// rescued_particles (extra columns may follow the specified ones).
+constexpr const char* kFluidHeader =
+    "time,step,dt,fluid_particles,boundary_particles,avg_density_error,max_density_error,"
+    "solver_iterations,max_speed,kinetic_energy,min_x,min_y,min_z,max_x,max_y,max_z,"
+    "rescued_particles";
+constexpr const char* kBodiesHeader = "time,name,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,fx,fy,fz,tx,ty,tz";
+
+constexpr const char* kTinyScene = R"({
+  "name": "tiny",
+  "simulation": { "particle_radius": 0.025, "duration": 0.05, "output_fps": 40 },
+  "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.1, 0.1, 0.1] } ] },
+  "container": { "min": [0, 0, 0], "max": [0.2, 0.2, 0.1] }
+})";
+
+struct Outcome {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string readText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> readLines(const fs::path& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+std::string shellQuoted(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// A fresh folder per test, removed at the end.
+class FlotsamProgram : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    m_dir = fs::temp_directory_path() /
+            (std::string("flotsam_test_cli_") + info->name() + "_" + std::to_string(::getpid()));
+    fs::remove_all(m_dir);
+    fs::create_directories(m_dir);
+  }
+  void TearDown() override { fs::remove_all(m_dir); }
+
+  fs::path write(const std::string& name, const std::string& text) const {
+    std::ofstream(m_dir / name) << text;
+    return m_dir / name;
+  }
+
+  // Runs flotsam with `args` in the test's folder.
+  Outcome flotsam(const std::vector<std::string>& args) const {
+    std::string cmd = "cd ";
+    cmd += shellQuoted(m_dir.string());
+    cmd += " && ";
+    cmd += shellQuoted(FLOTSAM_EXE);
+    for (const std::string& a : args) {
+      cmd += ' ';
+      cmd += shellQuoted(a);
+    }
+    cmd += " > stdout.txt 2> stderr.txt";
+    const int status = std::system(cmd.c_str());
+    Outcome o;
+    o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    o.out = readText(m_dir / "stdout.txt");
+    o.err = readText(m_dir / "stderr.txt");
+    return o;
+  }
+
+  fs::path m_dir;
+};
+
+// Every non-empty stderr line of a failed command that is an error starts with "error: ".
+void expectErrorLines(const Outcome& o) {
+  ASSERT_FALSE(o.err.empty());
+  EXPECT_EQ(o.err.rfind("error: ", 0), 0u) << o.err;
+}
+
+TEST_F(FlotsamProgram, PrintsHelpAndVersion) {
+  const Outcome help = flotsam({"--help"});
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("flotsam run SCENE.json"), std::string::npos) << help.out;
+  const Outcome version = flotsam({"--version"});
+  EXPECT_EQ(version.code, 0);
+  EXPECT_EQ(version.out.rfind("flotsam ", 0), 0u) << version.out;
+}
+
+TEST_F(FlotsamProgram, ExitsWith2OnABadCommandLine) {
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{}, {"frobnicate"}, {"run"}, {"run", "a.json", "b.json"},
+        {"run", "x.json", "--frobnicate"}, {"run", "x.json", "--threads", "0"},
+        {"run", "x.json", "--threads", "two"}, {"run", "x.json", "--threads"},
+        {"check", "x.json", "--vtk"}, {"run", "x.json", "--vtk=yes"}}) {
+    const Outcome o = flotsam(args);
+    EXPECT_EQ(o.code, 2) << "args: " << ::testing::PrintToString(args) << "\n" << o.err;
+    expectErrorLines(o);
+  }
+}
+
+TEST_F(FlotsamProgram, ExitsWith2OnAMissingOrBadScene) {
+  const Outcome missing = flotsam({"run", "nope.json"});
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_EQ(missing.err, "error: nope.json: cannot read the scene: no such file\n");
+
+  write("bad.json", R"({ "simulation": { "particle_radius": -0.02, "duration": 1 },
+                         "fluid": { "rest_density": 0, "blocks": [ { "min": [0,0,0], "max": [1,1,1] } ] } })");
+  const Outcome bad = flotsam({"check", "bad.json"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("error: bad.json: simulation.particle_radius: must be > 0 m, got -0.02\n"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("error: bad.json: fluid.rest_density: must be > 0 kg/m³, got 0\n"), std::string::npos) << bad.err;
+  EXPECT_TRUE(bad.out.empty());
+
+  write("garbage.json", "\x7f" "ELF not a scene");
+  EXPECT_EQ(flotsam({"run", "garbage.json"}).code, 2);
+  write("array.json", "[]");
+  EXPECT_EQ(flotsam({"run", "array.json"}).code, 2);
+}
+
+TEST_F(FlotsamProgram, ExitsWith2OnABadSet) {
+  write("tiny.json", kTinyScene);
+  const Outcome o = flotsam({"check", "tiny.json", "--set", "simulation.duration.x=1"});
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("error: --set simulation.duration.x=1: "), std::string::npos) << o.err;
+  EXPECT_EQ(flotsam({"run", "tiny.json", "--set", "fluid.blocks.4.min=[0,0,0]"}).code, 2);
+  EXPECT_EQ(flotsam({"run", "tiny.json", "--set", "noequals"}).code, 2);
+  EXPECT_EQ(flotsam({"run", "tiny.json", "--set", "simulation.solver=dfsph"}).code, 2);
+}
+
+TEST_F(FlotsamProgram, ChecksASceneAndPrintsWhatItHolds) {
+  write("tiny.json", kTinyScene);
+  const Outcome o = flotsam({"check", "tiny.json", "--set", "simulation.kernel=wendland"});
+  EXPECT_EQ(o.code, 0) << o.err;
+  for (const char* part : {"tiny", "wcsph", "wendland", "0.025 m", "fluid particles:    8",
+                           "boundary particles:", "skipped in bodies:  0", "container:", "0.05 s"})
+    EXPECT_NE(o.out.find(part), std::string::npos) << part << " in\n" << o.out;
+  EXPECT_FALSE(fs::exists(m_dir / "out")) << "check writes nothing";
+}
+
+TEST_F(FlotsamProgram, RunsASceneAndWritesTheOutputs) {
+  write("tiny.json", kTinyScene);
+  const Outcome o = flotsam({"run", "tiny.json", "--threads", "1"});
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.out.find("out/tiny"), std::string::npos) << o.out;
+  const fs::path out = m_dir / "out" / "tiny";  // the default: out/<scene name>
+  const auto fluid = readLines(out / "fluid.csv");
+  ASSERT_EQ(fluid.size(), 4u);  // header, t = 0, 0.025, 0.05
+  EXPECT_EQ(fluid[0], kFluidHeader);
+  EXPECT_EQ(readLines(out / "bodies.csv"), std::vector<std::string>{kBodiesHeader});
+  const double fps = 40;
+  for (std::size_t k = 1; k < fluid.size(); ++k)
+    EXPECT_EQ(std::stod(fluid[k]), double(k - 1) / fps) << fluid[k];
+  const std::string summary = readText(out / "summary.json");
+  EXPECT_NE(summary.find("\"status\": \"ok\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"threads\": 1"), std::string::npos) << summary;
+}
+
+TEST_F(FlotsamProgram, QuietRunsPrintNothing) {
+  write("tiny.json", kTinyScene);
+  const Outcome o = flotsam({"run", "tiny.json", "--quiet", "--out", "elsewhere"});
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_TRUE(o.out.empty()) << o.out;
+  EXPECT_TRUE(o.err.empty()) << o.err;
+  EXPECT_TRUE(fs::exists(m_dir / "elsewhere" / "fluid.csv"));
+}
+
+TEST_F(FlotsamProgram, LeavesAnExistingOutputFolderAloneWhenTheSceneIsBad) {
+  fs::create_directories(m_dir / "keep");
+  write("keep/fluid.csv", "old results\n");
+  write("bad.json", R"({ "simulation": { "particle_radius": 0.025, "duration": 0.05, "kernel": "quintic" },
+                         "fluid": { "blocks": [ { "min": [0,0,0], "max": [0.1,0.1,0.1] } ] } })");
+  const auto before = fs::last_write_time(m_dir / "keep" / "fluid.csv");
+  const Outcome o = flotsam({"run", "bad.json", "--out", "keep", "--vtk", "--png"});
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("unknown kernel \"quintic\" (expected cubic or wendland)"), std::string::npos) << o.err;
+  EXPECT_EQ(readText(m_dir / "keep" / "fluid.csv"), "old results\n");
+  EXPECT_EQ(fs::last_write_time(m_dir / "keep" / "fluid.csv"), before);
+  std::size_t entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(m_dir / "keep")) ++entries;
+  EXPECT_EQ(entries, 1u);
+}
+
+TEST_F(FlotsamProgram, ExitsWith3WhenTheSimulationDiverges) {
+  write("tiny.json", kTinyScene);
+  const Outcome o = flotsam({"run", "tiny.json", "--out", "d", "--set", "simulation.gravity=[0,-10000,0]",
+                             "--set", "simulation.fixed_dt=0.01"});
+  ASSERT_EQ(o.code, 3) << o.err;
+  EXPECT_EQ(o.err.rfind("error: tiny.json: diverged at t = ", 0), 0u) << o.err;
+  EXPECT_NE(o.err.find("(step "), std::string::npos) << o.err;
+  const auto fluid = readLines(m_dir / "d" / "fluid.csv");
+  ASSERT_GE(fluid.size(), 2u);
+  EXPECT_EQ(fluid[0], kFluidHeader);
+  EXPECT_EQ(fluid[1].rfind("0,0,0,", 0), 0u) << fluid[1];
+  EXPECT_NE(readText(m_dir / "d" / "summary.json").find("\"status\": \"diverged\""), std::string::npos);
+}
+
+TEST_F(FlotsamProgram, ExitsWith1WhenTheOutputFolderCannotBeMade) {
+  write("tiny.json", kTinyScene);
+  write("file", "a file where the folder should go");
+  const Outcome o = flotsam({"run", "tiny.json", "--out", "file/out"});
+  EXPECT_EQ(o.code, 1);
+  expectErrorLines(o);
+  EXPECT_NE(o.err.find("cannot create the output folder"), std::string::npos) << o.err;
+}
+
+}  // namespace
