@@ -4,12 +4,21 @@
 // acceleration in the symmetric form that conserves linear momentum (Monaghan
 // 1992, eq. 3.3):
 //   a_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij
-// and against solids (Akinci et al. 2012, eq. 10, with mirrored pressure
-// p_b = p_i, ρ_b = ρ_i, as if the sample were the fluid particle's image):
-//   a_i −= Σ_b Ψ_b (2 p_i/ρ_i²) ∇W_ib.
-// The mirrored form makes a wall push back as hard as the fluid pushes on it;
-// Akinci's one-sided form gives half that, and the first layer sinks into
-// the wall until compression makes up the difference.
+// and against solids (Akinci et al. 2012, eq. 10, in the symmetric form with
+// the sample's pressure mirrored from the fluid particle):
+//   a_i −= Σ_b Ψ_b (p_i/ρ_i² + p_b/ρ_i²) ∇W_ib,
+//   p_b = max(0, p_i + ρ_i g·(x_b − x_i))
+// (the hydrostatic extrapolation of Adami, Hu & Adams 2012, "A generalized
+// wall boundary condition for SPH", JCP 231, eq. 27, without the wall's own
+// acceleration). Why extrapolate: a fluid particle's centre sits about r
+// outside a solid's face and its samples about r inside, so with plain
+// mirroring (p_b = p_i) a submerged body feels the pressure of the particle
+// layer below its bottom and above its top, a column 2r taller than the
+// body: a 0.12 m box at r = 12.5 mm felt 1.2 times its Archimedes force.
+// The extrapolated pair averages to the pressure at the face. The mirrored
+// form as a whole makes a wall push back as hard as the fluid pushes on it;
+// Akinci's one-sided p_i/ρ_i² gives half that, and the first layer sinks
+// into the wall until compression makes up the difference.
 #include "pressure_solver.h"
 
 #include "../world_state.h"
@@ -39,6 +48,7 @@ class Wcsph final : public PressureSolver {
 #pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
     for (std::size_t i = 0; i < n; ++i) dp[i] = s.p[i] / (s.rho[i] * s.rho[i]);
     const bool recordPairs = s.anyLoadReported;
+    const Vec3 g = def.gravity;
     visitKernel(def.kernel, world.supportRadius(), [&](const auto& K) {
 #pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
       for (std::size_t i = 0; i < n; ++i) {
@@ -50,12 +60,16 @@ class Wcsph final : public PressureSolver {
           a -= m * (dpi + dp[j]) * K.gradW(xij, xij.norm());
         }
         if (dpi > 0) {
+          const Real rhoi = s.rho[i];
+          const Real invRho2 = 1 / (rhoi * rhoi);
           const std::uint32_t begin = s.boundaryNbrs.offsets[i];
           const auto list = s.boundaryNbrs.of(i);
           for (std::size_t k = 0; k < list.size(); ++k) {
             const std::uint32_t b = list[k];
             const Vec3 xib = xi - s.bx[b];
-            const Vec3 ab = -s.bpsi[b] * 2 * dpi * K.gradW(xib, xib.norm());
+            // x_b − x_i = −xib.
+            const Real pb = std::max(Real(0), s.p[i] - rhoi * g.dot(xib));
+            const Vec3 ab = -s.bpsi[b] * (dpi + pb * invRho2) * K.gradW(xib, xib.norm());
             a += ab;
             if (recordPairs) s.boundaryPairAccel[begin + k] += ab;
           }
