@@ -11,6 +11,7 @@ add_library(flotsam_scene STATIC
   run_outputs.cpp
   runner.cpp
   scene.cpp
+  scene_bodies.cpp
   scene_overrides.cpp
   scene_reader.cpp
   vtk_writer.cpp
@@ -23,6 +24,7 @@ target_compile_features(flotsam_scene PUBLIC cxx_std_20)
 # The JSON library stays private: the public headers speak in Scene structs.
 target_link_libraries(flotsam_scene
   PUBLIC flotsam::fluid
+  PRIVATE flotsam::coupling
   PRIVATE nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 flotsam_set_warnings(flotsam_scene)
 

@@ -1,5 +1,8 @@
 #include "run_outputs.h"
 
+#include "number_format.h"
+#include "scene_bodies.h"
+
 #include <flotsam/cli/png_writer.h>
 
 #include <nlohmann/json.hpp>
@@ -104,9 +107,39 @@ bool RunOutputs::open(std::string& error) {
 
 bool RunOutputs::writeFrame(std::uint64_t index, const FluidRow& row, std::string& error) {
   if (!m_fluidCsv.writeLine(formatFluidRow(row), error)) return false;
-  // bodies.csv gets one row per body per frame; there are no bodies yet.
+  if (m_world.bodies && !writeBodyRows(row.time, error)) return false;
   if (m_options.vtk && !writeVtkFrame(index, row.time, error)) return false;
   if (m_options.png && !writePngFrame(index, row.time, error)) return false;
+  return true;
+}
+
+bool RunOutputs::writeBodyRows(double time, std::string& error) {
+  SceneBodies& bodies = *m_world.bodies;
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    const btRigidBody& body = bodies.body(i);
+    // The body's own transform: the motion state's is interpolated.
+    const btTransform& pose = body.getCenterOfMassTransform();
+    const btQuaternion q = pose.getRotation();
+    const auto load = bodies.coupling().averageLoad(bodies.handle(i));
+    const Vec3 f = load ? load->force : Vec3::Zero();
+    const Vec3 t = load ? load->torque : Vec3::Zero();
+    std::string line = formatNumber(time);
+    line += ',';
+    line += bodies.name(i);
+    const double values[] = {
+        pose.getOrigin().x(), pose.getOrigin().y(), pose.getOrigin().z(),
+        q.x(), q.y(), q.z(), q.w(),
+        body.getLinearVelocity().x(), body.getLinearVelocity().y(), body.getLinearVelocity().z(),
+        body.getAngularVelocity().x(), body.getAngularVelocity().y(), body.getAngularVelocity().z(),
+        f.x(), f.y(), f.z(), t.x(), t.y(), t.z()};
+    for (double v : values) {
+      line += ',';
+      line += formatNumber(v);
+    }
+    if (!m_bodiesCsv.writeLine(line, error)) return false;
+  }
+  // Forces and torques are averages over the interval that ends at this frame.
+  bodies.coupling().resetAverages();
   return true;
 }
 

@@ -46,6 +46,7 @@ class RunOutputs {
   [[nodiscard]] bool close(std::string& error);
 
  private:
+  [[nodiscard]] bool writeBodyRows(double time, std::string& error);
   [[nodiscard]] bool writeVtkFrame(std::uint64_t index, double time, std::string& error);
   [[nodiscard]] bool writePngFrame(std::uint64_t index, double time, std::string& error);
 

@@ -7,6 +7,7 @@
 #include <flotsam/cli/world_builder.h>
 
 #include "run_outputs.h"
+#include "scene_bodies.h"
 
 #include <omp.h>
 
@@ -22,6 +23,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr std::uint32_t kDivergenceFlags = kStepNonFinite | kStepEscaped | kStepDtCollapsed;
+// Longest Bullet tick in a scene with bodies, s: contacts between bodies are
+// resolved at this rate (the fluid takes its own, shorter steps inside).
+constexpr double kMaxTick = 1.0 / 240;
 
 double secondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -136,7 +140,19 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   RunResult result;
   RunSummary& summary = result.summary;
 
-  SceneWorldResult built = buildSceneWorld(scene);
+  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  // Fluid steps taken inside Bullet's ticks report here (coupled scenes).
+  StepTotals totals;
+  std::uint64_t rescuedSinceRow = 0;  // confinement rescues since the last fluid.csv row
+  StepStats stats;                    // of the last step taken
+  const auto onFluidStep = [&](const StepStats& s) {
+    stats = s;
+    if (!(s.flags & kDivergenceFlags)) {
+      totals.add(s);
+      rescuedSinceRow += s.rescuedParticles;
+    }
+  };
+  SceneWorldResult built = buildSceneWorld(scene, threads, onFluidStep);
   if (!built.ok()) {
     result.status = RunStatus::Failed;
     result.message = built.error;
@@ -144,7 +160,6 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   }
   const SceneWorld& sceneWorld = *built.value;
   FluidWorld& world = *sceneWorld.world;
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   summary.threads = threads;
   summary.fluidParticles = world.particleCount();
   summary.boundaryParticles = world.boundaryParticleCount();
@@ -171,14 +186,30 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   // No step is longer than this, so steps far from a frame need no look-ahead.
   const double longestStep = scene.simulation.fixedDt.value_or(scene.simulation.dtMax);
   ProgressBar progress(scene.simulation.duration, options.progress && ProgressBar::stderrIsTerminal());
-  StepTotals totals;
-  std::uint64_t rescuedSinceRow = 0;  // confinement rescues since the last fluid.csv row
   std::optional<DivergedAt> diverged;
-  StepStats stats;  // of the last step taken
 
   for (std::uint64_t k = 1; k < frames && !diverged; ++k) {
     const double target = schedule.time(k);
-    while (target - world.time() > tolerance) {
+    if (sceneWorld.bodies) {
+      // Bodies: Bullet ticks of at most kMaxTick, the fluid advancing inside
+      // each (coupling::FluidCoupling). One variable-size tick per call
+      // (maxSubSteps 0), so that Bullet never rounds a tick away.
+      SceneBodies& bodies = *sceneWorld.bodies;
+      const double span = target - world.time();
+      const int ticks = span > tolerance ? std::max(1, int(std::ceil(span / kMaxTick - 1e-9))) : 0;
+      for (int tick = 0; tick < ticks; ++tick) {
+        bodies.world().stepSimulation(btScalar(span / ticks), 0);
+        if (bodies.coupling().diverged()) {
+          const coupling::CouplingReport report = bodies.coupling().takeReport();
+          diverged = DivergedAt{world.time(), world.steps(),
+                                divergenceReason(report.flags & kDivergenceFlags, report.last, world, scene)};
+          break;
+        }
+        progress.update(world.time(), world.steps());
+      }
+      if (diverged) break;
+    }
+    while (!sceneWorld.bodies && target - world.time() > tolerance) {
       const double remaining = target - world.time();
       double limit = remaining;
       if (remaining < 2 * longestStep) {
@@ -190,15 +221,13 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
           limit = remaining / 2;
       }
       const double before = world.time();
-      stats = world.step(StepContext{limit, threads});
+      onFluidStep(world.step(StepContext{limit, threads}));
       std::uint32_t bad = stats.flags & kDivergenceFlags;
       if (!(world.time() > before)) bad |= kStepDtCollapsed;
       if (bad) {
         diverged = DivergedAt{world.time(), world.steps(), divergenceReason(bad, stats, world, scene)};
         break;
       }
-      totals.add(stats);
-      rescuedSinceRow += stats.rescuedParticles;
       progress.update(world.time(), world.steps());
     }
     if (diverged) break;
@@ -221,6 +250,7 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
     summary.frames = k + 1;
   }
   progress.finish();
+  if (options.onFinish) options.onFinish(sceneWorld);
 
   summary.simulatedSeconds = world.time();
   summary.steps = world.steps();

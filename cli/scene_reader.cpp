@@ -259,7 +259,16 @@ void readScene(const Json& root, const SceneReadOptions& options, Diagnostics& d
   if (const Json* bodies = top.array("bodies")) {
     readBodies(*bodies, "bodies", scene.baseDir, diag, scene.bodies);
     if (!bodies->empty() && !options.acceptBodies)
-      diag.error("bodies", "rigid bodies are not built yet");
+      diag.error("bodies", "rigid bodies are not accepted here");
+    // Mesh bodies come with the assimp import; until then they are refused
+    // here, before anything runs, rather than when the world is built.
+    for (std::size_t i = 0; i < scene.bodies.size(); ++i) {
+      const ShapeType t = scene.bodies[i].shape.type;
+      if (t == ShapeType::Convex || t == ShapeType::Mesh)
+        diag.error("bodies[" + std::to_string(i) + "].shape.type",
+                   quoteText(shapeTypeName(t)) +
+                       " bodies are not built yet (available: box, sphere, capsule, cylinder)");
+    }
   }
 
   if (scene.container && blocksOk) checkBlocksInContainer(scene, diag);

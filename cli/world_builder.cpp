@@ -2,6 +2,10 @@
 
 #include <flotsam/sampling.h>
 
+#include "scene_bodies.h"
+
+#include <flotsam/coupling/bullet_math.h>
+
 #include <bit>
 #include <limits>
 
@@ -67,7 +71,26 @@ std::vector<Vec3> containerWallSamples(const Scene& scene) {
   return sampleContainerWalls(containerBox(*scene.container), Real(scene.simulation.particleRadius), faces);
 }
 
-SceneWorldResult buildSceneWorld(const Scene& scene) {
+std::vector<BodyPose> bodyPoses(const SceneWorld& world) {
+  std::vector<BodyPose> poses;
+  if (!world.bodies) return poses;
+  for (std::size_t i = 0; i < world.bodies->size(); ++i) {
+    const btRigidBody& b = world.bodies->body(i);
+    const btTransform& t = b.getCenterOfMassTransform();
+    poses.push_back({coupling::fromBullet(t.getOrigin()), coupling::fromBullet(t.getRotation()),
+                     coupling::fromBullet(b.getLinearVelocity()),
+                     coupling::fromBullet(b.getAngularVelocity())});
+  }
+  return poses;
+}
+
+SceneWorld::SceneWorld() = default;
+SceneWorld::SceneWorld(SceneWorld&&) noexcept = default;
+SceneWorld& SceneWorld::operator=(SceneWorld&&) noexcept = default;
+SceneWorld::~SceneWorld() = default;
+
+SceneWorldResult buildSceneWorld(const Scene& scene, int threads,
+                                 std::function<void(const StepStats&)> onFluidStep) {
   SceneWorldResult result;
   std::string error;
   SceneWorld built;
@@ -85,11 +108,41 @@ SceneWorldResult buildSceneWorld(const Scene& scene) {
     built.container = built.world->addBoundary(walls);
     built.boundaries.push_back(built.container);
   }
+  if (!scene.bodies.empty()) {
+    built.bodies = SceneBodies::create(scene, error);
+    if (!built.bodies) {
+      result.error = error;
+      return result;
+    }
+  }
+  // Fluid never starts inside a body or within one particle radius of it
+  // (shared/scene-format.md): the start-up explosion of other libraries.
+  const Real clearance = Real(scene.simulation.particleRadius);
+  std::size_t skipped = 0;
+  const auto keep = [&](const Vec3& p) {
+    if (built.bodies && built.bodies->blocks(p, clearance)) {
+      ++skipped;
+      return false;
+    }
+    return true;
+  };
   for (const FluidBlock& block : scene.fluid.blocks)
-    built.world->addBlock(toReal(block.min), toReal(block.max));
+    built.world->addBlock(toReal(block.min), toReal(block.max), Vec3::Zero(), keep);
+  built.skippedInBodies = skipped;
   if (built.world->particleCount() == 0) {
     result.error = "the scene's blocks hold no fluid particles";
     return result;
+  }
+  if (built.bodies) {
+    coupling::CouplingDef def;
+    def.threads = threads;
+    def.onFluidStep = std::move(onFluidStep);
+    if (!built.bodies->couple(*built.world, def, error)) {
+      result.error = error;
+      return result;
+    }
+    for (std::size_t i = 0; i < built.bodies->size(); ++i)
+      built.boundaries.push_back(built.bodies->coupling().boundaryOf(built.bodies->handle(i)));
   }
   result.value = std::move(built);
   return result;

@@ -1,4 +1,6 @@
 add_library(flotsam_coupling
+  src/fluid_coupling.cpp
+  src/shape_sampling.cpp
   src/static_walls.cpp
 )
 add_library(flotsam::coupling ALIAS flotsam_coupling)

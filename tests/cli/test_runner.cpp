@@ -239,5 +239,44 @@ TEST(Runner, StopsAndSaysWhyWhenTheFluidDiverges) {
   fs::remove_all(options.outDir);
 }
 
+TEST(Runner, WritesOneBodiesRowPerBodyPerFrameWhenTheSceneHasBodies) {
+  // A ball of 0.5 ρ0 resting on the water and a static post: both get a row
+  // per frame, the post its fluid load too (an obstacle's load is output).
+  const SceneResult r = parseSceneText(R"({
+    "simulation": { "particle_radius": 0.02, "duration": 0.05, "output_fps": 40 },
+    "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.32, 0.16, 0.2] } ] },
+    "container": { "min": [0, 0, 0], "max": [0.32, 0.4, 0.2] },
+    "bodies": [
+      { "name": "ball", "shape": { "type": "sphere", "radius": 0.06 }, "density": 500, "position": [0.1, 0.16, 0.1] },
+      { "name": "post", "shape": { "type": "box", "half_extents": [0.03, 0.1, 0.03] }, "position": [0.24, 0.1, 0.1] }
+    ]
+  })", "bodies.json");
+  ASSERT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors[0]);
+  RunOptions options;
+  options.outDir = tempDir("bodies");
+  options.threads = 1;
+  std::size_t skipped = 0;
+  options.onFinish = [&](const SceneWorld& w) { skipped = w.skippedInBodies; };
+  const RunResult run = runScene(*r.scene, options);
+  ASSERT_EQ(run.status, RunStatus::Ok) << run.message;
+  EXPECT_GT(skipped, 0u);  // lattice points inside the ball and the post are not created
+  const auto rows = readLines(options.outDir / "bodies.csv");
+  const FrameSchedule schedule{0.05, 40};
+  ASSERT_EQ(rows.size(), 1 + 2 * schedule.count());
+  EXPECT_EQ(rows[0], "time,name,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,fx,fy,fz,tx,ty,tz");
+  for (std::size_t k = 1; k < rows.size(); ++k) {
+    EXPECT_EQ(std::count(rows[k].begin(), rows[k].end(), ','), 20) << rows[k];
+    EXPECT_NE(rows[k].find(k % 2 ? ",ball," : ",post,"), std::string::npos) << rows[k];
+  }
+  // The last post row: the water pushes it up (buoyancy of its wet part).
+  const std::string& post = rows.back();
+  std::vector<double> v;
+  std::stringstream ss(post);
+  for (std::string cell; std::getline(ss, cell, ',');) v.push_back(cell == "post" ? 0 : std::stod(cell));
+  ASSERT_EQ(v.size(), 21u);
+  EXPECT_GT(v[16], 0) << "fy on the post: " << post;
+  fs::remove_all(options.outDir);
+}
+
 }  // namespace
 }  // namespace flotsam::cli

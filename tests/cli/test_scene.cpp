@@ -467,11 +467,27 @@ std::string withBodies(const std::string& bodies) {
   return s;
 }
 
-TEST(SceneBodies, RefusesBodiesUntilTheCouplingIsBuilt) {
-  const auto e = errorsOf(withBodies(R"({ "name": "brick", "shape": { "type": "box", "half_extents": [0.1, 0.05, 0.05] }, "density": 500 })"));
+TEST(SceneBodies, AcceptsPrimitiveBodiesAndRefusesThemOnlyWhenAskedTo) {
+  const std::string brick =
+      withBodies(R"({ "name": "brick", "shape": { "type": "box", "half_extents": [0.1, 0.05, 0.05] }, "density": 500 })");
+  EXPECT_TRUE(parse(brick).ok()) << joined(errorsOf(brick));
+  SceneReadOptions fluidOnly;
+  fluidOnly.acceptBodies = false;
+  const auto e = errorsOf(brick, {}, fluidOnly);
   ASSERT_EQ(e.size(), 1u) << joined(e);
-  EXPECT_EQ(e[0], "error: scene.json: bodies: rigid bodies are not built yet");
+  EXPECT_EQ(e[0], "error: scene.json: bodies: rigid bodies are not accepted here");
   EXPECT_TRUE(parse(withBodies("")).ok());  // an empty list is fine
+}
+
+TEST(SceneBodies, RefusesMeshBodiesUntilTheImportIsBuilt) {
+  const auto dir = tempDir("rock");
+  std::ofstream(dir / "rock.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
+  std::ofstream(dir / "scene.json") << withBodies(
+      R"({ "name": "rock", "shape": { "type": "mesh", "file": "rock.obj" }, "dynamic": false })");
+  const SceneResult r = loadScene(dir / "scene.json");
+  EXPECT_ERROR(r.errors,
+               "bodies[0].shape.type: \"mesh\" bodies are not built yet (available: box, sphere, capsule, cylinder)");
+  std::filesystem::remove_all(dir);
 }
 
 TEST(SceneBodies, ReadsEveryKeyOfABody) {
@@ -511,7 +527,7 @@ TEST(SceneBodies, ReadsEveryKeyOfABody) {
   EXPECT_EQ(b[3].shape.type, ShapeType::Capsule);
 }
 
-TEST(SceneBodies, ValidatesEveryFieldBeforeRefusing) {
+TEST(SceneBodies, ReportsEveryProblemOfEveryBody) {
   const auto e = errorsOf(withBodies(R"(
     { "name": "a", "shape": { "type": "box", "half_extents": [0.1, -0.1, 0.1] }, "density": -3 },
     { "name": "a", "shape": { "type": "cube" }, "mass": 0 },
@@ -537,7 +553,6 @@ TEST(SceneBodies, ValidatesEveryFieldBeforeRefusing) {
   EXPECT_ERROR(e, "bodies[4].shape.file: cannot read the mesh file \"missing.obj\"", "no such file");
   EXPECT_ERROR(e, "bodies[4].shape.scale: must be > 0, got -2");
   EXPECT_ERROR(e, "bodies[5]: expected an object, got 3");
-  EXPECT_ERROR(e, "bodies: rigid bodies are not built yet");
 }
 
 TEST(SceneBodies, ResolvesMeshFilesAgainstTheSceneFolder) {
@@ -545,12 +560,12 @@ TEST(SceneBodies, ResolvesMeshFilesAgainstTheSceneFolder) {
   std::ofstream(dir / "hull.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
   std::ofstream(dir / "scene.json") << withBodies(
       R"({ "name": "hull", "shape": { "type": "convex", "file": "hull.obj", "scale": [1, 2, 3] }, "mass": 1 })");
-  SceneReadOptions accept;
-  accept.acceptBodies = true;
-  const SceneResult r = loadScene(dir / "scene.json", {}, accept);
-  ASSERT_TRUE(r.ok()) << joined(r.errors);
-  EXPECT_EQ(r.scene->bodies[0].shape.file, dir / "hull.obj");
-  EXPECT_EQ(r.scene->bodies[0].shape.scale, SceneVec(1, 2, 3));
+  // The file is found next to the scene (no "cannot read" error); the only
+  // complaint left is that mesh bodies are not built yet.
+  const SceneResult r = loadScene(dir / "scene.json");
+  ASSERT_EQ(r.errors.size(), 1u) << joined(r.errors);
+  EXPECT_NE(r.errors[0].find("bodies[0].shape.type: \"convex\" bodies are not built yet"), std::string::npos)
+      << r.errors[0];
   std::filesystem::remove_all(dir);
 }
 

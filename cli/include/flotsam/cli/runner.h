@@ -9,9 +9,11 @@
 /// so that it ends there.
 
 #include <flotsam/cli/scene.h>
+#include <flotsam/cli/world_builder.h>
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 namespace flotsam::cli {
@@ -28,6 +30,9 @@ struct RunOptions {
   bool png = false;
   /// Draw a progress bar on stderr (only when stderr is a terminal).
   bool progress = false;
+  /// Called once at the end of a run that reached its duration or diverged,
+  /// with the world as it is then (e.g. for a demo's own report). Optional.
+  std::function<void(const SceneWorld&)> onFinish;
 };
 
 /// How a run ended.

@@ -171,9 +171,10 @@ struct [[nodiscard]] SceneResult {
 
 /// Choices of what a reader accepts.
 struct SceneReadOptions {
-  /// Accept a non-empty `bodies` list. Off until the coupling is built: the
-  /// bodies are still read and checked, then refused with one more error.
-  bool acceptBodies = false;
+  /// Accept a non-empty `bodies` list. Off: the bodies are still read and
+  /// checked, then refused with one more error (for programs that run
+  /// fluid only).
+  bool acceptBodies = true;
 };
 
 /// Reads, overrides and validates the scene file at `path`. `overrides` are

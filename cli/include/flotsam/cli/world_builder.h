@@ -8,6 +8,7 @@
 #include <flotsam/cli/scene.h>
 #include <flotsam/fluid_world.h>
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -21,16 +22,28 @@ namespace flotsam::cli {
 /// wall, not gone.
 inline constexpr double kDomainMarginInRadii = 2.0;
 
+class SceneBodies;
+
 /// A world built from a scene, with the handles of what was added.
 struct SceneWorld {
+  SceneWorld();
+  SceneWorld(SceneWorld&&) noexcept;
+  SceneWorld& operator=(SceneWorld&&) noexcept;
+  ~SceneWorld();
+
   /// The fluid world, populated and ready to step.
   std::unique_ptr<FluidWorld> world;
   /// Every boundary set added, container walls first (for output of their samples).
   std::vector<BoundaryId> boundaries;
   /// The container's walls; null when the scene has no container.
   BoundaryId container;
-  /// Fluid lattice points left out because they lie in or near a body (0 until bodies are built).
+  /// Fluid lattice points left out because they lie in or within one
+  /// particle radius of a body.
   std::size_t skippedInBodies = 0;
+  /// The Bullet world, its bodies and their coupling with `world`; null for
+  /// a scene without bodies (it then runs on the fluid alone). Declared after
+  /// `world`, so it is destroyed first: the coupling borrows the fluid.
+  std::unique_ptr<SceneBodies> bodies;
 };
 
 /// A built world, or why it could not be built.
@@ -53,7 +66,22 @@ struct [[nodiscard]] SceneWorldResult {
 /// from sampleContainerWalls: two layers outside the box; empty without a container.
 [[nodiscard]] std::vector<Vec3> containerWallSamples(const Scene& scene);
 
-/// Creates the world, adds the container's walls and fills the blocks.
-[[nodiscard]] SceneWorldResult buildSceneWorld(const Scene& scene);
+/// A body's state as Bullet has it (its own transform, not the motion state's).
+struct BodyPose {
+  Vec3 position = Vec3::Zero();  ///< centre of mass, m
+  Quat rotation = Quat::Identity();
+  Vec3 linearVelocity = Vec3::Zero();   ///< m/s
+  Vec3 angularVelocity = Vec3::Zero();  ///< rad/s
+};
+
+/// The bodies' states, in the scene's order (empty without bodies).
+[[nodiscard]] std::vector<BodyPose> bodyPoses(const SceneWorld& world);
+
+/// Creates the world, adds the container's walls, makes the bodies, fills
+/// the blocks (leaving out points in or near a body) and couples the bodies.
+/// `threads` and `onFluidStep` go to the coupling (coupling::CouplingDef).
+[[nodiscard]] SceneWorldResult buildSceneWorld(
+    const Scene& scene, int threads = 0,
+    std::function<void(const StepStats&)> onFluidStep = {});
 
 }  // namespace flotsam::cli

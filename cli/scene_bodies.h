@@ -1,0 +1,68 @@
+#pragma once
+// Private to flotsam::scene: the Bullet side of a scene — a dynamics world,
+// the container's walls as static bodies, one rigid body per scene body, and
+// the coupling that ties them to the fluid.
+
+#include <flotsam/cli/scene.h>
+#include <flotsam/coupling/fluid_coupling.h>
+#include <flotsam/coupling/static_walls.h>
+#include <flotsam/fluid_world.h>
+
+#include <btBulletDynamicsCommon.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace flotsam::cli {
+
+/// Bullet objects of a scene. Owns everything it creates; members are
+/// destroyed in reverse order, so the coupling and the bodies leave the world
+/// before it goes.
+class SceneBodies {
+ public:
+  /// Creates the world (gravity from the scene), the container's walls and
+  /// the bodies' shapes and rigid bodies. Returns null and a message naming
+  /// the body when a body cannot be made.
+  [[nodiscard]] static std::unique_ptr<SceneBodies> create(const Scene& scene, std::string& error);
+  ~SceneBodies();
+  SceneBodies(const SceneBodies&) = delete;
+  SceneBodies& operator=(const SceneBodies&) = delete;
+
+  /// True when `p` (world, m) is inside a body or closer than `clearance` to
+  /// its surface: no fluid particle starts there.
+  [[nodiscard]] bool blocks(const Vec3& p, Real clearance) const;
+
+  /// Couples the bodies with `fluid` (call once, after the fluid is filled).
+  /// False and a message naming the body when a shape cannot be sampled.
+  [[nodiscard]] bool couple(FluidWorld& fluid, const coupling::CouplingDef& def, std::string& error);
+
+  [[nodiscard]] btDiscreteDynamicsWorld& world() { return *m_world; }
+  [[nodiscard]] coupling::FluidCoupling& coupling() { return *m_coupling; }
+  [[nodiscard]] std::size_t size() const { return m_bodies.size(); }
+  [[nodiscard]] const std::string& name(std::size_t i) const { return m_names[i]; }
+  [[nodiscard]] const btRigidBody& body(std::size_t i) const { return *m_bodies[i]; }
+  [[nodiscard]] coupling::BodyHandle handle(std::size_t i) const { return m_handles[i]; }
+
+ private:
+  SceneBodies() = default;
+
+  std::unique_ptr<btDefaultCollisionConfiguration> m_config;
+  std::unique_ptr<btCollisionDispatcher> m_dispatcher;
+  std::unique_ptr<btDbvtBroadphase> m_broadphase;
+  std::unique_ptr<btSequentialImpulseConstraintSolver> m_solver;
+  std::unique_ptr<btDiscreteDynamicsWorld> m_world;
+  std::unique_ptr<coupling::StaticWalls> m_walls;
+  std::vector<std::unique_ptr<btCollisionShape>> m_shapes;
+  std::vector<std::unique_ptr<btDefaultMotionState>> m_motions;
+  std::vector<std::unique_ptr<btRigidBody>> m_bodies;
+  std::vector<std::string> m_names;
+  std::unique_ptr<coupling::FluidCoupling> m_coupling;
+  std::vector<coupling::BodyHandle> m_handles;
+};
+
+/// Volume of a primitive shape, m³ (for a body given by density).
+[[nodiscard]] double shapeVolume(const ShapeSettings& shape);
+
+}  // namespace flotsam::cli

@@ -1,0 +1,32 @@
+#pragma once
+/// @file shape_sampling.h
+/// Boundary samples and signed distances for Bullet collision shapes, in the
+/// shape's own frame (a rigid body's centre-of-mass frame).
+
+#include <flotsam/real.h>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+class btCollisionShape;
+
+namespace flotsam::coupling {
+
+/// Samples for `shape` and fluid particles of radius `particleRadius` (m):
+/// two layers inside the surface, at r and 2r below it, spaced at most 2r
+/// apart, like the container walls (flotsam::sampleContainerWalls explains
+/// why the samples sit inside: a fluid particle at rest r outside the surface
+/// then sees ρ0). Layers that would pass the shape's centre collapse onto it.
+/// Box, sphere, capsule (y), cylinder (y), convex hull and compounds of these
+/// are sampled; nullopt and a message in `error` for any other shape.
+[[nodiscard]] std::optional<std::vector<Vec3>> sampleShape(const btCollisionShape& shape,
+                                                           Real particleRadius, std::string* error);
+
+/// Signed distance from `local` (shape frame, m) to the shape's surface:
+/// negative inside. Exact for the primitives; for a convex hull it is the
+/// largest face-plane distance, exact inside and a lower bound outside near
+/// edges and corners (so tests against it err towards "too close").
+[[nodiscard]] Real signedDistance(const btCollisionShape& shape, const Vec3& local);
+
+}  // namespace flotsam::coupling

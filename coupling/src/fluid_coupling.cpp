@@ -1,0 +1,324 @@
+#include <flotsam/coupling/bullet_math.h>
+#include <flotsam/coupling/fluid_coupling.h>
+#include <flotsam/coupling/shape_sampling.h>
+
+#include <btBulletDynamicsCommon.h>
+
+#include <cmath>
+#include <map>
+#include <mutex>
+
+namespace flotsam::coupling {
+
+namespace {
+
+// Bullet's tick callbacks are protected members without getters; a pointer
+// to member named inside a derived class reads them from any world, legally.
+struct CallbackPeek : btDynamicsWorld {
+  static btInternalTickCallback pre(const btDynamicsWorld& w) {
+    return w.*(&CallbackPeek::m_internalPreTickCallback);
+  }
+  static btInternalTickCallback post(const btDynamicsWorld& w) {
+    return w.*(&CallbackPeek::m_internalTickCallback);
+  }
+};
+
+// World → coupling, for the C callbacks. Keyed by world so that several
+// worlds with their own fluids coexist in one process.
+std::mutex& registryMutex() {
+  static std::mutex m;
+  return m;
+}
+std::map<const btDynamicsWorld*, FluidCoupling*>& registry() {
+  static std::map<const btDynamicsWorld*, FluidCoupling*> r;
+  return r;
+}
+FluidCoupling* find(const btDynamicsWorld* world) {
+  std::lock_guard lock(registryMutex());
+  const auto it = registry().find(world);
+  return it == registry().end() ? nullptr : it->second;
+}
+
+void preTickCallback(btDynamicsWorld* world, btScalar dt) {
+  if (FluidCoupling* c = find(world)) c->preTick(*world, double(dt));
+}
+void postTickCallback(btDynamicsWorld* world, btScalar dt) {
+  if (FluidCoupling* c = find(world)) c->postTick(*world, double(dt));
+}
+
+// q advanced by angular velocity w over dt (exponential map, as Bullet's
+// btTransformUtil::integrateTransform).
+Quat integrateRotation(const Quat& q, const Vec3& w, Real dt) {
+  const Real angle = w.norm() * dt;
+  if (angle < Real(1e-12)) return q;
+  const Quat dq(Eigen::AngleAxis<Real>(angle, w.normalized()));
+  return (dq * q).normalized();
+}
+
+// The angular velocity that takes q0 to q1 in dt (the inverse of the above).
+Vec3 angularVelocityBetween(const Quat& q0, const Quat& q1, Real dt) {
+  Quat d = q1 * q0.conjugate();
+  if (d.w() < 0) d.coeffs() = -d.coeffs();
+  const Eigen::AngleAxis<Real> aa(d);
+  return aa.axis() * (aa.angle() / dt);
+}
+
+}  // namespace
+
+struct FluidCoupling::Body {
+  bool alive = false;
+  std::uint32_t generation = 0;
+  btRigidBody* body = nullptr;
+  BoundaryId set;
+  std::size_t samples = 0;
+  // Impulse of the fluid over the averaging window, N·s and N·m·s.
+  Eigen::Vector3d impulse = Eigen::Vector3d::Zero();
+  Eigen::Vector3d angularImpulse = Eigen::Vector3d::Zero();
+  // Sub-cycled state of the current tick.
+  bool touched = false;
+  Vec3 x0 = Vec3::Zero(), x1 = Vec3::Zero(), v1 = Vec3::Zero(), w1 = Vec3::Zero();
+  Vec3 vTick = Vec3::Zero(), wTick = Vec3::Zero();
+  Quat q0 = Quat::Identity(), q1 = Quat::Identity();
+};
+
+FluidCoupling::FluidCoupling(btDiscreteDynamicsWorld& world, FluidWorld& fluid,
+                             const CouplingDef& def)
+    : m_world(&world), m_fluid(&fluid), m_def(def) {
+  m_prevPre = CallbackPeek::pre(world);
+  m_prevPost = CallbackPeek::post(world);
+  {
+    std::lock_guard lock(registryMutex());
+    registry()[&world] = this;
+  }
+  void* userInfo = world.getWorldUserInfo();
+  world.setInternalTickCallback(preTickCallback, userInfo, true);
+  world.setInternalTickCallback(postTickCallback, userInfo, false);
+}
+
+FluidCoupling::~FluidCoupling() {
+  void* userInfo = m_world->getWorldUserInfo();
+  m_world->setInternalTickCallback(m_prevPre, userInfo, true);
+  m_world->setInternalTickCallback(m_prevPost, userInfo, false);
+  for (Body& b : m_bodies)
+    if (b.alive) m_fluid->removeBoundary(b.set);
+  std::lock_guard lock(registryMutex());
+  registry().erase(m_world);
+}
+
+BodyHandle FluidCoupling::addBody(btRigidBody& body, std::string* error) {
+  const btCollisionShape* shape = body.getCollisionShape();
+  if (!shape) {
+    if (error) *error = "body has no collision shape";
+    return {};
+  }
+  auto samples = sampleShape(*shape, m_fluid->def().particleRadius, error);
+  if (!samples) return {};
+  const btTransform& pose = body.getCenterOfMassTransform();
+  BoundaryDef def;
+  def.localPoints = std::move(*samples);
+  def.motion = BoundaryMotion::Rigid;
+  def.rotation = fromBullet(pose.getRotation());
+  def.translation = fromBullet(pose.getOrigin());
+  def.reportLoad = true;
+  const std::size_t count = def.localPoints.size();
+  const BoundaryId set = m_fluid->addBoundary(def);
+  RigidState state;
+  state.rotation = def.rotation;
+  state.translation = def.translation;
+  state.linearVelocity = fromBullet(body.getLinearVelocity());
+  state.angularVelocity = fromBullet(body.getAngularVelocity());
+  m_fluid->setRigidState(set, state);
+
+  std::size_t slot = m_bodies.size();
+  for (std::size_t i = 0; i < m_bodies.size(); ++i)
+    if (!m_bodies[i].alive) {
+      slot = i;
+      break;
+    }
+  if (slot == m_bodies.size()) m_bodies.emplace_back();
+  Body& b = m_bodies[slot];
+  const std::uint32_t generation = b.generation + 1;
+  b = Body{};
+  b.alive = true;
+  b.generation = generation;
+  b.body = &body;
+  b.set = set;
+  b.samples = count;
+  return {std::uint32_t(slot + 1), generation};
+}
+
+bool FluidCoupling::removeBody(BodyHandle h) {
+  if (h.isNull() || h.index > m_bodies.size()) return false;
+  Body& b = m_bodies[h.index - 1];
+  if (!b.alive || b.generation != h.generation) return false;
+  m_fluid->removeBoundary(b.set);
+  const std::uint32_t generation = b.generation;
+  b = Body{};
+  b.generation = generation;
+  return true;
+}
+
+std::optional<AverageLoad> FluidCoupling::averageLoad(BodyHandle h) const {
+  if (h.isNull() || h.index > m_bodies.size()) return std::nullopt;
+  const Body& b = m_bodies[h.index - 1];
+  if (!b.alive || b.generation != h.generation) return std::nullopt;
+  AverageLoad load;
+  if (m_window > 0) {
+    load.force = (b.impulse / m_window).cast<Real>();
+    load.torque = (b.angularImpulse / m_window).cast<Real>();
+  }
+  return load;
+}
+
+void FluidCoupling::resetAverages() {
+  m_window = 0;
+  for (Body& b : m_bodies) {
+    b.impulse.setZero();
+    b.angularImpulse.setZero();
+  }
+}
+
+std::size_t FluidCoupling::sampleCount(BodyHandle h) const {
+  if (h.isNull() || h.index > m_bodies.size()) return 0;
+  const Body& b = m_bodies[h.index - 1];
+  return b.alive && b.generation == h.generation ? b.samples : 0;
+}
+
+BoundaryId FluidCoupling::boundaryOf(BodyHandle h) const {
+  if (h.isNull() || h.index > m_bodies.size()) return {};
+  const Body& b = m_bodies[h.index - 1];
+  return b.alive && b.generation == h.generation ? b.set : BoundaryId{};
+}
+
+CouplingReport FluidCoupling::takeReport() {
+  CouplingReport r = m_report;
+  m_report = CouplingReport{};
+  m_report.flags = r.flags & (kStepNonFinite | kStepEscaped | kStepDtCollapsed);
+  m_report.failedAt = r.failedAt;
+  return r;
+}
+
+void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
+  if (!m_diverged && tick > 0) {
+    struct Live {
+      Body* b;
+      bool dynamic;
+      Real invMass;
+      Vec3 linearFactor, angularFactor, invInertiaLocal;
+      Vec3 externalAccel, externalTorque;
+      Vec3 x, v, w;
+      Quat q;
+    };
+    std::vector<Live> live;
+    for (Body& b : m_bodies) {
+      if (!b.alive) continue;
+      btRigidBody& rb = *b.body;
+      // The body's own transform, not the motion state's interpolated one.
+      const btTransform& pose = rb.getCenterOfMassTransform();
+      Live l{};
+      l.b = &b;
+      l.dynamic = !rb.isStaticOrKinematicObject() && rb.getInvMass() > 0;
+      l.invMass = rb.getInvMass();
+      l.linearFactor = fromBullet(rb.getLinearFactor());
+      l.angularFactor = fromBullet(rb.getAngularFactor());
+      l.invInertiaLocal = fromBullet(rb.getInvInertiaDiagLocal());
+      // Bullet holds gravity and the user's forces for the whole
+      // stepSimulation; they act on the sub-cycled body as they would in Bullet.
+      l.externalAccel = fromBullet(rb.getTotalForce()) * l.invMass;
+      l.externalTorque = fromBullet(rb.getTotalTorque());
+      l.x = fromBullet(pose.getOrigin());
+      l.q = fromBullet(pose.getRotation());
+      l.v = fromBullet(rb.getLinearVelocity());
+      l.w = fromBullet(rb.getAngularVelocity());
+      b.x0 = l.x;
+      b.q0 = l.q;
+      b.touched = false;
+      live.push_back(l);
+    }
+
+    double elapsed = 0;
+    while (elapsed < tick * (1 - 1e-9)) {
+      for (const Live& l : live)
+        m_fluid->setRigidState(l.b->set, RigidState{l.q, l.x, l.v, l.w});
+      // Split what is left of the tick evenly rather than leaving a sliver.
+      const double remaining = tick - elapsed;
+      const double next = m_fluid->nextTimeStep();
+      const double dt = remaining / std::ceil(remaining / next - 1e-9);
+      const StepStats stats = m_fluid->step(StepContext{dt, m_def.threads});
+      elapsed += stats.dt;
+      if (m_def.onFluidStep) m_def.onFluidStep(stats);
+      ++m_report.fluidSteps;
+      m_report.last = stats;
+      m_report.flags |= stats.flags;
+      if (!(stats.dt > 0)) m_report.flags |= kStepDtCollapsed;  // no progress: never loop forever
+      if ((stats.flags | m_report.flags) & (kStepNonFinite | kStepEscaped | kStepDtCollapsed)) {
+        m_diverged = true;
+        if (m_report.failedAt < 0) m_report.failedAt = m_fluid->time();
+        break;
+      }
+      const Real h = Real(stats.dt);
+      for (Live& l : live) {
+        const BoundaryLoad load = *m_fluid->load(l.b->set);
+        l.b->impulse += (load.force * h).cast<double>();
+        l.b->angularImpulse += (load.torque * h).cast<double>();
+        if (load.contacts > 0) l.b->touched = true;
+        if (l.dynamic) {
+          // Symplectic Euler for the body, at the fluid's step.
+          const Mat3 R = l.q.toRotationMatrix();
+          const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
+          l.v += h * l.linearFactor.cwiseProduct(load.force * l.invMass + l.externalAccel);
+          l.w += h * l.angularFactor.cwiseProduct(invI * (load.torque + l.externalTorque));
+          l.x += h * l.v;
+          l.q = integrateRotation(l.q, l.w, h);
+        } else {
+          // Static and kinematic bodies move as Bullet moves them.
+          l.x += h * l.v;
+          l.q = integrateRotation(l.q, l.w, h);
+        }
+      }
+    }
+    m_window += elapsed;
+
+    for (Live& l : live) {
+      Body& b = *l.b;
+      if (!b.touched) continue;
+      b.body->activate(true);
+      if (!l.dynamic) continue;
+      b.x1 = l.x;
+      b.q1 = l.q;
+      b.v1 = l.v;
+      b.w1 = l.w;
+      // The velocity over the tick that takes Bullet's integration from
+      // (x0, q0) to the sub-cycled pose, less what Bullet will add for
+      // gravity and user forces in integrateVelocities.
+      const Real T = Real(tick);
+      b.vTick = (b.x1 - b.x0) / T;
+      b.wTick = angularVelocityBetween(b.q0, b.q1, T);
+      const Mat3 R = b.q0.toRotationMatrix();
+      const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
+      const Vec3 vSet = b.vTick - T * l.linearFactor.cwiseProduct(l.externalAccel);
+      const Vec3 wSet = b.wTick - T * l.angularFactor.cwiseProduct(invI * l.externalTorque);
+      b.body->setLinearVelocity(toBullet(vSet));
+      b.body->setAngularVelocity(toBullet(wSet));
+    }
+  }
+  if (m_prevPre) m_prevPre(&world, btScalar(tick));
+}
+
+void FluidCoupling::postTick(btDynamicsWorld& world, double tick) {
+  for (Body& b : m_bodies) {
+    if (!b.alive || !b.touched) continue;
+    btRigidBody& rb = *b.body;
+    if (rb.isStaticOrKinematicObject() || rb.getInvMass() <= 0) continue;
+    // Bullet's solver changed the tick velocity by contacts and constraints;
+    // carry that change over to the sub-cycled end velocity.
+    const Vec3 dv = fromBullet(rb.getLinearVelocity()) - b.vTick;
+    const Vec3 dw = fromBullet(rb.getAngularVelocity()) - b.wTick;
+    rb.setLinearVelocity(toBullet(b.v1 + dv));
+    rb.setAngularVelocity(toBullet(b.w1 + dw));
+    b.touched = false;
+  }
+  if (m_prevPost) m_prevPost(&world, btScalar(tick));
+}
+
+}  // namespace flotsam::coupling

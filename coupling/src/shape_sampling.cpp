@@ -1,0 +1,320 @@
+#include <flotsam/coupling/bullet_math.h>
+#include <flotsam/coupling/shape_sampling.h>
+#include <flotsam/sampling.h>
+
+#include <BulletCollision/CollisionShapes/btBoxShape.h>
+#include <BulletCollision/CollisionShapes/btCapsuleShape.h>
+#include <BulletCollision/CollisionShapes/btCompoundShape.h>
+#include <BulletCollision/CollisionShapes/btConvexHullShape.h>
+#include <BulletCollision/CollisionShapes/btCylinderShape.h>
+#include <BulletCollision/CollisionShapes/btSphereShape.h>
+#include <LinearMath/btConvexHullComputer.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <unordered_set>
+
+namespace flotsam::coupling {
+
+namespace {
+
+constexpr Real kPi = std::numbers::pi_v<Real>;
+// In particle radii: the first layer's depth below the surface, the second
+// layer's depth below the first, and the spacing along the surface. The same
+// figures as the container walls (flotsam::sampleContainerWalls).
+constexpr Real kFirstDepth = 1;
+constexpr Real kLayerStep = 1;
+constexpr Real kSpacing = 2;
+
+// A sample of the first layer and the outward normal of the surface it lies
+// under. The second layer is each first-layer sample moved kLayerStep radii
+// further in along its own normal. Why not a second, smaller copy of the
+// shape: under a convex edge the smaller copy ends where the first layer
+// still goes on, and a fluid particle beside the edge meets one layer where
+// a face has two; a single layer's pressure gradient is 1.43 times the
+// missing fluid's (two layers: 0.99), so a small box gained a quarter too
+// much buoyancy along its rim. Moving samples along their own face's normal
+// keeps two full layers up to every edge.
+struct Sample {
+  Vec3 p;
+  Vec3 n;
+};
+
+int divisions(Real length, Real spacing) {
+  return std::max(1, int(std::ceil(length / spacing - Real(1e-6))));
+}
+
+// A ring of samples of radius rho at height y around the local y axis;
+// normal(point) gives each sample's outward normal.
+template <class Normal>
+void ring(std::vector<Sample>& out, Real rho, Real y, Real spacing, Normal normal) {
+  if (rho <= Real(1e-6) * spacing) {
+    const Vec3 p(0, y, 0);
+    out.push_back({p, normal(p)});
+    return;
+  }
+  const int n = std::max(3, divisions(2 * kPi * rho, spacing));
+  for (int k = 0; k < n; ++k) {
+    const Real t = 2 * kPi * Real(k) / Real(n);
+    const Vec3 p(rho * std::cos(t), y, rho * std::sin(t));
+    out.push_back({p, normal(p)});
+  }
+}
+
+Vec3 radial(const Vec3& p) {
+  const Vec3 d(p.x(), 0, p.z());
+  const Real len = d.norm();
+  return len > 0 ? Vec3(d / len) : Vec3(1, 0, 0);
+}
+
+// Filled disc of radius R at height y with normal ±y, as concentric rings.
+void disc(std::vector<Sample>& out, Real R, Real y, Real spacing) {
+  const Vec3 n(0, y >= 0 ? 1 : -1, 0);
+  const int count = divisions(R, spacing);
+  for (int k = 0; k <= count; ++k)
+    ring(out, R * Real(k) / Real(count), y, spacing, [&](const Vec3&) { return n; });
+}
+
+void sampleSphere(std::vector<Sample>& out, Real R, Real spacing) {
+  const int n = divisions(kPi * R, spacing);
+  for (int k = 0; k <= n; ++k) {
+    const Real phi = kPi * Real(k) / Real(n);
+    ring(out, R * std::sin(phi), R * std::cos(phi), spacing,
+         [](const Vec3& p) { return Vec3(p.normalized()); });
+  }
+}
+
+// Box faces of half extents e, each face a full grid up to its edges.
+void sampleBox(std::vector<Sample>& out, const Vec3& e, Real spacing) {
+  for (int axis = 0; axis < 3; ++axis) {
+    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
+    const int nu = divisions(2 * e[u], spacing), nw = divisions(2 * e[w], spacing);
+    for (int side = 0; side < 2; ++side) {
+      Vec3 n = Vec3::Zero();
+      n[axis] = side ? 1 : -1;
+      for (int i = 0; i <= nu; ++i)
+        for (int j = 0; j <= nw; ++j) {
+          Vec3 p;
+          p[axis] = n[axis] * e[axis];
+          p[u] = -e[u] + 2 * e[u] * Real(i) / Real(nu);
+          p[w] = -e[w] + 2 * e[w] * Real(j) / Real(nw);
+          out.push_back({p, n});
+        }
+    }
+  }
+}
+
+// Cylinder side and caps along y: radius R, half height H.
+void sampleCylinder(std::vector<Sample>& out, Real R, Real H, Real spacing) {
+  const int ny = divisions(2 * H, spacing);
+  for (int k = 0; k <= ny; ++k) ring(out, R, -H + 2 * H * Real(k) / Real(ny), spacing, radial);
+  disc(out, R, H, spacing);
+  disc(out, R, -H, spacing);
+}
+
+// Capsule along y: radius R, half height H of the straight part.
+void sampleCapsule(std::vector<Sample>& out, Real R, Real H, Real spacing) {
+  const int ny = divisions(2 * H, spacing);
+  for (int k = 0; k <= ny; ++k) ring(out, R, -H + 2 * H * Real(k) / Real(ny), spacing, radial);
+  const int n = divisions(kPi * R / 2, spacing);
+  for (int k = 1; k <= n; ++k) {
+    const Real phi = kPi / 2 * Real(k) / Real(n);  // from the equator to the pole
+    for (const Real sign : {Real(1), Real(-1)}) {
+      const Vec3 centre(0, sign * H, 0);
+      ring(out, R * std::cos(phi), sign * (H + R * std::sin(phi)), spacing,
+           [&](const Vec3& p) { return Vec3((p - centre).normalized()); });
+    }
+  }
+}
+
+void sampleTriangle(std::vector<Sample>& out, const Vec3& a, const Vec3& b, const Vec3& c,
+                    const Vec3& n, Real spacing) {
+  const Real longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+  const int k = divisions(longest, spacing);
+  for (int i = 0; i <= k; ++i)
+    for (int j = 0; j <= k - i; ++j) {
+      const Real u = Real(i) / Real(k), v = Real(j) / Real(k);
+      out.push_back({a + u * (b - a) + v * (c - a), n});
+    }
+}
+
+// The hull of a btConvexHullShape's points, shrunk by `shrink` (m).
+void computeHull(const btConvexHullShape& hull, Real shrink, btConvexHullComputer& computer) {
+  std::vector<double> coords;
+  const btVector3 scale = hull.getLocalScaling();
+  for (int i = 0; i < hull.getNumPoints(); ++i) {
+    const btVector3 p = hull.getUnscaledPoints()[i] * scale;
+    coords.insert(coords.end(), {double(p.x()), double(p.y()), double(p.z())});
+  }
+  // shrinkClamp 1: never shrink past the inner radius (the hull stays a hull).
+  computer.compute(coords.data(), 3 * int(sizeof(double)), hull.getNumPoints(), btScalar(shrink),
+                   btScalar(shrink > 0 ? 1 : 0));
+}
+
+void sampleHull(std::vector<Sample>& out, const btConvexHullShape& hull, Real inset, Real spacing) {
+  btConvexHullComputer computer;
+  computeHull(hull, inset, computer);
+  for (int f = 0; f < computer.faces.size(); ++f) {
+    const btConvexHullComputer::Edge* start = &computer.edges[computer.faces[f]];
+    std::vector<Vec3> poly;
+    const btConvexHullComputer::Edge* e = start;
+    do {
+      poly.push_back(fromBullet(computer.vertices[e->getSourceVertex()]));
+      e = e->getNextEdgeOfFace();
+    } while (e != start);
+    if (poly.size() < 3) continue;
+    const Vec3 n = (poly[1] - poly[0]).cross(poly[2] - poly[0]).normalized();
+    for (std::size_t k = 1; k + 1 < poly.size(); ++k)
+      sampleTriangle(out, poly[0], poly[k], poly[k + 1], n, spacing);
+  }
+}
+
+bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btTransform& pose,
+                Real r, std::string* error) {
+  const Real spacing = kSpacing * r;
+  const Real inset = kFirstDepth * r;
+  std::vector<Sample> layer;
+  switch (shape.getShapeType()) {
+    case BOX_SHAPE_PROXYTYPE: {
+      const Vec3 e = fromBullet(static_cast<const btBoxShape&>(shape).getHalfExtentsWithMargin());
+      sampleBox(layer, (e - Vec3::Constant(inset)).cwiseMax(Vec3::Zero()), spacing);
+      break;
+    }
+    case SPHERE_SHAPE_PROXYTYPE:
+      sampleSphere(layer, std::max(Real(0), static_cast<const btSphereShape&>(shape).getRadius() - inset),
+                   spacing);
+      break;
+    case CAPSULE_SHAPE_PROXYTYPE: {
+      const auto& capsule = static_cast<const btCapsuleShape&>(shape);
+      if (capsule.getUpAxis() != 1) {
+        if (error) *error = "capsule: only capsules along local y are supported";
+        return false;
+      }
+      sampleCapsule(layer, std::max(Real(0), capsule.getRadius() - inset), capsule.getHalfHeight(),
+                    spacing);
+      break;
+    }
+    case CYLINDER_SHAPE_PROXYTYPE: {
+      const auto& cylinder = static_cast<const btCylinderShape&>(shape);
+      if (cylinder.getUpAxis() != 1) {
+        if (error) *error = "cylinder: only cylinders along local y are supported";
+        return false;
+      }
+      const Vec3 e = fromBullet(cylinder.getHalfExtentsWithMargin());
+      sampleCylinder(layer, std::max(Real(0), e.x() - inset), std::max(Real(0), e.y() - inset),
+                     spacing);
+      break;
+    }
+    case CONVEX_HULL_SHAPE_PROXYTYPE:
+      sampleHull(layer, static_cast<const btConvexHullShape&>(shape), inset, spacing);
+      break;
+    case COMPOUND_SHAPE_PROXYTYPE: {
+      const auto& compound = static_cast<const btCompoundShape&>(shape);
+      for (int c = 0; c < compound.getNumChildShapes(); ++c)
+        if (!sampleInto(out, *compound.getChildShape(c), pose * compound.getChildTransform(c), r,
+                        error))
+          return false;
+      return true;
+    }
+    default:
+      if (error)
+        *error = std::string("unsupported collision shape \"") + shape.getName() +
+                 "\" (box, sphere, capsule, cylinder, convex hull or a compound of these)";
+      return false;
+  }
+  const Real step = kLayerStep * r;
+  for (const Sample& s : layer) {
+    out.push_back(fromBullet(pose * toBullet(s.p)));
+    // A second layer only where the first is at least a step from the
+    // shape's core: a thin shape's layers would cross.
+    if (signedDistance(shape, s.p - step * s.n) <= -(kFirstDepth + kLayerStep) * r * Real(0.999))
+      out.push_back(fromBullet(pose * toBullet(Vec3(s.p - step * s.n))));
+  }
+  if (layer.empty()) out.push_back(fromBullet(pose.getOrigin()));
+  return true;
+}
+
+// Drops samples closer than a thousandth of the spacing to an earlier one:
+// shared edges of hull triangles and collapsed layers would count twice.
+void deduplicate(std::vector<Vec3>& points, Real spacing) {
+  const double q = double(spacing) * 1e-3;
+  std::unordered_set<std::uint64_t> seen;
+  std::vector<Vec3> kept;
+  kept.reserve(points.size());
+  for (const Vec3& p : points) {
+    std::uint64_t key = 0xcbf29ce484222325ULL;
+    for (int a = 0; a < 3; ++a) {
+      key ^= std::uint64_t(std::llround(double(p[a]) / q));
+      key *= 0x100000001b3ULL;
+    }
+    if (seen.insert(key).second) kept.push_back(p);
+  }
+  points.swap(kept);
+}
+
+}  // namespace
+
+std::optional<std::vector<Vec3>> sampleShape(const btCollisionShape& shape, Real particleRadius,
+                                             std::string* error) {
+  std::vector<Vec3> points;
+  btTransform identity;
+  identity.setIdentity();
+  if (!sampleInto(points, shape, identity, particleRadius, error)) return std::nullopt;
+  deduplicate(points, kSpacing * particleRadius);
+  return points;
+}
+
+Real signedDistance(const btCollisionShape& shape, const Vec3& p) {
+  switch (shape.getShapeType()) {
+    case BOX_SHAPE_PROXYTYPE: {
+      const Vec3 e = fromBullet(static_cast<const btBoxShape&>(shape).getHalfExtentsWithMargin());
+      const Vec3 q = p.cwiseAbs() - e;
+      return q.cwiseMax(Vec3::Zero()).norm() + std::min(q.maxCoeff(), Real(0));
+    }
+    case SPHERE_SHAPE_PROXYTYPE:
+      return p.norm() - static_cast<const btSphereShape&>(shape).getRadius();
+    case CAPSULE_SHAPE_PROXYTYPE: {
+      const auto& capsule = static_cast<const btCapsuleShape&>(shape);
+      const Real H = capsule.getHalfHeight();
+      const Vec3 axisPoint(0, std::clamp(p.y(), -H, H), 0);
+      return (p - axisPoint).norm() - capsule.getRadius();
+    }
+    case CYLINDER_SHAPE_PROXYTYPE: {
+      const Vec3 e =
+          fromBullet(static_cast<const btCylinderShape&>(shape).getHalfExtentsWithMargin());
+      const Real dr = std::hypot(p.x(), p.z()) - e.x();
+      const Real dy = std::abs(p.y()) - e.y();
+      return std::hypot(std::max(dr, Real(0)), std::max(dy, Real(0))) +
+             std::min(std::max(dr, dy), Real(0));
+    }
+    case CONVEX_HULL_SHAPE_PROXYTYPE: {
+      btConvexHullComputer computer;
+      computeHull(static_cast<const btConvexHullShape&>(shape), 0, computer);
+      Real d = std::numeric_limits<Real>::lowest();
+      for (int f = 0; f < computer.faces.size(); ++f) {
+        const btConvexHullComputer::Edge* e0 = &computer.edges[computer.faces[f]];
+        const btConvexHullComputer::Edge* e1 = e0->getNextEdgeOfFace();
+        const Vec3 a = fromBullet(computer.vertices[e0->getSourceVertex()]);
+        const Vec3 b = fromBullet(computer.vertices[e1->getSourceVertex()]);
+        const Vec3 c = fromBullet(computer.vertices[e1->getTargetVertex()]);
+        const Vec3 n = (b - a).cross(c - a).normalized();
+        d = std::max(d, n.dot(p - a));
+      }
+      return d;
+    }
+    case COMPOUND_SHAPE_PROXYTYPE: {
+      const auto& compound = static_cast<const btCompoundShape&>(shape);
+      Real d = std::numeric_limits<Real>::max();
+      for (int c = 0; c < compound.getNumChildShapes(); ++c) {
+        const btTransform inv = compound.getChildTransform(c).inverse();
+        d = std::min(d, signedDistance(*compound.getChildShape(c), fromBullet(inv * toBullet(p))));
+      }
+      return d;
+    }
+    default:
+      return std::numeric_limits<Real>::max();
+  }
+}
+
+}  // namespace flotsam::coupling
