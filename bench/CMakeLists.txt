@@ -1,1 +1,12 @@
+# Benchmarks of the fluid core. Results go under bench/results/<machine>/;
+# see bench/README.md.
 
+# Micro benchmarks (Google Benchmark): neighbour search and one WCSPH step.
+add_executable(bench_micro bench_micro.cpp)
+target_link_libraries(bench_micro PRIVATE flotsam::fluid benchmark::benchmark OpenMP::OpenMP_CXX)
+flotsam_set_warnings(bench_micro)
+
+# Macro benchmark: the dam break scene run to a simulated duration, repeated.
+add_executable(bench_dam_break bench_dam_break.cpp)
+target_link_libraries(bench_dam_break PRIVATE flotsam::fluid OpenMP::OpenMP_CXX)
+flotsam_set_warnings(bench_dam_break)
