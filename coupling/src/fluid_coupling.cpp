@@ -310,12 +310,27 @@ void FluidCoupling::postTick(btDynamicsWorld& world, double tick) {
     if (!b.alive || !b.touched) continue;
     btRigidBody& rb = *b.body;
     if (rb.isStaticOrKinematicObject() || rb.getInvMass() <= 0) continue;
-    // Bullet's solver changed the tick velocity by contacts and constraints;
-    // carry that change over to the sub-cycled end velocity.
-    const Vec3 dv = fromBullet(rb.getLinearVelocity()) - b.vTick;
-    const Vec3 dw = fromBullet(rb.getAngularVelocity()) - b.wTick;
-    rb.setLinearVelocity(toBullet(b.v1 + dv));
-    rb.setAngularVelocity(toBullet(b.w1 + dw));
+    // Bullet's solver changed the tick velocity by contacts and constraints.
+    // The end velocity is Bullet's result plus what the sub-cycle added on
+    // top of the tick's average velocity, less any part of that addition
+    // that pushes against the solver's correction: a body resting on the
+    // floor would otherwise keep the a·T/2 by which its end velocity exceeds
+    // the average, pointing into the floor, tick after tick.
+    const auto carry = [](const Vec3& after, const Vec3& tickVelocity, const Vec3& end) {
+      const Vec3 correction = after - tickVelocity;
+      Vec3 extra = end - tickVelocity;
+      const Real c2 = correction.squaredNorm();
+      if (c2 > 0) {
+        const Real against = extra.dot(correction);
+        if (against < 0) extra -= (against / c2) * correction;
+      }
+      return Vec3(after + extra);
+    };
+    rb.setLinearVelocity(toBullet(carry(fromBullet(rb.getLinearVelocity()), b.vTick, b.v1)));
+    // Angular: Bullet's change also holds its implicit gyroscopic term, which
+    // acts without any contact; it is carried over whole, as before, which
+    // keeps the angular momentum of fluid and body conserved.
+    rb.setAngularVelocity(toBullet(b.w1 + (fromBullet(rb.getAngularVelocity()) - b.wTick)));
     b.touched = false;
   }
   if (m_prevPost) m_prevPost(&world, btScalar(tick));

@@ -13,7 +13,9 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <unordered_set>
+#include <array>
+#include <cstdint>
+#include <set>
 
 namespace flotsam::coupling {
 
@@ -228,7 +230,9 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
     out.push_back(fromBullet(pose * toBullet(s.p)));
     // A second layer only where the first is at least a step from the
     // shape's core: a thin shape's layers would cross.
-    if (signedDistance(shape, s.p - step * s.n) <= -(kFirstDepth + kLayerStep) * r * Real(0.999))
+    // Bullet's hull shrink is off by up to a few tenths of a percent of r,
+    // hence the slack of a hundredth of r.
+    if (signedDistance(shape, s.p - step * s.n) <= -(kFirstDepth + kLayerStep - Real(0.01)) * r)
       out.push_back(fromBullet(pose * toBullet(Vec3(s.p - step * s.n))));
   }
   if (layer.empty()) out.push_back(fromBullet(pose.getOrigin()));
@@ -236,18 +240,18 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
 }
 
 // Drops samples closer than a thousandth of the spacing to an earlier one:
-// shared edges of hull triangles and collapsed layers would count twice.
+// shared edges of faces and hull triangles would count twice. Keys are the
+// quantised coordinates themselves (not a hash of them, which collided for
+// sign-swapped points and dropped distinct samples).
 void deduplicate(std::vector<Vec3>& points, Real spacing) {
   const double q = double(spacing) * 1e-3;
-  std::unordered_set<std::uint64_t> seen;
+  std::set<std::array<std::int64_t, 3>> seen;
   std::vector<Vec3> kept;
   kept.reserve(points.size());
   for (const Vec3& p : points) {
-    std::uint64_t key = 0xcbf29ce484222325ULL;
-    for (int a = 0; a < 3; ++a) {
-      key ^= std::uint64_t(std::llround(double(p[a]) / q));
-      key *= 0x100000001b3ULL;
-    }
+    const std::array<std::int64_t, 3> key = {std::llround(double(p.x()) / q),
+                                             std::llround(double(p.y()) / q),
+                                             std::llround(double(p.z()) / q)};
     if (seen.insert(key).second) kept.push_back(p);
   }
   points.swap(kept);

@@ -1,0 +1,523 @@
+// Boundary samples and signed distances of Bullet shapes (shape_sampling.h),
+// against geometry: where the samples must lie (one to two particle radii
+// inside the surface), how close to every surface point the nearest sample
+// must be (what the sampling's spacing allows), what the fluid beside a face
+// must see (rest density), and the exact distances of the primitives.
+#include "coupling_test_util.h"
+
+#include <flotsam/boundary.h>
+#include <flotsam/coupling/shape_sampling.h>
+#include <flotsam/fluid_world.h>
+
+#include <BulletCollision/CollisionShapes/btConvexHullShape.h>
+#include <btBulletDynamicsCommon.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <vector>
+
+namespace flotsam::coupling {
+namespace {
+
+constexpr Real kR = Real(0.01);  // particle radius of these tests, m
+// Samples are computed in float from half extents of ~0.1 m: a few ulps of
+// 0.1 m are ~1e-8 m; 1e-3 r (1e-5 m) is far above rounding and far below
+// any distance the tests compare.
+constexpr Real kGeomEps = Real(1e-3) * kR;
+// Depth tolerance of the layers: Bullet's hull computer shrinks a hull in
+// its own fixed-point arithmetic, measured 0.1% (cube) to 0.3% (octahedron)
+// of r off; 1% of r is far below the r between the layers.
+constexpr Real kLayerEps = Real(0.01) * kR;
+constexpr Real kPi = std::numbers::pi_v<Real>;
+
+// A shape and the children a compound borrows.
+struct OwnedShape {
+  std::vector<std::unique_ptr<btCollisionShape>> parts;
+  btCollisionShape* shape = nullptr;
+};
+
+// Points on the shape's surface, about `step` apart, for the coverage test.
+using SurfaceFn = std::function<std::vector<Vec3>(Real step)>;
+
+struct ShapeCase {
+  std::string name;
+  std::function<OwnedShape()> make;
+  SurfaceFn surface;
+  // Bound on the distance from any surface point to its nearest sample, m.
+  Real coverage;
+};
+
+// Flat faces on a grid of in-plane spacing ≤ 2r, first layer r deep: a
+// surface point is within √2 r of a first-layer sample's foot point (half
+// the spacing along each axis) and r above it, so within √3 r; a box corner
+// is exactly √3 r from the inner box's corner.
+constexpr Real kFlatCoverage = Real(1.7320508) * kR;
+// Curved surfaces sampled in rings: a point is within half the ring gap (r)
+// of a ring and then within half the ring's spacing (r) of a sample, so
+// within 2r along the inner surface (R − r); seen from the outer surface at
+// R, |p − s|² = r² + (R/(R − r)) · (2r)² (law of cosines on the sphere).
+Real curvedCoverage(Real R) { return kR * std::sqrt(1 + 4 * R / (R - kR)); }
+
+std::vector<Vec3> boxSurface(const Vec3& e, Real step, const btTransform& pose = btTransform::getIdentity()) {
+  std::vector<Vec3> out;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
+    const int nu = int(std::ceil(2 * e[u] / step)), nw = int(std::ceil(2 * e[w] / step));
+    for (const Real side : {Real(-1), Real(1)})
+      for (int i = 0; i <= nu; ++i)
+        for (int j = 0; j <= nw; ++j) {
+          Vec3 p;
+          p[axis] = side * e[axis];
+          p[u] = -e[u] + 2 * e[u] * Real(i) / Real(nu);
+          p[w] = -e[w] + 2 * e[w] * Real(j) / Real(nw);
+          out.push_back(fromBullet(pose * toBullet(p)));
+        }
+  }
+  return out;
+}
+
+// Points on a sphere of radius R about `centre` (Fibonacci lattice), those
+// with sign·(y − centre.y) ≥ 0 only when `hemisphere` is ±1.
+std::vector<Vec3> sphereSurface(Real R, Real step, const Vec3& centre = Vec3::Zero(), int hemisphere = 0) {
+  const int n = int(std::ceil(4 * kPi * R * R / (step * step)));
+  std::vector<Vec3> out;
+  for (int k = 0; k < n; ++k) {
+    const Real y = 1 - 2 * (Real(k) + Real(0.5)) / Real(n);
+    const Real rho = std::sqrt(std::max(Real(0), 1 - y * y));
+    const Real t = Real(2.39996323) * Real(k);  // golden angle
+    const Vec3 d(rho * std::cos(t), y, rho * std::sin(t));
+    if (hemisphere * d.y() < 0) continue;
+    out.push_back(centre + R * d);
+  }
+  return out;
+}
+
+// The side of a y-axis cylinder of radius R between heights y0 and y1.
+std::vector<Vec3> tubeSurface(Real R, Real y0, Real y1, Real step) {
+  std::vector<Vec3> out;
+  const int na = int(std::ceil(2 * kPi * R / step)), ny = int(std::ceil((y1 - y0) / step));
+  for (int i = 0; i < na; ++i)
+    for (int j = 0; j <= ny; ++j) {
+      const Real t = 2 * kPi * Real(i) / Real(na);
+      out.emplace_back(R * std::cos(t), y0 + (y1 - y0) * Real(j) / Real(ny), R * std::sin(t));
+    }
+  return out;
+}
+
+// A filled disc of radius R at height y.
+std::vector<Vec3> discSurface(Real R, Real y, Real step) {
+  std::vector<Vec3> out;
+  const int n = int(std::ceil(R / step));
+  for (int i = -n; i <= n; ++i)
+    for (int j = -n; j <= n; ++j) {
+      const Vec3 p(R * Real(i) / Real(n), y, R * Real(j) / Real(n));
+      if (std::hypot(p.x(), p.z()) <= R) out.push_back(p);
+    }
+  return out;
+}
+
+// Points on the faces of an octahedron |x| + |y| + |z| = a.
+std::vector<Vec3> octahedronSurface(Real a, Real step) {
+  std::vector<Vec3> out;
+  const int n = int(std::ceil(a / step));
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; i + j <= n; ++j) {
+      const Real x = a * Real(i) / Real(n), y = a * Real(j) / Real(n), z = a - x - y;
+      for (int s = 0; s < 8; ++s)
+        out.emplace_back((s & 1) ? -x : x, (s & 2) ? -y : y, (s & 4) ? -z : z);
+    }
+  return out;
+}
+
+const Vec3 kBoxHalf(Real(0.1), Real(0.07), Real(0.05));
+constexpr Real kSphereR = Real(0.08);
+constexpr Real kCapsuleR = Real(0.05), kCapsuleHalf = Real(0.05);
+constexpr Real kCylinderR = Real(0.06), kCylinderHalf = Real(0.08);
+constexpr Real kHullHalf = Real(0.07);
+constexpr Real kOctaA = Real(0.1);
+const Vec3 kChildHalf(Real(0.05), Real(0.04), Real(0.04));
+
+// Two boxes 6r apart, one turned about y: the compound's children and the
+// transforms that place them.
+btTransform compoundChild(int c) {
+  btTransform t;
+  t.setIdentity();
+  t.setOrigin(btVector3(c == 0 ? Real(-0.08) : Real(0.09), 0, 0));
+  if (c == 1) t.setRotation(btQuaternion(btVector3(0, 1, 0), Real(0.5)));
+  return t;
+}
+
+std::vector<ShapeCase> shapeCases() {
+  std::vector<ShapeCase> cases;
+  cases.push_back({"Box",
+                   [] {
+                     OwnedShape s;
+                     s.parts.push_back(std::make_unique<btBoxShape>(toBullet(kBoxHalf)));
+                     s.shape = s.parts.back().get();
+                     return s;
+                   },
+                   [](Real step) { return boxSurface(kBoxHalf, step); }, kFlatCoverage});
+  cases.push_back({"Sphere",
+                   [] {
+                     OwnedShape s;
+                     s.parts.push_back(std::make_unique<btSphereShape>(kSphereR));
+                     s.shape = s.parts.back().get();
+                     return s;
+                   },
+                   [](Real step) { return sphereSurface(kSphereR, step); }, curvedCoverage(kSphereR)});
+  cases.push_back({"Capsule",
+                   [] {
+                     OwnedShape s;
+                     s.parts.push_back(std::make_unique<btCapsuleShape>(kCapsuleR, 2 * kCapsuleHalf));
+                     s.shape = s.parts.back().get();
+                     return s;
+                   },
+                   [](Real step) {
+                     auto pts = tubeSurface(kCapsuleR, -kCapsuleHalf, kCapsuleHalf, step);
+                     for (const int sign : {1, -1}) {
+                       const auto cap = sphereSurface(kCapsuleR, step, Vec3(0, Real(sign) * kCapsuleHalf, 0), sign);
+                       pts.insert(pts.end(), cap.begin(), cap.end());
+                     }
+                     return pts;
+                   },
+                   curvedCoverage(kCapsuleR)});
+  cases.push_back({"Cylinder",
+                   [] {
+                     OwnedShape s;
+                     s.parts.push_back(std::make_unique<btCylinderShape>(
+                         btVector3(kCylinderR, kCylinderHalf, kCylinderR)));
+                     s.shape = s.parts.back().get();
+                     return s;
+                   },
+                   [](Real step) {
+                     auto pts = tubeSurface(kCylinderR, -kCylinderHalf, kCylinderHalf, step);
+                     for (const Real y : {-kCylinderHalf, kCylinderHalf}) {
+                       const auto cap = discSurface(kCylinderR, y, step);
+                       pts.insert(pts.end(), cap.begin(), cap.end());
+                     }
+                     return pts;
+                   },
+                   curvedCoverage(kCylinderR)});
+  cases.push_back({"ConvexHullOfCubeCorners",
+                   [] {
+                     OwnedShape s;
+                     auto hull = std::make_unique<btConvexHullShape>();
+                     for (int c = 0; c < 8; ++c)
+                       hull->addPoint(btVector3((c & 1) ? kHullHalf : -kHullHalf,
+                                                (c & 2) ? kHullHalf : -kHullHalf,
+                                                (c & 4) ? kHullHalf : -kHullHalf));
+                     s.parts.push_back(std::move(hull));
+                     s.shape = s.parts.back().get();
+                     return s;
+                   },
+                   [](Real step) { return boxSurface(Vec3::Constant(kHullHalf), step); }, kFlatCoverage});
+  cases.push_back({"CompoundOfTwoBoxes",
+                   [] {
+                     OwnedShape s;
+                     auto compound = std::make_unique<btCompoundShape>();
+                     for (int c = 0; c < 2; ++c) {
+                       s.parts.push_back(std::make_unique<btBoxShape>(toBullet(kChildHalf)));
+                       compound->addChildShape(compoundChild(c), s.parts.back().get());
+                     }
+                     s.parts.push_back(std::move(compound));
+                     s.shape = s.parts.back().get();
+                     return s;
+                   },
+                   [](Real step) {
+                     auto pts = boxSurface(kChildHalf, step, compoundChild(0));
+                     const auto other = boxSurface(kChildHalf, step, compoundChild(1));
+                     pts.insert(pts.end(), other.begin(), other.end());
+                     return pts;
+                   },
+                   kFlatCoverage});
+  return cases;
+}
+
+class ShapeSampling : public ::testing::TestWithParam<ShapeCase> {};
+
+TEST_P(ShapeSampling, KeepsEverySampleOneToTwoRadiiInsideWhenShapeIsThick) {
+  // Truth: the contract of sampleShape, two layers at r and 2r below the
+  // surface. Every shape here is at least 8r across, so no layer collapses.
+  const OwnedShape s = GetParam().make();
+  std::string error;
+  const auto samples = sampleShape(*s.shape, kR, &error);
+  ASSERT_TRUE(samples) << error;
+  ASSERT_FALSE(samples->empty());
+  Real shallowest = std::numeric_limits<Real>::lowest(), deepest = std::numeric_limits<Real>::max();
+  std::size_t secondLayer = 0;
+  for (const Vec3& p : *samples) {
+    const Real d = signedDistance(*s.shape, p);
+    shallowest = std::max(shallowest, d);
+    deepest = std::min(deepest, d);
+    if (d < Real(-1.5) * kR) ++secondLayer;
+  }
+  EXPECT_LE(shallowest, -kR + kLayerEps) << GetParam().name << ": a sample is shallower than r";
+  EXPECT_GE(deepest, -2 * kR - kLayerEps) << GetParam().name << ": a sample is deeper than 2r";
+  EXPECT_GT(secondLayer, 0u) << GetParam().name << ": no second layer";
+  std::printf("[ measured ] %s: %zu samples (%zu in the second layer), depth %.3f r to %.3f r\n",
+              GetParam().name.c_str(), samples->size(), secondLayer, double(-shallowest / kR),
+              double(-deepest / kR));
+}
+
+TEST_P(ShapeSampling, ReachesEverySurfacePointWithinTheSpacingBoundWhenSampled) {
+  // Truth: the spacing rule (≤ 2r along the surface, first layer r deep)
+  // bounds how far any surface point can be from a sample; see kFlatCoverage
+  // and curvedCoverage. A gap wider than that lets fluid through.
+  const OwnedShape s = GetParam().make();
+  const auto samples = sampleShape(*s.shape, kR, nullptr);
+  ASSERT_TRUE(samples);
+  const std::vector<Vec3> surface = GetParam().surface(kR / 2);
+  ASSERT_FALSE(surface.empty());
+  Real worst = 0;
+  Vec3 worstPoint = Vec3::Zero();
+  for (const Vec3& q : surface) {
+    // The points must lie on the surface, or the test measures nothing.
+    ASSERT_NEAR(signedDistance(*s.shape, q), 0, kGeomEps) << GetParam().name << " at " << q.transpose();
+    Real best = std::numeric_limits<Real>::max();
+    for (const Vec3& p : *samples) best = std::min(best, (p - q).squaredNorm());
+    if (best > worst) {
+      worst = best;
+      worstPoint = q;
+    }
+  }
+  worst = std::sqrt(worst);
+  EXPECT_LE(worst, GetParam().coverage + kGeomEps)
+      << GetParam().name << ": surface point " << worstPoint.transpose() << " is " << worst / kR
+      << " r from the nearest sample";
+  std::printf("[ measured ] %s: farthest surface point %.3f r from a sample (bound %.3f r)\n",
+              GetParam().name.c_str(), double(worst / kR), double(GetParam().coverage / kR));
+}
+
+TEST_P(ShapeSampling, LeavesNoDuplicateSamplesWhereFacesMeet) {
+  // Truth: a sample counted twice doubles its weight in the fluid's density
+  // sum. Faces, rings and triangles share their edges; sampleShape drops
+  // points closer than a thousandth of the spacing to an earlier one.
+  const OwnedShape s = GetParam().make();
+  const auto samples = sampleShape(*s.shape, kR, nullptr);
+  ASSERT_TRUE(samples);
+  const Real minApart = Real(2e-3) * kR;
+  std::size_t pairs = 0;
+  for (std::size_t i = 0; i < samples->size(); ++i)
+    for (std::size_t j = i + 1; j < samples->size(); ++j)
+      if (((*samples)[i] - (*samples)[j]).norm() < minApart) ++pairs;
+  EXPECT_EQ(pairs, 0u) << GetParam().name << ": " << pairs << " pairs of samples closer than "
+                       << minApart << " m";
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, ShapeSampling, ::testing::ValuesIn(shapeCases()),
+                         [](const auto& info) { return info.param.name; });
+
+TEST(ShapeSampling, CollapsesOntoTheMidplaneWhenThinnerThanTwoRadii) {
+  // A plate 2 · 0.5r thick: its layers would pass the centre, so they
+  // collapse onto the midplane (y = 0) and stay inside the plate.
+  const Vec3 half(Real(0.05), Real(0.5) * kR, Real(0.05));
+  btBoxShape plate(toBullet(half));
+  const auto samples = sampleShape(plate, kR, nullptr);
+  ASSERT_TRUE(samples);
+  ASSERT_FALSE(samples->empty());
+  for (const Vec3& p : *samples) {
+    EXPECT_NEAR(p.y(), 0, kGeomEps) << p.transpose();
+    EXPECT_LE(signedDistance(plate, p), kGeomEps) << p.transpose();
+  }
+  // Still no gap: a face point is 0.5r above the midplane grid, within √2 r
+  // of a grid point laterally, so within 1.5 r; an edge is r from it.
+  Real worst = 0;
+  for (const Vec3& q : boxSurface(half, kR / 2)) {
+    Real best = std::numeric_limits<Real>::max();
+    for (const Vec3& p : *samples) best = std::min(best, (p - q).norm());
+    worst = std::max(worst, best);
+  }
+  EXPECT_LE(worst, kFlatCoverage + kGeomEps) << worst / kR << " r";
+}
+
+TEST(ShapeSampling, CollapsesToTheCentreWhenSphereIsSmallerThanTheRadius) {
+  btSphereShape pebble(Real(0.5) * kR);
+  const auto samples = sampleShape(pebble, kR, nullptr);
+  ASSERT_TRUE(samples);
+  ASSERT_EQ(samples->size(), 1u);
+  EXPECT_LT(samples->front().norm(), kGeomEps);
+}
+
+TEST(ShapeSampling, RefusesWithAMessageWhenShapeIsUnsupported) {
+  std::string error;
+  btStaticPlaneShape plane(btVector3(0, 1, 0), 0);
+  EXPECT_FALSE(sampleShape(plane, kR, &error));
+  EXPECT_NE(error.find(plane.getName()), std::string::npos) << error;
+
+  error.clear();
+  btCapsuleShapeX sideways(Real(0.05), Real(0.1));
+  EXPECT_FALSE(sampleShape(sideways, kR, &error));
+  EXPECT_NE(error.find("capsule"), std::string::npos) << error;
+
+  error.clear();
+  btCylinderShapeZ lying(btVector3(Real(0.05), Real(0.05), Real(0.1)));
+  EXPECT_FALSE(sampleShape(lying, kR, &error));
+  EXPECT_NE(error.find("cylinder"), std::string::npos) << error;
+
+  // A compound is refused as a whole when one child cannot be sampled.
+  error.clear();
+  btBoxShape box(btVector3(Real(0.1), Real(0.1), Real(0.1)));
+  btCompoundShape compound;
+  compound.addChildShape(btTransform::getIdentity(), &box);
+  compound.addChildShape(btTransform::getIdentity(), &plane);
+  EXPECT_FALSE(sampleShape(compound, kR, &error));
+  EXPECT_FALSE(error.empty());
+
+  // And the coupling passes the refusal on: a null handle and the message.
+  test::BulletWorld bw;
+  std::string fluidError;
+  FluidDef def;
+  def.particleRadius = kR;
+  auto fluid = FluidWorld::create(def, &fluidError);
+  ASSERT_TRUE(fluid) << fluidError;
+  FluidCoupling coupling(bw.world, *fluid);
+  btDefaultMotionState motion;
+  btRigidBody ground(btRigidBody::btRigidBodyConstructionInfo(0, &motion, &plane));
+  error.clear();
+  EXPECT_TRUE(coupling.addBody(ground, &error).isNull());
+  EXPECT_NE(error.find(plane.getName()), std::string::npos) << error;
+}
+
+TEST(SignedDistance, IsExactForPrimitivesInsideAndOutside) {
+  // Truth: closed-form distances, negative inside.
+  constexpr Real kTol = Real(1e-6);  // float arithmetic on lengths of ~0.1 m
+  btBoxShape box(btVector3(Real(0.1), Real(0.2), Real(0.3)));
+  EXPECT_NEAR(signedDistance(box, Vec3::Zero()), Real(-0.1), kTol);
+  EXPECT_NEAR(signedDistance(box, Vec3(Real(0.05), Real(0.1), 0)), Real(-0.05), kTol);
+  EXPECT_NEAR(signedDistance(box, Vec3(Real(0.15), 0, 0)), Real(0.05), kTol);
+  EXPECT_NEAR(signedDistance(box, Vec3(Real(0.13), Real(0.24), 0)), Real(0.05), kTol);  // 3-4-5 off an edge
+
+  btSphereShape sphere(Real(0.2));
+  EXPECT_NEAR(signedDistance(sphere, Vec3(Real(0.1), 0, 0)), Real(-0.1), kTol);
+  EXPECT_NEAR(signedDistance(sphere, Vec3(0, Real(0.3), Real(0.4))), Real(0.3), kTol);
+
+  // Radius 0.1, straight part 0.4 long (half height 0.2).
+  btCapsuleShape capsule(Real(0.1), Real(0.4));
+  EXPECT_NEAR(signedDistance(capsule, Vec3::Zero()), Real(-0.1), kTol);
+  EXPECT_NEAR(signedDistance(capsule, Vec3(Real(0.3), Real(0.15), 0)), Real(0.2), kTol);
+  EXPECT_NEAR(signedDistance(capsule, Vec3(0, Real(0.25), 0)), Real(-0.05), kTol);
+  EXPECT_NEAR(signedDistance(capsule, Vec3(Real(0.3), Real(0.6), 0)), Real(0.4), kTol);  // off the cap's centre: 0.5 − 0.1
+
+  btCylinderShape cylinder(btVector3(Real(0.1), Real(0.2), Real(0.1)));
+  EXPECT_NEAR(signedDistance(cylinder, Vec3::Zero()), Real(-0.1), kTol);
+  EXPECT_NEAR(signedDistance(cylinder, Vec3(0, Real(0.15), Real(0.02))), Real(-0.05), kTol);
+  EXPECT_NEAR(signedDistance(cylinder, Vec3(Real(0.2), 0, 0)), Real(0.1), kTol);
+  EXPECT_NEAR(signedDistance(cylinder, Vec3(0, Real(0.24), Real(0.13))), Real(0.05), kTol);  // off the rim
+
+  btBoxShape child(btVector3(Real(0.1), Real(0.1), Real(0.1)));
+  btCompoundShape compound;
+  btTransform at;
+  at.setIdentity();
+  at.setOrigin(btVector3(Real(0.5), 0, 0));
+  compound.addChildShape(at, &child);
+  EXPECT_NEAR(signedDistance(compound, Vec3(Real(0.5), 0, 0)), Real(-0.1), kTol);
+  EXPECT_NEAR(signedDistance(compound, Vec3::Zero()), Real(0.4), kTol);
+}
+
+TEST(SignedDistance, HasTheRightSignForAConvexHull) {
+  // Inside, the largest face-plane distance is exact; outside it is a lower
+  // bound near edges and corners (shape_sampling.h), so only its sign and the
+  // on-axis values are exact.
+  constexpr Real kTol = Real(1e-6);
+  btConvexHullShape hull;
+  for (int c = 0; c < 8; ++c)
+    hull.addPoint(btVector3((c & 1) ? Real(0.1) : Real(-0.1), (c & 2) ? Real(0.1) : Real(-0.1),
+                            (c & 4) ? Real(0.1) : Real(-0.1)));
+  EXPECT_NEAR(signedDistance(hull, Vec3::Zero()), Real(-0.1), kTol);
+  EXPECT_NEAR(signedDistance(hull, Vec3(Real(0.05), Real(-0.02), 0)), Real(-0.05), kTol);
+  EXPECT_NEAR(signedDistance(hull, Vec3(0, Real(0.3), 0)), Real(0.2), kTol);
+  const Real corner = signedDistance(hull, Vec3::Constant(Real(0.2)));
+  EXPECT_GT(corner, 0);
+  EXPECT_LE(corner, Real(0.1) * std::sqrt(Real(3)) + kTol);  // never more than the true distance
+}
+
+TEST(ShapeSampling, GivesRestDensityToFluidRestingOnAFace) {
+  // Truth: the purpose of the two layers (sampling.h): a fluid particle at
+  // rest r outside a solid's face, with rest fluid filling the half-space
+  // beyond, sees ρ0: the samples stand in for the missing fluid. A box far
+  // larger than the support (20r × 20r face), fluid on its +y face.
+  // Tolerance: the container walls reach 1.3% with a grid of exactly 2r; the
+  // body's grid is the face divided evenly (spacing 2r here too) and its
+  // edges are 10r away, beyond the support: 2% leaves room for the float sum.
+  constexpr double kFaceDensityTol = 0.02;  // fraction of ρ0
+  const Real half = 10 * kR;
+  btBoxShape box(btVector3(half, half, half));
+  const auto samples = sampleShape(box, kR, nullptr);
+  ASSERT_TRUE(samples);
+  FluidDef def;
+  def.particleRadius = kR;
+  def.gravity = Vec3::Zero();
+  std::string error;
+  auto fluid = FluidWorld::create(def, &error);
+  ASSERT_TRUE(fluid) << error;
+  BoundaryDef solid;
+  solid.localPoints = *samples;
+  solid.motion = BoundaryMotion::Rigid;
+  fluid->addBoundary(solid);
+  fluid->addBlock(Vec3(-half, half, -half), Vec3(half, half + 8 * kR, half));
+  fluid->computeDensities(1);
+  const Vec3 target(kR, half + kR, kR);  // a lattice point over the face's middle
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < fluid->particleCount(); ++i)
+    if ((fluid->positions()[i] - target).norm() < (fluid->positions()[best] - target).norm()) best = i;
+  ASSERT_LT((fluid->positions()[best] - target).norm(), kGeomEps);
+  const double rho = fluid->densities()[best];
+  EXPECT_NEAR(rho / 1000, 1.0, kFaceDensityTol) << "rho = " << rho;
+  std::printf("[ measured ] density r above a box face: %.2f kg/m³\n", rho);
+}
+
+// A regular octahedron |x| + |y| + |z| ≤ a as a Bullet hull of its six vertices.
+std::unique_ptr<btConvexHullShape> makeOctahedron(Real a) {
+  auto hull = std::make_unique<btConvexHullShape>();
+  for (int axis = 0; axis < 3; ++axis)
+    for (const Real sign : {Real(-1), Real(1)}) {
+      btVector3 p(0, 0, 0);
+      p[axis] = sign * a;
+      hull->addPoint(p);
+    }
+  return hull;
+}
+
+TEST(ShapeSampling, KeepsTheSecondLayerWhenHullShrinksInexactly) {
+  // Truth: the two-layer contract of sampleShape, for a hull whose faces
+  // are not along the axes.
+  const auto hull = makeOctahedron(kOctaA);
+  const auto samples = sampleShape(*hull, kR, nullptr);
+  ASSERT_TRUE(samples);
+  std::size_t secondLayer = 0;
+  for (const Vec3& p : *samples) {
+    const Real d = signedDistance(*hull, p);
+    EXPECT_LE(d, -kR + kLayerEps);
+    EXPECT_GE(d, -2 * kR - kLayerEps);
+    if (d < Real(-1.5) * kR) ++secondLayer;
+  }
+  // The second layer lies under every first-layer sample whose point 2r deep
+  // is 2r from every face plane: 80 of the 146 first-layer points of this
+  // octahedron's k = 6 face grids (35% of all samples; the cube hull: 44%).
+  EXPECT_GT(3 * secondLayer, samples->size()) << secondLayer << " of " << samples->size();
+}
+
+TEST(ShapeSampling, KeepsDistinctSamplesWhoseCoordinatesHashAlike) {
+  // Truth: the coverage bound of the flat faces (kFlatCoverage): the
+  // octahedron's vertices are √3 r from the shrunk hull's (each of the four
+  // faces meeting there moves r in along its normal (±1, ±1, ±1)/√3), its
+  // faces' triangle grids are ≤ 2r apart.
+  const auto hull = makeOctahedron(kOctaA);
+  const auto samples = sampleShape(*hull, kR, nullptr);
+  ASSERT_TRUE(samples);
+  Real worst = 0;
+  for (const Vec3& q : octahedronSurface(kOctaA, kR / 2)) {
+    Real best = std::numeric_limits<Real>::max();
+    for (const Vec3& p : *samples) best = std::min(best, (p - q).norm());
+    worst = std::max(worst, best);
+  }
+  EXPECT_LE(worst, kFlatCoverage + kGeomEps) << worst / kR << " r";
+}
+
+}  // namespace
+}  // namespace flotsam::coupling
