@@ -71,6 +71,8 @@ struct TankDef {
   /// Report a fluid particle that leaves the tank (grown by 2r, open top
   /// reaching far up) as escaped, so that a blow-up raises diverged().
   bool domainCheck = true;
+  /// OpenMP threads of the fluid steps.
+  int threads = 2;
 };
 
 struct Tank {
@@ -111,7 +113,7 @@ struct Tank {
     fluid->addBlock(Vec3::Zero(), Vec3(d.size.x(), d.depth, d.size.z()), Vec3::Zero(),
                     [&](const Vec3& p) { return signedDistance(shape, p - centre) > r; });
     CouplingDef cdef;
-    cdef.threads = 2;
+    cdef.threads = d.threads;
     coupling = std::make_unique<FluidCoupling>(bw.world, *fluid, cdef);
     handle = coupling->addBody(*box->body, &error);
     EXPECT_FALSE(handle.isNull()) << error;
