@@ -1,4 +1,23 @@
 include(GoogleTest)
+
+# flotsam_add_test(name label library sources...): one GoogleTest executable
+# linked with `library`, its tests registered with ctest under `label`
+# (unit: milliseconds each; physics: seconds, analytic and conservation
+# checks; regression: determinism, pinned hashes).
+#
+# OMP_WAIT_POLICY=PASSIVE: OpenMP's default spin-waiting at barriers assumes
+# a core per thread. On a 2-core CI runner shared with other processes a
+# spinning thread starves the one it waits for: the tank test took 3–6×
+# longer that way. Passive waiting costs a little on an idle machine and
+# changes no result (the core's sums do not depend on timing).
+function(flotsam_add_test name label library)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE ${library} GTest::gtest_main OpenMP::OpenMP_CXX)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  flotsam_set_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+endfunction()
 add_subdirectory(fluid)
 add_subdirectory(coupling)
 if(FLOTSAM_BUILD_CLI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
