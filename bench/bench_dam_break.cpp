@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -97,19 +98,32 @@ bool parseOptions(int argc, char** argv, Options& o, bool& help, std::vector<std
   return errors.empty();
 }
 
+// Margin of the escape-check domain around the container, in particle radii:
+// the value the flotsam program uses (cli/world_builder.h kDomainMarginInRadii).
+constexpr Real kDomainMarginInRadii = 2;
+
 // The dam break of assets/scenes/dam_break.json: a 0.4 m cube of water in the
-// corner of a 1.6 × 0.8 × 0.4 m open-topped tank.
+// corner of a 1.6 × 0.8 × 0.4 m open-topped tank. Confinement and domain are
+// set as the flotsam program sets them for a container (cli/world_builder.cpp),
+// so that this benchmark does the same work as `flotsam run` of the scene.
 std::unique_ptr<flotsam::FluidWorld> buildDamBreak(Real radius, std::string* error) {
+  const Aabb container{Vec3::Zero(), Vec3(Real(1.6), Real(0.8), Real(0.4))};
   flotsam::FluidDef def;
   def.particleRadius = radius;
   def.solver = "wcsph";
   def.viscosity = Real(0.01);
   def.cfl = Real(0.4);
   def.dtMax = Real(0.005);
+  // Gravity is −y, so the open side is +y.
+  Aabb confinement = container;
+  confinement.hi.y() = std::numeric_limits<Real>::infinity();
+  def.confinement = confinement;
+  Aabb domain = container.inflated(kDomainMarginInRadii * radius);
+  domain.hi.y() += container.hi.y() - container.lo.y();
+  def.domain = domain;
   auto world = flotsam::FluidWorld::create(def, error);
   if (!world) return nullptr;
   world->addBlock(Vec3::Zero(), Vec3(Real(0.4), Real(0.4), Real(0.4)));
-  const Aabb container{Vec3::Zero(), Vec3(Real(1.6), Real(0.8), Real(0.4))};
   flotsam::BoundaryDef walls;
   walls.localPoints = flotsam::sampleContainerWalls(
       container, radius, flotsam::kAllFaces & ~flotsam::topFace(def.gravity));
@@ -125,6 +139,7 @@ struct RunResult {
   double avgDensityError = 0;  ///< mean over the steps of the step's mean error
   std::uint64_t hash = 0;
   std::uint32_t flags = 0;
+  std::uint64_t rescued = 0;  ///< confinement rescues, summed over the steps
   std::size_t particles = 0, boundaryParticles = 0;
 };
 
@@ -141,6 +156,7 @@ bool runOnce(const Options& o, RunResult& out, std::string* error) {
     const flotsam::StepStats stats = world->step(ctx);
     errorSum += stats.avgDensityError;
     out.flags |= stats.flags;
+    out.rescued += stats.rescuedParticles;
   }
   const auto stop = std::chrono::steady_clock::now();
   out.wallSeconds = std::chrono::duration<double>(stop - start).count();
@@ -184,8 +200,9 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bench_dam_break: %s\n", error.c_str());
       return 1;
     }
-    std::fprintf(stderr, "repeat %d/%d: %llu steps in %.3f s wall\n", k + 1, o.repeats,
-                 static_cast<unsigned long long>(run.steps), run.wallSeconds);
+    std::fprintf(stderr, "repeat %d/%d: %llu steps in %.3f s wall, %llu confinement rescues\n",
+                 k + 1, o.repeats, static_cast<unsigned long long>(run.steps), run.wallSeconds,
+                 static_cast<unsigned long long>(run.rescued));
     if (run.flags != flotsam::kStepOk)
       std::fprintf(stderr, "bench_dam_break: warning: step flags 0x%x in repeat %d\n",
                    unsigned(run.flags), k + 1);

@@ -34,7 +34,10 @@ constexpr int kWarmupSteps = 10;
 // Timed steps per repetition: FluidWorld reorders its particles every 32
 // steps, so 32 timed steps contain exactly one reordering, as a long run does.
 constexpr int kTimedSteps = 32;
-constexpr int kRepetitions = 3;
+// Five repetitions, reported as aggregates: on a shared 2-vCPU machine one
+// repetition in a few is stalled (a 2-thread barrier waits on a descheduled
+// vCPU), and the median of five shrugs that off where the mean does not.
+constexpr int kRepetitions = 5;
 
 // Lattice dimensions of a block of about `target` particles, a little taller
 // than wide, like a dam-break column.
@@ -104,18 +107,23 @@ void BM_NeighborSearch(benchmark::State& state) {
 void BM_WcsphStep(benchmark::State& state) {
   const BlockDims dims = blockFor(state.range(0));
   const int threads = int(state.range(1));
+  const Vec3 hi = blockHi(dims);
+  // Twice the block's width so the column has somewhere to fall; open top.
+  const Aabb container{Vec3::Zero(), Vec3(2 * hi.x(), Real(1.2) * hi.y(), hi.z())};
   flotsam::FluidDef def;
   def.particleRadius = kRadius;  // WCSPH, ν = 0.01, cfl 0.4, dt_max 0.005, default gravity
+  // Confined to the container, open at the top, as the flotsam program sets
+  // up every container scene (cli/world_builder.cpp).
+  Aabb confinement = container;
+  confinement.hi.y() = std::numeric_limits<Real>::infinity();
+  def.confinement = confinement;
   std::string error;
   auto world = flotsam::FluidWorld::create(def, &error);
   if (!world) {
     state.SkipWithError(error.c_str());
     return;
   }
-  const Vec3 hi = blockHi(dims);
   world->addBlock(Vec3::Zero(), hi);
-  // Twice the block's width so the column has somewhere to fall; open top.
-  const Aabb container{Vec3::Zero(), Vec3(2 * hi.x(), Real(1.2) * hi.y(), hi.z())};
   flotsam::BoundaryDef walls;
   walls.localPoints = flotsam::sampleContainerWalls(container, kRadius,
                                                     flotsam::kAllFaces & ~flotsam::kFaceYMax);
