@@ -9,20 +9,15 @@
 
 #include <memory>
 
+#include "coupling_test_util.h"
+
 namespace {
 
 using flotsam::Aabb;
 using flotsam::Real;
 using flotsam::Vec3;
 
-struct BulletWorld {
-  btDefaultCollisionConfiguration config;
-  btCollisionDispatcher dispatcher{&config};
-  btDbvtBroadphase broadphase;
-  btSequentialImpulseConstraintSolver solver;
-  btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
-  BulletWorld() { world.setGravity(btVector3(0, Real(-9.81), 0)); }
-};
+using flotsam::coupling::test::BulletWorld;
 
 TEST(BulletMath, RoundTripsVectorsAndQuaternions) {
   const Vec3 v(Real(1.5), Real(-2), Real(0.25));
