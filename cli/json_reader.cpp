@@ -280,26 +280,22 @@ std::optional<Eigen::Vector3d> ObjectReader::vec3(std::string_view key, bool req
 }
 
 const Json* ObjectReader::object(std::string_view key, bool required) const {
-  const Json* v = find(key);
-  if (!v) {
-    if (required) missing(key);
-    return nullptr;
-  }
-  if (!v->is_object()) {
-    m_diag.error(pathOf(key), "expected an object, got " + describe(*v));
-    return nullptr;
-  }
-  return v;
+  return ofKind(key, required, Json::value_t::object, "an object");
 }
 
 const Json* ObjectReader::array(std::string_view key, bool required) const {
+  return ofKind(key, required, Json::value_t::array, "an array");
+}
+
+const Json* ObjectReader::ofKind(std::string_view key, bool required, Json::value_t kind,
+                                 const char* what) const {
   const Json* v = find(key);
   if (!v) {
     if (required) missing(key);
     return nullptr;
   }
-  if (!v->is_array()) {
-    m_diag.error(pathOf(key), "expected an array, got " + describe(*v));
+  if (v->type() != kind) {
+    m_diag.error(pathOf(key), std::string("expected ") + what + ", got " + describe(*v));
     return nullptr;
   }
   return v;

@@ -101,6 +101,14 @@ class ObjectReader {
   /// An array, reporting a type mismatch.
   [[nodiscard]] const Json* array(std::string_view key, bool required = false) const;
 
+ private:
+  /// The value at `key` when it is of `kind` (described as `what` in the
+  /// error otherwise); nullptr when absent (an error if `required`).
+  [[nodiscard]] const Json* ofKind(std::string_view key, bool required, Json::value_t kind,
+                                   const char* what) const;
+
+ public:
+
   /// Reports "missing (required)" for `key`.
   void missing(std::string_view key) const;
 
