@@ -15,6 +15,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(FlotsamBullet REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(ZLIB REQUIRED)  # preview PNGs
 
 add_subdirectory(src)
 add_subdirectory(coupling)

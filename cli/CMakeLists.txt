@@ -25,7 +25,7 @@ target_compile_features(flotsam_scene PUBLIC cxx_std_20)
 target_link_libraries(flotsam_scene
   PUBLIC flotsam::fluid
   PRIVATE flotsam::coupling
-  PRIVATE nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB OpenMP::OpenMP_CXX)
 flotsam_set_warnings(flotsam_scene)
 
 add_executable(flotsam main.cpp command_line.cpp)

@@ -1,29 +1,22 @@
-// PNG (ISO/IEC 15948) with zlib (RFC 1950) around deflate stored blocks
-// (RFC 1951 §3.2.4): each block is a 1-byte header (BFINAL in bit 0, BTYPE
-// 00), LEN and NLEN = ~LEN as little-endian 16-bit words, then LEN raw bytes.
+// PNG (ISO/IEC 15948): signature, IHDR, one IDAT holding the zlib stream of
+// the filtered scanlines, IEND. Filters (§9.2) work on bytes, with the
+// previous pixel 3 bytes back for RGB.
 
 #include <flotsam/cli/png_writer.h>
+
+#include <zlib.h>
 
 #include <array>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 namespace flotsam::cli {
 
 namespace {
 
-constexpr std::array<std::uint32_t, 256> makeCrcTable() {
-  std::array<std::uint32_t, 256> table{};
-  for (std::uint32_t n = 0; n < 256; ++n) {
-    std::uint32_t c = n;
-    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    table[n] = c;
-  }
-  return table;
-}
-
-constexpr auto kCrcTable = makeCrcTable();
+constexpr int kBytesPerPixel = 3;
 
 void putU32(std::vector<std::uint8_t>& out, std::uint32_t v) {
   out.push_back(std::uint8_t(v >> 24));
@@ -38,67 +31,76 @@ void putChunk(std::vector<std::uint8_t>& out, const char type[4], std::span<cons
   out.insert(out.end(), type, type + 4);
   out.insert(out.end(), data.begin(), data.end());
   // The CRC covers the type and the data, not the length.
-  putU32(out, crc32(std::span(out).subspan(typeAt)));
+  const auto covered = std::span(out).subspan(typeAt);
+  putU32(out, std::uint32_t(::crc32(::crc32(0, nullptr, 0), covered.data(), uInt(covered.size()))));
+}
+
+std::uint8_t paeth(int a, int b, int c) {
+  const int p = a + b - c;
+  const int pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+  if (pa <= pb && pa <= pc) return std::uint8_t(a);
+  return std::uint8_t(pb <= pc ? b : c);
+}
+
+// Filters `row` (previous row `up`, zeros for the first) with filter type
+// `type` (0 none, 1 sub, 2 up, 3 average, 4 Paeth) into `out`.
+void filterRow(int type, std::span<const std::uint8_t> row, std::span<const std::uint8_t> up,
+               std::span<std::uint8_t> out) {
+  for (std::size_t i = 0; i < row.size(); ++i) {
+    const int a = i >= kBytesPerPixel ? row[i - kBytesPerPixel] : 0;
+    const int b = up[i];
+    const int c = i >= kBytesPerPixel ? up[i - kBytesPerPixel] : 0;
+    int predicted = 0;
+    switch (type) {
+      case 1: predicted = a; break;
+      case 2: predicted = b; break;
+      case 3: predicted = (a + b) / 2; break;
+      case 4: predicted = paeth(a, b, c); break;
+      default: break;
+    }
+    out[i] = std::uint8_t(row[i] - predicted);
+  }
+}
+
+// Sum of the filtered bytes read as signed: small when the filter predicts well.
+std::uint64_t cost(std::span<const std::uint8_t> filtered) {
+  std::uint64_t sum = 0;
+  for (std::uint8_t v : filtered) sum += std::uint64_t(std::abs(int(std::int8_t(v))));
+  return sum;
 }
 
 }  // namespace
 
-std::uint32_t crc32(std::span<const std::uint8_t> bytes, std::uint32_t crc) {
-  crc = ~crc;
-  for (std::uint8_t b : bytes) crc = kCrcTable[(crc ^ b) & 0xFF] ^ (crc >> 8);
-  return ~crc;
-}
-
-std::uint32_t adler32(std::span<const std::uint8_t> bytes, std::uint32_t adler) {
-  constexpr std::uint32_t kMod = 65521;
-  // 5552 is the most bytes that can be summed before s2 could overflow 32 bits.
-  constexpr std::size_t kBlock = 5552;
-  std::uint32_t s1 = adler & 0xFFFF, s2 = adler >> 16;
-  for (std::size_t i = 0; i < bytes.size();) {
-    const std::size_t end = std::min(bytes.size(), i + kBlock);
-    for (; i < end; ++i) {
-      s1 += bytes[i];
-      s2 += s1;
-    }
-    s1 %= kMod;
-    s2 %= kMod;
-  }
-  return (s2 << 16) | s1;
-}
-
 std::vector<std::uint8_t> encodePng(int width, int height, std::span<const std::uint8_t> rgb) {
   if (width <= 0 || height <= 0 ||
-      rgb.size() != std::size_t(width) * std::size_t(height) * 3)
+      rgb.size() != std::size_t(width) * std::size_t(height) * kBytesPerPixel)
     return {};
-  const std::size_t rowBytes = std::size_t(width) * 3;
+  const std::size_t rowBytes = std::size_t(width) * kBytesPerPixel;
 
-  // Scanlines, each led by filter type 0 (none).
-  std::vector<std::uint8_t> raw;
-  raw.reserve((rowBytes + 1) * std::size_t(height));
+  // Scanlines, each led by the type of the filter that suits it best.
+  std::vector<std::uint8_t> raw((rowBytes + 1) * std::size_t(height));
+  const std::vector<std::uint8_t> zeros(rowBytes, 0);
+  std::array<std::vector<std::uint8_t>, 5> trial;
+  for (auto& t : trial) t.resize(rowBytes);
   for (int y = 0; y < height; ++y) {
-    raw.push_back(0);
     const auto row = rgb.subspan(std::size_t(y) * rowBytes, rowBytes);
-    raw.insert(raw.end(), row.begin(), row.end());
+    const auto up = y > 0 ? rgb.subspan(std::size_t(y - 1) * rowBytes, rowBytes) : std::span(zeros);
+    int best = 0;
+    std::uint64_t bestCost = ~std::uint64_t(0);
+    for (int type = 0; type < 5; ++type) {
+      filterRow(type, row, up, trial[std::size_t(type)]);
+      const std::uint64_t c = cost(trial[std::size_t(type)]);
+      if (c < bestCost) best = type, bestCost = c;
+    }
+    std::uint8_t* out = &raw[std::size_t(y) * (rowBytes + 1)];
+    out[0] = std::uint8_t(best);
+    std::memcpy(out + 1, trial[std::size_t(best)].data(), rowBytes);
   }
 
-  constexpr std::size_t kMaxStored = 65535;
-  std::vector<std::uint8_t> z;
-  z.reserve(raw.size() + raw.size() / kMaxStored * 5 + 16);
-  z.push_back(0x78);  // CMF: deflate, 32 KiB window
-  z.push_back(0x01);  // FLG: no dictionary, fastest; (0x78·256 + 0x01) % 31 == 0
-  std::size_t at = 0;
-  do {
-    const std::size_t len = std::min(kMaxStored, raw.size() - at);
-    const bool last = at + len == raw.size();
-    z.push_back(last ? 1 : 0);
-    z.push_back(std::uint8_t(len & 0xFF));
-    z.push_back(std::uint8_t(len >> 8));
-    z.push_back(std::uint8_t(~len & 0xFF));
-    z.push_back(std::uint8_t((~len >> 8) & 0xFF));
-    z.insert(z.end(), raw.begin() + std::ptrdiff_t(at), raw.begin() + std::ptrdiff_t(at + len));
-    at += len;
-  } while (at < raw.size());
-  putU32(z, adler32(raw));
+  uLongf zSize = compressBound(uLong(raw.size()));
+  std::vector<std::uint8_t> z(zSize);
+  if (compress2(z.data(), &zSize, raw.data(), uLong(raw.size()), Z_DEFAULT_COMPRESSION) != Z_OK) return {};
+  z.resize(zSize);
   constexpr std::size_t kMaxChunk = 0x7FFFFFFF;  // PNG chunk lengths are 31-bit
   if (z.size() > kMaxChunk) return {};
 

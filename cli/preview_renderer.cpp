@@ -94,6 +94,32 @@ void PreviewRenderer::drawBoundary(std::span<const Vec3> points) {
   }
 }
 
+void PreviewRenderer::drawSolid(std::span<const Vec3> points, const std::array<std::uint8_t, 3>& rgb) {
+  if (points.empty()) return;
+  // Depth range of the body, for shading: nearer samples lighter.
+  double zLo = std::numeric_limits<double>::infinity(), zHi = -zLo;
+  for (const Vec3& p : points)
+    if (std::isfinite(double(p.z()))) zLo = std::min(zLo, double(p.z())), zHi = std::max(zHi, double(p.z()));
+  const double zSpan = std::max(zHi - zLo, 1e-12);
+  const int r = std::max(0, int(m_discRadius - 0.5));
+  for (const Vec3& p : points) {
+    double px, py;
+    project(p, px, py);
+    const float z = float(p.z());
+    if (!onCanvas(px, py, r) || !std::isfinite(z)) continue;
+    const double shade = 0.6 + 0.4 * (double(z) - zLo) / zSpan;
+    const int cx = int(std::lround(px)), cy = int(std::lround(py));
+    for (int y = std::max(0, cy - r); y <= std::min(m_height - 1, cy + r); ++y)
+      for (int x = std::max(0, cx - r); x <= std::min(m_width - 1, cx + r); ++x) {
+        const std::size_t pix = std::size_t(y) * std::size_t(m_width) + std::size_t(x);
+        if (!(z > m_depth[pix])) continue;
+        m_depth[pix] = z;
+        for (int k = 0; k < 3; ++k)
+          m_rgb[3 * pix + std::size_t(k)] = std::uint8_t(std::clamp(rgb[std::size_t(k)] * shade, 0.0, 255.0));
+      }
+  }
+}
+
 void PreviewRenderer::drawFluid(std::span<const Vec3> positions, std::span<const Vec3> velocities) {
   const double R = m_discRadius;
   const int reach = int(std::ceil(R));

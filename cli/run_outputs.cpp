@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 
@@ -172,7 +173,14 @@ bool RunOutputs::writePngFrame(std::uint64_t index, double time, std::string& er
   const FluidWorld& world = *m_world.world;
   PreviewRenderer& r = *m_renderer;
   r.clear();
-  for (BoundaryId id : m_world.boundaries) r.drawBoundary(world.boundaryPositions(id));
+  // Walls as glass, bodies as solid wood-brown tiles.
+  constexpr std::array<std::uint8_t, 3> kBody = {200, 140, 80};
+  for (BoundaryId id : m_world.boundaries) {
+    if (id == m_world.container)
+      r.drawBoundary(world.boundaryPositions(id));
+    else
+      r.drawSolid(world.boundaryPositions(id), kBody);
+  }
   r.drawFluid(world.positions(), world.velocities());
   r.drawTimeBar(time / m_scene.simulation.duration);
   return writePng(m_frames / frameName("frame", index, "png"), r.width(), r.height(), r.rgb(), error);

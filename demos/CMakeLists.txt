@@ -12,4 +12,4 @@ flotsam_add_demo(buoyancy flotsam::scene)
 flotsam_add_demo(splash flotsam::scene)
 flotsam_add_demo(dam_break flotsam::scene)
 # The README's embedding example, verbatim; run as a test.
-flotsam_add_demo(embed_bullet flotsam::coupling)
+flotsam_add_demo(embed flotsam::coupling)

@@ -3,6 +3,7 @@
 # to a fraction of a second each.
 flotsam_add_test(test_scene unit flotsam::scene test_scene.cpp)
 flotsam_add_test(test_writers unit flotsam::scene test_writers.cpp)
+target_link_libraries(test_writers PRIVATE ZLIB::ZLIB)
 flotsam_add_test(test_runner unit flotsam::scene test_runner.cpp)
 
 # Runs the built program on scenes written to a temporary folder.

@@ -1,16 +1,19 @@
-// The output writers: the PNG encoder's checksums and stored deflate blocks,
+// The output writers: the PNG encoder (decoded here with zlib),
 // the preview renderer, the VTK files and the .pvd collection.
 #include <flotsam/cli/png_writer.h>
 #include <flotsam/cli/preview_renderer.h>
 #include <flotsam/cli/vtk_writer.h>
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <unistd.h>
 
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -18,7 +21,6 @@
 namespace flotsam::cli {
 namespace {
 
-std::vector<std::uint8_t> bytesOf(std::string_view s) { return {s.begin(), s.end()}; }
 
 std::uint32_t readU32(const std::vector<std::uint8_t>& b, std::size_t at) {
   return (std::uint32_t(b[at]) << 24) | (std::uint32_t(b[at + 1]) << 16) | (std::uint32_t(b[at + 2]) << 8) |
@@ -39,18 +41,6 @@ std::filesystem::path tempDir(const char* name) {
   return dir;
 }
 
-TEST(PngChecksums, MatchTheStandardCheckValues) {
-  // The "123456789" check value of CRC-32/ISO-HDLC, and Adler-32 of "Wikipedia".
-  EXPECT_EQ(crc32(bytesOf("123456789")), 0xCBF43926u);
-  EXPECT_EQ(adler32(bytesOf("Wikipedia")), 0x11E60398u);
-  EXPECT_EQ(adler32({}), 1u);
-  // Continuing a checksum over two pieces gives the checksum of the whole.
-  EXPECT_EQ(crc32(bytesOf("56789"), crc32(bytesOf("1234"))), 0xCBF43926u);
-  const std::vector<std::uint8_t> big(100000, 0xFF);
-  EXPECT_EQ(adler32(std::span(big).subspan(50000), adler32(std::span(big).first(50000))), adler32(big));
-}
-
-// Walks the PNG's chunks, checks every CRC, and returns the IDAT payload.
 std::vector<std::uint8_t> checkedIdat(const std::vector<std::uint8_t>& png, int& width, int& height) {
   const std::uint8_t signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
   EXPECT_EQ(std::memcmp(png.data(), signature, 8), 0);
@@ -61,7 +51,7 @@ std::vector<std::uint8_t> checkedIdat(const std::vector<std::uint8_t>& png, int&
     const std::uint32_t len = readU32(png, at);
     const std::string type(png.begin() + std::ptrdiff_t(at + 4), png.begin() + std::ptrdiff_t(at + 8));
     const auto body = std::span(png).subspan(at + 4, len + 4);
-    EXPECT_EQ(readU32(png, at + 8 + len), crc32(body)) << type;
+    EXPECT_EQ(readU32(png, at + 8 + len), std::uint32_t(::crc32(0, body.data(), uInt(body.size())))) << type;
     if (type == "IHDR") {
       width = int(readU32(png, at + 8));
       height = int(readU32(png, at + 12));
@@ -77,45 +67,53 @@ std::vector<std::uint8_t> checkedIdat(const std::vector<std::uint8_t>& png, int&
   return idat;
 }
 
-// Undoes the zlib stream of stored blocks, checking each header and the Adler-32.
-std::vector<std::uint8_t> unstore(const std::vector<std::uint8_t>& z, int& blocks) {
-  EXPECT_EQ(z[0], 0x78);
-  EXPECT_EQ((z[0] * 256 + z[1]) % 31, 0);
-  std::vector<std::uint8_t> out;
-  std::size_t at = 2;
-  blocks = 0;
-  for (bool final = false; !final;) {
-    final = z[at] & 1;
-    EXPECT_EQ(z[at] >> 1, 0) << "not a stored block";
-    const std::uint16_t len = std::uint16_t(z[at + 1] | (z[at + 2] << 8));
-    const std::uint16_t nlen = std::uint16_t(z[at + 3] | (z[at + 4] << 8));
-    EXPECT_EQ(std::uint16_t(~len), nlen);
-    out.insert(out.end(), z.begin() + std::ptrdiff_t(at + 5), z.begin() + std::ptrdiff_t(at + 5 + len));
-    at += 5 + len;
-    ++blocks;
+// Inflates the zlib stream (zlib checks its Adler-32) and undoes the PNG
+// filters (ISO/IEC 15948 §9.2), the reverse of what the encoder does.
+std::vector<std::uint8_t> decodeRows(const std::vector<std::uint8_t>& z, int width, int height,
+                                     std::vector<int>& filterTypes) {
+  const std::size_t rowBytes = std::size_t(width) * 3;
+  std::vector<std::uint8_t> raw((rowBytes + 1) * std::size_t(height));
+  uLongf rawSize = uLongf(raw.size());
+  EXPECT_EQ(uncompress(raw.data(), &rawSize, z.data(), uLong(z.size())), Z_OK);
+  EXPECT_EQ(rawSize, raw.size());
+  std::vector<std::uint8_t> rgb(rowBytes * std::size_t(height));
+  for (int y = 0; y < height; ++y) {
+    const std::uint8_t* in = &raw[std::size_t(y) * (rowBytes + 1)];
+    std::uint8_t* out = &rgb[std::size_t(y) * rowBytes];
+    const std::uint8_t* up = y > 0 ? out - rowBytes : nullptr;
+    filterTypes.push_back(in[0]);
+    for (std::size_t i = 0; i < rowBytes; ++i) {
+      const int a = i >= 3 ? out[i - 3] : 0, b = up ? up[i] : 0, c = up && i >= 3 ? up[i - 3] : 0;
+      const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+      const int paeth = pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      const int predicted[] = {0, a, b, (a + b) / 2, paeth};
+      EXPECT_LT(in[0], 5);
+      out[i] = std::uint8_t(in[1 + i] + predicted[std::min<int>(in[0], 4)]);
+    }
   }
-  EXPECT_EQ(readU32(z, at), adler32(out));
-  EXPECT_EQ(at + 4, z.size());
-  return out;
+  return rgb;
 }
 
-TEST(PngWriter, EncodesPixelsInStoredBlocksWithValidChecksums) {
-  constexpr int kW = 200, kH = 150;  // 150 rows of 601 bytes: two stored blocks
+TEST(PngWriter, EncodesPixelsThatInflateAndUnfilterToTheImage) {
+  constexpr int kW = 200, kH = 150;
+  // Rows of three kinds, so that different filters win: noise, a gradient, a flat colour.
   std::vector<std::uint8_t> rgb(std::size_t(kW) * kH * 3);
-  for (std::size_t i = 0; i < rgb.size(); ++i) rgb[i] = std::uint8_t(i * 7);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW * 3; ++x) {
+      const std::size_t i = std::size_t(y) * kW * 3 + std::size_t(x);
+      rgb[i] = y < 50 ? std::uint8_t((i * 2654435761u) >> 13) : y < 100 ? std::uint8_t(x + 2 * y) : 77;
+    }
   const auto png = encodePng(kW, kH, rgb);
   ASSERT_FALSE(png.empty());
-  int w = 0, h = 0, blocks = 0;
-  const auto raw = unstore(checkedIdat(png, w, h), blocks);
-  EXPECT_EQ(w, kW);
-  EXPECT_EQ(h, kH);
-  EXPECT_EQ(blocks, 2);
-  ASSERT_EQ(raw.size(), std::size_t(kH) * (kW * 3 + 1));
-  for (int y = 0; y < kH; ++y) {
-    const std::size_t row = std::size_t(y) * (kW * 3 + 1);
-    EXPECT_EQ(raw[row], 0) << "filter type of row " << y;
-    EXPECT_EQ(std::memcmp(&raw[row + 1], &rgb[std::size_t(y) * kW * 3], kW * 3), 0) << "row " << y;
-  }
+  int w = 0, h = 0;
+  const auto idat = checkedIdat(png, w, h);
+  ASSERT_EQ(w, kW);
+  ASSERT_EQ(h, kH);
+  std::vector<int> filters;
+  EXPECT_EQ(decodeRows(idat, w, h, filters), rgb);
+  EXPECT_GT(std::set<int>(filters.begin(), filters.end()).size(), 1u) << "one filter for every kind of row";
+  // The flat and gradient rows compress: well under the raw size.
+  EXPECT_LT(png.size(), rgb.size() * 2 / 3);
 }
 
 TEST(PngWriter, RefusesSizesThatDisagreeWithThePixels) {

@@ -1,11 +1,11 @@
 # The README's embedding example: quoted verbatim, and it runs to the end.
 add_test(NAME Readme.QuotesTheEmbeddingExampleVerbatim
          COMMAND ${CMAKE_COMMAND} -DREADME=${PROJECT_SOURCE_DIR}/README.md
-                 -DSOURCE=${PROJECT_SOURCE_DIR}/demos/embed_bullet.cpp
+                 -DSOURCE=${PROJECT_SOURCE_DIR}/demos/embed.cpp
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/check_readme_example.cmake)
 set_tests_properties(Readme.QuotesTheEmbeddingExampleVerbatim PROPERTIES LABELS unit)
-if(TARGET embed_bullet)
-  add_test(NAME Demo.EmbedBulletRunsToTheEnd COMMAND embed_bullet)
-  set_tests_properties(Demo.EmbedBulletRunsToTheEnd PROPERTIES LABELS physics
+if(TARGET embed)
+  add_test(NAME Demo.EmbedRunsToTheEnd COMMAND embed)
+  set_tests_properties(Demo.EmbedRunsToTheEnd PROPERTIES LABELS physics
                        ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endif()

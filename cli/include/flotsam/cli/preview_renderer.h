@@ -2,12 +2,15 @@
 /// @file preview_renderer.h
 /// A small software renderer for preview frames: an orthographic view along
 /// −z (x to the right, y up), fluid particles as shaded discs coloured by
-/// speed, boundary samples as a translucent grey that darkens where many lie
-/// behind one another (so a container reads as a glass tank: its side walls
-/// and floor as lines, its front and back walls as a light tint).
+/// speed, a container's samples as a translucent grey that darkens where many
+/// lie behind one another (so it reads as a glass tank: its side walls and
+/// floor as lines, its front and back walls as a light tint), and bodies'
+/// samples as opaque tiles that hide fluid behind them and are hidden by
+/// fluid in front.
 
 #include <flotsam/real.h>
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -27,6 +30,9 @@ class PreviewRenderer {
   void clear();
   /// Adds boundary samples (m), drawn behind all fluid.
   void drawBoundary(std::span<const Vec3> points);
+  /// Draws a solid body's samples (m) as opaque tiles of one sample spacing
+  /// in `rgb`, shaded lighter towards the viewer, depth-tested like fluid.
+  void drawSolid(std::span<const Vec3> points, const std::array<std::uint8_t, 3>& rgb);
   /// Draws fluid particles (m) with their velocities (m/s), nearest (largest z) in front.
   void drawFluid(std::span<const Vec3> positions, std::span<const Vec3> velocities);
   /// Draws a thin bar along the bottom edge, `fraction` (0…1) of the width long.
@@ -53,7 +59,7 @@ class PreviewRenderer {
   double m_discRadius = 1; ///< pixels
   Real m_speedScale = 1;
   std::vector<std::uint8_t> m_rgb;
-  std::vector<float> m_depth;  ///< z of the fluid drawn at each pixel
+  std::vector<float> m_depth;  ///< z of the fluid or solid drawn at each pixel
 };
 
 }  // namespace flotsam::cli
