@@ -214,6 +214,11 @@ bool RunOutputs::writeSummary(const RunResult& result, const std::optional<Diver
   j["frames"] = s.frames;
   j["unconverged_steps"] = s.unconvergedSteps;
   j["overrides"] = m_scene.overrides;
+  // Before the summary itself is written, so output_s lacks only that.
+  j["time_seconds"] = {{"fluid", s.fluidSeconds},
+                       {"coupling", s.couplingSeconds},
+                       {"bullet", s.bulletSeconds},
+                       {"output", s.outputSeconds}};
   if (diverged) {
     j["diverged_at"] = {{"time", diverged->time}, {"step", diverged->step}, {"reason", diverged->reason}};
   }

@@ -177,8 +177,11 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   world.computeDensities(threads);
   FluidRow row = initialRow(world);
   if (!finishRow(world, 0.0, row)) return fail("the initial fluid state is not finite");
+  auto outputStart = Clock::now();
   if (!outputs.writeFrame(0, row, error)) return fail(error);
+  summary.outputSeconds += secondsSince(outputStart);
   summary.frames = 1;
+  double tickSeconds = 0;  // inside stepSimulation
 
   const FrameSchedule schedule{scene.simulation.duration, scene.simulation.outputFps};
   const std::uint64_t frames = schedule.count();
@@ -198,7 +201,9 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
       const double span = target - world.time();
       const int ticks = span > tolerance ? std::max(1, int(std::ceil(span / kMaxTick - 1e-9))) : 0;
       for (int tick = 0; tick < ticks; ++tick) {
+        const auto tickStart = Clock::now();
         bodies.world().stepSimulation(btScalar(span / ticks), 0);
+        tickSeconds += secondsSince(tickStart);
         if (bodies.coupling().diverged()) {
           const coupling::CouplingReport report = bodies.coupling().takeReport();
           diverged = DivergedAt{world.time(), world.steps(),
@@ -221,7 +226,9 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
           limit = remaining / 2;
       }
       const double before = world.time();
+      const auto stepStart = Clock::now();
       onFluidStep(world.step(StepContext{limit, threads}));
+      summary.fluidSeconds += secondsSince(stepStart);
       std::uint32_t bad = stats.flags & kDivergenceFlags;
       if (!(world.time() > before)) bad |= kStepDtCollapsed;
       if (bad) {
@@ -246,12 +253,20 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
       diverged = DivergedAt{world.time(), world.steps(), divergenceReason(kStepNonFinite, stats, world, scene)};
       break;
     }
+    outputStart = Clock::now();
     if (!outputs.writeFrame(k, row, error)) return fail(error);
+    summary.outputSeconds += secondsSince(outputStart);
     summary.frames = k + 1;
   }
   progress.finish();
   if (options.onFinish) options.onFinish(sceneWorld);
 
+  if (sceneWorld.bodies) {
+    const coupling::CouplingTimes& times = sceneWorld.bodies->coupling().times();
+    summary.fluidSeconds = times.fluidSeconds;
+    summary.couplingSeconds = times.couplingSeconds;
+    summary.bulletSeconds = std::max(0.0, tickSeconds - times.fluidSeconds - times.couplingSeconds);
+  }
   summary.simulatedSeconds = world.time();
   summary.steps = world.steps();
   summary.avgSolverIterations = totals.steps ? totals.iterations / double(totals.steps) : 0;

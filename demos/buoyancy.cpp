@@ -17,25 +17,6 @@ namespace {
 
 using flotsam::Vec3;
 
-// The water level: the top of the fluid (highest particles plus a radius)
-// away from the bodies, where their waves and wakes do not lift it. The
-// 98th percentile skips the odd splash droplet.
-double waterLevel(const flotsam::cli::SceneWorld& sw, const flotsam::cli::Scene& scene,
-                  const std::vector<Vec3>& centres) {
-  constexpr double kClear = 0.15;  // m, horizontal distance from a body's centre
-  const double r = scene.simulation.particleRadius;
-  std::vector<double> heights;
-  for (const Vec3& p : sw.world->positions()) {
-    bool nearBody = false;
-    for (const Vec3& c : centres)
-      if (std::abs(p.x() - c.x()) < kClear && std::abs(p.z() - c.z()) < kClear) nearBody = true;
-    if (!nearBody) heights.push_back(p.y());
-  }
-  if (heights.empty()) return 0;
-  std::sort(heights.begin(), heights.end());
-  return heights[std::size_t(0.98 * double(heights.size() - 1))] + r;
-}
-
 // Fraction of a box body's volume below `level`, by sampling its volume on
 // a 24³ grid in its own frame (works at any tilt).
 double submergedFraction(const flotsam::cli::BodySettings& b, const Vec3& centre,
@@ -51,6 +32,31 @@ double submergedFraction(const flotsam::cli::BodySettings& b, const Vec3& centre
         if ((q * local + centre).y() < level) ++below;
       }
   return double(below) / (kGrid * kGrid * kGrid);
+}
+
+// The water level from volumes: the fluid's own volume N (2r)³ plus what the
+// bricks displace below the level, spread over the pool's floor. Read off
+// the top particles instead, the level wanders by a quarter radius as the
+// surface layer loses its lattice order and reads low beside the walls.
+// Needs the scene's container (the pool); 0 without one.
+double waterLevel(const flotsam::cli::SceneWorld& sw, const flotsam::cli::Scene& scene,
+                  const std::vector<flotsam::cli::BodyPose>& poses) {
+  const double r = scene.simulation.particleRadius;
+  if (!scene.container) return 0;
+  const auto& box = *scene.container;
+  const double area = (box.max.x() - box.min.x()) * (box.max.z() - box.min.z());
+  const double fluidVolume = double(sw.world->particleCount()) * 8 * r * r * r;
+  // A·(L − floor) − Σ V_b f_b(L) − V_fluid rises with L: bisection.
+  double lo = box.min.y(), hi = box.max.y() + 1;
+  for (int it = 0; it < 40; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    double displaced = 0;
+    for (std::size_t i = 0; i < scene.bodies.size() && i < poses.size(); ++i)
+      displaced += 8 * scene.bodies[i].shape.halfExtents.prod() *
+                   submergedFraction(scene.bodies[i], poses[i].position, poses[i].rotation, mid);
+    (area * (mid - box.min.y()) - displaced - fluidVolume > 0 ? hi : lo) = mid;
+  }
+  return 0.5 * (lo + hi);
 }
 
 }  // namespace
@@ -75,9 +81,7 @@ int main(int argc, char** argv) {
   options.progress = true;
   options.onFinish = [&](const flotsam::cli::SceneWorld& sw) {
     const auto poses = flotsam::cli::bodyPoses(sw);
-    std::vector<Vec3> centres;
-    for (const auto& p : poses) centres.push_back(p.position);
-    const double level = waterLevel(sw, scene, centres);
+    const double level = waterLevel(sw, scene, poses);
     for (std::size_t i = 0; i < scene.bodies.size() && i < poses.size(); ++i) {
       const auto& b = scene.bodies[i];
       const double rho = b.density ? *b.density : 0;

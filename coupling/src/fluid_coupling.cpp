@@ -4,6 +4,7 @@
 
 #include <btBulletDynamicsCommon.h>
 
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -11,6 +12,11 @@
 namespace flotsam::coupling {
 
 namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 // Bullet's tick callbacks are protected members without getters; a pointer
 // to member named inside a derived class reads them from any world, legally.
@@ -199,6 +205,8 @@ CouplingReport FluidCoupling::takeReport() {
 }
 
 void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
+  const auto tickStart = Clock::now();
+  double fluidSeconds = 0;
   if (!m_diverged && tick > 0) {
     struct Live {
       Body* b;
@@ -244,7 +252,9 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       const double remaining = tick - elapsed;
       const double next = m_fluid->nextTimeStep();
       const double dt = remaining / std::ceil(remaining / next - 1e-9);
+      const auto stepStart = Clock::now();
       const StepStats stats = m_fluid->step(StepContext{dt, m_def.threads});
+      fluidSeconds += secondsSince(stepStart);
       elapsed += stats.dt;
       if (m_def.onFluidStep) m_def.onFluidStep(stats);
       ++m_report.fluidSteps;
@@ -302,10 +312,13 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       b.body->setAngularVelocity(toBullet(wSet));
     }
   }
+  m_times.fluidSeconds += fluidSeconds;
+  m_times.couplingSeconds += secondsSince(tickStart) - fluidSeconds;
   if (m_prevPre) m_prevPre(&world, btScalar(tick));
 }
 
 void FluidCoupling::postTick(btDynamicsWorld& world, double tick) {
+  const auto tickStart = Clock::now();
   for (Body& b : m_bodies) {
     if (!b.alive || !b.touched) continue;
     btRigidBody& rb = *b.body;
@@ -333,6 +346,7 @@ void FluidCoupling::postTick(btDynamicsWorld& world, double tick) {
     rb.setAngularVelocity(toBullet(b.w1 + (fromBullet(rb.getAngularVelocity()) - b.wTick)));
     b.touched = false;
   }
+  m_times.couplingSeconds += secondsSince(tickStart);
   if (m_prevPost) m_prevPost(&world, btScalar(tick));
 }
 

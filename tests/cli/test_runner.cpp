@@ -275,6 +275,15 @@ TEST(Runner, WritesOneBodiesRowPerBodyPerFrameWhenTheSceneHasBodies) {
   for (std::string cell; std::getline(ss, cell, ',');) v.push_back(cell == "post" ? 0 : std::stod(cell));
   ASSERT_EQ(v.size(), 21u);
   EXPECT_GT(v[16], 0) << "fy on the post: " << post;
+  // The time split covers the run: the parts are not negative and sum to no
+  // more than the whole (set-up is the rest); the fluid did work.
+  const RunSummary& s = run.summary;
+  EXPECT_GT(s.fluidSeconds, 0);
+  EXPECT_GE(s.couplingSeconds, 0);
+  EXPECT_GE(s.bulletSeconds, 0);
+  EXPECT_GE(s.outputSeconds, 0);
+  EXPECT_LE(s.fluidSeconds + s.couplingSeconds + s.bulletSeconds + s.outputSeconds, s.wallSeconds);
+  EXPECT_NE(readText(options.outDir / "summary.json").find("\"time_seconds\""), std::string::npos);
   fs::remove_all(options.outDir);
 }
 

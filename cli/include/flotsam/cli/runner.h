@@ -55,6 +55,13 @@ struct RunSummary {
   int threads = 0;                 ///< OpenMP threads used
   std::uint64_t frames = 0;        ///< output frames (fluid.csv rows) written
   std::uint64_t unconvergedSteps = 0;  ///< steps whose iterative solver stopped at max_iterations
+  /// Where the wall time went, s: fluid steps, the coupling's own work in
+  /// Bullet's ticks (poses, loads, sub-cycling), the rest of Bullet's
+  /// stepSimulation, and writing outputs. Set-up is the remainder of wallSeconds.
+  double fluidSeconds = 0;
+  double couplingSeconds = 0;
+  double bulletSeconds = 0;
+  double outputSeconds = 0;
 };
 
 /// The result of runScene.

@@ -84,6 +84,12 @@ struct CouplingReport {
   double failedAt = -1;           ///< fluid time of the first step that raised a divergence flag, s
 };
 
+/// Wall-clock time spent inside Bullet's ticks, split by who spent it.
+struct CouplingTimes {
+  double fluidSeconds = 0;     ///< in FluidWorld::step
+  double couplingSeconds = 0;  ///< the rest of the tick callbacks: poses, loads, sub-cycling
+};
+
 /// The coupling; see the file comment for the contract.
 class FluidCoupling {
  public:
@@ -113,6 +119,8 @@ class FluidCoupling {
 
   /// Figures of the fluid steps since the last call; clears them.
   CouplingReport takeReport();
+  /// Time spent in the tick callbacks since the coupling was made.
+  [[nodiscard]] const CouplingTimes& times() const { return m_times; }
   /// True once a fluid step raised a divergence flag; the fluid stops
   /// advancing from then on (Bullet keeps ticking).
   [[nodiscard]] bool diverged() const { return m_diverged; }
@@ -128,6 +136,7 @@ class FluidCoupling {
   CouplingDef m_def;
   std::vector<Body> m_bodies;
   CouplingReport m_report;
+  CouplingTimes m_times;
   bool m_diverged = false;
   double m_window = 0;
   // The callbacks and user info the world had before us, chained.
