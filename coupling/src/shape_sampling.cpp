@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <array>
 #include <cstdint>
@@ -172,8 +173,13 @@ void sampleHull(std::vector<Sample>& out, const btConvexHullShape& hull, Real in
   }
 }
 
+// Where a first-layer sample's face is hidden: `exposed` gets the point of
+// the surface above the sample (in the frame of `pose`'s parent) and says
+// whether fluid can touch it there.
+using ExposedFn = std::function<bool(const Vec3& foot)>;
+
 bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btTransform& pose,
-                Real r, std::string* error) {
+                Real r, std::string* error, const ExposedFn& exposed = {}) {
   const Real spacing = kSpacing * r;
   const Real inset = kFirstDepth * r;
   std::vector<Sample> layer;
@@ -213,10 +219,22 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       break;
     case COMPOUND_SHAPE_PROXYTYPE: {
       const auto& compound = static_cast<const btCompoundShape&>(shape);
-      for (int c = 0; c < compound.getNumChildShapes(); ++c)
+      for (int c = 0; c < compound.getNumChildShapes(); ++c) {
+        // A child's face where it joins or enters another child lies inside
+        // the union: no fluid reaches it, so it gets no samples (they would
+        // sit as deep as the child is wide).
+        const ExposedFn outsideOthers = [&, c](const Vec3& foot) {
+          for (int j = 0; j < compound.getNumChildShapes(); ++j) {
+            if (j == c) continue;
+            const Vec3 local = fromBullet(compound.getChildTransform(j).inverse() * toBullet(foot));
+            if (signedDistance(*compound.getChildShape(j), local) <= Real(0.01) * r) return false;
+          }
+          return true;
+        };
         if (!sampleInto(out, *compound.getChildShape(c), pose * compound.getChildTransform(c), r,
-                        error))
+                        error, outsideOthers))
           return false;
+      }
       return true;
     }
     default:
@@ -227,13 +245,31 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
   }
   const Real step = kLayerStep * r;
   for (const Sample& s : layer) {
+    if (exposed && !exposed(fromBullet(pose * toBullet(Vec3(s.p + inset * s.n))))) continue;
     out.push_back(fromBullet(pose * toBullet(s.p)));
     // A second layer only where the first is at least a step from the
     // shape's core: a thin shape's layers would cross.
     // Bullet's hull shrink is off by up to a few tenths of a percent of r,
     // hence the slack of a hundredth of r.
-    if (signedDistance(shape, s.p - step * s.n) <= -(kFirstDepth + kLayerStep - Real(0.01)) * r)
-      out.push_back(fromBullet(pose * toBullet(Vec3(s.p - step * s.n))));
+    const Vec3 q = s.p - step * s.n;
+    const Real dq = signedDistance(shape, q);
+    bool deep = dq <= -(kFirstDepth + kLayerStep - Real(0.01)) * r;
+    if (!deep && exposed && dq < 0) {
+      // Near a compound child's hidden face the child is "thin" only on
+      // paper: the surface nearest to q (along the distance's gradient) is
+      // buried in another child, so the union is thick there.
+      const Real hd = Real(1e-3) * r;
+      Vec3 grad;
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 e = Vec3::Unit(k) * hd;
+        grad[k] = (signedDistance(shape, q + e) - signedDistance(shape, q - e)) / (2 * hd);
+      }
+      if (grad.squaredNorm() > 0) {
+        const Vec3 nearest = q - dq * grad.normalized();
+        deep = !exposed(fromBullet(pose * toBullet(nearest)));
+      }
+    }
+    if (deep) out.push_back(fromBullet(pose * toBullet(q)));
   }
   if (layer.empty()) out.push_back(fromBullet(pose.getOrigin()));
   return true;

@@ -343,6 +343,35 @@ TEST(ShapeSampling, CollapsesToTheCentreWhenSphereIsSmallerThanTheRadius) {
   EXPECT_LT(samples->front().norm(), kGeomEps);
 }
 
+TEST(ShapeSampling, SamplesACompoundOfTwoHalvesLikeTheBoxTheyMake) {
+  // Truth: a compound's surface is its union's. Two half boxes joined face
+  // to face make one box; the faces where they meet lie inside it, so their
+  // samples would sit up to half the box deep. After sampling no sample is
+  // deeper than the two layers (2r), and the count is the single box's
+  // within the seam's duplicates (one column of each layer on the four
+  // faces it crosses, where each half puts its own edge samples).
+  const Real half = Real(0.1);
+  btBoxShape whole(btVector3(half, half, half));
+  btBoxShape piece(btVector3(half / 2, half, half));
+  btCompoundShape joined;
+  btTransform left = btTransform::getIdentity(), right = btTransform::getIdentity();
+  left.setOrigin(btVector3(-half / 2, 0, 0));
+  right.setOrigin(btVector3(half / 2, 0, 0));
+  joined.addChildShape(left, &piece);
+  joined.addChildShape(right, &piece);
+  std::string error;
+  const auto one = sampleShape(whole, kR, &error);
+  const auto two = sampleShape(joined, kR, &error);
+  ASSERT_TRUE(one && two) << error;
+  Real deepest = 0;
+  for (const Vec3& p : *two) deepest = std::min(deepest, signedDistance(whole, p));
+  EXPECT_GE(deepest, -2 * kR - kLayerEps) << "a sample of the buried seam survived";
+  // Seam columns: 4 faces × 2 layers × (2·half / 2r + 1) samples each.
+  const double seam = 4 * 2 * (2 * double(half) / (2 * double(kR)) + 1);
+  EXPECT_LE(double(two->size()), double(one->size()) + seam);
+  EXPECT_GE(double(two->size()), double(one->size()));
+}
+
 TEST(ShapeSampling, RefusesWithAMessageWhenShapeIsUnsupported) {
   std::string error;
   btStaticPlaneShape plane(btVector3(0, 1, 0), 0);

@@ -19,7 +19,12 @@ namespace flotsam::coupling {
 /// why the samples sit inside: a fluid particle at rest r outside the surface
 /// then sees ρ0). Layers that would pass the shape's centre collapse onto it.
 /// Box, sphere, capsule (y), cylinder (y), convex hull and compounds of these
-/// are sampled; nullopt and a message in `error` for any other shape.
+/// are sampled; nullopt and a message in `error` for any other shape. A
+/// compound is sampled as its union: faces of a child hidden inside another
+/// child get no samples. A convex hull is sampled at its points, without
+/// Bullet's collision margin (0.04 m by default, outside the points): give
+/// a hull a margin well below r (setMargin) so that contact and fluid see
+/// the same surface.
 [[nodiscard]] std::optional<std::vector<Vec3>> sampleShape(const btCollisionShape& shape,
                                                            Real particleRadius, std::string* error);
 
