@@ -10,3 +10,9 @@ flotsam_set_warnings(bench_micro)
 add_executable(bench_dam_break bench_dam_break.cpp)
 target_link_libraries(bench_dam_break PRIVATE flotsam::fluid OpenMP::OpenMP_CXX)
 flotsam_set_warnings(bench_dam_break)
+
+# Start-up cost of a mesh body on ~100k-triangle meshes built in memory:
+# edge census, mass properties, query hierarchy, boundary sampling.
+add_executable(bench_mesh_sampling bench_mesh_sampling.cpp)
+target_link_libraries(bench_mesh_sampling PRIVATE flotsam::coupling)
+flotsam_set_warnings(bench_mesh_sampling)

@@ -120,7 +120,8 @@ bool RunOutputs::writeBodyRows(double time, std::string& error) {
     const btRigidBody& body = bodies.body(i);
     // The body's own transform: the motion state's is interpolated.
     const btTransform& pose = body.getCenterOfMassTransform();
-    const btQuaternion q = pose.getRotation();
+    // The orientation of the frame the scene placed (a mesh's own axes).
+    const btQuaternion q = pose.getRotation() * bodies.frame(i).getRotation().inverse();
     const auto load = bodies.coupling().averageLoad(bodies.handle(i));
     const Vec3 f = load ? load->force : Vec3::Zero();
     const Vec3 t = load ? load->torque : Vec3::Zero();

@@ -1,8 +1,12 @@
 #include "scene_bodies.h"
 
+#include "scene_meshes.h"
+
 #include <flotsam/coupling/bullet_math.h>
 #include <flotsam/coupling/shape_sampling.h>
 #include <flotsam/sampling.h>
+
+#include <BulletCollision/Gimpact/btGImpactCollisionAlgorithm.h>
 
 #include <numbers>
 
@@ -33,10 +37,9 @@ std::unique_ptr<btCollisionShape> makeShape(const ShapeSettings& s, std::string&
       return std::make_unique<btCylinderShape>(btVector3(radius, Real(s.height) / 2, radius));
     case ShapeType::Convex:
     case ShapeType::Mesh:
-      break;
+      break;  // makeMeshBody
   }
-  error = std::string("shape.type: \"") + shapeTypeName(s.type) +
-          "\" bodies are not built yet (available: box, sphere, capsule, cylinder)";
+  error = std::string("shape.type: \"") + shapeTypeName(s.type) + "\" is not a primitive";
   return nullptr;
 }
 
@@ -64,6 +67,8 @@ std::unique_ptr<SceneBodies> SceneBodies::create(const Scene& scene, std::string
   std::unique_ptr<SceneBodies> sb(new SceneBodies);
   sb->m_config = std::make_unique<btDefaultCollisionConfiguration>();
   sb->m_dispatcher = std::make_unique<btCollisionDispatcher>(sb->m_config.get());
+  // Dynamic concave meshes are btGImpactMeshShape, which needs its algorithm.
+  btGImpactCollisionAlgorithm::registerAlgorithm(sb->m_dispatcher.get());
   sb->m_broadphase = std::make_unique<btDbvtBroadphase>();
   sb->m_solver = std::make_unique<btSequentialImpulseConstraintSolver>();
   sb->m_world = std::make_unique<btDiscreteDynamicsWorld>(
@@ -78,20 +83,46 @@ std::unique_ptr<SceneBodies> SceneBodies::create(const Scene& scene, std::string
   }
   for (std::size_t i = 0; i < scene.bodies.size(); ++i) {
     const BodySettings& b = scene.bodies[i];
-    std::string why;
-    auto shape = makeShape(b.shape, why);
-    if (!shape) {
-      error = "bodies[" + std::to_string(i) + "]." + why;
-      return nullptr;
-    }
-    Real mass = 0;
-    if (b.dynamic) mass = Real(b.mass ? *b.mass : *b.density * shapeVolume(b.shape));
-    btVector3 inertia(0, 0, 0);
-    if (mass > 0) shape->calculateLocalInertia(mass, inertia);
+    const std::string key = "bodies[" + std::to_string(i) + "].";
     btTransform pose;
     pose.setIdentity();
     pose.setOrigin(toBullet(toReal(b.position)));
     pose.setRotation(toBullet(Quat(b.rotation.cast<Real>())));
+    std::unique_ptr<btCollisionShape> shape;
+    std::unique_ptr<coupling::MeshQuery> query;
+    bool closed = true;
+    btTransform frame = btTransform::getIdentity();
+    Real mass = 0;
+    btVector3 inertia(0, 0, 0);
+    if (b.shape.type == ShapeType::Convex || b.shape.type == ShapeType::Mesh) {
+      MeshBodyError why;
+      auto mb = makeMeshBody(b, scene.simulation.particleRadius, why);
+      if (!mb) {
+        error = key + why.key + ": " + why.message;
+        return nullptr;
+      }
+      // `position` and `rotation` place the mesh's own origin; the body's
+      // frame sits at its centre of mass within it.
+      pose = pose * mb->frame;
+      frame = mb->frame;
+      shape = std::move(mb->shape);
+      query = std::move(mb->query);
+      closed = mb->closed;
+      if (mb->triangles) sb->m_meshTriangles.push_back(std::move(mb->triangles));
+      if (b.dynamic) {
+        mass = Real(mb->mass);
+        inertia = mb->inertia;
+      }
+    } else {
+      std::string why;
+      shape = makeShape(b.shape, why);
+      if (!shape) {
+        error = key + why;
+        return nullptr;
+      }
+      if (b.dynamic) mass = Real(b.mass ? *b.mass : *b.density * shapeVolume(b.shape));
+      if (mass > 0) shape->calculateLocalInertia(mass, inertia);
+    }
     auto motion = std::make_unique<btDefaultMotionState>(pose);
     btRigidBody::btRigidBodyConstructionInfo info(mass, motion.get(), shape.get(), inertia);
     info.m_friction = Real(b.friction);
@@ -101,6 +132,9 @@ std::unique_ptr<SceneBodies> SceneBodies::create(const Scene& scene, std::string
     body->setAngularVelocity(toBullet(toReal(b.angularVelocity)));
     sb->m_world->addRigidBody(body.get());
     sb->m_shapes.push_back(std::move(shape));
+    sb->m_queries.push_back(std::move(query));
+    sb->m_closed.push_back(closed);
+    sb->m_frames.push_back(frame);
     sb->m_motions.push_back(std::move(motion));
     sb->m_bodies.push_back(std::move(body));
     sb->m_names.push_back(b.name);
@@ -118,7 +152,13 @@ bool SceneBodies::blocks(const Vec3& p, Real clearance) const {
   for (std::size_t i = 0; i < m_bodies.size(); ++i) {
     const btTransform& pose = m_bodies[i]->getCenterOfMassTransform();
     const Vec3 local = fromBullet(pose.invXform(toBullet(p)));
-    if (coupling::signedDistance(*m_shapes[i], local) <= clearance) return true;
+    if (const auto& q = m_queries[i]) {
+      // A mesh: inside or near a closed one; near either side of an open one.
+      const Real d = q->signedDistance(local);
+      if ((m_closed[i] ? d : std::abs(d)) <= clearance) return true;
+    } else if (coupling::signedDistance(*m_shapes[i], local) <= clearance) {
+      return true;
+    }
   }
   return false;
 }

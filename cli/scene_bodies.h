@@ -5,6 +5,7 @@
 
 #include <flotsam/cli/scene.h>
 #include <flotsam/coupling/fluid_coupling.h>
+#include <flotsam/coupling/mesh_query.h>
 #include <flotsam/coupling/static_walls.h>
 #include <flotsam/fluid_world.h>
 
@@ -44,6 +45,9 @@ class SceneBodies {
   [[nodiscard]] const std::string& name(std::size_t i) const { return m_names[i]; }
   [[nodiscard]] const btRigidBody& body(std::size_t i) const { return *m_bodies[i]; }
   [[nodiscard]] coupling::BodyHandle handle(std::size_t i) const { return m_handles[i]; }
+  /// Where Bullet's body frame (centre of mass, principal axes) sits in the
+  /// frame the scene places (a mesh's own; identity for a primitive).
+  [[nodiscard]] const btTransform& frame(std::size_t i) const { return m_frames[i]; }
 
  private:
   SceneBodies() = default;
@@ -54,7 +58,11 @@ class SceneBodies {
   std::unique_ptr<btSequentialImpulseConstraintSolver> m_solver;
   std::unique_ptr<btDiscreteDynamicsWorld> m_world;
   std::unique_ptr<coupling::StaticWalls> m_walls;
+  std::vector<std::unique_ptr<btTriangleMesh>> m_meshTriangles;  // outlive the shapes that use them
   std::vector<std::unique_ptr<btCollisionShape>> m_shapes;
+  std::vector<std::unique_ptr<coupling::MeshQuery>> m_queries;  // per body; null for primitives
+  std::vector<bool> m_closed;                                   // per body
+  std::vector<btTransform> m_frames;                            // per body
   std::vector<std::unique_ptr<btDefaultMotionState>> m_motions;
   std::vector<std::unique_ptr<btRigidBody>> m_bodies;
   std::vector<std::string> m_names;

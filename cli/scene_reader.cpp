@@ -5,6 +5,7 @@
 #include "scene_reader.h"
 
 #include "scene_keys.h"
+#include "scene_meshes.h"
 
 #include <flotsam/fluid_world.h>
 
@@ -260,14 +261,14 @@ void readScene(const Json& root, const SceneReadOptions& options, Diagnostics& d
     readBodies(*bodies, "bodies", scene.baseDir, diag, scene.bodies);
     if (!bodies->empty() && !options.acceptBodies)
       diag.error("bodies", "rigid bodies are not accepted here");
-    // Mesh bodies come with the assimp import; until then they are refused
-    // here, before anything runs, rather than when the world is built.
+    // Mesh files are read here, before anything runs, so that a missing,
+    // unreadable or unusable mesh is bad input (exit 2), not a failed run.
     for (std::size_t i = 0; i < scene.bodies.size(); ++i) {
       const ShapeType t = scene.bodies[i].shape.type;
-      if (t == ShapeType::Convex || t == ShapeType::Mesh)
-        diag.error("bodies[" + std::to_string(i) + "].shape.type",
-                   quoteText(shapeTypeName(t)) +
-                       " bodies are not built yet (available: box, sphere, capsule, cylinder)");
+      if (t != ShapeType::Convex && t != ShapeType::Mesh) continue;
+      MeshBodyError why;
+      if (!makeMeshBody(scene.bodies[i], radiusOk ? scene.simulation.particleRadius : 0.01, why))
+        diag.error("bodies[" + std::to_string(i) + "]." + why.key, why.message);
     }
   }
 

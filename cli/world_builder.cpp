@@ -77,7 +77,11 @@ std::vector<BodyPose> bodyPoses(const SceneWorld& world) {
   for (std::size_t i = 0; i < world.bodies->size(); ++i) {
     const btRigidBody& b = world.bodies->body(i);
     const btTransform& t = b.getCenterOfMassTransform();
-    poses.push_back({coupling::fromBullet(t.getOrigin()), coupling::fromBullet(t.getRotation()),
+    // The orientation of the body as the scene gave it (a mesh's own axes,
+    // not the principal axes Bullet integrates in); the position is the
+    // centre of mass, as bodies.csv specifies.
+    const btQuaternion q = t.getRotation() * world.bodies->frame(i).getRotation().inverse();
+    poses.push_back({coupling::fromBullet(t.getOrigin()), coupling::fromBullet(q),
                      coupling::fromBullet(b.getLinearVelocity()),
                      coupling::fromBullet(b.getAngularVelocity())});
   }

@@ -90,6 +90,8 @@ std::unique_ptr<FluidWorld> FluidWorld::create(const FluidDef& def, std::string*
 std::size_t FluidWorld::particleCount() const { return m_s->x.size(); }
 std::span<const Vec3> FluidWorld::positions() const { return m_s->x; }
 std::span<const Vec3> FluidWorld::velocities() const { return m_s->v; }
+std::span<Vec3> FluidWorld::correctablePositions() { return m_s->x; }
+std::span<Vec3> FluidWorld::correctableVelocities() { return m_s->v; }
 std::span<const Real> FluidWorld::densities() const { return m_s->rho; }
 std::span<const Real> FluidWorld::pressures() const { return m_s->p; }
 std::span<const std::uint32_t> FluidWorld::ids() const { return m_s->id; }

@@ -1,3 +1,5 @@
+#include "body_guard.h"
+
 #include <flotsam/coupling/bullet_math.h>
 #include <flotsam/coupling/fluid_coupling.h>
 #include <flotsam/coupling/shape_sampling.h>
@@ -7,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <mutex>
 
 namespace flotsam::coupling {
@@ -77,6 +80,7 @@ struct FluidCoupling::Body {
   btRigidBody* body = nullptr;
   BoundaryId set;
   std::size_t samples = 0;
+  std::shared_ptr<const BodyGuard> guard;  // null: nothing to guard, or the guard is off
   // Impulse of the fluid over the averaging window, N·s and N·m·s.
   Eigen::Vector3d impulse = Eigen::Vector3d::Zero();
   Eigen::Vector3d angularImpulse = Eigen::Vector3d::Zero();
@@ -150,6 +154,7 @@ BodyHandle FluidCoupling::addBody(btRigidBody& body, std::string* error) {
   b.body = &body;
   b.set = set;
   b.samples = count;
+  if (m_def.leakGuard) b.guard = BodyGuard::forShape(*shape);
   return {std::uint32_t(slot + 1), generation};
 }
 
@@ -253,15 +258,15 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       const double next = m_fluid->nextTimeStep();
       const double dt = remaining / std::ceil(remaining / next - 1e-9);
       const auto stepStart = Clock::now();
-      const StepStats stats = m_fluid->step(StepContext{dt, m_def.threads});
+      StepStats stats = m_fluid->step(StepContext{dt, m_def.threads});
       fluidSeconds += secondsSince(stepStart);
       elapsed += stats.dt;
-      if (m_def.onFluidStep) m_def.onFluidStep(stats);
       ++m_report.fluidSteps;
-      m_report.last = stats;
       m_report.flags |= stats.flags;
       if (!(stats.dt > 0)) m_report.flags |= kStepDtCollapsed;  // no progress: never loop forever
       if ((stats.flags | m_report.flags) & (kStepNonFinite | kStepEscaped | kStepDtCollapsed)) {
+        m_report.last = stats;
+        if (m_def.onFluidStep) m_def.onFluidStep(stats);
         m_diverged = true;
         if (m_report.failedAt < 0) m_report.failedAt = m_fluid->time();
         break;
@@ -286,6 +291,13 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
           l.q = integrateRotation(l.q, l.w, h);
         }
       }
+      // The leak guard, at the bodies' poses at the end of the step.
+      for (const Live& l : live)
+        if (l.b->guard && l.b->touched)
+          stats.rescuedParticles += l.b->guard->apply(l.q, l.x, l.v, l.w, m_fluid->correctablePositions(),
+                                                      m_fluid->correctableVelocities());
+      m_report.last = stats;
+      if (m_def.onFluidStep) m_def.onFluidStep(stats);
     }
     m_window += elapsed;
 

@@ -1,4 +1,8 @@
+#include "body_guard.h"
+
 #include <flotsam/coupling/bullet_math.h>
+#include <flotsam/coupling/mesh_query.h>
+#include <flotsam/coupling/mesh_sampling.h>
 #include <flotsam/coupling/shape_sampling.h>
 #include <flotsam/sampling.h>
 
@@ -237,10 +241,31 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       }
       return true;
     }
+    case TRIANGLE_MESH_SHAPE_PROXYTYPE:
+    case GIMPACT_SHAPE_PROXYTYPE: {
+      auto mesh = meshOfShape(shape);
+      if (!mesh) {
+        if (error) *error = std::string(shape.getName()) + ": only triangle meshes are sampled";
+        return false;
+      }
+      weldVertices(*mesh, 0);
+      MeshSamplingDef def;
+      def.particleRadius = r;
+      std::string why;
+      const auto samples = sampleMesh(*mesh, def, &why);
+      if (!samples) {
+        if (error) *error = std::string(shape.getName()) + ": " + why;
+        return false;
+      }
+      for (const Vec3& p : samples->points)
+        if (!exposed || exposed(fromBullet(pose * toBullet(p))))
+          out.push_back(fromBullet(pose * toBullet(p)));
+      return true;
+    }
     default:
       if (error)
         *error = std::string("unsupported collision shape \"") + shape.getName() +
-                 "\" (box, sphere, capsule, cylinder, convex hull or a compound of these)";
+                 "\" (box, sphere, capsule, cylinder, convex hull, triangle mesh or a compound of these)";
       return false;
   }
   const Real step = kLayerStep * r;
@@ -352,6 +377,15 @@ Real signedDistance(const btCollisionShape& shape, const Vec3& p) {
       }
       return d;
     }
+    case TRIANGLE_MESH_SHAPE_PROXYTYPE:
+    case GIMPACT_SHAPE_PROXYTYPE:
+      // Builds the mesh's hierarchy per call: for tests and one-off checks;
+      // keep a MeshQuery (mesh_query.h) for many points.
+      if (auto mesh = meshOfShape(shape)) {
+        weldVertices(*mesh, 0);
+        return MeshQuery(*mesh).signedDistance(p);
+      }
+      return std::numeric_limits<Real>::max();
     default:
       return std::numeric_limits<Real>::max();
   }

@@ -147,6 +147,59 @@ TEST_F(FlotsamProgram, ExitsWith2OnAMissingOrBadScene) {
   EXPECT_EQ(flotsam({"run", "array.json"}).code, 2);
 }
 
+// A scene with one mesh body; `shape` and `extra` are spliced into it.
+std::string meshScene(const std::string& shape, const std::string& extra) {
+  return R"({
+  "simulation": { "particle_radius": 0.025, "duration": 0.05, "output_fps": 40 },
+  "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.1, 0.1, 0.1] } ] },
+  "container": { "min": [0, 0, 0], "max": [0.6, 0.4, 0.3] },
+  "bodies": [ { "name": "m", "shape": )" + shape + R"(, "position": [0.4, 0.1, 0.15])" + extra + " } ]\n}";
+}
+
+TEST_F(FlotsamProgram, ExitsWith2OnEveryBadMesh) {
+  // A closed unit-ish tetrahedron, its inside-out twin, an open square and junk.
+  const std::string tet = "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+  write("tet.obj", tet);
+  write("inside_out.obj", "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 2 3\nf 1 4 2\nf 1 3 4\nf 2 4 3\n");
+  write("open.obj", "v 0 0 0\nv 0.1 0 0\nv 0.1 0 0.1\nv 0 0 0.1\nf 1 2 3\nf 1 3 4\n");
+  write("flat.obj", "v 0 0 0\nv 0.1 0 0\nv 0.1 0 0.1\nv 0 0 0.1\nf 1 2 3\nf 1 3 4\nf 1 3 2\nf 1 4 3\n");
+  write("empty.obj", "# nothing\n");
+  write("garbage.stl", std::string("solid \x01\x02\xff garbage\x00\x7f", 22));
+  write("truncated.stl", std::string(84, '\0').replace(80, 4, "\x10\x00\x00\x00"));  // 16 facets promised, none there
+  write("half.obj", tet.substr(0, tet.size() / 2) + "f 1 2 9");
+  const struct {
+    std::string shape, extra, key, says;
+  } cases[] = {
+      {R"({"type": "mesh", "file": "missing.obj"})", "", "bodies[0].shape.file", "no such file"},
+      {R"({"type": "mesh", "file": "empty.obj"})", "", "bodies[0].shape.file", ""},
+      {R"({"type": "mesh", "file": "garbage.stl"})", "", "bodies[0].shape.file", ""},
+      {R"({"type": "mesh", "file": "truncated.stl"})", "", "bodies[0].shape.file", ""},
+      {R"({"type": "convex", "file": "half.obj"})", "", "bodies[0].shape.file", ""},
+      {R"({"type": "mesh", "file": "inside_out.obj"})", R"(, "density": 500)", "bodies[0].shape.file", "inside out"},
+      {R"({"type": "mesh", "file": "open.obj"})", R"(, "density": 500)", "bodies[0].shape.file", "not closed"},
+      {R"({"type": "mesh", "file": "flat.obj"})", R"(, "density": 500)", "bodies[0].shape.file", ""},
+      {R"({"type": "convex", "file": "open.obj"})", R"(, "density": 500)", "bodies[0].shape.file", "no volume"},
+      {R"({"type": "mesh", "file": "tet.obj", "scale": 0})", "", "bodies[0].shape.scale", "> 0"},
+      {R"({"type": "mesh", "file": "tet.obj", "scale": [1, -1, 1]})", "", "bodies[0].shape.scale[1]", "> 0"},
+  };
+  for (const auto& c : cases) {
+    write("mesh.json", meshScene(c.shape, c.extra));
+    for (const char* command : {"check", "run"}) {
+      const Outcome o = flotsam({command, "mesh.json", "--quiet"});
+      EXPECT_EQ(o.code, 2) << c.shape << c.extra << "\n" << o.err;
+      EXPECT_EQ(o.err.rfind("error: mesh.json: " + c.key + ": ", 0), 0u) << c.shape << c.extra << "\n" << o.err;
+      EXPECT_NE(o.err.find(c.says), std::string::npos) << c.shape << c.extra << "\n" << o.err;
+      EXPECT_FALSE(fs::exists(m_dir / "out")) << "a bad mesh wrote outputs";
+    }
+  }
+  // The good tetrahedron runs, as an obstacle and as a floating body.
+  write("mesh.json", meshScene(R"({"type": "mesh", "file": "tet.obj"})", ""));
+  EXPECT_EQ(flotsam({"check", "mesh.json"}).code, 0);
+  write("mesh.json", meshScene(R"({"type": "mesh", "file": "tet.obj"})", R"(, "density": 500)"));
+  const Outcome ok = flotsam({"run", "mesh.json", "--quiet", "--out", "out_ok"});
+  EXPECT_EQ(ok.code, 0) << ok.err;
+}
+
 TEST_F(FlotsamProgram, ExitsWith2OnABadSet) {
   write("tiny.json", kTinyScene);
   const Outcome o = flotsam({"check", "tiny.json", "--set", "simulation.duration.x=1"});

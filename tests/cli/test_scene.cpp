@@ -479,14 +479,22 @@ TEST(SceneBodies, AcceptsPrimitiveBodiesAndRefusesThemOnlyWhenAskedTo) {
   EXPECT_TRUE(parse(withBodies("")).ok());  // an empty list is fine
 }
 
-TEST(SceneBodies, RefusesMeshBodiesUntilTheImportIsBuilt) {
+TEST(SceneBodies, ReadsMeshFilesWhenTheSceneIsLoaded) {
+  // A static obstacle may be any triangle soup; a dynamic one must be a
+  // closed, outward-facing solid, and that is checked at load (exit 2), not
+  // when the run starts. This tetrahedron's faces do not agree on a winding.
   const auto dir = tempDir("rock");
   std::ofstream(dir / "rock.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
   std::ofstream(dir / "scene.json") << withBodies(
       R"({ "name": "rock", "shape": { "type": "mesh", "file": "rock.obj" }, "dynamic": false })");
   const SceneResult r = loadScene(dir / "scene.json");
-  EXPECT_ERROR(r.errors,
-               "bodies[0].shape.type: \"mesh\" bodies are not built yet (available: box, sphere, capsule, cylinder)");
+  EXPECT_TRUE(r.ok()) << joined(r.errors);
+  std::ofstream(dir / "scene.json") << withBodies(
+      R"({ "name": "rock", "shape": { "type": "mesh", "file": "rock.obj" }, "density": 2500 })");
+  const SceneResult dynamic = loadScene(dir / "scene.json");
+  ASSERT_EQ(dynamic.errors.size(), 1u) << joined(dynamic.errors);
+  EXPECT_NE(dynamic.errors[0].find("bodies[0].shape.file: "), std::string::npos) << dynamic.errors[0];
+  EXPECT_NE(dynamic.errors[0].find("not closed"), std::string::npos) << dynamic.errors[0];
   std::filesystem::remove_all(dir);
 }
 
@@ -560,12 +568,11 @@ TEST(SceneBodies, ResolvesMeshFilesAgainstTheSceneFolder) {
   std::ofstream(dir / "hull.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
   std::ofstream(dir / "scene.json") << withBodies(
       R"({ "name": "hull", "shape": { "type": "convex", "file": "hull.obj", "scale": [1, 2, 3] }, "mass": 1 })");
-  // The file is found next to the scene (no "cannot read" error); the only
-  // complaint left is that mesh bodies are not built yet.
+  // The file is found next to the scene and read (its hull has a volume).
   const SceneResult r = loadScene(dir / "scene.json");
-  ASSERT_EQ(r.errors.size(), 1u) << joined(r.errors);
-  EXPECT_NE(r.errors[0].find("bodies[0].shape.type: \"convex\" bodies are not built yet"), std::string::npos)
-      << r.errors[0];
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  EXPECT_EQ(r.scene->bodies[0].shape.file, dir / "hull.obj");
+  EXPECT_EQ(r.scene->bodies[0].shape.scale, SceneVec(1, 2, 3));
   std::filesystem::remove_all(dir);
 }
 

@@ -4,3 +4,14 @@ flotsam_add_test(test_shape_sampling unit flotsam::coupling test_shape_sampling.
 flotsam_add_test(test_coupling_api unit flotsam::coupling test_coupling_api.cpp)
 flotsam_add_test(test_coupling_physics physics flotsam::coupling test_coupling_physics.cpp)
 flotsam_add_test(test_coupling_bodies physics flotsam::coupling test_coupling_bodies.cpp)
+# Triangle meshes (loading, mass properties, queries, sampling) and the leak
+# guard; the mesh assets are read from the source tree.
+flotsam_add_test(test_mesh unit flotsam::coupling test_mesh.cpp)
+target_compile_definitions(test_mesh PRIVATE FLOTSAM_MESH_DIR="${PROJECT_SOURCE_DIR}/assets/meshes")
+# The generator of assets/meshes/ and a check that the committed files are its output.
+add_executable(make_meshes ${PROJECT_SOURCE_DIR}/assets/meshes/make_meshes.cpp)
+target_compile_features(make_meshes PRIVATE cxx_std_20)
+flotsam_set_warnings(make_meshes)
+add_test(NAME mesh_assets_match_generator
+         COMMAND make_meshes --check ${PROJECT_SOURCE_DIR}/assets/meshes)
+set_tests_properties(mesh_assets_match_generator PROPERTIES LABELS unit)

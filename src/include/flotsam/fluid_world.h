@@ -180,6 +180,14 @@ class FluidWorld {
   [[nodiscard]] std::span<const std::uint32_t> ids() const;
   [[nodiscard]] std::size_t boundaryParticleCount() const;
 
+  /// Writable positions (m) and velocities (m/s) of the fluid particles, for
+  /// corrections between steps, e.g. a leak guard putting back particles
+  /// found inside a solid. Same order as positions(); nothing is cached
+  /// across steps (the next step searches neighbours anew), so any change
+  /// is safe. Do not call during a step.
+  [[nodiscard]] std::span<Vec3> correctablePositions();
+  [[nodiscard]] std::span<Vec3> correctableVelocities();
+
   /// Recomputes densities (not pressures, which belong to the solver) for the
   /// current positions without advancing; for diagnostics and tests.
   void computeDensities(int threads);

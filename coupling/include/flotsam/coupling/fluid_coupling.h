@@ -68,6 +68,12 @@ struct CouplingDef {
   /// called stepSimulation, inside Bullet's tick (touch nothing of Bullet's
   /// there). Optional; e.g. for statistics or a progress bar.
   std::function<void(const StepStats&)> onFluidStep;
+  /// After every fluid step, put back fluid particles that ended inside a
+  /// body that fluid touches (leak_guard.h: libccd's MPR for convex shapes
+  /// and compounds of them, the inside test for closed triangle meshes) and
+  /// count them in StepStats::rescuedParticles. A safety net for the
+  /// extremes (fast bodies, large steps): an ordinary scene rescues nothing.
+  bool leakGuard = true;
 };
 
 /// Force and torque of the fluid on a body, averaged over a time window.

@@ -18,10 +18,12 @@ namespace flotsam::coupling {
 /// apart, like the container walls (flotsam::sampleContainerWalls explains
 /// why the samples sit inside: a fluid particle at rest r outside the surface
 /// then sees ρ0). Layers that would pass the shape's centre collapse onto it.
-/// Box, sphere, capsule (y), cylinder (y), convex hull and compounds of these
-/// are sampled; nullopt and a message in `error` for any other shape. A
-/// compound is sampled as its union: faces of a child hidden inside another
-/// child get no samples. A convex hull is sampled at its points, without
+/// Box, sphere, capsule (y), cylinder (y), convex hull, triangle meshes
+/// (btBvhTriangleMeshShape, btGImpactMeshShape: sampleMesh in
+/// mesh_sampling.h, inside a closed mesh, on the surface of an open one) and
+/// compounds of these are sampled; nullopt and a message in `error` for any
+/// other shape. A compound is sampled as its union: faces of a child hidden
+/// inside another child get no samples. A convex hull is sampled at its points, without
 /// Bullet's collision margin (0.04 m by default, outside the points): give
 /// a hull a margin well below r (setMargin) so that contact and fluid see
 /// the same surface.
@@ -31,7 +33,9 @@ namespace flotsam::coupling {
 /// Signed distance from `local` (shape frame, m) to the shape's surface:
 /// negative inside. Exact for the primitives; for a convex hull it is the
 /// largest face-plane distance, exact inside and a lower bound outside near
-/// edges and corners (so tests against it err towards "too close").
+/// edges and corners (so tests against it err towards "too close"). For a
+/// triangle mesh it builds a MeshQuery per call (slow: keep a MeshQuery for
+/// many points). The largest Real for shapes it does not know.
 [[nodiscard]] Real signedDistance(const btCollisionShape& shape, const Vec3& local);
 
 }  // namespace flotsam::coupling

@@ -1,0 +1,156 @@
+#include "body_guard.h"
+
+#include <flotsam/coupling/bullet_math.h>
+
+#include <BulletCollision/CollisionShapes/btCompoundShape.h>
+#include <BulletCollision/CollisionShapes/btConvexShape.h>
+#include <BulletCollision/CollisionShapes/btStridingMeshInterface.h>
+#include <BulletCollision/CollisionShapes/btTriangleMeshShape.h>
+#include <BulletCollision/Gimpact/btGImpactShape.h>
+
+#include <algorithm>
+#include <cstring>
+
+namespace flotsam::coupling {
+
+namespace {
+
+const btStridingMeshInterface* meshInterfaceOf(const btCollisionShape& shape) {
+  switch (shape.getShapeType()) {
+    case TRIANGLE_MESH_SHAPE_PROXYTYPE:
+      return static_cast<const btTriangleMeshShape&>(shape).getMeshInterface();
+    case GIMPACT_SHAPE_PROXYTYPE: {
+      const auto& g = static_cast<const btGImpactShapeInterface&>(shape);
+      if (g.getGImpactShapeType() != CONST_GIMPACT_TRIMESH_SHAPE) return nullptr;
+      return static_cast<const btGImpactMeshShape&>(shape).getMeshInterface();
+    }
+    default:
+      return nullptr;
+  }
+}
+
+// Radius about the origin of a frame that holds every point of `points`.
+Real reachOf(const Aabb& box) {
+  Real r = 0;
+  for (int k = 0; k < 8; ++k) {
+    const Vec3 corner((k & 1) ? box.hi.x() : box.lo.x(), (k & 2) ? box.hi.y() : box.lo.y(),
+                      (k & 4) ? box.hi.z() : box.lo.z());
+    r = std::max(r, corner.norm());
+  }
+  return r;
+}
+
+}  // namespace
+
+std::optional<TriangleMesh> meshOfShape(const btCollisionShape& shape) {
+  const btStridingMeshInterface* mi = meshInterfaceOf(shape);
+  if (!mi) return std::nullopt;
+  const Vec3 scale = fromBullet(mi->getScaling());
+  TriangleMesh mesh;
+  for (int part = 0; part < mi->getNumSubParts(); ++part) {
+    const unsigned char* vertexBase = nullptr;
+    const unsigned char* indexBase = nullptr;
+    int numVerts = 0, vertexStride = 0, indexStride = 0, numFaces = 0;
+    PHY_ScalarType vertexType = PHY_FLOAT, indexType = PHY_INTEGER;
+    mi->getLockedReadOnlyVertexIndexBase(&vertexBase, numVerts, vertexType, vertexStride, &indexBase,
+                                         indexStride, numFaces, indexType, part);
+    const auto first = std::uint32_t(mesh.vertices.size());
+    for (int i = 0; i < numVerts; ++i) {
+      const unsigned char* v = vertexBase + std::size_t(i) * std::size_t(vertexStride);
+      double c[3];
+      for (int k = 0; k < 3; ++k) {
+        if (vertexType == PHY_DOUBLE) {
+          std::memcpy(&c[k], v + k * sizeof(double), sizeof(double));
+        } else {
+          float f;
+          std::memcpy(&f, v + k * sizeof(float), sizeof(float));
+          c[k] = f;
+        }
+      }
+      mesh.vertices.push_back(Vec3(Real(c[0]), Real(c[1]), Real(c[2])).cwiseProduct(scale));
+    }
+    for (int f = 0; f < numFaces; ++f) {
+      const unsigned char* t = indexBase + std::size_t(f) * std::size_t(indexStride);
+      std::array<std::uint32_t, 3> tri{};
+      for (int k = 0; k < 3; ++k) {
+        if (indexType == PHY_SHORT) {
+          std::uint16_t s;
+          std::memcpy(&s, t + k * sizeof s, sizeof s);
+          tri[std::size_t(k)] = s;
+        } else if (indexType == PHY_UCHAR) {
+          tri[std::size_t(k)] = t[k];
+        } else {
+          std::uint32_t u;
+          std::memcpy(&u, t + k * sizeof u, sizeof u);
+          tri[std::size_t(k)] = u;
+        }
+        tri[std::size_t(k)] += first;
+      }
+      mesh.triangles.push_back(tri);
+    }
+    mi->unLockReadOnlyVertexBase(part);
+  }
+  return mesh;
+}
+
+std::unique_ptr<BodyGuard> BodyGuard::forShape(const btCollisionShape& shape) {
+  std::unique_ptr<BodyGuard> guard(new BodyGuard);
+  const auto addConvex = [&](const btCollisionShape& s, const btTransform& pose) {
+    if (!s.isConvex()) return;
+    auto solid = ConvexSupport::fromShape(static_cast<const btConvexShape&>(s), nullptr);
+    if (!solid) return;
+    const Quat q = fromBullet(pose.getRotation());
+    const Vec3 t = fromBullet(pose.getOrigin());
+    const Aabb& b = solid->bounds();
+    guard->m_reach = std::max(guard->m_reach, t.norm() + reachOf(b));
+    guard->m_pieces.push_back({std::move(*solid), q, t});
+  };
+  if (shape.getShapeType() == COMPOUND_SHAPE_PROXYTYPE) {
+    const auto& compound = static_cast<const btCompoundShape&>(shape);
+    for (int c = 0; c < compound.getNumChildShapes(); ++c)
+      addConvex(*compound.getChildShape(c), compound.getChildTransform(c));
+  } else if (shape.isConvex()) {
+    addConvex(shape, btTransform::getIdentity());
+  } else if (auto mesh = meshOfShape(shape)) {
+    weldVertices(*mesh, 0);
+    if (!checkClosed(*mesh).closed()) return nullptr;  // no inside to guard
+    guard->m_mesh = std::make_unique<MeshQuery>(*mesh);
+    guard->m_reach = reachOf(guard->m_mesh->bounds());
+  }
+  if (guard->m_pieces.empty() && !guard->m_mesh) return nullptr;
+  return guard;
+}
+
+std::size_t BodyGuard::apply(const Quat& q, const Vec3& x, const Vec3& v, const Vec3& w,
+                             std::span<Vec3> positions, std::span<Vec3> velocities) const {
+  const Mat3 R = q.toRotationMatrix();
+  const Real reach2 = m_reach * m_reach;
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    const Vec3 arm = positions[i] - x;
+    if (arm.squaredNorm() > reach2) continue;
+    // Body frame: the position, and the velocity relative to the body's there.
+    Vec3 local = R.transpose() * arm;
+    Vec3 rel = R.transpose() * (velocities[i] - v - w.cross(arm));
+    std::size_t n = 0;
+    if (m_mesh) {
+      n = rescueParticles(*m_mesh, std::span(&local, 1), std::span(&rel, 1));
+    } else {
+      for (const Piece& piece : m_pieces) {
+        Vec3 pl = piece.rotation.conjugate() * (local - piece.translation);
+        Vec3 vl = piece.rotation.conjugate() * rel;
+        if (rescueParticles(piece.solid, std::span(&pl, 1), std::span(&vl, 1)) == 0) continue;
+        local = piece.rotation * pl + piece.translation;
+        rel = piece.rotation * vl;
+        n = 1;
+      }
+    }
+    if (n == 0) continue;
+    positions[i] = x + R * local;
+    velocities[i] = v + w.cross(positions[i] - x) + R * rel;
+    ++moved;
+  }
+  return moved;
+}
+
+}  // namespace flotsam::coupling

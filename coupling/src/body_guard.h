@@ -1,0 +1,52 @@
+#pragma once
+// Private to flotsam::coupling: the leak guard of one registered body, and
+// the triangles of Bullet's mesh shapes.
+
+#include <flotsam/coupling/leak_guard.h>
+#include <flotsam/coupling/mesh.h>
+#include <flotsam/coupling/mesh_query.h>
+#include <flotsam/real.h>
+
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+class btCollisionShape;
+
+namespace flotsam::coupling {
+
+/// The triangles of a btBvhTriangleMeshShape or btGImpactMeshShape (or any
+/// concave shape with a btStridingMeshInterface), in the shape's frame with
+/// its local scaling applied; nullopt for other shapes.
+[[nodiscard]] std::optional<TriangleMesh> meshOfShape(const btCollisionShape& shape);
+
+/// Puts back fluid particles that ended inside a body: its convex pieces
+/// through libccd (a primitive, a hull, a compound's convex children), a
+/// closed triangle mesh through its inside test. See leak_guard.h.
+class BodyGuard {
+ public:
+  /// The guard for `shape` (body frame = the shape's frame); null when the
+  /// shape has nothing to guard (an open mesh, a plane).
+  [[nodiscard]] static std::unique_ptr<BodyGuard> forShape(const btCollisionShape& shape);
+
+  /// Moves every particle inside the body, at pose (q, x) with velocity
+  /// (v, w) about x, back to its surface and removes its velocity into the
+  /// body (relative to the body's motion there). Returns how many moved.
+  std::size_t apply(const Quat& q, const Vec3& x, const Vec3& v, const Vec3& w,
+                    std::span<Vec3> positions, std::span<Vec3> velocities) const;
+
+ private:
+  struct Piece {
+    ConvexSupport solid;
+    Quat rotation;     // piece frame → body frame
+    Vec3 translation;  // m, body frame
+  };
+  BodyGuard() = default;
+  std::vector<Piece> m_pieces;
+  std::unique_ptr<MeshQuery> m_mesh;
+  Real m_reach = 0;  // m: radius about the body's origin holding all of it
+};
+
+}  // namespace flotsam::coupling

@@ -1,0 +1,148 @@
+// Mesh files through assimp: the only file that includes assimp.
+#include <flotsam/coupling/mesh.h>
+
+#include <assimp/Importer.hpp>
+#include <assimp/config.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <utility>
+
+namespace flotsam::coupling {
+
+namespace {
+
+using Mat4d = Eigen::Matrix4d;
+
+Mat4d fromAssimp(const aiMatrix4x4& m) {
+  Mat4d out;
+  out << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2,
+      m.d3, m.d4;
+  return out;
+}
+
+// A node hierarchy this deep is a malformed or hostile file, not a model.
+constexpr std::size_t kMaxNodeDepth = 1024;
+
+// Appends the triangles of every mesh the node tree references, each with
+// its node's accumulated transform. Returns false (and a message) on a
+// malformed tree.
+bool collect(const aiScene& scene, const Eigen::Vector3d& scale, TriangleMesh& out,
+             std::string& problem) {
+  struct Item {
+    const aiNode* node;
+    Mat4d transform;
+    std::size_t depth;
+  };
+  std::vector<Item> stack;
+  stack.push_back({scene.mRootNode, fromAssimp(scene.mRootNode->mTransformation), 0});
+  const double scaleSign = scale.prod() < 0 ? -1 : 1;
+  while (!stack.empty()) {
+    const Item item = stack.back();
+    stack.pop_back();
+    if (item.depth > kMaxNodeDepth) {
+      problem = "the node hierarchy is deeper than 1024 levels";
+      return false;
+    }
+    const Eigen::Matrix3d linear = item.transform.topLeftCorner<3, 3>();
+    // A mirroring transform turns counter-clockwise into clockwise.
+    const bool flip = linear.determinant() * scaleSign < 0;
+    for (unsigned m = 0; m < item.node->mNumMeshes; ++m) {
+      const unsigned index = item.node->mMeshes[m];
+      if (index >= scene.mNumMeshes || !scene.mMeshes[index]) continue;
+      const aiMesh& mesh = *scene.mMeshes[index];
+      if (!(mesh.mPrimitiveTypes & aiPrimitiveType_TRIANGLE) || !mesh.mVertices) continue;
+      const std::uint32_t base = std::uint32_t(out.vertices.size());
+      for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+        const aiVector3D& p = mesh.mVertices[v];
+        const Eigen::Vector4d h = item.transform * Eigen::Vector4d(p.x, p.y, p.z, 1);
+        out.vertices.push_back(h.head<3>().cwiseProduct(scale).cast<Real>());
+      }
+      for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+        const aiFace& face = mesh.mFaces[f];
+        if (face.mNumIndices != 3 || !face.mIndices) continue;
+        const unsigned* i = face.mIndices;
+        if (i[0] >= mesh.mNumVertices || i[1] >= mesh.mNumVertices || i[2] >= mesh.mNumVertices)
+          continue;
+        if (flip)
+          out.triangles.push_back({base + i[0], base + i[2], base + i[1]});
+        else
+          out.triangles.push_back({base + i[0], base + i[1], base + i[2]});
+      }
+    }
+    // Children pushed in reverse so that they are visited in file order
+    // (the merged vertex order, hence the welding, follows the file).
+    for (unsigned c = item.node->mNumChildren; c-- > 0;) {
+      const aiNode* child = item.node->mChildren[c];
+      if (child) stack.push_back({child, item.transform * fromAssimp(child->mTransformation),
+                                  item.depth + 1});
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
+                                     std::string* error) {
+  const auto fail = [&](const std::string& message) -> std::optional<TriangleMesh> {
+    if (error) *error = path + ": " + message;
+    return std::nullopt;
+  };
+  {
+    std::ostringstream bad;
+    for (int axis = 0; axis < 3; ++axis)
+      if (!std::isfinite(scale[axis]) || scale[axis] == 0) {
+        if (bad.tellp() > 0) bad << "; ";
+        bad << "scale[" << axis << "] = " << scale[axis] << ": must be finite and non-zero";
+      }
+    if (bad.tellp() > 0) return fail(bad.str());
+  }
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return fail("no such file");
+  if (std::filesystem::is_directory(path, ec)) return fail("is a folder, not a mesh file");
+  {
+    std::ifstream probe(path, std::ios::binary);
+    if (!probe) return fail(std::string("cannot open the file: ") + std::strerror(errno));
+  }
+
+  TriangleMesh mesh;
+  try {
+    Assimp::Importer importer;
+    // Points and lines carry no volume or surface: SortByPType splits them
+    // into meshes of their own and this drops those meshes.
+    importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+    // Not aiProcess_FindDegenerates: in assimp 5.2 it also drops triangles
+    // under an absolute area of 1e-6 (file units²), holes in a fine mesh in
+    // metres; weldVertices drops the truly degenerate ones instead.
+    const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                           aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+    const aiScene* scene = importer.ReadFile(path, flags);
+    if (!scene) return fail(std::string("assimp cannot read it: ") + importer.GetErrorString());
+    if (!scene->mRootNode) return fail("the file has no node hierarchy (no geometry)");
+    std::string problem;
+    if (!collect(*scene, scale.cast<double>(), mesh, problem)) return fail(problem);
+  } catch (const std::exception& e) {
+    return fail(std::string("assimp failed while reading it: ") + e.what());
+  } catch (...) {
+    return fail("assimp failed while reading it");
+  }
+
+  for (const Vec3& v : mesh.vertices)
+    if (!v.allFinite()) return fail("a vertex is not finite after the node transforms and scale");
+  if (mesh.triangles.empty()) return fail("the file holds no triangles (points and lines are ignored)");
+  const Aabb box = bounds(mesh);
+  weldVertices(mesh, Real(1e-6) * (box.hi - box.lo).norm());
+  if (mesh.triangles.empty())
+    return fail("every triangle of the file is degenerate (a repeated corner)");
+  return mesh;
+}
+
+}  // namespace flotsam::coupling
