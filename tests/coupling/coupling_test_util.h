@@ -59,6 +59,35 @@ struct BoxBody {
   [[nodiscard]] Vec3 centre() const { return fromBullet(body->getCenterOfMassPosition()); }
 };
 
+/// The fluid of an open-topped tank `inner` and its walls, sampled for the
+/// fluid and static in Bullet; with `domainCheck`, a particle that leaves the
+/// tank (grown by 2r, the open top reaching far up) counts as escaped, so a
+/// blow-up raises diverged(). Null fluid (and a test failure) when the
+/// settings are refused.
+inline std::unique_ptr<FluidWorld> makeTankFluid(BulletWorld& bw, const Aabb& inner, Real radius,
+                                                 bool domainCheck, std::unique_ptr<StaticWalls>& walls) {
+  FluidDef def;
+  def.particleRadius = radius;
+  if (domainCheck) {
+    Aabb domain = inner.inflated(2 * radius);
+    domain.hi.y() += 10;
+    def.domain = domain;
+  }
+  std::string error;
+  auto fluid = FluidWorld::create(def, &error);
+  if (!fluid) {
+    ADD_FAILURE() << "FluidWorld::create refused the test's settings: " << error;
+    return nullptr;
+  }
+  const std::uint32_t faces = kAllFaces & ~kFaceYMax;
+  BoundaryDef wallDef;
+  wallDef.localPoints = sampleContainerWalls(inner, radius, faces);
+  wallDef.reportLoad = false;
+  fluid->addBoundary(wallDef);
+  walls = std::make_unique<StaticWalls>(bw.world, inner, faces, Real(0.1));
+  return fluid;
+}
+
 /// An open-topped tank [0, size] of fluid `depth` deep with one box body in
 /// it, coupled. No fluid particle starts inside the body or within r of it.
 struct TankDef {
@@ -86,25 +115,8 @@ struct Tank {
   Aabb inner;
 
   explicit Tank(const TankDef& d) : radius(d.particleRadius), inner{Vec3::Zero(), d.size} {
-    FluidDef def;
-    def.particleRadius = d.particleRadius;
-    if (d.domainCheck) {
-      Aabb domain = inner.inflated(2 * d.particleRadius);
-      domain.hi.y() += 10;
-      def.domain = domain;
-    }
-    std::string error;
-    fluid = FluidWorld::create(def, &error);
-    if (!fluid) {
-      ADD_FAILURE() << "FluidWorld::create refused the test's settings: " << error;
-      return;
-    }
-    const std::uint32_t faces = kAllFaces & ~kFaceYMax;
-    BoundaryDef wallDef;
-    wallDef.localPoints = sampleContainerWalls(inner, d.particleRadius, faces);
-    wallDef.reportLoad = false;
-    fluid->addBoundary(wallDef);
-    walls = std::make_unique<StaticWalls>(bw.world, inner, faces, Real(0.1));
+    fluid = makeTankFluid(bw, inner, d.particleRadius, d.domainCheck, walls);
+    if (!fluid) return;
     const Real mass = d.bodyDensity * 8 * d.halfExtents.prod();
     box = std::make_unique<BoxBody>(&bw.world, d.halfExtents, mass, d.bodyCentre);
     const Vec3 centre = d.bodyCentre;
@@ -115,6 +127,7 @@ struct Tank {
     CouplingDef cdef;
     cdef.threads = d.threads;
     coupling = std::make_unique<FluidCoupling>(bw.world, *fluid, cdef);
+    std::string error;
     handle = coupling->addBody(*box->body, &error);
     EXPECT_FALSE(handle.isNull()) << error;
   }

@@ -78,25 +78,9 @@ struct Pool {
   std::function<void()> afterSubstep;
 
   explicit Pool(const PoolDef& d) : radius(d.particleRadius), inner{Vec3::Zero(), d.size} {
-    FluidDef def;
-    def.particleRadius = d.particleRadius;
-    // A blow-up sends fluid out of the tank: counted as escaped, it raises
-    // diverged().
-    Aabb domain = inner.inflated(2 * d.particleRadius);
-    domain.hi.y() += 10;
-    def.domain = domain;
-    std::string error;
-    fluid = FluidWorld::create(def, &error);
-    if (!fluid) {
-      ADD_FAILURE() << "FluidWorld::create refused the test's settings: " << error;
-      return;
-    }
-    const std::uint32_t faces = kAllFaces & ~kFaceYMax;
-    BoundaryDef wallDef;
-    wallDef.localPoints = sampleContainerWalls(inner, d.particleRadius, faces);
-    wallDef.reportLoad = false;
-    fluid->addBoundary(wallDef);
-    walls = std::make_unique<StaticWalls>(bw.world, inner, faces, Real(0.1));
+    // A blow-up sends fluid out of the tank: counted as escaped, it raises diverged().
+    fluid = test::makeTankFluid(bw, inner, d.particleRadius, /*domainCheck=*/true, walls);
+    if (!fluid) return;
     std::function<bool(const Vec3&)> keep;
     if (d.withBody) {
       const Real mass = d.bodyDensity * 8 * d.halfExtents.prod();
@@ -119,6 +103,7 @@ struct Pool {
     cdef.threads = d.threads;
     coupling = std::make_unique<FluidCoupling>(bw.world, *fluid, cdef);
     if (box) {
+      std::string error;
       handle = coupling->addBody(*box->body, &error);
       EXPECT_FALSE(handle.isNull()) << error;
     }

@@ -108,43 +108,6 @@ TriangleMesh subdividedBox(const Vec3& e, int n) {
   return m;
 }
 
-// An icosphere of radius R: an icosahedron, each triangle split into four
-// `levels` times, the new corners pushed onto the sphere.
-TriangleMesh icosphere(Real R, int levels) {
-  const double t = (1 + std::sqrt(5.0)) / 2;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0},  {-1, -t, 0}, {1, -t, 0},
-                                    {0, -1, t}, {0, 1, t},  {0, -1, -t}, {0, 1, -t},
-                                    {t, 0, -1}, {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
-  for (auto& p : v) p.normalize();
-  std::vector<std::array<std::uint32_t, 3>> f = {
-      {0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-      {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-      {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> mid;
-    auto midpoint = [&](std::uint32_t a, std::uint32_t b) {
-      const auto key = std::minmax(a, b);
-      const auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back((v[a] + v[b]).normalized());
-      return mid[key] = std::uint32_t(v.size() - 1);
-    };
-    std::vector<std::array<std::uint32_t, 3>> next;
-    for (const auto& tri : f) {
-      const std::uint32_t a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]),
-                          c = midpoint(tri[2], tri[0]);
-      next.push_back({tri[0], a, c});
-      next.push_back({tri[1], b, a});
-      next.push_back({tri[2], c, b});
-      next.push_back({a, b, c});
-    }
-    f.swap(next);
-  }
-  TriangleMesh m;
-  for (const auto& p : v) m.vertices.push_back((double(R) * p).cast<Real>());
-  m.triangles = f;
-  return m;
-}
 
 // Smallest distance from the origin to a face plane of a mesh about it.
 double inscribedRadius(const TriangleMesh& m) {

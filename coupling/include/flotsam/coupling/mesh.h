@@ -120,6 +120,11 @@ struct MassProperties {
 /// principal axes of `props` (from computeMassProperties of the same mesh).
 [[nodiscard]] TriangleMesh toPrincipalFrame(const TriangleMesh& mesh, const MassProperties& props);
 
+/// A closed sphere-like mesh of `radius` (m) about the origin: an
+/// icosahedron with each triangle split in four `levels` times (20·4^levels
+/// triangles), the new vertices pushed out onto the sphere. Outward faces.
+[[nodiscard]] TriangleMesh icosphere(Real radius, int levels);
+
 /// The mesh with every triangle's winding reversed (inside out).
 [[nodiscard]] TriangleMesh flipped(const TriangleMesh& mesh);
 
