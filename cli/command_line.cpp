@@ -30,7 +30,7 @@ std::string shown(std::string_view text) {
 
 const char* usageText() {
   return "usage:\n"
-         "  flotsam run SCENE.json [--out DIR] [--set KEY=VALUE]... [--threads N] [--vtk] [--png] [--quiet]\n"
+         "  flotsam run SCENE.json [--out DIR] [--set KEY=VALUE]... [--threads N] [--vtk] [--png] [--quiet] [--profile]\n"
          "  flotsam check SCENE.json [--set KEY=VALUE]...\n"
          "  flotsam --help | --version\n"
          "\n"
@@ -45,6 +45,7 @@ const char* usageText() {
          "  --vtk              write frames/fluid_NNNNN.vtu, bodies_NNNNN.vtu and .pvd collections\n"
          "  --png              write frames/frame_NNNNN.png previews\n"
          "  --quiet            no progress bar and no report on stdout\n"
+         "  --profile          print where the wall time went, phase by phase\n"
          "\n"
          "exit codes: 0 finished, 1 other failure, 2 bad input, 3 the simulation diverged\n";
 }
@@ -141,6 +142,9 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
     } else if (name == "--png") {
       if (!run) return onlyRun();
       cl.png = true;
+    } else if (name == "--profile") {
+      if (!run) return onlyRun();
+      cl.profile = true;
     } else if (name == "--quiet" || name == "-q") {
       cl.quiet = true;
     } else {

@@ -20,6 +20,7 @@ struct CommandLine {
   bool vtk = false;                    ///< --vtk
   bool png = false;                    ///< --png
   bool quiet = false;                  ///< --quiet
+  bool profile = false;                ///< --profile
 };
 
 /// A command line, or what is wrong with it (no "error: " prefix).

@@ -8,6 +8,7 @@
 
 #include "command_line.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <new>
@@ -72,6 +73,26 @@ int checkScene(const CommandLine& cl) {
   return kExitOk;
 }
 
+// --profile: the run's wall time by phase, on stdout; set-up (reading
+// meshes, sampling, filling) is what the phases leave of the whole.
+void printProfile(const RunSummary& s) {
+  const StepTimes& p = s.fluidPhases;
+  const double setup = std::max(0.0, s.wallSeconds - s.fluidSeconds - s.couplingSeconds -
+                                         s.bulletSeconds - s.outputSeconds);
+  const struct {
+    const char* name;
+    double seconds;
+  } rows[] = {{"neighbour search", p.search},    {"density", p.density},
+              {"non-pressure forces", p.nonPressure}, {"pressure solve", p.pressure},
+              {"integration, loads", p.integrate}, {"coupling", s.couplingSeconds},
+              {"Bullet", s.bulletSeconds},        {"output", s.outputSeconds},
+              {"set-up and the rest", setup}};
+  std::printf("profile (wall s, share of %.3g s):\n", s.wallSeconds);
+  for (const auto& r : rows)
+    std::printf("  %-22s %9.3f  %5.1f %%\n", r.name, r.seconds,
+                s.wallSeconds > 0 ? 100 * r.seconds / s.wallSeconds : 0.0);
+}
+
 int runSceneCommand(const CommandLine& cl) {
   const SceneResult loaded = loadScene(cl.scene, cl.overrides);
   if (!loaded.ok()) {
@@ -105,8 +126,10 @@ int runSceneCommand(const CommandLine& cl) {
                     100 * s.maxDensityError);
         std::printf("  outputs:            %s\n", out.c_str());
       }
+      if (cl.profile) printProfile(s);
       return kExitOk;
     case RunStatus::Diverged:
+      if (cl.profile) printProfile(s);
       std::fprintf(stderr, "error: %s: %s\n", scene.sourceName.c_str(), result.message.c_str());
       std::fprintf(stderr, "flotsam: the outputs in %s are complete up to the last frame before that\n",
                    out.c_str());

@@ -216,7 +216,13 @@ bool RunOutputs::writeSummary(const RunResult& result, const std::optional<Diver
   j["unconverged_steps"] = s.unconvergedSteps;
   j["overrides"] = m_scene.overrides;
   // Before the summary itself is written, so output_s lacks only that.
+  const StepTimes& ph = s.fluidPhases;
   j["time_seconds"] = {{"fluid", s.fluidSeconds},
+                       {"fluid_phases", {{"neighbour_search", ph.search},
+                                         {"density", ph.density},
+                                         {"non_pressure", ph.nonPressure},
+                                         {"pressure_solve", ph.pressure},
+                                         {"integrate_and_loads", ph.integrate}}},
                        {"coupling", s.couplingSeconds},
                        {"bullet", s.bulletSeconds},
                        {"output", s.outputSeconds}};

@@ -147,6 +147,12 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   StepStats stats;                    // of the last step taken
   const auto onFluidStep = [&](const StepStats& s) {
     stats = s;
+    StepTimes& p = summary.fluidPhases;
+    p.search += s.times.search;
+    p.density += s.times.density;
+    p.nonPressure += s.times.nonPressure;
+    p.pressure += s.times.pressure;
+    p.integrate += s.times.integrate;
     if (!(s.flags & kDivergenceFlags)) {
       totals.add(s);
       rescuedSinceRow += s.rescuedParticles;

@@ -7,11 +7,19 @@
 
 #include <algorithm>
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
 
 namespace flotsam {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double secondsBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+}  // namespace
 
 namespace {
 
@@ -289,7 +297,8 @@ bool overlaps(const Aabb& a, const Aabb& b) {
 }
 }  // namespace
 
-void FluidWorld::prepareStep(int threads) {
+void FluidWorld::prepareStep(int threads, StepTimes* times) {
+  const auto searchStart = Clock::now();
   State& s = *m_s;
   const int nthreads = threads > 0 ? threads : 0;
   const Real support = supportRadius();
@@ -350,6 +359,8 @@ void FluidWorld::prepareStep(int threads) {
   s.boundaryGrid.build(s.bx, support, reach, true);
   buildNeighborLists(s.fluidGrid, s.x, s.x, support, true, s.fluidNbrs, threads);
   buildNeighborLists(s.boundaryGrid, s.bx, s.x, support, false, s.boundaryNbrs, threads);
+  const auto densityStart = Clock::now();
+  if (times) times->search = secondsBetween(searchStart, densityStart);
 
   // Density, ρ_i = m W(0) + Σ_j m W_ij + Σ_b Ψ_b W_ib (Akinci 2012, eq. 6).
   const Real m = m_mass;
@@ -365,6 +376,7 @@ void FluidWorld::prepareStep(int threads) {
       s.rho[i] = m * fluid + solid;
     }
   });
+  if (times) times->density = secondsBetween(densityStart, Clock::now());
 }
 
 void FluidWorld::computeDensities(int threads) { prepareStep(threads); }
@@ -564,13 +576,20 @@ StepStats FluidWorld::step(const StepContext& ctx) {
     m_stiffness = m_def.stiffness > 0 ? m_def.stiffness : deriveStiffness();
     m_solver->initialize(*this, *m_s);
   }
-  prepareStep(ctx.threads);
+  prepareStep(ctx.threads, &stats.times);
   double dt = nextTimeStep();
   if (m_def.fixedDt <= 0 && dt < kCollapsedDtFraction * m_def.dtMax) stats.flags |= kStepDtCollapsed;
   if (ctx.dtLimit > 0) dt = std::min(dt, ctx.dtLimit);
+  auto t = Clock::now();
   computeNonPressure(ctx.threads);
+  auto next = Clock::now();
+  stats.times.nonPressure = secondsBetween(t, next);
+  t = next;
   stats.solverIterations = m_solver->solve(*this, *m_s, dt, ctx.threads);
   if (!m_solver->converged()) stats.flags |= kStepSolverNotConverged;
+  next = Clock::now();
+  stats.times.pressure = secondsBetween(t, next);
+  t = next;
   integrate(dt, ctx.threads);
   stats.rescuedParticles = confine(ctx.threads);
   computeLoads();
@@ -578,6 +597,7 @@ StepStats FluidWorld::step(const StepContext& ctx) {
   ++m_steps;
   stats.dt = dt;
   diagnose(stats);
+  stats.times.integrate = secondsBetween(t, Clock::now());
   return stats;
 }
 

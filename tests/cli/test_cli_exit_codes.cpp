@@ -156,6 +156,27 @@ std::string meshScene(const std::string& shape, const std::string& extra) {
   "bodies": [ { "name": "m", "shape": )" + shape + R"(, "position": [0.4, 0.1, 0.15])" + extra + " } ]\n}";
 }
 
+TEST_F(FlotsamProgram, PrintsWhereTheTimeWentWithProfile) {
+  // Every phase gets a row; the rows' shares of the wall time add up to at
+  // most the whole (they are disjoint parts of it), and summary.json holds
+  // the same split.
+  write("tiny.json", kTinyScene);
+  const Outcome o = flotsam({"run", "tiny.json", "--profile", "--out", "p"});
+  ASSERT_EQ(o.code, 0) << o.err;
+  double shares = 0;
+  for (const char* phase : {"neighbour search", "density", "non-pressure forces", "pressure solve",
+                            "integration, loads", "coupling", "Bullet", "output", "set-up and the rest"}) {
+    const std::size_t at = o.out.find(std::string("  ") + phase + " ");
+    ASSERT_NE(at, std::string::npos) << phase << " in\n" << o.out;
+    const std::size_t percent = o.out.find('%', at);
+    const std::size_t start = o.out.rfind(' ', o.out.find_last_not_of(' ', percent - 1)) + 1;
+    shares += std::stod(o.out.substr(start, percent - start));
+  }
+  EXPECT_NEAR(shares, 100, 0.6) << o.out;  // each share is rounded to 0.1 %
+  EXPECT_NE(readText(m_dir / "p" / "summary.json").find("\"neighbour_search\""), std::string::npos);
+  EXPECT_EQ(flotsam({"check", "tiny.json", "--profile"}).code, 2);
+}
+
 TEST_F(FlotsamProgram, ExitsWith2OnEveryBadMesh) {
   // A closed unit-ish tetrahedron, its inside-out twin, an open square and junk.
   const std::string tet = "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";

@@ -95,6 +95,15 @@ enum StepFlag : std::uint32_t {
   kStepSolverNotConverged = 1u << 3,///< iterative solver hit max_iterations
 };
 
+/// Wall time of a step's phases, s (steady clock), for profiling.
+struct StepTimes {
+  double search = 0;       ///< neighbour search, with gathering the boundary samples near the fluid
+  double density = 0;      ///< densities
+  double nonPressure = 0;  ///< gravity, viscosity, cohesion
+  double pressure = 0;     ///< the pressure solver
+  double integrate = 0;    ///< time integration, confinement, loads on boundary sets, diagnostics
+};
+
 /// Figures of the last step.
 struct StepStats {
   double dt = 0;                 ///< s
@@ -107,6 +116,7 @@ struct StepStats {
   std::size_t rescuedParticles = 0;        ///< put back inside the confinement this step
   std::size_t activeBoundaryParticles = 0; ///< boundary samples in this step's search
   std::uint32_t flags = kStepOk;
+  StepTimes times;                         ///< where the step's wall time went
 };
 
 /// Dependencies of a step, passed in rather than taken from globals.
@@ -202,7 +212,8 @@ class FluidWorld {
  private:
   explicit FluidWorld(const FluidDef& def);
 
-  void prepareStep(int threads);
+  /// Neighbour search and densities; their wall times into `times` if given.
+  void prepareStep(int threads, StepTimes* times = nullptr);
   void computeNonPressure(int threads);
   void integrate(double dt, int threads);
   [[nodiscard]] std::size_t confine(int threads);

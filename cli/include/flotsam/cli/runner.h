@@ -59,6 +59,8 @@ struct RunSummary {
   /// Bullet's ticks (poses, loads, sub-cycling), the rest of Bullet's
   /// stepSimulation, and writing outputs. Set-up is the remainder of wallSeconds.
   double fluidSeconds = 0;
+  /// fluidSeconds split by the fluid's phases (summed StepStats::times).
+  StepTimes fluidPhases;
   double couplingSeconds = 0;
   double bulletSeconds = 0;
   double outputSeconds = 0;
