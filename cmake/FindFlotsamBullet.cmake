@@ -6,8 +6,8 @@
 # also carries the BT_USE_DOUBLE_PRECISION definition that every user of the
 # headers must see.
 if(FLOTSAM_DOUBLE)
-  find_package(Bullet CONFIG QUIET NAMES Bullet-float64 BulletConfig-float64
-               CONFIGS BulletConfig-float64.cmake)
+  # Both configs live in one folder (cmake/bullet); only the file differs.
+  find_package(Bullet CONFIG QUIET CONFIGS BulletConfig-float64.cmake)
 else()
   find_package(Bullet CONFIG QUIET CONFIGS BulletConfig.cmake)
 endif()
