@@ -89,7 +89,7 @@ TEST(MeshBodies, FloatALikeThePrimitiveBoxOfTheSameSize) {
                                     "f 4 8 7\nf 4 7 3\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6\n";
   const auto scene = [&](const std::string& body) {
     return R"({
-      "simulation": { "particle_radius": 0.0125, "duration": 2.5, "output_fps": 10 },
+      "simulation": { "particle_radius": 0.0125, "solver": "wcsph", "duration": 2.5, "output_fps": 10 },
       "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.3, 0.15, 0.3] } ] },
       "container": { "min": [0, 0, 0], "max": [0.3, 0.4, 0.3] },
       "bodies": [ )" + body + " ] }";
