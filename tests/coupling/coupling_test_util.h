@@ -59,6 +59,26 @@ struct BoxBody {
   [[nodiscard]] Vec3 centre() const { return fromBullet(body->getCenterOfMassPosition()); }
 };
 
+/// Points on the faces of the box [−e, e], `step` apart (edges and corners
+/// included), moved by `pose`.
+inline std::vector<Vec3> boxSurface(const Vec3& e, Real step, const btTransform& pose = btTransform::getIdentity()) {
+  std::vector<Vec3> out;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
+    const int nu = int(std::ceil(2 * e[u] / step)), nw = int(std::ceil(2 * e[w] / step));
+    for (const Real side : {Real(-1), Real(1)})
+      for (int i = 0; i <= nu; ++i)
+        for (int j = 0; j <= nw; ++j) {
+          Vec3 p;
+          p[axis] = side * e[axis];
+          p[u] = -e[u] + 2 * e[u] * Real(i) / Real(nu);
+          p[w] = -e[w] + 2 * e[w] * Real(j) / Real(nw);
+          out.push_back(fromBullet(pose * toBullet(p)));
+        }
+  }
+  return out;
+}
+
 /// The fluid of an open-topped tank `inner` and its walls, sampled for the
 /// fluid and static in Bullet; with `domainCheck`, a particle that leaves the
 /// tank (grown by 2r, the open top reaching far up) counts as escaped, so a

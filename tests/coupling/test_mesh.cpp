@@ -4,6 +4,8 @@
 // shapes, samples against the primitive sampler and against distances
 // measured on the surface, loading against the same geometry in three
 // formats, the leak guard against the faces it must push onto.
+#include "coupling_test_util.h"
+
 #include <flotsam/coupling/bullet_math.h>
 #include <flotsam/coupling/leak_guard.h>
 #include <flotsam/coupling/mesh.h>
@@ -43,6 +45,8 @@ extern "C" const char* __lsan_default_suppressions() { return "leak:libassimp.so
 
 namespace flotsam::coupling {
 namespace {
+
+using test::boxSurface;
 
 namespace fs = std::filesystem;
 
@@ -156,25 +160,6 @@ Real nearest(const std::vector<Vec3>& points, const Vec3& p) {
 Real boxSdf(const Vec3& e, const Vec3& p) {
   const Vec3 q = p.cwiseAbs() - e;
   return q.cwiseMax(Vec3::Zero()).norm() + std::min(q.maxCoeff(), Real(0));
-}
-
-// Points on the faces of the box [−e, e], `step` apart.
-std::vector<Vec3> boxSurface(const Vec3& e, Real step) {
-  std::vector<Vec3> out;
-  for (int axis = 0; axis < 3; ++axis) {
-    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
-    const int nu = int(std::ceil(2 * e[u] / step)), nw = int(std::ceil(2 * e[w] / step));
-    for (const Real side : {Real(-1), Real(1)})
-      for (int i = 0; i <= nu; ++i)
-        for (int j = 0; j <= nw; ++j) {
-          Vec3 p;
-          p[axis] = side * e[axis];
-          p[u] = -e[u] + 2 * e[u] * Real(i) / Real(nu);
-          p[w] = -e[w] + 2 * e[w] * Real(j) / Real(nw);
-          out.push_back(p);
-        }
-  }
-  return out;
 }
 
 // Random points on the triangles of a mesh, area weighted, deterministic.

@@ -24,6 +24,8 @@
 namespace flotsam::coupling {
 namespace {
 
+using test::boxSurface;
+
 constexpr Real kR = Real(0.01);  // particle radius of these tests, m
 // Samples are computed in float from half extents of ~0.1 m: a few ulps of
 // 0.1 m are ~1e-8 m; 1e-3 r (1e-5 m) is far above rounding and far below
@@ -62,24 +64,6 @@ constexpr Real kFlatCoverage = Real(1.7320508) * kR;
 // within 2r along the inner surface (R − r); seen from the outer surface at
 // R, |p − s|² = r² + (R/(R − r)) · (2r)² (law of cosines on the sphere).
 Real curvedCoverage(Real R) { return kR * std::sqrt(1 + 4 * R / (R - kR)); }
-
-std::vector<Vec3> boxSurface(const Vec3& e, Real step, const btTransform& pose = btTransform::getIdentity()) {
-  std::vector<Vec3> out;
-  for (int axis = 0; axis < 3; ++axis) {
-    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
-    const int nu = int(std::ceil(2 * e[u] / step)), nw = int(std::ceil(2 * e[w] / step));
-    for (const Real side : {Real(-1), Real(1)})
-      for (int i = 0; i <= nu; ++i)
-        for (int j = 0; j <= nw; ++j) {
-          Vec3 p;
-          p[axis] = side * e[axis];
-          p[u] = -e[u] + 2 * e[u] * Real(i) / Real(nu);
-          p[w] = -e[w] + 2 * e[w] * Real(j) / Real(nw);
-          out.push_back(fromBullet(pose * toBullet(p)));
-        }
-  }
-  return out;
-}
 
 // Points on a sphere of radius R about `centre` (Fibonacci lattice), those
 // with sign·(y − centre.y) ≥ 0 only when `hemisphere` is ±1.
