@@ -18,13 +18,6 @@ namespace flotsam::cli {
 
 namespace {
 
-// Solvers the core's registry builds, and names the format reserves for
-// solvers still to come (refused with "not built yet" rather than "unknown").
-// The core's registry is private to src/, so the list is kept here.
-// Solvers the scene format names that this build does not have yet; the
-// built ones come from the core's registry (pressureSolverNames).
-constexpr std::array<std::string_view, 1> kPlannedSolvers = {"dfsph"};
-
 // A fluid block may touch the container's walls; this absorbs the rounding of
 // numbers written in decimal (0.1 + 0.2).
 constexpr double kContainerTolerance = 1e-9;
@@ -88,9 +81,6 @@ void readSimulation(const Json& object, Diagnostics& diag, SimulationSettings& s
     const std::span<const std::string_view> kBuiltSolvers = pressureSolverNames();
     if (std::any_of(kBuiltSolvers.begin(), kBuiltSolvers.end(), is))
       sim.solver = *solver;
-    else if (std::any_of(kPlannedSolvers.begin(), kPlannedSolvers.end(), is))
-      diag.error(r.pathOf("solver"), quoteText(*solver) + " is not built yet (available: " +
-                                         joinNames(kBuiltSolvers) + ")");
     else
       diag.error(r.pathOf("solver"),
                  "unknown solver " + quoteText(*solver) + " (available: " + joinNames(kBuiltSolvers) + ")");
@@ -99,6 +89,7 @@ void readSimulation(const Json& object, Diagnostics& diag, SimulationSettings& s
   if (const Json* k = r.find("stiffness"); k && !k->is_null())
     sim.stiffness = r.positive("stiffness", "m²/s²");
   if (const auto v = r.positive("max_density_error", "")) sim.maxDensityError = *v;
+  if (const auto v = r.positive("max_divergence_error", "")) sim.maxDivergenceError = *v;
   if (const auto v = r.integer("max_iterations", 1, INT_MAX)) sim.maxIterations = *v;
   if (const auto v = r.positive("cfl", "")) sim.cfl = *v;
   if (const auto v = r.positive("dt_max", "s")) sim.dtMax = *v;

@@ -31,6 +31,7 @@ FluidDef fluidDefFromScene(const Scene& scene) {
   def.surfaceTension = Real(scene.fluid.surfaceTension);
   def.stiffness = sim.stiffness ? Real(*sim.stiffness) : Real(0);
   def.maxDensityError = Real(sim.maxDensityError);
+  def.maxDivergenceError = Real(sim.maxDivergenceError);
   def.maxIterations = sim.maxIterations;
   def.cfl = Real(sim.cfl);
   def.dtMax = Real(sim.dtMax);

@@ -6,6 +6,7 @@ add_library(flotsam_fluid
   forces/non_pressure.cpp
   solvers/registry.cpp
   solvers/wcsph.cpp
+  solvers/dfsph.cpp
   fluid_world.cpp
 )
 add_library(flotsam::fluid ALIAS flotsam_fluid)

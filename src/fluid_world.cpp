@@ -81,6 +81,7 @@ std::unique_ptr<FluidWorld> FluidWorld::create(const FluidDef& def, std::string*
   if (!positive(def.dtMax)) return fail("dt_max: must be > 0 s");
   if (!std::isfinite(def.fixedDt)) return fail("fixed_dt: must be finite");
   if (!positive(def.maxDensityError)) return fail("max_density_error: must be > 0");
+  if (!positive(def.maxDivergenceError)) return fail("max_divergence_error: must be > 0");
   if (def.maxIterations < 1) return fail("max_iterations: must be >= 1");
   if (!def.gravity.allFinite()) return fail("gravity: must be finite");
   auto solver = makePressureSolver(def.solver);

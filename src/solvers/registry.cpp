@@ -7,13 +7,14 @@
 namespace flotsam {
 
 std::unique_ptr<PressureSolver> makeWcsph();
+std::unique_ptr<PressureSolver> makeDfsph();
 
 namespace {
 struct Entry {
   std::string_view name;
   std::unique_ptr<PressureSolver> (*make)();
 };
-constexpr std::array kSolvers = {Entry{"wcsph", makeWcsph}};
+constexpr std::array kSolvers = {Entry{"wcsph", makeWcsph}, Entry{"dfsph", makeDfsph}};
 constexpr std::array<std::string_view, kSolvers.size()> kNames = [] {
   std::array<std::string_view, kSolvers.size()> names{};
   for (std::size_t i = 0; i < kSolvers.size(); ++i) names[i] = kSolvers[i].name;

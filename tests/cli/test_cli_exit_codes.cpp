@@ -228,7 +228,7 @@ TEST_F(FlotsamProgram, ExitsWith2OnABadSet) {
   EXPECT_NE(o.err.find("error: --set simulation.duration.x=1: "), std::string::npos) << o.err;
   EXPECT_EQ(flotsam({"run", "tiny.json", "--set", "fluid.blocks.4.min=[0,0,0]"}).code, 2);
   EXPECT_EQ(flotsam({"run", "tiny.json", "--set", "noequals"}).code, 2);
-  EXPECT_EQ(flotsam({"run", "tiny.json", "--set", "simulation.solver=dfsph"}).code, 2);
+  EXPECT_EQ(flotsam({"run", "tiny.json", "--set", "simulation.solver=pcisph"}).code, 2);
 }
 
 TEST_F(FlotsamProgram, ChecksASceneAndPrintsWhatItHolds) {

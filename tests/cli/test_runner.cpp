@@ -129,10 +129,12 @@ TEST(WorldBuilder, MapsEverySettingIntoTheFluidDef) {
   const FluidDef def = fluidDefFromScene(tinyScene(
       {"simulation.kernel=wendland", "simulation.stiffness=500", "simulation.fixed_dt=0.001",
        "simulation.cfl=0.3", "simulation.dt_max=0.002", "simulation.max_iterations=7",
-       "simulation.max_density_error=0.01", "fluid.rest_density=900", "fluid.viscosity=0.02",
+       "simulation.max_density_error=0.01", "simulation.max_divergence_error=0.02",
+       "simulation.solver=dfsph", "fluid.rest_density=900", "fluid.viscosity=0.02",
        "fluid.surface_tension=0.1"}));
   EXPECT_EQ(def.kernel, KernelType::WendlandC2);
-  EXPECT_EQ(def.solver, "wcsph");
+  EXPECT_EQ(def.solver, "dfsph");
+  EXPECT_EQ(def.maxDivergenceError, Real(0.02));
   EXPECT_EQ(def.particleRadius, Real(0.025));
   EXPECT_EQ(def.stiffness, Real(500));
   EXPECT_EQ(def.fixedDt, Real(0.001));

@@ -266,12 +266,21 @@ TEST(SceneErrors, RefusesUnknownKernelsAndSolvers) {
   EXPECT_ERROR(errorsOf(withSimulation(R"("kernel": "quintic")")),
                "error: scene.json: simulation.kernel: unknown kernel \"quintic\" (expected cubic or wendland)");
   EXPECT_ERROR(errorsOf(withSimulation(R"("solver": "pcisph")")),
-               "simulation.solver: unknown solver \"pcisph\" (available: wcsph)");
+               "simulation.solver: unknown solver \"pcisph\" (available: wcsph or dfsph)");
 }
 
-TEST(SceneErrors, RefusesDfsphUntilItIsBuilt) {
-  EXPECT_ERROR(errorsOf(withSimulation(R"("solver": "dfsph")")),
-               "error: scene.json: simulation.solver: \"dfsph\" is not built yet (available: wcsph)");
+TEST(SceneDefaults, UsesWcsphUnlessTheSceneNamesDfsph) {
+  // Both solvers are built; wcsph stays the default until dfsph holds in
+  // every coupled scene (see SimulationSettings::solver).
+  const SceneResult plain = parse(withSimulation(R"("cfl": 0.4)"));
+  ASSERT_TRUE(plain.ok()) << joined(plain.errors);
+  EXPECT_EQ(plain.scene->simulation.solver, "wcsph");
+  const SceneResult named = parse(withSimulation(R"("solver": "dfsph", "max_divergence_error": 0.0005)"));
+  ASSERT_TRUE(named.ok()) << joined(named.errors);
+  EXPECT_EQ(named.scene->simulation.solver, "dfsph");
+  EXPECT_EQ(named.scene->simulation.maxDivergenceError, 0.0005);
+  EXPECT_ERROR(errorsOf(withSimulation(R"("max_divergence_error": 0)")),
+               "simulation.max_divergence_error: must be > 0, got 0");
 }
 
 TEST(SceneErrors, RefusesBoxesWithMinNotBelowMax) {

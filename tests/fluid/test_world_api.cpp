@@ -65,13 +65,14 @@ TEST(FluidDefCheck, RefusesViscosityAndNamesTheFieldWhenNegative) {
 }
 
 TEST(FluidDefCheck, RefusesSolverAndNamesTheFieldAndTheChoicesWhenNameIsUnknown) {
-  for (const char* name : {"dfsph", "", "WCSPH", "iisph"}) {
+  for (const char* name : {"", "WCSPH", "DFSPH", "iisph"}) {
     FluidDef def = validDef();
     def.solver = name;
     const std::string error = refusal(def);
     EXPECT_NE(error.find("solver"), std::string::npos) << error;
     EXPECT_NE(error.find(std::string("\"") + name + "\""), std::string::npos) << error;
     EXPECT_NE(error.find("wcsph"), std::string::npos) << "should list the known solvers: " << error;
+    EXPECT_NE(error.find("dfsph"), std::string::npos) << "should list the known solvers: " << error;
   }
 }
 
@@ -86,6 +87,8 @@ TEST(FluidDefCheck, RefusesOtherOutOfRangeSettingsAndNamesEachField) {
       {"cfl", [](FluidDef& d) { d.cfl = 0; }},
       {"dt_max", [](FluidDef& d) { d.dtMax = -1; }},
       {"max_iterations", [](FluidDef& d) { d.maxIterations = 0; }},
+      {"max_divergence_error", [](FluidDef& d) { d.maxDivergenceError = 0; }},
+      {"max_divergence_error", [](FluidDef& d) { d.maxDivergenceError = std::numeric_limits<Real>::quiet_NaN(); }},
       {"gravity", [](FluidDef& d) { d.gravity.x() = std::numeric_limits<Real>::infinity(); }},
   };
   for (const Case& c : cases) {

@@ -27,7 +27,7 @@ namespace flotsam {
 class PressureSolver;
 
 /// Names of the pressure solvers this build has, as a scene names them
-/// ("wcsph"), in registry order.
+/// ("wcsph", "dfsph"), in registry order.
 [[nodiscard]] std::span<const std::string_view> pressureSolverNames();
 
 /// Settings of a fluid world. Every field has a valid default but the radius.
@@ -36,8 +36,13 @@ struct FluidDef {
   Real particleRadius = 0;
   /// Smoothing kernel.
   KernelType kernel = KernelType::CubicSpline;
-  /// Pressure solver by name: "wcsph" (equation of state). Unknown names are
-  /// refused by FluidWorld::create.
+  /// Pressure solver by name: "wcsph" (weakly compressible, equation of
+  /// state; needs no iterations but its time step is bounded by the speed of
+  /// sound) or "dfsph" (divergence-free SPH, Bender & Koschier 2015/2017:
+  /// iterates to maxDivergenceError and maxDensityError, no acoustic bound on
+  /// the time step). With "dfsph", pressures() is the pressure, Pa, that
+  /// acted over the step (density solve plus divergence solve). Unknown
+  /// names are refused by FluidWorld::create.
   std::string solver = "wcsph";
   /// Rest density ρ0, kg/m³, > 0.
   Real restDensity = 1000;
@@ -58,9 +63,17 @@ struct FluidDef {
   /// Expected maximum speed, m/s, used to derive κ; ≤ 0: √(2 |g| H + v0²),
   /// H the drop from the highest fluid particle to the lowest solid or fluid point.
   Real expectedSpeed = 0;
-  /// Target average density error (fraction of ρ0) for iterative solvers.
+  /// Target average density error for iterative solvers: the mean over
+  /// fluid particles of max(0, ρ* − ρ0)/ρ0 for the predicted density ρ*;
+  /// fraction, > 0.
   Real maxDensityError = Real(0.001);
-  /// Iteration cap for iterative solvers.
+  /// Target average divergence error of "dfsph": the mean over fluid
+  /// particles of max(0, Dρ/Dt)·dt/ρ0 (the density change per step that the
+  /// velocity field would cause); fraction per step, > 0. Default 0.001, as
+  /// SPlisHSPlasH's DFSPH (0.1 %). Other solvers ignore it.
+  Real maxDivergenceError = Real(0.001);
+  /// Iteration cap for iterative solvers, ≥ 1; "dfsph" applies it to each of
+  /// its two solves (divergence and density).
   int maxIterations = 100;
   /// CFL number: dt ≤ cfl · 2r / v_max.
   Real cfl = Real(0.4);

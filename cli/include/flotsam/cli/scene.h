@@ -35,14 +35,20 @@ struct SimulationSettings {
   double particleRadius = 0;
   /// Smoothing kernel; key `kernel`, "cubic" (default) or "wendland".
   KernelType kernel = KernelType::CubicSpline;
-  /// Pressure solver by registry name. Default "wcsph": the format's default
-  /// is "dfsph", which is refused until that solver is built.
+  /// Pressure solver by registry name: "wcsph" (weakly compressible, the
+  /// default for now) or "dfsph" (incompressible). The format's default is
+  /// "dfsph"; it becomes ours once it holds in every coupled scene (it still
+  /// diverges where a heavy body lands at r = 12.5 mm).
   std::string solver = "wcsph";
   /// WCSPH stiffness κ, m²/s², > 0; nullopt (key absent or null): derived by
   /// the core from 10 × the expected maximum speed.
   std::optional<double> stiffness;
   /// Target average density error of iterative solvers, fraction of ρ0, > 0. Default 0.001.
   double maxDensityError = 0.001;
+  /// Extra key `max_divergence_error`: DFSPH's target average divergence
+  /// error, the density change per step the velocity field would cause, as a
+  /// fraction of ρ0, > 0. Default 0.001.
+  double maxDivergenceError = 0.001;
   /// Iteration cap of iterative solvers, ≥ 1. Default 100.
   int maxIterations = 100;
   /// CFL number of the adaptive step, > 0. Default 0.4.

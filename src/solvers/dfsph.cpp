@@ -1,0 +1,369 @@
+// Divergence-free SPH (Bender & Koschier 2015, "Divergence-free smoothed
+// particle hydrodynamics", SCA; and 2017, "Divergence-free SPH for
+// incompressible and viscous fluids", IEEE TVCG 23(3), cited [BK17] below).
+//
+// Two pressure solves per step, both Jacobi iterations on the same operator:
+//   (1) divergence: make Dρ/Dt = 0 for the velocities the step starts with
+//       ([BK17] Alg. 2; the paper runs it at the end of the previous step on
+//       the new positions, which are the positions this step starts from;
+//       the non-pressure accelerations are computed before it here);
+//   (2) constant density: make the predicted density ρ* = ρ0 for the
+//       velocities after the non-pressure accelerations ([BK17] Alg. 3).
+// Pressure acceleration, in the symmetric form that conserves momentum
+// between fluid particles (as wcsph.cpp):
+//   a_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij − Σ_b Ψ_b (p_i + p_b)/ρ_i² ∇W_ib
+// with the wall sample's pressure mirrored from the fluid particle exactly as
+// wcsph.cpp does (for the density solve p_b = max(0, p_i + ρ_i g·(x_b − x_i)),
+// the hydrostatic extrapolation of Adami et al. 2012, which makes a submerged
+// body feel the pressure at its face; for the divergence solve p_b = p_i,
+// since that pressure has no hydrostatic part). Both solvers thus push on a
+// wall and on a body with the same law, and a body's load is exactly minus
+// the wall terms on the fluid (State::boundaryPairAccel).
+//
+// Factor ([BK17] eq. 11, in the form that yields a pressure rather than
+// the SCA paper's κ_i = p_i/ρ_i):
+//   α_i = ρ_i² / (|Σ_j m ∇W_ij + Σ_b Ψ_b ∇W_ib|² + Σ_j |m ∇W_ij|²).
+// Density solve, source ρ*_i − ρ0 with
+//   ρ*_i = ρ_i + dt Σ_j m (u_i − u_j)·∇W_ij + dt Σ_b Ψ_b (u_i − v_b)·∇W_ib,
+//   u = v* + dt a(p),  update  p_i += α_i max(0, ρ*_i − ρ0) / dt²;
+// divergence solve, source Dρ_i/Dt (the same sums for u = v + dt a(p^v)),
+//   update  p^v_i += α_i max(0, Dρ_i/Dt) / dt.
+// The α uses the paper's one-sided wall term although the force mirrors it:
+// α is only the Jacobi step size, and the two differ by G_b·(G_f + G_b),
+// which vanishes wherever fluid and wall samples together fill the kernel
+// (G_f, G_b the fluid and wall gradient sums), i.e. everywhere but at a free
+// surface on a wall; the exact diagonal was tried on the settled tank and
+// made no measurable difference.
+//
+// The clamp to compression only is the paper's: an update adds pressure
+// where the particle is compressed and never takes it away, so no pressure
+// is negative and a free surface (ρ < ρ0) does not pull. A projected update,
+// p ← max(0, p + α·source), which could also lower a pressure, was tried and
+// rejected: undamped it diverges on the checkerboard mode (the error grew
+// 1.15× per two iterations from the first compressed step), and damped by
+// 0.5 with a full warm start it carried errors from step to step until the
+// settled tank's pressure slope swung between −0.1 and 2.6.
+//
+// Each iteration recomputes a(p) from the running pressures (not from their
+// increments): the wall term is not linear in p (the max of the
+// extrapolation), and the final velocity change is then a single symmetric
+// sum, whose total momentum is zero to the rounding of one pass. Errors are
+// summed serially in index order (deterministic whatever the thread count).
+#include "pressure_solver.h"
+
+#include "../world_state.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace flotsam {
+
+namespace {
+
+// Particles with fewer fluid and wall neighbours than this sit at a free
+// surface; the divergence solve leaves them alone (their Dρ/Dt describes a
+// surface moving, not fluid compressing), as SPlisHSPlasH's
+// TimeStepDFSPH::divergenceSolve does. A full neighbourhood on the rest
+// lattice at support 4r has 26.
+constexpr std::size_t kMinDivergenceNeighbors = 20;
+// Warm starts. The density pressure is stored in Pa, which does not depend
+// on dt: the paper's rescaling of κ by the ratio of step sizes is the
+// identity in this form. The divergence pressure is stored as the impulse
+// p^v dt, Pa·s, and divided by the new dt. Both are halved, as in
+// SPlisHSPlasH's TimeStepDFSPH: the update only adds pressure, so a warm
+// start that is too high cannot be taken back within the step. Measured on
+// the settled tank of test_dfsph.cpp (r = 10 mm, η = 0.1%, fitted
+// hydrostatic slope over the last of 2.5 s): 0.5 takes 9.6 iterations per
+// step, slope 0.99 ± 0.004; 0.75 takes 4.8, slope 1.0 ± 0.32 (0.45–2.1);
+// 1 lets the overshoot build up from step to step until the tank blows up
+// (21 m/s). SPlisHSPlasH also drops the warm start where the velocities
+// alone do not compress a particle; here that made the slope 40× noisier
+// (± 0.2) and is not done.
+constexpr Real kDensityWarmStart = Real(0.5);
+constexpr Real kDivergenceWarmStart = Real(0.5);
+// Least iterations per solve. [BK17] Alg. 3 runs the density solve at least
+// twice ("l < 2"); without that a dam break, where most particles are at a
+// free surface below ρ0, meets the average tolerance with a few particles
+// compressed by 5% at a wall and lets them through it (185 r deep, measured).
+// Alg. 2 runs the divergence solve at least once ("l < 1"); that is not
+// copied: on the settled tank, forcing an update where the divergence is
+// already within tolerance made the fitted hydrostatic slope swing by up to
+// 30% (std over the last second 0.10–0.12, against 0.0015–0.0044 without, at
+// r = 10 mm; at 12.5 mm both are noisy, 0.10 and 0.08), and the dam break
+// stays inside its walls without it.
+constexpr int kMinDensityIterations = 2;
+constexpr int kMinDivergenceIterations = 0;
+// α_i is set to zero where its denominator is below this fraction of one
+// neighbour's (m |∇W|)² at half the support: a particle that has (almost) no
+// neighbours has no density to correct, and ρ²/denominator would overflow.
+constexpr Real kMinFactorDenominator = Real(1e-6);
+
+class Dfsph final : public PressureSolver {
+ public:
+  void initialize(FluidWorld&, FluidWorld::State&) override {}
+
+  int solve(FluidWorld& world, FluidWorld::State& s, double dt, int threads) override {
+    m_converged = true;
+    if (s.x.empty() || !(dt > 0)) return 0;
+    return visitKernel(world.def().kernel, world.supportRadius(),
+                       [&](const auto& K) { return solveWith(K, world, s, Real(dt), threads); });
+  }
+
+  // No acoustic bound: the world's CFL, viscous and dt_max bounds apply.
+  [[nodiscard]] double maxTimeStep(const FluidWorld&) const override {
+    return std::numeric_limits<double>::infinity();
+  }
+
+  [[nodiscard]] bool converged() const override { return m_converged; }
+
+ private:
+  // Which pressure a wall sample mirrors (see the file comment).
+  enum class Mirror { Plain, Hydrostatic };
+
+  struct Context {
+    FluidWorld::State& s;
+    Real m, rho0, dt;
+    Vec3 g;
+    int nthreads;
+  };
+
+  // One of the two solves: what its walls mirror, its warm start, and the
+  // scales of its update and of its error.
+  struct Solve {
+    Mirror mirror;
+    Real warmStart;
+    Real stepScale;   ///< p_i += α_i max(0, source_i) stepScale
+    Real errorScale;  ///< error_i = max(0, source_i) errorScale
+    Real tolerance;
+    int minIterations;
+  };
+
+  template <class Kernel>
+  int solveWith(const Kernel& K, FluidWorld& world, FluidWorld::State& s, Real dt, int threads) {
+    const FluidDef& def = world.def();
+    const std::size_t n = s.x.size();
+    const Context c{s, world.particleMass(), def.restDensity, dt, def.gravity, threads > 0 ? threads : 0};
+    for (auto* v : {&m_alpha, &m_pr2, &m_source, &m_error, &m_pv}) v->resize(n);
+    for (auto* v : {&m_u, &m_base, &m_aDiv, &m_aDens}) v->resize(n);
+    computeFactors(K, c);
+    const int nt = c.nthreads;
+
+    // (1) Divergence solve on the velocities the step starts with: source
+    // Dρ/Dt ([BK17] eq. 9), error max(0, Dρ/Dt) dt/ρ0.
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) {
+      m_base[i] = s.v[i];
+      m_pv[i] = s.scratch1[i] / dt;
+    }
+    const Solve divergence{Mirror::Plain, kDivergenceWarmStart, 1 / dt, dt / c.rho0,
+                            def.maxDivergenceError, kMinDivergenceIterations};
+    auto divergenceSource = [&](std::size_t i) {
+      const std::size_t count = s.fluidNbrs.of(i).size() + s.boundaryNbrs.of(i).size();
+      if (count < kMinDivergenceNeighbors) m_source[i] = 0;
+    };
+    const int divergenceIterations =
+        iterate(K, c, divergence, def.maxIterations, m_pv, m_aDiv, divergenceSource);
+    const bool divergenceConverged = m_lastConverged;
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) s.scratch1[i] = m_pv[i] * dt;
+
+    // (2) Constant-density solve on v* = v + Δv_divergence + dt a_nonpressure:
+    // source ρ*_i − ρ0 ([BK17] sec. 3.3), error max(0, ρ* − ρ0)/ρ0.
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) m_base[i] = s.v[i] + dt * (m_aDiv[i] + s.a[i]);
+    const Solve density{Mirror::Hydrostatic, kDensityWarmStart, 1 / (dt * dt), 1 / c.rho0,
+                         def.maxDensityError, kMinDensityIterations};
+    auto densitySource = [&](std::size_t i) { m_source[i] = s.rho[i] + dt * m_source[i] - c.rho0; };
+    const int densityIterations =
+        iterate(K, c, density, def.maxIterations, s.scratch0, m_aDens, densitySource);
+    m_converged = divergenceConverged && m_lastConverged;
+
+    // The pressure reported (State::p) is what acted over the step: both
+    // solves' pressure accelerations are applied for the same dt, so it is
+    // their sum, Pa (in the settled tank the divergence part adds 0.1%).
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) {
+      s.a[i] += m_aDiv[i] + m_aDens[i];
+      s.p[i] = s.scratch0[i] + m_pv[i];
+    }
+    if (s.anyLoadReported) {
+      recordWallPairs(K, c, m_pv, Mirror::Plain);
+      recordWallPairs(K, c, s.scratch0, Mirror::Hydrostatic);
+    }
+    return divergenceIterations + densityIterations;
+  }
+
+  // α_i of [BK17] eq. 11 (see the file comment).
+  template <class Kernel>
+  void computeFactors(const Kernel& K, const Context& c) {
+    FluidWorld::State& s = c.s;
+    const std::size_t n = s.x.size();
+    const Real half = K.support / 2;
+    const Real gradRef = c.m * std::abs(K.dWdrOverR(half)) * half;
+    const Real minDenominator = kMinFactorDenominator * gradRef * gradRef;
+    const int nt = c.nthreads;
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 xi = s.x[i];
+      Vec3 sumGrad = Vec3::Zero();
+      Real sumSquares = 0;
+      for (std::uint32_t j : s.fluidNbrs.of(i)) {
+        const Vec3 xij = xi - s.x[j];
+        const Vec3 g = c.m * K.gradW(xij, xij.norm());
+        sumGrad += g;
+        sumSquares += g.squaredNorm();
+      }
+      for (std::uint32_t b : s.boundaryNbrs.of(i)) {
+        const Vec3 xib = xi - s.bx[b];
+        sumGrad += s.bpsi[b] * K.gradW(xib, xib.norm());
+      }
+      const Real denominator = sumGrad.squaredNorm() + sumSquares;
+      m_alpha[i] = denominator > minDenominator ? s.rho[i] * s.rho[i] / denominator : 0;
+    }
+  }
+
+  // Pressure of wall sample b as seen from fluid particle i (p_i > 0).
+  static Real wallPressure(const Context& c, Mirror mirror, Real pi, Real rhoi, const Vec3& xib) {
+    // x_b − x_i = −xib.
+    return mirror == Mirror::Hydrostatic ? std::max(Real(0), pi - rhoi * c.g.dot(xib)) : pi;
+  }
+
+  // a = a(P) for pressures P (Pa), into `out`.
+  template <class Kernel>
+  void accelerations(const Kernel& K, const Context& c, const std::vector<Real>& P, Mirror mirror,
+                     std::vector<Vec3>& out) {
+    FluidWorld::State& s = c.s;
+    const std::size_t n = s.x.size();
+    const int nt = c.nthreads;
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) m_pr2[i] = P[i] / (s.rho[i] * s.rho[i]);
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 xi = s.x[i];
+      const Real pr2i = m_pr2[i];
+      Vec3 a = Vec3::Zero();
+      for (std::uint32_t j : s.fluidNbrs.of(i)) {
+        const Vec3 xij = xi - s.x[j];
+        a -= c.m * (pr2i + m_pr2[j]) * K.gradW(xij, xij.norm());
+      }
+      if (P[i] > 0) {
+        const Real rhoi = s.rho[i];
+        const Real invRho2 = 1 / (rhoi * rhoi);
+        for (std::uint32_t b : s.boundaryNbrs.of(i)) {
+          const Vec3 xib = xi - s.bx[b];
+          const Real pb = wallPressure(c, mirror, P[i], rhoi, xib);
+          a -= s.bpsi[b] * (pr2i + pb * invRho2) * K.gradW(xib, xib.norm());
+        }
+      }
+      out[i] = a;
+    }
+  }
+
+  // The wall terms of accelerations(), added per fluid–sample pair; the same
+  // expressions, so a body's load is minus what its samples did to the fluid.
+  template <class Kernel>
+  void recordWallPairs(const Kernel& K, const Context& c, const std::vector<Real>& P, Mirror mirror) {
+    FluidWorld::State& s = c.s;
+    const std::size_t n = s.x.size();
+    const int nt = c.nthreads;
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!(P[i] > 0)) continue;
+      const Vec3 xi = s.x[i];
+      const Real rhoi = s.rho[i];
+      const Real invRho2 = 1 / (rhoi * rhoi);
+      const Real pr2i = P[i] / (rhoi * rhoi);
+      const std::uint32_t begin = s.boundaryNbrs.offsets[i];
+      const auto list = s.boundaryNbrs.of(i);
+      for (std::size_t k = 0; k < list.size(); ++k) {
+        const std::uint32_t b = list[k];
+        const Vec3 xib = xi - s.bx[b];
+        const Real pb = wallPressure(c, mirror, P[i], rhoi, xib);
+        s.boundaryPairAccel[begin + k] -= s.bpsi[b] * (pr2i + pb * invRho2) * K.gradW(xib, xib.norm());
+      }
+    }
+  }
+
+  // m_source[i] = Σ_j m (u_i − u_j)·∇W_ij + Σ_b Ψ_b (u_i − v_b)·∇W_ib, the
+  // rate Dρ_i/Dt for velocities u = m_base + dt a.
+  template <class Kernel>
+  void densityRate(const Kernel& K, const Context& c, const std::vector<Vec3>& a) {
+    FluidWorld::State& s = c.s;
+    const std::size_t n = s.x.size();
+    const int nt = c.nthreads;
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) m_u[i] = m_base[i] + c.dt * a[i];
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 xi = s.x[i];
+      const Vec3 ui = m_u[i];
+      Real fluid = 0;
+      for (std::uint32_t j : s.fluidNbrs.of(i)) {
+        const Vec3 xij = xi - s.x[j];
+        fluid += (ui - m_u[j]).dot(K.gradW(xij, xij.norm()));
+      }
+      Real solid = 0;
+      for (std::uint32_t b : s.boundaryNbrs.of(i)) {
+        const Vec3 xib = xi - s.bx[b];
+        solid += s.bpsi[b] * (ui - s.bv[b]).dot(K.gradW(xib, xib.norm()));
+      }
+      m_source[i] = c.m * fluid + solid;
+    }
+  }
+
+  // Jacobi iterations of one solve ([BK17] Alg. 2 and 3). `toSource(i)`
+  // turns the density rate in m_source[i] into the solve's source. P comes
+  // in holding the previous step's pressures and leaves with this step's;
+  // `a` leaves with their accelerations. Returns the updates taken, at most
+  // `maxIterations`, and sets m_lastConverged.
+  template <class Kernel, class ToSource>
+  int iterate(const Kernel& K, const Context& c, const Solve& solve, int maxIterations,
+              std::vector<Real>& P, std::vector<Vec3>& a, ToSource&& toSource) {
+    const std::size_t n = c.s.x.size();
+    const int nt = c.nthreads;
+    // Warm start (see kDensityWarmStart); P ≥ 0 holds already, max() only
+    // guards against a state written by another solver.
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) P[i] = solve.warmStart * std::max(Real(0), P[i]);
+    auto averageError = [&] {
+      accelerations(K, c, P, solve.mirror, a);
+      densityRate(K, c, a);
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+      for (std::size_t i = 0; i < n; ++i) {
+        toSource(i);
+        m_error[i] = std::max(Real(0), m_source[i]) * solve.errorScale;
+      }
+      double sum = 0;  // in index order: the same whatever the thread count
+      for (std::size_t i = 0; i < n; ++i) sum += double(m_error[i]);
+      return sum / double(n);
+    };
+    double err = averageError();
+    int it = 0;
+    while ((err > double(solve.tolerance) || it < solve.minIterations) && it < maxIterations) {
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+      for (std::size_t i = 0; i < n; ++i)
+        P[i] += m_alpha[i] * std::max(Real(0), m_source[i]) * solve.stepScale;
+      err = averageError();
+      ++it;
+    }
+    m_lastConverged = err <= double(solve.tolerance);
+    return it;
+  }
+
+  // Per particle, rebuilt each step (particles are reordered between steps;
+  // what must survive a step lives in State, permuted with the particles: the
+  // density pressure in scratch0, Pa, the divergence impulse p^v dt in
+  // scratch1, Pa·s).
+  std::vector<Real> m_alpha, m_pr2, m_source, m_error, m_pv;
+  std::vector<Vec3> m_u, m_base, m_aDiv, m_aDens;
+  bool m_converged = true;
+  bool m_lastConverged = true;
+};
+
+}  // namespace
+
+std::unique_ptr<PressureSolver> makeDfsph() { return std::make_unique<Dfsph>(); }
+
+}  // namespace flotsam
