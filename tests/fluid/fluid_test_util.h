@@ -11,8 +11,29 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace flotsam::test {
+
+/// Least-squares line p = a + b d (e.g. pressure against depth).
+struct Line {
+  double a = 0, b = 0;
+  [[nodiscard]] double at(double d) const { return a + b * d; }
+};
+inline Line fitLine(const std::vector<double>& d, const std::vector<double>& p) {
+  const double n = double(d.size());
+  double sd = 0, sp = 0, sdd = 0, sdp = 0;
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    sd += d[k];
+    sp += p[k];
+    sdd += d[k] * d[k];
+    sdp += d[k] * p[k];
+  }
+  Line line;
+  line.b = (n * sdp - sd * sp) / (n * sdd - sd * sd);
+  line.a = (sp - line.b * sd) / n;
+  return line;
+}
 
 /// A world for `def`; fails the test (non-fatally) and returns null if refused.
 inline std::unique_ptr<FluidWorld> createWorld(const FluidDef& def) {

@@ -30,6 +30,8 @@ namespace flotsam {
 namespace {
 
 using test::addContainer;
+using test::fitLine;
+using test::Line;
 using test::createWorld;
 using V3d = Eigen::Vector3d;
 
@@ -62,26 +64,6 @@ struct TankCase {
   int maxIterations;
 };
 void PrintTo(const TankCase& c, std::ostream* os) { *os << c.name; }
-
-// Least-squares line p = a + b d.
-struct Line {
-  double a = 0, b = 0;
-  [[nodiscard]] double at(double d) const { return a + b * d; }
-};
-Line fitLine(const std::vector<double>& d, const std::vector<double>& p) {
-  const double n = double(d.size());
-  double sd = 0, sp = 0, sdd = 0, sdp = 0;
-  for (std::size_t k = 0; k < d.size(); ++k) {
-    sd += d[k];
-    sp += p[k];
-    sdd += d[k] * d[k];
-    sdp += d[k] * p[k];
-  }
-  Line line;
-  line.b = (n * sdp - sd * sp) / (n * sdd - sd * sd);
-  line.a = (sp - line.b * sd) / n;
-  return line;
-}
 
 // Average over fluid particles of max(0, Dρ/Dt)·dt/ρ0, computed here by brute
 // force from the world's positions and velocities and the walls' samples
