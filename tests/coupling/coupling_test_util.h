@@ -85,9 +85,11 @@ inline std::vector<Vec3> boxSurface(const Vec3& e, Real step, const btTransform&
 /// blow-up raises diverged(). Null fluid (and a test failure) when the
 /// settings are refused.
 inline std::unique_ptr<FluidWorld> makeTankFluid(BulletWorld& bw, const Aabb& inner, Real radius,
-                                                 bool domainCheck, std::unique_ptr<StaticWalls>& walls) {
+                                                 bool domainCheck, std::unique_ptr<StaticWalls>& walls,
+                                                 const std::string& solver = "wcsph") {
   FluidDef def;
   def.particleRadius = radius;
+  def.solver = solver;
   if (domainCheck) {
     Aabb domain = inner.inflated(2 * radius);
     domain.hi.y() += 10;
@@ -122,6 +124,8 @@ struct TankDef {
   bool domainCheck = true;
   /// OpenMP threads of the fluid steps.
   int threads = 2;
+  /// Pressure solver by name.
+  std::string solver = "wcsph";
 };
 
 struct Tank {
@@ -135,7 +139,7 @@ struct Tank {
   Aabb inner;
 
   explicit Tank(const TankDef& d) : radius(d.particleRadius), inner{Vec3::Zero(), d.size} {
-    fluid = makeTankFluid(bw, inner, d.particleRadius, d.domainCheck, walls);
+    fluid = makeTankFluid(bw, inner, d.particleRadius, d.domainCheck, walls, d.solver);
     if (!fluid) return;
     const Real mass = d.bodyDensity * 8 * d.halfExtents.prod();
     box = std::make_unique<BoxBody>(&bw.world, d.halfExtents, mass, d.bodyCentre);

@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <limits>
 #include <string>
+#include <tuple>
 
 namespace flotsam::coupling {
 namespace {
@@ -38,9 +39,10 @@ constexpr double kG = 9.81;
 constexpr int kTicksPerSecond = 60;
 
 // ---------------------------------------------------------------------------
-// Archimedes: a floating cube displaces its own weight.
+// Archimedes: a floating cube displaces its own weight, with either solver.
 
-class FloatingCube : public ::testing::TestWithParam<int> {};
+// (density kg/m³, solver)
+class FloatingCube : public ::testing::TestWithParam<std::tuple<int, const char*>> {};
 
 TEST_P(FloatingCube, FloatsAtArchimedesDraftWhenReleasedHalfSubmerged) {
   // Truth: at rest the submerged fraction of a body of density ρ is ρ/ρ0.
@@ -61,7 +63,8 @@ TEST_P(FloatingCube, FloatsAtArchimedesDraftWhenReleasedHalfSubmerged) {
   // particle radius (the first fluid layer settles r ± r/2 from it), so the
   // draft is known to r/2 = 6.25 mm of the cube's 0.12 m height.
   TankDef def;
-  const double density = GetParam();
+  const double density = std::get<0>(GetParam());
+  def.solver = std::get<1>(GetParam());
   const double expected = density / kRho0;
   const Real he = def.halfExtents.y();
   const double kDraftTolerance = 0.5 * double(def.particleRadius) / (2 * double(he));
@@ -86,14 +89,18 @@ TEST_P(FloatingCube, FloatsAtArchimedesDraftWhenReleasedHalfSubmerged) {
   fraction98 /= samples;
   ASSERT_FALSE(tank.coupling->diverged());
   EXPECT_NEAR(fraction, expected, kDraftTolerance)
-      << "density " << density << " kg/m³: submerged fraction " << fraction;
-  std::printf("[ measured ] density %.0f: submerged fraction %.3f (Archimedes %.3f; from the top "
+      << def.solver << ", density " << density << " kg/m³: submerged fraction " << fraction;
+  std::printf("[ measured ] %s, density %.0f: submerged fraction %.3f (Archimedes %.3f; from the top "
               "particles' 98th percentile: %.3f)\n",
-              density, fraction, expected, fraction98);
+              def.solver.c_str(), density, fraction, expected, fraction98);
 }
 
-INSTANTIATE_TEST_SUITE_P(Densities, FloatingCube, ::testing::Values(250, 500, 750),
-                         [](const auto& info) { return "Density" + std::to_string(info.param); });
+INSTANTIATE_TEST_SUITE_P(Densities, FloatingCube,
+                         ::testing::Combine(::testing::Values(250, 500, 750), ::testing::Values("wcsph", "dfsph")),
+                         [](const auto& info) {
+                           return std::string(std::get<1>(info.param)) + "Density" +
+                                  std::to_string(std::get<0>(info.param));
+                         });
 
 // ---------------------------------------------------------------------------
 // A submerged static body feels the weight of the water it displaces.
