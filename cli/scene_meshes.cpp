@@ -55,10 +55,6 @@ std::optional<MeshBody> makeMeshBody(const BodySettings& body, double particleRa
   std::string why;
   auto loaded = coupling::loadMesh(file, s.scale.cast<Real>(), &why);
   if (!loaded) {
-    // assimp quotes names from the file, which may be any bytes: keep the
-    // error one printable line.
-    for (char& c : why)
-      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
     error = {"shape.file", why};
     return std::nullopt;
   }

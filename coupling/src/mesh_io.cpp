@@ -125,7 +125,14 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
     const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                            aiProcess_SortByPType | aiProcess_ValidateDataStructure;
     const aiScene* scene = importer.ReadFile(path, flags);
-    if (!scene) return fail(std::string("assimp cannot read it: ") + importer.GetErrorString());
+    if (!scene) {
+      // assimp quotes names from the file, which may be any bytes: keep the
+      // message one printable line.
+      std::string why = importer.GetErrorString();
+      for (char& c : why)
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+      return fail("assimp cannot read it: " + why);
+    }
     if (!scene->mRootNode) return fail("the file has no node hierarchy (no geometry)");
     std::string problem;
     if (!collect(*scene, scale.cast<double>(), mesh, problem)) return fail(problem);

@@ -22,6 +22,7 @@
 #include <limits>
 #include <ostream>
 #include <random>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -110,21 +111,12 @@ struct HydrostaticFit {
 HydrostaticFit fitHydrostatic(const FluidWorld& world, const Aabb& inner) {
   const double r = world.def().particleRadius;
   const auto x = world.positions();
-  const auto p = world.pressures();
   const double area = double(inner.hi.x() - inner.lo.x()) * double(inner.hi.z() - inner.lo.z());
   const double depth = double(x.size()) * std::pow(2 * r, 3) / area;
   const double surface = double(inner.lo.y()) + depth;
   const double margin = 3 * r;
   std::vector<double> ds, ps;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const double d = surface - double(x[i].y());
-    const bool awayFromWalls = x[i].x() > inner.lo.x() + margin && x[i].x() < inner.hi.x() - margin &&
-                               x[i].z() > inner.lo.z() + margin && x[i].z() < inner.hi.z() - margin;
-    if (awayFromWalls && d > margin && d < depth - margin) {
-      ds.push_back(d);
-      ps.push_back(p[i]);
-    }
-  }
+  test::bulkPressureByDepth(world, inner, surface, depth, margin, ds, ps);
   HydrostaticFit fit;
   fit.samples = ds.size();
   if (ds.size() < 2) return fit;
@@ -275,6 +267,22 @@ std::vector<Vec3> jitteredCluster(int side, Real spacing, Real jitter, unsigned 
   return x;
 }
 
+// The fluid's momentum change over a step, kg·m/s, and the momentum its
+// particles exchanged, Σ m |Δv_i| (the scale that round-off is measured against).
+struct MomentumChange {
+  V3d dP = V3d::Zero();
+  double exchanged = 0;
+};
+MomentumChange momentumChange(std::span<const Vec3> before, std::span<const Vec3> after, double m) {
+  MomentumChange c;
+  for (std::size_t i = 0; i < before.size(); ++i) {
+    const V3d dv = (after[i] - before[i]).cast<double>();
+    c.dP += m * dv;
+    c.exchanged += m * dv.norm();
+  }
+  return c;
+}
+
 TEST(DfsphMomentum, IsConservedByBothSolvesWhenClusterIsCompressedAndMoving) {
   // Truth: the symmetric pair form is antisymmetric, F_ij = −F_ji, so the
   // fluid's momentum is unchanged by the pressure solves (no walls, no
@@ -308,13 +316,7 @@ TEST(DfsphMomentum, IsConservedByBothSolvesWhenClusterIsCompressedAndMoving) {
     const std::vector<Vec3> before(world->velocities().begin(), world->velocities().end());
     const StepStats stats = world->step({.threads = kThreads});
     ASSERT_EQ(stats.flags & ~kStepSolverNotConverged, kStepOk);
-    V3d dP = V3d::Zero();
-    double exchanged = 0;
-    for (std::size_t i = 0; i < before.size(); ++i) {
-      const V3d dv = (world->velocities()[i] - before[i]).cast<double>();
-      dP += m * dv;
-      exchanged += m * dv.norm();
-    }
+    const auto [dP, exchanged] = momentumChange(before, world->velocities(), m);
     std::printf("[ dfsph momentum ] step %d iterations %d |ΔP| = %.3g kg·m/s, Σ m|Δv| = %.3g (ratio %.2g)\n",
                 step, stats.solverIterations, dP.norm(), exchanged, dP.norm() / exchanged);
     ASSERT_GT(exchanged, 0.0);
@@ -354,13 +356,7 @@ TEST(DfsphMomentum, ChangesByGravityMinusWallLoadWhenFluidPushesOnWalls) {
     const std::vector<Vec3> before(world->velocities().begin(), world->velocities().end());
     const StepStats stats = world->step({.threads = kThreads});
     ASSERT_EQ(stats.flags & ~kStepSolverNotConverged, kStepOk);
-    V3d dP = V3d::Zero();
-    double exchanged = 0;
-    for (std::size_t i = 0; i < before.size(); ++i) {
-      const V3d dv = (world->velocities()[i] - before[i]).cast<double>();
-      dP += m * dv;
-      exchanged += m * dv.norm();
-    }
+    const auto [dP, exchanged] = momentumChange(before, world->velocities(), m);
     const V3d F = world->load(id)->force.cast<double>();
     const V3d residual = dP - stats.dt * (M * g - F);
     const double moved = stats.dt * F.norm() + exchanged;

@@ -102,22 +102,13 @@ TEST_P(HydrostaticTank, SettlesToHydrostaticPressureWhenLeftAtRest) {
   // bulk's. A least-squares line through the rest is robust to the ±5%
   // particle-to-particle noise of WCSPH pressure.
   const auto x = world->positions();
-  const auto p = world->pressures();
   Real top = inner.lo.y();
   for (const Vec3& xi : x) top = std::max(top, xi.y());
   const double surface = double(top) + r;
   const double depth = surface - double(inner.lo.y());
   const double margin = 3 * double(r);
   std::vector<double> ds, ps;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const double d = surface - double(x[i].y());
-    const bool awayFromWalls = x[i].x() > inner.lo.x() + margin && x[i].x() < inner.hi.x() - margin &&
-                               x[i].z() > inner.lo.z() + margin && x[i].z() < inner.hi.z() - margin;
-    if (awayFromWalls && d > margin && d < depth - margin) {
-      ds.push_back(d);
-      ps.push_back(p[i]);
-    }
-  }
+  test::bulkPressureByDepth(*world, inner, surface, depth, margin, ds, ps);
   ASSERT_GT(ds.size(), 100u);
   const Line line = fitLine(ds, ps);
   const double slope = line.b / (kRho0 * kG);
