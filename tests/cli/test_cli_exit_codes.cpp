@@ -235,7 +235,7 @@ TEST_F(FlotsamProgram, ChecksASceneAndPrintsWhatItHolds) {
   write("tiny.json", kTinyScene);
   const Outcome o = flotsam({"check", "tiny.json", "--set", "simulation.kernel=wendland"});
   EXPECT_EQ(o.code, 0) << o.err;
-  for (const char* part : {"tiny", "wcsph", "wendland", "0.025 m", "fluid particles:    8",
+  for (const char* part : {"tiny", "dfsph", "wendland", "0.025 m", "fluid particles:    8",
                            "boundary particles:", "skipped in bodies:  0", "container:", "0.05 s"})
     EXPECT_NE(o.out.find(part), std::string::npos) << part << " in\n" << o.out;
   EXPECT_FALSE(fs::exists(m_dir / "out")) << "check writes nothing";

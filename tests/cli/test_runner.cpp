@@ -176,7 +176,7 @@ TEST(Runner, WritesOneRowPerFrameAtMultiplesOfTheInterval) {
   for (const char* key : {"\"status\": \"ok\"", "\"wall_seconds\"", "\"simulated_seconds\"", "\"steps\"",
                           "\"fluid_particles\": 8", "\"boundary_particles\"", "\"avg_solver_iterations\"",
                           "\"avg_density_error\"", "\"max_density_error\"", "\"threads\": 1",
-                          "\"solver\": \"wcsph\"", "\"precision\""})
+                          "\"solver\": \"dfsph\"", "\"precision\""})
     EXPECT_NE(summary.find(key), std::string::npos) << key << " in\n" << summary;
   EXPECT_FALSE(fs::exists(options.outDir / "summary.json.tmp"));
 
@@ -184,7 +184,8 @@ TEST(Runner, WritesOneRowPerFrameAtMultiplesOfTheInterval) {
   EXPECT_NEAR(result.summary.simulatedSeconds, 0.05, 1e-9);
   EXPECT_EQ(result.summary.fluidParticles, 8u);
   EXPECT_GT(result.summary.steps, 3u);
-  EXPECT_EQ(result.summary.avgSolverIterations, 1.0);  // WCSPH
+  // DFSPH: at least two density iterations a step ([BK17] Alg. 3).
+  EXPECT_GE(result.summary.avgSolverIterations, 2.0);
   fs::remove_all(options.outDir);
 }
 

@@ -74,7 +74,7 @@ TEST(SceneDefaults, TakesTheFormatsDefaultsWhenKeysAreAbsent) {
   EXPECT_EQ(s.name, "scene");
   EXPECT_EQ(s.simulation.particleRadius, 0.05);
   EXPECT_EQ(s.simulation.kernel, KernelType::CubicSpline);
-  EXPECT_EQ(s.simulation.solver, "wcsph");  // until DFSPH lands
+  EXPECT_EQ(s.simulation.solver, "dfsph");
   EXPECT_FALSE(s.simulation.stiffness.has_value());
   EXPECT_EQ(s.simulation.maxDensityError, 0.001);
   EXPECT_EQ(s.simulation.maxIterations, 100);
@@ -269,12 +269,14 @@ TEST(SceneErrors, RefusesUnknownKernelsAndSolvers) {
                "simulation.solver: unknown solver \"pcisph\" (available: wcsph or dfsph)");
 }
 
-TEST(SceneDefaults, UsesWcsphUnlessTheSceneNamesDfsph) {
-  // Both solvers are built; wcsph stays the default until dfsph holds in
-  // every coupled scene (see SimulationSettings::solver).
+TEST(SceneDefaults, UsesDfsphUnlessTheSceneNamesWcsph) {
+  // The format's default solver is dfsph; wcsph is taken when named.
   const SceneResult plain = parse(withSimulation(R"("cfl": 0.4)"));
   ASSERT_TRUE(plain.ok()) << joined(plain.errors);
-  EXPECT_EQ(plain.scene->simulation.solver, "wcsph");
+  EXPECT_EQ(plain.scene->simulation.solver, "dfsph");
+  const SceneResult wcsph = parse(withSimulation(R"("solver": "wcsph")"));
+  ASSERT_TRUE(wcsph.ok()) << joined(wcsph.errors);
+  EXPECT_EQ(wcsph.scene->simulation.solver, "wcsph");
   const SceneResult named = parse(withSimulation(R"("solver": "dfsph", "max_divergence_error": 0.0005)"));
   ASSERT_TRUE(named.ok()) << joined(named.errors);
   EXPECT_EQ(named.scene->simulation.solver, "dfsph");

@@ -42,7 +42,9 @@ struct FluidDef {
   /// iterates to maxDivergenceError and maxDensityError, no acoustic bound on
   /// the time step). With "dfsph", pressures() is the pressure, Pa, that
   /// acted over the step (density solve plus divergence solve). Unknown
-  /// names are refused by FluidWorld::create.
+  /// names are refused by FluidWorld::create. The core's default is
+  /// "wcsph", which needs no tolerance to be chosen; scene files default to
+  /// "dfsph" (shared scene format).
   std::string solver = "wcsph";
   /// Rest density ρ0, kg/m³, > 0.
   Real restDensity = 1000;

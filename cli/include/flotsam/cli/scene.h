@@ -35,11 +35,10 @@ struct SimulationSettings {
   double particleRadius = 0;
   /// Smoothing kernel; key `kernel`, "cubic" (default) or "wendland".
   KernelType kernel = KernelType::CubicSpline;
-  /// Pressure solver by registry name: "wcsph" (weakly compressible, the
-  /// default for now) or "dfsph" (incompressible). The format's default is
-  /// "dfsph"; it becomes ours once it holds in every coupled scene (it still
-  /// diverges where a heavy body lands at r = 12.5 mm).
-  std::string solver = "wcsph";
+  /// Pressure solver by registry name: "dfsph" (divergence-free,
+  /// incompressible; the default, as the scene format specifies) or "wcsph"
+  /// (weakly compressible).
+  std::string solver = "dfsph";
   /// WCSPH stiffness κ, m²/s², > 0; nullopt (key absent or null): derived by
   /// the core from 10 × the expected maximum speed.
   std::optional<double> stiffness;
