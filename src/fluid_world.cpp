@@ -56,11 +56,31 @@ std::uint64_t fnv1a(std::uint64_t h, const void* data, std::size_t bytes) {
 bool positive(Real v) { return std::isfinite(v) && v > 0; }
 bool nonNegative(Real v) { return std::isfinite(v) && v >= 0; }
 
+// Σ_k W(x_k) over the rest lattice (spacing 2r) around a particle, itself
+// included, 1/m³: ≈ 1/(2r)³, to within 0.01% for the cubic spline and 3.4%
+// above it for Wendland C2 (its support of two spacings is too short for
+// its lattice sum to be a partition of unity).
+Real latticeKernelSum(KernelType kernel, Real radius) {
+  const Real spacing = 2 * radius;
+  return visitKernel(kernel, 4 * radius, [&](const auto& K) {
+    Real sum = 0;
+    for (int a = -2; a <= 2; ++a)
+      for (int b = -2; b <= 2; ++b)
+        for (int c = -2; c <= 2; ++c) sum += K.W(spacing * Vec3(Real(a), Real(b), Real(c)).norm());
+    return sum;
+  });
+}
+
 }  // namespace
 
+// The mass makes the rest lattice read ρ0: m = ρ0 / Σ_k W(x_k). With
+// m = ρ0 (2r)³ a Wendland block would start 3.4% compressed; WCSPH then
+// pushes it apart over many steps, but DFSPH removes the whole error in its
+// first step and the dam break blew up in 208 steps.
 FluidWorld::FluidWorld(const FluidDef& def) : m_def(def), m_s(std::make_unique<State>()) {
   const Real d = 2 * def.particleRadius;
-  m_mass = def.restDensity * d * d * d;
+  m_mass = def.particleRadius > 0 ? def.restDensity / latticeKernelSum(def.kernel, def.particleRadius)
+                                  : def.restDensity * d * d * d;
   if (m_def.boundaryViscosity < 0) m_def.boundaryViscosity = m_def.viscosity;
 }
 

@@ -69,25 +69,26 @@ TEST(Density, IsRestDensityWhenInteriorOfCubicSplineRestLattice) {
   EXPECT_NEAR(rho, bruteForceDensity(*world, i), kSumRelTol * rho);
 }
 
-TEST(Density, IsTwoToFivePercentHighWhenInteriorOfWendlandRestLattice) {
-  // Not a bug, a property of the kernel at this resolution: with support 4r
-  // the Wendland C2 kernel spans only two lattice spacings, and its lattice
-  // sum is not a partition of unity there. The self term W(0) = 21/(2πR³) is
-  // large and the sum overshoots by ~3.4% (1033.8 kg/m³ measured). Dehnen &
-  // Aly 2012 (MNRAS 425, 1068, sec. 5) describe this bias of Wendland kernels
-  // at low neighbour counts. So a Wendland rest lattice starts ~3% compressed
-  // and WCSPH pushes it apart until it settles; the band brackets the
-  // analytic lattice sum and fails if the kernel or the mass changes.
-  constexpr double kWendlandLow = 1.02, kWendlandHigh = 1.05;  // × ρ0, the lattice-sum bias
+TEST(Density, IsRestDensityWhenInteriorOfWendlandRestLattice) {
+  // With support 4r the Wendland C2 kernel spans only two lattice spacings,
+  // and its lattice sum is not a partition of unity there: with m = ρ0 (2r)³
+  // the sum overshoots by 3.4% (1033.8 kg/m³; Dehnen & Aly 2012, MNRAS 425,
+  // 1068, sec. 5, describe this bias at low neighbour counts). The particle
+  // mass is ρ0 / Σ W over the lattice, so a Wendland block starts at rest
+  // too; the mass itself is checked against ρ0 (2r)³ / 1.034, the bias
+  // computed from the kernel's formula by hand.
+  constexpr double kRestDensityTol = 1e-4;  // fraction of ρ0: rounding of the float sum
+  constexpr double kWendlandBias = 1.0338;  // lattice sum × (2r)³
   auto world = createWorld(restDef(KernelType::WendlandC2));
   ASSERT_TRUE(world);
   world->addBlock(Vec3::Zero(), kLatticeHi);
   world->computeDensities(1);
   const std::size_t i = nearestParticle(*world, kInterior);
   const double rho = world->densities()[i];
-  EXPECT_GT(rho / kRho0, kWendlandLow) << "rho = " << rho;
-  EXPECT_LT(rho / kRho0, kWendlandHigh) << "rho = " << rho;
+  EXPECT_NEAR(rho / kRho0, 1.0, kRestDensityTol) << "rho = " << rho;
   EXPECT_NEAR(rho, bruteForceDensity(*world, i), kSumRelTol * rho);
+  const double d = 2 * double(world->def().particleRadius);
+  EXPECT_NEAR(double(world->particleMass()) * kWendlandBias / (kRho0 * d * d * d), 1.0, 2e-4);
 }
 
 TEST(Density, IsNearRestDensityWhenFirstLayerNextToSampledWalls) {

@@ -32,7 +32,9 @@ class PressureSolver;
 
 /// Settings of a fluid world. Every field has a valid default but the radius.
 struct FluidDef {
-  /// Particle radius r, m, > 0. Lattice spacing 2r, mass ρ0 (2r)³, support 4r.
+  /// Particle radius r, m, > 0. Lattice spacing 2r, support 4r, mass
+  /// ρ0 / Σ_k W(x_k) over the rest lattice, so that a block at rest reads ρ0
+  /// (ρ0 (2r)³ within 0.01% for the cubic spline, 3.3% less for Wendland C2).
   Real particleRadius = 0;
   /// Smoothing kernel.
   KernelType kernel = KernelType::CubicSpline;
@@ -188,6 +190,7 @@ class FluidWorld {
   [[nodiscard]] std::uint64_t steps() const { return m_steps; }
 
   [[nodiscard]] const FluidDef& def() const { return m_def; }
+  /// Mass of a fluid particle, kg (see FluidDef::particleRadius).
   [[nodiscard]] Real particleMass() const { return m_mass; }
   [[nodiscard]] Real supportRadius() const { return 4 * m_def.particleRadius; }
   /// WCSPH stiffness, m²/s²: given, or derived from the particles and
