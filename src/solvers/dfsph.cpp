@@ -28,12 +28,20 @@
 //   u = v* + dt a(p),  update  p_i += α_i max(0, ρ*_i − ρ0) / dt²;
 // divergence solve, source Dρ_i/Dt (the same sums for u = v + dt a(p^v)),
 //   update  p^v_i += α_i max(0, Dρ_i/Dt) / dt.
-// The α uses the paper's one-sided wall term although the force mirrors it:
-// α is only the Jacobi step size, and the two differ by G_b·(G_f + G_b),
-// which vanishes wherever fluid and wall samples together fill the kernel
-// (G_f, G_b the fluid and wall gradient sums), i.e. everywhere but at a free
-// surface on a wall; the exact diagonal was tried on the settled tank and
-// made no measurable difference.
+// The α is the Jacobi diagonal of the mirrored force: with G = G_f + G_b
+// (the fluid and wall gradient sums) the particle's own part is (G + G_b)·G
+// rather than the paper's one-sided |G|². The two agree wherever fluid and
+// wall samples together fill the kernel (G = 0); at a surge front's tip on
+// the floor the one-sided α is about twice too long a step, and a particle
+// falling onto the floor at 0.75 m/s was sent back up at 1.4 m/s (measured
+// in the Martin–Moyce dam break at r = 2.5 mm).
+//
+// The divergence solve acts only where the velocities would leave a
+// particle compressed (ρ_i + dt Dρ_i/Dt > ρ0): a rarefied particle that is
+// being compressed is filling up, not violating incompressibility. Solving
+// for it anyway threw the spray sheet of that dam break apart at a 0.01%
+// tolerance (divergence pressures of 0.1 MPa on particles at 0.72 ρ0,
+// speeds of 9.5 m/s where the flow has 1.5).
 //
 // The clamp to compression only is the paper's: an update adds pressure
 // where the particle is compressed and never takes it away, so no pressure
@@ -161,7 +169,7 @@ class Dfsph final : public PressureSolver {
                             def.maxDivergenceError, kMinDivergenceIterations};
     auto divergenceSource = [&](std::size_t i) {
       const std::size_t count = s.fluidNbrs.of(i).size() + s.boundaryNbrs.of(i).size();
-      if (count < kMinDivergenceNeighbors) m_source[i] = 0;
+      if (count < kMinDivergenceNeighbors || s.rho[i] + dt * m_source[i] <= c.rho0) m_source[i] = 0;
     };
     const int divergenceIterations =
         iterate(K, c, divergence, def.maxIterations, m_pv, m_aDiv, divergenceSource);
@@ -215,11 +223,17 @@ class Dfsph final : public PressureSolver {
         sumGrad += g;
         sumSquares += g.squaredNorm();
       }
+      Vec3 wallGrad = Vec3::Zero();
       for (std::uint32_t b : s.boundaryNbrs.of(i)) {
         const Vec3 xib = xi - s.bx[b];
-        sumGrad += s.bpsi[b] * K.gradW(xib, xib.norm());
+        wallGrad += s.bpsi[b] * K.gradW(xib, xib.norm());
       }
-      const Real denominator = sumGrad.squaredNorm() + sumSquares;
+      sumGrad += wallGrad;
+      // The wall term acts with the mirrored pressure, twice p_i (see the
+      // file comment): the diagonal's own part is (G + G_b)·G, G = G_f + G_b.
+      // Never below the one-sided |G|², so the step is never longer.
+      const Real own = std::max(sumGrad.squaredNorm(), (sumGrad + wallGrad).dot(sumGrad));
+      const Real denominator = own + sumSquares;
       m_alpha[i] = denominator > minDenominator ? s.rho[i] * s.rho[i] / denominator : 0;
     }
   }
