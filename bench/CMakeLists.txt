@@ -16,3 +16,10 @@ flotsam_set_warnings(bench_dam_break)
 add_executable(bench_mesh_sampling bench_mesh_sampling.cpp)
 target_link_libraries(bench_mesh_sampling PRIVATE flotsam::coupling)
 flotsam_set_warnings(bench_mesh_sampling)
+
+# The speed–accuracy trade: hydrostatic tank, dam break (Martin & Moyce) and a
+# floating brick over solver × radius × tolerance × CFL × kernel, as
+# `flotsam run` runs them; bench/tradeoff.sh runs it and plots the CSV.
+add_executable(bench_tradeoff bench_tradeoff.cpp)
+target_link_libraries(bench_tradeoff PRIVATE flotsam::scene)
+flotsam_set_warnings(bench_tradeoff)

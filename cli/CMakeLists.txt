@@ -1,6 +1,7 @@
 # flotsam::scene — the scene-file reader, the run loop and its writers, shared
 # by the `flotsam` program, the demos, the tests and the benchmarks.
 add_library(flotsam_scene STATIC
+  archimedes.cpp
   body_reader.cpp
   json_reader.cpp
   number_format.cpp

@@ -3,6 +3,7 @@
 // printed beside Archimedes' prediction, min(1, ρ_brick / ρ0).
 //
 //   buoyancy [SCENE.json] [OUT_DIR]
+#include <flotsam/cli/archimedes.h>
 #include <flotsam/cli/runner.h>
 #include <flotsam/cli/scene.h>
 #include <flotsam/cli/world_builder.h>
@@ -12,54 +13,6 @@
 #include <cstdio>
 #include <string>
 #include <vector>
-
-namespace {
-
-using flotsam::Vec3;
-
-// Fraction of a box body's volume below `level`, by sampling its volume on
-// a 24³ grid in its own frame (works at any tilt).
-double submergedFraction(const flotsam::cli::BodySettings& b, const Vec3& centre,
-                         const Eigen::Quaternion<flotsam::Real>& q, double level) {
-  constexpr int kGrid = 24;
-  const Vec3 e = b.shape.halfExtents.cast<flotsam::Real>();
-  int below = 0;
-  for (int i = 0; i < kGrid; ++i)
-    for (int j = 0; j < kGrid; ++j)
-      for (int k = 0; k < kGrid; ++k) {
-        const Vec3 local = Vec3(-e.x() + 2 * e.x() * (i + 0.5f) / kGrid, -e.y() + 2 * e.y() * (j + 0.5f) / kGrid,
-                                -e.z() + 2 * e.z() * (k + 0.5f) / kGrid);
-        if ((q * local + centre).y() < level) ++below;
-      }
-  return double(below) / (kGrid * kGrid * kGrid);
-}
-
-// The water level from volumes: the fluid's own volume N (2r)³ plus what the
-// bricks displace below the level, spread over the pool's floor. Read off
-// the top particles instead, the level wanders by a quarter radius as the
-// surface layer loses its lattice order and reads low beside the walls.
-// Needs the scene's container (the pool); 0 without one.
-double waterLevel(const flotsam::cli::SceneWorld& sw, const flotsam::cli::Scene& scene,
-                  const std::vector<flotsam::cli::BodyPose>& poses) {
-  const double r = scene.simulation.particleRadius;
-  if (!scene.container) return 0;
-  const auto& box = *scene.container;
-  const double area = (box.max.x() - box.min.x()) * (box.max.z() - box.min.z());
-  const double fluidVolume = double(sw.world->particleCount()) * 8 * r * r * r;
-  // A·(L − floor) − Σ V_b f_b(L) − V_fluid rises with L: bisection.
-  double lo = box.min.y(), hi = box.max.y() + 1;
-  for (int it = 0; it < 40; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    double displaced = 0;
-    for (std::size_t i = 0; i < scene.bodies.size() && i < poses.size(); ++i)
-      displaced += 8 * scene.bodies[i].shape.halfExtents.prod() *
-                   submergedFraction(scene.bodies[i], poses[i].position, poses[i].rotation, mid);
-    (area * (mid - box.min.y()) - displaced - fluidVolume > 0 ? hi : lo) = mid;
-  }
-  return 0.5 * (lo + hi);
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   const std::string scenePath = argc > 1 ? argv[1] : FLOTSAM_ASSETS_DIR "/scenes/buoyancy.json";
@@ -81,13 +34,13 @@ int main(int argc, char** argv) {
   options.progress = true;
   options.onFinish = [&](const flotsam::cli::SceneWorld& sw) {
     const auto poses = flotsam::cli::bodyPoses(sw);
-    const double level = waterLevel(sw, scene, poses);
+    const double level = flotsam::cli::waterLevel(scene, sw.world->particleCount(), poses);
     for (std::size_t i = 0; i < scene.bodies.size() && i < poses.size(); ++i) {
       const auto& b = scene.bodies[i];
       const double rho = b.density ? *b.density : 0;
       const double ratio = rho / scene.fluid.restDensity;
       reports.push_back({b.name, ratio, std::min(1.0, ratio),
-                         submergedFraction(b, poses[i].position, poses[i].rotation, level)});
+                         flotsam::cli::submergedFraction(b, poses[i].position, poses[i].rotation, level)});
     }
   };
   const auto run = flotsam::cli::runScene(scene, options);
