@@ -15,3 +15,12 @@ add_dependencies(test_cli_exit_codes flotsam)
 flotsam_add_test(test_mesh_scenes physics flotsam::scene test_mesh_scenes.cpp)
 target_link_libraries(test_mesh_scenes PRIVATE flotsam::coupling)
 target_compile_definitions(test_mesh_scenes PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+
+# Stability at the extremes through scenes: time steps past their limits,
+# 0.05 and 20 ρ0 bodies, a 10 m/s entry. Known defects (README, "Known
+# defects"): rows that gained energy are written before a blow-up is
+# flagged, and DFSPH does not let a 20 ρ0 cube land at r = 12.5 mm.
+flotsam_add_test_with_known_defects(test_extremes_scenes physics flotsam::scene
+  "SolversAndSteps/StepLimits.HoldsOrStopsAsDivergedWithValidOutputsAndNoEnergyGained/wcsph_CflTenTimesTheLimit:SolversAndSteps/StepLimits.HoldsOrStopsAsDivergedWithValidOutputsAndNoEnergyGained/dfsph_FixedStepFarPastTheLimits:Solvers/ExtremeBodies.SinksAndRestsOnTheFloorWithNoFluidInsideWhenTwentyTimesAsDenseAsWater/dfsph"
+  test_extremes_scenes.cpp)
+target_link_libraries(test_extremes_scenes PRIVATE nlohmann_json::nlohmann_json)
