@@ -44,6 +44,47 @@ constexpr int kTicksPerSecond = 60;
 // (density kg/m³, solver)
 class FloatingCube : public ::testing::TestWithParam<std::tuple<int, const char*>> {};
 
+// Submerged fraction of a cube of `density` released half submerged in the
+// tank under `solver`, averaged over 0.5 s after 2 s (see FloatingCube);
+// also the fraction read from the top particles, for comparison. NaN when
+// the coupling diverged.
+struct Draft {
+  double fraction = NAN, fromTopParticles = NAN;
+};
+Draft measureDraft(double density, const char* solver) {
+  TankDef def;
+  def.solver = solver;
+  def.bodyDensity = Real(density);
+  def.bodyCentre.y() = def.depth;  // half submerged: bottom at depth − he
+  Tank tank(def);
+  if (!tank.fluid) return {};
+  constexpr double kSettle = 2.0;    // s: heave settles in ~1 s (ν = 0.01 m²/s damps it)
+  constexpr int kWindowTicks = 30;   // then 0.5 s of averaging
+  tank.run(kSettle);
+  Draft d{0, 0};
+  int samples = 0;
+  for (int k = 0; k < kWindowTicks; ++k) {
+    tank.run(1.0 / kTicksPerSecond);
+    if (k % 5 == 4) {
+      d.fraction += tank.submergedFraction(tank.waterLevelFromVolume());
+      d.fromTopParticles += tank.submergedFraction(tank.waterLevel());
+      ++samples;
+    }
+  }
+  if (tank.coupling->diverged()) return {};
+  d.fraction /= samples;
+  d.fromTopParticles /= samples;
+  return d;
+}
+
+// Where SPH puts a solid's face is known to about half a particle radius
+// (the first fluid layer settles r ± r/2 from it), so the draft is known to
+// r/2 of the cube's height.
+double draftTolerance() {
+  const TankDef def;
+  return 0.5 * double(def.particleRadius) / (2 * double(def.halfExtents.y()));
+}
+
 TEST_P(FloatingCube, FloatsAtArchimedesDraftWhenReleasedHalfSubmerged) {
   // Truth: at rest the submerged fraction of a body of density ρ is ρ/ρ0.
   // Every density starts half submerged, so each must move to its own draft:
@@ -58,41 +99,16 @@ TEST_P(FloatingCube, FloatsAtArchimedesDraftWhenReleasedHalfSubmerged) {
   // which is where it must be read with a body in the middle (measured in
   // a tank without a body: 0.1970–0.2028 m for a fill of 0.200 m); it is
   // printed for comparison.
-  //
-  // Tolerance: where SPH puts a solid's face is known to about half a
-  // particle radius (the first fluid layer settles r ± r/2 from it), so the
-  // draft is known to r/2 = 6.25 mm of the cube's 0.12 m height.
-  TankDef def;
   const double density = std::get<0>(GetParam());
-  def.solver = std::get<1>(GetParam());
+  const char* solver = std::get<1>(GetParam());
   const double expected = density / kRho0;
-  const Real he = def.halfExtents.y();
-  const double kDraftTolerance = 0.5 * double(def.particleRadius) / (2 * double(he));
-  def.bodyDensity = Real(density);
-  def.bodyCentre.y() = def.depth;  // half submerged: bottom at depth − he
-  Tank tank(def);
-  ASSERT_TRUE(tank.fluid);
-  constexpr double kSettle = 2.0;    // s: heave settles in ~1 s (ν = 0.01 m²/s damps it)
-  constexpr int kWindowTicks = 30;   // then 0.5 s of averaging
-  tank.run(kSettle);
-  double fraction = 0, fraction98 = 0;
-  int samples = 0;
-  for (int k = 0; k < kWindowTicks; ++k) {
-    tank.run(1.0 / kTicksPerSecond);
-    if (k % 5 == 4) {
-      fraction += tank.submergedFraction(tank.waterLevelFromVolume());
-      fraction98 += tank.submergedFraction(tank.waterLevel());
-      ++samples;
-    }
-  }
-  fraction /= samples;
-  fraction98 /= samples;
-  ASSERT_FALSE(tank.coupling->diverged());
-  EXPECT_NEAR(fraction, expected, kDraftTolerance)
-      << def.solver << ", density " << density << " kg/m³: submerged fraction " << fraction;
+  const Draft d = measureDraft(density, solver);
+  ASSERT_FALSE(std::isnan(d.fraction)) << "the coupling diverged";
+  EXPECT_NEAR(d.fraction, expected, draftTolerance())
+      << solver << ", density " << density << " kg/m³: submerged fraction " << d.fraction;
   std::printf("[ measured ] %s, density %.0f: submerged fraction %.3f (Archimedes %.3f; from the top "
               "particles' 98th percentile: %.3f)\n",
-              def.solver.c_str(), density, fraction, expected, fraction98);
+              solver, density, d.fraction, expected, d.fromTopParticles);
 }
 
 INSTANTIATE_TEST_SUITE_P(Densities, FloatingCube,
@@ -101,6 +117,15 @@ INSTANTIATE_TEST_SUITE_P(Densities, FloatingCube,
                            return std::string(std::get<1>(info.param)) + "Density" +
                                   std::to_string(std::get<0>(info.param));
                          });
+
+TEST(SolverParity, WcsphAndDfsphFloatACubeAtTheSameDraft) {
+  // Truth: each solver floats the cube at Archimedes' draft to within its
+  // tolerance (FloatingCube), so the two drafts agree to twice it.
+  const Draft w = measureDraft(500, "wcsph"), d = measureDraft(500, "dfsph");
+  ASSERT_FALSE(std::isnan(w.fraction) || std::isnan(d.fraction)) << "a coupling diverged";
+  std::printf("[ measured ] 0.5 rho0 cube: submerged fraction wcsph %.4f, dfsph %.4f\n", w.fraction, d.fraction);
+  EXPECT_NEAR(w.fraction, d.fraction, 2 * draftTolerance());
+}
 
 // ---------------------------------------------------------------------------
 // A submerged static body feels the weight of the water it displaces.

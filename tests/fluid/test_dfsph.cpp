@@ -251,6 +251,55 @@ INSTANTIATE_TEST_SUITE_P(Tolerances, DfsphTank,
                          [](const auto& info) { return std::string(info.param.name); });
 
 // ---------------------------------------------------------------------------
+// Solver parity
+
+TEST(SolverParity, WcsphAndDfsphAgreeOnTheHydrostaticProfileWhenTankSettles) {
+  // The tank of DfsphTank, settled 2.5 s under each solver, and the bulk's
+  // pressure fitted against depth (fitHydrostatic: slope over ρ0 g, value at
+  // mid-depth over ρ0 g d_mid), averaged over the last 0.5 s. Truth: both
+  // are hydrostatic, WCSPH to its 5% standard (test_wcsph_physics.cpp),
+  // DFSPH to its 3% (DfsphTank); so the two fits must agree to the sum.
+  constexpr double kSettleTime = 2.5, kAverageWindow = 0.5;  // s
+  constexpr double kParityTol = 0.05 + 0.03;
+  const Real r = Real(0.01);
+  const double H = 0.3;
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.2), Real(0.4), Real(0.2))};
+  auto settle = [&](const char* solver) {
+    FluidDef def;
+    def.particleRadius = r;
+    def.solver = solver;
+    def.domain = inner.inflated(2 * r);
+    HydrostaticFit mean;
+    auto world = createWorld(def);
+    if (!world) return mean;
+    world->addBlock(inner.lo, Vec3(inner.hi.x(), Real(H), inner.hi.z()));
+    addContainer(*world, inner, kAllFaces & ~kFaceYMax);
+    while (world->time() < kSettleTime) {
+      const StepStats st = world->step({.threads = kThreads});
+      EXPECT_EQ(st.flags & ~kStepSolverNotConverged, kStepOk) << solver << " at t = " << world->time();
+      if (st.flags & ~kStepSolverNotConverged) break;
+      if (world->time() <= kSettleTime - kAverageWindow) continue;
+      const HydrostaticFit fit = fitHydrostatic(*world, inner);
+      mean.slope += fit.slope;
+      mean.midRatio += fit.midRatio;
+      ++mean.samples;
+    }
+    if (mean.samples > 0) {
+      mean.slope /= double(mean.samples);
+      mean.midRatio /= double(mean.samples);
+    }
+    return mean;
+  };
+  const HydrostaticFit wcsph = settle("wcsph"), dfsph = settle("dfsph");
+  ASSERT_GT(wcsph.samples, 0u);
+  ASSERT_GT(dfsph.samples, 0u);
+  std::printf("[ measured ] dp/dd: wcsph %.4f, dfsph %.4f rho0 g; p(d_mid): wcsph %.4f, dfsph %.4f rho0 g d_mid\n",
+              wcsph.slope, dfsph.slope, wcsph.midRatio, dfsph.midRatio);
+  EXPECT_NEAR(wcsph.slope, dfsph.slope, kParityTol);
+  EXPECT_NEAR(wcsph.midRatio, dfsph.midRatio, kParityTol);
+}
+
+// ---------------------------------------------------------------------------
 // Momentum
 
 // Jittered cubic lattice of side³ particles centred on the origin.
