@@ -5,8 +5,9 @@
 // are marked. bench/tradeoff.sh runs it and plots the CSV. See bench/README.md.
 //
 // The scenes, each through the scene reader and runScene as `flotsam run`:
-//   hydrostatic  a tank at rest: pressure on the bottom layer against
-//                ρ0 g (H − y) (H from the fluid's volume), density error at rest
+//   hydrostatic  a tank at rest: the bulk's pressure line extrapolated to the
+//                floor against ρ0 g H (H from the fluid's volume), density
+//                error at rest
 //   dam_break    Martin & Moyce 1952: a column a wide, 2a high, collapsing in a
 //                quasi-2-D slab with free-slip walls; surge front Z = x/a
 //                against T = t √(2g/a), mean relative error over T = 0.8–3
@@ -52,12 +53,16 @@ constexpr double kG = 9.81;
 
 // Tank 0.1 × 0.1 × 0.05 m of water at rest in an open box.
 constexpr const char* kHydrostatic = R"({
-  "simulation": { "particle_radius": 0.005, "duration": 0.5, "output_fps": 20 },
+  "simulation": { "particle_radius": 0.005, "duration": 0.5, "output_fps": 100 },
   "fluid": { "rest_density": 1000, "viscosity": 0.01,
              "blocks": [ { "min": [0, 0, 0], "max": [0.1, 0.1, 0.05] } ] },
   "container": { "min": [0, 0, 0], "max": [0.1, 0.15, 0.05], "open_top": true }
 })";
 constexpr double kHydrostaticRadii[] = {0.005, 0.0025, 0.00167};
+// s at the end over which the floor pressure is averaged: DFSPH's pressure
+// is an iterate stopped at a density tolerance, and frame to frame it swings
+// by tens of percent about the hydrostatic one (WCSPH's by its sound waves).
+constexpr double kHydrostaticWindow = 0.25;
 
 // Martin & Moyce's column, a = 0.1 m, in a 0.02 m slab with free-slip walls
 // (a slab with wall friction is a Hele-Shaw cell that no 2-D experiment is).
@@ -202,15 +207,27 @@ void measureBrick(const fs::path& out, const Scene& scene, Outcome& o) {
   o.headline = std::abs(o.archimedesError);
 }
 
-// Pressure on the bottom layer against ρ0 g (H − y), and the density error
-// at rest, from the world as the run ends.
-void measureHydrostatic(const flotsam::FluidWorld& w, const Scene& scene, Outcome& o) {
+// The pressure at the floor, averaged over the frames of the last
+// kHydrostaticWindow, each from a least-squares line p(d) through the
+// bulk (particles more than 3r from the floor, the side walls and the
+// surface, where the kernel is not cut), evaluated at the fluid's full
+// depth H (from its volume), against ρ0 g H; and the density error at rest,
+// from the world as the run ends. The particles next to the floor are not
+// read directly: there the cut kernel, not the solver, sets their pressure.
+// Called per frame in the window: adds the frame's floor pressure over
+// ρ0 g H to floorSum; the density error is the last frame's.
+void measureHydrostatic(const flotsam::FluidWorld& w, const Scene& scene, Outcome& o, double& floorSum,
+                        int& floorFrames) {
   const double r = scene.simulation.particleRadius;
   const auto& box = *scene.container;
   const double area = (box.max.x() - box.min.x()) * (box.max.z() - box.min.z());
-  const double level = box.min.y() + double(w.particleCount()) * 8 * r * r * r / area;
+  const double depth = double(w.particleCount()) * 8 * r * r * r / area;
+  const double surface = box.min.y() + depth;
   const double rho0 = scene.fluid.restDensity;
-  double measured = 0, expected = 0, errSum = 0, errMax = 0;
+  const double margin = 3 * r;
+  double errSum = 0, errMax = 0;
+  double sd = 0, sp = 0, sdd = 0, sdp = 0;
+  int count = 0;
   const auto x = w.positions();
   const auto p = w.pressures();
   const auto rho = w.densities();
@@ -218,15 +235,23 @@ void measureHydrostatic(const flotsam::FluidWorld& w, const Scene& scene, Outcom
     const double err = std::max(0.0, (double(rho[i]) - rho0) / rho0);
     errSum += err;
     errMax = std::max(errMax, err);
-    if (double(x[i].y()) < box.min.y() + 2 * r) {
-      measured += double(p[i]);
-      expected += rho0 * kG * (level - double(x[i].y()));
-    }
+    const double d = surface - double(x[i].y());
+    const bool inside = double(x[i].x()) > box.min.x() + margin && double(x[i].x()) < box.max.x() - margin &&
+                        double(x[i].z()) > box.min.z() + margin && double(x[i].z()) < box.max.z() - margin;
+    if (!inside || d < margin || d > depth - margin) continue;
+    sd += d;
+    sp += double(p[i]);
+    sdd += d * d;
+    sdp += d * double(p[i]);
+    ++count;
   }
   o.restAvgError = x.empty() ? NAN : errSum / double(x.size());
   o.restMaxError = errMax;
-  o.floorPressureError = expected > 0 ? measured / expected - 1 : NAN;
-  o.headline = std::abs(o.floorPressureError);
+  if (count < 2) return;
+  const double slope = (count * sdp - sd * sp) / (count * sdd - sd * sd);
+  const double intercept = (sp - slope * sd) / count;
+  floorSum += (intercept + slope * depth) / (rho0 * kG * depth);
+  ++floorFrames;
 }
 
 Outcome run(const Setting& s, const fs::path& outDir, int threads) {
@@ -271,11 +296,16 @@ Outcome run(const Setting& s, const fs::path& outDir, int threads) {
   flotsam::cli::RunOptions options;
   options.outDir = outDir;
   options.threads = threads;
+  double floorSum = 0;
+  int floorFrames = 0;
+  options.onFrame = [&](const flotsam::cli::SceneWorld& sw, double time) {
+    if (s.scene == "hydrostatic" && time > scene.simulation.duration - kHydrostaticWindow - 1e-9)
+      measureHydrostatic(*sw.world, scene, o, floorSum, floorFrames);
+  };
   options.onFinish = [&](const flotsam::cli::SceneWorld& sw) {
     const flotsam::FluidWorld& w = *sw.world;
     o.particlesEnd = w.particleCount();
     o.energyDrift = (fluidEnergy(w) - energyStart) / weightHeight;
-    if (s.scene == "hydrostatic") measureHydrostatic(w, scene, o);
   };
   const auto result = flotsam::cli::runScene(scene, options);
   o.summary = result.summary;
@@ -287,6 +317,10 @@ Outcome run(const Setting& s, const fs::path& outDir, int threads) {
     return o;
   }
   o.ok = true;
+  if (floorFrames > 0) {
+    o.floorPressureError = floorSum / floorFrames - 1;
+    o.headline = std::abs(o.floorPressureError);
+  }
   if (s.scene == "dam_break") measureDamBreak(outDir, scene, o);
   if (s.scene == "brick") measureBrick(outDir, scene, o);
   return o;

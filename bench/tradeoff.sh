@@ -57,7 +57,7 @@ set xlabel "wall seconds per simulated second"
 set key top right
 set grid
 do for [s in "$scenes"] {
-  if (s eq "hydrostatic") { set ylabel "|floor pressure / rho0 g (H - y) - 1|"; set title "hydrostatic tank" }
+  if (s eq "hydrostatic") { set ylabel "|floor pressure / rho0 g H - 1|"; set title "hydrostatic tank" }
   if (s eq "dam_break") { set ylabel "mean |Z - Z_MM| / Z_MM, T = 0.8-3"; set title "dam break vs Martin and Moyce 1952" }
   if (s eq "brick") { set ylabel "|submerged fraction - 0.6|"; set title "0.6 rho0 brick, Archimedes" }
   plot "< awk -F, -v s=".s." 'NR>1 && \$1==s && \$9==\"ok\" && \$2==\"wcsph\"' $csv" using 15:27 with points pt 7 ps 1.2 lc rgb "#d95f02" title "wcsph", \

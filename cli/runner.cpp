@@ -263,6 +263,7 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
     if (!outputs.writeFrame(k, row, error)) return fail(error);
     summary.outputSeconds += secondsSince(outputStart);
     summary.frames = k + 1;
+    if (options.onFrame) options.onFrame(sceneWorld, target);
   }
   progress.finish();
   if (options.onFinish) options.onFinish(sceneWorld);

@@ -49,6 +49,10 @@ struct FluidWorld::State {
 
   Aabb fluidBounds;
   bool staticVolumesDirty = true;
+  /// The step this step would have taken without StepContext::dtLimit
+  /// (CFL, dt_max, solver bounds), s: a step cut short to land on a frame
+  /// or a Bullet tick is a fraction dt/naturalDt of it.
+  double naturalDt = 0;
 };
 
 }  // namespace flotsam

@@ -183,7 +183,14 @@ class Dfsph final : public PressureSolver {
     for (std::size_t i = 0; i < n; ++i) m_base[i] = s.v[i] + dt * (m_aDiv[i] + s.a[i]);
     const Solve density{Mirror::Hydrostatic, kDensityWarmStart, 1 / (dt * dt), 1 / c.rho0,
                          def.maxDensityError, kMinDensityIterations};
-    auto densitySource = [&](std::size_t i) { m_source[i] = s.rho[i] + dt * m_source[i] - c.rho0; };
+    // The density error the step starts with is removed at the rate of a
+    // full step: a step cut short (to land on a frame or a Bullet tick)
+    // removes its share dt/naturalDt of it. Removing all of it within the
+    // short step takes a pressure ∝ 1/dt² and a kick ∝ 1/dt: frames read
+    // the settled tank's pressure at 3.6 times hydrostatic, and a step cut
+    // to 0.2 ms sent a particle off at 45 m/s.
+    const Real share = s.naturalDt > 0 ? Real(std::min(1.0, double(dt) / s.naturalDt)) : Real(1);
+    auto densitySource = [&](std::size_t i) { m_source[i] = share * (s.rho[i] - c.rho0) + dt * m_source[i]; };
     const int densityIterations =
         iterate(K, c, density, def.maxIterations, s.scratch0, m_aDens, densitySource);
     m_converged = divergenceConverged && m_lastConverged;

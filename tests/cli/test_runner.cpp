@@ -220,12 +220,15 @@ TEST(Runner, FailsWithAMessageWhenTheFolderCannotBeMade) {
 }
 
 TEST(Runner, StopsAndSaysWhyWhenTheFluidDiverges) {
-  // Gravity of 10⁴ m/s² with 10 ms steps throws the fluid through the floor in one step.
+  // Gravity of 10⁴ m/s² with 10 ms steps throws a WCSPH fluid through the
+  // floor in one step (its pressure answers compression only after it
+  // happens; DFSPH solves for the step and may hold).
   RunOptions options;
   options.outDir = tempDir("diverge");
   options.threads = 1;
-  const RunResult result =
-      runScene(tinyScene({"simulation.gravity=[0,-10000,0]", "simulation.fixed_dt=0.01"}), options);
+  const RunResult result = runScene(
+      tinyScene({"simulation.solver=wcsph", "simulation.gravity=[0,-10000,0]", "simulation.fixed_dt=0.01"}),
+      options);
   ASSERT_EQ(result.status, RunStatus::Diverged) << result.message;
   EXPECT_NE(result.message.find("diverged at t = "), std::string::npos) << result.message;
   EXPECT_NE(result.message.find("(step "), std::string::npos) << result.message;

@@ -8,8 +8,5 @@ flotsam_add_test(test_wcsph_physics physics flotsam::fluid test_wcsph_physics.cp
 flotsam_add_test(test_determinism regression flotsam::fluid test_determinism.cpp)
 flotsam_add_test(test_dfsph physics flotsam::fluid test_dfsph.cpp)
 # Stability at the extremes: a column 100 particles deep, ν up to 10 m²/s, a
-# 10 m/s impact. Known defect: DFSPH's Jacobi solve cannot stop the column's
-# settling at the default step (README, "Known defects").
-flotsam_add_test_with_known_defects(test_extremes physics flotsam::fluid
-  "Solvers/TallColumn.HoldsHydrostaticPressureWhenOneHundredParticlesDeep/dfsph"
-  test_extremes.cpp)
+# 10 m/s impact.
+flotsam_add_test(test_extremes physics flotsam::fluid test_extremes.cpp)

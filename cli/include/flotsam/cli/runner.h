@@ -33,6 +33,10 @@ struct RunOptions {
   /// Called once at the end of a run that reached its duration or diverged,
   /// with the world as it is then (e.g. for a demo's own report). Optional.
   std::function<void(const SceneWorld&)> onFinish;
+  /// Called after each output frame but the first (t = 0) is written, with
+  /// the world at that frame's time (s), e.g. to average a measurement over
+  /// frames. Optional.
+  std::function<void(const SceneWorld&, double time)> onFrame;
 };
 
 /// How a run ended.
