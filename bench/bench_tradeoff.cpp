@@ -127,21 +127,6 @@ double fluidEnergy(const flotsam::FluidWorld& w) {
   return e;
 }
 
-std::vector<std::vector<std::string>> readCsv(const fs::path& path) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    rows.push_back(std::move(cells));
-  }
-  return rows;
-}
-
 // Front Z at time T, linear between frames.
 double frontAt(const std::vector<double>& T, const std::vector<double>& Z, double t) {
   if (t <= T.front()) return Z.front();
@@ -166,7 +151,7 @@ void measureDamBreak(const fs::path& out, const Scene& scene, Outcome& o) {
   const double r = scene.simulation.particleRadius;
   const double timeScale = std::sqrt(2 * kG / kDamA);
   std::vector<double> T, Z;
-  for (const auto& row : readCsv(out / "fluid.csv")) {
+  for (const auto& row : flotsam::cli::readCsvRows(out / "fluid.csv")) {
     if (row.size() < 14) continue;
     T.push_back(std::stod(row[0]) * timeScale);
     Z.push_back((std::stod(row[13]) + r) / kDamA);  // front: the outermost particle's edge
@@ -191,7 +176,7 @@ void measureBrick(const fs::path& out, const Scene& scene, Outcome& o) {
   const double duration = scene.simulation.duration;
   double sum = 0;
   int count = 0;
-  for (const auto& row : readCsv(out / "bodies.csv")) {
+  for (const auto& row : flotsam::cli::readCsvRows(out / "bodies.csv")) {
     if (row.size() < 9 || std::stod(row[0]) < duration - kBrickWindow - 1e-9) continue;
     BodyPose pose;
     pose.position = flotsam::Vec3(Real(std::stod(row[2])), Real(std::stod(row[3])), Real(std::stod(row[4])));

@@ -14,7 +14,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <sstream>
 
 namespace flotsam::cli {
 
@@ -292,6 +294,21 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   summary.wallSeconds = secondsSince(start);
   if (!outputs.writeSummary(result, diverged, error) || !outputs.close(error)) return fail(error);
   return result;
+}
+
+std::vector<std::vector<std::string>> readCsvRows(const std::filesystem::path& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    rows.push_back(std::move(cells));
+  }
+  return rows;
 }
 
 }  // namespace flotsam::cli

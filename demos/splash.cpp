@@ -6,29 +6,8 @@
 #include <flotsam/cli/scene.h>
 
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
-
-namespace {
-
-std::vector<std::vector<std::string>> readCsv(const std::string& path) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    rows.push_back(cells);
-  }
-  return rows;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   const std::string scenePath = argc > 1 ? argv[1] : FLOTSAM_ASSETS_DIR "/scenes/splash.json";
@@ -47,8 +26,8 @@ int main(int argc, char** argv) {
     return run.status == flotsam::cli::RunStatus::Diverged ? 3 : 1;
   }
   // bodies.csv columns: time,name,x,y,z,...,vx,vy,vz (9-11); fluid.csv: max_y is column 14.
-  const auto bodies = readCsv(outDir + "/bodies.csv");
-  const auto fluid = readCsv(outDir + "/fluid.csv");
+  const auto bodies = flotsam::cli::readCsvRows(outDir + "/bodies.csv");
+  const auto fluid = flotsam::cli::readCsvRows(outDir + "/fluid.csv");
   std::printf("\n%8s %12s %14s %16s\n", "t [s]", "brick y [m]", "brick vy [m/s]", "top of fluid [m]");
   for (std::size_t k = 0; k < bodies.size() && k < fluid.size(); k += 5)
     std::printf("%8.2f %12.3f %14.3f %16.3f\n", std::stod(bodies[k][0]), std::stod(bodies[k][3]),

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace flotsam::cli {
 
@@ -97,6 +98,11 @@ struct FrameSchedule {
 /// a frame interval: the world adds up its steps in floating point, and
 /// without a tolerance a rounding residue would cost a step of 1e-17 s.
 inline constexpr double kFrameTimeTolerance = 1e-6;
+
+/// The data rows of a CSV file a run wrote (fluid.csv, bodies.csv), each
+/// split at its commas, the header left out; empty when the file cannot be
+/// read. For demos and benchmarks that read a run back.
+[[nodiscard]] std::vector<std::vector<std::string>> readCsvRows(const std::filesystem::path& path);
 
 /// Builds the scene's world and runs it, writing the outputs into
 /// `options.outDir`. Nothing is created or written when the world cannot be
