@@ -15,23 +15,25 @@ function(flotsam_add_test name label library)
   target_link_libraries(${name} PRIVATE ${library} GTest::gtest_main OpenMP::OpenMP_CXX)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   flotsam_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  if(DEFINED FLOTSAM_KNOWN_DEFECTS)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${FLOTSAM_KNOWN_DEFECTS}"
+      PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${FLOTSAM_KNOWN_DEFECTS}"
+      PROPERTIES LABELS known-defect ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+      PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  endif()
 endfunction()
-# Tests of a binary whose gtest names match `known_defects` (a gtest filter,
-# patterns joined by ':') get the label known-defect instead of `label`:
-# each one asserts the physics a fixed library must meet and fails today,
-# for a reason the README's "Known defects" names. `ctest -LE known-defect`
-# is the suite CI runs; `ctest -L known-defect` shows them failing.
+# As flotsam_add_test, but the tests whose gtest names match `known_defects`
+# (a gtest filter, patterns joined by ':') get the label known-defect
+# instead of `label`: each asserts the physics a fixed library must meet and
+# fails today, for a reason the README's "Known defects" names.
+# `ctest -LE known-defect` is the suite CI runs; `ctest -L known-defect`
+# shows them failing.
 function(flotsam_add_test_with_known_defects name label library known_defects)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE ${library} GTest::gtest_main OpenMP::OpenMP_CXX)
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  flotsam_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${known_defects}"
-    PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${known_defects}"
-    PROPERTIES LABELS known-defect ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+  set(FLOTSAM_KNOWN_DEFECTS "${known_defects}")
+  flotsam_add_test(${name} ${label} ${library} ${ARGN})
 endfunction()
 add_subdirectory(fluid)
 add_subdirectory(coupling)

@@ -11,6 +11,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace flotsam::test {
@@ -68,6 +69,23 @@ inline BoundaryId addContainer(FluidWorld& world, const Aabb& inner, std::uint32
   walls.localPoints = sampleContainerWalls(inner, world.def().particleRadius, faces);
   walls.reportLoad = false;
   return world.addBoundary(walls);
+}
+
+/// The scene of the wall-load momentum tests: a 0.1 m cube of fluid filling
+/// a closed box of the same size, thrown at 0.5 m/s against its +x wall,
+/// the walls one set that reports its load. Returns the set and its samples.
+struct LoadedBox {
+  BoundaryId walls;
+  std::vector<Vec3> samples;
+};
+inline LoadedBox addThrownBlockInClosedBox(FluidWorld& world) {
+  const Aabb inner{Vec3::Zero(), Vec3::Constant(Real(0.1))};
+  world.addBlock(inner.lo, inner.hi, Vec3(Real(0.5), 0, 0));
+  BoundaryDef walls;
+  walls.localPoints = sampleContainerWalls(inner, world.def().particleRadius, kAllFaces);
+  walls.reportLoad = true;
+  const BoundaryId id = world.addBoundary(walls);
+  return {id, std::move(walls.localPoints)};
 }
 
 /// Slot of the particle nearest to `target` (particles are reordered, so

@@ -251,15 +251,10 @@ TEST(Momentum, ChangesByGravityMinusWallLoadWhenFluidPushesOnWalls) {
   def.boundaryViscosity = Real(0.01);  // wall friction: its pair terms are loads too
   auto world = createWorld(def);
   ASSERT_TRUE(world);
-  const Aabb inner{Vec3::Zero(), Vec3::Constant(Real(0.1))};
-  world->addBlock(inner.lo, inner.hi, Vec3(Real(0.5), 0, 0));
-  BoundaryDef walls;
-  walls.localPoints = sampleContainerWalls(inner, kRadius, kAllFaces);
-  walls.reportLoad = true;
-  const BoundaryId id = world->addBoundary(walls);
+  const auto [id, samples] = test::addThrownBlockInClosedBox(*world);
   // Ψ_b = ρ0 V_b for the rounding bound, by eq. 4 over the one static set.
   const std::vector<Real> volume =
-      akinciVolumes(walls.localPoints, def.kernel, world->supportRadius(), 1);
+      akinciVolumes(samples, def.kernel, world->supportRadius(), 1);
   const double m = world->particleMass();
   const double M = m * double(world->particleCount());
   const V3d g = def.gravity.cast<double>();
@@ -290,8 +285,8 @@ TEST(Momentum, ChangesByGravityMinusWallLoadWhenFluidPushesOnWalls) {
     for (std::size_t i = 0; i < x.size(); ++i) {
       double sum = 0;
       int n = 0;
-      for (std::size_t b = 0; b < walls.localPoints.size(); ++b) {
-        const Vec3 xib = x[i] - walls.localPoints[b];
+      for (std::size_t b = 0; b < samples.size(); ++b) {
+        const Vec3 xib = x[i] - samples[b];
         const Real r = xib.norm();
         if (r >= world->supportRadius()) continue;
         ++n;

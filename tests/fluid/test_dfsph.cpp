@@ -392,12 +392,7 @@ TEST(DfsphMomentum, ChangesByGravityMinusWallLoadWhenFluidPushesOnWalls) {
   def.reorderInterval = 0;
   auto world = createWorld(def);
   ASSERT_TRUE(world);
-  const Aabb inner{Vec3::Zero(), Vec3::Constant(Real(0.1))};
-  world->addBlock(inner.lo, inner.hi, Vec3(Real(0.5), 0, 0));
-  BoundaryDef walls;
-  walls.localPoints = sampleContainerWalls(inner, kRadius, kAllFaces);
-  walls.reportLoad = true;
-  const BoundaryId id = world->addBoundary(walls);
+  const auto [id, samples] = test::addThrownBlockInClosedBox(*world);
   const double m = world->particleMass();
   const double M = m * double(world->particleCount());
   const V3d g = def.gravity.cast<double>();
