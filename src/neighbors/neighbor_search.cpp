@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include <omp.h>
+
 namespace flotsam {
 
 void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& region,
@@ -47,9 +49,14 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
   std::partial_sum(m_cellStart.begin(), m_cellStart.end(), m_cellStart.begin());
   // Stable scatter: within a cell, points keep index order (determinism).
   m_sorted.resize(kept);
-  std::vector<std::uint32_t> cursor(m_cellStart.begin(), m_cellStart.end() - 1);
+  m_sortedPoints.resize(kept);
+  m_cursor.assign(m_cellStart.begin(), m_cellStart.end() - 1);
   for (std::size_t i = 0; i < points.size(); ++i)
-    if (m_cellOfPoint[i] != kSkipped) m_sorted[cursor[m_cellOfPoint[i]]++] = std::uint32_t(i);
+    if (m_cellOfPoint[i] != kSkipped) {
+      const std::uint32_t slot = m_cursor[m_cellOfPoint[i]]++;
+      m_sorted[slot] = std::uint32_t(i);
+      m_sortedPoints[slot] = points[i];
+    }
 }
 
 void UniformGrid::cellOf(const Vec3& x, int c[3]) const {
@@ -64,34 +71,52 @@ void UniformGrid::cellOf(const Vec3& x, int c[3]) const {
 void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
                         std::span<const Vec3> queries, Real radius, bool excludeSelf,
                         NeighborLists& out, int threads) {
+  (void)points;  // the grid holds its own copy, in cell order
   const std::size_t n = queries.size();
   const Real r2 = radius * radius;
   out.offsets.resize(n + 1);
   out.offsets[0] = 0;
-  const int nthreads = threads > 0 ? threads : 0;
-  // Two passes (count, then fill) keep the lists contiguous and in a fixed
-  // order without per-thread buffers; the distance tests run twice, which
-  // costs less than the merging a one-pass scheme needs.
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 xi = queries[i];
-    std::uint32_t count = 0;
-    grid.forEachCandidate(xi, [&](std::uint32_t j) {
-      if (excludeSelf && j == i) return;
-      if ((points[j] - xi).squaredNorm() < r2) ++count;
-    });
-    out.offsets[i + 1] = count;
-  }
-  for (std::size_t i = 0; i < n; ++i) out.offsets[i + 1] += out.offsets[i];
-  out.indices.resize(out.offsets[n]);
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 xi = queries[i];
-    std::uint32_t* dst = out.indices.data() + out.offsets[i];
-    grid.forEachCandidate(xi, [&](std::uint32_t j) {
-      if (excludeSelf && j == i) return;
-      if ((points[j] - xi).squaredNorm() < r2) *dst++ = j;
-    });
+  const int nthreads = threads > 0 ? threads : omp_get_max_threads();
+  out.threadScratch.resize(std::size_t(std::max(1, nthreads)));
+  // One pass: each thread appends the lists of its contiguous block of
+  // queries to its own buffer, then copies the buffer to its place. The
+  // lists and their order are those of a serial search whatever the thread
+  // count. The append is branch-free (the slot is written, and kept only if
+  // the candidate is within the radius): about one candidate in five is a
+  // neighbour, a branch on it is a coin toss for the predictor.
+#pragma omp parallel num_threads(nthreads) if (nthreads != 1)
+  {
+    const std::size_t t = std::size_t(omp_get_thread_num());
+    const std::size_t teams = std::size_t(omp_get_num_threads());
+    const std::size_t i0 = n * t / teams, i1 = n * (t + 1) / teams;
+    std::vector<std::uint32_t>& buffer = out.threadScratch[t];
+    std::size_t used = 0;
+    for (std::size_t i = i0; i < i1; ++i) {
+      const Vec3 xi = queries[i];
+      const std::uint32_t self = excludeSelf ? std::uint32_t(i) : ~0u;
+      const std::size_t first = used;
+      grid.forEachCandidateRun(xi, [&](std::uint32_t begin, std::uint32_t end) {
+        if (buffer.size() < used + (end - begin)) buffer.resize(2 * (used + (end - begin)));
+        std::uint32_t* dst = buffer.data() + used;
+        std::size_t kept = 0;
+        for (std::uint32_t s = begin; s < end; ++s) {
+          const std::uint32_t j = grid.sortedIndex(s);
+          const Vec3 d = grid.sortedPoint(s) - xi;
+          dst[kept] = j;
+          kept += (d.squaredNorm() < r2) & (j != self);
+        }
+        used += kept;
+      });
+      out.offsets[i + 1] = std::uint32_t(used - first);
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      for (std::size_t i = 0; i < n; ++i) out.offsets[i + 1] += out.offsets[i];
+      out.indices.resize(out.offsets[n]);
+    }
+    std::copy(buffer.begin(), buffer.begin() + std::ptrdiff_t(used),
+              out.indices.begin() + std::ptrdiff_t(out.offsets[i0]));
   }
 }
 

@@ -33,6 +33,16 @@ class UniformGrid {
   /// points within the radius, in a fixed order); the caller tests the distance.
   template <class F>
   void forEachCandidate(const Vec3& x, F&& f) const {
+    forEachCandidateRun(x, [&](std::uint32_t begin, std::uint32_t end) {
+      for (std::uint32_t s = begin; s < end; ++s) f(m_sorted[s]);
+    });
+  }
+
+  /// Calls f(begin, end) for each run [begin, end) of sorted slots in the 27
+  /// cells around x, in the order forEachCandidate visits them; slot s holds
+  /// point sortedIndex(s) at sortedPoint(s).
+  template <class F>
+  void forEachCandidateRun(const Vec3& x, F&& f) const {
     int c[3];
     cellOf(x, c);
     const int x0 = c[0] > 0 ? c[0] - 1 : 0, x1 = c[0] + 1 < m_dims[0] ? c[0] + 1 : c[0];
@@ -44,9 +54,13 @@ class UniformGrid {
         const std::size_t row = (std::size_t(z) * m_dims[1] + y) * m_dims[0];
         const std::uint32_t begin = m_cellStart[row + x0];
         const std::uint32_t end = m_cellStart[row + x1 + 1];
-        for (std::uint32_t s = begin; s < end; ++s) f(m_sorted[s]);
+        if (begin < end) f(begin, end);
       }
   }
+
+  /// The point in sorted slot s, and its index in the points given to build().
+  [[nodiscard]] const Vec3& sortedPoint(std::uint32_t s) const { return m_sortedPoints[s]; }
+  [[nodiscard]] std::uint32_t sortedIndex(std::uint32_t s) const { return m_sorted[s]; }
 
   /// Number of points that were sorted in (skipped ones excluded).
   [[nodiscard]] std::size_t size() const { return m_sorted.size(); }
@@ -64,7 +78,11 @@ class UniformGrid {
   int m_dims[3] = {1, 1, 1};
   std::vector<std::uint32_t> m_cellStart;  ///< prefix sums, one more than cells
   std::vector<std::uint32_t> m_sorted;     ///< point indices, by cell
+  /// The points in m_sorted's order: a query's candidates are read from
+  /// contiguous memory instead of gathered from all over the point array.
+  std::vector<Vec3> m_sortedPoints;
   std::vector<std::uint32_t> m_cellOfPoint;
+  std::vector<std::uint32_t> m_cursor;  ///< scatter positions of build()
 };
 
 /// Neighbour lists stored contiguously: the neighbours of query i are
@@ -72,6 +90,9 @@ class UniformGrid {
 struct NeighborLists {
   std::vector<std::uint32_t> offsets;
   std::vector<std::uint32_t> indices;
+  /// Per-thread lists of the last build, kept so that a build allocates
+  /// nothing once the lists have reached their size.
+  std::vector<std::vector<std::uint32_t>> threadScratch;
 
   [[nodiscard]] std::span<const std::uint32_t> of(std::size_t i) const {
     return {indices.data() + offsets[i], indices.data() + offsets[i + 1]};
