@@ -383,17 +383,29 @@ void FluidWorld::prepareStep(int threads, StepTimes* times) {
   const auto densityStart = Clock::now();
   if (times) times->search = secondsBetween(searchStart, densityStart);
 
-  // Density, ρ_i = m W(0) + Σ_j m W_ij + Σ_b Ψ_b W_ib (Akinci 2012, eq. 6).
+  // Density, ρ_i = m W(0) + Σ_j m W_ij + Σ_b Ψ_b W_ib (Akinci 2012, eq. 6),
+  // and the pairs' kernel gradients, from one distance per pair.
   const Real m = m_mass;
+  s.fluidGradScale.resize(s.fluidNbrs.indices.size());
+  s.boundaryGradScale.resize(s.boundaryNbrs.indices.size());
   visitKernel(m_def.kernel, support, [&](const auto& K) {
     const Real w0 = K.W0();
 #pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 xi = s.x[i];
       Real fluid = w0;
-      for (std::uint32_t j : s.fluidNbrs.of(i)) fluid += K.W((xi - s.x[j]).norm());
+      for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+        const Real r = (xi - s.x[s.fluidNbrs.indices[k]]).norm();
+        fluid += K.W(r);
+        s.fluidGradScale[k] = K.dWdrOverR(r);
+      }
       Real solid = 0;
-      for (std::uint32_t b : s.boundaryNbrs.of(i)) solid += s.bpsi[b] * K.W((xi - s.bx[b]).norm());
+      for (std::uint32_t k = s.boundaryNbrs.offsets[i]; k < s.boundaryNbrs.offsets[i + 1]; ++k) {
+        const std::uint32_t b = s.boundaryNbrs.indices[k];
+        const Real r = (xi - s.bx[b]).norm();
+        solid += s.bpsi[b] * K.W(r);
+        s.boundaryGradScale[k] = K.dWdrOverR(r);
+      }
       s.rho[i] = m * fluid + solid;
     }
   });

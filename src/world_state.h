@@ -42,6 +42,11 @@ struct FluidWorld::State {
 
   UniformGrid fluidGrid, boundaryGrid;
   NeighborLists fluidNbrs, boundaryNbrs;
+  /// dW/dr / r of each entry of fluidNbrs and of boundaryNbrs, 1/m⁵, so that
+  /// ∇W_ij = x_ij · fluidGradScale[k]. Computed once per step with the
+  /// densities; the solvers' iterations and the non-pressure forces read it
+  /// instead of taking a square root and evaluating the kernel per pair.
+  std::vector<Real> fluidGradScale, boundaryGradScale;
   /// Acceleration of fluid particle i caused by boundary sample k, one per
   /// entry of boundaryNbrs (filled only when a set reports its load). The
   /// sample's force is −m a, summed per set in a fixed order after the step.

@@ -42,15 +42,15 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
       if (viscous || cohesive) {
         Vec3 visc = Vec3::Zero();
         Vec3 coh = Vec3::Zero();
-        for (std::uint32_t j : s.fluidNbrs.of(i)) {
+        for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+          const std::uint32_t j = s.fluidNbrs.indices[k];
           const Vec3 xij = xi - s.x[j];
           const Real r2 = xij.squaredNorm();
-          const Real r = std::sqrt(r2);
           if (viscous) {
             const Real vx = (vi - s.v[j]).dot(xij);
-            visc += (p.mass / s.rho[j]) * vx / (r2 + eps) * K.gradW(xij, r);
+            visc += (p.mass / s.rho[j]) * vx / (r2 + eps) * (xij * s.fluidGradScale[k]);
           }
-          if (cohesive) coh += xij * K.W(r);
+          if (cohesive) coh += xij * K.W(std::sqrt(r2));
         }
         // The ρ0/ρ_i of the symmetric weight, taken out of the sum.
         a += (viscFactor * p.restDensity / s.rho[i]) * visc - p.surfaceTension * coh;
@@ -64,7 +64,7 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
           const Real r2 = xib.squaredNorm();
           const Real vx = (vi - s.bv[b]).dot(xib);
           const Vec3 ab = wallFactor * (s.bpsi[b] / s.rho[i]) * vx / (r2 + eps) *
-                          K.gradW(xib, std::sqrt(r2));
+                          (xib * s.boundaryGradScale[begin + k]);
           a += ab;
           if (recordPairs) s.boundaryPairAccel[begin + k] = ab;
         }

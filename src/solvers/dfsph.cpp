@@ -172,7 +172,7 @@ class Dfsph final : public PressureSolver {
       if (count < kMinDivergenceNeighbors || s.rho[i] + dt * m_source[i] <= c.rho0) m_source[i] = 0;
     };
     const int divergenceIterations =
-        iterate(K, c, divergence, def.maxIterations, m_pv, m_aDiv, divergenceSource);
+        iterate(c, divergence, def.maxIterations, m_pv, m_aDiv, divergenceSource);
     const bool divergenceConverged = m_lastConverged;
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
     for (std::size_t i = 0; i < n; ++i) s.scratch1[i] = m_pv[i] * dt;
@@ -192,7 +192,7 @@ class Dfsph final : public PressureSolver {
     const Real share = s.naturalDt > 0 ? Real(std::min(1.0, double(dt) / s.naturalDt)) : Real(1);
     auto densitySource = [&](std::size_t i) { m_source[i] = share * (s.rho[i] - c.rho0) + dt * m_source[i]; };
     const int densityIterations =
-        iterate(K, c, density, def.maxIterations, s.scratch0, m_aDens, densitySource);
+        iterate(c, density, def.maxIterations, s.scratch0, m_aDens, densitySource);
     m_converged = divergenceConverged && m_lastConverged;
 
     // The pressure reported (State::p) is what acted over the step: both
@@ -204,8 +204,8 @@ class Dfsph final : public PressureSolver {
       s.p[i] = s.scratch0[i] + m_pv[i];
     }
     if (s.anyLoadReported) {
-      recordWallPairs(K, c, m_pv, Mirror::Plain);
-      recordWallPairs(K, c, s.scratch0, Mirror::Hydrostatic);
+      recordWallPairs(c, m_pv, Mirror::Plain);
+      recordWallPairs(c, s.scratch0, Mirror::Hydrostatic);
     }
     return divergenceIterations + densityIterations;
   }
@@ -224,16 +224,16 @@ class Dfsph final : public PressureSolver {
       const Vec3 xi = s.x[i];
       Vec3 sumGrad = Vec3::Zero();
       Real sumSquares = 0;
-      for (std::uint32_t j : s.fluidNbrs.of(i)) {
-        const Vec3 xij = xi - s.x[j];
-        const Vec3 g = c.m * K.gradW(xij, xij.norm());
+      for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+        const Vec3 xij = xi - s.x[s.fluidNbrs.indices[k]];
+        const Vec3 g = c.m * (xij * s.fluidGradScale[k]);
         sumGrad += g;
         sumSquares += g.squaredNorm();
       }
       Vec3 wallGrad = Vec3::Zero();
-      for (std::uint32_t b : s.boundaryNbrs.of(i)) {
-        const Vec3 xib = xi - s.bx[b];
-        wallGrad += s.bpsi[b] * K.gradW(xib, xib.norm());
+      for (std::uint32_t k = s.boundaryNbrs.offsets[i]; k < s.boundaryNbrs.offsets[i + 1]; ++k) {
+        const Vec3 xib = xi - s.bx[s.boundaryNbrs.indices[k]];
+        wallGrad += s.bpsi[s.boundaryNbrs.indices[k]] * (xib * s.boundaryGradScale[k]);
       }
       sumGrad += wallGrad;
       // The wall term acts with the mirrored pressure, twice p_i (see the
@@ -252,8 +252,7 @@ class Dfsph final : public PressureSolver {
   }
 
   // a = a(P) for pressures P (Pa), into `out`.
-  template <class Kernel>
-  void accelerations(const Kernel& K, const Context& c, const std::vector<Real>& P, Mirror mirror,
+  void accelerations(const Context& c, const std::vector<Real>& P, Mirror mirror,
                      std::vector<Vec3>& out) {
     FluidWorld::State& s = c.s;
     const std::size_t n = s.x.size();
@@ -265,17 +264,19 @@ class Dfsph final : public PressureSolver {
       const Vec3 xi = s.x[i];
       const Real pr2i = m_pr2[i];
       Vec3 a = Vec3::Zero();
-      for (std::uint32_t j : s.fluidNbrs.of(i)) {
+      for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+        const std::uint32_t j = s.fluidNbrs.indices[k];
         const Vec3 xij = xi - s.x[j];
-        a -= c.m * (pr2i + m_pr2[j]) * K.gradW(xij, xij.norm());
+        a -= c.m * (pr2i + m_pr2[j]) * (xij * s.fluidGradScale[k]);
       }
       if (P[i] > 0) {
         const Real rhoi = s.rho[i];
         const Real invRho2 = 1 / (rhoi * rhoi);
-        for (std::uint32_t b : s.boundaryNbrs.of(i)) {
+        for (std::uint32_t k = s.boundaryNbrs.offsets[i]; k < s.boundaryNbrs.offsets[i + 1]; ++k) {
+          const std::uint32_t b = s.boundaryNbrs.indices[k];
           const Vec3 xib = xi - s.bx[b];
           const Real pb = wallPressure(c, mirror, P[i], rhoi, xib);
-          a -= s.bpsi[b] * (pr2i + pb * invRho2) * K.gradW(xib, xib.norm());
+          a -= s.bpsi[b] * (pr2i + pb * invRho2) * (xib * s.boundaryGradScale[k]);
         }
       }
       out[i] = a;
@@ -284,8 +285,7 @@ class Dfsph final : public PressureSolver {
 
   // The wall terms of accelerations(), added per fluid–sample pair; the same
   // expressions, so a body's load is minus what its samples did to the fluid.
-  template <class Kernel>
-  void recordWallPairs(const Kernel& K, const Context& c, const std::vector<Real>& P, Mirror mirror) {
+  void recordWallPairs(const Context& c, const std::vector<Real>& P, Mirror mirror) {
     FluidWorld::State& s = c.s;
     const std::size_t n = s.x.size();
     const int nt = c.nthreads;
@@ -302,15 +302,15 @@ class Dfsph final : public PressureSolver {
         const std::uint32_t b = list[k];
         const Vec3 xib = xi - s.bx[b];
         const Real pb = wallPressure(c, mirror, P[i], rhoi, xib);
-        s.boundaryPairAccel[begin + k] -= s.bpsi[b] * (pr2i + pb * invRho2) * K.gradW(xib, xib.norm());
+        s.boundaryPairAccel[begin + k] -=
+            s.bpsi[b] * (pr2i + pb * invRho2) * (xib * s.boundaryGradScale[begin + k]);
       }
     }
   }
 
   // m_source[i] = Σ_j m (u_i − u_j)·∇W_ij + Σ_b Ψ_b (u_i − v_b)·∇W_ib, the
   // rate Dρ_i/Dt for velocities u = m_base + dt a.
-  template <class Kernel>
-  void densityRate(const Kernel& K, const Context& c, const std::vector<Vec3>& a) {
+  void densityRate(const Context& c, const std::vector<Vec3>& a) {
     FluidWorld::State& s = c.s;
     const std::size_t n = s.x.size();
     const int nt = c.nthreads;
@@ -321,14 +321,16 @@ class Dfsph final : public PressureSolver {
       const Vec3 xi = s.x[i];
       const Vec3 ui = m_u[i];
       Real fluid = 0;
-      for (std::uint32_t j : s.fluidNbrs.of(i)) {
+      for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+        const std::uint32_t j = s.fluidNbrs.indices[k];
         const Vec3 xij = xi - s.x[j];
-        fluid += (ui - m_u[j]).dot(K.gradW(xij, xij.norm()));
+        fluid += (ui - m_u[j]).dot(xij * s.fluidGradScale[k]);
       }
       Real solid = 0;
-      for (std::uint32_t b : s.boundaryNbrs.of(i)) {
+      for (std::uint32_t k = s.boundaryNbrs.offsets[i]; k < s.boundaryNbrs.offsets[i + 1]; ++k) {
+        const std::uint32_t b = s.boundaryNbrs.indices[k];
         const Vec3 xib = xi - s.bx[b];
-        solid += s.bpsi[b] * (ui - s.bv[b]).dot(K.gradW(xib, xib.norm()));
+        solid += s.bpsi[b] * (ui - s.bv[b]).dot(xib * s.boundaryGradScale[k]);
       }
       m_source[i] = c.m * fluid + solid;
     }
@@ -339,8 +341,8 @@ class Dfsph final : public PressureSolver {
   // in holding the previous step's pressures and leaves with this step's;
   // `a` leaves with their accelerations. Returns the updates taken, at most
   // `maxIterations`, and sets m_lastConverged.
-  template <class Kernel, class ToSource>
-  int iterate(const Kernel& K, const Context& c, const Solve& solve, int maxIterations,
+  template <class ToSource>
+  int iterate(const Context& c, const Solve& solve, int maxIterations,
               std::vector<Real>& P, std::vector<Vec3>& a, ToSource&& toSource) {
     const std::size_t n = c.s.x.size();
     const int nt = c.nthreads;
@@ -349,8 +351,8 @@ class Dfsph final : public PressureSolver {
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
     for (std::size_t i = 0; i < n; ++i) P[i] = solve.warmStart * std::max(Real(0), P[i]);
     auto averageError = [&] {
-      accelerations(K, c, P, solve.mirror, a);
-      densityRate(K, c, a);
+      accelerations(c, P, solve.mirror, a);
+      densityRate(c, a);
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
       for (std::size_t i = 0; i < n; ++i) {
         toSource(i);

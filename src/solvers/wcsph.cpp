@@ -49,15 +49,15 @@ class Wcsph final : public PressureSolver {
     for (std::size_t i = 0; i < n; ++i) dp[i] = s.p[i] / (s.rho[i] * s.rho[i]);
     const bool recordPairs = s.anyLoadReported;
     const Vec3 g = def.gravity;
-    visitKernel(def.kernel, world.supportRadius(), [&](const auto& K) {
+    {
 #pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
       for (std::size_t i = 0; i < n; ++i) {
         const Real dpi = dp[i];
         const Vec3 xi = s.x[i];
         Vec3 a = Vec3::Zero();
-        for (std::uint32_t j : s.fluidNbrs.of(i)) {
-          const Vec3 xij = xi - s.x[j];
-          a -= m * (dpi + dp[j]) * K.gradW(xij, xij.norm());
+        for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+          const Vec3 xij = xi - s.x[s.fluidNbrs.indices[k]];
+          a -= m * (dpi + dp[s.fluidNbrs.indices[k]]) * (xij * s.fluidGradScale[k]);
         }
         if (dpi > 0) {
           const Real rhoi = s.rho[i];
@@ -69,14 +69,14 @@ class Wcsph final : public PressureSolver {
             const Vec3 xib = xi - s.bx[b];
             // x_b − x_i = −xib.
             const Real pb = std::max(Real(0), s.p[i] - rhoi * g.dot(xib));
-            const Vec3 ab = -s.bpsi[b] * (dpi + pb * invRho2) * K.gradW(xib, xib.norm());
+            const Vec3 ab = -s.bpsi[b] * (dpi + pb * invRho2) * (xib * s.boundaryGradScale[begin + k]);
             a += ab;
             if (recordPairs) s.boundaryPairAccel[begin + k] += ab;
           }
         }
         s.a[i] += a;
       }
-    });
+    }
     return 1;
   }
 
