@@ -378,8 +378,9 @@ void FluidWorld::prepareStep(int threads, StepTimes* times) {
 
   s.fluidGrid.build(s.x, support, bounds, false);
   s.boundaryGrid.build(s.bx, support, reach, true);
-  buildNeighborLists(s.fluidGrid, s.x, s.x, support, true, s.fluidNbrs, threads);
-  buildNeighborLists(s.boundaryGrid, s.bx, s.x, support, false, s.boundaryNbrs, threads);
+  buildNeighborLists(s.fluidGrid, s.x, s.x, support, true, s.fluidNbrs, threads, &s.fluidGrid);
+  buildNeighborLists(s.boundaryGrid, s.bx, s.x, support, false, s.boundaryNbrs, threads,
+                     &s.fluidGrid);
   const auto densityStart = Clock::now();
   if (times) times->search = secondsBetween(searchStart, densityStart);
 

@@ -2,11 +2,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <omp.h>
 
 namespace flotsam {
+
+namespace {
+// Cells per search radius. Cells of half the radius (searched two deep)
+// cover 5³/8 ≈ 15.6 radius³ around a query instead of 27 for cells of the
+// radius, so a query tests 125 candidates instead of 216 on the rest
+// lattice of spacing radius/2 (the sphere holds 33).
+constexpr int kCellsPerRadius = 1;
+}  // namespace
 
 void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& region,
                         bool skipOutside, std::size_t maxCells) {
@@ -15,7 +24,8 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
   const Eigen::Vector3d extent =
       (region.hi.cast<double>() - m_origin).cwiseMax(Eigen::Vector3d::Zero());
   // Widen the cells until the grid fits in maxCells; wider cells stay correct.
-  double cell = double(radius) * (1 + kCellMargin);
+  const double reach = double(radius) * (1 + kCellMargin);
+  double cell = reach / kCellsPerRadius;
   for (;;) {
     std::size_t total = 1;
     for (int a = 0; a < 3; ++a) {
@@ -26,6 +36,9 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
     cell *= 1.25;
   }
   m_invCell = Eigen::Vector3d::Constant(1 / cell);
+  // A pair closer than the radius is less than `reach` = m_reach cells
+  // apart in each coordinate, so their cells differ by at most m_reach.
+  m_reach = std::max(1, int(std::ceil(reach / cell - 1e-9)));
   const std::size_t cells = std::size_t(m_dims[0]) * m_dims[1] * m_dims[2];
 
   const Aabb inside = region;
@@ -50,11 +63,13 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
   // Stable scatter: within a cell, points keep index order (determinism).
   m_sorted.resize(kept);
   m_sortedPoints.resize(kept);
+  m_slotOfPoint.assign(points.size(), kSkipped);
   m_cursor.assign(m_cellStart.begin(), m_cellStart.end() - 1);
   for (std::size_t i = 0; i < points.size(); ++i)
     if (m_cellOfPoint[i] != kSkipped) {
       const std::uint32_t slot = m_cursor[m_cellOfPoint[i]]++;
       m_sorted[slot] = std::uint32_t(i);
+      m_slotOfPoint[i] = slot;
       m_sortedPoints[slot] = points[i];
     }
 }
@@ -70,44 +85,92 @@ void UniformGrid::cellOf(const Vec3& x, int c[3]) const {
 
 void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
                         std::span<const Vec3> queries, Real radius, bool excludeSelf,
-                        NeighborLists& out, int threads) {
+                        NeighborLists& out, int threads, const UniformGrid* queryOrder) {
   (void)points;  // the grid holds its own copy, in cell order
   const std::size_t n = queries.size();
   const Real r2 = radius * radius;
   out.offsets.resize(n + 1);
   out.offsets[0] = 0;
+  out.start.resize(n);
   const int nthreads = threads > 0 ? threads : omp_get_max_threads();
   out.threadScratch.resize(std::size_t(std::max(1, nthreads)));
-  // One pass: each thread appends the lists of its contiguous block of
-  // queries to its own buffer, then copies the buffer to its place. The
-  // lists and their order are those of a serial search whatever the thread
-  // count. The append is branch-free (the slot is written, and kept only if
-  // the candidate is within the radius): about one candidate in five is a
-  // neighbour, a branch on it is a coin toss for the predictor.
+  // Queries taken in the cell order of `queryOrder` come in runs that share
+  // a cell of `grid`: the candidates of a cell are gathered once into
+  // coordinate arrays, and each query of the run only computes distances
+  // (a loop the compiler vectorises) and appends its list branch-free (the
+  // slot is written and kept only within the radius: about one candidate in
+  // five is a neighbour, and a branch on it is a coin toss). Each thread
+  // appends the lists of its block of queries to its own buffer, then copies
+  // them to their places. The lists and their order do not depend on the
+  // order the queries are taken in, nor on the thread count.
+  const std::uint32_t* order = nullptr;
+  if (queryOrder && queryOrder->size() == n) order = queryOrder->sortedIndices().data();
 #pragma omp parallel num_threads(nthreads) if (nthreads != 1)
   {
     const std::size_t t = std::size_t(omp_get_thread_num());
     const std::size_t teams = std::size_t(omp_get_num_threads());
-    const std::size_t i0 = n * t / teams, i1 = n * (t + 1) / teams;
-    std::vector<std::uint32_t>& buffer = out.threadScratch[t];
-    std::size_t used = 0;
-    for (std::size_t i = i0; i < i1; ++i) {
+    const std::size_t k0 = n * t / teams, k1 = n * (t + 1) / teams;
+    NeighborLists::ThreadScratch& scratch = out.threadScratch[t];
+    std::vector<std::uint32_t>& buffer = scratch.lists;
+    std::size_t used = 0, candidates = 0;
+    std::size_t lastKey = ~std::size_t(0);
+    for (std::size_t q = k0; q < k1; ++q) {
+      const std::size_t i = order ? order[q] : q;
       const Vec3 xi = queries[i];
-      const std::uint32_t self = excludeSelf ? std::uint32_t(i) : ~0u;
-      const std::size_t first = used;
-      grid.forEachCandidateRun(xi, [&](std::uint32_t begin, std::uint32_t end) {
-        if (buffer.size() < used + (end - begin)) buffer.resize(2 * (used + (end - begin)));
-        std::uint32_t* dst = buffer.data() + used;
-        std::size_t kept = 0;
-        for (std::uint32_t s = begin; s < end; ++s) {
-          const std::uint32_t j = grid.sortedIndex(s);
-          const Vec3 d = grid.sortedPoint(s) - xi;
-          dst[kept] = j;
-          kept += (d.squaredNorm() < r2) & (j != self);
-        }
-        used += kept;
-      });
-      out.offsets[i + 1] = std::uint32_t(used - first);
+      int c[3];
+      grid.cellOf(xi, c);
+      const std::size_t key = grid.cellKey(c);
+      if (key != lastKey) {
+        lastKey = key;
+        candidates = 0;
+        scratch.runs.clear();
+        grid.forEachRunAround(c, [&](std::uint32_t begin, std::uint32_t end) {
+          const std::size_t need = candidates + (end - begin);
+          if (scratch.candidate.size() < need) {
+            for (auto* v : {&scratch.cx, &scratch.cy, &scratch.cz, &scratch.d2}) v->resize(2 * need);
+            scratch.candidate.resize(2 * need);
+          }
+          scratch.runs.push_back({begin, end, std::uint32_t(candidates)});
+          for (std::uint32_t s = begin; s < end; ++s, ++candidates) {
+            const Vec3& p = grid.sortedPoint(s);
+            scratch.candidate[candidates] = grid.sortedIndex(s);
+            scratch.cx[candidates] = p[0];
+            scratch.cy[candidates] = p[1];
+            scratch.cz[candidates] = p[2];
+          }
+        });
+      }
+      const Real qx = xi[0], qy = xi[1], qz = xi[2];
+      Real* __restrict d2 = scratch.d2.data();
+      const Real* __restrict cx = scratch.cx.data();
+      const Real* __restrict cy = scratch.cy.data();
+      const Real* __restrict cz = scratch.cz.data();
+      for (std::size_t k = 0; k < candidates; ++k) {
+        const Real dx = cx[k] - qx, dy = cy[k] - qy, dz = cz[k] - qz;
+        d2[k] = dx * dx + dy * dy + dz * dz;
+      }
+      if (excludeSelf) {
+        // The query is one of its own candidates, in exactly one run: it
+        // is moved out of reach rather than tested for in the loop below.
+        const std::uint32_t slot = grid.slotOf(std::uint32_t(i));
+        for (const NeighborLists::Run& run : scratch.runs)
+          if (slot >= run.begin && slot < run.end) {
+            d2[run.at + (slot - run.begin)] = std::numeric_limits<Real>::infinity();
+            break;
+          }
+      }
+      if (buffer.size() < used + candidates) buffer.resize(2 * (used + candidates));
+      const std::uint32_t* candidate = scratch.candidate.data();
+      std::uint32_t* dst = buffer.data() + used;
+      std::size_t kept = 0;
+#pragma GCC unroll 4
+      for (std::size_t k = 0; k < candidates; ++k) {
+        dst[kept] = candidate[k];
+        kept += d2[k] < r2;
+      }
+      out.start[i] = std::uint32_t(used);
+      out.offsets[i + 1] = std::uint32_t(kept);
+      used += kept;
     }
 #pragma omp barrier
 #pragma omp single
@@ -115,8 +178,11 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
       for (std::size_t i = 0; i < n; ++i) out.offsets[i + 1] += out.offsets[i];
       out.indices.resize(out.offsets[n]);
     }
-    std::copy(buffer.begin(), buffer.begin() + std::ptrdiff_t(used),
-              out.indices.begin() + std::ptrdiff_t(out.offsets[i0]));
+    for (std::size_t q = k0; q < k1; ++q) {
+      const std::size_t i = order ? order[q] : q;
+      std::copy_n(buffer.data() + out.start[i], out.offsets[i + 1] - out.offsets[i],
+                  out.indices.data() + out.offsets[i]);
+    }
   }
 }
 

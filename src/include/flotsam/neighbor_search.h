@@ -12,6 +12,7 @@
 
 #include <flotsam/real.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -45,9 +46,16 @@ class UniformGrid {
   void forEachCandidateRun(const Vec3& x, F&& f) const {
     int c[3];
     cellOf(x, c);
-    const int x0 = c[0] > 0 ? c[0] - 1 : 0, x1 = c[0] + 1 < m_dims[0] ? c[0] + 1 : c[0];
-    const int y0 = c[1] > 0 ? c[1] - 1 : 0, y1 = c[1] + 1 < m_dims[1] ? c[1] + 1 : c[1];
-    const int z0 = c[2] > 0 ? c[2] - 1 : 0, z1 = c[2] + 1 < m_dims[2] ? c[2] + 1 : c[2];
+    forEachRunAround(c, f);
+  }
+
+  /// forEachCandidateRun for a point in cell c (from cellOf).
+  template <class F>
+  void forEachRunAround(const int c[3], F&& f) const {
+    const int k = m_reach;
+    const int x0 = std::max(c[0] - k, 0), x1 = std::min(c[0] + k, m_dims[0] - 1);
+    const int y0 = std::max(c[1] - k, 0), y1 = std::min(c[1] + k, m_dims[1] - 1);
+    const int z0 = std::max(c[2] - k, 0), z1 = std::min(c[2] + k, m_dims[2] - 1);
     for (int z = z0; z <= z1; ++z)
       for (int y = y0; y <= y1; ++y) {
         // Cells adjacent in x are adjacent in memory: one contiguous run.
@@ -61,11 +69,19 @@ class UniformGrid {
   /// The point in sorted slot s, and its index in the points given to build().
   [[nodiscard]] const Vec3& sortedPoint(std::uint32_t s) const { return m_sortedPoints[s]; }
   [[nodiscard]] std::uint32_t sortedIndex(std::uint32_t s) const { return m_sorted[s]; }
+  /// The point indices in cell order (skipped points left out).
+  [[nodiscard]] std::span<const std::uint32_t> sortedIndices() const { return m_sorted; }
+  /// The sorted slot of point i (~0u for a point skipped by build()).
+  [[nodiscard]] std::uint32_t slotOf(std::uint32_t i) const { return m_slotOfPoint[i]; }
 
   /// Number of points that were sorted in (skipped ones excluded).
   [[nodiscard]] std::size_t size() const { return m_sorted.size(); }
   /// Cell coordinates of x, clamped to the grid.
   void cellOf(const Vec3& x, int c[3]) const;
+  /// One number per cell: points in cells of equal keys have the same candidates.
+  [[nodiscard]] std::size_t cellKey(const int c[3]) const {
+    return (std::size_t(c[2]) * m_dims[1] + c[1]) * m_dims[0] + c[0];
+  }
   [[nodiscard]] const int* dims() const { return m_dims; }
 
  private:
@@ -76,11 +92,13 @@ class UniformGrid {
   Eigen::Vector3d m_origin = Eigen::Vector3d::Zero();
   Eigen::Vector3d m_invCell = Eigen::Vector3d::Ones();
   int m_dims[3] = {1, 1, 1};
+  int m_reach = 1;  ///< cells searched on each side of a query's cell
   std::vector<std::uint32_t> m_cellStart;  ///< prefix sums, one more than cells
   std::vector<std::uint32_t> m_sorted;     ///< point indices, by cell
   /// The points in m_sorted's order: a query's candidates are read from
   /// contiguous memory instead of gathered from all over the point array.
   std::vector<Vec3> m_sortedPoints;
+  std::vector<std::uint32_t> m_slotOfPoint;  ///< inverse of m_sorted
   std::vector<std::uint32_t> m_cellOfPoint;
   std::vector<std::uint32_t> m_cursor;  ///< scatter positions of build()
 };
@@ -90,9 +108,21 @@ class UniformGrid {
 struct NeighborLists {
   std::vector<std::uint32_t> offsets;
   std::vector<std::uint32_t> indices;
-  /// Per-thread lists of the last build, kept so that a build allocates
-  /// nothing once the lists have reached their size.
-  std::vector<std::vector<std::uint32_t>> threadScratch;
+  /// Where query i's list sat in its thread's buffer (scratch of the build).
+  std::vector<std::uint32_t> start;
+  /// Per-thread buffers of the last build, kept so that a build allocates
+  /// nothing once they have reached their size.
+  /// A run of sorted slots [begin, end) gathered to candidate `at` onwards.
+  struct Run {
+    std::uint32_t begin, end, at;
+  };
+  struct ThreadScratch {
+    std::vector<std::uint32_t> lists;      ///< the thread's lists, back to back
+    std::vector<std::uint32_t> candidate;  ///< the current cell's candidates
+    std::vector<Real> cx, cy, cz, d2;      ///< their coordinates and distances²
+    std::vector<Run> runs;                 ///< where the candidates came from
+  };
+  std::vector<ThreadScratch> threadScratch;
 
   [[nodiscard]] std::span<const std::uint32_t> of(std::size_t i) const {
     return {indices.data() + offsets[i], indices.data() + offsets[i + 1]};
@@ -100,12 +130,16 @@ struct NeighborLists {
   [[nodiscard]] std::size_t queryCount() const { return offsets.empty() ? 0 : offsets.size() - 1; }
 };
 
-/// For each query point, the points of `grid` (indexing `points`) closer than
-/// `radius`. With `excludeSelf`, queries and points are the same set and i is
-/// left out of its own list. `threads` ≤ 0 uses OpenMP's default.
+/// For each query point, the points of `grid` (indexing `points`, which the
+/// grid was built from) closer than `radius`. With `excludeSelf`, queries and
+/// points are the same set and i is left out of its own list. `threads` ≤ 0
+/// uses OpenMP's default. `queryOrder`, a grid built over the queries
+/// themselves, only sets the order the queries are taken in: in its cell
+/// order, neighbouring queries share candidates and the search is faster.
+/// The lists are the same with or without it, and for any thread count.
 void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
                         std::span<const Vec3> queries, Real radius, bool excludeSelf,
-                        NeighborLists& out, int threads);
+                        NeighborLists& out, int threads, const UniformGrid* queryOrder = nullptr);
 
 /// A permutation that orders points along a Z-order (Morton) curve of cells of
 /// width `cellSize`: perm[k] is the old index of the point that goes to k.
