@@ -10,10 +10,13 @@
 namespace flotsam {
 
 namespace {
-// Cells per search radius. Cells of half the radius (searched two deep)
-// cover 5³/8 ≈ 15.6 radius³ around a query instead of 27 for cells of the
-// radius, so a query tests 125 candidates instead of 216 on the rest
-// lattice of spacing radius/2 (the sphere holds 33).
+// Cells per search radius. Cells of half the radius, searched two deep,
+// cover 5³/8 ≈ 15.6 radius³ around a query instead of 27, 125 candidates
+// instead of 216 on the rest lattice; but with about one particle per cell,
+// queries no longer share their cell's gathered candidates. Measured
+// (callgrind, bench_dam_break.json r = 0.025, 20 steps): 1.16G instructions
+// in the search at 2 cells per radius, 0.59G at 1; WCSPH 1000 steps, 2
+// threads: 4.2–4.4 s of search against 1.9 s.
 constexpr int kCellsPerRadius = 1;
 }  // namespace
 
