@@ -387,8 +387,8 @@ void FluidWorld::prepareStep(int threads, StepTimes* times) {
   // Density, ρ_i = m W(0) + Σ_j m W_ij + Σ_b Ψ_b W_ib (Akinci 2012, eq. 6),
   // and the pairs' kernel gradients, from one distance per pair.
   const Real m = m_mass;
-  s.fluidGradScale.resize(s.fluidNbrs.indices.size());
-  s.boundaryGradScale.resize(s.boundaryNbrs.indices.size());
+  resizeWithoutCopy(s.fluidGradScale, s.fluidNbrs.indices.size());
+  resizeWithoutCopy(s.boundaryGradScale, s.boundaryNbrs.indices.size());
   visitKernel(m_def.kernel, support, [&](const auto& K) {
     const Real w0 = K.W0();
 #pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)

@@ -18,6 +18,8 @@ namespace {
 // in the search at 2 cells per radius, 0.59G at 1; WCSPH 1000 steps, 2
 // threads: 4.2–4.4 s of search against 1.9 s.
 constexpr int kCellsPerRadius = 1;
+// Entries per block of a thread's list storage (256 KiB).
+constexpr std::size_t kListBlock = std::size_t(1) << 16;
 }  // namespace
 
 void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& region,
@@ -103,9 +105,9 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
   // (a loop the compiler vectorises) and appends its list branch-free (the
   // slot is written and kept only within the radius: about one candidate in
   // five is a neighbour, and a branch on it is a coin toss). Each thread
-  // appends the lists of its block of queries to its own buffer, then copies
-  // them to their places. The lists and their order do not depend on the
-  // order the queries are taken in, nor on the thread count.
+  // appends the lists of its block of queries to its own blocks of storage,
+  // then copies them to their places. The lists and their order do not
+  // depend on the order the queries are taken in, nor on the thread count.
   const std::uint32_t* order = nullptr;
   if (queryOrder && queryOrder->size() == n) order = queryOrder->sortedIndices().data();
 #pragma omp parallel num_threads(nthreads) if (nthreads != 1)
@@ -114,8 +116,11 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
     const std::size_t teams = std::size_t(omp_get_num_threads());
     const std::size_t k0 = n * t / teams, k1 = n * (t + 1) / teams;
     NeighborLists::ThreadScratch& scratch = out.threadScratch[t];
-    std::vector<std::uint32_t>& buffer = scratch.lists;
-    std::size_t used = 0, candidates = 0;
+    // Fixed blocks, not one growing vector: a vector that grows holds its
+    // old and new storage at once, and its doubling keeps up to twice the
+    // lists for good; that made the peak memory of the search 400 bytes per
+    // fluid particle at 100k particles, three copies of the lists.
+    std::size_t block = 0, used = 0, candidates = 0;
     std::size_t lastKey = ~std::size_t(0);
     for (std::size_t q = k0; q < k1; ++q) {
       const std::size_t i = order ? order[q] : q;
@@ -162,16 +167,25 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
             break;
           }
       }
-      if (buffer.size() < used + candidates) buffer.resize(2 * (used + candidates));
+      // A list never straddles two blocks; a block is the larger of the
+      // standard size and what a list may need.
+      if (block < scratch.blocks.size() && used + candidates > scratch.blocks[block].size()) {
+        ++block;
+        used = 0;
+      }
+      if (block == scratch.blocks.size())
+        scratch.blocks.emplace_back(std::max(kListBlock, candidates));
+      else if (scratch.blocks[block].size() < candidates)
+        scratch.blocks[block].assign(candidates, 0);
       const std::uint32_t* candidate = scratch.candidate.data();
-      std::uint32_t* dst = buffer.data() + used;
+      std::uint32_t* dst = scratch.blocks[block].data() + used;
       std::size_t kept = 0;
 #pragma GCC unroll 4
       for (std::size_t k = 0; k < candidates; ++k) {
         dst[kept] = candidate[k];
         kept += d2[k] < r2;
       }
-      out.start[i] = std::uint32_t(used);
+      out.start[i] = std::uint64_t(block) << 32 | used;
       out.offsets[i + 1] = std::uint32_t(kept);
       used += kept;
     }
@@ -179,12 +193,13 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
 #pragma omp single
     {
       for (std::size_t i = 0; i < n; ++i) out.offsets[i + 1] += out.offsets[i];
-      out.indices.resize(out.offsets[n]);
+      resizeWithoutCopy(out.indices, out.offsets[n]);
     }
     for (std::size_t q = k0; q < k1; ++q) {
       const std::size_t i = order ? order[q] : q;
-      std::copy_n(buffer.data() + out.start[i], out.offsets[i + 1] - out.offsets[i],
-                  out.indices.data() + out.offsets[i]);
+      const std::uint64_t at = out.start[i];
+      std::copy_n(scratch.blocks[at >> 32].data() + (at & 0xffffffffu),
+                  out.offsets[i + 1] - out.offsets[i], out.indices.data() + out.offsets[i]);
     }
   }
 }

@@ -108,8 +108,9 @@ class UniformGrid {
 struct NeighborLists {
   std::vector<std::uint32_t> offsets;
   std::vector<std::uint32_t> indices;
-  /// Where query i's list sat in its thread's buffer (scratch of the build).
-  std::vector<std::uint32_t> start;
+  /// Where query i's list sat in its thread's blocks, block << 32 | entry
+  /// (scratch of the build).
+  std::vector<std::uint64_t> start;
   /// Per-thread buffers of the last build, kept so that a build allocates
   /// nothing once they have reached their size.
   /// A run of sorted slots [begin, end) gathered to candidate `at` onwards.
@@ -117,7 +118,7 @@ struct NeighborLists {
     std::uint32_t begin, end, at;
   };
   struct ThreadScratch {
-    std::vector<std::uint32_t> lists;      ///< the thread's lists, back to back
+    std::vector<std::vector<std::uint32_t>> blocks;  ///< the thread's lists
     std::vector<std::uint32_t> candidate;  ///< the current cell's candidates
     std::vector<Real> cx, cy, cz, d2;      ///< their coordinates and distances²
     std::vector<Run> runs;                 ///< where the candidates came from
@@ -129,6 +130,19 @@ struct NeighborLists {
   }
   [[nodiscard]] std::size_t queryCount() const { return offsets.empty() ? 0 : offsets.size() - 1; }
 };
+
+/// Resizes v to `size` elements. Where that needs more storage, the old
+/// storage is released first and 1/16 more is taken: the contents are not
+/// kept, no copy is made, and the old and new storage are never held at once
+/// (a vector's own growth holds both and doubles).
+template <class T>
+void resizeWithoutCopy(std::vector<T>& v, std::size_t size) {
+  if (v.capacity() < size) {
+    std::vector<T>().swap(v);
+    v.reserve(size + size / 16);
+  }
+  v.resize(size);
+}
 
 /// For each query point, the points of `grid` (indexing `points`, which the
 /// grid was built from) closer than `radius`. With `excludeSelf`, queries and
