@@ -23,3 +23,13 @@ flotsam_set_warnings(bench_mesh_sampling)
 add_executable(bench_tradeoff bench_tradeoff.cpp)
 target_link_libraries(bench_tradeoff PRIVATE flotsam::scene)
 flotsam_set_warnings(bench_tradeoff)
+
+# Performance: the reference dam break against SPlisHSPlasH's published
+# figures, cost and memory per particle from 10k to 1M particles and 1 against
+# N threads, and the coupling's share with 20 floating bricks; every case in a
+# child process of its own so that each peak RSS is that case's.
+# bench/performance.sh runs it and plots the scaling.
+add_executable(bench_performance bench_performance.cpp)
+target_link_libraries(bench_performance PRIVATE flotsam::scene)
+target_compile_definitions(bench_performance PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+flotsam_set_warnings(bench_performance)
