@@ -387,6 +387,7 @@ void FluidWorld::prepareStep(int threads, StepTimes* times) {
   // Density, ρ_i = m W(0) + Σ_j m W_ij + Σ_b Ψ_b W_ib (Akinci 2012, eq. 6),
   // and the pairs' kernel gradients, from one distance per pair.
   const Real m = m_mass;
+  s.volume.resize(n);
   resizeWithoutCopy(s.fluidGradScale, s.fluidNbrs.indices.size());
   resizeWithoutCopy(s.boundaryGradScale, s.boundaryNbrs.indices.size());
   visitKernel(m_def.kernel, support, [&](const auto& K) {
@@ -408,6 +409,7 @@ void FluidWorld::prepareStep(int threads, StepTimes* times) {
         s.boundaryGradScale[k] = K.dWdrOverR(r);
       }
       s.rho[i] = m * fluid + solid;
+      s.volume[i] = m / s.rho[i];
     }
   });
   if (times) times->density = secondsBetween(densityStart, Clock::now());
@@ -419,7 +421,6 @@ void FluidWorld::computeNonPressure(int threads) {
   State& s = *m_s;
   NonPressureParams params;
   params.gravity = m_def.gravity;
-  params.mass = m_mass;
   params.restDensity = m_def.restDensity;
   params.viscosity = m_def.viscosity;
   params.boundaryViscosity = m_def.boundaryViscosity;

@@ -27,6 +27,9 @@ struct FluidWorld::State {
   // Fluid particles, one array per attribute (see FluidWorld for why).
   std::vector<Vec3> x, v, a;
   std::vector<Real> rho, p;
+  /// m/ρ_i, m³, computed with the densities (the pair loops multiply by it
+  /// instead of dividing per pair).
+  std::vector<Real> volume;
   std::vector<std::uint32_t> id;
   // Scratch of the solvers, sized with the particles.
   std::vector<Real> scratch0, scratch1;

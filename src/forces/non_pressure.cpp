@@ -48,7 +48,7 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
           const Real r2 = xij.squaredNorm();
           if (viscous) {
             const Real vx = (vi - s.v[j]).dot(xij);
-            visc += (p.mass / s.rho[j]) * vx / (r2 + eps) * (xij * s.fluidGradScale[k]);
+            visc += s.volume[j] * vx / (r2 + eps) * (xij * s.fluidGradScale[k]);
           }
           if (cohesive) coh += xij * K.W(std::sqrt(r2));
         }

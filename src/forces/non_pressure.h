@@ -9,7 +9,6 @@ namespace flotsam {
 
 struct NonPressureParams {
   Vec3 gravity = Vec3::Zero();
-  Real mass = 0;
   Real restDensity = 0;
   Real viscosity = 0;          ///< fluid ν, m²/s; 0 skips the term
   Real boundaryViscosity = 0;  ///< fluid–solid ν, m²/s; 0 skips the term

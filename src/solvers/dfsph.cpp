@@ -153,8 +153,9 @@ class Dfsph final : public PressureSolver {
     const FluidDef& def = world.def();
     const std::size_t n = s.x.size();
     const Context c{s, world.particleMass(), def.restDensity, dt, def.gravity, threads > 0 ? threads : 0};
-    for (auto* v : {&m_alpha, &m_pr2, &m_source, &m_error, &m_pv}) v->resize(n);
-    for (auto* v : {&m_u, &m_base, &m_aDiv, &m_aDens}) v->resize(n);
+    for (auto* v : {&m_alpha, &m_pr2, &m_source, &m_error, &m_pv, &m_wallVelocity, &m_wallReach})
+      v->resize(n);
+    for (auto* v : {&m_u, &m_base, &m_aDiv, &m_aDens, &m_wallGrad, &m_wallHead}) v->resize(n);
     computeFactors(K, c);
     const int nt = c.nthreads;
 
@@ -230,11 +231,22 @@ class Dfsph final : public PressureSolver {
         sumGrad += g;
         sumSquares += g.squaredNorm();
       }
-      Vec3 wallGrad = Vec3::Zero();
+      Vec3 wallGrad = Vec3::Zero(), wallHead = Vec3::Zero();
+      Real wallVelocity = 0, reach = -std::numeric_limits<Real>::infinity();
       for (std::uint32_t k = s.boundaryNbrs.offsets[i]; k < s.boundaryNbrs.offsets[i + 1]; ++k) {
-        const Vec3 xib = xi - s.bx[s.boundaryNbrs.indices[k]];
-        wallGrad += s.bpsi[s.boundaryNbrs.indices[k]] * (xib * s.boundaryGradScale[k]);
+        const std::uint32_t b = s.boundaryNbrs.indices[k];
+        const Vec3 xib = xi - s.bx[b];
+        const Vec3 g = s.bpsi[b] * (xib * s.boundaryGradScale[k]);
+        const Real head = c.g.dot(xib);
+        wallGrad += g;
+        wallHead += head * g;
+        wallVelocity += s.bv[b].dot(g);
+        reach = std::max(reach, head);
       }
+      m_wallGrad[i] = wallGrad;
+      m_wallHead[i] = wallHead;
+      m_wallVelocity[i] = wallVelocity;
+      m_wallReach[i] = reach;
       sumGrad += wallGrad;
       // The wall term acts with the mirrored pressure, twice p_i (see the
       // file comment): the diagonal's own part is (G + G_b)·G, G = G_f + G_b.
@@ -251,14 +263,13 @@ class Dfsph final : public PressureSolver {
     return mirror == Mirror::Hydrostatic ? std::max(Real(0), pi - rhoi * c.g.dot(xib)) : pi;
   }
 
-  // a = a(P) for pressures P (Pa), into `out`.
+  // a = a(P) for pressures P (Pa), into `out`, given m_pr2 = P/ρ²; and the
+  // velocities u = m_base + dt a into m_u.
   void accelerations(const Context& c, const std::vector<Real>& P, Mirror mirror,
                      std::vector<Vec3>& out) {
     FluidWorld::State& s = c.s;
     const std::size_t n = s.x.size();
     const int nt = c.nthreads;
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) m_pr2[i] = P[i] / (s.rho[i] * s.rho[i]);
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 xi = s.x[i];
@@ -269,8 +280,17 @@ class Dfsph final : public PressureSolver {
         const Vec3 xij = xi - s.x[j];
         a -= c.m * (pr2i + m_pr2[j]) * (xij * s.fluidGradScale[k]);
       }
-      if (P[i] > 0) {
-        const Real rhoi = s.rho[i];
+      const Real rhoi = s.rho[i];
+      if (!(P[i] > 0)) {
+        // No wall term.
+      } else if (mirror == Mirror::Plain) {
+        // p_b = p_i: Σ_b Ψ_b 2 p_i/ρ_i² ∇W_ib.
+        a -= 2 * pr2i * m_wallGrad[i];
+      } else if (P[i] >= rhoi * m_wallReach[i]) {
+        // No sample's extrapolated pressure is clipped at zero, so the sum
+        // is linear in p_i: Σ_b Ψ_b (2 p_i − ρ_i g·x_ib)/ρ_i² ∇W_ib.
+        a -= 2 * pr2i * m_wallGrad[i] - m_wallHead[i] / rhoi;
+      } else {
         const Real invRho2 = 1 / (rhoi * rhoi);
         for (std::uint32_t k = s.boundaryNbrs.offsets[i]; k < s.boundaryNbrs.offsets[i + 1]; ++k) {
           const std::uint32_t b = s.boundaryNbrs.indices[k];
@@ -280,6 +300,7 @@ class Dfsph final : public PressureSolver {
         }
       }
       out[i] = a;
+      m_u[i] = m_base[i] + c.dt * a;
     }
   }
 
@@ -309,13 +330,13 @@ class Dfsph final : public PressureSolver {
   }
 
   // m_source[i] = Σ_j m (u_i − u_j)·∇W_ij + Σ_b Ψ_b (u_i − v_b)·∇W_ib, the
-  // rate Dρ_i/Dt for velocities u = m_base + dt a.
-  void densityRate(const Context& c, const std::vector<Vec3>& a) {
+  // rate Dρ_i/Dt for the velocities u in m_u, turned into the solve's source
+  // by toSource(i); m_error[i] from it.
+  template <class ToSource>
+  void densityRate(const Context& c, const Solve& solve, ToSource& toSource) {
     FluidWorld::State& s = c.s;
     const std::size_t n = s.x.size();
     const int nt = c.nthreads;
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) m_u[i] = m_base[i] + c.dt * a[i];
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 xi = s.x[i];
@@ -326,13 +347,11 @@ class Dfsph final : public PressureSolver {
         const Vec3 xij = xi - s.x[j];
         fluid += (ui - m_u[j]).dot(xij * s.fluidGradScale[k]);
       }
-      Real solid = 0;
-      for (std::uint32_t k = s.boundaryNbrs.offsets[i]; k < s.boundaryNbrs.offsets[i + 1]; ++k) {
-        const std::uint32_t b = s.boundaryNbrs.indices[k];
-        const Vec3 xib = xi - s.bx[b];
-        solid += s.bpsi[b] * (ui - s.bv[b]).dot(xib * s.boundaryGradScale[k]);
-      }
+      // Σ_b Ψ_b (u_i − v_b)·∇W_ib from the step's wall sums.
+      const Real solid = ui.dot(m_wallGrad[i]) - m_wallVelocity[i];
       m_source[i] = c.m * fluid + solid;
+      toSource(i);
+      m_error[i] = std::max(Real(0), m_source[i]) * solve.errorScale;
     }
   }
 
@@ -348,16 +367,15 @@ class Dfsph final : public PressureSolver {
     const int nt = c.nthreads;
     // Warm start (see kDensityWarmStart); P ≥ 0 holds already, max() only
     // guards against a state written by another solver.
+    const std::vector<Real>& rho = c.s.rho;
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) P[i] = solve.warmStart * std::max(Real(0), P[i]);
+    for (std::size_t i = 0; i < n; ++i) {
+      P[i] = solve.warmStart * std::max(Real(0), P[i]);
+      m_pr2[i] = P[i] / (rho[i] * rho[i]);
+    }
     auto averageError = [&] {
       accelerations(c, P, solve.mirror, a);
-      densityRate(c, a);
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-      for (std::size_t i = 0; i < n; ++i) {
-        toSource(i);
-        m_error[i] = std::max(Real(0), m_source[i]) * solve.errorScale;
-      }
+      densityRate(c, solve, toSource);
       double sum = 0;  // in index order: the same whatever the thread count
       for (std::size_t i = 0; i < n; ++i) sum += double(m_error[i]);
       return sum / double(n);
@@ -366,8 +384,10 @@ class Dfsph final : public PressureSolver {
     int it = 0;
     while ((err > double(solve.tolerance) || it < solve.minIterations) && it < maxIterations) {
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-      for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t i = 0; i < n; ++i) {
         P[i] += m_alpha[i] * std::max(Real(0), m_source[i]) * solve.stepScale;
+        m_pr2[i] = P[i] / (rho[i] * rho[i]);
+      }
       err = averageError();
       ++it;
     }
@@ -381,6 +401,13 @@ class Dfsph final : public PressureSolver {
   // scratch1, Pa·s).
   std::vector<Real> m_alpha, m_pr2, m_source, m_error, m_pv;
   std::vector<Vec3> m_u, m_base, m_aDiv, m_aDens;
+  // Per particle, the step's sums over its wall samples b, which the
+  // iterations use instead of visiting the samples (the samples' positions,
+  // velocities and volumes do not change within a step): Σ Ψ_b ∇W_ib,
+  // Σ Ψ_b (g·x_ib) ∇W_ib, Σ Ψ_b v_b·∇W_ib, and max g·x_ib (−∞ with no
+  // samples), beyond which the hydrostatic mirror clips no sample at zero.
+  std::vector<Vec3> m_wallGrad, m_wallHead;
+  std::vector<Real> m_wallVelocity, m_wallReach;
   bool m_converged = true;
   bool m_lastConverged = true;
 };

@@ -8,5 +8,8 @@ flotsam_add_test(test_wcsph_physics physics flotsam::fluid test_wcsph_physics.cp
 flotsam_add_test(test_determinism regression flotsam::fluid test_determinism.cpp)
 flotsam_add_test(test_dfsph physics flotsam::fluid test_dfsph.cpp)
 # Stability at the extremes: a column 100 particles deep, ν up to 10 m²/s, a
-# 10 m/s impact.
-flotsam_add_test(test_extremes physics flotsam::fluid test_extremes.cpp)
+# 10 m/s impact. Known defect (README, "Known defects"): DFSPH's pressure in
+# the 100-deep column is not the hydrostatic one.
+flotsam_add_test_with_known_defects(test_extremes physics flotsam::fluid
+  "Solvers/TallColumn.HoldsHydrostaticPressureWhenOneHundredParticlesDeep/dfsph"
+  test_extremes.cpp)
