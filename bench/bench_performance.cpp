@@ -164,6 +164,7 @@ struct Measured {
   double fluid = 0, coupling = 0, bullet = 0;
   double search = 0, pressure = 0;  ///< s of `fluid` in these phases
   double iterations = 0;            ///< mean pressure-solver iterations per step
+  double divergenceIterations = 0;  ///< of `iterations`, DFSPH's divergence solve's
   double avgDensityError = 0, maxDensityError = 0;
   double rssStart = kNaN, rssPeak = kNaN;  ///< bytes: before reading the scene, and the peak
   std::uint64_t hash = 0;                  ///< FluidWorld::stateHash at the end
@@ -184,6 +185,7 @@ constexpr Field kFields[] = {
     {"fluid_s", &Measured::fluid},                   {"coupling_s", &Measured::coupling},
     {"bullet_s", &Measured::bullet},                 {"search_s", &Measured::search},
     {"pressure_s", &Measured::pressure},             {"avg_iterations", &Measured::iterations},
+    {"avg_divergence_iterations", &Measured::divergenceIterations},
     {"avg_density_error", &Measured::avgDensityError}, {"max_density_error", &Measured::maxDensityError},
     {"rss_start_bytes", &Measured::rssStart},        {"peak_rss_bytes", &Measured::rssPeak},
 };
@@ -265,6 +267,7 @@ void stepDirectly(const Scene& scene, int threads, int warmup, int steps, Measur
     m.search += s.times.search;
     m.pressure += s.times.pressure;
     m.iterations += s.solverIterations;
+    m.divergenceIterations += s.divergenceIterations;
     errorTimesDt += s.avgDensityError * s.dt;
     m.maxDensityError = std::max(m.maxDensityError, s.maxDensityError);
     m.steps = k + 1;
@@ -277,6 +280,7 @@ void stepDirectly(const Scene& scene, int threads, int warmup, int steps, Measur
   m.loop = m.fluid = std::chrono::duration<double>(Clock::now() - start).count();
   m.simulated = world.time() - timeStart;
   m.iterations /= m.steps;
+  m.divergenceIterations /= m.steps;
   m.avgDensityError = m.simulated > 0 ? errorTimesDt / m.simulated : 0;
   m.hash = world.stateHash();
   if (m.status != "diverged") m.status = "ok";
@@ -307,6 +311,7 @@ void runThroughRunner(const Scene& scene, int threads, const fs::path& work, Mea
   m.search = s.fluidPhases.search;
   m.pressure = s.fluidPhases.pressure;
   m.iterations = s.avgSolverIterations;
+  m.divergenceIterations = s.avgDivergenceIterations;
   m.avgDensityError = s.avgDensityError;
   m.maxDensityError = s.maxDensityError;
 }
@@ -509,7 +514,7 @@ const char* verdict(bool good) { return good ? "meets goal" : "MISSES goal"; }
 constexpr const char* kPerformanceHeader =
     "run,solver,radius,duration_s,fixed_dt,stiffness,threads,status,particles,boundary_particles,steps,"
     "simulated_s,loop_s,wall_s,ms_per_step,particle_steps_per_s,sim_s_per_wall_s,avg_iterations,"
-    "avg_density_error,max_density_error,search_fraction,pressure_fraction,peak_rss_bytes,state_hash,"
+    "avg_divergence_iterations,avg_density_error,max_density_error,search_fraction,pressure_fraction,peak_rss_bytes,state_hash,"
     "ref_particles,ref_ms_per_step_min,ref_ms_per_step_max,ref_particle_steps_per_s_min,"
     "ref_particle_steps_per_s_max,ref_sim_s_per_wall_s_min,ref_sim_s_per_wall_s_max,ref_avg_iterations,"
     "ref_avg_density_error_min,ref_avg_density_error_max,ref_peak_rss_bytes,particle_steps_ratio,sim_rate_ratio";
@@ -560,7 +565,10 @@ int partReference(const Options& o, const fs::path& work) {
     const double pressureShare = m.fluid > 0 ? m.pressure / m.fluid : kNaN;
     printCells({r.name, m.status, human(m.fluidParticles), human(r.particles), human(m.steps), plain(msPerStep),
                 range(r.msPerStep, plain), human(rate), range(r.particleStepsPerS, human), g(rateRatio, "%.2f"),
-                plain(simRate), range(r.simSPerWallS, plain), g(simRatio, "%.2f"), g(m.iterations, "%.2f"),
+                plain(simRate), range(r.simSPerWallS, plain), g(simRatio, "%.2f"),
+                std::isfinite(refIterations)
+                    ? g(m.iterations - m.divergenceIterations, "%.1f") + "+" + g(m.divergenceIterations, "%.1f")
+                    : g(m.iterations, "%.2f"),
                 std::isfinite(refIterations) ? g(r.iterations[0], "%.1f") + "+" + g(r.iterations[1], "%.1f") : "1",
                 errorPercent(m.avgDensityError), errorRange(r.densityError), percent(searchShare),
                 percent(pressureShare), mb(m.rssPeak), mb(r.rssBytes)},
@@ -571,8 +579,8 @@ int partReference(const Options& o, const fs::path& work) {
         << (r.fixedDt > 0 ? g(r.fixedDt) : "") << ',' << g(stiffness) << ',' << o.threads << ',' << m.status << ','
         << g(m.fluidParticles) << ',' << g(m.boundaryParticles) << ',' << g(m.steps) << ',' << g(m.simulated)
         << ',' << g(m.loop) << ',' << g(m.wall) << ',' << g(msPerStep) << ',' << g(rate) << ',' << g(simRate)
-        << ',' << g(m.iterations) << ',' << g(m.avgDensityError) << ',' << g(m.maxDensityError) << ','
-        << g(searchShare) << ',' << g(pressureShare) << ',' << g(m.rssPeak, "%.0f") << ',' << hex(m.hash)
+        << ',' << g(m.iterations) << ',' << g(m.divergenceIterations) << ',' << g(m.avgDensityError) << ','
+        << g(m.maxDensityError) << ',' << g(searchShare) << ',' << g(pressureShare) << ',' << g(m.rssPeak, "%.0f") << ',' << hex(m.hash)
         << ',' << g(r.particles) << ',' << g(r.msPerStep[0]) << ',' << g(r.msPerStep[1]) << ','
         << g(r.particleStepsPerS[0]) << ',' << g(r.particleStepsPerS[1]) << ',' << g(r.simSPerWallS[0]) << ','
         << g(r.simSPerWallS[1]) << ',' << g(refIterations) << ',' << g(r.densityError[0]) << ','

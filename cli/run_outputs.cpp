@@ -199,6 +199,7 @@ bool RunOutputs::writeSummary(const RunResult& result, const std::optional<Diver
   j["fluid_particles"] = s.fluidParticles;
   j["boundary_particles"] = s.boundaryParticles;
   j["avg_solver_iterations"] = s.avgSolverIterations;
+  j["avg_divergence_iterations"] = s.avgDivergenceIterations;
   j["avg_density_error"] = s.avgDensityError;
   j["max_density_error"] = s.maxDensityError;
   j["threads"] = s.threads;

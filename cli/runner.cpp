@@ -108,6 +108,7 @@ std::string divergenceReason(std::uint32_t flags, const StepStats& stats, const 
 struct StepTotals {
   std::uint64_t steps = 0;
   double iterations = 0;
+  double divergenceIterations = 0;
   double errorTimesDt = 0;
   double time = 0;
   double maxError = 0;
@@ -117,6 +118,7 @@ struct StepTotals {
     ++steps;
     if (s.flags & kStepSolverNotConverged) ++unconverged;
     iterations += s.solverIterations;
+    divergenceIterations += s.divergenceIterations;
     errorTimesDt += s.avgDensityError * s.dt;
     time += s.dt;
     maxError = std::max(maxError, s.maxDensityError);
@@ -279,6 +281,7 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   summary.simulatedSeconds = world.time();
   summary.steps = world.steps();
   summary.avgSolverIterations = totals.steps ? totals.iterations / double(totals.steps) : 0;
+  summary.avgDivergenceIterations = totals.steps ? totals.divergenceIterations / double(totals.steps) : 0;
   summary.avgDensityError = totals.time > 0 ? totals.errorTimesDt / totals.time : row.avgDensityError;
   summary.maxDensityError = totals.maxError;
   summary.unconvergedSteps = totals.unconverged;

@@ -622,6 +622,7 @@ StepStats FluidWorld::step(const StepContext& ctx) {
   stats.times.nonPressure = secondsBetween(t, next);
   t = next;
   stats.solverIterations = m_solver->solve(*this, *m_s, dt, ctx.threads);
+  stats.divergenceIterations = m_solver->divergenceIterations();
   if (!m_solver->converged()) stats.flags |= kStepSolverNotConverged;
   next = Clock::now();
   stats.times.pressure = secondsBetween(t, next);

@@ -114,6 +114,7 @@ class Dfsph final : public PressureSolver {
 
   int solve(FluidWorld& world, FluidWorld::State& s, double dt, int threads) override {
     m_converged = true;
+    m_divergenceIterations = 0;
     if (s.x.empty() || !(dt > 0)) return 0;
     return visitKernel(world.def().kernel, world.supportRadius(),
                        [&](const auto& K) { return solveWith(K, world, s, Real(dt), threads); });
@@ -125,6 +126,7 @@ class Dfsph final : public PressureSolver {
   }
 
   [[nodiscard]] bool converged() const override { return m_converged; }
+  [[nodiscard]] int divergenceIterations() const override { return m_divergenceIterations; }
 
  private:
   // Which pressure a wall sample mirrors (see the file comment).
@@ -175,6 +177,7 @@ class Dfsph final : public PressureSolver {
     const int divergenceIterations =
         iterate(c, divergence, def.maxIterations, m_pv, m_aDiv, divergenceSource);
     const bool divergenceConverged = m_lastConverged;
+    m_divergenceIterations = divergenceIterations;
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
     for (std::size_t i = 0; i < n; ++i) s.scratch1[i] = m_pv[i] * dt;
 
@@ -410,6 +413,7 @@ class Dfsph final : public PressureSolver {
   std::vector<Real> m_wallVelocity, m_wallReach;
   bool m_converged = true;
   bool m_lastConverged = true;
+  int m_divergenceIterations = 0;
 };
 
 }  // namespace

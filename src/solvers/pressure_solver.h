@@ -24,6 +24,9 @@ class PressureSolver {
   [[nodiscard]] virtual double maxTimeStep(const FluidWorld& world) const = 0;
   /// Whether the last solve reached its tolerance.
   [[nodiscard]] virtual bool converged() const { return true; }
+  /// Of the last solve's iterations, those spent on the divergence (0 for
+  /// a solver without a divergence solve).
+  [[nodiscard]] virtual int divergenceIterations() const { return 0; }
 };
 
 /// The registry: a solver by its scene name, or nullptr for an unknown name.

@@ -125,6 +125,9 @@ struct StepTimes {
 struct StepStats {
   double dt = 0;                 ///< s
   int solverIterations = 0;      ///< pressure solver iterations (1 for WCSPH)
+  /// Of solverIterations, those of DFSPH's divergence solve (0 for WCSPH);
+  /// the rest are its constant-density solve's.
+  int divergenceIterations = 0;
   double avgDensityError = 0;    ///< mean of max(0, ρ−ρ0)/ρ0 over fluid particles
   double maxDensityError = 0;    ///< max of the same
   double maxSpeed = 0;           ///< m/s, after the step

@@ -55,6 +55,8 @@ struct RunSummary {
   std::size_t fluidParticles = 0;  ///< fluid particles
   std::size_t boundaryParticles = 0;  ///< boundary samples of all sets
   double avgSolverIterations = 0;  ///< mean pressure-solver iterations per step
+  /// Of avgSolverIterations, DFSPH's divergence solve's (0 for WCSPH).
+  double avgDivergenceIterations = 0;
   double avgDensityError = 0;      ///< time average (weighted by dt) of the per-step average density error
   double maxDensityError = 0;      ///< largest per-step maximum density error
   int threads = 0;                 ///< OpenMP threads used
