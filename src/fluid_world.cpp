@@ -284,9 +284,35 @@ void FluidWorld::updateBoundaryVolumes(int threads) {
   s.staticVolumesDirty = false;
 }
 
+namespace {
+// Bounds of the finite points; an empty box at the origin when there are none.
+Aabb finiteBounds(std::span<const Vec3> x) {
+  Aabb bounds{Vec3::Constant(std::numeric_limits<Real>::max()),
+              Vec3::Constant(std::numeric_limits<Real>::lowest())};
+  for (const Vec3& p : x)
+    if (p.allFinite()) {
+      bounds.lo = bounds.lo.cwiseMin(p);
+      bounds.hi = bounds.hi.cwiseMax(p);
+    }
+  if (!(bounds.lo.array() <= bounds.hi.array()).all()) bounds = Aabb{};
+  return bounds;
+}
+}  // namespace
+
 void FluidWorld::reorder() {
   State& s = *m_s;
-  const std::vector<std::uint32_t> perm = zOrderPermutation(s.x, supportRadius());
+  // Along a Z-curve of the cells of the grid prepareStep builds next (the
+  // same points, bounds and cell size): neighbours are near in memory, and
+  // the particles of a cell are consecutive, so that the search, taking its
+  // queries in index order, gathers a cell's candidates once for all of
+  // them, and lays the lists out in the order the solvers' loops read them.
+  // Measured on a 0.5 m layer of 100k particles (30 DFSPH steps): with the
+  // particles in the grid's row-major cell order, DFSPH's iterations took
+  // 30% longer (neighbours a slab apart in memory); with the queries taken
+  // in cell order over a Z-curve not aligned with the cells, the lists came
+  // in an order of their own and the iterations took 25% longer.
+  s.fluidGrid.build(s.x, supportRadius(), finiteBounds(s.x), false);
+  const std::vector<std::uint32_t> perm = s.fluidGrid.zOrder(s.x);
   applyPermutation(s.x, perm);
   applyPermutation(s.v, perm);
   applyPermutation(s.rho, perm);
@@ -327,14 +353,7 @@ void FluidWorld::prepareStep(int threads, StepTimes* times) {
   if (s.staticVolumesDirty) updateBoundaryVolumes(threads);
 
   const std::size_t n = s.x.size();
-  Aabb bounds{Vec3::Constant(std::numeric_limits<Real>::max()),
-              Vec3::Constant(std::numeric_limits<Real>::lowest())};
-  for (std::size_t i = 0; i < n; ++i)
-    if (s.x[i].allFinite()) {
-      bounds.lo = bounds.lo.cwiseMin(s.x[i]);
-      bounds.hi = bounds.hi.cwiseMax(s.x[i]);
-    }
-  if (!(bounds.lo.array() <= bounds.hi.array()).all()) bounds = Aabb{};
+  const Aabb bounds = finiteBounds(s.x);
   s.fluidBounds = bounds;
   const Aabb reach = bounds.inflated(support);
 
@@ -378,9 +397,8 @@ void FluidWorld::prepareStep(int threads, StepTimes* times) {
 
   s.fluidGrid.build(s.x, support, bounds, false);
   s.boundaryGrid.build(s.bx, support, reach, true);
-  buildNeighborLists(s.fluidGrid, s.x, s.x, support, true, s.fluidNbrs, threads, &s.fluidGrid);
-  buildNeighborLists(s.boundaryGrid, s.bx, s.x, support, false, s.boundaryNbrs, threads,
-                     &s.fluidGrid);
+  buildNeighborLists(s.fluidGrid, s.x, s.x, support, true, s.fluidNbrs, threads);
+  buildNeighborLists(s.boundaryGrid, s.bx, s.x, support, false, s.boundaryNbrs, threads);
   const auto densityStart = Clock::now();
   if (times) times->search = secondsBetween(searchStart, densityStart);
 
@@ -396,13 +414,13 @@ void FluidWorld::prepareStep(int threads, StepTimes* times) {
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 xi = s.x[i];
       Real fluid = w0;
-      for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+      for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
         const Real r = (xi - s.x[s.fluidNbrs.indices[k]]).norm();
         fluid += K.W(r);
         s.fluidGradScale[k] = K.dWdrOverR(r);
       }
       Real solid = 0;
-      for (std::uint32_t k = s.boundaryNbrs.offsets[i]; k < s.boundaryNbrs.offsets[i + 1]; ++k) {
+      for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
         const std::uint32_t b = s.boundaryNbrs.indices[k];
         const Real r = (xi - s.bx[b]).norm();
         solid += s.bpsi[b] * K.W(r);
@@ -558,7 +576,7 @@ void FluidWorld::computeLoads() {
   const double m = m_mass;
   const std::size_t n = s.x.size();
   for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t begin = s.boundaryNbrs.offsets[i], end = s.boundaryNbrs.offsets[i + 1];
+    const std::uint32_t begin = s.boundaryNbrs.begin[i], end = s.boundaryNbrs.end[i];
     for (std::uint32_t k = begin; k < end; ++k) {
       const std::uint32_t b = s.boundaryNbrs.indices[k];
       const std::uint32_t slot = s.bset[b];

@@ -42,7 +42,7 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
       if (viscous || cohesive) {
         Vec3 visc = Vec3::Zero();
         Vec3 coh = Vec3::Zero();
-        for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+        for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
           const std::uint32_t j = s.fluidNbrs.indices[k];
           const Vec3 xij = xi - s.x[j];
           const Real r2 = xij.squaredNorm();
@@ -56,7 +56,7 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
         a += (viscFactor * p.restDensity / s.rho[i]) * visc - p.surfaceTension * coh;
       }
       if (wallFriction) {
-        const std::uint32_t begin = s.boundaryNbrs.offsets[i];
+        const std::uint32_t begin = s.boundaryNbrs.begin[i];
         const auto list = s.boundaryNbrs.of(i);
         for (std::size_t k = 0; k < list.size(); ++k) {
           const std::uint32_t b = list[k];

@@ -1,6 +1,8 @@
 #include <flotsam/neighbor_search.h>
 
 #include <algorithm>
+#include <stdexcept>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -18,20 +20,25 @@ namespace {
 // in the search at 2 cells per radius, 0.59G at 1; WCSPH 1000 steps, 2
 // threads: 4.2–4.4 s of search against 1.9 s.
 constexpr int kCellsPerRadius = 1;
-// Entries per block of a thread's list storage (256 KiB).
-constexpr std::size_t kListBlock = std::size_t(1) << 16;
+// Entries per block of list storage a thread claims (64 KiB).
+constexpr std::size_t kListBlock = std::size_t(1) << 14;
 }  // namespace
 
 void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& region,
                         bool skipOutside, std::size_t maxCells) {
   constexpr double kCellMargin = 1e-6;
-  m_origin = region.lo.cast<double>();
-  const Eigen::Vector3d extent =
-      (region.hi.cast<double>() - m_origin).cwiseMax(Eigen::Vector3d::Zero());
   // Widen the cells until the grid fits in maxCells; wider cells stay correct.
+  // The origin sits on a multiple of the cell size below region.lo: cells
+  // are fixed in space as the region moves from step to step, so particles
+  // put in the order of one step's cells (FluidWorld::reorder) keep sharing
+  // cells at the next steps.
   const double reach = double(radius) * (1 + kCellMargin);
   double cell = reach / kCellsPerRadius;
   for (;;) {
+    m_origin = (region.lo.cast<double>() / cell).array().floor().matrix() * cell;
+    if (!m_origin.allFinite()) m_origin = region.lo.cast<double>();
+    const Eigen::Vector3d extent =
+        (region.hi.cast<double>() - m_origin).cwiseMax(Eigen::Vector3d::Zero());
     std::size_t total = 1;
     for (int a = 0; a < 3; ++a) {
       m_dims[a] = std::max(1, int(std::floor(extent[a] / cell)) + 1);
@@ -94,9 +101,8 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
   (void)points;  // the grid holds its own copy, in cell order
   const std::size_t n = queries.size();
   const Real r2 = radius * radius;
-  out.offsets.resize(n + 1);
-  out.offsets[0] = 0;
-  out.start.resize(n);
+  out.begin.resize(n);
+  out.end.resize(n);
   const int nthreads = threads > 0 ? threads : omp_get_max_threads();
   out.threadScratch.resize(std::size_t(std::max(1, nthreads)));
   // Queries taken in the cell order of `queryOrder` come in runs that share
@@ -104,103 +110,110 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
   // coordinate arrays, and each query of the run only computes distances
   // (a loop the compiler vectorises) and appends its list branch-free (the
   // slot is written and kept only within the radius: about one candidate in
-  // five is a neighbour, and a branch on it is a coin toss). Each thread
-  // appends the lists of its block of queries to its own blocks of storage,
-  // then copies them to their places. The lists and their order do not
-  // depend on the order the queries are taken in, nor on the thread count.
+  // five is a neighbour, and a branch on it is a coin toss).
+  //
+  // The lists go straight into out.indices, in blocks of kListBlock entries
+  // that a thread claims (an atomic counter) when its last block is full.
+  // A list never straddles blocks. There is no thread-local copy to gather
+  // afterwards: the copy, and the doubling of the vectors that held it, had
+  // made the search's peak memory three times the lists. Which block a
+  // thread gets depends on timing, but a list's contents and order do not:
+  // they are those of a serial search whatever the thread count and the
+  // order the queries are taken in. A build that finds the storage too small
+  // sizes it from what the lists took and runs again (the first build, and
+  // whenever the neighbourhoods grow past the slack).
   const std::uint32_t* order = nullptr;
   if (queryOrder && queryOrder->size() == n) order = queryOrder->sortedIndices().data();
+  for (;;) {
+    const std::size_t capacity = out.indices.size();
+    std::atomic<std::size_t> nextBlock{0};
+    std::atomic<bool> overflow{false};
+    std::atomic<std::size_t> needed{0};
 #pragma omp parallel num_threads(nthreads) if (nthreads != 1)
-  {
-    const std::size_t t = std::size_t(omp_get_thread_num());
-    const std::size_t teams = std::size_t(omp_get_num_threads());
-    const std::size_t k0 = n * t / teams, k1 = n * (t + 1) / teams;
-    NeighborLists::ThreadScratch& scratch = out.threadScratch[t];
-    // Fixed blocks, not one growing vector: a vector that grows holds its
-    // old and new storage at once, and its doubling keeps up to twice the
-    // lists for good; that made the peak memory of the search 400 bytes per
-    // fluid particle at 100k particles, three copies of the lists.
-    std::size_t block = 0, used = 0, candidates = 0;
-    std::size_t lastKey = ~std::size_t(0);
-    for (std::size_t q = k0; q < k1; ++q) {
-      const std::size_t i = order ? order[q] : q;
-      const Vec3 xi = queries[i];
-      int c[3];
-      grid.cellOf(xi, c);
-      const std::size_t key = grid.cellKey(c);
-      if (key != lastKey) {
-        lastKey = key;
-        candidates = 0;
-        scratch.runs.clear();
-        grid.forEachRunAround(c, [&](std::uint32_t begin, std::uint32_t end) {
-          const std::size_t need = candidates + (end - begin);
-          if (scratch.candidate.size() < need) {
-            for (auto* v : {&scratch.cx, &scratch.cy, &scratch.cz, &scratch.d2}) v->resize(2 * need);
-            scratch.candidate.resize(2 * need);
-          }
-          scratch.runs.push_back({begin, end, std::uint32_t(candidates)});
-          for (std::uint32_t s = begin; s < end; ++s, ++candidates) {
-            const Vec3& p = grid.sortedPoint(s);
-            scratch.candidate[candidates] = grid.sortedIndex(s);
-            scratch.cx[candidates] = p[0];
-            scratch.cy[candidates] = p[1];
-            scratch.cz[candidates] = p[2];
-          }
-        });
-      }
-      const Real qx = xi[0], qy = xi[1], qz = xi[2];
-      Real* __restrict d2 = scratch.d2.data();
-      const Real* __restrict cx = scratch.cx.data();
-      const Real* __restrict cy = scratch.cy.data();
-      const Real* __restrict cz = scratch.cz.data();
-      for (std::size_t k = 0; k < candidates; ++k) {
-        const Real dx = cx[k] - qx, dy = cy[k] - qy, dz = cz[k] - qz;
-        d2[k] = dx * dx + dy * dy + dz * dz;
-      }
-      if (excludeSelf) {
-        // The query is one of its own candidates, in exactly one run: it
-        // is moved out of reach rather than tested for in the loop below.
-        const std::uint32_t slot = grid.slotOf(std::uint32_t(i));
-        for (const NeighborLists::Run& run : scratch.runs)
-          if (slot >= run.begin && slot < run.end) {
-            d2[run.at + (slot - run.begin)] = std::numeric_limits<Real>::infinity();
-            break;
-          }
-      }
-      // A list never straddles two blocks; a block is the larger of the
-      // standard size and what a list may need.
-      if (block < scratch.blocks.size() && used + candidates > scratch.blocks[block].size()) {
-        ++block;
-        used = 0;
-      }
-      if (block == scratch.blocks.size())
-        scratch.blocks.emplace_back(std::max(kListBlock, candidates));
-      else if (scratch.blocks[block].size() < candidates)
-        scratch.blocks[block].assign(candidates, 0);
-      const std::uint32_t* candidate = scratch.candidate.data();
-      std::uint32_t* dst = scratch.blocks[block].data() + used;
-      std::size_t kept = 0;
-#pragma GCC unroll 4
-      for (std::size_t k = 0; k < candidates; ++k) {
-        dst[kept] = candidate[k];
-        kept += d2[k] < r2;
-      }
-      out.start[i] = std::uint64_t(block) << 32 | used;
-      out.offsets[i + 1] = std::uint32_t(kept);
-      used += kept;
-    }
-#pragma omp barrier
-#pragma omp single
     {
-      for (std::size_t i = 0; i < n; ++i) out.offsets[i + 1] += out.offsets[i];
-      resizeWithoutCopy(out.indices, out.offsets[n]);
+      const std::size_t t = std::size_t(omp_get_thread_num());
+      const std::size_t teams = std::size_t(omp_get_num_threads());
+      const std::size_t k0 = n * t / teams, k1 = n * (t + 1) / teams;
+      NeighborLists::ThreadScratch& scratch = out.threadScratch[t];
+      std::size_t at = 0, limit = 0, took = 0, candidates = 0;
+      bool spilled = false;  // out of storage: lists are only counted from here on
+      std::size_t lastKey = ~std::size_t(0);
+      for (std::size_t q = k0; q < k1; ++q) {
+        const std::size_t i = order ? order[q] : q;
+        const Vec3 xi = queries[i];
+        int c[3];
+        grid.cellOf(xi, c);
+        const std::size_t key = grid.cellKey(c);
+        if (key != lastKey) {
+          lastKey = key;
+          candidates = 0;
+          scratch.runs.clear();
+          grid.forEachRunAround(c, [&](std::uint32_t begin, std::uint32_t end) {
+            const std::size_t need = candidates + (end - begin);
+            if (scratch.candidate.size() < need) {
+              for (auto* v : {&scratch.cx, &scratch.cy, &scratch.cz, &scratch.d2}) v->resize(2 * need);
+              scratch.candidate.resize(2 * need);
+            }
+            scratch.runs.push_back({begin, end, std::uint32_t(candidates)});
+            for (std::uint32_t s = begin; s < end; ++s, ++candidates) {
+              const Vec3& p = grid.sortedPoint(s);
+              scratch.candidate[candidates] = grid.sortedIndex(s);
+              scratch.cx[candidates] = p[0];
+              scratch.cy[candidates] = p[1];
+              scratch.cz[candidates] = p[2];
+            }
+          });
+        }
+        const Real qx = xi[0], qy = xi[1], qz = xi[2];
+        Real* __restrict d2 = scratch.d2.data();
+        const Real* __restrict cx = scratch.cx.data();
+        const Real* __restrict cy = scratch.cy.data();
+        const Real* __restrict cz = scratch.cz.data();
+        for (std::size_t k = 0; k < candidates; ++k) {
+          const Real dx = cx[k] - qx, dy = cy[k] - qy, dz = cz[k] - qz;
+          d2[k] = dx * dx + dy * dy + dz * dz;
+        }
+        if (excludeSelf) {
+          // The query is one of its own candidates, in exactly one run: it
+          // is moved out of reach rather than tested for in the loop below.
+          const std::uint32_t slot = grid.slotOf(std::uint32_t(i));
+          for (const NeighborLists::Run& run : scratch.runs)
+            if (slot >= run.begin && slot < run.end) {
+              d2[run.at + (slot - run.begin)] = std::numeric_limits<Real>::infinity();
+              break;
+            }
+        }
+        if (!spilled && at + candidates > limit) {
+          const std::size_t blocks = (std::max(candidates, kListBlock) + kListBlock - 1) / kListBlock;
+          at = nextBlock.fetch_add(blocks) * kListBlock;
+          limit = at + blocks * kListBlock;
+          spilled = limit > capacity;
+        }
+        if (spilled && scratch.spill.size() < candidates) scratch.spill.resize(candidates);
+        std::uint32_t* dst = spilled ? scratch.spill.data() : out.indices.data() + at;
+        const std::uint32_t* candidate = scratch.candidate.data();
+        std::size_t kept = 0;
+#pragma GCC unroll 4
+        for (std::size_t k = 0; k < candidates; ++k) {
+          dst[kept] = candidate[k];
+          kept += d2[k] < r2;
+        }
+        out.begin[i] = std::uint32_t(at);
+        out.end[i] = std::uint32_t(at + kept);
+        if (!spilled) at += kept;
+        took += kept;
+      }
+      needed += took;
+      if (spilled) overflow = true;
     }
-    for (std::size_t q = k0; q < k1; ++q) {
-      const std::size_t i = order ? order[q] : q;
-      const std::uint64_t at = out.start[i];
-      std::copy_n(scratch.blocks[at >> 32].data() + (at & 0xffffffffu),
-                  out.offsets[i + 1] - out.offsets[i], out.indices.data() + out.offsets[i]);
-    }
+    if (!overflow) return;
+    // Room for the lists, a sixteenth more, and per thread a partial block
+    // and the block ends no list fitted into.
+    const std::size_t total = needed.load();
+    const std::size_t want = total + total / 16 + (std::size_t(nthreads) + 1) * 2 * kListBlock;
+    if (want > std::size_t(std::numeric_limits<std::uint32_t>::max()))
+      throw std::length_error("buildNeighborLists: more than 2^32 neighbour entries");
+    resizeWithoutCopy(out.indices, (want + kListBlock - 1) / kListBlock * kListBlock);
   }
 }
 
@@ -236,6 +249,22 @@ std::vector<std::uint32_t> zOrderPermutation(std::span<const Vec3> points, Real 
     }
     key[i] = spreadBits(c[0]) | spreadBits(c[1]) << 1 | spreadBits(c[2]) << 2;
   }
+  std::stable_sort(perm.begin(), perm.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
+  return perm;
+}
+
+std::vector<std::uint32_t> UniformGrid::zOrder(std::span<const Vec3> points) const {
+  const std::size_t n = points.size();
+  std::vector<std::uint64_t> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    int c[3];
+    cellOf(points[i], c);
+    key[i] = spreadBits(std::uint64_t(c[0])) | spreadBits(std::uint64_t(c[1])) << 1 |
+             spreadBits(std::uint64_t(c[2])) << 2;
+  }
+  std::vector<std::uint32_t> perm(n);
+  std::iota(perm.begin(), perm.end(), 0u);
   std::stable_sort(perm.begin(), perm.end(),
                    [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
   return perm;

@@ -228,7 +228,7 @@ class Dfsph final : public PressureSolver {
       const Vec3 xi = s.x[i];
       Vec3 sumGrad = Vec3::Zero();
       Real sumSquares = 0;
-      for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+      for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
         const Vec3 xij = xi - s.x[s.fluidNbrs.indices[k]];
         const Vec3 g = c.m * (xij * s.fluidGradScale[k]);
         sumGrad += g;
@@ -236,7 +236,7 @@ class Dfsph final : public PressureSolver {
       }
       Vec3 wallGrad = Vec3::Zero(), wallHead = Vec3::Zero();
       Real wallVelocity = 0, reach = -std::numeric_limits<Real>::infinity();
-      for (std::uint32_t k = s.boundaryNbrs.offsets[i]; k < s.boundaryNbrs.offsets[i + 1]; ++k) {
+      for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
         const std::uint32_t b = s.boundaryNbrs.indices[k];
         const Vec3 xib = xi - s.bx[b];
         const Vec3 g = s.bpsi[b] * (xib * s.boundaryGradScale[k]);
@@ -278,7 +278,7 @@ class Dfsph final : public PressureSolver {
       const Vec3 xi = s.x[i];
       const Real pr2i = m_pr2[i];
       Vec3 a = Vec3::Zero();
-      for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+      for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
         const std::uint32_t j = s.fluidNbrs.indices[k];
         const Vec3 xij = xi - s.x[j];
         a -= c.m * (pr2i + m_pr2[j]) * (xij * s.fluidGradScale[k]);
@@ -295,7 +295,7 @@ class Dfsph final : public PressureSolver {
         a -= 2 * pr2i * m_wallGrad[i] - m_wallHead[i] / rhoi;
       } else {
         const Real invRho2 = 1 / (rhoi * rhoi);
-        for (std::uint32_t k = s.boundaryNbrs.offsets[i]; k < s.boundaryNbrs.offsets[i + 1]; ++k) {
+        for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
           const std::uint32_t b = s.boundaryNbrs.indices[k];
           const Vec3 xib = xi - s.bx[b];
           const Real pb = wallPressure(c, mirror, P[i], rhoi, xib);
@@ -320,7 +320,7 @@ class Dfsph final : public PressureSolver {
       const Real rhoi = s.rho[i];
       const Real invRho2 = 1 / (rhoi * rhoi);
       const Real pr2i = P[i] / (rhoi * rhoi);
-      const std::uint32_t begin = s.boundaryNbrs.offsets[i];
+      const std::uint32_t begin = s.boundaryNbrs.begin[i];
       const auto list = s.boundaryNbrs.of(i);
       for (std::size_t k = 0; k < list.size(); ++k) {
         const std::uint32_t b = list[k];
@@ -345,7 +345,7 @@ class Dfsph final : public PressureSolver {
       const Vec3 xi = s.x[i];
       const Vec3 ui = m_u[i];
       Real fluid = 0;
-      for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+      for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
         const std::uint32_t j = s.fluidNbrs.indices[k];
         const Vec3 xij = xi - s.x[j];
         fluid += (ui - m_u[j]).dot(xij * s.fluidGradScale[k]);

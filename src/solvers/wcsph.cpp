@@ -55,14 +55,14 @@ class Wcsph final : public PressureSolver {
         const Real dpi = dp[i];
         const Vec3 xi = s.x[i];
         Vec3 a = Vec3::Zero();
-        for (std::uint32_t k = s.fluidNbrs.offsets[i]; k < s.fluidNbrs.offsets[i + 1]; ++k) {
+        for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
           const Vec3 xij = xi - s.x[s.fluidNbrs.indices[k]];
           a -= m * (dpi + dp[s.fluidNbrs.indices[k]]) * (xij * s.fluidGradScale[k]);
         }
         if (dpi > 0) {
           const Real rhoi = s.rho[i];
           const Real invRho2 = 1 / (rhoi * rhoi);
-          const std::uint32_t begin = s.boundaryNbrs.offsets[i];
+          const std::uint32_t begin = s.boundaryNbrs.begin[i];
           const auto list = s.boundaryNbrs.of(i);
           for (std::size_t k = 0; k < list.size(); ++k) {
             const std::uint32_t b = list[k];

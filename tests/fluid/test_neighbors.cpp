@@ -182,9 +182,13 @@ TEST(NeighborSearch, GivesIdenticalListsWhenRunOnOneOrTwoThreads) {
     NeighborLists one, two;
     buildNeighborLists(grid, c.points, c.points, c.radius, true, one, 1);
     buildNeighborLists(grid, c.points, c.points, c.radius, true, two, 2);
-    // Not just the same sets: the same order, which the solvers' sums follow.
-    EXPECT_EQ(one.offsets, two.offsets) << c.name;
-    EXPECT_EQ(one.indices, two.indices) << c.name;
+    // Not just the same sets: the same order, which the solvers' sums
+    // follow. (Where in `indices` a list lies depends on the threads.)
+    ASSERT_EQ(one.queryCount(), two.queryCount()) << c.name;
+    for (std::size_t i = 0; i < one.queryCount(); ++i) {
+      const auto a = one.of(i), b = two.of(i);
+      ASSERT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << c.name << ", query " << i;
+    }
   }
 }
 
@@ -246,6 +250,47 @@ TEST(ZOrder, KeepsIndexOrderWhenPointsShareACell) {
   std::vector<std::uint32_t> identity(points.size());
   std::iota(identity.begin(), identity.end(), 0u);
   EXPECT_EQ(perm, identity);
+}
+
+TEST(GridZOrder, PutsEachCellsPointsTogetherInIndexOrderWhenPointsAreClustered) {
+  // The order FluidWorld keeps its particles in: a permutation in which the
+  // points of one grid cell are consecutive and keep their index order.
+  const auto points = clusteredPoints(5000, 12);
+  UniformGrid grid;
+  grid.build(points, Real(0.04), boundsOf(points), false);
+  const auto perm = grid.zOrder(points);
+  std::vector<std::uint32_t> sorted = perm;
+  std::sort(sorted.begin(), sorted.end());
+  std::vector<std::uint32_t> identity(points.size());
+  std::iota(identity.begin(), identity.end(), 0u);
+  ASSERT_EQ(sorted, identity);
+  std::size_t lastKey = ~std::size_t(0);
+  std::vector<std::size_t> seen;
+  for (std::size_t k = 0; k < perm.size(); ++k) {
+    int c[3];
+    grid.cellOf(points[perm[k]], c);
+    const std::size_t key = grid.cellKey(c);
+    if (key != lastKey) {
+      EXPECT_EQ(std::find(seen.begin(), seen.end(), key), seen.end()) << "cell visited twice, at " << k;
+      seen.push_back(key);
+      lastKey = key;
+    } else {
+      EXPECT_LT(perm[k - 1], perm[k]) << "index order within a cell, at " << k;
+    }
+  }
+}
+
+TEST(NeighborSearch, PutsCellsAtFixedPlacesWhenTheRegionMoves) {
+  // A point keeps its cell's corner when the region around it shifts by
+  // less than a cell: the grid's origin is a multiple of the cell size.
+  const std::vector<Vec3> points = {Vec3(Real(0.337), Real(0.512), Real(0.901))};
+  UniformGrid a, b;
+  a.build(points, Real(0.1), Aabb{Vec3::Zero(), Vec3::Ones()}, false);
+  b.build(points, Real(0.1), Aabb{Vec3::Constant(Real(0.03)), Vec3::Ones()}, false);
+  int ca[3], cb[3];
+  a.cellOf(points[0], ca);
+  b.cellOf(points[0], cb);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(ca[k], cb[k]) << "axis " << k;
 }
 
 TEST(ZOrder, VisitsTheFourQuadrantsOfASquareInMortonOrder) {

@@ -99,7 +99,8 @@ struct FluidDef {
   std::optional<Aabb> confinement;
   /// Fraction of escaped fluid particles that counts as divergence.
   Real escapeFraction = Real(0.01);
-  /// Steps between reorderings of the particles along a Z-curve (locality).
+  /// Steps between reorderings of the particles into the neighbour grid's cell
+  /// order (locality: the solvers' loops then stream through the lists).
   int reorderInterval = 32;
 };
 

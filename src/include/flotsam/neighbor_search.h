@@ -78,6 +78,10 @@ class UniformGrid {
   [[nodiscard]] std::size_t size() const { return m_sorted.size(); }
   /// Cell coordinates of x, clamped to the grid.
   void cellOf(const Vec3& x, int c[3]) const;
+  /// A permutation that orders `points` along a Z-order (Morton) curve of
+  /// this grid's cells: perm[k] is the old index of the point that goes to
+  /// k. Points of one cell keep their index order (deterministic).
+  [[nodiscard]] std::vector<std::uint32_t> zOrder(std::span<const Vec3> points) const;
   /// One number per cell: points in cells of equal keys have the same candidates.
   [[nodiscard]] std::size_t cellKey(const int c[3]) const {
     return (std::size_t(c[2]) * m_dims[1] + c[1]) * m_dims[0] + c[0];
@@ -103,32 +107,34 @@ class UniformGrid {
   std::vector<std::uint32_t> m_cursor;  ///< scatter positions of build()
 };
 
-/// Neighbour lists stored contiguously: the neighbours of query i are
-/// indices[offsets[i] .. offsets[i+1]), in the grid's fixed cell order.
+/// Neighbour lists: the neighbours of query i are
+/// indices[begin[i] .. end[i]), in the grid's fixed cell order. The lists of
+/// a build lie in blocks of `indices` claimed by its threads, so the lists of
+/// consecutive queries need not be adjacent, and entries between lists are
+/// unused; arrays kept per entry (a pair's kernel gradient, say) are sized
+/// as `indices` and indexed alike.
 struct NeighborLists {
-  std::vector<std::uint32_t> offsets;
+  std::vector<std::uint32_t> begin, end;
   std::vector<std::uint32_t> indices;
-  /// Where query i's list sat in its thread's blocks, block << 32 | entry
-  /// (scratch of the build).
-  std::vector<std::uint64_t> start;
-  /// Per-thread buffers of the last build, kept so that a build allocates
-  /// nothing once they have reached their size.
+
+  [[nodiscard]] std::span<const std::uint32_t> of(std::size_t i) const {
+    return {indices.data() + begin[i], indices.data() + end[i]};
+  }
+  [[nodiscard]] std::size_t queryCount() const { return begin.size(); }
+
   /// A run of sorted slots [begin, end) gathered to candidate `at` onwards.
   struct Run {
     std::uint32_t begin, end, at;
   };
+  /// Per-thread buffers of the last build, kept so that a build allocates
+  /// nothing once they have reached their size.
   struct ThreadScratch {
-    std::vector<std::vector<std::uint32_t>> blocks;  ///< the thread's lists
     std::vector<std::uint32_t> candidate;  ///< the current cell's candidates
     std::vector<Real> cx, cy, cz, d2;      ///< their coordinates and distances²
     std::vector<Run> runs;                 ///< where the candidates came from
+    std::vector<std::uint32_t> spill;      ///< a list with no room in `indices`
   };
   std::vector<ThreadScratch> threadScratch;
-
-  [[nodiscard]] std::span<const std::uint32_t> of(std::size_t i) const {
-    return {indices.data() + offsets[i], indices.data() + offsets[i + 1]};
-  }
-  [[nodiscard]] std::size_t queryCount() const { return offsets.empty() ? 0 : offsets.size() - 1; }
 };
 
 /// Resizes v to `size` elements. Where that needs more storage, the old
