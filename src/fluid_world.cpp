@@ -395,8 +395,9 @@ void FluidWorld::prepareStep(int threads, StepTimes* times) {
     s.bset.insert(s.bset.end(), count, std::uint32_t(slot));
   }
 
-  s.fluidGrid.build(s.x, support, bounds, false);
-  s.boundaryGrid.build(s.bx, support, reach, true);
+  constexpr std::size_t kMaxCells = std::size_t(1) << 24;
+  s.fluidGrid.build(s.x, support, bounds, false, kMaxCells, threads);
+  s.boundaryGrid.build(s.bx, support, reach, true, kMaxCells, threads);
   buildNeighborLists(s.fluidGrid, s.x, s.x, support, true, s.fluidNbrs, threads);
   buildNeighborLists(s.boundaryGrid, s.bx, s.x, support, false, s.boundaryNbrs, threads);
   const auto densityStart = Clock::now();
@@ -596,22 +597,41 @@ void FluidWorld::computeLoads() {
   }
 }
 
-void FluidWorld::diagnose(StepStats& stats) const {
-  const State& s = *m_s;
+void FluidWorld::diagnose(StepStats& stats, int threads) const {
+  State& s = *m_s;
   const std::size_t n = s.x.size();
+  const double rho0 = m_def.restDensity;
+  // Partial sums over fixed blocks of particles, added in block order: in
+  // parallel, and the same bits whatever the thread count.
+  constexpr std::size_t kBlock = 4096;
+  const std::size_t blocks = (n + kBlock - 1) / kBlock;
+  s.diagnosticBlocks.resize(blocks);
+  const int nthreads = threads > 0 ? threads : 0;
+#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
+  for (std::size_t blk = 0; blk < blocks; ++blk) {
+    State::DiagnosticBlock d;
+    for (std::size_t i = blk * kBlock; i < std::min(n, (blk + 1) * kBlock); ++i) {
+      const double err = std::max(0.0, (double(s.rho[i]) - rho0) / rho0);
+      d.sumErr += err;
+      d.maxErr = std::max(d.maxErr, err);
+      const double q = s.v[i].cast<double>().squaredNorm();
+      d.ke += q;
+      d.v2max = std::max(d.v2max, q);
+      if (!s.x[i].allFinite() || !s.v[i].allFinite()) d.finite = false;
+      if (m_def.domain && !m_def.domain->contains(s.x[i])) ++d.escaped;
+    }
+    s.diagnosticBlocks[blk] = d;
+  }
   double sumErr = 0, maxErr = 0, ke = 0, v2max = 0;
   bool finite = true;
   std::size_t escaped = 0;
-  const double rho0 = m_def.restDensity;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double err = std::max(0.0, (double(s.rho[i]) - rho0) / rho0);
-    sumErr += err;
-    maxErr = std::max(maxErr, err);
-    const double q = s.v[i].cast<double>().squaredNorm();
-    ke += q;
-    v2max = std::max(v2max, q);
-    if (!s.x[i].allFinite() || !s.v[i].allFinite()) finite = false;
-    if (m_def.domain && !m_def.domain->contains(s.x[i])) ++escaped;
+  for (const State::DiagnosticBlock& d : s.diagnosticBlocks) {
+    sumErr += d.sumErr;
+    maxErr = std::max(maxErr, d.maxErr);
+    ke += d.ke;
+    v2max = std::max(v2max, d.v2max);
+    finite = finite && d.finite;
+    escaped += d.escaped;
   }
   stats.avgDensityError = n ? sumErr / double(n) : 0;
   stats.maxDensityError = maxErr;
@@ -651,7 +671,7 @@ StepStats FluidWorld::step(const StepContext& ctx) {
   m_time += dt;
   ++m_steps;
   stats.dt = dt;
-  diagnose(stats);
+  diagnose(stats, ctx.threads);
   stats.times.integrate = secondsBetween(t, Clock::now());
   return stats;
 }

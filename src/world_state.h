@@ -55,6 +55,14 @@ struct FluidWorld::State {
   /// sample's force is −m a, summed per set in a fixed order after the step.
   std::vector<Vec3> boundaryPairAccel;
 
+  /// diagnose()'s partial sums, one per fixed block of particles.
+  struct DiagnosticBlock {
+    double sumErr = 0, maxErr = 0, ke = 0, v2max = 0;
+    bool finite = true;
+    std::size_t escaped = 0;
+  };
+  std::vector<DiagnosticBlock> diagnosticBlocks;
+
   Aabb fluidBounds;
   bool staticVolumesDirty = true;
   /// The step this step would have taken without StepContext::dtLimit

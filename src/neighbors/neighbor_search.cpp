@@ -25,7 +25,7 @@ constexpr std::size_t kListBlock = std::size_t(1) << 14;
 }  // namespace
 
 void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& region,
-                        bool skipOutside, std::size_t maxCells) {
+                        bool skipOutside, std::size_t maxCells, int threads) {
   constexpr double kCellMargin = 1e-6;
   // Widen the cells until the grid fits in maxCells; wider cells stay correct.
   // The origin sits on a multiple of the cell size below region.lo: cells
@@ -56,21 +56,28 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
   const Aabb inside = region;
   m_cellOfPoint.resize(points.size());
   m_cellStart.assign(cells + 1, 0);
-  std::uint32_t kept = 0;
   constexpr std::uint32_t kSkipped = ~0u;
-  for (std::size_t i = 0; i < points.size(); ++i) {
+  // The cells in parallel (the double arithmetic is most of the work), the
+  // counts and the scatter in order.
+  const int nthreads = threads > 0 ? threads : 0;
+  const std::ptrdiff_t count = std::ptrdiff_t(points.size());
+#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
+  for (std::ptrdiff_t k = 0; k < count; ++k) {
+    const std::size_t i = std::size_t(k);
     if (skipOutside && !inside.contains(points[i])) {
       m_cellOfPoint[i] = kSkipped;
       continue;
     }
     int c[3];
     cellOf(points[i], c);
-    const std::uint32_t cellIndex =
-        std::uint32_t((std::size_t(c[2]) * m_dims[1] + c[1]) * m_dims[0] + c[0]);
-    m_cellOfPoint[i] = cellIndex;
-    ++m_cellStart[cellIndex + 1];
-    ++kept;
+    m_cellOfPoint[i] = std::uint32_t((std::size_t(c[2]) * m_dims[1] + c[1]) * m_dims[0] + c[0]);
   }
+  std::uint32_t kept = 0;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (m_cellOfPoint[i] != kSkipped) {
+      ++m_cellStart[m_cellOfPoint[i] + 1];
+      ++kept;
+    }
   std::partial_sum(m_cellStart.begin(), m_cellStart.end(), m_cellStart.begin());
   // Stable scatter: within a cell, points keep index order (determinism).
   m_sorted.resize(kept);

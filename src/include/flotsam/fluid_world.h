@@ -240,7 +240,7 @@ class FluidWorld {
   void integrate(double dt, int threads);
   [[nodiscard]] std::size_t confine(int threads);
   void computeLoads();
-  void diagnose(StepStats& stats) const;
+  void diagnose(StepStats& stats, int threads) const;
   void reorder();
   void updateBoundaryVolumes(int threads);
   [[nodiscard]] Real deriveStiffness() const;

@@ -27,8 +27,11 @@ class UniformGrid {
   /// sample farther than the radius from every fluid particle is never a
   /// neighbour) and clamped into border cells otherwise. At most `maxCells`
   /// cells are used: cells widen beyond `radius` when the region is large.
+  /// The cells' origin is a multiple of the cell size, so cells stay in place
+  /// as the region moves. `threads` ≤ 0 uses OpenMP's default; the result is
+  /// the same for any thread count.
   void build(std::span<const Vec3> points, Real radius, const Aabb& region, bool skipOutside,
-             std::size_t maxCells = std::size_t(1) << 24);
+             std::size_t maxCells = std::size_t(1) << 24, int threads = 1);
 
   /// Calls f(j) for every point j in the 27 cells around x (a superset of the
   /// points within the radius, in a fixed order); the caller tests the distance.
