@@ -31,8 +31,8 @@ constexpr Real kSupport = 4 * kRadius;  // kernel support, as FluidWorld uses
 // first neighbour lists at their initial size) are not what a running scene
 // costs.
 constexpr int kWarmupSteps = 10;
-// Timed steps per repetition: FluidWorld reorders its particles every 32
-// steps, so 32 timed steps contain exactly one reordering, as a long run does.
+// Timed steps per repetition: FluidWorld reorders its particles every 8
+// steps, so 32 timed steps contain four reorderings, as a long run does.
 constexpr int kTimedSteps = 32;
 // Five repetitions, reported as aggregates: on a shared 2-vCPU machine one
 // repetition in a few is stalled (a 2-thread barrier waits on a descheduled

@@ -137,9 +137,8 @@ constexpr double kScalingWcsphDt = 0.00025;  // s
 constexpr double kScalingDfsphDt = 0.002;    // s
 // Untimed steps first: the first step computes the Akinci boundary volumes
 // and sizes every buffer, and the warm-up holds the reordering of step 0.
-// The timed window (steps 8 to 39 by default) then holds exactly one of the
-// core's reorderings (every 32 steps, FluidDef::reorderInterval), as a long
-// run does per 32 steps.
+// The timed window (steps 8 to 39 by default) then holds the core's
+// reorderings (every 8 steps, FluidDef::reorderInterval) as a long run does.
 constexpr int kWarmupSteps = 8;
 constexpr int kDefaultTimedSteps = 32;
 

@@ -99,9 +99,12 @@ struct FluidDef {
   std::optional<Aabb> confinement;
   /// Fraction of escaped fluid particles that counts as divergence.
   Real escapeFraction = Real(0.01);
-  /// Steps between reorderings of the particles into the neighbour grid's cell
-  /// order (locality: the solvers' loops then stream through the lists).
-  int reorderInterval = 32;
+  /// Steps between reorderings of the particles along a Z-curve of the
+  /// neighbour grid's cells (locality: the solvers' loops stream through the
+  /// lists, and the search gathers a cell's candidates once for all its
+  /// particles). Every 8 steps: at 32, particles of the r = 25 mm dam break
+  /// had left their cells' runs and the search took 55% longer over 3 s.
+  int reorderInterval = 8;
 };
 
 /// What went wrong in a step, each naming the setting to change.
