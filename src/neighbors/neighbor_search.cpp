@@ -12,14 +12,13 @@
 namespace flotsam {
 
 namespace {
-// Cells per search radius. Cells of half the radius, searched two deep,
-// cover 5³/8 ≈ 15.6 radius³ around a query instead of 27, 125 candidates
-// instead of 216 on the rest lattice; but with about one particle per cell,
-// queries no longer share their cell's gathered candidates. Measured
-// (callgrind, bench_dam_break.json r = 0.025, 20 steps): 1.16G instructions
-// in the search at 2 cells per radius, 0.59G at 1; WCSPH 1000 steps, 2
-// threads: 4.2–4.4 s of search against 1.9 s.
-constexpr int kCellsPerRadius = 1;
+// Cells are one search radius wide. Cells of half the radius, searched two
+// deep, would cover 5³/8 ≈ 15.6 radius³ around a query instead of 27 (125
+// candidates instead of 216 on the rest lattice), but with about one
+// particle per cell queries no longer share a cell's gathered candidates.
+// Measured (callgrind, bench_dam_break.json r = 0.025, 20 steps): 1.16G
+// instructions in the search at half cells, 0.59G at full; WCSPH 1000
+// steps, 2 threads: 4.2–4.4 s of search against 1.9 s.
 // Entries per block of list storage a thread claims (64 KiB).
 constexpr std::size_t kListBlock = std::size_t(1) << 14;
 }  // namespace
@@ -32,8 +31,7 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
   // are fixed in space as the region moves from step to step, so particles
   // put in the order of one step's cells (FluidWorld::reorder) keep sharing
   // cells at the next steps.
-  const double reach = double(radius) * (1 + kCellMargin);
-  double cell = reach / kCellsPerRadius;
+  double cell = double(radius) * (1 + kCellMargin);
   for (;;) {
     m_origin = (region.lo.cast<double>() / cell).array().floor().matrix() * cell;
     if (!m_origin.allFinite()) m_origin = region.lo.cast<double>();
@@ -48,9 +46,6 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
     cell *= 1.25;
   }
   m_invCell = Eigen::Vector3d::Constant(1 / cell);
-  // A pair closer than the radius is less than `reach` = m_reach cells
-  // apart in each coordinate, so their cells differ by at most m_reach.
-  m_reach = std::max(1, int(std::ceil(reach / cell - 1e-9)));
   const std::size_t cells = std::size_t(m_dims[0]) * m_dims[1] * m_dims[2];
 
   const Aabb inside = region;
@@ -104,7 +99,7 @@ void UniformGrid::cellOf(const Vec3& x, int c[3]) const {
 
 void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
                         std::span<const Vec3> queries, Real radius, bool excludeSelf,
-                        NeighborLists& out, int threads, const UniformGrid* queryOrder) {
+                        NeighborLists& out, int threads) {
   (void)points;  // the grid holds its own copy, in cell order
   const std::size_t n = queries.size();
   const Real r2 = radius * radius;
@@ -112,8 +107,8 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
   out.end.resize(n);
   const int nthreads = threads > 0 ? threads : omp_get_max_threads();
   out.threadScratch.resize(std::size_t(std::max(1, nthreads)));
-  // Queries taken in the cell order of `queryOrder` come in runs that share
-  // a cell of `grid`: the candidates of a cell are gathered once into
+  // Queries in FluidWorld's particle order (a Z-curve of the grid's cells)
+  // come in runs that share a cell of `grid`: the candidates of a cell are gathered once into
   // coordinate arrays, and each query of the run only computes distances
   // (a loop the compiler vectorises) and appends its list branch-free (the
   // slot is written and kept only within the radius: about one candidate in
@@ -125,12 +120,9 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
   // afterwards: the copy, and the doubling of the vectors that held it, had
   // made the search's peak memory three times the lists. Which block a
   // thread gets depends on timing, but a list's contents and order do not:
-  // they are those of a serial search whatever the thread count and the
-  // order the queries are taken in. A build that finds the storage too small
+  // they are those of a serial search whatever the thread count. A build that finds the storage too small
   // sizes it from what the lists took and runs again (the first build, and
   // whenever the neighbourhoods grow past the slack).
-  const std::uint32_t* order = nullptr;
-  if (queryOrder && queryOrder->size() == n) order = queryOrder->sortedIndices().data();
   for (;;) {
     const std::size_t capacity = out.indices.size();
     std::atomic<std::size_t> nextBlock{0};
@@ -145,8 +137,7 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
       std::size_t at = 0, limit = 0, took = 0, candidates = 0;
       bool spilled = false;  // out of storage: lists are only counted from here on
       std::size_t lastKey = ~std::size_t(0);
-      for (std::size_t q = k0; q < k1; ++q) {
-        const std::size_t i = order ? order[q] : q;
+      for (std::size_t i = k0; i < k1; ++i) {
         const Vec3 xi = queries[i];
         int c[3];
         grid.cellOf(xi, c);

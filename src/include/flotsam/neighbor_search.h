@@ -55,10 +55,9 @@ class UniformGrid {
   /// forEachCandidateRun for a point in cell c (from cellOf).
   template <class F>
   void forEachRunAround(const int c[3], F&& f) const {
-    const int k = m_reach;
-    const int x0 = std::max(c[0] - k, 0), x1 = std::min(c[0] + k, m_dims[0] - 1);
-    const int y0 = std::max(c[1] - k, 0), y1 = std::min(c[1] + k, m_dims[1] - 1);
-    const int z0 = std::max(c[2] - k, 0), z1 = std::min(c[2] + k, m_dims[2] - 1);
+    const int x0 = std::max(c[0] - 1, 0), x1 = std::min(c[0] + 1, m_dims[0] - 1);
+    const int y0 = std::max(c[1] - 1, 0), y1 = std::min(c[1] + 1, m_dims[1] - 1);
+    const int z0 = std::max(c[2] - 1, 0), z1 = std::min(c[2] + 1, m_dims[2] - 1);
     for (int z = z0; z <= z1; ++z)
       for (int y = y0; y <= y1; ++y) {
         // Cells adjacent in x are adjacent in memory: one contiguous run.
@@ -72,8 +71,6 @@ class UniformGrid {
   /// The point in sorted slot s, and its index in the points given to build().
   [[nodiscard]] const Vec3& sortedPoint(std::uint32_t s) const { return m_sortedPoints[s]; }
   [[nodiscard]] std::uint32_t sortedIndex(std::uint32_t s) const { return m_sorted[s]; }
-  /// The point indices in cell order (skipped points left out).
-  [[nodiscard]] std::span<const std::uint32_t> sortedIndices() const { return m_sorted; }
   /// The sorted slot of point i (~0u for a point skipped by build()).
   [[nodiscard]] std::uint32_t slotOf(std::uint32_t i) const { return m_slotOfPoint[i]; }
 
@@ -99,7 +96,6 @@ class UniformGrid {
   Eigen::Vector3d m_origin = Eigen::Vector3d::Zero();
   Eigen::Vector3d m_invCell = Eigen::Vector3d::Ones();
   int m_dims[3] = {1, 1, 1};
-  int m_reach = 1;  ///< cells searched on each side of a query's cell
   std::vector<std::uint32_t> m_cellStart;  ///< prefix sums, one more than cells
   std::vector<std::uint32_t> m_sorted;     ///< point indices, by cell
   /// The points in m_sorted's order: a query's candidates are read from
@@ -156,13 +152,12 @@ void resizeWithoutCopy(std::vector<T>& v, std::size_t size) {
 /// For each query point, the points of `grid` (indexing `points`, which the
 /// grid was built from) closer than `radius`. With `excludeSelf`, queries and
 /// points are the same set and i is left out of its own list. `threads` ≤ 0
-/// uses OpenMP's default. `queryOrder`, a grid built over the queries
-/// themselves, only sets the order the queries are taken in: in its cell
-/// order, neighbouring queries share candidates and the search is faster.
-/// The lists are the same with or without it, and for any thread count.
+/// uses OpenMP's default. Queries that share a cell and come one after the
+/// other (points in UniformGrid::zOrder) share the work of gathering their
+/// candidates. The lists are the same for any thread count.
 void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
                         std::span<const Vec3> queries, Real radius, bool excludeSelf,
-                        NeighborLists& out, int threads, const UniformGrid* queryOrder = nullptr);
+                        NeighborLists& out, int threads);
 
 /// A permutation that orders points along a Z-order (Morton) curve of cells of
 /// width `cellSize`: perm[k] is the old index of the point that goes to k.
