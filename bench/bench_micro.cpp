@@ -84,7 +84,9 @@ void BM_NeighborSearch(benchmark::State& state) {
   const int threads = int(state.range(1));
   std::vector<Vec3> points = flotsam::latticeInBox(Vec3::Zero(), blockHi(dims), kRadius);
   if (state.range(2) != 0) {
-    const std::vector<std::uint32_t> perm = flotsam::zOrderPermutation(points, kSupport);
+    flotsam::UniformGrid order;
+    order.build(points, kSupport, boundsOf(points), false);
+    const std::vector<std::uint32_t> perm = order.zOrder(points);
     std::vector<Vec3> sorted(points.size());
     for (std::size_t k = 0; k < perm.size(); ++k) sorted[k] = points[perm[k]];
     points.swap(sorted);

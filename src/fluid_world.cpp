@@ -597,7 +597,7 @@ void FluidWorld::computeLoads() {
   }
 }
 
-void FluidWorld::diagnose(StepStats& stats, int threads) const {
+void FluidWorld::diagnose(StepStats& stats, int threads) {
   State& s = *m_s;
   const std::size_t n = s.x.size();
   const double rho0 = m_def.restDensity;

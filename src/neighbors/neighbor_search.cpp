@@ -228,30 +228,6 @@ std::uint64_t spreadBits(std::uint64_t v) {
 }
 }  // namespace
 
-std::vector<std::uint32_t> zOrderPermutation(std::span<const Vec3> points, Real cellSize) {
-  const std::size_t n = points.size();
-  std::vector<std::uint32_t> perm(n);
-  std::iota(perm.begin(), perm.end(), 0u);
-  if (n == 0) return perm;
-  Vec3 lo = points[0];
-  for (const Vec3& p : points)
-    if (p.allFinite()) lo = lo.cwiseMin(p);
-  if (!lo.allFinite()) lo.setZero();
-  std::vector<std::uint64_t> key(n);
-  const Real inv = Real(1) / cellSize;
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint64_t c[3];
-    for (int a = 0; a < 3; ++a) {
-      const Real f = (points[i][a] - lo[a]) * inv;
-      c[a] = f >= 0 && f < Real(0x1fffff) ? std::uint64_t(f) : 0x1fffff;
-    }
-    key[i] = spreadBits(c[0]) | spreadBits(c[1]) << 1 | spreadBits(c[2]) << 2;
-  }
-  std::stable_sort(perm.begin(), perm.end(),
-                   [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
-  return perm;
-}
-
 std::vector<std::uint32_t> UniformGrid::zOrder(std::span<const Vec3> points) const {
   const std::size_t n = points.size();
   std::vector<std::uint64_t> key(n);

@@ -235,7 +235,9 @@ TEST(ZOrder, IsAPermutationWhenPointsAreClustered) {
   auto points = clusteredPoints(5000, 10);
   // Duplicates exercise the tie rule.
   points.insert(points.end(), points.begin(), points.begin() + 100);
-  const auto perm = zOrderPermutation(points, Real(0.04));
+  UniformGrid grid;
+  grid.build(points, Real(0.04), boundsOf(points), false);
+  const auto perm = grid.zOrder(points);
   ASSERT_EQ(perm.size(), points.size());
   std::vector<std::uint32_t> sorted = perm;
   std::sort(sorted.begin(), sorted.end());
@@ -246,7 +248,9 @@ TEST(ZOrder, IsAPermutationWhenPointsAreClustered) {
 
 TEST(ZOrder, KeepsIndexOrderWhenPointsShareACell) {
   const std::vector<Vec3> points(10, Vec3(Real(0.01), Real(0.02), Real(0.03)));
-  const auto perm = zOrderPermutation(points, Real(1));
+  UniformGrid grid;
+  grid.build(points, Real(1), boundsOf(points), false);
+  const auto perm = grid.zOrder(points);
   std::vector<std::uint32_t> identity(points.size());
   std::iota(identity.begin(), identity.end(), 0u);
   EXPECT_EQ(perm, identity);
@@ -298,7 +302,9 @@ TEST(ZOrder, VisitsTheFourQuadrantsOfASquareInMortonOrder) {
   // order of cells (x bit lowest) is (0,0), (1,0), (0,1), (1,1).
   const std::vector<Vec3> points = {Vec3(1.5f, 1.5f, 0.5f), Vec3(0.5f, 1.5f, 0.5f),
                                     Vec3(1.5f, 0.5f, 0.5f), Vec3(0.5f, 0.5f, 0.5f)};
-  EXPECT_EQ(zOrderPermutation(points, Real(1)), (std::vector<std::uint32_t>{3, 2, 1, 0}));
+  UniformGrid grid;
+  grid.build(points, Real(1), boundsOf(points), false);
+  EXPECT_EQ(grid.zOrder(points), (std::vector<std::uint32_t>{3, 2, 1, 0}));
 }
 
 }  // namespace

@@ -243,7 +243,7 @@ class FluidWorld {
   void integrate(double dt, int threads);
   [[nodiscard]] std::size_t confine(int threads);
   void computeLoads();
-  void diagnose(StepStats& stats, int threads) const;
+  void diagnose(StepStats& stats, int threads);
   void reorder();
   void updateBoundaryVolumes(int threads);
   [[nodiscard]] Real deriveStiffness() const;

@@ -159,10 +159,5 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
                         std::span<const Vec3> queries, Real radius, bool excludeSelf,
                         NeighborLists& out, int threads);
 
-/// A permutation that orders points along a Z-order (Morton) curve of cells of
-/// width `cellSize`: perm[k] is the old index of the point that goes to k.
-/// Ties keep index order, so the permutation is deterministic.
-[[nodiscard]] std::vector<std::uint32_t> zOrderPermutation(std::span<const Vec3> points,
-                                                           Real cellSize);
 
 }  // namespace flotsam
