@@ -436,7 +436,7 @@ void FluidWorld::prepareStep(int threads, StepTimes* times) {
 
 void FluidWorld::computeDensities(int threads) { prepareStep(threads); }
 
-void FluidWorld::computeNonPressure(int threads) {
+void FluidWorld::computeNonPressure(double dt, int threads) {
   State& s = *m_s;
   NonPressureParams params;
   params.gravity = m_def.gravity;
@@ -446,6 +446,7 @@ void FluidWorld::computeNonPressure(int threads) {
   params.surfaceTension = m_def.surfaceTension;
   params.smoothingLength = 2 * m_def.particleRadius;
   computeNonPressureAccelerations(m_def.kernel, supportRadius(), params, s, threads);
+  limitFreeBodyFriction(params, m_mass, Real(dt), s, threads);
 }
 
 double FluidWorld::maxSpeed() const {
@@ -655,7 +656,7 @@ StepStats FluidWorld::step(const StepContext& ctx) {
   m_s->naturalDt = dt;
   if (ctx.dtLimit > 0) dt = std::min(dt, ctx.dtLimit);
   auto t = Clock::now();
-  computeNonPressure(ctx.threads);
+  computeNonPressure(dt, ctx.threads);
   auto next = Clock::now();
   stats.times.nonPressure = secondsBetween(t, next);
   t = next;

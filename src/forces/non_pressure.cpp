@@ -16,6 +16,9 @@
 // flows", eq. 11): a_i = −(α / m_i) Σ_j m_j (x_i − x_j) W_ij.
 #include "non_pressure.h"
 
+#include <cmath>
+#include <vector>
+
 namespace flotsam {
 
 void computeNonPressureAccelerations(KernelType kernel, Real support, const NonPressureParams& p,
@@ -72,6 +75,49 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
       s.a[i] = a;
     }
   });
+}
+
+void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, FluidWorld::State& s, int threads) {
+  if (!(p.boundaryViscosity > 0) || !s.anyLoadReported ||
+      s.boundaryPairAccel.size() != s.boundaryNbrs.indices.size())
+    return;
+  const std::size_t sets = s.sets.size();
+  std::vector<double> trace(sets, 0.0);
+  bool any = false;
+  for (std::size_t slot = 0; slot < sets; ++slot)
+    any = any || (s.sets[slot].active && s.sets[slot].motion == BoundaryMotion::Rigid && s.sets[slot].state.responds());
+  if (!any) return;
+  constexpr Real kDim = 3;
+  const Real eps = Real(0.01) * p.smoothingLength * p.smoothingLength;
+  const Real wallFactor = 2 * (kDim + 2) * p.boundaryViscosity;
+  const std::size_t n = s.x.size();
+  // tr(W K) = Σ_pairs m |c| u_bᵀ W u_b with u_b = [x_ib; r_b × x_ib] and the
+  // pair's friction m |c| x_ib x_ibᵀ (v_i − v_b); serial, in index order.
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
+      const std::uint32_t b = s.boundaryNbrs.indices[k];
+      const BoundarySlot& set = s.sets[s.bset[b]];
+      if (set.motion != BoundaryMotion::Rigid || !set.state.responds()) continue;
+      const Vec3 xib = s.x[i] - s.bx[b];
+      const double c = std::abs(double(wallFactor * (s.bpsi[b] / s.rho[i]) * s.boundaryGradScale[k]) /
+                                double(xib.squaredNorm() + eps));
+      const Eigen::Vector3d x = xib.cast<double>();
+      const Eigen::Vector3d moment = (s.bx[b] - set.state.translation).cast<double>().cross(x);
+      const double linear = x.dot(set.state.inverseMass.cast<double>().cwiseProduct(x));
+      const double angular = moment.dot(set.state.inverseInertia.cast<double>() * moment);
+      trace[s.bset[b]] += double(mass) * c * (linear + angular);
+    }
+  std::vector<Real> keep(sets, 1);
+  for (std::size_t slot = 0; slot < sets; ++slot) keep[slot] = Real(1 / (1 + double(dt) * trace[slot]));
+  const int nthreads = threads > 0 ? threads : 0;
+#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
+      const Real beta = keep[s.bset[s.boundaryNbrs.indices[k]]];
+      if (beta == 1) continue;
+      s.a[i] -= (1 - beta) * s.boundaryPairAccel[k];
+      s.boundaryPairAccel[k] *= beta;
+    }
 }
 
 }  // namespace flotsam

@@ -22,4 +22,17 @@ struct NonPressureParams {
 void computeNonPressureAccelerations(KernelType kernel, Real support, const NonPressureParams& p,
                                      FluidWorld::State& s, int threads);
 
+/// Scales the boundary viscosity between the fluid and each free body (a
+/// rigid set whose RigidState responds to force) by β = 1 / (1 + dt tr(W K)),
+/// W the body's inverse mass matrix and K = −∂F/∂V the friction's stiffness
+/// on the body's six velocities, in the fluid's accelerations and the
+/// recorded pairs alike (so the exchange still conserves momentum). The
+/// friction is explicit: a body lighter than the fluid it touches would have
+/// its velocity overshot by dt λ(W K) > 2 within one step, and oscillate
+/// until it flies off (a 0.001 ρ0 cube reached 23 m/s in 30 ms). With β, dt β
+/// λ(W K) < 1 for every mode, so the body relaxes to the fluid's velocity
+/// instead; a heavy body (W K dt ≪ 1) keeps its friction. Needs the pairs
+/// recorded (s.boundaryPairAccel).
+void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, FluidWorld::State& s, int threads);
+
 }  // namespace flotsam

@@ -52,6 +52,35 @@
 // 0.5 with a full warm start it carried errors from step to step until the
 // settled tank's pressure slope swung between −0.1 and 2.6.
 //
+// Strong coupling with free bodies (Gissler, Peer, Band, Bender, Teschner
+// 2019, "Interlinked SPH pressure solvers for strong fluid-rigid coupling",
+// ACM TOG 38(1), sec. 4): a rigid set whose RigidState gives an inverse mass
+// or inertia is a body whose velocity is part of both solves. In every
+// iteration its linear and angular velocity are those its pressure force and
+// torque of the current iterate give it (V = V_base + dt W F(p), W the
+// inverse mass matrix, F exactly minus its samples' terms on the fluid), and
+// its samples' velocities v_b = v + ω × r_b enter the next density rate. The
+// paper mirrors the fluid's pressure onto the samples, as here, in its
+// Akinci-boundary variant; its separate pressure unknowns for the samples
+// are not used: the body enters the linear system through its six velocity
+// unknowns instead. The Jacobi diagonal alone does not see them: every
+// particle under a light body would push it as if alone, and with n such
+// particles the body's mode is overshot about 2 n m / M times (m a particle's,
+// M the body's mass), which sent a 0.001 ρ0 cube off at 3 km/s. So the
+// update is preconditioned with the diagonal plus the body's exact rank-6
+// part, inverted by the Sherman–Morrison–Woodbury identity: with y = p/ρ²,
+// the matrix D + 2m J W Jᵀ (D the fluid diagonal, J_i = [G_ib; T_ib] the
+// particle's gradient and moment sums over the body's samples) gives
+//   Δp_i = α_i s_i⁺ scale − α_i J_iᵀ λ,  λ = (W⁻¹/2m + Σ_i J_i J_iᵀ α_i/ρ_i²)⁻¹ Σ_i J_i α_i s_i⁺/ρ_i²,
+// so a body's mode converges in one iteration whatever its mass, and a heavy
+// body (W → 0) leaves the update as it was. A pressure the correction would
+// take below zero is clipped at zero. Bodies are coupled one by one (a
+// particle touching two bodies sees both corrections, each exact alone).
+// The viscous force of the step on the body (non-pressure pairs) and its
+// external acceleration are in V_base of the density solve, so the body's
+// velocity at the end of the solve is exactly the one its owner integrates
+// from the reported load.
+//
 // Each iteration recomputes a(p) from the running pressures (not from their
 // increments): the wall term is not linear in p (the max of the
 // extrapolation), and the final velocity change is then a single symmetric
@@ -60,6 +89,8 @@
 #include "pressure_solver.h"
 
 #include "../world_state.h"
+
+#include <Eigen/LU>
 
 #include <algorithm>
 #include <cmath>
@@ -107,6 +138,13 @@ constexpr int kMinDivergenceIterations = 0;
 // neighbour's (m |∇W|)² at half the support: a particle that has (almost) no
 // neighbours has no density to correct, and ρ²/denominator would overflow.
 constexpr Real kMinFactorDenominator = Real(1e-6);
+
+// Push-out speed (see solveWith): that of a fall through one particle
+// diameter, √(2 |g| 2r), at least kMinPushOutSpeed without gravity.
+constexpr Real kMinPushOutSpeed = Real(0.1);  // m/s
+Real pushOutSpeed(const FluidDef& def) {
+  return std::max(kMinPushOutSpeed, std::sqrt(2 * def.gravity.norm() * 2 * def.particleRadius));
+}
 
 class Dfsph final : public PressureSolver {
  public:
@@ -158,7 +196,9 @@ class Dfsph final : public PressureSolver {
     for (auto* v : {&m_alpha, &m_pr2, &m_source, &m_error, &m_pv, &m_wallVelocity, &m_wallReach})
       v->resize(n);
     for (auto* v : {&m_u, &m_base, &m_aDiv, &m_aDens, &m_wallGrad, &m_wallHead}) v->resize(n);
+    gatherBodies(s);
     computeFactors(K, c);
+    if (!m_bodies.empty()) gatherContacts(c);
     const int nt = c.nthreads;
 
     // (1) Divergence solve on the velocities the step starts with: source
@@ -178,6 +218,13 @@ class Dfsph final : public PressureSolver {
         iterate(c, divergence, def.maxIterations, m_pv, m_aDiv, divergenceSource);
     const bool divergenceConverged = m_lastConverged;
     m_divergenceIterations = divergenceIterations;
+    // The bodies enter the density solve with the divergence solve's
+    // pressure, the step's viscous load and their external accelerations
+    // applied, as the fluid enters it with m_base below.
+    for (CoupledBody& body : m_bodies) {
+      body.baseV = body.v0 + dt * (body.invMass.cwiseProduct(body.force + body.viscousForce) + body.externalLinear);
+      body.baseW = body.w0 + dt * (body.invInertia * (body.torque + body.viscousTorque) + body.externalAngular);
+    }
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
     for (std::size_t i = 0; i < n; ++i) s.scratch1[i] = m_pv[i] * dt;
 
@@ -194,7 +241,19 @@ class Dfsph final : public PressureSolver {
     // the settled tank's pressure at 3.6 times hydrostatic, and a step cut
     // to 0.2 ms sent a particle off at 45 m/s.
     const Real share = s.naturalDt > 0 ? Real(std::min(1.0, double(dt) / s.naturalDt)) : Real(1);
-    auto densitySource = [&](std::size_t i) { m_source[i] = share * (s.rho[i] - c.rho0) + dt * m_source[i]; };
+    // Next to a coupled body the compression is removed no faster than the
+    // push-out speed (as Box2D's contact push-out limit): a particle squeezed
+    // between a heavy body and the floor is compressed by 10% and more, and
+    // removing that within a step moves body and particle apart at
+    // 0.1 · 2r / dt, which threw a 20 ρ0 cube back up at twice its landing
+    // speed (energy from nowhere). The velocity part (dt Dρ/Dt) is never
+    // limited, so the body is still stopped within the step.
+    const Real pushOut = c.rho0 * pushOutSpeed(def) * dt / (2 * def.particleRadius);
+    auto densitySource = [&](std::size_t i) {
+      Real error = share * (s.rho[i] - c.rho0);
+      if (!m_bodies.empty() && m_contactBegin[i] < m_contactBegin[i + 1]) error = std::min(error, pushOut);
+      m_source[i] = error + dt * m_source[i];
+    };
     const int densityIterations =
         iterate(c, density, def.maxIterations, s.scratch0, m_aDens, densitySource);
     m_converged = divergenceConverged && m_lastConverged;
@@ -236,6 +295,8 @@ class Dfsph final : public PressureSolver {
       }
       Vec3 wallGrad = Vec3::Zero(), wallHead = Vec3::Zero();
       Real wallVelocity = 0, reach = -std::numeric_limits<Real>::infinity();
+      Real wallSquares = 0;
+      bool touchesBody = false;
       for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
         const std::uint32_t b = s.boundaryNbrs.indices[k];
         const Vec3 xib = xi - s.bx[b];
@@ -243,7 +304,12 @@ class Dfsph final : public PressureSolver {
         const Real head = c.g.dot(xib);
         wallGrad += g;
         wallHead += head * g;
-        wallVelocity += s.bv[b].dot(g);
+        // A coupled body's samples move with the iterate (densityRate).
+        if (m_bodies.empty() || m_bodyOfSlot[s.bset[b]] < 0)
+          wallVelocity += s.bv[b].dot(g);
+        else
+          touchesBody = true;
+        wallSquares += g.squaredNorm();
         reach = std::max(reach, head);
       }
       m_wallGrad[i] = wallGrad;
@@ -255,7 +321,14 @@ class Dfsph final : public PressureSolver {
       // file comment): the diagonal's own part is (G + G_b)·G, G = G_f + G_b.
       // Never below the one-sided |G|², so the step is never longer.
       const Real own = std::max(sumGrad.squaredNorm(), (sumGrad + wallGrad).dot(sumGrad));
-      const Real denominator = own + sumSquares;
+      // Next to a coupled body the samples count in the sum of squares as
+      // fluid neighbours do. A particle caught between a body and the floor
+      // has its gradient sum cancelled from both sides and few fluid
+      // neighbours, so the plain factor is a step many times too long:
+      // its pressure went to megapascals within an iteration and threw it
+      // out of the tank at 445 m/s under a landing 100 ρ0 cube. Counted, the
+      // factor stays that of a particle in a full kernel.
+      const Real denominator = own + sumSquares + (touchesBody ? wallSquares : 0);
       m_alpha[i] = denominator > minDenominator ? s.rho[i] * s.rho[i] / denominator : 0;
     }
   }
@@ -304,6 +377,185 @@ class Dfsph final : public PressureSolver {
       }
       out[i] = a;
       m_u[i] = m_base[i] + c.dt * a;
+      if (!m_bodies.empty()) contactLoads(c, P, mirror, i);
+    }
+    if (!m_bodies.empty()) updateBodyVelocities(c);
+  }
+
+  // The force and torque on each coupled body that particle i's pressure
+  // exerts, per contact: minus the wall terms of accelerations() for that
+  // body's samples, in the same expressions (Newton's third law per iterate).
+  void contactLoads(const Context& c, const std::vector<Real>& P, Mirror mirror, std::size_t i) {
+    FluidWorld::State& s = c.s;
+    const std::uint32_t first = m_contactBegin[i], last = m_contactBegin[i + 1];
+    if (first == last) return;
+    const Real rhoi = s.rho[i];
+    const Real pr2i = m_pr2[i];
+    for (std::uint32_t e = first; e < last; ++e) {
+      m_contactForce[e] = Vec3::Zero();
+      m_contactTorque[e] = Vec3::Zero();
+    }
+    if (!(P[i] > 0)) return;
+    if (mirror == Mirror::Plain || P[i] >= rhoi * m_wallReach[i]) {
+      const Real head = mirror == Mirror::Hydrostatic ? 1 / rhoi : 0;
+      for (std::uint32_t e = first; e < last; ++e) {
+        m_contactForce[e] = c.m * (2 * pr2i * m_contactG[e] - head * m_contactH[e]);
+        m_contactTorque[e] = c.m * (2 * pr2i * m_contactT[e] - head * m_contactTH[e]);
+      }
+      return;
+    }
+    const Real invRho2 = 1 / (rhoi * rhoi);
+    const Vec3 xi = s.x[i];
+    for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
+      const std::uint32_t b = s.boundaryNbrs.indices[k];
+      const std::int32_t body = m_bodyOfSlot[s.bset[b]];
+      if (body < 0) continue;
+      std::uint32_t e = first;
+      while (m_contactBody[e] != std::uint32_t(body)) ++e;
+      const Vec3 xib = xi - s.bx[b];
+      const Real pb = wallPressure(c, mirror, P[i], rhoi, xib);
+      const Vec3 f = c.m * s.bpsi[b] * (pr2i + pb * invRho2) * (xib * s.boundaryGradScale[k]);
+      m_contactForce[e] += f;
+      m_contactTorque[e] += (s.bx[b] - m_bodies[std::size_t(body)].centre).cross(f);
+    }
+  }
+
+  // Each body's pressure force and torque of the iterate, summed over its
+  // contacts in index order, and the velocity they give it over the step.
+  void updateBodyVelocities(const Context& c) {
+    for (CoupledBody& body : m_bodies) {
+      body.forceSum.setZero();
+      body.torqueSum.setZero();
+    }
+    const std::size_t contacts = m_contactBody.size();
+    for (std::size_t e = 0; e < contacts; ++e) {
+      CoupledBody& body = m_bodies[m_contactBody[e]];
+      body.forceSum += m_contactForce[e].cast<double>();
+      body.torqueSum += m_contactTorque[e].cast<double>();
+    }
+    for (CoupledBody& body : m_bodies) {
+      body.force = body.forceSum.cast<Real>();
+      body.torque = body.torqueSum.cast<Real>();
+      body.v = body.baseV + c.dt * body.invMass.cwiseProduct(body.force);
+      body.w = body.baseW + c.dt * (body.invInertia * body.torque);
+    }
+  }
+
+  // The coupled bodies of this step: active rigid sets that respond to force.
+  void gatherBodies(const FluidWorld::State& s) {
+    m_bodies.clear();
+    m_bodyOfSlot.assign(s.sets.size(), -1);
+    for (std::size_t slot = 0; slot < s.sets.size(); ++slot) {
+      const BoundarySlot& set = s.sets[slot];
+      if (!set.alive || !set.active || set.motion != BoundaryMotion::Rigid || !set.state.responds()) continue;
+      m_bodyOfSlot[slot] = std::int32_t(m_bodies.size());
+      CoupledBody body;
+      body.centre = set.state.translation;
+      body.invMass = set.state.inverseMass;
+      body.invInertia = set.state.inverseInertia;
+      body.v0 = body.baseV = body.v = set.state.linearVelocity;
+      body.w0 = body.baseW = body.w = set.state.angularVelocity;
+      body.externalLinear = set.state.externalAcceleration;
+      body.externalAngular = set.state.externalAngularAcceleration;
+      m_bodies.push_back(body);
+    }
+  }
+
+  // Per fluid particle, one contact per coupled body among its boundary
+  // neighbours (in order of first appearance), with the step's sums over
+  // that body's samples b (r_b = x_b − centre, g_b = Ψ_b ∇W_ib, h_b = g·x_ib):
+  // G = Σ g_b, T = Σ r_b × g_b, H = Σ h_b g_b, TH = Σ h_b r_b × g_b. Then
+  // each body's viscous load of the step and its Woodbury gain.
+  void gatherContacts(const Context& c) {
+    FluidWorld::State& s = c.s;
+    const std::size_t n = s.x.size();
+    const int nt = c.nthreads;
+    m_contactBegin.resize(n + 1);
+    constexpr std::size_t kMaxBodiesPerParticle = 16;
+    auto distinctBodies = [&](std::size_t i, std::uint32_t* out) {
+      std::size_t count = 0;
+      for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
+        const std::int32_t body = m_bodyOfSlot[s.bset[s.boundaryNbrs.indices[k]]];
+        if (body < 0) continue;
+        bool seen = false;
+        for (std::size_t q = 0; q < count && !seen; ++q) seen = out[q] == std::uint32_t(body);
+        if (!seen && count < kMaxBodiesPerParticle) out[count++] = std::uint32_t(body);
+      }
+      return count;
+    };
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint32_t ids[kMaxBodiesPerParticle];
+      m_contactBegin[i + 1] = std::uint32_t(distinctBodies(i, ids));
+    }
+    m_contactBegin[0] = 0;
+    for (std::size_t i = 0; i < n; ++i) m_contactBegin[i + 1] += m_contactBegin[i];
+    const std::size_t contacts = m_contactBegin[n];
+    m_contactBody.resize(contacts);
+    for (auto* v : {&m_contactG, &m_contactT, &m_contactH, &m_contactTH, &m_contactForce, &m_contactTorque})
+      v->assign(contacts, Vec3::Zero());
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t first = m_contactBegin[i];
+      if (first == m_contactBegin[i + 1]) continue;
+      distinctBodies(i, &m_contactBody[first]);
+      const Vec3 xi = s.x[i];
+      for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
+        const std::uint32_t b = s.boundaryNbrs.indices[k];
+        const std::int32_t body = m_bodyOfSlot[s.bset[b]];
+        if (body < 0) continue;
+        std::uint32_t e = first;
+        while (m_contactBody[e] != std::uint32_t(body)) ++e;
+        const Vec3 xib = xi - s.bx[b];
+        const Vec3 g = s.bpsi[b] * (xib * s.boundaryGradScale[k]);
+        const Vec3 t = (s.bx[b] - m_bodies[std::size_t(body)].centre).cross(g);
+        const Real head = c.g.dot(xib);
+        m_contactG[e] += g;
+        m_contactT[e] += t;
+        m_contactH[e] += head * g;
+        m_contactTH[e] += head * t;
+      }
+    }
+    // The viscous load of the step (non-pressure pairs, recorded when a set
+    // reports its load: a coupled body always does), in index order.
+    const bool viscous = s.anyLoadReported && s.boundaryPairAccel.size() == s.boundaryNbrs.indices.size();
+    for (CoupledBody& body : m_bodies) {
+      body.forceSum.setZero();
+      body.torqueSum.setZero();
+      body.gramian.setZero();
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t first = m_contactBegin[i], last = m_contactBegin[i + 1];
+      if (first == last) continue;
+      if (viscous)
+        for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
+          const std::uint32_t b = s.boundaryNbrs.indices[k];
+          const std::int32_t body = m_bodyOfSlot[s.bset[b]];
+          if (body < 0) continue;
+          CoupledBody& cb = m_bodies[std::size_t(body)];
+          const Eigen::Vector3d f = -double(c.m) * s.boundaryPairAccel[k].cast<double>();
+          cb.forceSum += f;
+          cb.torqueSum += (s.bx[b] - cb.centre).cast<double>().cross(f);
+        }
+      const double weight = double(m_alpha[i]) / (double(s.rho[i]) * double(s.rho[i]));
+      for (std::uint32_t e = first; e < last; ++e) {
+        Vector6d J;
+        J << m_contactG[e].cast<double>(), m_contactT[e].cast<double>();
+        m_bodies[m_contactBody[e]].gramian += weight * J * J.transpose();
+      }
+    }
+    const double twoM = 2 * double(c.m);
+    for (CoupledBody& body : m_bodies) {
+      body.viscousForce = body.forceSum.cast<Real>();
+      body.viscousTorque = body.torqueSum.cast<Real>();
+      Matrix6d W = Matrix6d::Zero();
+      W.topLeftCorner<3, 3>() = body.invMass.cast<double>().asDiagonal();
+      W.bottomRightCorner<3, 3>() = body.invInertia.cast<double>();
+      // (W⁻¹/2m + B)⁻¹ = 2m (I + 2m W B)⁻¹ W, which needs no W⁻¹ (a linear
+      // or angular factor of zero makes W singular).
+      const Matrix6d A = Matrix6d::Identity() + twoM * W * body.gramian;
+      body.gain = twoM * Eigen::FullPivLU<Matrix6d>(A).solve(W);
+      if (!body.gain.allFinite()) body.gain.setZero();
     }
   }
 
@@ -350,8 +602,14 @@ class Dfsph final : public PressureSolver {
         const Vec3 xij = xi - s.x[j];
         fluid += (ui - m_u[j]).dot(xij * s.fluidGradScale[k]);
       }
-      // Σ_b Ψ_b (u_i − v_b)·∇W_ib from the step's wall sums.
-      const Real solid = ui.dot(m_wallGrad[i]) - m_wallVelocity[i];
+      // Σ_b Ψ_b (u_i − v_b)·∇W_ib from the step's wall sums; the samples of
+      // a coupled body move with the body's velocity of this iterate.
+      Real solid = ui.dot(m_wallGrad[i]) - m_wallVelocity[i];
+      if (!m_bodies.empty())
+        for (std::uint32_t e = m_contactBegin[i]; e < m_contactBegin[i + 1]; ++e) {
+          const CoupledBody& body = m_bodies[m_contactBody[e]];
+          solid -= body.v.dot(m_contactG[e]) + body.w.dot(m_contactT[e]);
+        }
       m_source[i] = c.m * fluid + solid;
       toSource(i);
       m_error[i] = std::max(Real(0), m_source[i]) * solve.errorScale;
@@ -381,21 +639,72 @@ class Dfsph final : public PressureSolver {
       densityRate(c, solve, toSource);
       double sum = 0;  // in index order: the same whatever the thread count
       for (std::size_t i = 0; i < n; ++i) sum += double(m_error[i]);
-      return sum / double(n);
+      if (m_bodies.empty()) return sum / double(n);
+      // The particles touching a coupled body meet the tolerance on their
+      // own too: a body's load comes from them alone, and the few squeezed
+      // under a heavy body landing on the floor hardly move the average
+      // (a 100 ρ0 cube met it in two iterations and overran the last layer).
+      double contactSum = 0;
+      std::size_t contacts = 0;
+      for (std::size_t i = 0; i < n; ++i)
+        if (m_contactBegin[i] < m_contactBegin[i + 1]) {
+          contactSum += double(m_error[i]);
+          ++contacts;
+        }
+      return std::max(sum / double(n), contacts ? contactSum / double(contacts) : 0.0);
     };
     double err = averageError();
     int it = 0;
     while ((err > double(solve.tolerance) || it < solve.minIterations) && it < maxIterations) {
+      if (m_bodies.empty()) {
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-      for (std::size_t i = 0; i < n; ++i) {
-        P[i] += m_alpha[i] * std::max(Real(0), m_source[i]) * solve.stepScale;
-        m_pr2[i] = P[i] / (rho[i] * rho[i]);
+        for (std::size_t i = 0; i < n; ++i) {
+          P[i] += m_alpha[i] * std::max(Real(0), m_source[i]) * solve.stepScale;
+          m_pr2[i] = P[i] / (rho[i] * rho[i]);
+        }
+      } else {
+        bodyCorrections(c);
+#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
+        for (std::size_t i = 0; i < n; ++i) {
+          Real source = std::max(Real(0), m_source[i]);
+          for (std::uint32_t e = m_contactBegin[i]; e < m_contactBegin[i + 1]; ++e)
+            source -= m_contactLambda[e];
+          P[i] = std::max(Real(0), P[i] + m_alpha[i] * source * solve.stepScale);
+          m_pr2[i] = P[i] / (rho[i] * rho[i]);
+        }
       }
       err = averageError();
       ++it;
     }
     m_lastConverged = err <= double(solve.tolerance);
     return it;
+  }
+
+  // λ of the Woodbury update (see the file comment) per body, from the
+  // sources in m_source, and J_iᵀ λ per contact into m_contactLambda.
+  void bodyCorrections(const Context& c) {
+    const FluidWorld::State& s = c.s;
+    for (CoupledBody& body : m_bodies) body.rhs.setZero();
+    const std::size_t n = s.x.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t first = m_contactBegin[i], last = m_contactBegin[i + 1];
+      if (first == last) continue;
+      const double source = std::max(0.0, double(m_source[i]));
+      if (source == 0) continue;
+      const double weight = source * double(m_alpha[i]) / (double(s.rho[i]) * double(s.rho[i]));
+      for (std::uint32_t e = first; e < last; ++e) {
+        Vector6d J;
+        J << m_contactG[e].cast<double>(), m_contactT[e].cast<double>();
+        m_bodies[m_contactBody[e]].rhs += weight * J;
+      }
+    }
+    for (CoupledBody& body : m_bodies) body.lambda = body.gain * body.rhs;
+    m_contactLambda.resize(m_contactBody.size());
+    for (std::size_t e = 0; e < m_contactBody.size(); ++e) {
+      const Vector6d& lambda = m_bodies[m_contactBody[e]].lambda;
+      m_contactLambda[e] = Real(m_contactG[e].cast<double>().dot(lambda.head<3>()) +
+                                m_contactT[e].cast<double>().dot(lambda.tail<3>()));
+    }
   }
 
   // Per particle, rebuilt each step (particles are reordered between steps;
@@ -411,6 +720,31 @@ class Dfsph final : public PressureSolver {
   // samples), beyond which the hydrostatic mirror clips no sample at zero.
   std::vector<Vec3> m_wallGrad, m_wallHead;
   std::vector<Real> m_wallVelocity, m_wallReach;
+  // Strong coupling (see the file comment). Per coupled body of the step:
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  struct CoupledBody {
+    Vec3 centre = Vec3::Zero();
+    Vec3 invMass = Vec3::Zero();
+    Mat3 invInertia = Mat3::Zero();
+    Vec3 v0 = Vec3::Zero(), w0 = Vec3::Zero();          ///< at the start of the step
+    Vec3 externalLinear = Vec3::Zero(), externalAngular = Vec3::Zero();
+    Vec3 viscousForce = Vec3::Zero(), viscousTorque = Vec3::Zero();
+    Vec3 baseV = Vec3::Zero(), baseW = Vec3::Zero();    ///< before the current solve's pressure
+    Vec3 force = Vec3::Zero(), torque = Vec3::Zero();   ///< pressure load of the iterate
+    Vec3 v = Vec3::Zero(), w = Vec3::Zero();            ///< velocity of the iterate
+    Eigen::Vector3d forceSum = Eigen::Vector3d::Zero(), torqueSum = Eigen::Vector3d::Zero();
+    Matrix6d gramian = Matrix6d::Zero();  ///< Σ_i J_i J_iᵀ α_i/ρ_i²
+    Matrix6d gain = Matrix6d::Zero();     ///< (W⁻¹/2m + gramian)⁻¹
+    Vector6d rhs = Vector6d::Zero(), lambda = Vector6d::Zero();
+  };
+  std::vector<CoupledBody> m_bodies;
+  std::vector<std::int32_t> m_bodyOfSlot;  ///< body of a boundary slot, −1 for none
+  // Contacts: particle i's are [m_contactBegin[i], m_contactBegin[i + 1]).
+  std::vector<std::uint32_t> m_contactBegin, m_contactBody;
+  std::vector<Vec3> m_contactG, m_contactT, m_contactH, m_contactTH;
+  std::vector<Vec3> m_contactForce, m_contactTorque;  ///< of the iterate, per contact
+  std::vector<Real> m_contactLambda;                  ///< J_iᵀ λ of the body
   bool m_converged = true;
   bool m_lastConverged = true;
   int m_divergenceIterations = 0;

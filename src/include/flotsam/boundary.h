@@ -46,12 +46,34 @@ struct BoundaryDef {
   bool reportLoad = true;
 };
 
-/// Pose and velocity of a rigid set for the coming step.
+/// Pose and velocity of a rigid set for the coming step, and, for a body
+/// the pressure solver may couple strongly, how it responds to a force.
 struct RigidState {
   Quat rotation = Quat::Identity();   ///< body frame to world
   Vec3 translation = Vec3::Zero();    ///< origin of the body frame (its centre of mass), m
   Vec3 linearVelocity = Vec3::Zero(); ///< velocity of the frame origin, m/s
   Vec3 angularVelocity = Vec3::Zero();///< rad/s, world frame
+
+  /// Strong coupling (DFSPH, after Gissler et al. 2019): a set with a
+  /// nonzero response is a free body whose velocity the pressure solve
+  /// updates within its iterations from the fluid's force and torque, so
+  /// that the fluid's pressure and the body's motion agree at the end of
+  /// the step. All zero (the default): the set moves as told over the step
+  /// (static, kinematic, or a body coupled weakly by its owner). Solvers
+  /// without a strong form (WCSPH) ignore these fields.
+  /// Inverse mass per world axis, 1/kg (Bullet's linear factor folded in), ≥ 0.
+  Vec3 inverseMass = Vec3::Zero();
+  /// Inverse inertia tensor in the world frame, 1/(kg·m²) (angular factor folded in).
+  Mat3 inverseInertia = Mat3::Zero();
+  /// Acceleration of everything but the fluid (gravity, the user's forces), m/s².
+  Vec3 externalAcceleration = Vec3::Zero();
+  /// Angular acceleration of everything but the fluid (I⁻¹ τ), rad/s².
+  Vec3 externalAngularAcceleration = Vec3::Zero();
+
+  /// Whether the solver may couple this set strongly.
+  [[nodiscard]] bool responds() const {
+    return inverseMass.squaredNorm() > 0 || inverseInertia.squaredNorm() > 0;
+  }
 };
 
 /// The fluid's load on a boundary set during the last step.

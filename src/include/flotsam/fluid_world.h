@@ -239,7 +239,7 @@ class FluidWorld {
 
   /// Neighbour search and densities; their wall times into `times` if given.
   void prepareStep(int threads, StepTimes* times = nullptr);
-  void computeNonPressure(int threads);
+  void computeNonPressure(double dt, int threads);
   void integrate(double dt, int threads);
   [[nodiscard]] std::size_t confine(int threads);
   void computeLoads();
