@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <vector>
 
 namespace flotsam::coupling {
 
@@ -70,6 +71,71 @@ Vec3 angularVelocityBetween(const Quat& q0, const Quat& q1, Real dt) {
   if (d.w() < 0) d.coeffs() = -d.coeffs();
   const Eigen::AngleAxis<Real> aa(d);
   return aa.axis() * (aa.angle() / dt);
+}
+
+// Static and kinematic objects the body at pose (x, q) overlaps, found by
+// Bullet's own narrow phase (contactTest): each contact point's normal (out
+// of the other object), the point on the body and the signed distance.
+struct StaticContact {
+  Vec3 normal, point;
+  Real distance;
+};
+std::vector<StaticContact> staticContacts(btCollisionWorld& world, btRigidBody& body, const Vec3& x, const Quat& q) {
+  struct Collect : btCollisionWorld::ContactResultCallback {
+    const btCollisionObject* self = nullptr;
+    std::vector<StaticContact> found;
+    btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper* a, int, int,
+                             const btCollisionObjectWrapper* b, int, int) override {
+      const bool selfIsA = a->getCollisionObject() == self;
+      const btCollisionObject* other = selfIsA ? b->getCollisionObject() : a->getCollisionObject();
+      if (!other->isStaticOrKinematicObject() || cp.getDistance() >= 0) return 0;
+      // m_normalWorldOnB points from B towards A.
+      const btVector3 n = selfIsA ? cp.m_normalWorldOnB : -cp.m_normalWorldOnB;
+      found.push_back({fromBullet(n), fromBullet(selfIsA ? cp.getPositionWorldOnA() : cp.getPositionWorldOnB()),
+                       Real(cp.getDistance())});
+      return 0;
+    }
+  } collect;
+  collect.self = &body;
+  const btTransform saved = body.getWorldTransform();
+  body.setWorldTransform(btTransform(toBullet(q), toBullet(x)));
+  world.contactTest(&body, collect);
+  body.setWorldTransform(saved);
+  return collect.found;
+}
+
+// Bullet resolves contacts once per tick, from the poses at its start; a
+// body sub-cycled through a 1/60 s tick would meanwhile sink up to v·Δt into
+// the floor (25 mm, two particle radii, for a brick landing at 1.5 m/s),
+// swallowing the water under it. So after each fluid step a body overlapping
+// a static or kinematic object is moved out along the deepest contact's
+// normal and loses its velocity into each contact (an inelastic impulse at
+// the point, sequentially over the points); friction, restitution and
+// body–body contacts stay Bullet's, at the tick.
+void holdOffStaticContacts(btCollisionWorld& world, btRigidBody& body, Real invMass, const Vec3& linearFactor,
+                           const Vec3& angularFactor, const Mat3& invI, Vec3& x, const Quat& q, Vec3& v, Vec3& w) {
+  const std::vector<StaticContact> contacts = staticContacts(world, body, x, q);
+  if (contacts.empty()) return;
+  const StaticContact* deepest = &contacts[0];
+  for (const StaticContact& c : contacts)
+    if (c.distance < deepest->distance) deepest = &c;
+  const Vec3 push = -deepest->distance * deepest->normal;
+  x += linearFactor.cwiseProduct(push);
+  constexpr int kPasses = 4;  // sequential impulses over a face's four corners settle in a few passes
+  for (int pass = 0; pass < kPasses; ++pass)
+    for (const StaticContact& c : contacts) {
+      const Vec3 arm = c.point + push - x;
+      const Vec3 vp = v + w.cross(arm);
+      const Real vn = vp.dot(c.normal);
+      if (vn >= 0) continue;
+      const Vec3 rn = arm.cross(c.normal);
+      const Real k = invMass * c.normal.dot(linearFactor.cwiseProduct(c.normal)) +
+                     rn.dot(angularFactor.cwiseProduct(invI * rn));
+      if (!(k > 0)) continue;
+      const Real j = -vn / k;
+      v += linearFactor.cwiseProduct(j * invMass * c.normal);
+      w += angularFactor.cwiseProduct(invI * (j * rn));
+    }
 }
 
 }  // namespace
@@ -251,8 +317,22 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
 
     double elapsed = 0;
     while (elapsed < tick * (1 - 1e-9)) {
-      for (const Live& l : live)
-        m_fluid->setRigidState(l.b->set, RigidState{l.q, l.x, l.v, l.w});
+      for (const Live& l : live) {
+        RigidState state{l.q, l.x, l.v, l.w};
+        if (l.dynamic && m_def.strongCoupling) {
+          // How the body responds to the fluid within the pressure solve
+          // (boundary.h): the same mass properties and external loads as
+          // the sub-cycled integration below, so the solver's end velocity
+          // is the one that integration gives from the reported load.
+          const Mat3 R = l.q.toRotationMatrix();
+          const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
+          state.inverseMass = l.linearFactor * l.invMass;
+          state.inverseInertia = l.angularFactor.asDiagonal() * invI;
+          state.externalAcceleration = l.linearFactor.cwiseProduct(l.externalAccel);
+          state.externalAngularAcceleration = l.angularFactor.cwiseProduct(invI * l.externalTorque);
+        }
+        m_fluid->setRigidState(l.b->set, state);
+      }
       // Split what is left of the tick evenly rather than leaving a sliver.
       const double remaining = tick - elapsed;
       const double next = m_fluid->nextTimeStep();
@@ -285,6 +365,8 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
           l.w += h * l.angularFactor.cwiseProduct(invI * (load.torque + l.externalTorque));
           l.x += h * l.v;
           l.q = integrateRotation(l.q, l.w, h);
+          if (l.b->touched) holdOffStaticContacts(*m_world, *l.b->body, l.invMass, l.linearFactor, l.angularFactor,
+                                                   invI, l.x, l.q, l.v, l.w);
         } else {
           // Static and kinematic bodies move as Bullet moves them.
           l.x += h * l.v;

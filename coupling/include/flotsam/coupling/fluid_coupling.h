@@ -74,6 +74,15 @@ struct CouplingDef {
   /// count them in StepStats::rescuedParticles. A safety net for the
   /// extremes (fast bodies, large steps): an ordinary scene rescues nothing.
   bool leakGuard = true;
+  /// Strong coupling: with a pressure solver that has a strong form (DFSPH),
+  /// a dynamic body's velocity is solved together with the fluid's pressure
+  /// in every iteration (boundary.h, RigidState), so heavy bodies land and
+  /// light ones float without the pressure overshooting. False: the weak
+  /// form, in which the body's velocity is fixed while the fluid's pressure
+  /// is solved and its load applied afterwards (the sub-cycling below
+  /// applies either way). Solvers without a strong form (WCSPH) are always
+  /// coupled weakly.
+  bool strongCoupling = true;
 };
 
 /// Force and torque of the fluid on a body, averaged over a time window.
