@@ -15,7 +15,7 @@ inline constexpr std::array kTop = {"name"sv,  "description"sv, "simulation"sv,
 inline constexpr std::array kSimulation = {
     "particle_radius"sv, "kernel"sv, "solver"sv,  "stiffness"sv, "max_density_error"sv,
     "max_divergence_error"sv, "max_iterations"sv, "cfl"sv, "dt_max"sv, "fixed_dt"sv,
-    "gravity"sv, "duration"sv, "output_fps"sv};
+    "gravity"sv, "duration"sv, "output_fps"sv, "coupling"sv};
 inline constexpr std::array kFluid = {"rest_density"sv, "viscosity"sv, "boundary_viscosity"sv,
                                       "surface_tension"sv, "blocks"sv};
 inline constexpr std::array kBlock = {"min"sv, "max"sv};

@@ -86,6 +86,13 @@ void readSimulation(const Json& object, Diagnostics& diag, SimulationSettings& s
                  "unknown solver " + quoteText(*solver) + " (available: " + joinNames(kBuiltSolvers) + ")");
   }
 
+  if (const auto coupling = r.string("coupling")) {
+    if (*coupling == "strong" || *coupling == "weak")
+      sim.strongCoupling = *coupling == "strong";
+    else
+      diag.error(r.pathOf("coupling"), "unknown coupling " + quoteText(*coupling) + " (expected strong or weak)");
+  }
+
   if (const Json* k = r.find("stiffness"); k && !k->is_null())
     sim.stiffness = r.positive("stiffness", "m²/s²");
   if (const auto v = r.positive("max_density_error", "")) sim.maxDensityError = *v;

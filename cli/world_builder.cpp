@@ -142,6 +142,7 @@ SceneWorldResult buildSceneWorld(const Scene& scene, int threads,
     coupling::CouplingDef def;
     def.threads = threads;
     def.onFluidStep = std::move(onFluidStep);
+    def.strongCoupling = scene.simulation.strongCoupling;
     if (!built.bodies->couple(*built.world, def, error)) {
       result.error = error;
       return result;

@@ -39,6 +39,11 @@ struct SimulationSettings {
   /// incompressible; the default, as the scene format specifies) or "wcsph"
   /// (weakly compressible).
   std::string solver = "dfsph";
+  /// Fluid–body coupling; key `coupling`: "strong" (the default: a body's
+  /// velocity is solved with the fluid's pressure, where the solver has a
+  /// strong form, DFSPH) or "weak" (the body's velocity is fixed during the
+  /// pressure solve and its load applied after it; WCSPH is always weak).
+  bool strongCoupling = true;
   /// WCSPH stiffness κ, m²/s², > 0; nullopt (key absent or null): derived by
   /// the core from 10 × the expected maximum speed.
   std::optional<double> stiffness;
