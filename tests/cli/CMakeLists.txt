@@ -17,10 +17,19 @@ target_link_libraries(test_mesh_scenes PRIVATE flotsam::coupling)
 target_compile_definitions(test_mesh_scenes PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 
 # Stability at the extremes through scenes: time steps past their limits,
-# 0.05 and 20 ρ0 bodies, a 10 m/s entry. Known defects (README, "Known
+# 0.05 and 20 ρ0 bodies, a 10 m/s entry. Known defect (README, "Known
 # defects"): rows that gained energy are written before a blow-up is
-# flagged, and DFSPH does not let a 20 ρ0 cube land at r = 12.5 mm.
+# flagged.
 flotsam_add_test_with_known_defects(test_extremes_scenes physics flotsam::scene
-  "SolversAndSteps/StepLimits.HoldsOrStopsAsDivergedWithValidOutputsAndNoEnergyGained/wcsph_CflTenTimesTheLimit:SolversAndSteps/StepLimits.HoldsOrStopsAsDivergedWithValidOutputsAndNoEnergyGained/dfsph_FixedStepFarPastTheLimits:Solvers/ExtremeBodies.SinksAndRestsOnTheFloorWithNoFluidInsideWhenTwentyTimesAsDenseAsWater/dfsph"
+  "SolversAndSteps/StepLimits.HoldsOrStopsAsDivergedWithValidOutputsAndNoEnergyGained/wcsph_CflTenTimesTheLimit:SolversAndSteps/StepLimits.HoldsOrStopsAsDivergedWithValidOutputsAndNoEnergyGained/dfsph_FixedStepFarPastTheLimits"
   test_extremes_scenes.cpp)
 target_link_libraries(test_extremes_scenes PRIVATE nlohmann_json::nlohmann_json)
+
+# Bodies stacked in a filled tank, and every shipped scene with bodies,
+# under the default solver (strong coupling); assets/ from the source tree.
+# Known defect (README, "Known defects"): under DFSPH the stacked boxes rock
+# on the pressure noise and the top one walks off by 2r in 5 s.
+flotsam_add_test_with_known_defects(test_strong_coupling_scenes physics flotsam::scene
+  "Stack.StaysStackedForFiveSecondsWhenATwoDenseBoxRestsOnAThreeDenseBoxOnTheFloor"
+  test_strong_coupling_scenes.cpp)
+target_compile_definitions(test_strong_coupling_scenes PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")

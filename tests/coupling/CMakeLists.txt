@@ -4,6 +4,8 @@ flotsam_add_test(test_shape_sampling unit flotsam::coupling test_shape_sampling.
 flotsam_add_test(test_coupling_api unit flotsam::coupling test_coupling_api.cpp)
 flotsam_add_test(test_coupling_physics physics flotsam::coupling test_coupling_physics.cpp)
 flotsam_add_test(test_coupling_bodies physics flotsam::coupling test_coupling_bodies.cpp)
+# DFSPH's strong coupling: the density sweep 0.001–100 ρ0 and a heavy landing.
+flotsam_add_test(test_strong_coupling physics flotsam::coupling test_strong_coupling.cpp)
 # Triangle meshes (loading, mass properties, queries, sampling) and the leak
 # guard; the mesh assets are read from the source tree.
 flotsam_add_test(test_mesh unit flotsam::coupling test_mesh.cpp)

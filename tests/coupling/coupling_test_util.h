@@ -126,6 +126,8 @@ struct TankDef {
   int threads = 2;
   /// Pressure solver by name.
   std::string solver = "wcsph";
+  /// Strong coupling where the solver has it (CouplingDef::strongCoupling).
+  bool strongCoupling = true;
 };
 
 struct Tank {
@@ -150,6 +152,7 @@ struct Tank {
                     [&](const Vec3& p) { return signedDistance(shape, p - centre) > r; });
     CouplingDef cdef;
     cdef.threads = d.threads;
+    cdef.strongCoupling = d.strongCoupling;
     coupling = std::make_unique<FluidCoupling>(bw.world, *fluid, cdef);
     std::string error;
     handle = coupling->addBody(*box->body, &error);

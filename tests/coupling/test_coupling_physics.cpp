@@ -282,7 +282,13 @@ TEST(Sleeping, KeepsAFloatingBodyAwakeWhenItComesToRest) {
 // ---------------------------------------------------------------------------
 // Newton's third law between the fluid and a body.
 
-TEST(NewtonsThirdLaw, ConservesMomentumBetweenFluidAndBodyWhenBodyPushesFluid) {
+// (solver, coupling strong, iteration cap): DFSPH's strong coupling is
+// checked with its solves stopped after 1, 2, 3 and 5 iterations, so that
+// the balance holds for each iterate of the interlinked solve, not only for
+// a converged one.
+class NewtonsThirdLaw : public ::testing::TestWithParam<std::tuple<const char*, bool, int>> {};
+
+TEST_P(NewtonsThirdLaw, ConservesMomentumBetweenFluidAndBodyWhenBodyPushesFluid) {
   // No gravity, no walls: fluid and body exchange momentum only with each
   // other. Truth: over a tick, the fluid's change of momentum is minus the
   // impulse the coupling recorded on the body (averageLoad × tick), and
@@ -300,6 +306,9 @@ TEST(NewtonsThirdLaw, ConservesMomentumBetweenFluidAndBodyWhenBodyPushesFluid) {
   FluidDef def;
   def.particleRadius = r;
   def.gravity = Vec3::Zero();
+  const auto [solver, strong, iterations] = GetParam();
+  def.solver = solver;
+  def.maxIterations = iterations;
   std::string error;
   auto fluid = FluidWorld::create(def, &error);
   ASSERT_TRUE(fluid) << error;
@@ -314,7 +323,9 @@ TEST(NewtonsThirdLaw, ConservesMomentumBetweenFluidAndBodyWhenBodyPushesFluid) {
   fluid->addBlock(Vec3::Zero(), Vec3::Constant(Real(0.4)), Vec3::Zero(), [&](const Vec3& p) {
     return signedDistance(box.shape, fromBullet(pose.invXform(toBullet(p)))) > r;
   });
-  FluidCoupling coupling(bw.world, *fluid);
+  CouplingDef couplingDef;
+  couplingDef.strongCoupling = strong;
+  FluidCoupling coupling(bw.world, *fluid, couplingDef);
   const BodyHandle h = coupling.addBody(*box.body, &error);
   ASSERT_FALSE(h.isNull()) << error;
 
@@ -377,6 +388,17 @@ TEST(NewtonsThirdLaw, ConservesMomentumBetweenFluidAndBodyWhenBodyPushesFluid) {
                 (dLf + dLb).norm(), tolL);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Solvers, NewtonsThirdLaw,
+    ::testing::Values(std::tuple("wcsph", false, 100), std::tuple("dfsph", false, 100),
+                      std::tuple("dfsph", true, 1), std::tuple("dfsph", true, 2),
+                      std::tuple("dfsph", true, 3), std::tuple("dfsph", true, 5),
+                      std::tuple("dfsph", true, 100)),
+    [](const auto& info) {
+      return std::string(std::get<0>(info.param)) + (std::get<1>(info.param) ? "_strong_" : "_weak_") +
+             std::to_string(std::get<2>(info.param)) + "_iterations";
+    });
 
 }  // namespace
 }  // namespace flotsam::coupling

@@ -1,0 +1,233 @@
+// Strong fluid–body coupling under DFSPH (the default solver), against
+// truths that hold whatever the method:
+// - Archimedes: a body lighter than water floats with ρ/ρ0 of its volume
+//   submerged, from 0.001 ρ0 (a beach ball) to 0.95 ρ0;
+// - a body denser than water sinks and rests on the floor, flat, its face on
+//   the floor (not propped up on a trapped layer of particles, 2r);
+// - fluid is never inside a solid;
+// - a floater pressed against a wall by a current keeps its draft.
+// (Stacks and a floater against a wall are scenes: tests/cli/test_strong_coupling_scenes.cpp.)
+// Every run uses Bullet's usual 1/60 s tick (Tank::run), where one explicit
+// impulse per tick overshoots for the light bodies and a heavy one landing
+// squeezes the last layer of water out within a step.
+//
+// Cost: each scene is the small tank of coupling_test_util.h (~1150
+// particles at r = 12.5 mm) run for 2.5 s; the file takes about a minute on
+// two cores (Release).
+#include "coupling_test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+
+namespace flotsam::coupling {
+namespace {
+
+using test::Tank;
+using test::TankDef;
+
+constexpr double kRho0 = 1000;          // kg/m³
+constexpr double kSettle = 2.0;         // s before the averaging window
+constexpr double kWindow = 0.5;         // s of averaging, a row every 1/12 s
+constexpr int kTicksPerSecond = 60;
+// Where SPH puts a solid's face is known to about half a particle radius,
+// so a 0.12 m cube's draft is known to r/2 of its height: 0.052 at
+// r = 12.5 mm (as FloatingCube in test_coupling_physics.cpp). The issue's
+// bound, 0.05 of the volume, is the same within rounding: take it.
+constexpr double kDraftTolerance = 0.05;
+// A heavy body lies flat on the floor: its faces within this of horizontal.
+constexpr double kMaxTiltDeg = 3;
+
+// Angle between the body's nearest axis and the vertical, degrees.
+double tiltDeg(const btRigidBody& body) {
+  const Mat3 R = fromBullet(body.getCenterOfMassTransform().getRotation()).toRotationMatrix();
+  const double best = R.row(1).cwiseAbs().maxCoeff();  // |cos| of the most vertical body axis
+  return std::acos(std::min(1.0, best)) * 180 / 3.14159265358979;
+}
+
+// Fluid particle centres inside the box body, and how deep the deepest is (m).
+std::size_t fluidInside(const Tank& tank, double* deepest = nullptr) {
+  const btTransform& pose = tank.box->body->getCenterOfMassTransform();
+  const Vec3 e = fromBullet(tank.box->shape.getHalfExtentsWithMargin());
+  std::size_t inside = 0;
+  double depth = 0;
+  for (const Vec3& p : tank.fluid->positions()) {
+    const Vec3 local = fromBullet(pose.invXform(toBullet(p)));
+    const double outside = double((local.cwiseAbs() - e).maxCoeff());
+    if (outside < 0) {
+      ++inside;
+      depth = std::max(depth, -outside);
+    }
+  }
+  if (deepest) *deepest = depth;
+  return inside;
+}
+
+struct SweepResult {
+  bool diverged = true;
+  double fraction = 0;     // submerged fraction, mean over the window
+  double tilt = 0;         // degrees, largest over the window
+  double centreY = 0;      // m, at the end
+  double maxSpeed = 0;     // m/s over the run
+  std::size_t inside = 0;  // fluid centres inside the body at the end
+  double iterations = 0;   // pressure iterations per fluid step
+  double wall = 0;         // s
+};
+
+// A 0.12 m cube of `ratio` ρ0 released at rest with its bottom on the water
+// surface of the tank (0.2 m deep), under DFSPH, coupled strongly or weakly.
+SweepResult releaseCube(double ratio, bool strong) {
+  TankDef def;
+  def.solver = "dfsph";
+  def.strongCoupling = strong;
+  def.bodyDensity = Real(ratio * kRho0);
+  def.bodyCentre.y() = def.depth + def.halfExtents.y();
+  const auto start = std::chrono::steady_clock::now();
+  Tank tank(def);
+  SweepResult out;
+  if (!tank.fluid) return out;
+  std::uint64_t steps = 0;
+  double iterations = 0;
+  auto tick = [&] {
+    tank.bw.world.stepSimulation(btScalar(1.0 / kTicksPerSecond), 1, btScalar(1.0 / kTicksPerSecond));
+    const CouplingReport report = tank.coupling->takeReport();
+    steps += report.fluidSteps;
+    iterations += double(report.fluidSteps) * report.last.solverIterations;
+    out.maxSpeed = std::max(out.maxSpeed, double(tank.box->body->getLinearVelocity().length()));
+  };
+  for (int k = 0; k < int(kSettle * kTicksPerSecond) && !tank.coupling->diverged(); ++k) tick();
+  int samples = 0;
+  for (int k = 0; k < int(kWindow * kTicksPerSecond) && !tank.coupling->diverged(); ++k) {
+    tick();
+    if (k % 5 == 4) {
+      out.fraction += tank.submergedFraction(tank.waterLevelFromVolume());
+      out.tilt = std::max(out.tilt, tiltDeg(*tank.box->body));
+      ++samples;
+    }
+  }
+  out.diverged = tank.coupling->diverged();
+  if (samples) out.fraction /= samples;
+  out.centreY = tank.box->centre().y();
+  out.inside = fluidInside(tank);
+  out.iterations = steps ? iterations / double(steps) : 0;
+  out.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+class DensitySweep : public ::testing::TestWithParam<double> {};
+
+TEST_P(DensitySweep, FloatsAtArchimedesDraftOrRestsFlatOnTheFloorWhenReleasedAtTheSurface) {
+  // Truths: ρ < ρ0 floats with ρ/ρ0 of its volume below the free surface
+  // (Archimedes); ρ > ρ0 sinks and lies flat on the floor, its centre at its
+  // half extent within r (a film is allowed, a trapped layer of particles,
+  // 2r, is not); the run never stops; no fluid inside the body.
+  const double ratio = GetParam();
+  const SweepResult r = releaseCube(ratio, true);
+  const double radius = double(TankDef{}.particleRadius);
+  const double half = double(TankDef{}.halfExtents.y());
+  std::printf("[ measured ] %g rho0: submerged %.3f (Archimedes %.3f, error %+.3f), tilt %.1f deg, centre y "
+              "%.4f m (%+.2f r over the floor rest), max speed %.2f m/s, fluid inside %zu, %.1f iterations "
+              "per step, %.1f s\n",
+              ratio, r.fraction, std::min(1.0, ratio), r.fraction - std::min(1.0, ratio), r.tilt, r.centreY,
+              (r.centreY - half) / radius, r.maxSpeed, r.inside, r.iterations, r.wall);
+  ASSERT_FALSE(r.diverged) << "the run stopped";
+  EXPECT_EQ(r.inside, 0u) << "fluid particle centres inside the body";
+  if (ratio < 1) {
+    EXPECT_NEAR(r.fraction, ratio, kDraftTolerance);
+  } else {
+    EXPECT_NEAR(r.centreY, half, radius) << "m: centre height on the floor";
+    EXPECT_LT(r.tilt, kMaxTiltDeg) << "degrees from flat";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Densities, DensitySweep,
+                         ::testing::Values(0.001, 0.01, 0.05, 0.2, 0.5, 0.8, 0.95, 2.0, 20.0, 100.0),
+                         [](const auto& info) {
+                           char text[32];
+                           std::snprintf(text, sizeof text, "%g", info.param);
+                           std::string name = text;
+                           for (char& ch : name)
+                             if (ch == '.') ch = '_';
+                           return "rho0_" + name;
+                         });
+
+TEST(HeavyLanding, RestsWithNothingThrownOutWhenATwentyTimesDenseBrickDropsFromThirtyCentimetres) {
+  // A 20 ρ0 brick (0.16 × 0.08 × 0.12 m) dropped from 0.3 m above the water
+  // hits it at √(2 g 0.3) = 2.4 m/s and the floor faster still. Truths: the
+  // run never stops, no fluid particle leaves the tank (its walls and the
+  // height the splash could reach, hence a box 10 m tall), the brick lies
+  // flat on the floor, its centre at its half height within r, and no fluid
+  // is inside it.
+  TankDef def;
+  def.solver = "dfsph";
+  def.halfExtents = Vec3(Real(0.08), Real(0.04), Real(0.06));
+  def.bodyDensity = 20000;
+  constexpr double kDrop = 0.3;  // m from the water to the brick's bottom
+  def.bodyCentre.y() = def.depth + Real(kDrop) + def.halfExtents.y();
+  Tank tank(def);
+  ASSERT_TRUE(tank.fluid);
+  tank.run(2.5);
+  ASSERT_FALSE(tank.coupling->diverged());
+  std::size_t out = 0;
+  const Aabb walls = tank.inner.inflated(Real(1e-6));
+  for (const Vec3& p : tank.fluid->positions())
+    if (!walls.contains(p)) ++out;
+  const double radius = double(def.particleRadius);
+  const double y = tank.box->centre().y();
+  const double tilt = tiltDeg(*tank.box->body);
+  std::printf("[ measured ] 20 rho0 brick from 0.3 m: centre y %.4f m (half height 0.04, %+.2f r), tilt %.1f deg, "
+              "%zu particles outside the tank, %zu inside the brick\n",
+              y, (y - 0.04) / radius, tilt, out, fluidInside(tank));
+  EXPECT_EQ(out, 0u) << "fluid particles thrown out of the tank";
+  EXPECT_NEAR(y, 0.04, radius);
+  EXPECT_LT(tilt, kMaxTiltDeg);
+  EXPECT_EQ(fluidInside(tank), 0u);
+}
+
+TEST(WallContact, StaysAfloatAtItsDraftWhenACurrentPressesItAgainstTheWall) {
+  // A 0.5 ρ0 cube floats half a particle from the tank's +x wall, and the
+  // whole pool starts moving towards that wall at 0.3 m/s: the current
+  // presses the cube against the wall while it piles up there and sloshes
+  // back, until viscosity stops it. The cube's samples then sit within a
+  // kernel of the wall's. Truths: the run never stops, the cube reaches the
+  // wall (its face within 2r of it), and at the end it floats at its
+  // Archimedes draft 0.5 (the same tolerance as the sweep), with no fluid
+  // inside it.
+  TankDef def;
+  def.solver = "dfsph";
+  def.bodyDensity = 500;
+  const Real r = def.particleRadius;
+  def.bodyCentre = Vec3(def.size.x() - def.halfExtents.x() - 2 * r, def.depth, Real(0.15));
+  Tank tank(def);
+  ASSERT_TRUE(tank.fluid);
+  constexpr Real kCurrent = Real(0.3);  // m/s, along +x
+  for (Vec3& v : tank.fluid->correctableVelocities()) v = Vec3(kCurrent, 0, 0);
+  double nearest = std::numeric_limits<double>::max();  // least gap between the cube's face and the wall, m
+  double fraction = 0;
+  int samples = 0;
+  for (int k = 0; k < int((kSettle + kWindow) * kTicksPerSecond) && !tank.coupling->diverged(); ++k) {
+    tank.run(1.0 / kTicksPerSecond);
+    btVector3 lo, hi;
+    tank.box->body->getAabb(lo, hi);
+    nearest = std::min(nearest, double(def.size.x() - hi.x()));
+    if (k >= int(kSettle * kTicksPerSecond) && k % 5 == 4) {
+      fraction += tank.submergedFraction(tank.waterLevelFromVolume());
+      ++samples;
+    }
+  }
+  ASSERT_FALSE(tank.coupling->diverged());
+  ASSERT_GT(samples, 0);
+  fraction /= samples;
+  std::printf("[ measured ] 0.5 rho0 cube against the wall: nearest gap %.4f m (%.2f r), submerged %.3f at the end\n",
+              nearest, nearest / double(r), fraction);
+  EXPECT_LT(nearest, 2 * double(r)) << "the current never brought the cube to the wall";
+  EXPECT_NEAR(fraction, 0.5, kDraftTolerance);
+  EXPECT_EQ(fluidInside(tank), 0u);
+}
+
+}  // namespace
+}  // namespace flotsam::coupling
