@@ -155,6 +155,89 @@ void checkKnownKeys(const Json& object, std::string_view path,
   }
 }
 
+std::optional<TooDeep> findTooDeep(std::string_view text) {
+  // One frame per open bracket, kept only up to the limit (the scan stops
+  // there): whether it is an object, its current key, an array's index.
+  struct Frame {
+    bool isObject = false;
+    std::size_t index = 0;
+    std::string key;
+  };
+  constexpr std::size_t kMaxKeyShown = 200;
+  std::vector<Frame> frames;
+  bool inString = false, escaped = false, expectKey = false, readingKey = false;
+  std::string key;
+  std::size_t line = 1, lineStart = 0;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (inString) {
+      if (escaped) {
+        escaped = false;
+      } else if (c == '\\') {
+        escaped = true;
+      } else if (c == '"') {
+        inString = false;
+        if (readingKey && !frames.empty()) frames.back().key = key;
+        readingKey = false;
+        continue;
+      }
+      if (readingKey && key.size() < kMaxKeyShown) key += c;
+      if (c == '\n') {
+        ++line;
+        lineStart = i + 1;
+      }
+      continue;
+    }
+    switch (c) {
+      case '"':
+        inString = true;
+        readingKey = expectKey;
+        expectKey = false;
+        key.clear();
+        break;
+      case '{':
+      case '[':
+        if (frames.size() == kMaxJsonDepth) {
+          TooDeep deep;
+          std::size_t lastObject = 0;
+          for (std::size_t f = 0; f < frames.size(); ++f)
+            if (frames[f].isObject) lastObject = f + 1;
+          for (std::size_t f = 0; f < lastObject; ++f)
+            deep.path = frames[f].isObject ? childPath(deep.path, frames[f].key)
+                                           : indexPath(deep.path, frames[f].index);
+          constexpr std::size_t kMaxPathShown = 200;
+          if (deep.path.size() > kMaxPathShown) deep.path = deep.path.substr(0, kMaxPathShown) + "...";
+          deep.line = line;
+          deep.column = i - lineStart + 1;
+          return deep;
+        }
+        frames.push_back(Frame{c == '{', 0, {}});
+        expectKey = c == '{';
+        break;
+      case '}':
+      case ']':
+        if (!frames.empty()) frames.pop_back();
+        expectKey = false;
+        break;
+      case ',':
+        if (!frames.empty()) {
+          if (frames.back().isObject)
+            expectKey = true;
+          else
+            ++frames.back().index;
+        }
+        break;
+      case '\n':
+        ++line;
+        lineStart = i + 1;
+        break;
+      default:
+        break;
+    }
+  }
+  return std::nullopt;
+}
+
 const Json* ObjectReader::find(std::string_view key) const {
   const auto it = m_object.find(key);
   return it == m_object.end() ? nullptr : &*it;

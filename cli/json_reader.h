@@ -118,6 +118,25 @@ class ObjectReader {
   Diagnostics& m_diag;
 };
 
+/// Deepest nesting of arrays and objects a scene (or a --set value) may
+/// have. A scene needs 5 levels (bodies[0].shape.half_extents); the bound
+/// keeps every recursive walk of the tree (copies, comparisons) far from
+/// the stack's limit.
+inline constexpr std::size_t kMaxJsonDepth = 64;
+
+/// Where a JSON text first nests deeper than kMaxJsonDepth.
+struct TooDeep {
+  /// Key path of the value holding the deep nesting, up to its last object
+  /// key (`simulation.x`; empty: the top level).
+  std::string path;
+  std::size_t line = 1, column = 1;  ///< of the bracket that goes too deep, 1-based
+};
+
+/// Scans `text` for nesting deeper than kMaxJsonDepth, in one pass and
+/// constant memory (brackets inside strings do not count), before any
+/// parser builds a tree of it. Does not otherwise check the syntax.
+[[nodiscard]] std::optional<TooDeep> findTooDeep(std::string_view text);
+
 /// A finite number from `value`, reporting a problem at `path` otherwise.
 [[nodiscard]] std::optional<double> readNumber(const Json& value, std::string_view path,
                                                Diagnostics& diag);

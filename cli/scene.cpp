@@ -22,14 +22,22 @@ namespace {
 // reading it whole would only exhaust memory.
 constexpr std::uintmax_t kMaxSceneFileBytes = 64u << 20;
 
-// Tracks where the parser is while nlohmann's parser runs, to report keys
-// written twice in one object (nlohmann keeps the last one silently, so a
-// copy-pasted key would otherwise change a value without a word). A frame
-// holds only its own key or index; the path is spelled out only for a
-// duplicate, so deep nesting costs no more than its depth.
-class DuplicateKeyFinder {
+// Most keys (comments aside) one object of a scene may hold: the largest
+// has 13. nlohmann's ordered_json finds a key by a linear search, so an
+// object of n keys costs n² to build; past this bound keys are dropped
+// (and reported), which keeps any input near-linear.
+constexpr std::size_t kMaxKeysPerObject = 1000;
+
+// Watches nlohmann's parser as it builds the tree: reports keys written
+// twice in one object (nlohmann keeps the last one silently, so a
+// copy-pasted key would otherwise change a value without a word), and
+// keeps out of the tree what only costs: comment keys ('_'), the second
+// copy of a key, and keys past kMaxKeysPerObject. A frame holds only its
+// own key or index; the path is spelled out only for a problem, so deep
+// nesting costs no more than its depth.
+class ParseWatcher {
  public:
-  explicit DuplicateKeyFinder(Diagnostics& diag) : m_diag(diag) {}
+  explicit ParseWatcher(Diagnostics& diag) : m_diag(diag) {}
 
   bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, Json& parsed) {
     using E = nlohmann::json::parse_event_t;
@@ -37,7 +45,7 @@ class DuplicateKeyFinder {
       case E::object_start:
       case E::array_start:
         countElement();
-        m_frames.push_back(Frame{event == E::object_start, 0, {}, {}});
+        m_frames.push_back(Frame{event == E::object_start, 0, false, {}, {}});
         break;
       case E::object_end:
       case E::array_end:
@@ -47,8 +55,18 @@ class DuplicateKeyFinder {
         if (!m_frames.empty() && parsed.is_string()) {
           Frame& f = m_frames.back();
           f.key = parsed.get<std::string>();
-          if (!f.keys.insert(f.key).second)
+          if (!f.key.empty() && f.key[0] == '_') return false;  // a comment: not kept
+          if (f.keys.size() == kMaxKeysPerObject) {
+            if (!f.overfull)
+              m_diag.error(parentPath(), "more than " + std::to_string(kMaxKeysPerObject) +
+                                             " keys in one object (comments aside); the rest are ignored");
+            f.overfull = true;
+            return false;
+          }
+          if (!f.keys.insert(f.key).second) {
             m_diag.error(currentPath(), "duplicate key (each key may appear once)");
+            return false;
+          }
         }
         break;
       case E::value:
@@ -62,6 +80,7 @@ class DuplicateKeyFinder {
   struct Frame {
     bool isObject = false;
     std::size_t nextIndex = 0;  ///< arrays: index of the next element
+    bool overfull = false;      ///< objects: past kMaxKeysPerObject
     std::string key;            ///< objects: the key being read
     std::unordered_set<std::string> keys;
   };
@@ -71,12 +90,16 @@ class DuplicateKeyFinder {
     if (!m_frames.empty() && !m_frames.back().isObject) ++m_frames.back().nextIndex;
   }
 
-  std::string currentPath() const {
+  std::string pathOf(std::size_t frames) const {
     std::string path;
-    for (const Frame& f : m_frames)
+    for (std::size_t i = 0; i < frames; ++i) {
+      const Frame& f = m_frames[i];
       path = f.isObject ? childPath(path, f.key) : indexPath(path, f.nextIndex - 1);
+    }
     return path;
   }
+  std::string currentPath() const { return pathOf(m_frames.size()); }
+  std::string parentPath() const { return pathOf(m_frames.size() - 1); }
 
   Diagnostics& m_diag;
   std::vector<Frame> m_frames;
@@ -149,9 +172,16 @@ SceneResult parseSceneText(std::string_view text, std::string_view displayName,
   SceneResult result;
   Diagnostics diag{std::string(displayName)};
   Json root;
+  if (const auto deep = findTooDeep(text)) {
+    diag.error(deep->path, "nested deeper than " + std::to_string(kMaxJsonDepth) +
+                               " arrays or objects (at line " + std::to_string(deep->line) +
+                               ", column " + std::to_string(deep->column) + ")");
+    result.errors = diag.take();
+    return result;
+  }
   try {
-    DuplicateKeyFinder finder(diag);
-    root = Json::parse(text.begin(), text.end(), std::ref(finder));
+    ParseWatcher watcher(diag);
+    root = Json::parse(text.begin(), text.end(), std::ref(watcher));
   } catch (const nlohmann::json::parse_error& e) {
     const auto [line, column] = lineColumn(text, e.byte);
     diag.error("line " + std::to_string(line) + ", column " + std::to_string(column),

@@ -103,6 +103,12 @@ void applyOverrides(Json& root, std::span<const std::string> overrides,
       fail("expected KEY=VALUE (the key is empty)");
       continue;
     }
+    if (const auto deep = findTooDeep(valueText)) {
+      std::string where(key);
+      if (!deep->path.empty()) where += (deep->path[0] == '[' ? "" : ".") + deep->path;
+      fail(where + ": nested deeper than " + std::to_string(kMaxJsonDepth) + " arrays or objects");
+      continue;
+    }
     Json value = Json::parse(valueText, nullptr, /*allow_exceptions=*/false);
     if (value.is_discarded()) value = valueText;  // not JSON: a bare string
     std::string keyPath;
