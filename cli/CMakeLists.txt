@@ -13,6 +13,7 @@ add_library(flotsam_scene STATIC
   runner.cpp
   scene.cpp
   scene_bodies.cpp
+  scene_limits.cpp
   scene_meshes.cpp
   scene_overrides.cpp
   scene_reader.cpp

@@ -4,6 +4,7 @@
 #include "scene_reader.h"
 
 #include "scene_keys.h"
+#include "scene_limits.h"
 
 #include <array>
 #include <cmath>
@@ -142,6 +143,11 @@ void readRotation(const Json& object, const std::string& path, Diagnostics& diag
     diag.error(r.pathOf("axis"), "must not be zero");
     return;
   }
+  if (angle && !(std::abs(*angle) <= kMaxAngleDeg)) {
+    diag.error(r.pathOf("angle_deg"), "must be within ±" + numberText(kMaxAngleDeg) + " degrees, got " +
+                                          numberText(*angle));
+    return;
+  }
   if (axis && angle)
     rotation = Eigen::Quaterniond(Eigen::AngleAxisd(*angle * std::numbers::pi / 180, axis->normalized()));
 }
@@ -211,7 +217,10 @@ void readBodies(const Json& array, std::string_view path, const fs::path& baseDi
       else
         body.restitution = *v;
     }
-    if (diag.count() == errorsBefore) bodies.push_back(std::move(body));
+    if (diag.count() == errorsBefore) {
+      fillPrimitiveGeometry(body);
+      bodies.push_back(std::move(body));
+    }
   }
 }
 

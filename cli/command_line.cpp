@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <string_view>
+#include <thread>
 
 namespace flotsam::cli {
 
@@ -136,6 +137,13 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
       if (!n) return fail("--threads: expected a whole number from 1 to " + std::to_string(kMaxThreads) +
                           ", got " + shown(value));
       cl.threads = *n;
+      const unsigned hardware = std::thread::hardware_concurrency();
+      if (hardware > 0 && unsigned(cl.threads) > hardware) {
+        result.warnings.push_back("warning: --threads " + std::to_string(cl.threads) + ": this machine has " +
+                                  std::to_string(hardware) + " hardware threads; using " +
+                                  std::to_string(hardware));
+        cl.threads = int(hardware);
+      }
     } else if (name == "--vtk") {
       if (!run) return onlyRun();
       cl.vtk = true;

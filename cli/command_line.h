@@ -16,7 +16,10 @@ struct CommandLine {
   std::string scene;                   ///< the scene file, as given
   std::optional<std::string> outDir;   ///< --out
   std::vector<std::string> overrides;  ///< --set, in order
-  int threads = 0;                     ///< --threads (≥ 1), 0 when not given
+  /// --threads (≥ 1), 0 when not given. More than the machine's hardware
+  /// threads is lowered to them, with a warning: results do not depend on
+  /// the thread count, and OpenMP fails outright when it cannot create them.
+  int threads = 0;
   bool vtk = false;                    ///< --vtk
   bool png = false;                    ///< --png
   bool quiet = false;                  ///< --quiet
@@ -27,6 +30,9 @@ struct CommandLine {
 struct [[nodiscard]] ParsedCommandLine {
   std::optional<CommandLine> value;
   std::string error;
+  /// Full `warning: ...` lines about a usable command line (e.g. --threads
+  /// lowered to the machine's hardware threads).
+  std::vector<std::string> warnings;
 };
 
 /// Parses argv[1..argc).

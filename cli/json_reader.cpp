@@ -2,6 +2,8 @@
 
 #include "scene_keys.h"
 
+#include <flotsam/real.h>
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -12,7 +14,7 @@
 namespace flotsam::cli {
 
 void Diagnostics::error(std::string_view path, std::string_view problem) {
-  std::string line = "error: " + m_file + ": ";
+  std::string line = m_kind + ": " + m_file + ": ";
   if (!path.empty()) {
     line += path;
     line += ": ";
@@ -71,6 +73,15 @@ std::string numberText(double value) {
   const auto r = std::to_chars(buf, buf + sizeof buf, value);
   return std::string(buf, r.ptr);
 }
+
+namespace {
+// A limit of Real for a message: "3.4e+38", not all 17 digits.
+std::string shortReal(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2g", v);
+  return buf;
+}
+}  // namespace
 
 std::string describe(const Json& value) {
   switch (value.type()) {
@@ -257,6 +268,13 @@ std::optional<double> readNumber(const Json& value, std::string_view path, Diagn
     diag.error(path, "must be a finite number, got " + numberText(v));
     return std::nullopt;
   }
+  // The core holds every value as flotsam::Real: what overflows there is
+  // infinite by the time it is used.
+  if (!std::isfinite(static_cast<Real>(v))) {
+    diag.error(path, std::string("must fit the core's ") + kPrecisionName + " precision (magnitude at most " +
+                         shortReal(double(std::numeric_limits<Real>::max())) + "), got " + numberText(v));
+    return std::nullopt;
+  }
   return v;
 }
 
@@ -296,6 +314,13 @@ std::optional<double> ObjectReader::positive(std::string_view key, std::string_v
       problem += unit;
     }
     m_diag.error(pathOf(key), problem + ", got " + numberText(*v));
+    return std::nullopt;
+  }
+  if (v && static_cast<Real>(*v) < std::numeric_limits<Real>::min()) {
+    m_diag.error(pathOf(key), std::string("is too small for the core's ") + kPrecisionName +
+                                  " precision (at least " +
+                                  shortReal(double(std::numeric_limits<Real>::min())) + "), got " +
+                                  numberText(*v));
     return std::nullopt;
   }
   return v;

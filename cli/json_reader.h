@@ -19,15 +19,18 @@ namespace flotsam::cli {
 
 using Json = nlohmann::ordered_json;
 
-/// Collects `error: <file>: <path>: <problem>` lines.
+/// Collects `error: <file>: <path>: <problem>` lines (or, with `kind`
+/// "warning", `warning: ...` lines).
 class Diagnostics {
  public:
-  explicit Diagnostics(std::string file) : m_file(std::move(file)) {}
+  explicit Diagnostics(std::string file, std::string kind = "error")
+      : m_file(std::move(file)), m_kind(std::move(kind)) {}
 
   /// Adds a problem at `path` (`a.b[1].c`; empty for the whole file).
   void error(std::string_view path, std::string_view problem);
   /// Paths that came from --set; problems under them say so.
   void markOverridden(std::string path) { m_overridden.push_back(std::move(path)); }
+  [[nodiscard]] const std::vector<std::string>& overridden() const { return m_overridden; }
 
   [[nodiscard]] bool empty() const { return m_lines.empty(); }
   [[nodiscard]] std::size_t count() const { return m_lines.size(); }
@@ -36,6 +39,7 @@ class Diagnostics {
 
  private:
   std::string m_file;
+  std::string m_kind;
   std::vector<std::string> m_lines;
   std::vector<std::string> m_overridden;
 };

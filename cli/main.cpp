@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <exception>
 #include <new>
+#include <optional>
 #include <string>
 
 #ifndef FLOTSAM_VERSION
@@ -38,18 +39,52 @@ std::string vecText(const SceneVec& v) {
   return buf;
 }
 
-int checkScene(const CommandLine& cl) {
-  const SceneResult loaded = loadScene(cl.scene, cl.overrides);
+// A scene the world builder refused: the same line from check and run.
+int setupFailed(const Scene& scene, const std::string& problem) {
+  std::fprintf(stderr, "error: %s: %s\n", scene.sourceName.c_str(), problem.c_str());
+  return kExitBadInput;
+}
+
+// Reads the scene and prints its warnings; the errors and nullopt when it is bad.
+std::optional<Scene> readScene(const CommandLine& cl) {
+  SceneResult loaded = loadScene(cl.scene, cl.overrides);
   if (!loaded.ok()) {
     printErrors(loaded.errors);
-    return kExitBadInput;
+    return std::nullopt;
   }
-  const Scene& scene = *loaded.scene;
+  printErrors(loaded.scene->warnings);
+  return std::move(loaded.scene);
+}
+
+// One line per body: what check knows of it once the world is built.
+void printBodies(const Scene& scene, const SceneWorld& world) {
+  const double rho0 = scene.fluid.restDensity;
+  for (std::size_t i = 0; i < scene.bodies.size(); ++i) {
+    const BodySettings& b = scene.bodies[i];
+    const double volume = b.geometry.volume;
+    const double mass = b.dynamic ? (b.mass ? *b.mass : *b.density * volume) : 0;
+    const std::size_t samples = i < world.samplesByBody.size() ? world.samplesByBody[i] : 0;
+    const std::size_t displaced = i < world.displacedByBody.size() ? world.displacedByBody[i] : 0;
+    std::string shape = shapeTypeName(b.shape.type);
+    if (b.shape.type == ShapeType::Convex || b.shape.type == ShapeType::Mesh)
+      shape += " " + b.shape.file.filename().string();
+    if (b.dynamic)
+      std::printf("  body %-12s dynamic, %s, mass %.4g kg, volume %.4g m³, density %.4g kg/m³ = %.3g ρ0, "
+                  "%zu boundary samples, %zu fluid particles displaced\n",
+                  b.name.c_str(), shape.c_str(), mass, volume, volume > 0 ? mass / volume : 0.0,
+                  volume > 0 ? mass / volume / rho0 : 0.0, samples, displaced);
+    else
+      std::printf("  body %-12s static, %s, volume %.4g m³, %zu boundary samples, %zu fluid particles displaced\n",
+                  b.name.c_str(), shape.c_str(), volume, samples, displaced);
+  }
+}
+
+int checkScene(const CommandLine& cl) {
+  const std::optional<Scene> read = readScene(cl);
+  if (!read) return kExitBadInput;
+  const Scene& scene = *read;
   const SceneWorldResult built = buildSceneWorld(scene);
-  if (!built.ok()) {
-    std::fprintf(stderr, "error: %s: %s\n", scene.sourceName.c_str(), built.error.c_str());
-    return kExitBadInput;
-  }
+  if (!built.ok()) return setupFailed(scene, built.error);
   if (cl.quiet) return kExitOk;
   const SimulationSettings& sim = scene.simulation;
   const FluidWorld& world = *built.value->world;
@@ -68,6 +103,7 @@ int checkScene(const CommandLine& cl) {
   else
     std::printf("container:          none\n");
   std::printf("bodies:             %zu\n", scene.bodies.size());
+  printBodies(scene, *built.value);
   std::printf("duration:           %g s, %llu output frames at %g frames/s\n", sim.duration,
               static_cast<unsigned long long>(schedule.count()), sim.outputFps);
   return kExitOk;
@@ -94,12 +130,9 @@ void printProfile(const RunSummary& s) {
 }
 
 int runSceneCommand(const CommandLine& cl) {
-  const SceneResult loaded = loadScene(cl.scene, cl.overrides);
-  if (!loaded.ok()) {
-    printErrors(loaded.errors);
-    return kExitBadInput;
-  }
-  const Scene& scene = *loaded.scene;
+  const std::optional<Scene> read = readScene(cl);
+  if (!read) return kExitBadInput;
+  const Scene& scene = *read;
   RunOptions options;
   options.outDir = cl.outDir ? std::filesystem::path(*cl.outDir)
                              : std::filesystem::path("out") / scene.name;
@@ -134,6 +167,8 @@ int runSceneCommand(const CommandLine& cl) {
       std::fprintf(stderr, "flotsam: the outputs in %s are complete up to the last frame before that\n",
                    out.c_str());
       return kExitDiverged;
+    case RunStatus::BadInput:
+      return setupFailed(scene, result.message);
     case RunStatus::Failed:
       break;
   }
@@ -147,6 +182,7 @@ int flotsamMain(int argc, const char* const* argv) {
     std::fprintf(stderr, "error: %s\n", parsed.error.c_str());
     return kExitBadInput;
   }
+  printErrors(parsed.warnings);
   const CommandLine& cl = *parsed.value;
   switch (cl.command) {
     case Command::Help:

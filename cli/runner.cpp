@@ -164,7 +164,7 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   };
   SceneWorldResult built = buildSceneWorld(scene, threads, onFluidStep);
   if (!built.ok()) {
-    result.status = RunStatus::Failed;
+    result.status = RunStatus::BadInput;
     result.message = built.error;
     return result;
   }

@@ -5,6 +5,7 @@
 
 #include "json_reader.h"
 #include "scene_overrides.h"
+#include "scene_limits.h"
 #include "scene_reader.h"
 
 #include <cerrno>
@@ -220,7 +221,10 @@ SceneResult parseSceneText(std::string_view text, std::string_view displayName,
 
   result.errors = std::move(overrideErrors);
   for (std::string& line : diag.take()) result.errors.push_back(std::move(line));
-  if (result.errors.empty()) result.scene = std::move(scene);
+  if (result.errors.empty()) {
+    scene.warnings = sceneWarnings(scene, diag.overridden());
+    result.scene = std::move(scene);
+  }
   return result;
 }
 

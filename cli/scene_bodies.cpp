@@ -8,6 +8,8 @@
 
 #include <BulletCollision/Gimpact/btGImpactCollisionAlgorithm.h>
 
+#include <algorithm>
+#include <cmath>
 #include <numbers>
 
 namespace flotsam::cli {
@@ -139,28 +141,109 @@ std::unique_ptr<SceneBodies> SceneBodies::create(const Scene& scene, std::string
     sb->m_bodies.push_back(std::move(body));
     sb->m_names.push_back(b.name);
   }
+  sb->buildBoxGrid(Real(scene.simulation.particleRadius));
   return sb;
 }
 
 SceneBodies::~SceneBodies() {
   m_coupling.reset();
+  // Removing a body makes Bullet search every overlapping pair for it: with
+  // thousands of bodies that is quadratic. The pairs go first, in one pass.
+  btOverlappingPairCache* pairs = m_world->getPairCache();
+  btBroadphasePairArray& all = pairs->getOverlappingPairArray();
+  while (all.size() > 0) {
+    const btBroadphasePair& last = all[all.size() - 1];
+    pairs->removeOverlappingPair(last.m_pProxy0, last.m_pProxy1, m_dispatcher.get());
+  }
   for (auto& body : m_bodies) m_world->removeRigidBody(body.get());
   m_walls.reset();
 }
 
-bool SceneBodies::blocks(const Vec3& p, Real clearance) const {
+Aabb SceneBodies::worldBox(std::size_t i) const {
+  btVector3 lo, hi;
+  m_bodies[i]->getCollisionShape()->getAabb(m_bodies[i]->getCenterOfMassTransform(), lo, hi);
+  return {fromBullet(lo), fromBullet(hi)};
+}
+
+namespace {
+// Cells of the box grid a body may fill; a larger body is asked for every point.
+constexpr double kMaxCellsPerBody = 4096;
+
+std::uint64_t boxCellKey(std::int64_t x, std::int64_t y, std::int64_t z) {
+  const auto pack = [](std::int64_t v) { return std::uint64_t(v + (1 << 20)) & 0x1fffff; };
+  return pack(x) | pack(y) << 21 | pack(z) << 42;
+}
+}  // namespace
+
+void SceneBodies::buildBoxGrid(Real clearance) {
+  m_gridClearance = clearance;
+  m_boxes.clear();
+  std::vector<double> extents;
   for (std::size_t i = 0; i < m_bodies.size(); ++i) {
+    m_boxes.push_back(worldBox(i).inflated(clearance));
+    extents.push_back(double((m_boxes.back().hi - m_boxes.back().lo).maxCoeff()));
+  }
+  if (extents.empty()) return;
+  // Cells as wide as the median body: a typical body meets a few cells.
+  std::nth_element(extents.begin(), extents.begin() + std::ptrdiff_t(extents.size() / 2), extents.end());
+  m_cell = std::max(extents[extents.size() / 2], 1e-9);
+  for (std::size_t i = 0; i < m_boxes.size(); ++i) {
+    const Aabb& b = m_boxes[i];
+    std::int64_t lo[3], hi[3];
+    double cells = 1;
+    bool wide = false;
+    for (int a = 0; a < 3; ++a) {
+      const double l = std::floor(double(b.lo[a]) / m_cell), h = std::floor(double(b.hi[a]) / m_cell);
+      // Cells are keyed by 21 bits per axis: a box beyond them is asked everywhere.
+      if (!(l > -(1 << 20) + 1 && h < (1 << 20) - 1)) wide = true;
+      cells *= h - l + 1;
+      lo[a] = std::int64_t(l);
+      hi[a] = std::int64_t(h);
+    }
+    if (wide || !(cells <= kMaxCellsPerBody)) {
+      m_everywhere.push_back(std::uint32_t(i));
+      continue;
+    }
+    for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+        for (std::int64_t x = lo[0]; x <= hi[0]; ++x) m_boxCells[boxCellKey(x, y, z)].push_back(std::uint32_t(i));
+  }
+}
+
+std::size_t SceneBodies::blockingBody(const Vec3& p, Real clearance) const {
+  const auto blockedBy = [&](std::size_t i) {
+    if (clearance <= m_gridClearance && !m_boxes[i].contains(p)) return false;
     const btTransform& pose = m_bodies[i]->getCenterOfMassTransform();
     const Vec3 local = fromBullet(pose.invXform(toBullet(p)));
     if (const auto& q = m_queries[i]) {
       // A mesh: inside or near a closed one; near either side of an open one.
       const Real d = q->signedDistance(local);
-      if ((m_closed[i] ? d : std::abs(d)) <= clearance) return true;
-    } else if (coupling::signedDistance(*m_shapes[i], local) <= clearance) {
-      return true;
+      return (m_closed[i] ? d : std::abs(d)) <= clearance;
     }
+    return coupling::signedDistance(*m_shapes[i], local) <= clearance;
+  };
+  if (clearance > m_gridClearance) {  // beyond the grid's boxes: ask every body
+    for (std::size_t i = 0; i < m_bodies.size(); ++i)
+      if (blockedBy(i)) return i;
+    return kNone;
   }
-  return false;
+  static const std::vector<std::uint32_t> kNoBodies;
+  const std::vector<std::uint32_t>* near = &kNoBodies;
+  const double cx = std::floor(double(p.x()) / m_cell), cy = std::floor(double(p.y()) / m_cell),
+               cz = std::floor(double(p.z()) / m_cell);
+  if (std::abs(cx) < (1 << 20) - 1 && std::abs(cy) < (1 << 20) - 1 && std::abs(cz) < (1 << 20) - 1) {
+    const auto it = m_boxCells.find(boxCellKey(std::int64_t(cx), std::int64_t(cy), std::int64_t(cz)));
+    if (it != m_boxCells.end()) near = &it->second;
+  }
+  // Both lists are in scene order: merged, the first body that blocks is
+  // the same as a scan of all bodies would find.
+  std::size_t a = 0, b = 0;
+  while (a < near->size() || b < m_everywhere.size()) {
+    const bool fromNear = b == m_everywhere.size() || (a < near->size() && (*near)[a] < m_everywhere[b]);
+    const std::size_t i = fromNear ? (*near)[a++] : m_everywhere[b++];
+    if (blockedBy(i)) return i;
+  }
+  return kNone;
 }
 
 bool SceneBodies::couple(FluidWorld& fluid, const coupling::CouplingDef& def, std::string& error) {

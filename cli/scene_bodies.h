@@ -11,7 +11,9 @@
 
 #include <btBulletDynamicsCommon.h>
 
+#include <cstdint>
 #include <memory>
+#include <unordered_map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,7 +35,17 @@ class SceneBodies {
 
   /// True when `p` (world, m) is inside a body or closer than `clearance` to
   /// its surface: no fluid particle starts there.
-  [[nodiscard]] bool blocks(const Vec3& p, Real clearance) const;
+  [[nodiscard]] bool blocks(const Vec3& p, Real clearance) const {
+    return blockingBody(p, clearance) != kNone;
+  }
+  /// The first body (scene order) that blocks `p` as blocks() says, or kNone.
+  /// Only bodies whose box (grown by the `clearance` given to create) holds
+  /// `p` are asked, through a hash grid of the boxes: a lattice point costs
+  /// the bodies near it, not all of them.
+  [[nodiscard]] std::size_t blockingBody(const Vec3& p, Real clearance) const;
+  static constexpr std::size_t kNone = ~std::size_t(0);
+  /// Body i's axis-aligned box in the world as Bullet has it, m.
+  [[nodiscard]] Aabb worldBox(std::size_t i) const;
 
   /// Couples the bodies with `fluid` (call once, after the fluid is filled).
   /// False and a message naming the body when a shape cannot be sampled.
@@ -51,6 +63,7 @@ class SceneBodies {
 
  private:
   SceneBodies() = default;
+  void buildBoxGrid(Real clearance);
 
   std::unique_ptr<btDefaultCollisionConfiguration> m_config;
   std::unique_ptr<btCollisionDispatcher> m_dispatcher;
@@ -66,6 +79,14 @@ class SceneBodies {
   std::vector<std::unique_ptr<btDefaultMotionState>> m_motions;
   std::vector<std::unique_ptr<btRigidBody>> m_bodies;
   std::vector<std::string> m_names;
+  // The bodies' boxes (grown by the clearance) in a hash grid of cells of
+  // m_cell: per cell, the bodies whose box meets it, in scene order; bodies
+  // that would fill too many cells are in m_everywhere instead.
+  double m_cell = 1;
+  Real m_gridClearance = 0;
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> m_boxCells;
+  std::vector<std::uint32_t> m_everywhere;
+  std::vector<Aabb> m_boxes;
   std::unique_ptr<coupling::FluidCoupling> m_coupling;
   std::vector<coupling::BodyHandle> m_handles;
 };

@@ -3,8 +3,13 @@
 #include <flotsam/coupling/bullet_math.h>
 #include <flotsam/coupling/mesh.h>
 
+#include "json_reader.h"
+
 #include <BulletCollision/Gimpact/btGImpactShape.h>
 #include <LinearMath/btConvexHullComputer.h>
+
+#include <algorithm>
+#include <limits>
 
 namespace flotsam::cli {
 
@@ -74,6 +79,25 @@ std::optional<MeshBody> makeMeshBody(const BodySettings& body, double particleRa
     mb.closed = coupling::checkClosed(surface).closed();
   }
 
+  {
+    BodyGeometry& g = mb.geometry;
+    double area = 0, reach = 0;
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::max());
+    Eigen::Vector3d hi = -lo;
+    for (const auto& t : surface.triangles) {
+      const Eigen::Vector3d a = surface.vertices[t[0]].cast<double>();
+      area += 0.5 * (surface.vertices[t[1]].cast<double>() - a).cross(surface.vertices[t[2]].cast<double>() - a).norm();
+    }
+    for (const Vec3& v : surface.vertices) {
+      lo = lo.cwiseMin(v.cast<double>());
+      hi = hi.cwiseMax(v.cast<double>());
+      reach = std::max(reach, v.cast<double>().norm());
+    }
+    g.area = area;
+    g.halfSize = surface.vertices.empty() ? SceneVec::Zero() : SceneVec((hi - lo) / 2);
+    g.boundingRadius = reach;
+  }
+
   if (body.dynamic) {
     // Mass properties of the closed surface itself (the hull for convex),
     // by the divergence theorem; the mass, if given, sets the density.
@@ -94,6 +118,13 @@ std::optional<MeshBody> makeMeshBody(const BodySettings& body, double particleRa
     surface = coupling::toPrincipalFrame(surface, *props);
   } else if (mb.closed) {
     mb.volume = double(coupling::computeMassProperties(surface, 1).volume);
+    // Closed with a negative volume: its faces point inward, and every point
+    // outside it would count as inside (no fluid could start anywhere).
+    if (mb.volume < 0) {
+      error = {"shape.file", file + ": the closed mesh is inside out (its volume is " + numberText(mb.volume) +
+                                 " m³: the faces point inward); reverse the order of each face's vertices"};
+      return std::nullopt;
+    }
   }
 
   if (s.type == ShapeType::Convex) {
@@ -114,6 +145,7 @@ std::optional<MeshBody> makeMeshBody(const BodySettings& body, double particleRa
     bvh->setMargin(margin);
     mb.shape = std::move(bvh);
   }
+  mb.geometry.volume = mb.volume;
   mb.query = std::make_unique<coupling::MeshQuery>(surface);
   return mb;
 }

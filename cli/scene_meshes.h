@@ -32,6 +32,9 @@ struct MeshBody {
   btVector3 inertia = btVector3(0, 0, 0);
   /// The solid's volume (the hull's for convex), m³; 0 for an open mesh.
   double volume = 0;
+  /// Surface area (the hull's for convex), box and bounding radius in the
+  /// mesh's own frame (see BodyGeometry).
+  BodyGeometry geometry;
   /// The body's surface in the body frame, for keeping fluid out at start.
   std::unique_ptr<coupling::MeshQuery> query;
   /// Whether the surface is closed (an inside exists).

@@ -5,6 +5,7 @@
 #include "scene_reader.h"
 
 #include "scene_keys.h"
+#include "scene_limits.h"
 #include "scene_meshes.h"
 
 #include <flotsam/fluid_world.h>
@@ -258,7 +259,10 @@ void readScene(const Json& root, const SceneReadOptions& options, Diagnostics& d
       const ShapeType t = scene.bodies[i].shape.type;
       if (t != ShapeType::Convex && t != ShapeType::Mesh) continue;
       MeshBodyError why;
-      if (!makeMeshBody(scene.bodies[i], radiusOk ? scene.simulation.particleRadius : 0.01, why))
+      const auto mb = makeMeshBody(scene.bodies[i], radiusOk ? scene.simulation.particleRadius : 0.01, why);
+      if (mb)
+        scene.bodies[i].geometry = mb->geometry;
+      else
         diag.error("bodies[" + std::to_string(i) + "]." + why.key, why.message);
     }
   }
@@ -269,6 +273,9 @@ void readScene(const Json& root, const SceneReadOptions& options, Diagnostics& d
                                "{\"min\": [0, 0, 0], \"max\": [0.2, 0.2, 0.2]}");
   else if (blocksOk && radiusOk && containerOk)
     checkParticleCounts(scene, diag);
+  // Across keys, on values each of which was read without a problem.
+  if (diag.empty()) checkSceneLimits(scene, diag);
+  if (diag.empty()) checkSceneMemory(scene, physicalMemoryBytes(), diag);
 }
 
 }  // namespace flotsam::cli

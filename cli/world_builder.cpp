@@ -6,7 +6,11 @@
 
 #include <flotsam/coupling/bullet_math.h>
 
+#include <array>
 #include <bit>
+#include <cmath>
+#include <set>
+#include <unordered_map>
 #include <limits>
 
 namespace flotsam::cli {
@@ -94,12 +98,169 @@ SceneWorld::SceneWorld(SceneWorld&&) noexcept = default;
 SceneWorld& SceneWorld::operator=(SceneWorld&&) noexcept = default;
 SceneWorld::~SceneWorld() = default;
 
+namespace {
+
+// kMinExpectedSpeed of the core (fluid_world.cpp): the speed assumed when
+// nothing can move, m/s.
+constexpr Real kMinExpectedSpeed = Real(0.1);
+
+// The expected maximum speed for the WCSPH stiffness when some body cannot
+// reach the fluid within the scene's duration; 0 (the core derives it from
+// every solid's height) otherwise. The core counts a body's height above the
+// lowest point as a drop it will make: a body 10 km above a pool then set the
+// speed of sound to 4.4 km/s and the time step 40× shorter, for a fall it
+// never finishes in the run. Here a body whose lowest point is farther above
+// the fluid than it can travel in the duration (|v| T + g T² / 2) does not
+// count.
+Real expectedSpeedWithoutFarBodies(const Scene& scene, const SceneBodies& bodies) {
+  const Vec3 g = toReal(scene.simulation.gravity);
+  const Real gn = g.norm();
+  if (!(gn > 0) || scene.fluid.blocks.empty()) return 0;
+  const Vec3 up = -g / gn;
+  const Real T = Real(scene.simulation.duration);
+  const auto extent = [&](const Vec3& lo, const Vec3& hi, Real& bottom, Real& top) {
+    bottom = std::numeric_limits<Real>::max();
+    top = std::numeric_limits<Real>::lowest();
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 corner((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? hi.z() : lo.z());
+      bottom = std::min(bottom, up.dot(corner));
+      top = std::max(top, up.dot(corner));
+    }
+  };
+  Real top = std::numeric_limits<Real>::lowest(), bottom = std::numeric_limits<Real>::max();
+  for (const FluidBlock& b : scene.fluid.blocks) {
+    Real lo, hi;
+    extent(toReal(b.min), toReal(b.max), lo, hi);
+    top = std::max(top, hi);
+    bottom = std::min(bottom, lo);
+  }
+  const Real fluidTop = top;
+  if (scene.container) {
+    Real lo, hi;
+    extent(toReal(scene.container->min), toReal(scene.container->max), lo, hi);
+    bottom = std::min(bottom, lo);
+  }
+  bool anyFar = false;
+  Real v0 = 0;
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    const Aabb box = bodies.worldBox(i);
+    Real lo, hi;
+    extent(box.lo, box.hi, lo, hi);
+    const Real speed = coupling::fromBullet(bodies.body(i).getLinearVelocity()).norm();
+    const Real reach = speed * T + gn * T * T / 2;
+    if (lo - fluidTop > reach) {
+      anyFar = true;
+      continue;
+    }
+    top = std::max(top, hi);
+    bottom = std::min(bottom, lo);
+    v0 = std::max(v0, speed);
+  }
+  if (!anyFar) return 0;
+  return std::max(kMinExpectedSpeed, std::sqrt(2 * gn * std::max(Real(0), top - bottom) + v0 * v0));
+}
+
+// Fills the scene's blocks as FluidWorld::addBlock does one by one (lattice
+// points closer than half a spacing to a particle already there are taken,
+// those `blocker` refuses are left out and counted), in one pass: the
+// particles of all blocks are bucketed once, not once per block (100,000
+// blocks took quadratic time), identical blocks are filled once, and a
+// point is put to the bodies only when no block took it already.
+void fillBlocks(const Scene& scene, FluidWorld& world, const SceneBodies* bodies, SceneWorld& built) {
+  const Real r = Real(scene.simulation.particleRadius);
+  const Real d = 2 * r;
+  const Real clearance = r;
+  const auto cellKey = [d](const Vec3& p, int dx, int dy, int dz) {
+    const Eigen::Array3d c = (p.template cast<double>() / double(d)).array().floor();
+    const auto pack = [](double v, int off) { return std::uint64_t(std::int64_t(v) + off + (1 << 20)) & 0x1fffff; };
+    return pack(c[0], dx) | pack(c[1], dy) << 21 | pack(c[2], dz) << 42;
+  };
+  std::vector<Vec3> accepted(world.positions().begin(), world.positions().end());
+  const std::size_t existing = accepted.size();
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> buckets;
+  for (std::size_t i = 0; i < accepted.size(); ++i) buckets[cellKey(accepted[i], 0, 0, 0)].push_back(std::uint32_t(i));
+  const auto taken = [&](const Vec3& p) {
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto it = buckets.find(cellKey(p, dx, dy, dz));
+          if (it == buckets.end()) continue;
+          for (std::uint32_t e : it->second)
+            if ((accepted[e] - p).squaredNorm() < Real(0.25) * d * d) return true;
+        }
+    return false;
+  };
+  if (bodies) built.displacedByBody.assign(bodies->size(), 0);
+  std::set<std::array<Real, 6>> seen;
+  for (const FluidBlock& block : scene.fluid.blocks) {
+    const Vec3 lo = toReal(block.min), hi = toReal(block.max);
+    if (!seen.insert({lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z()}).second) continue;
+    // A block's own points are 2r apart, never within r of each other: they
+    // join the buckets as they are accepted.
+    for (const Vec3& p : latticeInBox(lo, hi, r)) {
+      if (taken(p)) continue;
+      if (bodies) {
+        const std::size_t by = bodies->blockingBody(p, clearance);
+        if (by != SceneBodies::kNone) {
+          ++built.displacedByBody[by];
+          ++built.skippedInBodies;
+          continue;
+        }
+      }
+      buckets[cellKey(p, 0, 0, 0)].push_back(std::uint32_t(accepted.size()));
+      accepted.push_back(p);
+    }
+  }
+  world.addParticles(std::span<const Vec3>(accepted).subspan(existing));
+}
+
+// "bodies[2] (hull): ..." for a scene whose bodies took every fluid particle.
+std::string noFluidError(const Scene& scene, const SceneWorld& built) {
+  std::string names;
+  std::size_t first = SceneBodies::kNone, count = 0;
+  for (std::size_t i = 0; i < built.displacedByBody.size(); ++i) {
+    if (built.displacedByBody[i] == 0) continue;
+    if (first == SceneBodies::kNone) first = i;
+    ++count;
+  }
+  if (first == SceneBodies::kNone) return "fluid.blocks: the scene's blocks hold no fluid particles";
+  for (std::size_t i = 0; i < built.displacedByBody.size(); ++i)
+    if (built.displacedByBody[i] > 0) {
+      if (!names.empty()) names += ", ";
+      names += "bodies[" + std::to_string(i) + "] \"" + scene.bodies[i].name + "\": " +
+               std::to_string(built.displacedByBody[i]);
+    }
+  std::string message = "bodies[" + std::to_string(first) + "].shape: ";
+  if (count == 1)
+    message += "the body \"" + scene.bodies[first].name + "\" takes the place of all ";
+  else
+    message += "the bodies take the place of all ";
+  message += std::to_string(built.skippedInBodies);
+  message += " fluid particles of the blocks (lattice points in or within one particle radius of a body: ";
+  message += names;
+  message += "), so no fluid is left";
+  if (scene.bodies[first].shape.type == ShapeType::Mesh)
+    message += "; an inside-out or self-intersecting static mesh counts all space outside it as inside";
+  return message;
+}
+
+}  // namespace
+
 SceneWorldResult buildSceneWorld(const Scene& scene, int threads,
                                  std::function<void(const StepStats&)> onFluidStep) {
   SceneWorldResult result;
   std::string error;
   SceneWorld built;
-  built.world = FluidWorld::create(fluidDefFromScene(scene), &error);
+  if (!scene.bodies.empty()) {
+    built.bodies = SceneBodies::create(scene, error);
+    if (!built.bodies) {
+      result.error = error;
+      return result;
+    }
+  }
+  FluidDef def = fluidDefFromScene(scene);
+  if (built.bodies && !(def.stiffness > 0)) def.expectedSpeed = expectedSpeedWithoutFarBodies(scene, *built.bodies);
+  built.world = FluidWorld::create(def, &error);
   if (!built.world) {
     result.error = "the fluid core refused the scene's settings: " +
                    (error.empty() ? std::string("no reason given") : error);
@@ -113,29 +274,11 @@ SceneWorldResult buildSceneWorld(const Scene& scene, int threads,
     built.container = built.world->addBoundary(walls);
     built.boundaries.push_back(built.container);
   }
-  if (!scene.bodies.empty()) {
-    built.bodies = SceneBodies::create(scene, error);
-    if (!built.bodies) {
-      result.error = error;
-      return result;
-    }
-  }
   // Fluid never starts inside a body or within one particle radius of it
   // (shared/scene-format.md): the start-up explosion of other libraries.
-  const Real clearance = Real(scene.simulation.particleRadius);
-  std::size_t skipped = 0;
-  const auto keep = [&](const Vec3& p) {
-    if (built.bodies && built.bodies->blocks(p, clearance)) {
-      ++skipped;
-      return false;
-    }
-    return true;
-  };
-  for (const FluidBlock& block : scene.fluid.blocks)
-    built.world->addBlock(toReal(block.min), toReal(block.max), Vec3::Zero(), keep);
-  built.skippedInBodies = skipped;
+  fillBlocks(scene, *built.world, built.bodies.get(), built);
   if (built.world->particleCount() == 0) {
-    result.error = "the scene's blocks hold no fluid particles";
+    result.error = noFluidError(scene, built);
     return result;
   }
   if (built.bodies) {
@@ -146,8 +289,10 @@ SceneWorldResult buildSceneWorld(const Scene& scene, int threads,
       result.error = error;
       return result;
     }
-    for (std::size_t i = 0; i < built.bodies->size(); ++i)
+    for (std::size_t i = 0; i < built.bodies->size(); ++i) {
       built.boundaries.push_back(built.bodies->coupling().boundaryOf(built.bodies->handle(i)));
+      built.samplesByBody.push_back(built.bodies->coupling().sampleCount(built.bodies->handle(i)));
+    }
   }
   result.value = std::move(built);
   return result;

@@ -289,7 +289,10 @@ TEST_F(FlotsamProgram, ExitsWith3WhenTheSimulationDiverges) {
   const Outcome o = flotsam({"run", "tiny.json", "--out", "d", "--set", "simulation.gravity=[0,-10000,0]",
                              "--set", "simulation.fixed_dt=0.01"});
   ASSERT_EQ(o.code, 3) << o.err;
-  EXPECT_EQ(o.err.rfind("error: tiny.json: diverged at t = ", 0), 0u) << o.err;
+  // A warning line (gravity beyond the tested range) may come first.
+  const std::size_t at = o.err.find("error: tiny.json: diverged at t = ");
+  ASSERT_NE(at, std::string::npos) << o.err;
+  EXPECT_TRUE(at == 0 || o.err[at - 1] == '\n') << o.err;
   EXPECT_NE(o.err.find("(step "), std::string::npos) << o.err;
   const auto fluid = readLines(m_dir / "d" / "fluid.csv");
   ASSERT_GE(fluid.size(), 2u);

@@ -45,6 +45,7 @@ enum class RunStatus {
   Ok,        ///< reached the duration
   Diverged,  ///< stopped at a step flagged non-finite, escaped or collapsed; outputs valid up to it
   Failed,    ///< could not run or write its outputs (e.g. the folder is not writable)
+  BadInput,  ///< the scene could not be set up (buildSceneWorld refused it); nothing written
 };
 
 /// Figures of a run, as written to summary.json.

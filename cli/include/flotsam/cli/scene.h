@@ -116,6 +116,20 @@ struct ShapeSettings {
   SceneVec scale = SceneVec::Ones();
 };
 
+/// What the reader works out of a body's shape (mesh files included), for
+/// the checks of sizes and memory and for `flotsam check`.
+struct BodyGeometry {
+  /// The solid's volume, m³ (the hull's for convex; 0 for an open mesh).
+  double volume = 0;
+  /// Surface area, m² (the hull's for convex).
+  double area = 0;
+  /// Half extents of the shape's box in its own frame, m.
+  SceneVec halfSize = SceneVec::Zero();
+  /// Largest distance of the surface from `position`, m: the body lies in
+  /// the ball of this radius around it, whatever its rotation.
+  double boundingRadius = 0;
+};
+
 /// One entry of `bodies`: a rigid body for the coupling with Bullet.
 struct BodySettings {
   /// Unique name, used in bodies.csv (no commas, quotes or control characters).
@@ -140,6 +154,8 @@ struct BodySettings {
   double friction = 0.5;
   /// Body–body restitution in Bullet, in [0, 1]. Default 0.
   double restitution = 0;
+  /// Filled by the reader from the shape; not a scene key.
+  BodyGeometry geometry;
 };
 
 /// A whole scene, validated.
@@ -162,6 +178,9 @@ struct Scene {
   std::filesystem::path baseDir;
   /// The `--set KEY=VALUE` strings applied, in order.
   std::vector<std::string> overrides;
+  /// `warning: <file>: <key path>: <problem>` lines for values outside the
+  /// ranges the tests cover (README, "Reliability"); the scene is still valid.
+  std::vector<std::string> warnings;
 };
 
 /// A scene or the problems that kept it from being read.

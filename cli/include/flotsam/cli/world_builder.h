@@ -40,6 +40,11 @@ struct SceneWorld {
   /// Fluid lattice points left out because they lie in or within one
   /// particle radius of a body.
   std::size_t skippedInBodies = 0;
+  /// Of skippedInBodies, per body in the scene's order (a point near two
+  /// bodies counts for the first); empty without bodies.
+  std::vector<std::size_t> displacedByBody;
+  /// Boundary samples of each body, in the scene's order; empty without bodies.
+  std::vector<std::size_t> samplesByBody;
   /// The Bullet world, its bodies and their coupling with `world`; null for
   /// a scene without bodies (it then runs on the fluid alone). Declared after
   /// `world`, so it is destroyed first: the coupling borrows the fluid.
@@ -50,7 +55,9 @@ struct SceneWorld {
 struct [[nodiscard]] SceneWorldResult {
   /// The world; set exactly when `error` is empty.
   std::optional<SceneWorld> value;
-  /// What went wrong (a setting the core refused), without the "error: " prefix.
+  /// What went wrong, as `KEY: problem` (a setting the core refused, a body
+  /// that cannot be sampled or that leaves no fluid), without the
+  /// "error: FILE: " prefix: always a problem of the scene (exit code 2).
   std::string error;
   /// True when the world was built.
   [[nodiscard]] bool ok() const { return value.has_value(); }
@@ -79,6 +86,8 @@ struct BodyPose {
 
 /// Creates the world, adds the container's walls, makes the bodies, fills
 /// the blocks (leaving out points in or near a body) and couples the bodies.
+/// Bodies that cannot reach the fluid within the scene's duration do not
+/// raise the WCSPH stiffness derived from drop heights (FluidDef::expectedSpeed).
 /// `threads` and `onFluidStep` go to the coupling (coupling::CouplingDef).
 [[nodiscard]] SceneWorldResult buildSceneWorld(
     const Scene& scene, int threads = 0,
