@@ -177,6 +177,42 @@ void sampleHull(std::vector<Sample>& out, const btConvexHullShape& hull, Real in
   }
 }
 
+// Signed distance to one shape with what every query needs found once: a
+// convex hull's faces. Recomputing the hull per query (signedDistance) made
+// sampling quadratic in the hull's size: the boat as `convex` took 9 s to
+// sample against 0.5 s as a mesh.
+class DistanceTo {
+ public:
+  explicit DistanceTo(const btCollisionShape& shape) : m_shape(&shape) {
+    if (shape.getShapeType() != CONVEX_HULL_SHAPE_PROXYTYPE) return;
+    m_hull = true;
+    btConvexHullComputer computer;
+    computeHull(static_cast<const btConvexHullShape&>(shape), 0, computer);
+    for (int f = 0; f < computer.faces.size(); ++f) {
+      const btConvexHullComputer::Edge* e0 = &computer.edges[computer.faces[f]];
+      const btConvexHullComputer::Edge* e1 = e0->getNextEdgeOfFace();
+      const Vec3 a = fromBullet(computer.vertices[e0->getSourceVertex()]);
+      const Vec3 b = fromBullet(computer.vertices[e1->getSourceVertex()]);
+      const Vec3 c = fromBullet(computer.vertices[e1->getTargetVertex()]);
+      m_faces.push_back({a, (b - a).cross(c - a).normalized()});
+    }
+  }
+  Real operator()(const Vec3& p) const {
+    if (!m_hull) return signedDistance(*m_shape, p);
+    Real d = std::numeric_limits<Real>::lowest();
+    for (const Face& f : m_faces) d = std::max(d, f.n.dot(p - f.a));
+    return d;
+  }
+
+ private:
+  struct Face {
+    Vec3 a, n;  ///< a corner and the outward unit normal
+  };
+  const btCollisionShape* m_shape;
+  bool m_hull = false;
+  std::vector<Face> m_faces;
+};
+
 // Where a first-layer sample's face is hidden: `exposed` gets the point of
 // the surface above the sample (in the frame of `pose`'s parent) and says
 // whether fluid can touch it there.
@@ -223,6 +259,8 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       break;
     case COMPOUND_SHAPE_PROXYTYPE: {
       const auto& compound = static_cast<const btCompoundShape&>(shape);
+      std::vector<DistanceTo> childDistance;
+      for (int j = 0; j < compound.getNumChildShapes(); ++j) childDistance.emplace_back(*compound.getChildShape(j));
       for (int c = 0; c < compound.getNumChildShapes(); ++c) {
         // A child's face where it joins or enters another child lies inside
         // the union: no fluid reaches it, so it gets no samples (they would
@@ -231,7 +269,7 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
           for (int j = 0; j < compound.getNumChildShapes(); ++j) {
             if (j == c) continue;
             const Vec3 local = fromBullet(compound.getChildTransform(j).inverse() * toBullet(foot));
-            if (signedDistance(*compound.getChildShape(j), local) <= Real(0.01) * r) return false;
+            if (childDistance[std::size_t(j)](local) <= Real(0.01) * r) return false;
           }
           return true;
         };
@@ -269,6 +307,7 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       return false;
   }
   const Real step = kLayerStep * r;
+  const DistanceTo distance(shape);
   for (const Sample& s : layer) {
     if (exposed && !exposed(fromBullet(pose * toBullet(Vec3(s.p + inset * s.n))))) continue;
     out.push_back(fromBullet(pose * toBullet(s.p)));
@@ -277,7 +316,7 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
     // Bullet's hull shrink is off by up to a few tenths of a percent of r,
     // hence the slack of a hundredth of r.
     const Vec3 q = s.p - step * s.n;
-    const Real dq = signedDistance(shape, q);
+    const Real dq = distance(q);
     bool deep = dq <= -(kFirstDepth + kLayerStep - Real(0.01)) * r;
     if (!deep && exposed && dq < 0) {
       // Near a compound child's hidden face the child is "thin" only on
@@ -287,7 +326,7 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       Vec3 grad;
       for (int k = 0; k < 3; ++k) {
         const Vec3 e = Vec3::Unit(k) * hd;
-        grad[k] = (signedDistance(shape, q + e) - signedDistance(shape, q - e)) / (2 * hd);
+        grad[k] = (distance(q + e) - distance(q - e)) / (2 * hd);
       }
       if (grad.squaredNorm() > 0) {
         const Vec3 nearest = q - dq * grad.normalized();
@@ -353,21 +392,9 @@ Real signedDistance(const btCollisionShape& shape, const Vec3& p) {
       return std::hypot(std::max(dr, Real(0)), std::max(dy, Real(0))) +
              std::min(std::max(dr, dy), Real(0));
     }
-    case CONVEX_HULL_SHAPE_PROXYTYPE: {
-      btConvexHullComputer computer;
-      computeHull(static_cast<const btConvexHullShape&>(shape), 0, computer);
-      Real d = std::numeric_limits<Real>::lowest();
-      for (int f = 0; f < computer.faces.size(); ++f) {
-        const btConvexHullComputer::Edge* e0 = &computer.edges[computer.faces[f]];
-        const btConvexHullComputer::Edge* e1 = e0->getNextEdgeOfFace();
-        const Vec3 a = fromBullet(computer.vertices[e0->getSourceVertex()]);
-        const Vec3 b = fromBullet(computer.vertices[e1->getSourceVertex()]);
-        const Vec3 c = fromBullet(computer.vertices[e1->getTargetVertex()]);
-        const Vec3 n = (b - a).cross(c - a).normalized();
-        d = std::max(d, n.dot(p - a));
-      }
-      return d;
-    }
+    case CONVEX_HULL_SHAPE_PROXYTYPE:
+      // Finds the hull per call: for one-off queries; sampling keeps a DistanceTo.
+      return DistanceTo(shape)(p);
     case COMPOUND_SHAPE_PROXYTYPE: {
       const auto& compound = static_cast<const btCompoundShape&>(shape);
       Real d = std::numeric_limits<Real>::max();
