@@ -29,81 +29,135 @@ constexpr std::uintmax_t kMaxSceneFileBytes = 64u << 20;
 // (and reported), which keeps any input near-linear.
 constexpr std::size_t kMaxKeysPerObject = 1000;
 
-// Watches nlohmann's parser as it builds the tree: reports keys written
-// twice in one object (nlohmann keeps the last one silently, so a
-// copy-pasted key would otherwise change a value without a word), and
-// keeps out of the tree what only costs: comment keys ('_'), the second
-// copy of a key, and keys past kMaxKeysPerObject. A frame holds only its
-// own key or index; the path is spelled out only for a problem, so deep
-// nesting costs no more than its depth.
-class ParseWatcher {
+// Builds the tree from nlohmann's SAX events, in time linear in the text.
+// (nlohmann's own DOM builder with a parse callback, which this replaced,
+// scans an array's elements after each object in it: 100,000 blocks took
+// 5 s.) On the way it reports keys written twice in one object (nlohmann
+// would keep the last one silently, so a copy-pasted key would otherwise
+// change a value without a word), and keeps out of the tree what only
+// costs: comment keys ('_'), the second copy of a key, and keys past
+// kMaxKeysPerObject, with their values. A frame holds only its own key or
+// index; the path is spelled out only for a problem, so deep nesting costs
+// no more than its depth.
+class SceneSax {
  public:
-  explicit ParseWatcher(Diagnostics& diag) : m_diag(diag) {}
+  SceneSax(Json& root, Diagnostics& diag) : m_root(root), m_diag(diag) {}
 
-  bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, Json& parsed) {
-    using E = nlohmann::json::parse_event_t;
-    switch (event) {
-      case E::object_start:
-      case E::array_start:
-        countElement();
-        m_frames.push_back(Frame{event == E::object_start, 0, false, {}, {}});
-        break;
-      case E::object_end:
-      case E::array_end:
-        if (!m_frames.empty()) m_frames.pop_back();
-        break;
-      case E::key:
-        if (!m_frames.empty() && parsed.is_string()) {
-          Frame& f = m_frames.back();
-          f.key = parsed.get<std::string>();
-          if (!f.key.empty() && f.key[0] == '_') return false;  // a comment: not kept
-          if (f.keys.size() == kMaxKeysPerObject) {
-            if (!f.overfull)
-              m_diag.error(parentPath(), "more than " + std::to_string(kMaxKeysPerObject) +
-                                             " keys in one object (comments aside); the rest are ignored");
-            f.overfull = true;
-            return false;
-          }
-          if (!f.keys.insert(f.key).second) {
-            m_diag.error(currentPath(), "duplicate key (each key may appear once)");
-            return false;
-          }
-        }
-        break;
-      case E::value:
-        countElement();
-        break;
+  bool null() { return add(Json(nullptr)); }
+  bool boolean(bool v) { return add(Json(v)); }
+  bool number_integer(Json::number_integer_t v) { return add(Json(v)); }
+  bool number_unsigned(Json::number_unsigned_t v) { return add(Json(v)); }
+  bool number_float(Json::number_float_t v, const Json::string_t&) { return add(Json(v)); }
+  bool string(Json::string_t& v) { return add(Json(std::move(v))); }
+  bool binary(Json::binary_t& v) { return add(Json::binary(std::move(v))); }
+  bool start_object(std::size_t) { return open(Json::object()); }
+  bool start_array(std::size_t) { return open(Json::array()); }
+  bool end_object() { return close(); }
+  bool end_array() { return close(); }
+
+  bool key(Json::string_t& k) {
+    if (m_skipDepth > 0) return true;
+    Frame& f = m_frames.back();
+    f.key = k;
+    m_skipNext = true;  // unless the key is kept
+    if (!k.empty() && k[0] == '_') return true;  // a comment
+    if (f.keys.size() == kMaxKeysPerObject) {
+      if (!f.overfull)
+        m_diag.error(pathOf(m_frames.size() - 1), "more than " + std::to_string(kMaxKeysPerObject) +
+                                                     " keys in one object (comments aside); the rest are ignored");
+      f.overfull = true;
+      return true;
     }
+    if (!f.keys.insert(k).second) {
+      m_diag.error(pathOf(m_frames.size()), "duplicate key (each key may appear once)");
+      return true;
+    }
+    m_skipNext = false;
     return true;
+  }
+
+  template <class Exception>
+  bool parse_error(std::size_t, const std::string&, const Exception& e) {
+    throw e;
   }
 
  private:
   struct Frame {
-    bool isObject = false;
+    Json* node = nullptr;
     std::size_t nextIndex = 0;  ///< arrays: index of the next element
     bool overfull = false;      ///< objects: past kMaxKeysPerObject
     std::string key;            ///< objects: the key being read
     std::unordered_set<std::string> keys;
   };
 
-  // A value (or nested object or array) starts: in an array, the next element.
-  void countElement() {
-    if (!m_frames.empty() && !m_frames.back().isObject) ++m_frames.back().nextIndex;
+  // Where the next value goes (nullptr: it is skipped).
+  Json* slot(Json&& value) {
+    if (m_frames.empty()) {
+      m_root = std::move(value);
+      return &m_root;
+    }
+    Frame& f = m_frames.back();
+    if (f.node->is_array()) {
+      ++f.nextIndex;
+      auto& array = f.node->get_ref<Json::array_t&>();
+      array.push_back(std::move(value));
+      return &array.back();
+    }
+    // The key is new (checked in key()): appended without ordered_map's
+    // linear search for it.
+    auto& object = f.node->get_ref<Json::object_t&>();
+    using Base = Json::object_t::Container;
+    Base& items = object;
+    items.emplace_back(f.key, std::move(value));
+    return &items.back().second;
   }
 
+  bool skipping(bool opens) {
+    if (m_skipDepth > 0) {
+      if (opens) ++m_skipDepth;
+      return true;
+    }
+    if (m_skipNext) {
+      m_skipNext = false;
+      if (opens) m_skipDepth = 1;
+      return true;
+    }
+    return false;
+  }
+
+  bool add(Json&& value) {
+    if (!skipping(false)) slot(std::move(value));
+    return true;
+  }
+  bool open(Json&& container) {
+    if (skipping(true)) return true;
+    m_frames.push_back(Frame{slot(std::move(container)), 0, false, {}, {}});
+    return true;
+  }
+  bool close() {
+    if (m_skipDepth > 0) {
+      --m_skipDepth;
+      return true;
+    }
+    if (!m_frames.empty()) m_frames.pop_back();
+    return true;
+  }
+
+  // The path through the first `frames` frames (their current key or index).
   std::string pathOf(std::size_t frames) const {
     std::string path;
     for (std::size_t i = 0; i < frames; ++i) {
       const Frame& f = m_frames[i];
-      path = f.isObject ? childPath(path, f.key) : indexPath(path, f.nextIndex - 1);
+      path = f.node->is_object() ? childPath(path, f.key) : indexPath(path, f.nextIndex - 1);
     }
     return path;
   }
-  std::string currentPath() const { return pathOf(m_frames.size()); }
-  std::string parentPath() const { return pathOf(m_frames.size() - 1); }
 
+  Json& m_root;
   Diagnostics& m_diag;
   std::vector<Frame> m_frames;
+  bool m_skipNext = false;
+  std::size_t m_skipDepth = 0;
 };
 
 // nlohmann's message without its "[json.exception...] parse error at line
@@ -181,8 +235,8 @@ SceneResult parseSceneText(std::string_view text, std::string_view displayName,
     return result;
   }
   try {
-    ParseWatcher watcher(diag);
-    root = Json::parse(text.begin(), text.end(), std::ref(watcher));
+    SceneSax sax(root, diag);
+    Json::sax_parse(text.begin(), text.end(), &sax);
   } catch (const nlohmann::json::parse_error& e) {
     const auto [line, column] = lineColumn(text, e.byte);
     diag.error("line " + std::to_string(line) + ", column " + std::to_string(column),
