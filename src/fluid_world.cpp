@@ -190,15 +190,26 @@ std::size_t FluidWorld::addBlock(const Vec3& lo, const Vec3& hi, const Vec3& vel
   return accepted.size();
 }
 
+namespace {
+// Threads for the volumes of a set of `samples`: one for a small body, whose
+// few samples would cost less than opening a parallel region (thousands of
+// bodies each opening one spent their set-up waking threads).
+int smallSetThreads(std::size_t samples) {
+  constexpr std::size_t kSerialBelow = 4096;
+  return samples < kSerialBelow ? 1 : 0;
+}
+}  // namespace
+
 BoundaryId FluidWorld::addBoundary(const BoundaryDef& def) {
   State& s = *m_s;
   std::size_t slot = s.sets.size();
-  for (std::size_t i = 0; i < s.sets.size(); ++i)
-    if (!s.sets[i].alive) {
-      slot = i;
-      break;
-    }
-  if (slot == s.sets.size()) s.sets.emplace_back();
+  if (!s.freeSets.empty()) {  // the lowest free slot, as a scan would find
+    std::pop_heap(s.freeSets.begin(), s.freeSets.end(), std::greater<>());
+    slot = s.freeSets.back();
+    s.freeSets.pop_back();
+  } else {
+    s.sets.emplace_back();
+  }
   BoundarySlot& set = s.sets[slot];
   const std::uint32_t generation = set.generation + 1;
   set = BoundarySlot{};
@@ -223,7 +234,7 @@ BoundaryId FluidWorld::addBoundary(const BoundaryDef& def) {
   if (def.motion == BoundaryMotion::Static)
     s.staticVolumesDirty = true;
   else
-    set.volume = akinciVolumes(set.local, m_def.kernel, supportRadius(), 0);
+    set.volume = akinciVolumes(set.local, m_def.kernel, supportRadius(), smallSetThreads(set.local.size()));
   return {std::uint32_t(slot + 1), generation};
 }
 
@@ -242,6 +253,8 @@ bool FluidWorld::removeBoundary(BoundaryId id) {
   const std::uint32_t generation = set->generation;
   *set = BoundarySlot{};
   set->generation = generation;
+  m_s->freeSets.push_back(id.index - 1);
+  std::push_heap(m_s->freeSets.begin(), m_s->freeSets.end(), std::greater<>());
   return true;
 }
 

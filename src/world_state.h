@@ -35,6 +35,9 @@ struct FluidWorld::State {
   std::vector<Real> scratch0, scratch1;
 
   std::vector<BoundarySlot> sets;
+  /// Indices of the slots of removed sets, a min-heap, for addBoundary to
+  /// reuse the lowest: a scan for a free slot made adding n sets cost n².
+  std::vector<std::uint32_t> freeSets;
 
   // Boundary samples taking part in this step, gathered from the active sets.
   // Ψ_b = ρ0 V_b is stored so that the loops multiply once.

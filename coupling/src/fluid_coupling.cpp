@@ -6,8 +6,10 @@
 
 #include <btBulletDynamicsCommon.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -140,12 +142,13 @@ BodyHandle FluidCoupling::addBody(btRigidBody& body, std::string* error) {
   m_fluid->setRigidState(set, state);
 
   std::size_t slot = m_bodies.size();
-  for (std::size_t i = 0; i < m_bodies.size(); ++i)
-    if (!m_bodies[i].alive) {
-      slot = i;
-      break;
-    }
-  if (slot == m_bodies.size()) m_bodies.emplace_back();
+  if (!m_freeBodies.empty()) {  // the lowest free slot, as a scan would find
+    std::pop_heap(m_freeBodies.begin(), m_freeBodies.end(), std::greater<>());
+    slot = m_freeBodies.back();
+    m_freeBodies.pop_back();
+  } else {
+    m_bodies.emplace_back();
+  }
   Body& b = m_bodies[slot];
   const std::uint32_t generation = b.generation + 1;
   b = Body{};
@@ -166,6 +169,8 @@ bool FluidCoupling::removeBody(BodyHandle h) {
   const std::uint32_t generation = b.generation;
   b = Body{};
   b.generation = generation;
+  m_freeBodies.push_back(h.index - 1);
+  std::push_heap(m_freeBodies.begin(), m_freeBodies.end(), std::greater<>());
   return true;
 }
 

@@ -141,6 +141,7 @@ class FluidCoupling {
   FluidWorld* m_fluid;
   CouplingDef m_def;
   std::vector<Body> m_bodies;
+  std::vector<std::size_t> m_freeBodies;  // slots of removed bodies, a min-heap, for addBody to reuse
   CouplingReport m_report;
   CouplingTimes m_times;
   bool m_diverged = false;
