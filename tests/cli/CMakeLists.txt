@@ -24,3 +24,15 @@ flotsam_add_test_with_known_defects(test_extremes_scenes physics flotsam::scene
   "SolversAndSteps/StepLimits.HoldsOrStopsAsDivergedWithValidOutputsAndNoEnergyGained/wcsph_CflTenTimesTheLimit:SolversAndSteps/StepLimits.HoldsOrStopsAsDivergedWithValidOutputsAndNoEnergyGained/dfsph_FixedStepFarPastTheLimits:Solvers/ExtremeBodies.SinksAndRestsOnTheFloorWithNoFluidInsideWhenTwentyTimesAsDenseAsWater/dfsph"
   test_extremes_scenes.cpp)
 target_link_libraries(test_extremes_scenes PRIVATE nlohmann_json::nlohmann_json)
+
+# Hostile input (issue 12): generated scenes refused with exit 2 and their
+# key, or read in near-linear time; check and run agree.
+flotsam_add_test(test_hostile_input unit flotsam::scene test_hostile_input.cpp)
+target_compile_definitions(test_hostile_input PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
+add_dependencies(test_hostile_input flotsam)
+# The hostile scenes that take the program seconds (60 MB of brackets, a
+# convex boat, a far body, thousands of bodies).
+flotsam_add_test(test_hostile_scenes physics flotsam::scene test_hostile_scenes.cpp)
+target_compile_definitions(test_hostile_scenes PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>"
+  FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+add_dependencies(test_hostile_scenes flotsam)

@@ -1,0 +1,316 @@
+// Hostile but realistic input (issue 12, the reader's side): every scene
+// below is refused with exit 2 and a line naming the file and the key, or
+// read in near-linear time, and `check` and `run` agree on it. The inputs
+// are generated here; small reproducers live in tests/fuzz/corpus/scene/.
+#include "hostile_input.h"
+
+#include <flotsam/cli/scene.h>
+#include <flotsam/cli/world_builder.h>
+
+#include <chrono>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+using namespace hostile;
+using flotsam::cli::parseSceneText;
+using flotsam::cli::SceneResult;
+
+// A small valid scene: 600 particles, a container; bodies are spliced in.
+std::string sceneWith(const std::string& bodies, const std::string& simulationExtra = "",
+                      const std::string& fluidExtra = "") {
+  return R"({ "name": "hostile",
+    "simulation": { "particle_radius": 0.025, "solver": "wcsph", "duration": 0.02, "output_fps": 50)" +
+         simulationExtra + R"( },
+    "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.5, 0.3, 0.5] } ])" + fluidExtra + R"( },
+    "container": { "min": [0, 0, 0], "max": [0.5, 0.6, 0.5] },
+    "bodies": [ )" + bodies + " ] }";
+}
+
+constexpr const char* kBrick =
+    R"({ "name": "brick", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 500, "position": [0.25, 0.45, 0.25] })";
+
+std::string joined(const std::vector<std::string>& lines) {
+  std::string out;
+  for (const std::string& l : lines) out += l + "\n";
+  return out;
+}
+
+bool anyLineHas(const std::vector<std::string>& lines, const std::string& part) {
+  for (const std::string& l : lines)
+    if (l.find(part) != std::string::npos) return true;
+  return false;
+}
+
+double secondsOf(const auto& f) {
+  const auto start = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Reading or refusing any small scene, s: parsing a few MB of JSON takes
+// ~0.2 s on the 2-core runner; ten times that, and the sanitizers' slowdown.
+const double kReadBound = 2.0 * kSlowdown;
+// Peak memory of refusing a small scene, MiB: the program alone takes ~15.
+constexpr double kRefusalMiB = 200;
+
+// --- class 1: nesting -------------------------------------------------------
+
+TEST(HostileReader, RefusesNestingDeeperThanTheBoundWithTheKey) {
+  const std::string deep = R"({ "simulation": { "x": )" + std::string(100000, '[') +
+                           std::string(100000, ']') + "} }";
+  SceneResult r;
+  const double t = secondsOf([&] { r = parseSceneText(deep, "deep.json"); });
+  ASSERT_FALSE(r.ok());
+  ASSERT_EQ(r.errors.size(), 1u) << joined(r.errors);
+  EXPECT_EQ(r.errors[0].rfind("error: deep.json: simulation.x: nested deeper than 64 arrays or objects", 0), 0u)
+      << r.errors[0];
+  EXPECT_LT(t, kReadBound);
+}
+
+TEST(HostileReader, RefusesADeepSetValueWithItsKey) {
+  const std::string value = "simulation.y=" + std::string(100000, '[') + std::string(100000, ']');
+  const SceneResult r = parseSceneText(sceneWith(kBrick), "s.json", std::vector<std::string>{value});
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(anyLineHas(r.errors, "simulation.y: nested deeper than 64")) << joined(r.errors);
+}
+
+class HostileProgram : public HostileInput {};
+
+TEST_F(HostileProgram, RefusesADeepSceneWithoutCrashingWhenSetAddsAKey) {
+  // nlohmann copies a tree recursively: adding a key beside a deep value
+  // overflowed the stack (exit 139, nothing on stderr).
+  write("deep.json", R"({ "simulation": { "x": )" + std::string(100000, '[') + std::string(100000, ']') + "} }");
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"check", "deep.json", "--set", "simulation.y=1"},
+        std::vector<std::string>{"run", "deep.json", "--out", "o", "--set", "simulation.y=1"}}) {
+    const Outcome o = flotsam(args);
+    EXPECT_EQ(o.code, 2) << o.err;
+    EXPECT_EQ(o.err.rfind("error: deep.json: simulation.x: nested deeper than 64 arrays or objects", 0), 0u) << o.err;
+    EXPECT_LT(o.peakMiB, kRefusalMiB);
+    EXPECT_LT(o.seconds, kReadBound);
+  }
+}
+
+TEST(HostileReader, ReadsTwoHundredThousandCommentKeysInLinearTime) {
+  std::string text = sceneWith(kBrick);
+  text.pop_back();  // the closing brace
+  for (int i = 0; i < 200000; ++i) text += ", \"_comment" + std::to_string(i) + "\": \"x\"";
+  text += "}";
+  SceneResult r;
+  const double t = secondsOf([&] { r = parseSceneText(text, "comments.json"); });
+  EXPECT_TRUE(r.ok()) << joined(r.errors);
+  EXPECT_LT(t, kReadBound);  // was 59 s: the ordered tree's linear key search
+}
+
+TEST(HostileReader, RefusesAnObjectOfTooManyKeysOnce) {
+  std::string members;
+  for (int i = 0; i < 200000; ++i) members += ", \"k" + std::to_string(i) + "\": 0";
+  SceneResult r;
+  const double t = secondsOf([&] { r = parseSceneText(sceneWith(kBrick, members), "keys.json"); });
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(anyLineHas(r.errors, "error: keys.json: simulation: more than 1000 keys in one object"))
+      << r.errors.front();
+  EXPECT_LE(r.errors.size(), 1001u + 1u);  // the cap's line, and the unknown keys it kept
+  EXPECT_LT(t, kReadBound);
+}
+
+TEST(HostileReader, FillsOneHundredThousandIdenticalBlocksOnce) {
+  std::string blocks;
+  for (int i = 0; i < 100000; ++i) blocks += R"(, { "min": [0, 0, 0], "max": [0.5, 0.3, 0.5] })";
+  const std::string text = R"({ "simulation": { "particle_radius": 0.025, "duration": 0.02 },
+    "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.5, 0.3, 0.5] })" + blocks + R"( ] },
+    "container": { "min": [0, 0, 0], "max": [0.5, 0.6, 0.5] } })";
+  SceneResult r;
+  std::optional<flotsam::cli::SceneWorldResult> built;
+  const double t = secondsOf([&] {
+    r = parseSceneText(text, "blocks.json");
+    if (r.ok()) built.emplace(flotsam::cli::buildSceneWorld(*r.scene, 1));
+  });
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  ASSERT_TRUE(built && built->ok()) << built->error;
+  EXPECT_EQ(built->value->world->particleCount(), 10u * 6u * 10u);  // one block's lattice
+  // Was 26.5 s to check (quadratic overlap test); ~1 s now, half of it parsing 4 MB.
+  EXPECT_LT(t, 5 * kReadBound);
+}
+
+// --- class 2: memory --------------------------------------------------------
+
+TEST_F(HostileProgram, RefusesADamBreakOfBillionsOfParticlesBeforeAllocating) {
+  write("tiny.json", sceneWith(""));
+  const std::vector<std::string> set = {"--set", "simulation.particle_radius=0.00018"};  // 1.6e9 particles
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"check", "tiny.json"}, std::vector<std::string>{"run", "tiny.json", "--out", "o"}}) {
+    std::vector<std::string> all = args;
+    all.insert(all.end(), set.begin(), set.end());
+    const Outcome o = flotsam(all);
+    const std::string command = args[0];
+    EXPECT_EQ(o.code, 2) << command << "\n" << o.err;
+    EXPECT_NE(o.err.find("error: tiny.json: fluid.blocks: the blocks would need 1.6e+09 fluid particles (≈ 9"),
+              std::string::npos)
+        << o.err;
+    EXPECT_LT(o.peakMiB, kRefusalMiB);
+    EXPECT_LT(o.seconds, kReadBound);
+    EXPECT_FALSE(fs::exists(m_dir / "o"));
+  }
+}
+
+TEST_F(HostileProgram, RefusesABodyOfFortyKilometresWithItsSampleEstimate) {
+  write("big.json", sceneWith(R"({ "name": "huge", "shape": { "type": "box", "half_extents": [40000, 40000, 40000] }, "density": 500, "position": [0.25, 0.5, 0.25] })"));
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"check", "big.json"}, std::vector<std::string>{"run", "big.json", "--out", "o"}}) {
+    const Outcome o = flotsam(args);
+    EXPECT_EQ(o.code, 2) << o.err;
+    EXPECT_NE(o.err.find("error: big.json: bodies[0].shape.half_extents: the body would need 3.1e+13 "
+                         "boundary samples (≈ "),
+              std::string::npos)
+        << o.err;
+    EXPECT_LT(o.peakMiB, kRefusalMiB);
+  }
+}
+
+TEST_F(HostileProgram, LowersThreadsBeyondTheMachineWithAWarning) {
+  write("s.json", sceneWith(kBrick));
+  const unsigned hardware = std::thread::hardware_concurrency();
+  const std::string many = std::to_string(hardware + 1);
+  const Outcome o = flotsam({"run", "s.json", "--out", "o", "--quiet", "--threads", many});
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_EQ(o.err.rfind("warning: --threads " + many + ": this machine has " + std::to_string(hardware) +
+                            " hardware threads; using " + std::to_string(hardware),
+                        0),
+            0u)
+      << o.err;
+  EXPECT_NE(readText(m_dir / "o" / "summary.json").find("\"threads\": " + std::to_string(hardware)),
+            std::string::npos);
+  const Outcome absurd = flotsam({"run", "s.json", "--out", "o2", "--threads", "100000"});
+  EXPECT_EQ(absurd.code, 2);
+  EXPECT_EQ(absurd.err.rfind("error: --threads: expected a whole number from 1 to", 0), 0u) << absurd.err;
+}
+
+// --- classes 4 and 5: values the core cannot hold; check and run agree ------
+
+struct Mutant {
+  const char* name;
+  std::string scene;
+  std::vector<std::string> set;
+  std::string line;  ///< the start of the error line, after "error: m.json: "
+};
+
+std::vector<Mutant> mutants() {
+  const std::string brick = kBrick;
+  const std::string massive =
+      R"({ "name": "b", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "mass": 1e30, "position": [0.25, 0.45, 0.25] })";
+  const std::string giantSphere =
+      R"({ "name": "b", "shape": { "type": "sphere", "radius": 1e38 }, "density": 500, "position": [0.25, 0.45, 0.25] })";
+  const std::string slab =
+      R"({ "name": "slab", "shape": { "type": "box", "half_extents": [0.3, 0.2, 0.3] }, "dynamic": false, "position": [0.25, 0.15, 0.25] })";
+  return {
+      {"angle", sceneWith(brick), {"bodies.0.rotation={\"axis\": [0, 0, 1], \"angle_deg\": 1e308}"},
+       "bodies[0].rotation.angle_deg: must fit the core's"},
+      {"angle_turns", sceneWith(brick), {"bodies.0.rotation={\"axis\": [0, 0, 1], \"angle_deg\": 1e7}"},
+       "bodies[0].rotation.angle_deg: must be within"},
+      {"position", sceneWith(brick), {"bodies.0.position=[1e39, 0.4, 0.25]"},
+       "bodies[0].position[0]: must fit the core's"},
+      {"far_position", sceneWith(brick), {"bodies.0.position=[1e30, 0.4, 0.25]"},
+       "bodies[0].position[0]: 1e+30 m: too far from the origin"},
+      {"density", sceneWith(brick), {"bodies.0.density=1e-40"}, "bodies[0].density: is too small for the core's"},
+      {"density_ratio", sceneWith(brick), {"bodies.0.density=1e-9"}, "bodies[0].density: 1e-09 kg/m³"},
+      {"mass", sceneWith(massive), {}, "bodies[0].mass: 1e+30 kg over the body's"},
+      {"gravity", sceneWith(brick), {"simulation.gravity=[0, -1e39, 0]"}, "simulation.gravity[1]: must fit"},
+      {"gravity_large", sceneWith(brick), {"simulation.gravity=[0, -1e30, 0]"}, "simulation.gravity: |gravity| ="},
+      {"cfl", sceneWith(brick), {"simulation.cfl=1e39"}, "simulation.cfl: must fit the core's"},
+      {"dt_max", sceneWith(brick), {"simulation.dt_max=1e39"}, "simulation.dt_max: must fit the core's"},
+      {"rest_density", sceneWith(brick), {"fluid.rest_density=1e39"}, "fluid.rest_density: must fit the core's"},
+      {"radius", sceneWith(giantSphere), {}, "bodies[0].shape.radius: the body reaches 1.7e+38 m"},
+      {"swallowed", sceneWith(slab), {}, "bodies[0].shape: the body \"slab\" takes the place of all 600 fluid particles"},
+  };
+}
+
+TEST_F(HostileProgram, RefusesValuesTheCoreCannotHoldWithTheSameLineFromCheckAndRun) {
+  for (const Mutant& m : mutants()) {
+    SCOPED_TRACE(m.name);
+    write("m.json", m.scene);
+    std::vector<std::string> check = {"check", "m.json"}, run = {"run", "m.json", "--out", "o", "--quiet"};
+    for (const std::string& s : m.set) {
+      for (auto* args : {&check, &run}) {
+        args->push_back("--set");
+        args->push_back(s);
+      }
+    }
+    const Outcome c = flotsam(check), r = flotsam(run);
+    EXPECT_EQ(c.code, 2) << c.err;
+    EXPECT_EQ(r.code, 2) << r.err;
+    const auto checkErrors = linesStarting(c.err, "error: "), runErrors = linesStarting(r.err, "error: ");
+    ASSERT_FALSE(checkErrors.empty()) << c.err;
+    EXPECT_EQ(checkErrors, runErrors);
+    const std::string expected = "error: m.json: " + m.line;
+    EXPECT_EQ(checkErrors[0].rfind(expected, 0), 0u) << checkErrors[0] << "\nexpected: " << expected;
+    EXPECT_FALSE(fs::exists(m_dir / "o")) << "run wrote outputs";
+  }
+}
+
+TEST_F(HostileProgram, RefusesAnInsideOutStaticMeshWhenRead) {
+  // A 0.2 m cube whose faces all wind inward.
+  write("inside_out.obj",
+        "v -0.1 -0.1 -0.1\nv 0.1 -0.1 -0.1\nv 0.1 0.1 -0.1\nv -0.1 0.1 -0.1\n"
+        "v -0.1 -0.1 0.1\nv 0.1 -0.1 0.1\nv 0.1 0.1 0.1\nv -0.1 0.1 0.1\n"
+        "f 1 2 3\nf 1 3 4\nf 5 7 6\nf 5 8 7\nf 1 6 2\nf 1 5 6\nf 4 3 7\nf 4 7 8\nf 1 4 8\nf 1 8 5\n"
+        "f 2 6 7\nf 2 7 3\n");
+  write("m.json", sceneWith(R"({ "name": "hull", "shape": { "type": "mesh", "file": "inside_out.obj" }, "dynamic": false, "position": [0.25, 0.45, 0.25] })"));
+  const Outcome c = flotsam({"check", "m.json"}), r = flotsam({"run", "m.json", "--out", "o"});
+  EXPECT_EQ(c.code, 2);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(linesStarting(c.err, "error: "), linesStarting(r.err, "error: "));
+  EXPECT_NE(c.err.find("error: m.json: bodies[0].shape.file: "), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("the closed mesh is inside out"), std::string::npos) << c.err;
+}
+
+TEST_F(HostileProgram, RefusesATinyDynamicMesh) {
+  write("cube.obj",
+        "v -0.1 -0.1 -0.1\nv 0.1 -0.1 -0.1\nv 0.1 0.1 -0.1\nv -0.1 0.1 -0.1\n"
+        "v -0.1 -0.1 0.1\nv 0.1 -0.1 0.1\nv 0.1 0.1 0.1\nv -0.1 0.1 0.1\n"
+        "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 4 7 3\nf 4 8 7\nf 1 8 4\nf 1 5 8\n"
+        "f 2 7 6\nf 2 3 7\n");
+  // 1 nm across (scale 5e-9 of a 0.2 m cube).
+  write("m.json", sceneWith(R"({ "name": "speck", "shape": { "type": "mesh", "file": "cube.obj", "scale": 5e-9 }, "density": 500, "position": [0.25, 0.45, 0.25] })"));
+  const Outcome c = flotsam({"check", "m.json"}), r = flotsam({"run", "m.json", "--out", "o"});
+  EXPECT_EQ(c.code, 2) << c.err;
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(c.err.rfind("error: m.json: bodies[0].shape.scale: a dynamic body of 1e-27 m³", 0), 0u) << c.err;
+}
+
+// --- check: bodies and warnings ---------------------------------------------
+
+TEST_F(HostileProgram, CheckListsEachBodyAndWarnsOutsideTheTestedRanges) {
+  write("s.json", sceneWith(
+                      R"({ "name": "feather", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 1.0, "position": [0.25, 0.45, 0.25] },
+                         { "name": "post", "shape": { "type": "sphere", "radius": 0.05 }, "dynamic": false, "position": [0.1, 0.1, 0.1] })"));
+  const Outcome o = flotsam({"check", "s.json", "--set", "simulation.particle_radius=0.2"});
+  // r = 0.2 m leaves no particle in the block: an error; r = 0.004 m warns.
+  EXPECT_EQ(o.code, 2);
+  const Outcome w = flotsam({"check", "s.json", "--set", "simulation.particle_radius=0.004"});
+  ASSERT_EQ(w.code, 0) << w.err;
+  EXPECT_NE(w.err.find("warning: s.json: simulation.particle_radius: 0.004 m is outside the tested 0.005 to 0.1 m (from --set)"),
+            std::string::npos)
+      << w.err;
+  EXPECT_NE(w.err.find("warning: s.json: bodies[0].density: 0.001 ρ0 (1 kg/m³) is outside the tested 0.05 to 20 ρ0 "
+                       "(density is in kg/m³"),
+            std::string::npos)
+      << w.err;
+  EXPECT_TRUE(linesStarting(w.err, "error: ").empty()) << w.err;
+  const auto feather = linesStarting(w.out, "  body feather");
+  ASSERT_EQ(feather.size(), 1u) << w.out;
+  EXPECT_NE(feather[0].find("dynamic, box, mass 0.001 kg, volume 0.001 m³, density 1 kg/m³ = 0.001 ρ0, "),
+            std::string::npos)
+      << feather[0];
+  EXPECT_NE(feather[0].find(" boundary samples, 0 fluid particles displaced"), std::string::npos) << feather[0];
+  const auto post = linesStarting(w.out, "  body post");
+  ASSERT_EQ(post.size(), 1u) << w.out;
+  EXPECT_NE(post[0].find("static, sphere, volume 0.0005236 m³, "), std::string::npos) << post[0];
+  // The post stands in the block: it displaced fluid, and says how much.
+  EXPECT_EQ(post[0].find(" 0 fluid particles displaced"), std::string::npos) << post[0];
+}
+
+}  // namespace
