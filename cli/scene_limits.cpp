@@ -144,14 +144,14 @@ void checkSceneLimits(const Scene& scene, Diagnostics& diag) {
   const double rho0 = scene.fluid.restDensity;
   const double far = maxCoordinate(r);
   const auto farText = [&]() {
-    return std::string(" m: too far from the origin for the core's ") + kPrecisionName +
+    return std::string(": too far from the origin for the core's ") + kPrecisionName +
            " positions to resolve a particle radius (at most " + shortNumber(far) +
            " m at particle_radius " + numberText(r) + " m)";
   };
   const auto checkPoint = [&](const SceneVec& p, const std::string& path, double reach) {
     for (int a = 0; a < 3; ++a)
       if (!(std::abs(p[a]) + reach <= far)) {
-        diag.error(indexPath(path, std::size_t(a)), numberText(p[a]) + farText());
+        diag.error(indexPath(path, std::size_t(a)), numberText(p[a]) + " m" + farText());
         return;
       }
   };
