@@ -13,7 +13,19 @@
 
 namespace flotsam::cli {
 
+std::vector<std::string> Diagnostics::take() {
+  if (m_suppressed > 0)
+    m_lines.push_back(m_kind + ": " + m_file + ": ... and " + std::to_string(m_suppressed) + " more " +
+                      (m_kind == "error" ? "problems" : "warnings") + " not shown");
+  m_suppressed = 0;
+  return std::move(m_lines);
+}
+
 void Diagnostics::error(std::string_view path, std::string_view problem) {
+  if (full()) {
+    ++m_suppressed;
+    return;
+  }
   std::string line = m_kind + ": " + m_file + ": ";
   if (!path.empty()) {
     line += path;
@@ -154,6 +166,10 @@ void checkKnownKeys(const Json& object, std::string_view path,
     if (!key.empty() && key[0] == '_') continue;  // comments
     if (std::find(known.begin(), known.end(), key) != known.end()) continue;
     std::string problem = "unknown key";
+    if (diag.full()) {  // only counted: no suggestion to look for
+      diag.error(childPath(path, key), problem);
+      continue;
+    }
     const std::string near = closestMatch(key, known);
     const std::string_view home = keys::sectionOf(key);
     const std::string_view here = path.empty() ? std::string_view("the top level") : path;

@@ -26,21 +26,28 @@ class Diagnostics {
   explicit Diagnostics(std::string file, std::string kind = "error")
       : m_file(std::move(file)), m_kind(std::move(kind)) {}
 
-  /// Adds a problem at `path` (`a.b[1].c`; empty for the whole file).
+  /// Adds a problem at `path` (`a.b[1].c`; empty for the whole file). Past
+  /// kMaxLines problems only counts them: take() then ends with one line
+  /// saying how many more there were.
   void error(std::string_view path, std::string_view problem);
+  /// Lines kept; a hostile file can hold millions of problems.
+  static constexpr std::size_t kMaxLines = 1000;
+  /// Whether further problems are only counted.
+  [[nodiscard]] bool full() const { return m_lines.size() >= kMaxLines; }
   /// Paths that came from --set; problems under them say so.
   void markOverridden(std::string path) { m_overridden.push_back(std::move(path)); }
   [[nodiscard]] const std::vector<std::string>& overridden() const { return m_overridden; }
 
   [[nodiscard]] bool empty() const { return m_lines.empty(); }
-  [[nodiscard]] std::size_t count() const { return m_lines.size(); }
-  [[nodiscard]] std::vector<std::string> take() { return std::move(m_lines); }
+  [[nodiscard]] std::size_t count() const { return m_lines.size() + m_suppressed; }
+  [[nodiscard]] std::vector<std::string> take();
   [[nodiscard]] const std::string& file() const { return m_file; }
 
  private:
   std::string m_file;
   std::string m_kind;
   std::vector<std::string> m_lines;
+  std::size_t m_suppressed = 0;
   std::vector<std::string> m_overridden;
 };
 
