@@ -105,18 +105,18 @@ std::string spheres(int count) {
 
 TEST_F(HostileScene, SetsUpThousandsOfBodiesInLinearTime) {
   write("5k.json", spheres(5000));
-  write("20k.json", spheres(20000));
-  const Outcome small = flotsam({"check", "5k.json"}), large = flotsam({"check", "20k.json"});
+  write("40k.json", spheres(40000));
+  const Outcome small = flotsam({"check", "5k.json"}), large = flotsam({"check", "40k.json"});
   ASSERT_EQ(small.code, 0) << small.err.substr(0, 300);
   ASSERT_EQ(large.code, 0) << large.err.substr(0, 300);
-  // Four times the bodies: 4× the time when linear, 16× when quadratic (it
-  // was 10×: 0.94 s and 9.5 s, the free-slot scans, a parallel region per
-  // body, every fluid point put to every body, Bullet's pair search per
-  // removed body); 2.4× now.
-  constexpr double kFourTimesTheBodies = 8;
-  EXPECT_LT(large.seconds, kFourTimesTheBodies * small.seconds) << small.seconds << " s, " << large.seconds << " s";
-  constexpr double kPerBodyMiB = 0.02;  // 82 MB for 20,000: the scene's tree, Bullet's bodies, samples
-  EXPECT_LT(large.peakMiB, 100 + kPerBodyMiB * 20000);
+  // Eight times the bodies: 8× the time when linear, 64× when quadratic
+  // (the free-slot scans, a parallel region per body, every fluid point put
+  // to every body, Bullet's pair search per removed body: 5,000 took 0.9 s,
+  // 20,000 9.5 s); midway on a log scale.
+  constexpr double kEightTimesTheBodies = 20;
+  EXPECT_LT(large.seconds, kEightTimesTheBodies * small.seconds) << small.seconds << " s, " << large.seconds << " s";
+  constexpr double kPerBodyMiB = 0.01;  // 82 MB for 20,000: the scene's tree, Bullet's bodies, samples
+  EXPECT_LT(large.peakMiB, 100 + kPerBodyMiB * 40000);
 }
 
 }  // namespace
