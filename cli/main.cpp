@@ -45,7 +45,7 @@ int setupFailed(const Scene& scene, const std::string& problem) {
   return kExitBadInput;
 }
 
-// Reads the scene and prints its warnings; the errors and nullopt when it is bad.
+// Reads the scene and prints its warnings; prints its errors and returns nullopt when it is bad.
 std::optional<Scene> readScene(const CommandLine& cl) {
   SceneResult loaded = loadScene(cl.scene, cl.overrides);
   if (!loaded.ok()) {
