@@ -3,12 +3,12 @@
 #include <flotsam/coupling/bullet_math.h>
 #include <flotsam/coupling/mesh.h>
 
-#include "json_reader.h"
 
 #include <BulletCollision/Gimpact/btGImpactShape.h>
 #include <LinearMath/btConvexHullComputer.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <limits>
 
 namespace flotsam::cli {
@@ -121,7 +121,9 @@ std::optional<MeshBody> makeMeshBody(const BodySettings& body, double particleRa
     // Closed with a negative volume: its faces point inward, and every point
     // outside it would count as inside (no fluid could start anywhere).
     if (mb.volume < 0) {
-      error = {"shape.file", file + ": the closed mesh is inside out (its volume is " + numberText(mb.volume) +
+      char volume[32];
+      std::snprintf(volume, sizeof volume, "%.3g", mb.volume);
+      error = {"shape.file", file + ": the closed mesh is inside out (its volume is " + std::string(volume) +
                                  " m³: the faces point inward); reverse the order of each face's vertices"};
       return std::nullopt;
     }
