@@ -67,7 +67,7 @@ void printBodies(const Scene& scene, const SceneWorld& world) {
     const std::size_t displaced = i < world.displacedByBody.size() ? world.displacedByBody[i] : 0;
     std::string shape = shapeTypeName(b.shape.type);
     if (b.shape.type == ShapeType::Convex || b.shape.type == ShapeType::Mesh)
-      shape += " " + b.shape.file.filename().string();
+      shape.append(" ").append(b.shape.file.filename().string());
     if (b.dynamic)
       std::printf("  body %-12s dynamic, %s, mass %.4g kg, volume %.4g m³, density %.4g kg/m³ = %.3g ρ0, "
                   "%zu boundary samples, %zu fluid particles displaced\n",
