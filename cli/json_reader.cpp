@@ -2,6 +2,8 @@
 
 #include "scene_keys.h"
 
+#include <flotsam/real.h>
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -11,8 +13,20 @@
 
 namespace flotsam::cli {
 
+std::vector<std::string> Diagnostics::take() {
+  if (m_suppressed > 0)
+    m_lines.push_back(m_kind + ": " + m_file + ": ... and " + std::to_string(m_suppressed) + " more " +
+                      (m_kind == "error" ? "problems" : "warnings") + " not shown");
+  m_suppressed = 0;
+  return std::move(m_lines);
+}
+
 void Diagnostics::error(std::string_view path, std::string_view problem) {
-  std::string line = "error: " + m_file + ": ";
+  if (full()) {
+    ++m_suppressed;
+    return;
+  }
+  std::string line = m_kind + ": " + m_file + ": ";
   if (!path.empty()) {
     line += path;
     line += ": ";
@@ -71,6 +85,15 @@ std::string numberText(double value) {
   const auto r = std::to_chars(buf, buf + sizeof buf, value);
   return std::string(buf, r.ptr);
 }
+
+namespace {
+// A limit of Real for a message: "3.4e+38", not all 17 digits.
+std::string shortReal(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2g", v);
+  return buf;
+}
+}  // namespace
 
 std::string describe(const Json& value) {
   switch (value.type()) {
@@ -143,6 +166,10 @@ void checkKnownKeys(const Json& object, std::string_view path,
     if (!key.empty() && key[0] == '_') continue;  // comments
     if (std::find(known.begin(), known.end(), key) != known.end()) continue;
     std::string problem = "unknown key";
+    if (diag.full()) {  // only counted: no suggestion to look for
+      diag.error(childPath(path, key), problem);
+      continue;
+    }
     const std::string near = closestMatch(key, known);
     const std::string_view home = keys::sectionOf(key);
     const std::string_view here = path.empty() ? std::string_view("the top level") : path;
@@ -153,6 +180,89 @@ void checkKnownKeys(const Json& object, std::string_view path,
     }
     diag.error(childPath(path, key), problem);
   }
+}
+
+std::optional<TooDeep> findTooDeep(std::string_view text) {
+  // One frame per open bracket, kept only up to the limit (the scan stops
+  // there): whether it is an object, its current key, an array's index.
+  struct Frame {
+    bool isObject = false;
+    std::size_t index = 0;
+    std::string key;
+  };
+  constexpr std::size_t kMaxKeyShown = 200;
+  std::vector<Frame> frames;
+  bool inString = false, escaped = false, expectKey = false, readingKey = false;
+  std::string key;
+  std::size_t line = 1, lineStart = 0;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (inString) {
+      if (escaped) {
+        escaped = false;
+      } else if (c == '\\') {
+        escaped = true;
+      } else if (c == '"') {
+        inString = false;
+        if (readingKey && !frames.empty()) frames.back().key = key;
+        readingKey = false;
+        continue;
+      }
+      if (readingKey && key.size() < kMaxKeyShown) key += c;
+      if (c == '\n') {
+        ++line;
+        lineStart = i + 1;
+      }
+      continue;
+    }
+    switch (c) {
+      case '"':
+        inString = true;
+        readingKey = expectKey;
+        expectKey = false;
+        key.clear();
+        break;
+      case '{':
+      case '[':
+        if (frames.size() == kMaxJsonDepth) {
+          TooDeep deep;
+          std::size_t lastObject = 0;
+          for (std::size_t f = 0; f < frames.size(); ++f)
+            if (frames[f].isObject) lastObject = f + 1;
+          for (std::size_t f = 0; f < lastObject; ++f)
+            deep.path = frames[f].isObject ? childPath(deep.path, frames[f].key)
+                                           : indexPath(deep.path, frames[f].index);
+          constexpr std::size_t kMaxPathShown = 200;
+          if (deep.path.size() > kMaxPathShown) deep.path = deep.path.substr(0, kMaxPathShown) + "...";
+          deep.line = line;
+          deep.column = i - lineStart + 1;
+          return deep;
+        }
+        frames.push_back(Frame{c == '{', 0, {}});
+        expectKey = c == '{';
+        break;
+      case '}':
+      case ']':
+        if (!frames.empty()) frames.pop_back();
+        expectKey = false;
+        break;
+      case ',':
+        if (!frames.empty()) {
+          if (frames.back().isObject)
+            expectKey = true;
+          else
+            ++frames.back().index;
+        }
+        break;
+      case '\n':
+        ++line;
+        lineStart = i + 1;
+        break;
+      default:
+        break;
+    }
+  }
+  return std::nullopt;
 }
 
 const Json* ObjectReader::find(std::string_view key) const {
@@ -172,6 +282,13 @@ std::optional<double> readNumber(const Json& value, std::string_view path, Diagn
   const double v = value.get<double>();
   if (!std::isfinite(v)) {
     diag.error(path, "must be a finite number, got " + numberText(v));
+    return std::nullopt;
+  }
+  // The core holds every value as flotsam::Real: what overflows there is
+  // infinite by the time it is used.
+  if (!std::isfinite(static_cast<Real>(v))) {
+    diag.error(path, std::string("must fit the core's ") + kPrecisionName + " precision (magnitude at most " +
+                         shortReal(double(std::numeric_limits<Real>::max())) + "), got " + numberText(v));
     return std::nullopt;
   }
   return v;
@@ -213,6 +330,13 @@ std::optional<double> ObjectReader::positive(std::string_view key, std::string_v
       problem += unit;
     }
     m_diag.error(pathOf(key), problem + ", got " + numberText(*v));
+    return std::nullopt;
+  }
+  if (v && static_cast<Real>(*v) < std::numeric_limits<Real>::min()) {
+    m_diag.error(pathOf(key), std::string("is too small for the core's ") + kPrecisionName +
+                                  " precision (at least " +
+                                  shortReal(double(std::numeric_limits<Real>::min())) + "), got " +
+                                  numberText(*v));
     return std::nullopt;
   }
   return v;

@@ -19,24 +19,35 @@ namespace flotsam::cli {
 
 using Json = nlohmann::ordered_json;
 
-/// Collects `error: <file>: <path>: <problem>` lines.
+/// Collects `error: <file>: <path>: <problem>` lines (or, with `kind`
+/// "warning", `warning: ...` lines).
 class Diagnostics {
  public:
-  explicit Diagnostics(std::string file) : m_file(std::move(file)) {}
+  explicit Diagnostics(std::string file, std::string kind = "error")
+      : m_file(std::move(file)), m_kind(std::move(kind)) {}
 
-  /// Adds a problem at `path` (`a.b[1].c`; empty for the whole file).
+  /// Adds a problem at `path` (`a.b[1].c`; empty for the whole file). Past
+  /// kMaxLines problems only counts them: take() then ends with one line
+  /// saying how many more there were.
   void error(std::string_view path, std::string_view problem);
+  /// Lines kept; a hostile file can hold millions of problems.
+  static constexpr std::size_t kMaxLines = 1000;
+  /// Whether further problems are only counted.
+  [[nodiscard]] bool full() const { return m_lines.size() >= kMaxLines; }
   /// Paths that came from --set; problems under them say so.
   void markOverridden(std::string path) { m_overridden.push_back(std::move(path)); }
+  [[nodiscard]] const std::vector<std::string>& overridden() const { return m_overridden; }
 
   [[nodiscard]] bool empty() const { return m_lines.empty(); }
-  [[nodiscard]] std::size_t count() const { return m_lines.size(); }
-  [[nodiscard]] std::vector<std::string> take() { return std::move(m_lines); }
+  [[nodiscard]] std::size_t count() const { return m_lines.size() + m_suppressed; }
+  [[nodiscard]] std::vector<std::string> take();
   [[nodiscard]] const std::string& file() const { return m_file; }
 
  private:
   std::string m_file;
+  std::string m_kind;
   std::vector<std::string> m_lines;
+  std::size_t m_suppressed = 0;
   std::vector<std::string> m_overridden;
 };
 
@@ -117,6 +128,25 @@ class ObjectReader {
   std::string m_path;
   Diagnostics& m_diag;
 };
+
+/// Deepest nesting of arrays and objects a scene (or a --set value) may
+/// have. A scene needs 5 levels (bodies[0].shape.half_extents); the bound
+/// keeps every recursive walk of the tree (copies, comparisons) far from
+/// the stack's limit.
+inline constexpr std::size_t kMaxJsonDepth = 64;
+
+/// Where a JSON text first nests deeper than kMaxJsonDepth.
+struct TooDeep {
+  /// Key path of the value holding the deep nesting, up to its last object
+  /// key (`simulation.x`; empty: the top level).
+  std::string path;
+  std::size_t line = 1, column = 1;  ///< of the bracket that goes too deep, 1-based
+};
+
+/// Scans `text` for nesting deeper than kMaxJsonDepth, in one pass and
+/// constant memory (brackets inside strings do not count), before any
+/// parser builds a tree of it. Does not otherwise check the syntax.
+[[nodiscard]] std::optional<TooDeep> findTooDeep(std::string_view text);
 
 /// A finite number from `value`, reporting a problem at `path` otherwise.
 [[nodiscard]] std::optional<double> readNumber(const Json& value, std::string_view path,

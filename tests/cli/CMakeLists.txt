@@ -33,3 +33,15 @@ flotsam_add_test_with_known_defects(test_strong_coupling_scenes physics flotsam:
   "Stack.StaysStackedForFiveSecondsWhenATwoDenseBoxRestsOnAThreeDenseBoxOnTheFloor"
   test_strong_coupling_scenes.cpp)
 target_compile_definitions(test_strong_coupling_scenes PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+
+# Hostile input: generated scenes refused with exit 2 and their
+# key, or read in near-linear time; check and run agree.
+flotsam_add_test(test_hostile_input unit flotsam::scene test_hostile_input.cpp)
+target_compile_definitions(test_hostile_input PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
+add_dependencies(test_hostile_input flotsam)
+# The hostile scenes that take the program seconds (60 MB of brackets, a
+# convex boat, a far body, thousands of bodies).
+flotsam_add_test(test_hostile_scenes physics flotsam::scene test_hostile_scenes.cpp)
+target_compile_definitions(test_hostile_scenes PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>"
+  FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+add_dependencies(test_hostile_scenes flotsam)
