@@ -285,7 +285,7 @@ TEST_F(HostileProgram, RefusesATinyDynamicMesh) {
 
 TEST_F(HostileProgram, CheckListsEachBodyAndWarnsOutsideTheTestedRanges) {
   write("s.json", sceneWith(
-                      R"({ "name": "feather", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 1.0, "position": [0.25, 0.45, 0.25] },
+                      R"({ "name": "feather", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 0.5, "position": [0.25, 0.45, 0.25] },
                          { "name": "post", "shape": { "type": "sphere", "radius": 0.05 }, "dynamic": false, "position": [0.1, 0.1, 0.1] })"));
   const Outcome o = flotsam({"check", "s.json", "--set", "simulation.particle_radius=0.2"});
   // r = 0.2 m leaves no particle in the block: an error; r = 0.004 m warns.
@@ -295,7 +295,7 @@ TEST_F(HostileProgram, CheckListsEachBodyAndWarnsOutsideTheTestedRanges) {
   EXPECT_NE(w.err.find("warning: s.json: simulation.particle_radius: 0.004 m is outside the tested 0.005 to 0.1 m (from --set)"),
             std::string::npos)
       << w.err;
-  EXPECT_NE(w.err.find("warning: s.json: bodies[0].density: 0.001 ρ0 (1 kg/m³) is outside the tested 0.05 to 20 ρ0 "
+  EXPECT_NE(w.err.find("warning: s.json: bodies[0].density: 0.0005 ρ0 (0.5 kg/m³) is outside the tested 0.001 to 100 ρ0 "
                        "(density is in kg/m³"),
             std::string::npos)
       << w.err;
