@@ -16,6 +16,7 @@ add_library(flotsam_coupling
   src/mesh_sampling.cpp
   src/leak_guard.cpp
   src/body_guard.cpp
+  src/body_watch.cpp
 )
 add_library(flotsam::coupling ALIAS flotsam_coupling)
 set_target_properties(flotsam_coupling PROPERTIES EXPORT_NAME coupling POSITION_INDEPENDENT_CODE ON)

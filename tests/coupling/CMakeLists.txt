@@ -2,6 +2,7 @@
 flotsam_add_test(test_coupling unit flotsam::coupling test_static_walls.cpp)
 flotsam_add_test(test_shape_sampling unit flotsam::coupling test_shape_sampling.cpp)
 flotsam_add_test(test_coupling_api unit flotsam::coupling test_coupling_api.cpp)
+flotsam_add_test(test_body_watch unit flotsam::coupling test_body_watch.cpp)
 flotsam_add_test(test_coupling_physics physics flotsam::coupling test_coupling_physics.cpp)
 flotsam_add_test(test_coupling_bodies physics flotsam::coupling test_coupling_bodies.cpp)
 # Triangle meshes (loading, mass properties, queries, sampling) and the leak
