@@ -2,6 +2,9 @@
 
 #include "number_format.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstring>
 
@@ -16,14 +19,15 @@ std::string systemError(const std::filesystem::path& path, const char* what) {
 }  // namespace
 
 CsvFile::~CsvFile() {
-  if (m_file) std::fclose(m_file);
+  if (m_fd >= 0) ::close(m_fd);
 }
 
 bool CsvFile::open(const std::filesystem::path& path, std::string_view header, std::string& error) {
   m_path = path;
+  m_size = 0;
   errno = 0;
-  m_file = std::fopen(path.c_str(), "wb");
-  if (!m_file) {
+  m_fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (m_fd < 0) {
     error = systemError(path, "create");
     return false;
   }
@@ -31,20 +35,51 @@ bool CsvFile::open(const std::filesystem::path& path, std::string_view header, s
 }
 
 bool CsvFile::writeLine(std::string_view line, std::string& error) {
-  errno = 0;
-  if (!m_file || std::fwrite(line.data(), 1, line.size(), m_file) != line.size() ||
-      std::fputc('\n', m_file) == EOF || std::fflush(m_file) != 0) {
-    error = systemError(m_path, "write");
+  std::string row;
+  row.reserve(line.size() + 1);
+  row += line;
+  row += '\n';
+  return writeRows(row, error);
+}
+
+bool CsvFile::writeRows(std::string_view rows, std::string& error) {
+  if (m_fd < 0) {
+    error = "cannot write " + m_path.string() + ": the file is not open";
     return false;
   }
+  std::size_t done = 0;
+  while (done < rows.size()) {
+    const ssize_t n = ::pwrite(m_fd, rows.data() + done, rows.size() - done, off_t(m_size + done));
+    if (n > 0) {
+      done += std::size_t(n);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n == 0) errno = ENOSPC;  // no progress and no reason: treat as a full disk
+    error = systemError(m_path, "write");
+    // Take back the part of the rows that reached the file.
+    if (done > 0 && ::ftruncate(m_fd, off_t(m_size)) != 0)
+      error += std::string(" (and it could not be cut back to its last whole row: ") +
+               std::strerror(errno) + ")";
+    else
+      error += " (the file ends at its last whole row)";
+    return false;
+  }
+  m_size += rows.size();
+  return true;
+}
+
+bool CsvFile::cutBack(std::uint64_t size) {
+  if (m_fd < 0 || size > m_size || ::ftruncate(m_fd, off_t(size)) != 0) return false;
+  m_size = size;
   return true;
 }
 
 bool CsvFile::close(std::string& error) {
-  if (!m_file) return true;
+  if (m_fd < 0) return true;
   errno = 0;
-  const bool ok = std::fclose(m_file) == 0;
-  m_file = nullptr;
+  const bool ok = ::close(m_fd) == 0;
+  m_fd = -1;
   if (!ok) error = systemError(m_path, "write");
   return ok;
 }

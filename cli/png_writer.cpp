@@ -4,6 +4,8 @@
 
 #include <flotsam/cli/png_writer.h>
 
+#include "output_files.h"
+
 #include <zlib.h>
 
 #include <array>
@@ -122,18 +124,9 @@ bool writePng(const std::filesystem::path& path, int width, int height,
     error = "cannot encode a " + std::to_string(width) + "x" + std::to_string(height) + " PNG";
     return false;
   }
-  errno = 0;
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) {
-    error = "cannot create " + path.string() + ": " + std::strerror(errno);
-    return false;
-  }
-  const bool written = std::fwrite(png.data(), 1, png.size(), f) == png.size();
-  if (std::fclose(f) != 0 || !written) {
-    error = "cannot write " + path.string() + ": " + std::strerror(errno);
-    return false;
-  }
-  return true;
+  // Through a temporary and a rename: never a truncated frame under its name.
+  return writeFileAtomically(
+      path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()), error);
 }
 
 }  // namespace flotsam::cli

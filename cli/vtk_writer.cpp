@@ -7,6 +7,9 @@
 #include "number_format.h"
 #include "output_files.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <bit>
 #include <cerrno>
 #include <cstdint>
@@ -138,16 +141,38 @@ constexpr std::string_view kPvdTrailer = "  </Collection>\n</VTKFile>\n";
 PvdCollection::~PvdCollection() { close(); }
 
 void PvdCollection::close() {
-  if (m_file) std::fclose(m_file);
-  m_file = nullptr;
+  if (m_fd >= 0) ::close(m_fd);
+  m_fd = -1;
 }
+
+namespace {
+
+// Writes all of `text` at `offset`; false (errno set) when the system refuses part of it.
+bool writeAllAt(int fd, std::string_view text, std::uint64_t offset) {
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::pwrite(fd, text.data() + done, text.size() - done, off_t(offset + done));
+    if (n > 0) {
+      done += std::size_t(n);
+    } else if (n == 0) {
+      errno = ENOSPC;
+      return false;
+    } else if (errno != EINTR) {
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
 
 bool PvdCollection::open(const std::filesystem::path& path, std::string& error) {
   close();
   m_path = path;
+  m_size = 0;
   errno = 0;
-  m_file = std::fopen(path.c_str(), "wb");
-  if (!m_file) {
+  m_fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (m_fd < 0) {
     error = "cannot create " + path.string() + ": " + std::strerror(errno);
     return false;
   }
@@ -155,10 +180,11 @@ bool PvdCollection::open(const std::filesystem::path& path, std::string& error) 
   xml += kByteOrder;
   xml += "\">\n  <Collection>\n";
   xml += kPvdTrailer;
-  if (std::fwrite(xml.data(), 1, xml.size(), m_file) != xml.size() || std::fflush(m_file) != 0) {
+  if (!writeAllAt(m_fd, xml, 0)) {
     error = "cannot write " + path.string() + ": " + std::strerror(errno);
     return false;
   }
+  m_size = xml.size();
   return true;
 }
 
@@ -167,12 +193,22 @@ bool PvdCollection::add(double time, std::string_view file, std::string& error) 
   appendNumber(xml, time);
   xml += "\" group=\"\" part=\"0\" file=\"" + xmlEscape(file) + "\"/>\n";
   xml += kPvdTrailer;
-  errno = 0;
-  if (!m_file || std::fseek(m_file, -long(kPvdTrailer.size()), SEEK_END) != 0 ||
-      std::fwrite(xml.data(), 1, xml.size(), m_file) != xml.size() || std::fflush(m_file) != 0) {
-    error = "cannot write " + m_path.string() + ": " + std::strerror(errno);
+  if (m_fd < 0) {
+    error = "cannot write " + m_path.string() + ": the file is not open";
     return false;
   }
+  // The new entry and the trailer replace the old trailer.
+  const std::uint64_t at = m_size - kPvdTrailer.size();
+  errno = 0;
+  if (!writeAllAt(m_fd, xml, at)) {
+    error = "cannot write " + m_path.string() + ": " + std::strerror(errno);
+    // The old trailer's bytes were the file's before, so they can be written
+    // again on a full disk; then the part of the entry past them goes.
+    if (!writeAllAt(m_fd, kPvdTrailer, at) || ::ftruncate(m_fd, off_t(m_size)) != 0)
+      error += " (and it could not be put back as it was)";
+    return false;
+  }
+  m_size = at + xml.size();
   return true;
 }
 

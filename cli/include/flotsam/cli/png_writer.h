@@ -18,7 +18,8 @@ namespace flotsam::cli {
 [[nodiscard]] std::vector<std::uint8_t> encodePng(int width, int height,
                                                   std::span<const std::uint8_t> rgb);
 
-/// Encodes and writes a PNG to `path`. False and a message in `error` on failure.
+/// Encodes and writes a PNG to `path` (through `path.tmp` and a rename, so no
+/// truncated file is ever left under `path`). False and a message in `error` on failure.
 [[nodiscard]] bool writePng(const std::filesystem::path& path, int width, int height,
                             std::span<const std::uint8_t> rgb, std::string& error);
 

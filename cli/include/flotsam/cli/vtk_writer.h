@@ -49,13 +49,15 @@ class PvdCollection {
   /// Creates (or truncates) the collection at `path`, empty. False and `error` on failure.
   [[nodiscard]] bool open(const std::filesystem::path& path, std::string& error);
   /// Adds a frame: `file` relative to the collection's folder, at `time` s.
-  /// False and `error` on failure.
+  /// False and `error` on failure, and the collection is put back as it was
+  /// (the frames added before, closed by its trailer).
   [[nodiscard]] bool add(double time, std::string_view file, std::string& error);
   /// Closes the file.
   void close();
 
  private:
-  std::FILE* m_file = nullptr;
+  int m_fd = -1;
+  std::uint64_t m_size = 0;  // bytes in the file, trailer included
   std::filesystem::path m_path;
 };
 
