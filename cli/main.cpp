@@ -7,6 +7,7 @@
 #include <flotsam/real.h>
 
 #include "command_line.h"
+#include "omp_wait_policy.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -166,6 +167,7 @@ int flotsamMain(int argc, const char* const* argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  flotsam::cli::preferPassiveOpenMpWaiting(argv);
   try {
     return flotsamMain(argc, argv);
   } catch (const std::bad_alloc&) {
