@@ -30,7 +30,7 @@ target_link_libraries(flotsam_scene
   PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB OpenMP::OpenMP_CXX)
 flotsam_set_warnings(flotsam_scene)
 
-add_executable(flotsam main.cpp command_line.cpp omp_wait_policy.cpp)
+add_executable(flotsam main.cpp command_line.cpp omp_wait_policy.cpp signals.cpp)
 target_include_directories(flotsam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(flotsam PRIVATE flotsam::scene)
 target_compile_definitions(flotsam PRIVATE FLOTSAM_VERSION="${PROJECT_VERSION}")

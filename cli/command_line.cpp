@@ -47,7 +47,8 @@ const char* usageText() {
          "  --quiet            no progress bar and no report on stdout\n"
          "  --profile          print where the wall time went, phase by phase\n"
          "\n"
-         "exit codes: 0 finished, 1 other failure, 2 bad input, 3 the simulation diverged\n";
+         "exit codes: 0 finished, 1 other failure, 2 bad input, 3 the simulation diverged,\n"
+         "            130 and 143 interrupted by SIGINT and SIGTERM\n";
 }
 
 ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {

@@ -1,5 +1,6 @@
 // flotsam: runs and checks scene files (shared/scene-format.md).
-// Exit codes: 0 finished, 1 other failure, 2 bad input, 3 diverged.
+// Exit codes: 0 finished, 1 other failure, 2 bad input, 3 diverged, 130/143
+// interrupted (SIGINT/SIGTERM).
 
 #include <flotsam/cli/runner.h>
 #include <flotsam/cli/scene.h>
@@ -8,6 +9,7 @@
 
 #include "command_line.h"
 #include "omp_wait_policy.h"
+#include "signals.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -108,6 +110,7 @@ int runSceneCommand(const CommandLine& cl) {
   options.vtk = cl.vtk;
   options.png = cl.png;
   options.progress = !cl.quiet;
+  options.stopSignal = &installStopSignals();
 
   const RunResult result = runScene(scene, options);
   const RunSummary& s = result.summary;
@@ -135,6 +138,11 @@ int runSceneCommand(const CommandLine& cl) {
       std::fprintf(stderr, "flotsam: the outputs in %s are complete up to the last frame before that\n",
                    out.c_str());
       return kExitDiverged;
+    case RunStatus::Interrupted:
+      std::fprintf(stderr, "error: %s: %s\n", scene.sourceName.c_str(), result.message.c_str());
+      std::fprintf(stderr, "flotsam: the outputs in %s are complete up to the last frame before that\n",
+                   out.c_str());
+      return 128 + result.signal;  // the shells' code for a run ended by that signal
     case RunStatus::Failed:
       break;
   }

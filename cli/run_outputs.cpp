@@ -7,10 +7,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 namespace flotsam::cli {
 
@@ -64,10 +70,122 @@ std::span<const Real> flat(std::span<const Vec3> v) {
   return {reinterpret_cast<const Real*>(v.data()), v.size() * 3};
 }
 
+// The lock file of an output folder: it stays when the run ends (removing
+// it would race with a run that has just opened it).
+constexpr const char* kLockFile = ".flotsam.lock";
+
+// The columns of a bodies.csv row after time and name.
+constexpr const char* kBodyColumns[19] = {"x",  "y",  "z",  "qx", "qy", "qz", "qw",
+                                          "vx", "vy", "vz", "wx", "wy", "wz", "fx",
+                                          "fy", "fz", "tx", "ty", "tz"};
+
+// True when `name` is `stem`_DIGITS.`extension`, or that with .tmp after it
+// (the temporary a frame is written through, left by a run that was killed).
+bool isFrameFile(std::string_view name, std::string_view stem, std::string_view extension) {
+  constexpr std::string_view kTmp = ".tmp";
+  if (name.size() > kTmp.size() && name.substr(name.size() - kTmp.size()) == kTmp)
+    name.remove_suffix(kTmp.size());
+  if (name.size() < stem.size() + extension.size() + 3 || name.substr(0, stem.size()) != stem ||
+      name[stem.size()] != '_')
+    return false;
+  const std::size_t dot = name.size() - extension.size() - 1;
+  if (name[dot] != '.' || name.substr(dot + 1) != extension) return false;
+  const std::string_view digits = name.substr(stem.size() + 1, dot - stem.size() - 1);
+  return !digits.empty() &&
+         std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// True when `name` is `file` or its temporary.
+bool isFileOrTemporary(std::string_view name, std::string_view file) {
+  return name == file || (name.size() == file.size() + 4 && name.substr(0, file.size()) == file &&
+                          name.substr(file.size()) == ".tmp");
+}
+
+// The first non-finite value of `values`, as "NAME[i] = nan" / "NAME = inf".
+template <class T>
+std::string firstNonFinite(std::string_view name, std::span<const T> values, int components) {
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if (!std::isfinite(values[i])) {
+      std::string s(name);
+      s += " of particle " + std::to_string(i / std::size_t(components));
+      s += " = " + formatNumber(double(values[i]));
+      return s;
+    }
+  return {};
+}
+
 }  // namespace
 
 RunOutputs::RunOutputs(const Scene& scene, const RunOptions& options, const SceneWorld& world)
     : m_scene(scene), m_options(options), m_world(world), m_frames(options.outDir / "frames") {}
+
+RunOutputs::~RunOutputs() {
+  if (m_lock >= 0) ::close(m_lock);  // releases the flock
+}
+
+bool RunOutputs::lockFolder(std::string& error) {
+  const fs::path path = m_options.outDir / kLockFile;
+  errno = 0;
+  m_lock = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  if (m_lock < 0) {
+    error = "cannot create the lock file " + path.string() + ": " + std::strerror(errno);
+    return false;
+  }
+  while (::flock(m_lock, LOCK_EX | LOCK_NB) != 0) {
+    if (errno == EINTR) continue;
+    if (errno != EWOULDBLOCK) {
+      error = "cannot lock the output folder " + m_options.outDir.string() + ": " + std::strerror(errno);
+      return false;
+    }
+    // Who holds it, when the holder wrote its process id.
+    char buf[32] = {};
+    const ssize_t n = ::pread(m_lock, buf, sizeof buf - 1, 0);
+    const std::string pid = n > 0 ? std::string(buf, std::size_t(n)) : std::string();
+    error = "the output folder " + m_options.outDir.string() + " is in use by another run" +
+            (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos
+                 ? std::string()
+                 : " (process " + pid + ")") +
+            ": wait for it to end or give this run another --out";
+    ::close(m_lock);
+    m_lock = -1;
+    return false;
+  }
+  // The holder's process id, for the message of a run that is refused
+  // (failing to record it costs only that).
+  const std::string pid = std::to_string(::getpid());
+  const bool recorded = ::ftruncate(m_lock, 0) == 0 &&
+                        ::pwrite(m_lock, pid.data(), pid.size(), 0) == ssize_t(pid.size());
+  static_cast<void>(recorded);
+  return true;
+}
+
+bool RunOutputs::removeStaleFrames(std::string& error) {
+  std::error_code ec;
+  if (!fs::is_directory(m_frames, ec)) return true;
+  std::vector<fs::path> stale;
+  for (const fs::directory_entry& e : fs::directory_iterator(m_frames, ec)) {
+    if (e.is_directory(ec)) continue;
+    const std::string name = e.path().filename().string();
+    const bool vtk = m_options.vtk &&
+                     (isFrameFile(name, "fluid", "vtu") || isFrameFile(name, "bodies", "vtu") ||
+                      isFileOrTemporary(name, "boundary.vtu") || isFileOrTemporary(name, "fluid.pvd") ||
+                      isFileOrTemporary(name, "bodies.pvd"));
+    const bool png = m_options.png && isFrameFile(name, "frame", "png");
+    if (vtk || png) stale.push_back(e.path());
+  }
+  if (ec) {
+    error = "cannot list " + m_frames.string() + ": " + ec.message();
+    return false;
+  }
+  for (const fs::path& p : stale) {
+    fs::remove(p, ec);
+    if (ec) {
+      error = "cannot remove the earlier run's " + p.string() + ": " + ec.message();
+      return false;
+    }
+  }
+  return true;
+}
 
 bool RunOutputs::open(std::string& error) {
   const fs::path& dir = m_options.outDir;
@@ -78,6 +196,8 @@ bool RunOutputs::open(std::string& error) {
             (ec ? ec.message() : std::string("a file of that name is in the way"));
     return false;
   }
+  // Before any file of the folder is touched: a second run must leave the first's alone.
+  if (!lockFolder(error)) return false;
   if (m_options.vtk || m_options.png) {
     fs::create_directories(m_frames, ec);
     if (ec || !fs::is_directory(m_frames)) {
@@ -86,11 +206,14 @@ bool RunOutputs::open(std::string& error) {
       return false;
     }
   }
-  fs::remove(dir / "summary.json", ec);
-  if (ec) {
-    error = "cannot replace " + (dir / "summary.json").string() + ": " + ec.message();
-    return false;
+  for (const char* name : {"summary.json", "summary.json.tmp"}) {
+    fs::remove(dir / name, ec);
+    if (ec) {
+      error = "cannot replace " + (dir / name).string() + ": " + ec.message();
+      return false;
+    }
   }
+  if (!removeStaleFrames(error)) return false;
   if (!m_fluidCsv.open(dir / "fluid.csv", kFluidCsvHeader, error)) return false;
   if (!m_bodiesCsv.open(dir / "bodies.csv", kBodiesCsvHeader, error)) return false;
   if (m_options.vtk) {
@@ -107,39 +230,93 @@ bool RunOutputs::open(std::string& error) {
 }
 
 bool RunOutputs::writeFrame(std::uint64_t index, const FluidRow& row, std::string& error) {
-  if (!m_fluidCsv.writeLine(formatFluidRow(row), error)) return false;
-  if (m_world.bodies && !writeBodyRows(row.time, error)) return false;
-  if (m_options.vtk && !writeVtkFrame(index, row.time, error)) return false;
-  if (m_options.png && !writePngFrame(index, row.time, error)) return false;
-  return true;
+  // A frame that fails part-way is taken back from both CSV files, so that
+  // they end at the same frame.
+  const std::uint64_t fluidSize = m_fluidCsv.size(), bodiesSize = m_bodiesCsv.size();
+  const bool written = m_fluidCsv.writeLine(formatFluidRow(row), error) &&
+                       (!m_world.bodies || writeBodyRows(row.time, error)) &&
+                       (!m_options.vtk || writeVtkFrame(index, row.time, error)) &&
+                       (!m_options.png || writePngFrame(index, row.time, error));
+  if (!written) {
+    const bool fluidBack = m_fluidCsv.size() == fluidSize || m_fluidCsv.cutBack(fluidSize);
+    const bool bodiesBack = m_bodiesCsv.size() == bodiesSize || m_bodiesCsv.cutBack(bodiesSize);
+    if (!fluidBack || !bodiesBack) error += " (and frame " + std::to_string(index) + "'s rows could not be taken back)";
+  }
+  return written;
+}
+
+void RunOutputs::bodyRowValues(std::size_t i, double (&values)[19]) const {
+  const SceneBodies& bodies = *m_world.bodies;
+  const btRigidBody& body = bodies.body(i);
+  // The body's own transform: the motion state's is interpolated.
+  const btTransform& pose = body.getCenterOfMassTransform();
+  // The orientation of the frame the scene placed (a mesh's own axes).
+  const btQuaternion q = pose.getRotation() * bodies.frame(i).getRotation().inverse();
+  const auto load = m_world.bodies->coupling().averageLoad(bodies.handle(i));
+  const Vec3 f = load ? load->force : Vec3::Zero();
+  const Vec3 t = load ? load->torque : Vec3::Zero();
+  const double v[19] = {
+      pose.getOrigin().x(), pose.getOrigin().y(), pose.getOrigin().z(),
+      q.x(), q.y(), q.z(), q.w(),
+      body.getLinearVelocity().x(), body.getLinearVelocity().y(), body.getLinearVelocity().z(),
+      body.getAngularVelocity().x(), body.getAngularVelocity().y(), body.getAngularVelocity().z(),
+      f.x(), f.y(), f.z(), t.x(), t.y(), t.z()};
+  std::copy(std::begin(v), std::end(v), values);
+}
+
+std::string RunOutputs::findNonFinite(const FluidRow& row) const {
+  const double fluid[] = {row.time, row.dt, row.avgDensityError, row.maxDensityError, row.maxSpeed,
+                          row.kineticEnergy, row.lo.x(), row.lo.y(), row.lo.z(),
+                          row.hi.x(), row.hi.y(), row.hi.z()};
+  constexpr const char* kFluidColumns[] = {"time", "dt", "avg_density_error", "max_density_error",
+                                           "max_speed", "kinetic_energy", "min_x", "min_y", "min_z",
+                                           "max_x", "max_y", "max_z"};
+  for (std::size_t c = 0; c < std::size(fluid); ++c)
+    if (!std::isfinite(fluid[c])) return std::string("fluid.csv's ") + kFluidColumns[c] + " = " + formatNumber(fluid[c]);
+  if (m_world.bodies) {
+    const SceneBodies& bodies = *m_world.bodies;
+    for (std::size_t i = 0; i < bodies.size(); ++i) {
+      double values[19];
+      bodyRowValues(i, values);
+      for (std::size_t c = 0; c < 19; ++c)
+        if (!std::isfinite(values[c]))
+          return "body \"" + bodies.name(i) + "\" (bodies[" + std::to_string(i) + "]): " + kBodyColumns[c] +
+                 " = " + formatNumber(values[c]);
+    }
+  }
+  const FluidWorld& world = *m_world.world;
+  std::string bad = firstNonFinite("the position", flat(world.positions()), 3);
+  if (bad.empty() && (m_options.vtk || m_options.png))
+    bad = firstNonFinite("the velocity", flat(world.velocities()), 3);
+  if (bad.empty() && m_options.vtk) bad = firstNonFinite("the density", world.densities(), 1);
+  if (bad.empty() && m_options.vtk) bad = firstNonFinite("the pressure", world.pressures(), 1);
+  if (!bad.empty()) return "fluid: " + bad;
+  if (m_options.vtk || m_options.png)
+    for (std::size_t s = 0; s < m_world.boundaries.size(); ++s) {
+      bad = firstNonFinite("the position", flat(world.boundaryPositions(m_world.boundaries[s])), 3);
+      if (!bad.empty()) return "boundary set " + std::to_string(s) + ": " + bad;
+    }
+  return {};
 }
 
 bool RunOutputs::writeBodyRows(double time, std::string& error) {
   SceneBodies& bodies = *m_world.bodies;
+  // All rows of the frame in one write: a run killed between frames leaves
+  // whole frames, and a failed write takes back all of the frame's rows.
+  std::string rows;
   for (std::size_t i = 0; i < bodies.size(); ++i) {
-    const btRigidBody& body = bodies.body(i);
-    // The body's own transform: the motion state's is interpolated.
-    const btTransform& pose = body.getCenterOfMassTransform();
-    // The orientation of the frame the scene placed (a mesh's own axes).
-    const btQuaternion q = pose.getRotation() * bodies.frame(i).getRotation().inverse();
-    const auto load = bodies.coupling().averageLoad(bodies.handle(i));
-    const Vec3 f = load ? load->force : Vec3::Zero();
-    const Vec3 t = load ? load->torque : Vec3::Zero();
-    std::string line = formatNumber(time);
-    line += ',';
-    line += bodies.name(i);
-    const double values[] = {
-        pose.getOrigin().x(), pose.getOrigin().y(), pose.getOrigin().z(),
-        q.x(), q.y(), q.z(), q.w(),
-        body.getLinearVelocity().x(), body.getLinearVelocity().y(), body.getLinearVelocity().z(),
-        body.getAngularVelocity().x(), body.getAngularVelocity().y(), body.getAngularVelocity().z(),
-        f.x(), f.y(), f.z(), t.x(), t.y(), t.z()};
+    double values[19];
+    bodyRowValues(i, values);
+    rows += formatNumber(time);
+    rows += ',';
+    rows += bodies.name(i);
     for (double v : values) {
-      line += ',';
-      line += formatNumber(v);
+      rows += ',';
+      rows += formatNumber(v);
     }
-    if (!m_bodiesCsv.writeLine(line, error)) return false;
+    rows += '\n';
   }
+  if (!m_bodiesCsv.writeRows(rows, error)) return false;
   // Forces and torques are averages over the interval that ends at this frame.
   bodies.coupling().resetAverages();
   return true;
@@ -187,12 +364,15 @@ bool RunOutputs::writePngFrame(std::uint64_t index, double time, std::string& er
   return writePng(m_frames / frameName("frame", index, "png"), r.width(), r.height(), r.rgb(), error);
 }
 
-bool RunOutputs::writeSummary(const RunResult& result, const std::optional<DivergedAt>& diverged,
+bool RunOutputs::writeSummary(const RunResult& result, const std::optional<DivergedAt>& stopped,
                               std::string& error) {
   const RunSummary& s = result.summary;
   const SimulationSettings& sim = m_scene.simulation;
   nlohmann::ordered_json j;
-  j["status"] = result.status == RunStatus::Ok ? "ok" : result.status == RunStatus::Diverged ? "diverged" : "failed";
+  j["status"] = result.status == RunStatus::Ok            ? "ok"
+                : result.status == RunStatus::Diverged    ? "diverged"
+                : result.status == RunStatus::Interrupted ? "interrupted"
+                                                          : "failed";
   j["wall_seconds"] = s.wallSeconds;
   j["simulated_seconds"] = s.simulatedSeconds;
   j["steps"] = s.steps;
@@ -227,11 +407,19 @@ bool RunOutputs::writeSummary(const RunResult& result, const std::optional<Diver
                        {"coupling", s.couplingSeconds},
                        {"bullet", s.bulletSeconds},
                        {"output", s.outputSeconds}};
-  if (diverged) {
-    j["diverged_at"] = {{"time", diverged->time}, {"step", diverged->step}, {"reason", diverged->reason}};
+  if (stopped) {
+    j[result.status == RunStatus::Interrupted ? "interrupted_at" : "diverged_at"] = {
+        {"time", stopped->time}, {"step", stopped->step}, {"reason", stopped->reason}};
   }
-  // Non-finite numbers would come out as null; none reach here, but the dump
-  // must not throw on a name with bytes that are not UTF-8 either.
+  // No NaN or inf in summary.json either: JSON has none, and the library
+  // would write null where a script expects a number.
+  for (const auto& [key, value] : j.items())
+    if (value.is_number_float() && !std::isfinite(value.get<double>())) {
+      error = "summary.json's " + key + " is " + formatNumber(value.get<double>()) +
+              ": not written";
+      return false;
+    }
+  // The dump must not throw on a name with bytes that are not UTF-8.
   const std::string text = j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
   return writeFileAtomically(m_options.outDir / "summary.json", text, error);
 }

@@ -16,10 +16,10 @@
 
 namespace flotsam::cli {
 
-/// Where and why a run stopped early, for summary.json.
+/// Where and why a run stopped early (diverged or interrupted), for summary.json.
 struct DivergedAt {
-  double time = 0;          ///< s, after the flagged step
-  std::uint64_t step = 0;   ///< the flagged step's number
+  double time = 0;          ///< s, after the flagged (or the last) step
+  std::uint64_t step = 0;   ///< the flagged (or the last) step's number
   std::string reason;       ///< what happened and which setting to change
 };
 
@@ -28,24 +28,42 @@ class RunOutputs {
  public:
   RunOutputs(const Scene& scene, const RunOptions& options, const SceneWorld& world);
 
-  /// Creates the folder (and frames/ when frames are asked for), removes a
-  /// summary.json left by an earlier run (so a run that dies leaves none
-  /// that looks current) and starts fluid.csv, bodies.csv and the .pvd
-  /// collections. False and `error` when any of it fails.
+  RunOutputs(const RunOutputs&) = delete;
+  RunOutputs& operator=(const RunOutputs&) = delete;
+  ~RunOutputs();
+
+  /// Creates the folder and takes its lock (`.flotsam.lock`, held until
+  /// this object goes; a folder another run holds is refused before any of
+  /// its files is touched). Then removes what an earlier run left of the
+  /// outputs this run writes — summary.json (so a run that dies leaves none
+  /// that looks current) and, under frames/, the kinds of frame asked for —
+  /// and starts fluid.csv, bodies.csv and the .pvd collections. False and
+  /// `error` when any of it fails.
   [[nodiscard]] bool open(std::string& error);
+
+  /// The first value of frame `row` (its fluid.csv row, its bodies.csv rows
+  /// and, when asked for, its VTK point data) that is NaN or infinite,
+  /// described for a divergence message ("body \"brick\": vy = nan"); empty
+  /// when all are finite. Call before writeFrame: no output holds NaN or inf.
+  [[nodiscard]] std::string findNonFinite(const FluidRow& row) const;
 
   /// Writes frame `index` at `row.time`: its fluid.csv row, and the VTK and
   /// PNG frames when asked for. False and `error` on failure.
   [[nodiscard]] bool writeFrame(std::uint64_t index, const FluidRow& row, std::string& error);
 
-  /// Writes summary.json (through a temporary and a rename).
-  [[nodiscard]] bool writeSummary(const RunResult& result, const std::optional<DivergedAt>& diverged,
+  /// Writes summary.json (through a temporary and a rename); `stopped` says
+  /// where a diverged or interrupted run stopped.
+  [[nodiscard]] bool writeSummary(const RunResult& result, const std::optional<DivergedAt>& stopped,
                                   std::string& error);
 
   /// Closes the files; false and `error` when the last bytes could not be written.
   [[nodiscard]] bool close(std::string& error);
 
  private:
+  // The 19 numbers of body i's bodies.csv row after its time and name.
+  void bodyRowValues(std::size_t i, double (&values)[19]) const;
+  [[nodiscard]] bool lockFolder(std::string& error);
+  [[nodiscard]] bool removeStaleFrames(std::string& error);
   [[nodiscard]] bool writeBodyRows(double time, std::string& error);
   [[nodiscard]] bool writeVtkFrame(std::uint64_t index, double time, std::string& error);
   [[nodiscard]] bool writePngFrame(std::uint64_t index, double time, std::string& error);
@@ -54,6 +72,7 @@ class RunOutputs {
   const RunOptions& m_options;
   const SceneWorld& m_world;
   std::filesystem::path m_frames;
+  int m_lock = -1;  // descriptor holding the folder's flock
   CsvFile m_fluidCsv;
   CsvFile m_bodiesCsv;
   PvdCollection m_fluidPvd;

@@ -9,7 +9,11 @@
 #include "run_outputs.h"
 #include "scene_bodies.h"
 
+#include <flotsam/coupling/body_watch.h>
+
 #include <omp.h>
+
+#include <csignal>
 
 #include <algorithm>
 #include <chrono>
@@ -104,6 +108,111 @@ std::string divergenceReason(std::uint32_t flags, const StepStats& stats, const 
   return reason;
 }
 
+std::string pointText(const Vec3& p) {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "(%.4g, %.4g, %.4g)", double(p.x()), double(p.y()), double(p.z()));
+  return buf;
+}
+
+// The bounds a body keeps in this scene until something goes wrong
+// (runner.h, "Divergence"), and what they were made of, for the messages.
+struct BodyWatch {
+  coupling::BodyLimits limits;
+  std::vector<Real> reach;  // per body, m
+  double size = 0;          // m, the scene box's largest side
+  double fallSpeed = 0;     // m/s, across the domain's height
+  double initialSpeed = 0;  // m/s, the fastest body centre or rim at the start
+};
+
+BodyWatch watchBodies(const Scene& scene, const SceneBodies& bodies) {
+  BodyWatch watch;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  const auto grow = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    // A body whose pose is not finite does not stretch the domain; the
+    // watch reports it instead.
+    if (!a.allFinite() || !b.allFinite()) return;
+    lo = lo.cwiseMin(a.cwiseMin(b));
+    hi = hi.cwiseMax(a.cwiseMax(b));
+  };
+  if (scene.container) grow(scene.container->min, scene.container->max);
+  for (const FluidBlock& b : scene.fluid.blocks) grow(b.min, b.max);
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    const btRigidBody& body = bodies.body(i);
+    const Aabb box = coupling::bodyBounds(body);
+    grow(box.lo.cast<double>(), box.hi.cast<double>());
+    const Real reach = coupling::bodyReach(body);
+    watch.reach.push_back(reach);
+    const double v = body.getLinearVelocity().length();
+    const double w = double(body.getAngularVelocity().length()) * double(reach);
+    if (std::isfinite(v) && std::isfinite(w)) watch.initialSpeed = std::max({watch.initialSpeed, v, w});
+  }
+  if (!(lo.array() <= hi.array()).all()) lo = hi = Eigen::Vector3d::Zero();
+  // At least a kernel support, so that a scene of one point has a size.
+  watch.size = std::max((hi - lo).maxCoeff(), 4 * scene.simulation.particleRadius);
+  const double margin = kBodyDomainMargin * watch.size;
+  const Eigen::Vector3d dlo = lo.array() - margin, dhi = hi.array() + margin;
+  watch.limits.domain = {dlo.cast<Real>(), dhi.cast<Real>()};
+  // The domain's height along gravity (its largest side without gravity).
+  const Eigen::Vector3d& gravity = scene.simulation.gravity;
+  const double g = gravity.norm();
+  const Eigen::Vector3d extent = dhi - dlo;
+  const double height = g > 0 ? extent.cwiseProduct(gravity / g).cwiseAbs().sum() : extent.maxCoeff();
+  watch.fallSpeed = std::sqrt(2 * std::max(g, kBodyBoundMinGravity) * height);
+  watch.limits.maxSpeed = kBodySpeedSafety * (watch.fallSpeed + watch.initialSpeed);
+  return watch;
+}
+
+// The first body in trouble and what is wrong with it, or nothing.
+std::optional<std::string> bodyTrouble(const BodyWatch& watch, const SceneBodies& bodies) {
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    const coupling::BodyCheck c = coupling::checkBody(bodies.body(i), watch.reach[i], watch.limits);
+    if (c.fault == coupling::BodyFault::None) continue;
+    const std::string index = "bodies[" + std::to_string(i) + "]";
+    std::string s = "body \"" + bodies.name(i) + "\" (" + index + ") ";
+    char buf[320];
+    switch (c.fault) {
+      case coupling::BodyFault::NotFinite:
+        s += "has a position, orientation or velocity that is NaN or infinite: check " + index +
+             "'s values, or lower simulation.dt_max";
+        break;
+      case coupling::BodyFault::LeftDomain:
+        std::snprintf(buf, sizeof buf,
+                      "left the scene's domain: its centre is at %s m, the domain %s to %s m (the "
+                      "container, fluid blocks and bodies at the start, %.4g m across, with %g times "
+                      "that on every side)",
+                      pointText(c.position).c_str(), pointText(watch.limits.domain.lo).c_str(),
+                      pointText(watch.limits.domain.hi).c_str(), watch.size, kBodyDomainMargin);
+        s += buf;
+        s += ": a body much lighter than the fluid, or a step too long for the coupling, throws it; "
+             "check " + index + ".density or .mass, or lower simulation.dt_max";
+        break;
+      case coupling::BodyFault::TooFast:
+        std::snprintf(buf, sizeof buf,
+                      "moves at %.4g m/s, faster than a body of this scene can (bound %.4g m/s = "
+                      "%g x (%.4g m/s, a fall across the domain's height, + %.4g m/s, the fastest "
+                      "initial speed))",
+                      c.speed, watch.limits.maxSpeed, kBodySpeedSafety, watch.fallSpeed, watch.initialSpeed);
+        s += buf;
+        s += ": a body much lighter than the fluid, or a step too long for the coupling, is thrown; "
+             "check " + index + ".density or .mass, or lower simulation.dt_max";
+        break;
+      case coupling::BodyFault::None:
+        break;
+    }
+    return s;
+  }
+  return std::nullopt;
+}
+
+const char* signalName(int signal) {
+  switch (signal) {
+    case SIGINT: return "SIGINT";
+    case SIGTERM: return "SIGTERM";
+    default: return "a signal";
+  }
+}
+
 // Running figures over the good steps of a run.
 struct StepTotals {
   std::uint64_t steps = 0;
@@ -184,13 +293,41 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   };
   if (!outputs.open(error)) return fail(error);
 
+  FluidRow row;
+  std::optional<BodyWatch> watch;
+  if (sceneWorld.bodies) watch = watchBodies(scene, *sceneWorld.bodies);
+  std::optional<DivergedAt> diverged;
+  std::optional<DivergedAt> interrupted;
+  const auto stopRequested = [&] {
+    const int signal = options.stopSignal ? options.stopSignal->load(std::memory_order_relaxed) : 0;
+    if (signal == 0) return false;
+    result.signal = signal;
+    interrupted = DivergedAt{world.time(), world.steps(), std::string("interrupted by ") + signalName(signal)};
+    return true;
+  };
+  // Checks a frame's values before any of it is written: no output holds NaN or inf.
+  const auto frameIsFinite = [&](std::uint64_t k) {
+    std::string bad = outputs.findNonFinite(row);
+    if (bad.empty()) return true;
+    diverged = DivergedAt{world.time(), world.steps(),
+                          "frame " + std::to_string(k) + " would hold a value that is not finite (" + bad +
+                              "): lower simulation.dt_max or simulation.cfl"};
+    return false;
+  };
+
   world.computeDensities(threads);
-  FluidRow row = initialRow(world);
+  row = initialRow(world);
   if (!finishRow(world, 0.0, row)) return fail("the initial fluid state is not finite");
   auto outputStart = Clock::now();
-  if (!outputs.writeFrame(0, row, error)) return fail(error);
+  if (watch) {
+    if (auto trouble = bodyTrouble(*watch, *sceneWorld.bodies))
+      diverged = DivergedAt{world.time(), world.steps(), *trouble};
+  }
+  if (!diverged && frameIsFinite(0)) {
+    if (!outputs.writeFrame(0, row, error)) return fail(error);
+    summary.frames = 1;
+  }
   summary.outputSeconds += secondsSince(outputStart);
-  summary.frames = 1;
   double tickSeconds = 0;  // inside stepSimulation
 
   const FrameSchedule schedule{scene.simulation.duration, scene.simulation.outputFps};
@@ -199,9 +336,8 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   // No step is longer than this, so steps far from a frame need no look-ahead.
   const double longestStep = scene.simulation.fixedDt.value_or(scene.simulation.dtMax);
   ProgressBar progress(scene.simulation.duration, options.progress && ProgressBar::stderrIsTerminal());
-  std::optional<DivergedAt> diverged;
 
-  for (std::uint64_t k = 1; k < frames && !diverged; ++k) {
+  for (std::uint64_t k = 1; k < frames && !diverged && !stopRequested(); ++k) {
     const double target = schedule.time(k);
     if (sceneWorld.bodies) {
       // Bodies: Bullet ticks of at most kMaxTick, the fluid advancing inside
@@ -220,9 +356,14 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
                                 divergenceReason(report.flags & kDivergenceFlags, report.last, world, scene)};
           break;
         }
+        if (auto trouble = bodyTrouble(*watch, bodies)) {
+          diverged = DivergedAt{world.time(), world.steps(), *trouble};
+          break;
+        }
+        if (stopRequested()) break;
         progress.update(world.time(), world.steps());
       }
-      if (diverged) break;
+      if (diverged || interrupted) break;
     }
     while (!sceneWorld.bodies && target - world.time() > tolerance) {
       const double remaining = target - world.time();
@@ -245,9 +386,10 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
         diverged = DivergedAt{world.time(), world.steps(), divergenceReason(bad, stats, world, scene)};
         break;
       }
+      if (stopRequested()) break;
       progress.update(world.time(), world.steps());
     }
-    if (diverged) break;
+    if (diverged || interrupted) break;
     row = FluidRow{};
     row.rescuedParticles = rescuedSinceRow;
     rescuedSinceRow = 0;
@@ -263,6 +405,7 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
       diverged = DivergedAt{world.time(), world.steps(), divergenceReason(kStepNonFinite, stats, world, scene)};
       break;
     }
+    if (!frameIsFinite(k)) break;
     outputStart = Clock::now();
     if (!outputs.writeFrame(k, row, error)) return fail(error);
     summary.outputSeconds += secondsSince(outputStart);
@@ -285,17 +428,18 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   summary.avgDensityError = totals.time > 0 ? totals.errorTimesDt / totals.time : row.avgDensityError;
   summary.maxDensityError = totals.maxError;
   summary.unconvergedSteps = totals.unconverged;
-  if (diverged) {
-    result.status = RunStatus::Diverged;
+  const std::optional<DivergedAt>& stopped = diverged ? diverged : interrupted;
+  if (stopped) {
+    result.status = diverged ? RunStatus::Diverged : RunStatus::Interrupted;
     char when[96];
-    std::snprintf(when, sizeof when, "diverged at t = %.6g s (step %llu): ", diverged->time,
-                  static_cast<unsigned long long>(diverged->step));
-    result.message = when + diverged->reason;
+    std::snprintf(when, sizeof when, "%s at t = %.6g s (step %llu)", diverged ? "diverged" : "interrupted",
+                  stopped->time, static_cast<unsigned long long>(stopped->step));
+    result.message = when + std::string(diverged ? ": " + stopped->reason : " by " + std::string(signalName(result.signal)));
   } else {
     result.status = RunStatus::Ok;
   }
   summary.wallSeconds = secondsSince(start);
-  if (!outputs.writeSummary(result, diverged, error) || !outputs.close(error)) return fail(error);
+  if (!outputs.writeSummary(result, stopped, error) || !outputs.close(error)) return fail(error);
   return result;
 }
 

@@ -11,6 +11,7 @@
 #include <flotsam/cli/scene.h>
 #include <flotsam/cli/world_builder.h>
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -31,6 +32,12 @@ struct RunOptions {
   bool png = false;
   /// Draw a progress bar on stderr (only when stderr is a terminal).
   bool progress = false;
+  /// When not null: a flag a signal handler sets to the signal's number
+  /// (e.g. SIGINT). Once it is non-zero the run finishes the step it is in
+  /// (with bodies, the Bullet tick), writes no further frame, writes
+  /// summary.json with status "interrupted" and ends as
+  /// RunStatus::Interrupted. Polled after every step; not owned.
+  const std::atomic<int>* stopSignal = nullptr;
   /// Called once at the end of a run that reached its duration or diverged,
   /// with the world as it is then (e.g. for a demo's own report). Optional.
   std::function<void(const SceneWorld&)> onFinish;
@@ -45,6 +52,7 @@ enum class RunStatus {
   Ok,        ///< reached the duration
   Diverged,  ///< stopped at a step flagged non-finite, escaped or collapsed; outputs valid up to it
   Failed,    ///< could not run or write its outputs (e.g. the folder is not writable)
+  Interrupted,  ///< stopped at RunOptions::stopSignal; outputs valid up to the last frame
 };
 
 /// Figures of a run, as written to summary.json.
@@ -82,6 +90,8 @@ struct [[nodiscard]] RunResult {
   std::string message;
   /// The run's figures (as far as it got).
   RunSummary summary;
+  /// For Interrupted: the signal's number (RunOptions::stopSignal's value).
+  int signal = 0;
 };
 
 /// The output frame times of a run: t_k = k / fps for k = 0, 1, … while below
@@ -101,6 +111,19 @@ struct FrameSchedule {
 /// without a tolerance a rounding residue would cost a step of 1e-17 s.
 inline constexpr double kFrameTimeTolerance = 1e-6;
 
+/// A body may go this many times the scene's largest side past the scene's
+/// box before it counts as thrown out (splashes throw light bodies high, a
+/// body may fall off the edge of a container).
+inline constexpr double kBodyDomainMargin = 10;
+/// The speed bound's factor over the free-fall speed across the domain plus
+/// the fastest initial speed: what gravity alone can give a body inside the
+/// domain, doubled for what the fluid can hand on (jets of a splash).
+inline constexpr double kBodySpeedSafety = 2;
+/// Gravity, m/s², the speed bound assumes at least: a scene without gravity
+/// gets the bound of one under standard gravity, so that drift near rest
+/// never counts as a blow-up.
+inline constexpr double kBodyBoundMinGravity = 9.80665;
+
 /// The data rows of a CSV file a run wrote (fluid.csv, bodies.csv), each
 /// split at its commas, the header left out; empty when the file cannot be
 /// read. For demos and benchmarks that read a run back.
@@ -109,6 +132,16 @@ inline constexpr double kFrameTimeTolerance = 1e-6;
 /// Builds the scene's world and runs it, writing the outputs into
 /// `options.outDir`. Nothing is created or written when the world cannot be
 /// built. Never throws for a bad folder or a blow-up; see RunResult.
+///
+/// Divergence: the run stops as RunStatus::Diverged when a fluid step is
+/// flagged (non-finite, escaped, collapsed time step), when a body's state
+/// is non-finite, its centre of mass leaves the scene's domain (the box of
+/// the container, the fluid blocks and the bodies at the start, grown by
+/// kBodyDomainMargin times its largest side on every side) or it moves
+/// faster than the scene's speed bound (kBodySpeedSafety times the speed of
+/// a fall across the domain's height, plus the fastest initial speed of a
+/// body's centre or rim), and when a frame would hold NaN or inf. No output
+/// ever holds NaN or inf.
 [[nodiscard]] RunResult runScene(const Scene& scene, const RunOptions& options);
 
 }  // namespace flotsam::cli
