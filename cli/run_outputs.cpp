@@ -101,7 +101,7 @@ bool isFileOrTemporary(std::string_view name, std::string_view file) {
                           name.substr(file.size()) == ".tmp");
 }
 
-// The first non-finite value of `values`, as "NAME[i] = nan" / "NAME = inf".
+// The first non-finite value of `values`, as "NAME of particle I = nan" (or inf).
 template <class T>
 std::string firstNonFinite(std::string_view name, std::span<const T> values, int components) {
   for (std::size_t i = 0; i < values.size(); ++i)
