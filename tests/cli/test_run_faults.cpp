@@ -45,8 +45,10 @@ constexpr std::size_t kBodiesFields = 21;
 // A run that does not end within this is hung (the scenes take well under a second).
 constexpr auto kRunTimeout = std::chrono::seconds(60);
 // After SIGINT or SIGTERM a run finishes the step it is in; these scenes'
-// steps take milliseconds, so a second is a generous bound for the exit.
-constexpr auto kSignalExitBound = std::chrono::seconds(2);
+// steps take milliseconds (the exit came 7–17 ms after the signal), so 5 s
+// holds on a loaded machine and in a sanitizer build, while a run that
+// ignored the signal would go on for its 60 simulated seconds.
+constexpr auto kSignalExitBound = std::chrono::seconds(5);
 
 // A 0.4 m pool with a box body; `--set` moves and changes it per test.
 constexpr const char* kPoolScene = R"({
