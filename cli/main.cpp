@@ -1,5 +1,6 @@
 // flotsam: runs and checks scene files (shared/scene-format.md).
-// Exit codes: 0 finished, 1 other failure, 2 bad input, 3 diverged.
+// Exit codes: 0 finished, 1 other failure, 2 bad input, 3 diverged, 130/143
+// interrupted (SIGINT/SIGTERM).
 
 #include <flotsam/cli/runner.h>
 #include <flotsam/cli/scene.h>
@@ -7,6 +8,8 @@
 #include <flotsam/real.h>
 
 #include "command_line.h"
+#include "omp_wait_policy.h"
+#include "signals.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -140,6 +143,7 @@ int runSceneCommand(const CommandLine& cl) {
   options.vtk = cl.vtk;
   options.png = cl.png;
   options.progress = !cl.quiet;
+  options.stopSignal = &installStopSignals();
 
   const RunResult result = runScene(scene, options);
   const RunSummary& s = result.summary;
@@ -169,6 +173,11 @@ int runSceneCommand(const CommandLine& cl) {
       return kExitDiverged;
     case RunStatus::BadInput:
       return setupFailed(scene, result.message);
+    case RunStatus::Interrupted:
+      std::fprintf(stderr, "error: %s: %s\n", scene.sourceName.c_str(), result.message.c_str());
+      std::fprintf(stderr, "flotsam: the outputs in %s are complete up to the last frame before that\n",
+                   out.c_str());
+      return 128 + result.signal;  // the shells' code for a run ended by that signal
     case RunStatus::Failed:
       break;
   }
@@ -202,6 +211,7 @@ int flotsamMain(int argc, const char* const* argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  flotsam::cli::preferPassiveOpenMpWaiting(argv);
   try {
     return flotsamMain(argc, argv);
   } catch (const std::bad_alloc&) {
