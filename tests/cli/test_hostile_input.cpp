@@ -302,7 +302,7 @@ TEST_F(HostileProgram, CheckListsEachBodyAndWarnsOutsideTheTestedRanges) {
   EXPECT_TRUE(linesStarting(w.err, "error: ").empty()) << w.err;
   const auto feather = linesStarting(w.out, "  body feather");
   ASSERT_EQ(feather.size(), 1u) << w.out;
-  EXPECT_NE(feather[0].find("dynamic, box, mass 0.001 kg, volume 0.001 m³, density 1 kg/m³ = 0.001 ρ0, "),
+  EXPECT_NE(feather[0].find("dynamic, box, mass 0.0005 kg, volume 0.001 m³, density 0.5 kg/m³ = 0.0005 ρ0, "),
             std::string::npos)
       << feather[0];
   EXPECT_NE(feather[0].find(" boundary samples, 0 fluid particles displaced"), std::string::npos) << feather[0];

@@ -57,7 +57,7 @@ constexpr const char* kPoolScene = R"({
   "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.4, 0.2, 0.2] } ] },
   "container": { "min": [0, 0, 0], "max": [0.4, 0.4, 0.2], "open_top": true },
   "bodies": [
-    { "name": "brick", "shape": { "type": "box", "half_extents": [0.06, 0.04, 0.05] }, "density": 500,
+    { "name": "brick", "shape": { "type": "box", "half_extents": [0.06, 0.05, 0.05] }, "density": 500,
       "position": [0.2, 0.3, 0.1], "rotation": { "axis": [0, 0, 1], "angle_deg": 10 } }
   ]
 })";
@@ -232,11 +232,11 @@ void expectNoNonFiniteInSummary(const fs::path& dir) {
 // ---- class: bodies thrown out of the scene -------------------------------
 
 TEST_F(RunFaults, StopsAsDivergedWhenALightBodyIsThrownFasterThanTheSceneAllows) {
-  // A body of 1 kg/m³ under water: the explicit coupling, which has no added
-  // mass, throws it at ~100 m/s; a fall across this scene's domain gives
-  // ~13 m/s. It ended 95 m up with exit 0.
+  // A body of 1 kg/m³ under water, coupled weakly: the explicit coupling,
+  // which has no added mass, throws it at ~100 m/s; a fall across this
+  // scene's domain gives ~13 m/s. It ended 95 m up with exit 0.
   const Outcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--set", "bodies.0.density=1",
-                         "--set", "bodies.0.position=[0.2,0.15,0.1]"});
+                         "--set", "bodies.0.position=[0.2,0.15,0.1]", "--set", "simulation.coupling=weak"});
   ASSERT_EQ(o.code, 3) << o.err;
   EXPECT_EQ(o.err.rfind("error: pool.json: diverged at t = ", 0), 0u) << o.err;
   EXPECT_NE(o.err.find("(step "), std::string::npos) << o.err;

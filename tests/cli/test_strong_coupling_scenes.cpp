@@ -73,6 +73,29 @@ TEST(Stack, StaysStackedForFiveSecondsWhenATwoDenseBoxRestsOnAThreeDenseBoxOnThe
 }
 
 
+TEST(LightBodyUnderWater, StaysInThePoolWhenAThousandthAsDenseAsWaterAndReleasedBelowTheSurface) {
+  // A 0.001 ρ0 brick (0.12 × 0.1 × 0.1 m) released with its top at the
+  // surface of a coarse 0.4 × 0.2 × 0.2 m pool (r = 25 mm, 110 particles).
+  // Truth: it rises and floats; the fluid stays in the pool (no run stops).
+  const std::string text = R"({
+    "name": "light",
+    "simulation": { "particle_radius": 0.025, "duration": 0.5, "output_fps": 25 },
+    "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.4, 0.2, 0.2] } ] },
+    "container": { "min": [0, 0, 0], "max": [0.4, 0.4, 0.2] },
+    "bodies": [ { "name": "brick", "shape": { "type": "box", "half_extents": [0.06, 0.05, 0.05] }, "density": 1,
+                  "position": [0.2, 0.15, 0.1], "rotation": { "axis": [0, 0, 1], "angle_deg": 10 } } ]
+  })";
+  const SceneResult parsed = parseSceneText(text, "light.json", {});
+  ASSERT_TRUE(parsed.ok());
+  RunOptions options;
+  options.outDir = fs::temp_directory_path() / ("flotsam_test_light_" + std::to_string(::getpid()));
+  fs::remove_all(options.outDir);
+  options.threads = 2;
+  const RunResult run = runScene(*parsed.scene, options);
+  fs::remove_all(options.outDir);
+  EXPECT_EQ(run.status, RunStatus::Ok) << run.message;
+}
+
 class ShippedScene : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(ShippedScene, RunsUnderTheDefaultSolverThroughItsBodiesLanding) {
