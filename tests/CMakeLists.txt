@@ -1,5 +1,9 @@
 include(GoogleTest)
 
+# unit_tests: every executable behind a test labelled `unit`, so that a
+# sanitizer build compiles what `ctest -L unit` runs and nothing more.
+add_custom_target(unit_tests)
+
 # flotsam_add_test(name label library sources...): one GoogleTest executable
 # linked with `library`, its tests registered with ctest under `label`
 # (unit: milliseconds each; physics: seconds, analytic and conservation
@@ -15,6 +19,9 @@ function(flotsam_add_test name label library)
   target_link_libraries(${name} PRIVATE ${library} GTest::gtest_main OpenMP::OpenMP_CXX)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   flotsam_set_warnings(${name})
+  if(label STREQUAL "unit")
+    add_dependencies(unit_tests ${name})
+  endif()
   if(DEFINED FLOTSAM_KNOWN_DEFECTS)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${FLOTSAM_KNOWN_DEFECTS}"
       PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)

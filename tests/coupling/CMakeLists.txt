@@ -15,3 +15,4 @@ flotsam_set_warnings(make_meshes)
 add_test(NAME mesh_assets_match_generator
          COMMAND make_meshes --check ${PROJECT_SOURCE_DIR}/assets/meshes)
 set_tests_properties(mesh_assets_match_generator PROPERTIES LABELS unit)
+add_dependencies(unit_tests make_meshes)
