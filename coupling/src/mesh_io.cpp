@@ -1,6 +1,8 @@
 // Mesh files through assimp: the only file that includes assimp.
 #include <flotsam/coupling/mesh.h>
 
+#include "mesh_container.h"
+
 #include <assimp/Importer.hpp>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
@@ -12,6 +14,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <utility>
 
@@ -108,9 +111,20 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return fail("no such file");
   if (std::filesystem::is_directory(path, ec)) return fail("is a folder, not a mesh file");
+  const std::uintmax_t fileSize = std::filesystem::file_size(path, ec);
+  if (ec) return fail("cannot tell the file's size: " + ec.message());
+  if (fileSize > kMaxMeshFileBytes)
+    return fail("the file holds " + std::to_string(fileSize) + " bytes, more than the " +
+                std::to_string(kMaxMeshFileBytes >> 20) + " MiB a body's mesh may have");
   {
-    std::ifstream probe(path, std::ios::binary);
-    if (!probe) return fail(std::string("cannot open the file: ") + std::strerror(errno));
+    // The sizes the container declares are checked before assimp believes them.
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return fail(std::string("cannot open the file: ") + std::strerror(errno));
+    std::string bytes(std::size_t(fileSize), '\0');
+    if (!in.read(bytes.data(), std::streamsize(fileSize)))
+      return fail(std::string("cannot read the file: ") + std::strerror(errno));
+    const std::string problem = checkMeshContainer(bytes);
+    if (!problem.empty()) return fail(problem);
   }
 
   TriangleMesh mesh;
@@ -145,8 +159,13 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
   for (const Vec3& v : mesh.vertices)
     if (!v.allFinite()) return fail("a vertex is not finite after the node transforms and scale");
   if (mesh.triangles.empty()) return fail("the file holds no triangles (points and lines are ignored)");
+  // The diagonal in double: in float its square overflows from 1.8e19 m on,
+  // and an infinite tolerance would weld every vertex into one.
   const Aabb box = bounds(mesh);
-  weldVertices(mesh, Real(1e-6) * (box.hi - box.lo).norm());
+  const double diagonal = (box.hi - box.lo).cast<double>().norm();
+  if (!(diagonal * 1e-6 < double(std::numeric_limits<Real>::max())))
+    return fail("the mesh spans " + std::to_string(diagonal) + " m, beyond what the core's numbers hold");
+  weldVertices(mesh, Real(1e-6 * diagonal));
   if (mesh.triangles.empty())
     return fail("every triangle of the file is degenerate (a repeated corner)");
   return mesh;

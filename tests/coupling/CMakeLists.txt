@@ -16,3 +16,5 @@ add_test(NAME mesh_assets_match_generator
          COMMAND make_meshes --check ${PROJECT_SOURCE_DIR}/assets/meshes)
 set_tests_properties(mesh_assets_match_generator PROPERTIES LABELS unit)
 add_dependencies(unit_tests make_meshes)
+# Mesh files that lie about their sizes, and degenerate geometry.
+flotsam_add_test(test_mesh_files unit flotsam::coupling test_mesh_files.cpp)

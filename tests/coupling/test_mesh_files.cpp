@@ -1,0 +1,191 @@
+// Mesh files whose containers lie about their sizes, and degenerate
+// geometry: each loads or is refused with a message that names the file,
+// within a time and memory bound set by the file's own size, never by what
+// its header claims.
+#include "broken_meshes.h"
+
+#include <flotsam/coupling/mesh.h>
+
+#include <gtest/gtest.h>
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
+
+// Assimp 5.2's readers leak small objects when they throw on a bad file
+// (as test_mesh.cpp says): not ours to fix.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libassimp.so\n"; }
+
+namespace flotsam::coupling {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The files are under 1 KB and honest ones load in milliseconds; 2 s leaves
+// room for a sanitizer build on a loaded machine. Before the container
+// checks the lying GLB took 18 s and the PLY files ran past a minute.
+constexpr double kRefuseSeconds = 2.0;
+// Growth of the process's peak resident memory while one file is read: a
+// 1 KB file may not cost more than assimp's own set-up (a few MiB). Before,
+// the GLB took 2.1 GB and the PLY files 6–8 GB.
+constexpr long kRefuseGrowthKiB = 64 * 1024;
+
+long peakKiB() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss;
+}
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path = fs::temp_directory_path() /
+           ("flotsam_test_mesh_files_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  std::string write(const std::string& name, const std::string& bytes) const {
+    std::ofstream(path / name, std::ios::binary) << bytes;
+    return (path / name).string();
+  }
+};
+
+struct Timed {
+  std::optional<TriangleMesh> mesh;
+  std::string error;
+  double seconds = 0;
+  long growthKiB = 0;
+};
+
+Timed load(const std::string& path) {
+  Timed t;
+  const long before = peakKiB();
+  const auto start = std::chrono::steady_clock::now();
+  t.mesh = loadMesh(path, Vec3::Ones(), &t.error);
+  t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  t.growthKiB = peakKiB() - before;
+  return t;
+}
+
+// The honest files: each container's tetrahedron loads whole, so the checks
+// refuse only what lies.
+TEST(MeshContainer, LoadsTheHonestFileOfEachFormat) {
+  const TempDir dir;
+  const struct {
+    std::string name, bytes;
+  } files[] = {
+      {"tet.glb", test::glbFile()},
+      {"tet_ascii.ply", test::plyFile(test::PlyFormat::Ascii)},
+      {"tet_le.ply", test::plyFile(test::PlyFormat::BinaryLittle)},
+      {"tet_be.ply", test::plyFile(test::PlyFormat::BinaryBig)},
+      {"tet.stl", test::stlFile()},
+      {"tet.obj", test::objFile(test::tetCorners(1))},
+  };
+  for (const auto& f : files) {
+    const Timed t = load(dir.write(f.name, f.bytes));
+    ASSERT_TRUE(t.mesh) << f.name << ": " << t.error;
+    EXPECT_EQ(t.mesh->triangles.size(), 4u) << f.name;
+    EXPECT_EQ(t.mesh->vertices.size(), 4u) << f.name;
+    EXPECT_TRUE(checkClosed(*t.mesh).closed()) << f.name;
+  }
+}
+
+// Each size a container declares, made to claim far more than the file
+// holds: refused before assimp allocates it.
+TEST(MeshContainer, RefusesEveryDeclaredSizeBeyondTheFileInBoundedTimeAndMemory) {
+  const TempDir dir;
+  constexpr std::int64_t kLie = 0x7ffffff0;  // about 2 GB
+  using test::PlyFormat;
+  const struct {
+    std::string name, bytes, says;
+  } files[] = {
+      {"json_chunk.glb", test::glbFile({.jsonLength = kLie}), "chunk 0 (JSON) declares 2147483632 bytes"},
+      {"bin_chunk.glb", test::glbFile({.binLength = kLie}), "chunk 1 (BIN) declares 2147483632 bytes"},
+      {"total.glb", test::glbFile({.totalLength = kLie}), "the header declares 2147483632 bytes"},
+      {"vertices_ascii.ply", test::plyFile(PlyFormat::Ascii, {.vertexCount = 2000000000}), "2000000000 \"vertex\" elements"},
+      {"vertices_le.ply", test::plyFile(PlyFormat::BinaryLittle, {.vertexCount = 2000000000}), "2000000000 \"vertex\" elements"},
+      {"vertices_be.ply", test::plyFile(PlyFormat::BinaryBig, {.vertexCount = 2000000000}), "2000000000 \"vertex\" elements"},
+      {"faces_le.ply", test::plyFile(PlyFormat::BinaryLittle, {.faceCount = 20}), "20 \"face\" elements but the file ends after 4"},
+      {"faces_ascii.ply", test::plyFile(PlyFormat::Ascii, {.faceCount = 20}), "20 \"face\" elements but the file ends after 4"},
+      {"list_le.ply", test::plyFile(PlyFormat::BinaryLittle, {.firstListLength = 2000000000}), "declares 2000000000 items"},
+      {"list_ascii.ply", test::plyFile(PlyFormat::Ascii, {.firstListLength = 2000000000}), "declares 2000000000 items"},
+      // The count of a binary STL that disagrees with the file's size: not
+      // binary STL to assimp, and no ASCII STL either.
+      {"count.stl", test::stlFile(100000000), ""},
+  };
+  for (const auto& f : files) {
+    const std::string path = dir.write(f.name, f.bytes);
+    const Timed t = load(path);
+    EXPECT_FALSE(t.mesh) << f.name;
+    EXPECT_EQ(t.error.rfind(path + ": ", 0), 0u) << t.error;
+    EXPECT_NE(t.error.find(f.says), std::string::npos) << t.error;
+    EXPECT_EQ(t.error.find('\n'), std::string::npos) << t.error;
+    EXPECT_LT(t.seconds, kRefuseSeconds) << f.name;
+    EXPECT_LT(t.growthKiB, kRefuseGrowthKiB) << f.name;
+  }
+}
+
+// A file larger than any body's mesh is refused by its size alone (sparse:
+// it takes no disk).
+TEST(MeshContainer, RefusesAFileLargerThanTheMeshLimit) {
+  const TempDir dir;
+  const std::string path = dir.write("huge.obj", test::objFile(test::tetCorners(1)));
+  fs::resize_file(path, (std::uintmax_t(256) << 20) + 1);
+  const Timed t = load(path);
+  EXPECT_FALSE(t.mesh);
+  EXPECT_NE(t.error.find("more than the 256 MiB"), std::string::npos) << t.error;
+  EXPECT_LT(t.seconds, kRefuseSeconds);
+  EXPECT_LT(t.growthKiB, kRefuseGrowthKiB);
+}
+
+// Degenerate geometry: non-finite corners are refused by name; the rest
+// loads or is refused, in bounded time, and what loads is finite.
+TEST(MeshLoading, LoadsOrRefusesDegenerateGeometryInBoundedTime) {
+  const TempDir dir;
+  for (const auto& m : test::degenerateMeshes()) {
+    const std::string path = dir.write(m.name + ".obj", m.bytes);
+    const Timed t = load(path);
+    EXPECT_LT(t.seconds, kRefuseSeconds) << m.name;
+    EXPECT_LT(t.growthKiB, kRefuseGrowthKiB) << m.name;
+    if (!t.mesh) {
+      EXPECT_EQ(t.error.rfind(path + ": ", 0), 0u) << t.error;
+      continue;
+    }
+    EXPECT_FALSE(t.mesh->triangles.empty()) << m.name;
+    for (const Vec3& v : t.mesh->vertices) EXPECT_TRUE(v.allFinite()) << m.name;
+    for (const auto& tri : t.mesh->triangles)
+      for (std::uint32_t i : tri) EXPECT_LT(i, t.mesh->vertices.size()) << m.name;
+  }
+  for (const char* name : {"nan_vertex", "inf_vertex"}) {
+    for (const auto& m : test::degenerateMeshes())
+      if (m.name == name) {
+        std::string error;
+        EXPECT_FALSE(loadMesh(dir.write("x.obj", m.bytes), Vec3::Ones(), &error)) << name;
+        EXPECT_NE(error.find("not finite"), std::string::npos) << error;
+      }
+  }
+}
+
+// Coordinates of 1e30 m: the weld tolerance (1e-6 of the diagonal) stays
+// finite, so the four corners stay four. Before, the diagonal overflowed in
+// float, every vertex welded into one and the file was called degenerate.
+TEST(MeshLoading, KeepsAHugeMeshWhole) {
+  const TempDir dir;
+  std::string error;
+  const auto mesh = loadMesh(dir.write("huge.obj", test::objFile(test::tetCorners(1e31))), Vec3::Ones(), &error);
+  ASSERT_TRUE(mesh) << error;
+  EXPECT_EQ(mesh->vertices.size(), 4u);
+  EXPECT_EQ(mesh->triangles.size(), 4u);
+}
+
+}  // namespace
+}  // namespace flotsam::coupling
