@@ -3,6 +3,7 @@
 
 #include "mesh_container.h"
 
+#include <assimp/DefaultIOSystem.h>
 #include <assimp/Importer.hpp>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
@@ -15,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <utility>
 
@@ -91,6 +93,43 @@ bool collect(const aiScene& scene, const Eigen::Vector3d& scale, TriangleMesh& o
   return true;
 }
 
+// Why a file may not be read, or empty: only regular files of at most
+// kMaxMeshFileBytes. Opening a FIFO blocks until someone writes to it, and a
+// device (/dev/zero) never ends.
+std::string refusal(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) return "no such file";
+  if (std::filesystem::is_directory(status)) return "is a folder, not a mesh file";
+  if (!std::filesystem::is_regular_file(status)) return "is not a regular file (a pipe or a device)";
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) return "cannot tell the file's size: " + ec.message();
+  if (size > kMaxMeshFileBytes)
+    return "the file holds " + std::to_string(size) + " bytes, more than the " +
+           std::to_string(kMaxMeshFileBytes >> 20) + " MiB a body's mesh may have";
+  return {};
+}
+
+// assimp's file access with the same rule for every file it opens: the mesh
+// and what it refers to (a glTF's buffers and images, an OBJ's materials).
+// The first refusal is kept for the message.
+class GuardedIOSystem : public Assimp::DefaultIOSystem {
+ public:
+  bool Exists(const char* file) const override { return refusal(file).empty(); }
+  Assimp::IOStream* Open(const char* file, const char* mode) override {
+    const std::string why = refusal(file);
+    if (!why.empty()) {
+      if (m_refused.empty()) m_refused = std::string(file) + ": " + why;
+      return nullptr;
+    }
+    return Assimp::DefaultIOSystem::Open(file, mode);
+  }
+  [[nodiscard]] const std::string& refused() const { return m_refused; }
+
+ private:
+  std::string m_refused;
+};
+
 }  // namespace
 
 std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
@@ -108,14 +147,10 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
       }
     if (bad.tellp() > 0) return fail(bad.str());
   }
+  if (const std::string why = refusal(path); !why.empty()) return fail(why);
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return fail("no such file");
-  if (std::filesystem::is_directory(path, ec)) return fail("is a folder, not a mesh file");
   const std::uintmax_t fileSize = std::filesystem::file_size(path, ec);
   if (ec) return fail("cannot tell the file's size: " + ec.message());
-  if (fileSize > kMaxMeshFileBytes)
-    return fail("the file holds " + std::to_string(fileSize) + " bytes, more than the " +
-                std::to_string(kMaxMeshFileBytes >> 20) + " MiB a body's mesh may have");
   {
     // The sizes the container declares are checked before assimp believes them.
     std::ifstream in(path, std::ios::binary);
@@ -130,6 +165,9 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
   TriangleMesh mesh;
   try {
     Assimp::Importer importer;
+    auto guard = std::make_unique<GuardedIOSystem>();
+    const GuardedIOSystem* io = guard.get();
+    importer.SetIOHandler(guard.release());  // the importer deletes it
     // Points and lines carry no volume or surface: SortByPType splits them
     // into meshes of their own and this drops those meshes.
     importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
@@ -145,6 +183,7 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
       std::string why = importer.GetErrorString();
       for (char& c : why)
         if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+      if (!io->refused().empty()) why += " (refused to open " + io->refused() + ")";
       return fail("assimp cannot read it: " + why);
     }
     if (!scene->mRootNode) return fail("the file has no node hierarchy (no geometry)");

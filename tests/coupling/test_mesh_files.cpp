@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -145,6 +146,41 @@ TEST(MeshContainer, RefusesAFileLargerThanTheMeshLimit) {
   EXPECT_NE(t.error.find("more than the 256 MiB"), std::string::npos) << t.error;
   EXPECT_LT(t.seconds, kRefuseSeconds);
   EXPECT_LT(t.growthKiB, kRefuseGrowthKiB);
+}
+
+// Pipes and devices, named as the mesh or by it (a glTF buffer's uri):
+// refused by what they are, never opened. Opening a FIFO blocks until a
+// writer comes: before, the glTF below hung the loader for good.
+TEST(MeshContainer, RefusesPipesAndDevicesNamedByTheFileOrInIt) {
+  const TempDir dir;
+  const fs::path fifo = dir.path / "buffer.bin";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string gltf =
+      R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],)"
+      R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"mode":4}]}],)"
+      R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}],)"
+      R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36}],"buffers":[{"byteLength":36,"uri":"URI"}]})";
+  const auto withUri = [&](const std::string& uri) {
+    std::string s = gltf;
+    s.replace(s.find("URI"), 3, uri);
+    return s;
+  };
+  const struct {
+    std::string path, says;
+  } files[] = {
+      {fifo.string(), "is not a regular file"},
+      {"/dev/zero", "is not a regular file"},
+      {dir.write("pipe.gltf", withUri("buffer.bin")), "refused to open"},
+      {dir.write("device.gltf", withUri("/dev/zero")), ""},
+  };
+  for (const auto& f : files) {
+    const Timed t = load(f.path);
+    EXPECT_FALSE(t.mesh) << f.path;
+    EXPECT_EQ(t.error.rfind(f.path + ": ", 0), 0u) << t.error;
+    EXPECT_NE(t.error.find(f.says), std::string::npos) << t.error;
+    EXPECT_LT(t.seconds, kRefuseSeconds) << f.path;
+    EXPECT_LT(t.growthKiB, kRefuseGrowthKiB) << f.path;
+  }
 }
 
 // Degenerate geometry: non-finite corners are refused by name; the rest
