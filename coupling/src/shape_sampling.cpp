@@ -17,6 +17,8 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
+#include <memory>
 #include <numbers>
 #include <array>
 #include <cstdint>
@@ -177,6 +179,110 @@ void sampleHull(std::vector<Sample>& out, const btConvexHullShape& hull, Real in
   }
 }
 
+// Signed distance to a primitive (box, sphere, capsule, cylinder); the
+// largest Real for any other shape.
+Real primitiveDistance(const btCollisionShape& shape, const Vec3& p) {
+  switch (shape.getShapeType()) {
+    case BOX_SHAPE_PROXYTYPE: {
+      const Vec3 e = fromBullet(static_cast<const btBoxShape&>(shape).getHalfExtentsWithMargin());
+      const Vec3 q = p.cwiseAbs() - e;
+      return q.cwiseMax(Vec3::Zero()).norm() + std::min(q.maxCoeff(), Real(0));
+    }
+    case SPHERE_SHAPE_PROXYTYPE:
+      return p.norm() - static_cast<const btSphereShape&>(shape).getRadius();
+    case CAPSULE_SHAPE_PROXYTYPE: {
+      const auto& capsule = static_cast<const btCapsuleShape&>(shape);
+      const Real H = capsule.getHalfHeight();
+      const Vec3 axisPoint(0, std::clamp(p.y(), -H, H), 0);
+      return (p - axisPoint).norm() - capsule.getRadius();
+    }
+    case CYLINDER_SHAPE_PROXYTYPE: {
+      const Vec3 e =
+          fromBullet(static_cast<const btCylinderShape&>(shape).getHalfExtentsWithMargin());
+      const Real dr = std::hypot(p.x(), p.z()) - e.x();
+      const Real dy = std::abs(p.y()) - e.y();
+      return std::hypot(std::max(dr, Real(0)), std::max(dy, Real(0))) +
+             std::min(std::max(dr, dy), Real(0));
+    }
+    default:
+      return std::numeric_limits<Real>::max();
+  }
+}
+
+// signedDistance with what each query needs built once: a hull's face
+// planes, a mesh's query structure, a compound's children. Sampling asks for
+// the distance at every sample; rebuilding the hull per query made a
+// 782-vertex convex body take 24 s.
+class ShapeDistance {
+ public:
+  explicit ShapeDistance(const btCollisionShape& shape) : m_shape(&shape) {
+    switch (shape.getShapeType()) {
+      case CONVEX_HULL_SHAPE_PROXYTYPE: {
+        btConvexHullComputer computer;
+        computeHull(static_cast<const btConvexHullShape&>(shape), 0, computer);
+        for (int f = 0; f < computer.faces.size(); ++f) {
+          const btConvexHullComputer::Edge* e0 = &computer.edges[computer.faces[f]];
+          const btConvexHullComputer::Edge* e1 = e0->getNextEdgeOfFace();
+          const Vec3 a = fromBullet(computer.vertices[e0->getSourceVertex()]);
+          const Vec3 b = fromBullet(computer.vertices[e1->getSourceVertex()]);
+          const Vec3 c = fromBullet(computer.vertices[e1->getTargetVertex()]);
+          m_planes.push_back({(b - a).cross(c - a).normalized(), a});
+        }
+        break;
+      }
+      case COMPOUND_SHAPE_PROXYTYPE: {
+        const auto& compound = static_cast<const btCompoundShape&>(shape);
+        for (int c = 0; c < compound.getNumChildShapes(); ++c)
+          m_children.push_back({compound.getChildTransform(c).inverse(),
+                                std::make_unique<ShapeDistance>(*compound.getChildShape(c))});
+        break;
+      }
+      case TRIANGLE_MESH_SHAPE_PROXYTYPE:
+      case GIMPACT_SHAPE_PROXYTYPE:
+        if (auto mesh = meshOfShape(shape)) {
+          weldVertices(*mesh, 0);
+          m_mesh = std::make_unique<MeshQuery>(*mesh);
+        }
+        break;
+      default:
+        break;
+    }
+  }
+
+  [[nodiscard]] Real operator()(const Vec3& p) const {
+    switch (m_shape->getShapeType()) {
+      case CONVEX_HULL_SHAPE_PROXYTYPE: {
+        Real d = std::numeric_limits<Real>::lowest();
+        for (const Plane& plane : m_planes) d = std::max(d, plane.n.dot(p - plane.a));
+        return d;
+      }
+      case COMPOUND_SHAPE_PROXYTYPE: {
+        Real d = std::numeric_limits<Real>::max();
+        for (const Child& c : m_children) d = std::min(d, (*c.distance)(fromBullet(c.inverse * toBullet(p))));
+        return d;
+      }
+      case TRIANGLE_MESH_SHAPE_PROXYTYPE:
+      case GIMPACT_SHAPE_PROXYTYPE:
+        return m_mesh ? m_mesh->signedDistance(p) : std::numeric_limits<Real>::max();
+      default:
+        return primitiveDistance(*m_shape, p);
+    }
+  }
+
+ private:
+  struct Plane {
+    Vec3 n, a;  // outward unit normal and a point of the face
+  };
+  struct Child {
+    btTransform inverse;  // compound frame to child frame
+    std::unique_ptr<ShapeDistance> distance;
+  };
+  const btCollisionShape* m_shape;
+  std::vector<Plane> m_planes;
+  std::vector<Child> m_children;
+  std::unique_ptr<MeshQuery> m_mesh;
+};
+
 // Where a first-layer sample's face is hidden: `exposed` gets the point of
 // the surface above the sample (in the frame of `pose`'s parent) and says
 // whether fluid can touch it there.
@@ -223,6 +329,9 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       break;
     case COMPOUND_SHAPE_PROXYTYPE: {
       const auto& compound = static_cast<const btCompoundShape&>(shape);
+      std::vector<ShapeDistance> childDistance;
+      childDistance.reserve(std::size_t(compound.getNumChildShapes()));
+      for (int j = 0; j < compound.getNumChildShapes(); ++j) childDistance.emplace_back(*compound.getChildShape(j));
       for (int c = 0; c < compound.getNumChildShapes(); ++c) {
         // A child's face where it joins or enters another child lies inside
         // the union: no fluid reaches it, so it gets no samples (they would
@@ -231,7 +340,7 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
           for (int j = 0; j < compound.getNumChildShapes(); ++j) {
             if (j == c) continue;
             const Vec3 local = fromBullet(compound.getChildTransform(j).inverse() * toBullet(foot));
-            if (signedDistance(*compound.getChildShape(j), local) <= Real(0.01) * r) return false;
+            if (childDistance[std::size_t(j)](local) <= Real(0.01) * r) return false;
           }
           return true;
         };
@@ -269,6 +378,7 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       return false;
   }
   const Real step = kLayerStep * r;
+  const ShapeDistance signedDistance(shape);
   for (const Sample& s : layer) {
     if (exposed && !exposed(fromBullet(pose * toBullet(Vec3(s.p + inset * s.n))))) continue;
     out.push_back(fromBullet(pose * toBullet(s.p)));
@@ -277,7 +387,7 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
     // Bullet's hull shrink is off by up to a few tenths of a percent of r,
     // hence the slack of a hundredth of r.
     const Vec3 q = s.p - step * s.n;
-    const Real dq = signedDistance(shape, q);
+    const Real dq = signedDistance(q);
     bool deep = dq <= -(kFirstDepth + kLayerStep - Real(0.01)) * r;
     if (!deep && exposed && dq < 0) {
       // Near a compound child's hidden face the child is "thin" only on
@@ -287,7 +397,7 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       Vec3 grad;
       for (int k = 0; k < 3; ++k) {
         const Vec3 e = Vec3::Unit(k) * hd;
-        grad[k] = (signedDistance(shape, q + e) - signedDistance(shape, q - e)) / (2 * hd);
+        grad[k] = (signedDistance(q + e) - signedDistance(q - e)) / (2 * hd);
       }
       if (grad.squaredNorm() > 0) {
         const Vec3 nearest = q - dq * grad.normalized();
@@ -330,65 +440,6 @@ std::optional<std::vector<Vec3>> sampleShape(const btCollisionShape& shape, Real
   return points;
 }
 
-Real signedDistance(const btCollisionShape& shape, const Vec3& p) {
-  switch (shape.getShapeType()) {
-    case BOX_SHAPE_PROXYTYPE: {
-      const Vec3 e = fromBullet(static_cast<const btBoxShape&>(shape).getHalfExtentsWithMargin());
-      const Vec3 q = p.cwiseAbs() - e;
-      return q.cwiseMax(Vec3::Zero()).norm() + std::min(q.maxCoeff(), Real(0));
-    }
-    case SPHERE_SHAPE_PROXYTYPE:
-      return p.norm() - static_cast<const btSphereShape&>(shape).getRadius();
-    case CAPSULE_SHAPE_PROXYTYPE: {
-      const auto& capsule = static_cast<const btCapsuleShape&>(shape);
-      const Real H = capsule.getHalfHeight();
-      const Vec3 axisPoint(0, std::clamp(p.y(), -H, H), 0);
-      return (p - axisPoint).norm() - capsule.getRadius();
-    }
-    case CYLINDER_SHAPE_PROXYTYPE: {
-      const Vec3 e =
-          fromBullet(static_cast<const btCylinderShape&>(shape).getHalfExtentsWithMargin());
-      const Real dr = std::hypot(p.x(), p.z()) - e.x();
-      const Real dy = std::abs(p.y()) - e.y();
-      return std::hypot(std::max(dr, Real(0)), std::max(dy, Real(0))) +
-             std::min(std::max(dr, dy), Real(0));
-    }
-    case CONVEX_HULL_SHAPE_PROXYTYPE: {
-      btConvexHullComputer computer;
-      computeHull(static_cast<const btConvexHullShape&>(shape), 0, computer);
-      Real d = std::numeric_limits<Real>::lowest();
-      for (int f = 0; f < computer.faces.size(); ++f) {
-        const btConvexHullComputer::Edge* e0 = &computer.edges[computer.faces[f]];
-        const btConvexHullComputer::Edge* e1 = e0->getNextEdgeOfFace();
-        const Vec3 a = fromBullet(computer.vertices[e0->getSourceVertex()]);
-        const Vec3 b = fromBullet(computer.vertices[e1->getSourceVertex()]);
-        const Vec3 c = fromBullet(computer.vertices[e1->getTargetVertex()]);
-        const Vec3 n = (b - a).cross(c - a).normalized();
-        d = std::max(d, n.dot(p - a));
-      }
-      return d;
-    }
-    case COMPOUND_SHAPE_PROXYTYPE: {
-      const auto& compound = static_cast<const btCompoundShape&>(shape);
-      Real d = std::numeric_limits<Real>::max();
-      for (int c = 0; c < compound.getNumChildShapes(); ++c) {
-        const btTransform inv = compound.getChildTransform(c).inverse();
-        d = std::min(d, signedDistance(*compound.getChildShape(c), fromBullet(inv * toBullet(p))));
-      }
-      return d;
-    }
-    case TRIANGLE_MESH_SHAPE_PROXYTYPE:
-    case GIMPACT_SHAPE_PROXYTYPE:
-      // Builds the mesh's hierarchy per call: for tests and one-off checks;
-      // keep a MeshQuery (mesh_query.h) for many points.
-      if (auto mesh = meshOfShape(shape)) {
-        weldVertices(*mesh, 0);
-        return MeshQuery(*mesh).signedDistance(p);
-      }
-      return std::numeric_limits<Real>::max();
-    default:
-      return std::numeric_limits<Real>::max();
-  }
-}
+Real signedDistance(const btCollisionShape& shape, const Vec3& p) { return ShapeDistance(shape)(p); }
 
 }  // namespace flotsam::coupling

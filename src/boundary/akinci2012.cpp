@@ -16,9 +16,11 @@ std::vector<Real> akinciVolumes(std::span<const Vec3> points, KernelType kernel,
   }
   UniformGrid grid;
   grid.build(points, support, box, false);
-  const Real r2 = support * support;
   const int nthreads = threads > 0 ? threads : 0;
   visitKernel(kernel, support, [&](const auto& K) {
+    // Declared in the generic lambda, not the function: clang 14 refuses a
+    // nested lambda inside an OpenMP loop that captures the function's local.
+    const Real r2 = support * support;
 #pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
     for (std::size_t b = 0; b < points.size(); ++b) {
       const Vec3 xb = points[b];

@@ -13,6 +13,7 @@
 #include <btBulletDynamicsCommon.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -530,6 +531,42 @@ TEST(ShapeSampling, KeepsDistinctSamplesWhoseCoordinatesHashAlike) {
     worst = std::max(worst, best);
   }
   EXPECT_LE(worst, kFlatCoverage + kGeomEps) << worst / kR << " r";
+}
+
+}  // namespace
+}  // namespace flotsam::coupling
+
+namespace flotsam::coupling {
+namespace {
+
+// A hull of many points is sampled in time linear in its samples: the face
+// planes are built once, not per sample. 642 points on a sphere of radius
+// 0.1 m at r = 5 mm give 15,176 samples; with the hull rebuilt for every
+// sample this took 29 s of CPU, and takes 0.07 s now.
+// Below the 29 s it took before even in Release, above the 2 s of an ASan
+// build on a loaded machine.
+constexpr double kManyPointHullSeconds = 20.0;
+
+TEST(ShapeSamplingCost, SamplesAHullOfManyPointsWithoutRebuildingItPerSample) {
+  // 642 points on a sphere.
+  std::vector<Vec3> points = {{0, 1, 0}, {0, -1, 0}};
+  for (int i = 0; i < 640; ++i) {
+    // A Fibonacci sphere: evenly spread points, none repeated.
+    const double y = 1 - 2 * (i + 0.5) / 640.0;
+    const double rho = std::sqrt(1 - y * y), phi = i * std::numbers::pi * (3 - std::sqrt(5.0));
+    points.push_back(Vec3(Real(rho * std::cos(phi)), Real(y), Real(rho * std::sin(phi))));
+  }
+  btConvexHullShape hull;
+  for (const Vec3& p : points) hull.addPoint(btVector3(p.x(), p.y(), p.z()) * btScalar(0.1), false);
+  hull.recalcLocalAabb();
+  hull.setMargin(btScalar(0.0005));
+  const auto start = std::chrono::steady_clock::now();
+  std::string error;
+  const auto samples = sampleShape(hull, Real(0.005), &error);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(samples) << error;
+  EXPECT_GT(samples->size(), 1000u);
+  EXPECT_LT(seconds, kManyPointHullSeconds) << samples->size() << " samples";
 }
 
 }  // namespace
