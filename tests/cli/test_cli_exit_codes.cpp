@@ -185,7 +185,8 @@ TEST_F(FlotsamProgram, ExitsWith2OnEveryBadMesh) {
   write("open.obj", "v 0 0 0\nv 0.1 0 0\nv 0.1 0 0.1\nv 0 0 0.1\nf 1 2 3\nf 1 3 4\n");
   write("flat.obj", "v 0 0 0\nv 0.1 0 0\nv 0.1 0 0.1\nv 0 0 0.1\nf 1 2 3\nf 1 3 4\nf 1 3 2\nf 1 4 3\n");
   write("empty.obj", "# nothing\n");
-  write("garbage.stl", std::string("solid \x01\x02\xff garbage\x00\x7f", 22));
+  constexpr char kGarbageStl[] = "solid \x01\x02\xff garbage\x00\x7f";  // a NUL inside: sized by sizeof
+  write("garbage.stl", std::string(kGarbageStl, sizeof kGarbageStl - 1));
   write("truncated.stl", std::string(84, '\0').replace(80, 4, "\x10\x00\x00\x00"));  // 16 facets promised, none there
   write("half.obj", tet.substr(0, tet.size() / 2) + "f 1 2 9");
   const struct {
