@@ -219,8 +219,9 @@ std::string checkPly(std::string_view b) {
     }
     // "ply", "comment", "obj_info" and anything else assimp skips.
   }
-  if (!ended) return {};  // assimp refuses a header without its end itself
-  if (format == Format::Unknown) return {};
+  // assimp 5.2 loops for ever on a header without its end.
+  if (!ended) return "PLY: the header has no \"end_header\" line";
+  if (format == Format::Unknown) return "PLY: the header has no \"format\" line";
   const std::string_view body = b.substr(at);
   // An element of no properties takes no bytes, yet assimp makes an object
   // for each: a count beyond the body's size is a lie whatever the layout.

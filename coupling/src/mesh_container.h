@@ -21,8 +21,9 @@ inline constexpr std::uintmax_t kMaxMeshFileBytes = std::uintmax_t(256) << 20;
 /// its content (not its name, since assimp also goes by content):
 /// - binary glTF (GLB, versions 1 and 2): the total length and every chunk's
 ///   length against the bytes that follow its header;
-/// - PLY (ASCII and binary): every element count and list length of the
-///   header against the bytes of the body, by walking the body once;
+/// - PLY (ASCII and binary): a header with its format and end (assimp loops
+///   for ever without), every element count and list length of the header
+///   against the bytes of the body, by walking the body once;
 /// other formats pass (binary STL needs no check: assimp takes a file as
 /// binary STL only when its size is 84 + 50 × its triangle count).
 /// Linear in the size of `bytes`. Returns the problem (one line, no file

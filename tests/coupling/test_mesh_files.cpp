@@ -119,6 +119,10 @@ TEST(MeshContainer, RefusesEveryDeclaredSizeBeyondTheFileInBoundedTimeAndMemory)
       {"faces_ascii.ply", test::plyFile(PlyFormat::Ascii, {.faceCount = 20}), "20 \"face\" elements but the file ends after 4"},
       {"list_le.ply", test::plyFile(PlyFormat::BinaryLittle, {.firstListLength = 2000000000}), "declares 2000000000 items"},
       {"list_ascii.ply", test::plyFile(PlyFormat::Ascii, {.firstListLength = 2000000000}), "declares 2000000000 items"},
+      // Found by fuzz_mesh: assimp 5.2 looped for ever on a PLY header
+      // without its end.
+      {"no_end_header.ply", test::plyFile(PlyFormat::Ascii).replace(test::plyFile(PlyFormat::Ascii).find("end_header"), 10, "end_heade"), "no \"end_header\" line"},
+      {"no_format.ply", "ply\nelement vertex 1\nproperty float x\nend_header\n0\n", "no \"format\" line"},
       // The count of a binary STL that disagrees with the file's size: not
       // binary STL to assimp, and no ASCII STL either.
       {"count.stl", test::stlFile(100000000), ""},
