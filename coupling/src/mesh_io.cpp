@@ -93,6 +93,26 @@ bool collect(const aiScene& scene, const Eigen::Vector3d& scale, TriangleMesh& o
   return true;
 }
 
+// Sets each mesh's primitive types to those of its faces; false for a face
+// without corners. assimp 5.2's PLY reader can declare polygons a mesh does
+// not have (faces of no corners among them), and its Triangulate step then
+// fails an assertion and aborts the process (found by fuzz_mesh).
+bool recountPrimitiveTypes(const aiScene& scene) {
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    aiMesh* mesh = scene.mMeshes[m];
+    if (!mesh || !mesh->mFaces) continue;
+    unsigned types = 0;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const unsigned n = mesh->mFaces[f].mNumIndices;
+      if (n == 0 || !mesh->mFaces[f].mIndices) return false;
+      types |= n == 1 ? aiPrimitiveType_POINT : n == 2 ? aiPrimitiveType_LINE
+               : n == 3 ? aiPrimitiveType_TRIANGLE : aiPrimitiveType_POLYGON;
+    }
+    mesh->mPrimitiveTypes = types;
+  }
+  return true;
+}
+
 // Why a file may not be read, or empty: only regular files of at most
 // kMaxMeshFileBytes. Opening a FIFO blocks until someone writes to it, and a
 // device (/dev/zero) never ends.
@@ -174,10 +194,10 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
     // Not aiProcess_FindDegenerates: in assimp 5.2 it also drops triangles
     // under an absolute area of 1e-6 (file units²), holes in a fine mesh in
     // metres; weldVertices drops the truly degenerate ones instead.
-    const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                           aiProcess_SortByPType | aiProcess_ValidateDataStructure;
-    const aiScene* scene = importer.ReadFile(path, flags);
-    if (!scene) {
+    // Read and validated first, post-processed after: the primitive types
+    // a reader declares are redone from the faces in between (see
+    // recountPrimitiveTypes).
+    const auto assimpFailed = [&] {
       // assimp quotes names from the file, which may be any bytes: keep the
       // message one printable line.
       std::string why = importer.GetErrorString();
@@ -185,7 +205,13 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
         if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
       if (!io->refused().empty()) why += " (refused to open " + io->refused() + ")";
       return fail("assimp cannot read it: " + why);
-    }
+    };
+    const aiScene* scene = importer.ReadFile(path, aiProcess_ValidateDataStructure);
+    if (!scene) return assimpFailed();
+    if (!recountPrimitiveTypes(*scene)) return fail("the file has a face without corners");
+    scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                         aiProcess_SortByPType);
+    if (!scene) return assimpFailed();
     if (!scene->mRootNode) return fail("the file has no node hierarchy (no geometry)");
     std::string problem;
     if (!collect(*scene, scale.cast<double>(), mesh, problem)) return fail(problem);

@@ -123,6 +123,12 @@ TEST(MeshContainer, RefusesEveryDeclaredSizeBeyondTheFileInBoundedTimeAndMemory)
       // without its end.
       {"no_end_header.ply", test::plyFile(PlyFormat::Ascii).replace(test::plyFile(PlyFormat::Ascii).find("end_header"), 10, "end_heade"), "no \"end_header\" line"},
       {"no_format.ply", "ply\nelement vertex 1\nproperty float x\nend_header\n0\n", "no \"format\" line"},
+      // Found by fuzz_mesh: faces of no corners, which assimp 5.2's
+      // Triangulate step met with a failed assertion, aborting the process.
+      {"faces_without_corners.ply",
+       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+       "element face 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0\n0\n",
+       "a face without corners"},
       // The count of a binary STL that disagrees with the file's size: not
       // binary STL to assimp, and no ASCII STL either.
       {"count.stl", test::stlFile(100000000), ""},
