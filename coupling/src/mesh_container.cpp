@@ -241,8 +241,8 @@ bool startsWith(std::string_view s, std::string_view prefix) {
 
 std::string checkMeshContainer(std::string_view bytes) {
   if (startsWith(bytes, "glTF")) return checkGlb(bytes);
-  if (startsWith(bytes, "ply\n") || startsWith(bytes, "ply\r\n") || startsWith(bytes, "ply "))
-    return checkPly(bytes);
+  // assimp takes any file starting "ply" as PLY, whatever follows on the line.
+  if (startsWith(bytes, "ply")) return checkPly(bytes);
   return {};
 }
 

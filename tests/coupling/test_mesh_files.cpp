@@ -122,6 +122,7 @@ TEST(MeshContainer, RefusesEveryDeclaredSizeBeyondTheFileInBoundedTimeAndMemory)
       // Found by fuzz_mesh: assimp 5.2 looped for ever on a PLY header
       // without its end.
       {"no_end_header.ply", test::plyFile(PlyFormat::Ascii).replace(test::plyFile(PlyFormat::Ascii).find("end_header"), 10, "end_heade"), "no \"end_header\" line"},
+      {"magic_and_junk.ply", "ply\xc7\nformat ascii 1.0\nelement vertex 4\nproperty float x\n", "no \"end_header\" line"},
       {"no_format.ply", "ply\nelement vertex 1\nproperty float x\nend_header\n0\n", "no \"format\" line"},
       // Found by fuzz_mesh: faces of no corners, which assimp 5.2's
       // Triangulate step met with a failed assertion, aborting the process.
