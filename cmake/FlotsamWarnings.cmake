@@ -4,7 +4,13 @@ function(flotsam_set_warnings target)
   # Fused multiply-add changes rounding depending on what the compiler fuses;
   # keeping it off keeps results bit-identical across builds and thread counts.
   target_compile_options(${target} PRIVATE -ffp-contract=off)
-  if(FLOTSAM_SANITIZE)
+  if(FLOTSAM_FUZZ)
+    # Coverage for libFuzzer in every target, the fuzzers' main from
+    # tests/fuzz; UBSan's findings are fatal so that the fuzzer sees them.
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link,address,undefined
+                           -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  elseif(FLOTSAM_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
