@@ -1,6 +1,9 @@
 // Mesh files through assimp: the only file that includes assimp.
 #include <flotsam/coupling/mesh.h>
 
+#include "mesh_container.h"
+
+#include <assimp/DefaultIOSystem.h>
 #include <assimp/Importer.hpp>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
@@ -12,6 +15,8 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <memory>
 #include <sstream>
 #include <utility>
 
@@ -88,6 +93,63 @@ bool collect(const aiScene& scene, const Eigen::Vector3d& scale, TriangleMesh& o
   return true;
 }
 
+// Sets each mesh's primitive types to those of its faces; false for a face
+// without corners. assimp 5.2's PLY reader can declare polygons a mesh does
+// not have (faces of no corners among them), and its Triangulate step then
+// fails an assertion and aborts the process (found by fuzz_mesh).
+bool recountPrimitiveTypes(const aiScene& scene) {
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    aiMesh* mesh = scene.mMeshes[m];
+    if (!mesh || !mesh->mFaces) continue;
+    unsigned types = 0;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const unsigned n = mesh->mFaces[f].mNumIndices;
+      if (n == 0 || !mesh->mFaces[f].mIndices) return false;
+      types |= n == 1 ? aiPrimitiveType_POINT : n == 2 ? aiPrimitiveType_LINE
+               : n == 3 ? aiPrimitiveType_TRIANGLE : aiPrimitiveType_POLYGON;
+    }
+    mesh->mPrimitiveTypes = types;
+  }
+  return true;
+}
+
+// Why a file may not be read, or empty: only regular files of at most
+// kMaxMeshFileBytes. Opening a FIFO blocks until someone writes to it, and a
+// device (/dev/zero) never ends.
+std::string refusal(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) return "no such file";
+  if (std::filesystem::is_directory(status)) return "is a folder, not a mesh file";
+  if (!std::filesystem::is_regular_file(status)) return "is not a regular file (a pipe or a device)";
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) return "cannot tell the file's size: " + ec.message();
+  if (size > kMaxMeshFileBytes)
+    return "the file holds " + std::to_string(size) + " bytes, more than the " +
+           std::to_string(kMaxMeshFileBytes >> 20) + " MiB a body's mesh may have";
+  return {};
+}
+
+// assimp's file access with the same rule for every file it opens: the mesh
+// and what it refers to (a glTF's buffers and images, an OBJ's materials).
+// The first refusal is kept for the message.
+class GuardedIOSystem : public Assimp::DefaultIOSystem {
+ public:
+  bool Exists(const char* file) const override { return refusal(file).empty(); }
+  Assimp::IOStream* Open(const char* file, const char* mode) override {
+    const std::string why = refusal(file);
+    if (!why.empty()) {
+      if (m_refused.empty()) m_refused = std::string(file) + ": " + why;
+      return nullptr;
+    }
+    return Assimp::DefaultIOSystem::Open(file, mode);
+  }
+  [[nodiscard]] const std::string& refused() const { return m_refused; }
+
+ private:
+  std::string m_refused;
+};
+
 }  // namespace
 
 std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
@@ -105,34 +167,51 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
       }
     if (bad.tellp() > 0) return fail(bad.str());
   }
+  if (const std::string why = refusal(path); !why.empty()) return fail(why);
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return fail("no such file");
-  if (std::filesystem::is_directory(path, ec)) return fail("is a folder, not a mesh file");
+  const std::uintmax_t fileSize = std::filesystem::file_size(path, ec);
+  if (ec) return fail("cannot tell the file's size: " + ec.message());
   {
-    std::ifstream probe(path, std::ios::binary);
-    if (!probe) return fail(std::string("cannot open the file: ") + std::strerror(errno));
+    // The sizes the container declares are checked before assimp believes them.
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return fail(std::string("cannot open the file: ") + std::strerror(errno));
+    std::string bytes(std::size_t(fileSize), '\0');
+    if (!in.read(bytes.data(), std::streamsize(fileSize)))
+      return fail(std::string("cannot read the file: ") + std::strerror(errno));
+    const std::string problem = checkMeshContainer(bytes);
+    if (!problem.empty()) return fail(problem);
   }
 
   TriangleMesh mesh;
   try {
     Assimp::Importer importer;
+    auto guard = std::make_unique<GuardedIOSystem>();
+    const GuardedIOSystem* io = guard.get();
+    importer.SetIOHandler(guard.release());  // the importer deletes it
     // Points and lines carry no volume or surface: SortByPType splits them
     // into meshes of their own and this drops those meshes.
     importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
     // Not aiProcess_FindDegenerates: in assimp 5.2 it also drops triangles
     // under an absolute area of 1e-6 (file units²), holes in a fine mesh in
     // metres; weldVertices drops the truly degenerate ones instead.
-    const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                           aiProcess_SortByPType | aiProcess_ValidateDataStructure;
-    const aiScene* scene = importer.ReadFile(path, flags);
-    if (!scene) {
+    // Read and validated first, post-processed after: the primitive types
+    // a reader declares are redone from the faces in between (see
+    // recountPrimitiveTypes).
+    const auto assimpFailed = [&] {
       // assimp quotes names from the file, which may be any bytes: keep the
       // message one printable line.
       std::string why = importer.GetErrorString();
       for (char& c : why)
         if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+      if (!io->refused().empty()) why += " (refused to open " + io->refused() + ")";
       return fail("assimp cannot read it: " + why);
-    }
+    };
+    const aiScene* scene = importer.ReadFile(path, aiProcess_ValidateDataStructure);
+    if (!scene) return assimpFailed();
+    if (!recountPrimitiveTypes(*scene)) return fail("the file has a face without corners");
+    scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                         aiProcess_SortByPType);
+    if (!scene) return assimpFailed();
     if (!scene->mRootNode) return fail("the file has no node hierarchy (no geometry)");
     std::string problem;
     if (!collect(*scene, scale.cast<double>(), mesh, problem)) return fail(problem);
@@ -145,8 +224,13 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
   for (const Vec3& v : mesh.vertices)
     if (!v.allFinite()) return fail("a vertex is not finite after the node transforms and scale");
   if (mesh.triangles.empty()) return fail("the file holds no triangles (points and lines are ignored)");
+  // The diagonal in double: in float its square overflows from 1.8e19 m on,
+  // and an infinite tolerance would weld every vertex into one.
   const Aabb box = bounds(mesh);
-  weldVertices(mesh, Real(1e-6) * (box.hi - box.lo).norm());
+  const double diagonal = (box.hi - box.lo).cast<double>().norm();
+  if (!(diagonal * 1e-6 < double(std::numeric_limits<Real>::max())))
+    return fail("the mesh spans " + std::to_string(diagonal) + " m, beyond what the core's numbers hold");
+  weldVertices(mesh, Real(1e-6 * diagonal));
   if (mesh.triangles.empty())
     return fail("every triangle of the file is degenerate (a repeated corner)");
   return mesh;
