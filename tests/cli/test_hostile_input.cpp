@@ -7,6 +7,8 @@
 #include <flotsam/cli/scene.h>
 #include <flotsam/cli/world_builder.h>
 
+#include <sys/stat.h>
+
 #include <chrono>
 #include <string>
 #include <thread>
@@ -265,6 +267,18 @@ TEST_F(HostileProgram, RefusesAnInsideOutStaticMeshWhenRead) {
   EXPECT_EQ(linesStarting(c.err, "error: "), linesStarting(r.err, "error: "));
   EXPECT_NE(c.err.find("error: m.json: bodies[0].shape.file: "), std::string::npos) << c.err;
   EXPECT_NE(c.err.find("the closed mesh is inside out"), std::string::npos) << c.err;
+}
+
+TEST_F(HostileProgram, RefusesAMeshFileThatIsAFifoWithoutBlocking) {
+  // Opening a FIFO with no writer blocks for ever: `check` hung on it.
+  const fs::path fifo = m_dir / "pipe.obj";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  write("f.json", sceneWith(R"({ "name": "pipe", "shape": { "type": "mesh", "file": "pipe.obj" }, "dynamic": false, "position": [0.25, 0.45, 0.25] })"));
+  const Outcome o = flotsam({"check", "f.json"});
+  EXPECT_EQ(o.code, 2) << o.err;
+  EXPECT_NE(o.err.find("error: f.json: bodies[0].shape.file: "), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("it is not a regular file"), std::string::npos) << o.err;
+  EXPECT_LT(o.seconds, kReadBound);
 }
 
 TEST_F(HostileProgram, RefusesATinyDynamicMesh) {
