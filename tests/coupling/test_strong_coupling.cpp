@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <limits>
 #include <string>
+#include <vector>
 
 namespace flotsam::coupling {
 namespace {
@@ -186,6 +187,42 @@ TEST(HeavyLanding, RestsWithNothingThrownOutWhenATwentyTimesDenseBrickDropsFromT
   EXPECT_NEAR(y, 0.04, radius);
   EXPECT_LT(tilt, kMaxTiltDeg);
   EXPECT_EQ(fluidInside(tank), 0u);
+}
+
+TEST(FloatingLoad, ReadsTheBodysWeightFrameToFrameWithinAFewPercentWhenAfloatAtRest) {
+  // A 0.5 ρ0 cube released half submerged floats at rest after 2 s. Truth:
+  // at rest the fluid carries the body's weight, so the fluid's force read
+  // per frame (averageLoad over 5 ticks, 12 frames a second, as bodies.csv
+  // averages it over its output interval) has the weight as its mean and
+  // swings about it by little: the "a few percent", 5% for the
+  // standard deviation and 2% for the mean (DFSPH's pressure noise averages
+  // out over a frame's fluid steps, and the heave has settled).
+  constexpr double kMaxSpread = 0.05;  // of the weight, frame to frame (standard deviation)
+  constexpr double kMaxMeanError = 0.02;
+  TankDef def;
+  def.solver = "dfsph";
+  def.bodyDensity = 500;
+  def.bodyCentre.y() = def.depth;
+  Tank tank(def);
+  ASSERT_TRUE(tank.fluid);
+  tank.run(kSettle);
+  const double weight = 500 * 8 * double(def.halfExtents.prod()) * 9.81;
+  std::vector<double> loads;
+  for (int frame = 0; frame < 12; ++frame) {
+    tank.coupling->resetAverages();
+    tank.run(5.0 / kTicksPerSecond);
+    loads.push_back(double(tank.coupling->averageLoad(tank.handle)->force.y()));
+  }
+  ASSERT_FALSE(tank.coupling->diverged());
+  double mean = 0, var = 0;
+  for (double f : loads) mean += f / double(loads.size());
+  for (double f : loads) var += (f - mean) * (f - mean) / double(loads.size());
+  const double spread = std::sqrt(var);
+  std::printf("[ measured ] 0.5 rho0 cube at rest: fluid force %.3f N per frame (weight %.3f N), spread %.3f N = "
+              "%.1f%% of the weight over %zu frames\n",
+              mean, weight, spread, 100 * spread / weight, loads.size());
+  EXPECT_NEAR(mean, weight, kMaxMeanError * weight);
+  EXPECT_LT(spread, kMaxSpread * weight);
 }
 
 TEST(WallContact, StaysAfloatAtItsDraftWhenACurrentPressesItAgainstTheWall) {
