@@ -406,17 +406,27 @@ class Dfsph final : public PressureSolver {
     }
     const Real invRho2 = 1 / (rhoi * rhoi);
     const Vec3 xi = s.x[i];
+    forEachBodySample(s, i, [&](std::uint32_t k, std::uint32_t b, std::uint32_t e) {
+      const Vec3 xib = xi - s.bx[b];
+      const Real pb = wallPressure(c, mirror, P[i], rhoi, xib);
+      const Vec3 f = c.m * s.bpsi[b] * (pr2i + pb * invRho2) * (xib * s.boundaryGradScale[k]);
+      m_contactForce[e] += f;
+      m_contactTorque[e] += (s.bx[b] - m_bodies[m_contactBody[e]].centre).cross(f);
+    });
+  }
+
+  // fn(k, b, e) for each boundary neighbour entry k of particle i whose
+  // sample b belongs to a coupled body, with e that body's contact entry of i.
+  template <class Fn>
+  void forEachBodySample(const FluidWorld::State& s, std::size_t i, Fn&& fn) const {
+    const std::uint32_t first = m_contactBegin[i];
     for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
       const std::uint32_t b = s.boundaryNbrs.indices[k];
       const std::int32_t body = m_bodyOfSlot[s.bset[b]];
       if (body < 0) continue;
       std::uint32_t e = first;
       while (m_contactBody[e] != std::uint32_t(body)) ++e;
-      const Vec3 xib = xi - s.bx[b];
-      const Real pb = wallPressure(c, mirror, P[i], rhoi, xib);
-      const Vec3 f = c.m * s.bpsi[b] * (pr2i + pb * invRho2) * (xib * s.boundaryGradScale[k]);
-      m_contactForce[e] += f;
-      m_contactTorque[e] += (s.bx[b] - m_bodies[std::size_t(body)].centre).cross(f);
+      fn(k, b, e);
     }
   }
 
@@ -500,21 +510,16 @@ class Dfsph final : public PressureSolver {
       if (first == m_contactBegin[i + 1]) continue;
       distinctBodies(i, &m_contactBody[first]);
       const Vec3 xi = s.x[i];
-      for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
-        const std::uint32_t b = s.boundaryNbrs.indices[k];
-        const std::int32_t body = m_bodyOfSlot[s.bset[b]];
-        if (body < 0) continue;
-        std::uint32_t e = first;
-        while (m_contactBody[e] != std::uint32_t(body)) ++e;
+      forEachBodySample(s, i, [&](std::uint32_t k, std::uint32_t b, std::uint32_t e) {
         const Vec3 xib = xi - s.bx[b];
         const Vec3 g = s.bpsi[b] * (xib * s.boundaryGradScale[k]);
-        const Vec3 t = (s.bx[b] - m_bodies[std::size_t(body)].centre).cross(g);
+        const Vec3 t = (s.bx[b] - m_bodies[m_contactBody[e]].centre).cross(g);
         const Real head = c.g.dot(xib);
         m_contactG[e] += g;
         m_contactT[e] += t;
         m_contactH[e] += head * g;
         m_contactTH[e] += head * t;
-      }
+      });
     }
     // The viscous load of the step (non-pressure pairs, recorded when a set
     // reports its load: a coupled body always does), in index order.
