@@ -248,16 +248,20 @@ TEST(StaticBody, ReportsAnUpwardLoadWhenSubmerged) {
 TEST(Determinism, GivesBitIdenticalFluidAndBodiesWhenThreadCountChanges) {
   // A floating cube bobbing in a small tank for 20 ticks: the fluid's state
   // hash and the body's transform and velocity must not depend on the
-  // thread count (fixed-order loads, per-particle results).
-  constexpr int kTicks = 20;
-  TankDef one = smallTank(500, Real(0.26));
-  one.threads = 1;
-  TankDef two = one;
-  two.threads = 2;
-  Tank a(one), b(two);
-  for (int i = 0; i < kTicks; ++i) {
-    a.bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60));
-    b.bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60));
+  // thread count (fixed-order loads, per-particle results), with either
+  // solver (DFSPH coupling the body strongly).
+  for (const char* solver : {"wcsph", "dfsph"}) {
+    SCOPED_TRACE(solver);
+    constexpr int kTicks = 20;
+    TankDef one = smallTank(500, Real(0.26));
+    one.solver = solver;
+    one.threads = 1;
+    TankDef two = one;
+    two.threads = 2;
+    Tank a(one), b(two);
+    for (int i = 0; i < kTicks; ++i) {
+      a.bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60));
+      b.bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60));
   }
   EXPECT_EQ(a.fluid->stateHash(), b.fluid->stateHash());
   const btTransform& ta = a.box->body->getCenterOfMassTransform();
@@ -269,6 +273,7 @@ TEST(Determinism, GivesBitIdenticalFluidAndBodiesWhenThreadCountChanges) {
   }
   EXPECT_EQ(ta.getRotation().w(), tb.getRotation().w());
   EXPECT_GT(a.fluid->steps(), std::uint64_t(kTicks));  // the fluid did sub-step
+  }
 }
 
 }  // namespace flotsam::coupling
