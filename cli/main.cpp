@@ -13,10 +13,12 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <new>
 #include <optional>
 #include <string>
+#include <thread>
 
 #ifndef FLOTSAM_VERSION
 #define FLOTSAM_VERSION "unknown"
@@ -140,6 +142,19 @@ int runSceneCommand(const CommandLine& cl) {
   options.outDir = cl.outDir ? std::filesystem::path(*cl.outDir)
                              : std::filesystem::path("out") / scene.name;
   options.threads = cl.threads;
+  if (options.threads == 0) {
+    // Without --threads OpenMP's default applies, OMP_NUM_THREADS included:
+    // more than the machine's hardware threads only oversubscribes it (and
+    // hundreds fail in libgomp), so it is lowered as --threads would be.
+    const unsigned hardware = std::thread::hardware_concurrency();
+    const char* env = std::getenv("OMP_NUM_THREADS");
+    const long asked = env ? std::strtol(env, nullptr, 10) : 0;
+    if (hardware > 0 && asked > long(hardware)) {
+      std::fprintf(stderr, "warning: OMP_NUM_THREADS=%ld: this machine has %u hardware threads; using %u\n", asked,
+                   hardware, hardware);
+      options.threads = int(hardware);
+    }
+  }
   options.vtk = cl.vtk;
   options.png = cl.png;
   options.progress = !cl.quiet;

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <string>
 #include <thread>
 #include <vector>
@@ -189,6 +190,24 @@ TEST_F(HostileProgram, LowersThreadsBeyondTheMachineWithAWarning) {
   const Outcome absurd = flotsam({"run", "s.json", "--out", "o2", "--threads", "100000"});
   EXPECT_EQ(absurd.code, 2);
   EXPECT_EQ(absurd.err.rfind("error: --threads: expected a whole number from 1 to", 0), 0u) << absurd.err;
+}
+
+TEST_F(HostileProgram, LowersOmpNumThreadsBeyondTheMachineWithAWarning) {
+  // Without --threads, OMP_NUM_THREADS=500 made libgomp start 500 threads.
+  write("s.json", sceneWith(kBrick));
+  const unsigned hardware = std::thread::hardware_concurrency();
+  const std::string many = std::to_string(hardware + 498);
+  ::setenv("OMP_NUM_THREADS", many.c_str(), 1);
+  const Outcome o = flotsam({"run", "s.json", "--out", "o", "--quiet"});
+  ::unsetenv("OMP_NUM_THREADS");
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_EQ(o.err.rfind("warning: OMP_NUM_THREADS=" + many + ": this machine has " + std::to_string(hardware) +
+                            " hardware threads; using " + std::to_string(hardware),
+                        0),
+            0u)
+      << o.err;
+  EXPECT_NE(readText(m_dir / "o" / "summary.json").find("\"threads\": " + std::to_string(hardware)),
+            std::string::npos);
 }
 
 // --- classes 4 and 5: values the core cannot hold; check and run agree ------
