@@ -125,7 +125,12 @@ void printProfile(const RunSummary& s) {
     double seconds;
   } rows[] = {{"neighbour search", p.search},    {"density", p.density},
               {"non-pressure forces", p.nonPressure}, {"pressure solve", p.pressure},
-              {"integration, loads", p.integrate}, {"coupling", s.couplingSeconds},
+              {"integration, loads", p.integrate},
+              // What a fluid step spends outside its timed phases (choosing
+              // the step, the solver's set-up), so that the rows add up.
+              {"fluid, other", std::max(0.0, s.fluidSeconds - p.search - p.density - p.nonPressure -
+                                                 p.pressure - p.integrate)},
+              {"coupling", s.couplingSeconds},
               {"Bullet", s.bulletSeconds},        {"output", s.outputSeconds},
               {"set-up and the rest", setup}};
   std::printf("profile (wall s, share of %.3g s):\n", s.wallSeconds);

@@ -165,7 +165,8 @@ TEST_F(FlotsamProgram, PrintsWhereTheTimeWentWithProfile) {
   ASSERT_EQ(o.code, 0) << o.err;
   double shares = 0;
   for (const char* phase : {"neighbour search", "density", "non-pressure forces", "pressure solve",
-                            "integration, loads", "coupling", "Bullet", "output", "set-up and the rest"}) {
+                            "integration, loads", "fluid, other", "coupling", "Bullet", "output",
+                            "set-up and the rest"}) {
     const std::size_t at = o.out.find(std::string("  ") + phase + " ");
     ASSERT_NE(at, std::string::npos) << phase << " in\n" << o.out;
     const std::size_t percent = o.out.find('%', at);
