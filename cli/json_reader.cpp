@@ -46,7 +46,20 @@ void Diagnostics::error(std::string_view path, std::string_view problem) {
 std::string childPath(std::string_view parent, std::string_view key) {
   std::string p(parent);
   if (!p.empty()) p += '.';
-  p += key;
+  // A key may hold any character (JSON's \n, or raw bytes before a parse):
+  // control characters are written as \xHH, so that every diagnostic
+  // stays one line.
+  for (const char c : key) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      constexpr char kHex[] = "0123456789abcdef";
+      p += "\\x";
+      p += kHex[u >> 4];
+      p += kHex[u & 15];
+    } else {
+      p += c;
+    }
+  }
   return p;
 }
 

@@ -97,6 +97,19 @@ TEST_F(HostileProgram, RefusesADeepSceneWithoutCrashingWhenSetAddsAKey) {
   }
 }
 
+TEST(HostileReader, WritesEveryErrorOnOneLineWhenAKeyHoldsANewline) {
+  // A key with a newline ("a\nb", or raw in text refused before parsing)
+  // split its error over two lines (found by fuzz_scene).
+  const SceneResult known = parseSceneText(R"({ "simulation": { "particle_radius": 0.02, "duration": 1, "a\nb": 1 } })",
+                                           "k.json");
+  ASSERT_FALSE(known.errors.empty());
+  for (const std::string& e : known.errors) EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  const std::string deep = "{ \"x\ny\": " + std::string(100, '[') + std::string(100, ']') + " }";
+  const SceneResult tooDeep = parseSceneText(deep, "d.json");
+  ASSERT_FALSE(tooDeep.errors.empty());
+  for (const std::string& e : tooDeep.errors) EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+}
+
 TEST(HostileReader, ReadsTwoHundredThousandCommentKeysInLinearTime) {
   std::string text = sceneWith(kBrick);
   text.pop_back();  // the closing brace
