@@ -11,6 +11,7 @@ add_library(flotsam_coupling
   src/static_walls.cpp
   src/mesh.cpp
   src/mesh_io.cpp
+  src/isolated_call.cpp
   src/mesh_container.cpp
   src/mesh_mass.cpp
   src/mesh_query.cpp

@@ -1,6 +1,7 @@
 // Mesh files through assimp: the only file that includes assimp.
 #include <flotsam/coupling/mesh.h>
 
+#include "isolated_call.h"
 #include "mesh_container.h"
 
 #include <assimp/DefaultIOSystem.h>
@@ -150,6 +151,76 @@ class GuardedIOSystem : public Assimp::DefaultIOSystem {
   std::string m_refused;
 };
 
+// The part that runs assimp, in the child process of loadMesh: the file's
+// triangles into `mesh`, or the problem.
+std::string readWithAssimp(const std::string& path, const Vec3& scale, TriangleMesh& mesh) {
+  Assimp::Importer importer;
+  auto guard = std::make_unique<GuardedIOSystem>();
+  const GuardedIOSystem* io = guard.get();
+  importer.SetIOHandler(guard.release());  // the importer deletes it
+  // Points and lines carry no volume or surface: SortByPType splits them
+  // into meshes of their own and this drops those meshes.
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  // Not aiProcess_FindDegenerates: in assimp 5.2 it also drops triangles
+  // under an absolute area of 1e-6 (file units²), holes in a fine mesh in
+  // metres; weldVertices drops the truly degenerate ones instead.
+  // Read and validated first, post-processed after: the primitive types
+  // a reader declares are redone from the faces in between (see
+  // recountPrimitiveTypes).
+  const auto assimpFailed = [&] {
+    // assimp quotes names from the file, which may be any bytes: keep the
+    // message one printable line.
+    std::string why = importer.GetErrorString();
+    for (char& c : why)
+      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+    if (!io->refused().empty()) why += " (refused to open " + io->refused() + ")";
+    return "assimp cannot read it: " + why;
+  };
+  const aiScene* scene = importer.ReadFile(path, aiProcess_ValidateDataStructure);
+  if (!scene) return assimpFailed();
+  if (!recountPrimitiveTypes(*scene)) return "the file has a face without corners";
+  scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                       aiProcess_SortByPType);
+  if (!scene) return assimpFailed();
+  if (!scene->mRootNode) return "the file has no node hierarchy (no geometry)";
+  std::string problem;
+  if (!collect(*scene, scale.cast<double>(), mesh, problem)) return problem;
+  return {};
+}
+
+// The child's answer: vertex and triangle counts, then both arrays.
+std::string serialise(const TriangleMesh& mesh) {
+  const std::uint64_t counts[2] = {mesh.vertices.size(), mesh.triangles.size()};
+  std::string out(sizeof counts + mesh.vertices.size() * sizeof(Vec3) +
+                      mesh.triangles.size() * sizeof(mesh.triangles[0]),
+                  '\0');
+  char* at = out.data();
+  std::memcpy(at, counts, sizeof counts);
+  at += sizeof counts;
+  if (!mesh.vertices.empty()) std::memcpy(at, mesh.vertices.data(), mesh.vertices.size() * sizeof(Vec3));
+  at += mesh.vertices.size() * sizeof(Vec3);
+  if (!mesh.triangles.empty())
+    std::memcpy(at, mesh.triangles.data(), mesh.triangles.size() * sizeof(mesh.triangles[0]));
+  return out;
+}
+
+bool deserialise(const std::string& in, TriangleMesh& mesh) {
+  std::uint64_t counts[2];
+  if (in.size() < sizeof counts) return false;
+  std::memcpy(counts, in.data(), sizeof counts);
+  const std::size_t payload = in.size() - sizeof counts;
+  if (counts[0] > payload / sizeof(Vec3) || counts[1] > payload / sizeof(mesh.triangles[0]) ||
+      counts[0] * sizeof(Vec3) + counts[1] * sizeof(mesh.triangles[0]) != payload)
+    return false;
+  mesh.vertices.resize(std::size_t(counts[0]));
+  mesh.triangles.resize(std::size_t(counts[1]));
+  const char* at = in.data() + sizeof counts;
+  if (counts[0]) std::memcpy(static_cast<void*>(mesh.vertices.data()), at, mesh.vertices.size() * sizeof(Vec3));
+  at += mesh.vertices.size() * sizeof(Vec3);
+  if (counts[1]) std::memcpy(mesh.triangles.data(), at, mesh.triangles.size() * sizeof(mesh.triangles[0]));
+  return true;
+}
+
 }  // namespace
 
 std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
@@ -182,44 +253,30 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
     if (!problem.empty()) return fail(problem);
   }
 
+  // assimp runs in a child process: its importers are not hardened against
+  // hostile files and a stray write of theirs must not reach this process.
+  // Allowed time: 30 s, and 1 s more per MiB of file.
+  IsolationLimits limits;
+  limits.seconds = 30 + double(fileSize) / double(1 << 20);
+  const IsolatedResult read = runIsolated(
+      [&](std::string& answer) {
+        TriangleMesh found;
+        try {
+          answer = readWithAssimp(path, scale, found);
+        } catch (const std::exception& e) {
+          answer = std::string("assimp failed while reading it: ") + e.what();
+        } catch (...) {
+          answer = "assimp failed while reading it";
+        }
+        if (!answer.empty()) return false;
+        answer = serialise(found);
+        return true;
+      },
+      limits);
+  if (!read.problem.empty()) return fail("assimp " + read.problem + " while reading it");
+  if (!read.ok) return fail(read.answer);
   TriangleMesh mesh;
-  try {
-    Assimp::Importer importer;
-    auto guard = std::make_unique<GuardedIOSystem>();
-    const GuardedIOSystem* io = guard.get();
-    importer.SetIOHandler(guard.release());  // the importer deletes it
-    // Points and lines carry no volume or surface: SortByPType splits them
-    // into meshes of their own and this drops those meshes.
-    importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-    // Not aiProcess_FindDegenerates: in assimp 5.2 it also drops triangles
-    // under an absolute area of 1e-6 (file units²), holes in a fine mesh in
-    // metres; weldVertices drops the truly degenerate ones instead.
-    // Read and validated first, post-processed after: the primitive types
-    // a reader declares are redone from the faces in between (see
-    // recountPrimitiveTypes).
-    const auto assimpFailed = [&] {
-      // assimp quotes names from the file, which may be any bytes: keep the
-      // message one printable line.
-      std::string why = importer.GetErrorString();
-      for (char& c : why)
-        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
-      if (!io->refused().empty()) why += " (refused to open " + io->refused() + ")";
-      return fail("assimp cannot read it: " + why);
-    };
-    const aiScene* scene = importer.ReadFile(path, aiProcess_ValidateDataStructure);
-    if (!scene) return assimpFailed();
-    if (!recountPrimitiveTypes(*scene)) return fail("the file has a face without corners");
-    scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                         aiProcess_SortByPType);
-    if (!scene) return assimpFailed();
-    if (!scene->mRootNode) return fail("the file has no node hierarchy (no geometry)");
-    std::string problem;
-    if (!collect(*scene, scale.cast<double>(), mesh, problem)) return fail(problem);
-  } catch (const std::exception& e) {
-    return fail(std::string("assimp failed while reading it: ") + e.what());
-  } catch (...) {
-    return fail("assimp failed while reading it");
-  }
+  if (!deserialise(read.answer, mesh)) return fail("the reading process answered with a malformed mesh");
 
   for (const Vec3& v : mesh.vertices)
     if (!v.allFinite()) return fail("a vertex is not finite after the node transforms and scale");

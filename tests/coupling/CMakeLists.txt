@@ -21,3 +21,6 @@ set_tests_properties(mesh_assets_match_generator PROPERTIES LABELS unit)
 add_dependencies(unit_tests make_meshes)
 # Mesh files that lie about their sizes, and degenerate geometry.
 flotsam_add_test(test_mesh_files unit flotsam::coupling test_mesh_files.cpp)
+# The child process that third-party readers run in (coupling/src/isolated_call.h).
+flotsam_add_test(test_isolated_call unit flotsam::coupling test_isolated_call.cpp)
+target_include_directories(test_isolated_call PRIVATE ${PROJECT_SOURCE_DIR}/coupling/src)
