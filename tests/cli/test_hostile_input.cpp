@@ -230,6 +230,9 @@ struct Mutant {
   std::string scene;
   std::vector<std::string> set;
   std::string line;  ///< the start of the error line, after "error: m.json: "
+  /// The value is beyond float's range: a double build holds it, so the
+  /// class does not apply there (the scene's own bounds have their tests).
+  bool beyondFloat = false;
 };
 
 std::vector<Mutant> mutants() {
@@ -242,22 +245,22 @@ std::vector<Mutant> mutants() {
       R"({ "name": "slab", "shape": { "type": "box", "half_extents": [0.3, 0.2, 0.3] }, "dynamic": false, "position": [0.25, 0.15, 0.25] })";
   return {
       {"angle", sceneWith(brick), {"bodies.0.rotation={\"axis\": [0, 0, 1], \"angle_deg\": 1e308}"},
-       "bodies[0].rotation.angle_deg: must fit the core's"},
+       "bodies[0].rotation.angle_deg: must fit the core's", true},
       {"angle_turns", sceneWith(brick), {"bodies.0.rotation={\"axis\": [0, 0, 1], \"angle_deg\": 1e7}"},
        "bodies[0].rotation.angle_deg: must be within"},
       {"position", sceneWith(brick), {"bodies.0.position=[1e39, 0.4, 0.25]"},
-       "bodies[0].position[0]: must fit the core's"},
+       "bodies[0].position[0]: must fit the core's", true},
       {"far_position", sceneWith(brick), {"bodies.0.position=[1e30, 0.4, 0.25]"},
        "bodies[0].position[0]: 1e+30 m: too far from the origin"},
-      {"density", sceneWith(brick), {"bodies.0.density=1e-40"}, "bodies[0].density: is too small for the core's"},
+      {"density", sceneWith(brick), {"bodies.0.density=1e-40"}, "bodies[0].density: is too small for the core's", true},
       {"density_ratio", sceneWith(brick), {"bodies.0.density=1e-9"}, "bodies[0].density: 1e-09 kg/m³"},
       {"mass", sceneWith(massive), {}, "bodies[0].mass: 1e+30 kg over the body's"},
-      {"gravity", sceneWith(brick), {"simulation.gravity=[0, -1e39, 0]"}, "simulation.gravity[1]: must fit"},
+      {"gravity", sceneWith(brick), {"simulation.gravity=[0, -1e39, 0]"}, "simulation.gravity[1]: must fit", true},
       {"gravity_large", sceneWith(brick), {"simulation.gravity=[0, -1e30, 0]"}, "simulation.gravity: |gravity| ="},
-      {"cfl", sceneWith(brick), {"simulation.cfl=1e39"}, "simulation.cfl: must fit the core's"},
-      {"dt_max", sceneWith(brick), {"simulation.dt_max=1e39"}, "simulation.dt_max: must fit the core's"},
-      {"rest_density", sceneWith(brick), {"fluid.rest_density=1e39"}, "fluid.rest_density: must fit the core's"},
-      {"radius", sceneWith(giantSphere), {}, "bodies[0].shape.radius: the body reaches 1.7e+38 m"},
+      {"cfl", sceneWith(brick), {"simulation.cfl=1e39"}, "simulation.cfl: must fit the core's", true},
+      {"dt_max", sceneWith(brick), {"simulation.dt_max=1e39"}, "simulation.dt_max: must fit the core's", true},
+      {"rest_density", sceneWith(brick), {"fluid.rest_density=1e39"}, "fluid.rest_density: must fit the core's", true},
+      {"radius", sceneWith(giantSphere), {}, "bodies[0].shape.radius: the body reaches 1.7e+38 m", true},
       {"swallowed", sceneWith(slab), {}, "bodies[0].shape: the body \"slab\" takes the place of all 600 fluid particles"},
   };
 }
@@ -265,6 +268,7 @@ std::vector<Mutant> mutants() {
 TEST_F(HostileProgram, RefusesValuesTheCoreCannotHoldWithTheSameLineFromCheckAndRun) {
   for (const Mutant& m : mutants()) {
     SCOPED_TRACE(m.name);
+    if (m.beyondFloat && sizeof(flotsam::Real) == sizeof(double)) continue;
     write("m.json", m.scene);
     std::vector<std::string> check = {"check", "m.json"}, run = {"run", "m.json", "--out", "o", "--quiet"};
     for (const std::string& s : m.set) {

@@ -7,6 +7,8 @@
 // rerun removes the frames an earlier run left; OpenMP waits passively
 // unless the user says otherwise.
 #include <gtest/gtest.h>
+
+#include <cctype>
 #include <nlohmann/json.hpp>
 
 #include <fcntl.h>
@@ -431,6 +433,23 @@ std::string reportedSpinCount(const std::string& err) {
   return err.substr(from, err.find('\'', from) - from);
 }
 
+// The wait policy the OpenMP runtime reports with OMP_DISPLAY_ENV=verbose:
+// libgomp (GCC) as its spin count (0 passive, 30000000000 active), libomp
+// (clang) by name. "passive", "active", or what else it said.
+std::string reportedWaitPolicy(const std::string& err) {
+  const std::string spins = reportedSpinCount(err);
+  if (spins == "0") return "passive";
+  if (spins == "30000000000") return "active";
+  if (!spins.empty()) return "spin count " + spins;
+  const std::string key = "OMP_WAIT_POLICY='";
+  const std::size_t at = err.rfind(key);
+  if (at == std::string::npos) return "";
+  const std::size_t from = at + key.size();
+  std::string policy = err.substr(from, err.find('\'', from) - from);
+  for (char& c : policy) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return policy;
+}
+
 TEST_F(RunFaults, WaitsPassivelyUnlessTheUserChoseAPolicy) {
   // libgomp's own report of how long a waiting thread spins: 0 is passive,
   // 300000 its default (the spinning that made 2 threads 8–19x slower on a
@@ -441,14 +460,14 @@ TEST_F(RunFaults, WaitsPassivelyUnlessTheUserChoseAPolicy) {
   const Outcome passive = run({"run", "pool.json", "--out", "o", "--quiet", "--threads", "2", "--set",
                                "simulation.duration=0.04"}, unset);
   ASSERT_EQ(passive.code, 0) << passive.err;
-  EXPECT_EQ(reportedSpinCount(passive.err), "0") << passive.err;
+  EXPECT_EQ(reportedWaitPolicy(passive.err), "passive") << passive.err;
 
   ChildSetup active = unset;
   active.setEnv["OMP_WAIT_POLICY"] = "ACTIVE";
   const Outcome chosen = run({"run", "pool.json", "--out", "o", "--quiet", "--threads", "2", "--set",
                               "simulation.duration=0.04"}, active);
   ASSERT_EQ(chosen.code, 0) << chosen.err;
-  EXPECT_EQ(reportedSpinCount(chosen.err), "30000000000") << chosen.err;
+  EXPECT_EQ(reportedWaitPolicy(chosen.err), "active") << chosen.err;
 }
 
 }  // namespace

@@ -209,7 +209,10 @@ TEST(Reordering, LeavesTrajectoriesByIdUnchangedWhenOnOrOff) {
     reordered->step({.threads = 1});
     fixed->step({.threads = 1});
   }
-  ASSERT_TRUE(std::ranges::equal(fixed->ids(), std::views::iota(0u, std::uint32_t(fixed->particleCount()))));
+  // A vector, not views::iota: clang 14 cannot use libstdc++ 12's iota_view.
+  std::vector<std::uint32_t> identity(fixed->particleCount());
+  std::iota(identity.begin(), identity.end(), 0u);
+  ASSERT_TRUE(std::ranges::equal(fixed->ids(), identity));
   Real worst = 0;
   for (std::size_t i = 0; i < reordered->particleCount(); ++i) {
     const std::uint32_t id = reordered->ids()[i];
