@@ -1,6 +1,9 @@
 # flotsam_set_warnings(target): the project's warning set and per-target options.
 function(flotsam_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  if(FLOTSAM_WARNINGS_AS_ERRORS)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
   # Fused multiply-add changes rounding depending on what the compiler fuses;
   # keeping it off keeps results bit-identical across builds and thread counts.
   target_compile_options(${target} PRIVATE -ffp-contract=off)
