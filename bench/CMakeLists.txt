@@ -29,7 +29,9 @@ flotsam_set_warnings(bench_tradeoff)
 # N threads, and the coupling's share with 20 floating bricks; every case in a
 # child process of its own so that each peak RSS is that case's.
 # bench/performance.sh runs it and plots the scaling.
-add_executable(bench_performance bench_performance.cpp)
+# perf_harness.* runs the cases and formats; one file per part.
+add_executable(bench_performance bench_performance.cpp perf_harness.cpp perf_reference.cpp perf_scaling.cpp
+  perf_coupling.cpp)
 target_link_libraries(bench_performance PRIVATE flotsam::scene)
 target_compile_definitions(bench_performance PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 flotsam_set_warnings(bench_performance)
