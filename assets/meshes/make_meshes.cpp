@@ -2,7 +2,7 @@
 // output, committed):
 //
 //   boat_hull.obj   closed hull with a flat deck at y = 0.05 m; floats upright at
-//                   half the water's density (tests/coupling/test_mesh.cpp heels it)
+//                   half the water's density (tests/coupling/test_mesh_mass.cpp heels it)
 //   wedge.obj/.stl/.gltf   closed ramp obstacle, one geometry in three formats
 //   funnel.obj      open funnel: a cone and a spout, no thickness
 //   l_block.obj     closed concave body: an L extruded along z

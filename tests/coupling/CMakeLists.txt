@@ -7,10 +7,13 @@ flotsam_add_test(test_coupling_physics physics flotsam::coupling test_coupling_p
 flotsam_add_test(test_coupling_bodies physics flotsam::coupling test_coupling_bodies.cpp)
 # DFSPH's strong coupling: the density sweep 0.001–100 ρ0 and a heavy landing.
 flotsam_add_test(test_strong_coupling physics flotsam::coupling test_strong_coupling.cpp)
-# Triangle meshes (loading, mass properties, queries, sampling) and the leak
-# guard; the mesh assets are read from the source tree.
-flotsam_add_test(test_mesh unit flotsam::coupling test_mesh.cpp)
-target_compile_definitions(test_mesh PRIVATE FLOTSAM_MESH_DIR="${PROJECT_SOURCE_DIR}/assets/meshes")
+# Triangle meshes, a file per subject (mass properties, the checks for a
+# dynamic body, loading, sampling, queries) and the leak guard; the mesh
+# assets are read from the source tree (mesh_test_util.h).
+foreach(subject mesh_mass mesh_topology mesh_loading mesh_sampling mesh_query leak_guard)
+  flotsam_add_test(test_${subject} unit flotsam::coupling test_${subject}.cpp)
+  target_compile_definitions(test_${subject} PRIVATE FLOTSAM_MESH_DIR="${PROJECT_SOURCE_DIR}/assets/meshes")
+endforeach()
 # The generator of assets/meshes/ and a check that the committed files are its output.
 add_executable(make_meshes ${PROJECT_SOURCE_DIR}/assets/meshes/make_meshes.cpp)
 target_compile_features(make_meshes PRIVATE cxx_std_20)

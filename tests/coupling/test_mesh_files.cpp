@@ -19,7 +19,7 @@
 #include <string>
 
 // Assimp 5.2's readers leak small objects when they throw on a bad file
-// (as test_mesh.cpp says): not ours to fix.
+// (as test_mesh_loading.cpp says): not ours to fix.
 extern "C" const char* __lsan_default_suppressions() { return "leak:libassimp.so\n"; }
 
 namespace flotsam::coupling {

@@ -19,7 +19,7 @@
 #include <string>
 
 // Assimp 5.2's readers leak small objects when they throw on a bad file
-// (tests/coupling/test_mesh.cpp): not ours, and not a finding.
+// (tests/coupling/test_mesh_loading.cpp): not ours, and not a finding.
 extern "C" const char* __lsan_default_suppressions() { return "leak:libassimp.so\n"; }
 
 namespace {

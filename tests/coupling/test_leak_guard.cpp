@@ -1,0 +1,135 @@
+// The leak guard (leak_guard.h) against the faces it must push a particle
+// onto: boxes, hulls, a shape known only by its support mapping, a sphere's
+// exact depth, a closed mesh obstacle.
+#include "mesh_test_util.h"
+
+#include <flotsam/coupling/bullet_math.h>
+#include <flotsam/coupling/leak_guard.h>
+#include <flotsam/coupling/mesh.h>
+#include <flotsam/coupling/mesh_query.h>
+
+#include <BulletCollision/CollisionShapes/btBoxShape.h>
+#include <BulletCollision/CollisionShapes/btConeShape.h>
+#include <BulletCollision/CollisionShapes/btConvexHullShape.h>
+#include <BulletCollision/CollisionShapes/btSphereShape.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace flotsam::coupling {
+namespace {
+
+using namespace mesh_test;
+
+// --------------------------------------------------------------- leak guard
+
+TEST(LeakGuard, PushesAParticleInsideABoxToItsFaceAndStopsItsInwardMotion) {
+  const btBoxShape shape(btVector3(Real(0.2), Real(0.1), Real(0.3)));
+  std::string error;
+  const auto solid = ConvexSupport::fromShape(shape, &error);
+  ASSERT_TRUE(solid) << error;
+  std::vector<Vec3> x = {Vec3(Real(0.05), Real(0.08), Real(0.02)), Vec3(Real(0.05), Real(0.13), 0),
+                         Vec3(Real(0.05), Real(-0.09), 0)};
+  std::vector<Vec3> v = {Vec3(1, -2, Real(0.5)), Vec3(0, -1, 0), Vec3(0, -1, 0)};
+  EXPECT_EQ(rescueParticles(*solid, x, v), 2u);
+  EXPECT_NEAR(x[0].y(), 0.1, 1e-5);  // on the +y face, 2 cm up
+  EXPECT_NEAR(x[0].x(), 0.05, 1e-6);
+  EXPECT_NEAR(x[0].z(), 0.02, 1e-6);
+  EXPECT_LT((v[0] - Vec3(1, 0, Real(0.5))).norm(), 1e-5);  // inward part gone, the rest kept
+  EXPECT_EQ(x[1], Vec3(Real(0.05), Real(0.13), 0));         // outside: untouched
+  EXPECT_EQ(v[1], Vec3(0, -1, 0));
+  EXPECT_NEAR(x[2].y(), -0.1, 1e-5);                        // out through −y,
+  EXPECT_EQ(v[2], Vec3(0, -1, 0));                          // already moving out
+  // Once out, it stays out: the next call finds nothing.
+  EXPECT_EQ(rescueParticles(*solid, x, v), 0u);
+}
+
+TEST(LeakGuard, PushesAParticleInsideAHullOntoTheFaceAboveIt) {
+  // A tetrahedron; the particle sits just under its slanted face.
+  btConvexHullShape hull;
+  const Vec3 corners[4] = {Vec3(0, 0, 0), Vec3(Real(0.3), 0, 0), Vec3(0, Real(0.3), 0), Vec3(0, 0, Real(0.3))};
+  for (const Vec3& c : corners) hull.addPoint(toBullet(c - Vec3::Constant(Real(0.075))));
+  std::string error;
+  const auto solid = ConvexSupport::fromShape(hull, &error);
+  ASSERT_TRUE(solid) << error;
+  const Vec3 n = Vec3::Ones().normalized();  // the slanted face x + y + z = 0.3
+  const Vec3 onFace = Vec3::Constant(Real(0.1)) - Vec3::Constant(Real(0.075));
+  const Real depth = Real(0.01);
+  std::vector<Vec3> x = {onFace - depth * n};
+  const Vec3 tangent = Vec3(1, -1, 0).normalized();
+  std::vector<Vec3> v = {-3 * n + 2 * tangent};
+  ASSERT_EQ(rescueParticles(*solid, x, v), 1u);
+  EXPECT_LT((x[0] - onFace).norm(), 1e-5);
+  EXPECT_LT((v[0] - 2 * tangent).norm(), 1e-5);
+  const auto pen = findPenetration(*solid, onFace - depth * n);
+  ASSERT_TRUE(pen);
+  EXPECT_NEAR(pen->depth, depth, 1e-5);
+  EXPECT_GT(pen->normal.dot(n), 1 - 1e-5);
+}
+
+// A plank: a point on its long axis, 0.8 of the way to its end, is 0.1 m
+// under the top and bottom and 0.2 m inside the end. It goes out through
+// the nearest face, not along the ray from the centre.
+TEST(LeakGuard, TakesTheNearestWayOutOfAFlatBox) {
+  const btBoxShape shape(btVector3(1, Real(0.1), 1));
+  std::string error;
+  const auto solid = ConvexSupport::fromShape(shape, &error);
+  ASSERT_TRUE(solid) << error;
+  for (const Vec3& p : {Vec3(Real(0.8), 0, 0), Vec3(Real(0.8), Real(0.03), Real(0.5)), Vec3(0, 0, 0)}) {
+    const auto pen = findPenetration(*solid, p);
+    ASSERT_TRUE(pen) << p.transpose();
+    EXPECT_NEAR(pen->depth, 0.1 - std::abs(double(p.y())), 1e-5) << p.transpose();
+    EXPECT_GT(std::abs(pen->normal.y()), 1 - 1e-5) << p.transpose();
+  }
+}
+
+// A cone is known to the guard only by Bullet's support mapping (with the
+// margin Bullet adds outside it): MPR and EPA find the way out. A point
+// above the middle of the base leaves through it, 0.05 m + the margin down.
+TEST(LeakGuard, PushesOutOfAShapeKnownOnlyByItsSupport) {
+  const btConeShape cone(Real(0.2), Real(0.4));  // apex at y = 0.2, base at −0.2
+  std::string error;
+  const auto solid = ConvexSupport::fromShape(cone, &error);
+  ASSERT_TRUE(solid) << error;
+  EXPECT_FALSE(solid->nearestFaceNormal(Vec3::Zero()));
+  std::vector<Vec3> x = {Vec3(Real(0.01), Real(-0.15), Real(0.02))};
+  std::vector<Vec3> v = {Vec3(0, Real(0.5), 0)};
+  ASSERT_EQ(rescueParticles(*solid, x, v), 1u);
+  const double margin = double(cone.getMargin());
+  EXPECT_NEAR(x[0].y(), -0.2 - margin, 1e-4);
+  EXPECT_NEAR(x[0].x(), 0.01, 1e-4);
+  EXPECT_FALSE(findPenetration(*solid, x[0]));
+  EXPECT_LT(v[0].norm(), 1e-6);  // it was moving up, into the cone
+}
+
+TEST(LeakGuard, SphereDepthIsExact) {
+  const btSphereShape sphere(Real(0.2));
+  std::string error;
+  const auto solid = ConvexSupport::fromShape(sphere, &error);
+  ASSERT_TRUE(solid) << error;
+  const Vec3 p(Real(0.05), Real(-0.1), Real(0.08));
+  const auto pen = findPenetration(*solid, p);
+  ASSERT_TRUE(pen);
+  EXPECT_NEAR(pen->depth, 0.2 - double(p.norm()), 1e-5);
+  EXPECT_GT(pen->normal.dot(p.normalized()), 1 - 1e-4);
+  EXPECT_FALSE(findPenetration(*solid, Vec3(Real(0.2), Real(0.1), 0)));
+  EXPECT_FALSE(ConvexSupport::fromPoints({Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), Vec3(1, 1, 0)}, &error));
+  EXPECT_NE(error.find("coplanar"), std::string::npos) << error;
+}
+
+TEST(LeakGuard, PushesAParticleOutOfAClosedMeshObstacle) {
+  const TriangleMesh m = load("l_block.obj");
+  const MeshQuery query(m);
+  std::vector<Vec3> x = {Vec3(Real(0.1), Real(0.055), 0), Vec3(Real(0.1), Real(0.1), 0)};
+  std::vector<Vec3> v = {Vec3(Real(0.3), -1, 0), Vec3(0, -1, 0)};
+  EXPECT_EQ(rescueParticles(query, x, v), 1u);
+  EXPECT_NEAR(x[0].y(), 0.06, 1e-5);  // up through the leg's top face
+  EXPECT_NEAR(x[0].x(), 0.1, 1e-6);
+  EXPECT_LT((v[0] - Vec3(Real(0.3), 0, 0)).norm(), 1e-6);
+  EXPECT_EQ(x[1], Vec3(Real(0.1), Real(0.1), 0));  // in the L's notch: outside
+}
+
+}  // namespace
+}  // namespace flotsam::coupling
