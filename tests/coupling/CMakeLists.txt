@@ -1,5 +1,5 @@
 # Tests of the coupling (flotsam::coupling), one executable per subject.
-flotsam_add_test(test_coupling unit flotsam::coupling test_static_walls.cpp)
+flotsam_add_test(test_static_walls unit flotsam::coupling test_static_walls.cpp)
 flotsam_add_test(test_shape_sampling unit flotsam::coupling test_shape_sampling.cpp)
 flotsam_add_test(test_coupling_api unit flotsam::coupling test_coupling_api.cpp)
 flotsam_add_test(test_body_watch unit flotsam::coupling test_body_watch.cpp)
