@@ -1,7 +1,11 @@
 # Tests of the scene reader, the run loop and its writers (flotsam::scene) and
 # of the `flotsam` program itself. All are `unit`: tiny scenes, milliseconds
 # to a fraction of a second each.
+# The scene reader by subject: defaults, keys, files and --set; bad input;
+# bodies (scene_test_util.h holds their scenes).
 flotsam_add_test(test_scene unit flotsam::scene test_scene.cpp)
+flotsam_add_test(test_scene_errors unit flotsam::scene test_scene_errors.cpp)
+flotsam_add_test(test_scene_bodies unit flotsam::scene test_scene_bodies.cpp)
 flotsam_add_test(test_writers unit flotsam::scene test_writers.cpp)
 target_link_libraries(test_writers PRIVATE ZLIB::ZLIB)
 flotsam_add_test(test_runner unit flotsam::scene test_runner.cpp)
