@@ -1,8 +1,8 @@
 // OpenMP's default wait policy spins a thread that waits at a barrier for
 // some 300,000 iterations before it sleeps. That assumes a core per thread:
 // on a machine whose cores are busy with other work the spinning thread
-// takes the core from the one it waits for, and --threads 2 on a busy
-// 2-core machine ran 8–100x slower than --threads 1.
+// takes the core from the one it waits for (bench/results/2core-x86_64/
+// NOTES.md has the measurement).
 //
 // Setting the variable from the program is too late for libgomp, which
 // reads it in its own initialiser; so is a .preinit_array function (glibc's

@@ -29,16 +29,16 @@ constexpr std::uintmax_t kMaxSceneFileBytes = 64u << 20;
 // (and reported), which keeps any input near-linear.
 constexpr std::size_t kMaxKeysPerObject = 1000;
 
-// Builds the tree from nlohmann's SAX events, in time linear in the text.
-// (nlohmann's own DOM builder with a parse callback, which this replaced,
-// scans an array's elements after each object in it: 100,000 blocks took
-// 5 s.) On the way it reports keys written twice in one object (nlohmann
-// would keep the last one silently, so a copy-pasted key would otherwise
-// change a value without a word), and keeps out of the tree what only
-// costs: comment keys ('_'), the second copy of a key, and keys past
-// kMaxKeysPerObject, with their values. A frame holds only its own key or
-// index; the path is spelled out only for a problem, so deep nesting costs
-// no more than its depth.
+// Builds the tree from nlohmann's SAX events, in time linear in the text
+// (nlohmann's own DOM builder with a parse callback scans an array's
+// elements again after each object in it: quadratic; the measurement is in
+// bench/results/2core-x86_64/NOTES.md). On the way it reports keys written
+// twice in one object (nlohmann would keep the last one silently, so a
+// copy-pasted key would otherwise change a value without a word), and
+// keeps out of the tree what only costs: comment keys ('_'), the second
+// copy of a key, and keys past kMaxKeysPerObject, with their values. A
+// frame holds only its own key or index; the path is spelled out only for
+// a problem, so deep nesting costs no more than its depth.
 class SceneSax {
  public:
   SceneSax(Json& root, Diagnostics& diag) : m_root(root), m_diag(diag) {}

@@ -163,8 +163,8 @@ Real expectedSpeedWithoutFarBodies(const Scene& scene, const SceneBodies& bodies
 // Fills the scene's blocks as FluidWorld::addBlock does one by one (lattice
 // points closer than half a spacing to a particle already there are taken,
 // those `blocker` refuses are left out and counted), in one pass: the
-// particles of all blocks are bucketed once, not once per block (100,000
-// blocks took quadratic time), identical blocks are filled once, and a
+// particles of all blocks are bucketed once, not once per block (which is
+// quadratic in the blocks), identical blocks are filled once, and a
 // point is put to the bodies only when no block took it already.
 void fillBlocks(const Scene& scene, FluidWorld& world, const SceneBodies* bodies, SceneWorld& built) {
   const Real r = Real(scene.simulation.particleRadius);

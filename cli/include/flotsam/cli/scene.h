@@ -30,8 +30,9 @@ using SceneVec = Eigen::Vector3d;
 
 /// The `simulation` object.
 struct SimulationSettings {
-  /// Fluid particle radius r, m, > 0. Required. Lattice spacing 2r, particle
-  /// mass ρ0 (2r)³, kernel support 4r.
+  /// Fluid particle radius r, m, > 0. Required. Lattice spacing 2r, kernel
+  /// support 4r; particle mass ρ0 / Σ W over the rest lattice, so that a
+  /// particle on it has exactly the rest density (about ρ0 (2r)³).
   double particleRadius = 0;
   /// Smoothing kernel; key `kernel`, "cubic" (default) or "wendland".
   KernelType kernel = KernelType::CubicSpline;
