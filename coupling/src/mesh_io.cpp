@@ -189,6 +189,7 @@ std::string readWithAssimp(const std::string& path, const Vec3& scale, TriangleM
 }
 
 // The child's answer: vertex and triangle counts, then both arrays.
+static_assert(sizeof(Vec3) == 3 * sizeof(Real), "a vertex is three packed scalars");
 std::string serialise(const TriangleMesh& mesh) {
   const std::uint64_t counts[2] = {mesh.vertices.size(), mesh.triangles.size()};
   std::string out(sizeof counts + mesh.vertices.size() * sizeof(Vec3) +
@@ -197,7 +198,8 @@ std::string serialise(const TriangleMesh& mesh) {
   char* at = out.data();
   std::memcpy(at, counts, sizeof counts);
   at += sizeof counts;
-  if (!mesh.vertices.empty()) std::memcpy(at, mesh.vertices.data(), mesh.vertices.size() * sizeof(Vec3));
+  if (!mesh.vertices.empty())
+    std::memcpy(at, mesh.vertices.data()->data(), mesh.vertices.size() * sizeof(Vec3));
   at += mesh.vertices.size() * sizeof(Vec3);
   if (!mesh.triangles.empty())
     std::memcpy(at, mesh.triangles.data(), mesh.triangles.size() * sizeof(mesh.triangles[0]));
@@ -215,7 +217,7 @@ bool deserialise(const std::string& in, TriangleMesh& mesh) {
   mesh.vertices.resize(std::size_t(counts[0]));
   mesh.triangles.resize(std::size_t(counts[1]));
   const char* at = in.data() + sizeof counts;
-  if (counts[0]) std::memcpy(static_cast<void*>(mesh.vertices.data()), at, mesh.vertices.size() * sizeof(Vec3));
+  if (counts[0]) std::memcpy(mesh.vertices.data()->data(), at, mesh.vertices.size() * sizeof(Vec3));
   at += mesh.vertices.size() * sizeof(Vec3);
   if (counts[1]) std::memcpy(mesh.triangles.data(), at, mesh.triangles.size() * sizeof(mesh.triangles[0]));
   return true;
