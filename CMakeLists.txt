@@ -8,6 +8,7 @@ option(FLOTSAM_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(FLOTSAM_BUILD_CLI "Build the flotsam program and its scene reader" ON)
 option(FLOTSAM_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(FLOTSAM_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies the sanitizers)" OFF)
+option(FLOTSAM_VALIDATE "Check the libraries' invariants (FLOTSAM_ASSERT) in Release builds too; on with the sanitizers" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(FlotsamWarnings)
