@@ -4,6 +4,8 @@
 # Micro benchmarks (Google Benchmark): neighbour search and one WCSPH step.
 add_executable(bench_micro bench_micro.cpp)
 target_link_libraries(bench_micro PRIVATE flotsam::fluid benchmark::benchmark OpenMP::OpenMP_CXX)
+# The neighbour search is the core's own: its header is read from src/.
+target_include_directories(bench_micro PRIVATE ${PROJECT_SOURCE_DIR}/src)
 flotsam_set_warnings(bench_micro)
 
 # Macro benchmark: the dam break scene run to a simulated duration, repeated.

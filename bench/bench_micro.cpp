@@ -7,8 +7,9 @@
 // clock (UseRealTime): the OpenMP workers' time is not in the main thread's
 // CPU time. See bench/README.md for how to run and where results go.
 #include <flotsam/fluid_world.h>
-#include <flotsam/neighbor_search.h>
 #include <flotsam/sampling.h>
+
+#include "neighbors/neighbor_search.h"  // the core's own, from src/
 
 #include <benchmark/benchmark.h>
 

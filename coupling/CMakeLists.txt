@@ -25,4 +25,10 @@ target_include_directories(flotsam_coupling PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(flotsam_coupling PUBLIC flotsam::fluid Bullet::Bullet PRIVATE assimp::assimp ccd)
+# The core's private headers the coupling shares (src/invariants.h,
+# src/slot_pool.h); never its state or solvers.
+target_include_directories(flotsam_coupling PRIVATE ${PROJECT_SOURCE_DIR}/src)
+if(FLOTSAM_VALIDATE OR FLOTSAM_SANITIZE OR FLOTSAM_FUZZ)
+  target_compile_definitions(flotsam_coupling PUBLIC FLOTSAM_VALIDATE)
+endif()
 flotsam_set_warnings(flotsam_coupling)

@@ -2,11 +2,18 @@ add_library(flotsam_fluid
   kernels/kernels.cpp
   neighbors/neighbor_search.cpp
   sampling/sampling.cpp
+  neighbors/reorder.cpp
   boundary/akinci2012.cpp
+  boundary/boundary_sets.cpp
+  boundary/boundary_loads.cpp
+  density.cpp
   forces/non_pressure.cpp
   solvers/registry.cpp
   solvers/wcsph.cpp
   solvers/dfsph.cpp
+  integration.cpp
+  time_step.cpp
+  diagnostics.cpp
   fluid_world.cpp
 )
 add_library(flotsam::fluid ALIAS flotsam_fluid)
@@ -15,8 +22,16 @@ target_compile_features(flotsam_fluid PUBLIC cxx_std_20)
 target_include_directories(flotsam_fluid PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The private headers, by their path under src/ ("boundary/boundary_sets.h").
+target_include_directories(flotsam_fluid PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(flotsam_fluid PUBLIC Eigen3::Eigen PRIVATE OpenMP::OpenMP_CXX)
 if(FLOTSAM_DOUBLE)
   target_compile_definitions(flotsam_fluid PUBLIC FLOTSAM_DOUBLE)
+endif()
+# FLOTSAM_ASSERT (src/invariants.h) is on without NDEBUG; these builds turn
+# it on in Release too. PUBLIC, so that code inlined from the core into its
+# users checks the same invariants.
+if(FLOTSAM_VALIDATE OR FLOTSAM_SANITIZE OR FLOTSAM_FUZZ)
+  target_compile_definitions(flotsam_fluid PUBLIC FLOTSAM_VALIDATE)
 endif()
 flotsam_set_warnings(flotsam_fluid)

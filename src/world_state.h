@@ -2,28 +2,17 @@
 // Private to the fluid core: the state a FluidWorld shares with its solvers.
 
 #include <flotsam/fluid_world.h>
-#include <flotsam/neighbor_search.h>
+
+#include "boundary/boundary_sets.h"
+#include "diagnostics.h"
+#include "neighbors/neighbor_search.h"
+#include "slot_pool.h"
 
 #include <vector>
 
 namespace flotsam {
 
-/// One boundary set's slot.
-struct BoundarySlot {
-  bool alive = false;
-  std::uint32_t generation = 0;
-  BoundaryMotion motion = BoundaryMotion::Static;
-  bool reportLoad = true;
-  std::vector<Vec3> local;    ///< samples in the set's frame
-  std::vector<Real> volume;   ///< Akinci V_b, m³
-  std::vector<Vec3> world;    ///< samples in the world, as of the last update
-  RigidState state;
-  Aabb localBounds;
-  BoundaryLoad load;
-  bool active = false;        ///< near the fluid in this step
-};
-
-struct FluidWorld::State {
+struct WorldState {
   // Fluid particles, one array per attribute (see FluidWorld for why).
   std::vector<Vec3> x, v, a;
   std::vector<Real> rho, p;
@@ -34,10 +23,8 @@ struct FluidWorld::State {
   // Scratch of the solvers, sized with the particles.
   std::vector<Real> scratch0, scratch1;
 
-  std::vector<BoundarySlot> sets;
-  /// Indices of the slots of removed sets, a min-heap, for addBoundary to
-  /// reuse the lowest: a scan for a free slot made adding n sets cost n².
-  std::vector<std::uint32_t> freeSets;
+  /// The boundary sets by slot (boundary/boundary_sets.h).
+  SlotPool<BoundarySlot> sets;
 
   // Boundary samples taking part in this step, gathered from the active sets.
   // Ψ_b = ρ0 V_b is stored so that the loops multiply once.
@@ -59,11 +46,6 @@ struct FluidWorld::State {
   std::vector<Vec3> boundaryPairAccel;
 
   /// diagnose()'s partial sums, one per fixed block of particles.
-  struct DiagnosticBlock {
-    double sumErr = 0, maxErr = 0, ke = 0, v2max = 0;
-    bool finite = true;
-    std::size_t escaped = 0;
-  };
   std::vector<DiagnosticBlock> diagnosticBlocks;
 
   Aabb fluidBounds;

@@ -1,4 +1,6 @@
 #include "body_guard.h"
+#include "invariants.h"
+#include "slot_pool.h"
 
 #include <flotsam/coupling/bullet_math.h>
 #include <flotsam/coupling/fluid_coupling.h>
@@ -159,9 +161,11 @@ struct FluidCoupling::Body {
   Quat q0 = Quat::Identity(), q1 = Quat::Identity();
 };
 
+struct FluidCoupling::Bodies : SlotPool<FluidCoupling::Body> {};
+
 FluidCoupling::FluidCoupling(btDiscreteDynamicsWorld& world, FluidWorld& fluid,
                              const CouplingDef& def)
-    : m_world(&world), m_fluid(&fluid), m_def(def) {
+    : m_world(&world), m_fluid(&fluid), m_def(def), m_bodies(std::make_unique<Bodies>()) {
   m_prevPre = CallbackPeek::pre(world);
   m_prevPost = CallbackPeek::post(world);
   {
@@ -177,7 +181,7 @@ FluidCoupling::~FluidCoupling() {
   void* userInfo = m_world->getWorldUserInfo();
   m_world->setInternalTickCallback(m_prevPre, userInfo, true);
   m_world->setInternalTickCallback(m_prevPost, userInfo, false);
-  for (Body& b : m_bodies)
+  for (Body& b : *m_bodies)
     if (b.alive) m_fluid->removeBoundary(b.set);
   std::lock_guard lock(registryMutex());
   registry().erase(m_world);
@@ -207,69 +211,50 @@ BodyHandle FluidCoupling::addBody(btRigidBody& body, std::string* error) {
   state.angularVelocity = fromBullet(body.getAngularVelocity());
   m_fluid->setRigidState(set, state);
 
-  std::size_t slot = m_bodies.size();
-  if (!m_freeBodies.empty()) {  // the lowest free slot, as a scan would find
-    std::pop_heap(m_freeBodies.begin(), m_freeBodies.end(), std::greater<>());
-    slot = m_freeBodies.back();
-    m_freeBodies.pop_back();
-  } else {
-    m_bodies.emplace_back();
-  }
-  Body& b = m_bodies[slot];
-  const std::uint32_t generation = b.generation + 1;
-  b = Body{};
-  b.alive = true;
-  b.generation = generation;
+  const std::uint32_t slot = m_bodies->acquire();
+  Body& b = (*m_bodies)[slot];
   b.body = &body;
   b.set = set;
   b.samples = count;
   if (m_def.leakGuard) b.guard = BodyGuard::forShape(*shape);
-  return {std::uint32_t(slot + 1), generation};
+  return m_bodies->handleOf<BodyTag>(slot);
 }
 
 bool FluidCoupling::removeBody(BodyHandle h) {
-  if (h.isNull() || h.index > m_bodies.size()) return false;
-  Body& b = m_bodies[h.index - 1];
-  if (!b.alive || b.generation != h.generation) return false;
-  m_fluid->removeBoundary(b.set);
-  const std::uint32_t generation = b.generation;
-  b = Body{};
-  b.generation = generation;
-  m_freeBodies.push_back(h.index - 1);
-  std::push_heap(m_freeBodies.begin(), m_freeBodies.end(), std::greater<>());
+  Body* b = m_bodies->find(h);
+  if (!b) return false;
+  m_fluid->removeBoundary(b->set);
+  m_bodies->release(h.index - 1);
   return true;
 }
 
 std::optional<AverageLoad> FluidCoupling::averageLoad(BodyHandle h) const {
-  if (h.isNull() || h.index > m_bodies.size()) return std::nullopt;
-  const Body& b = m_bodies[h.index - 1];
-  if (!b.alive || b.generation != h.generation) return std::nullopt;
+  const Body* b = m_bodies->find(h);
+  if (!b) return std::nullopt;
   AverageLoad load;
   if (m_window > 0) {
-    load.force = (b.impulse / m_window).cast<Real>();
-    load.torque = (b.angularImpulse / m_window).cast<Real>();
+    load.force = (b->impulse / m_window).cast<Real>();
+    load.torque = (b->angularImpulse / m_window).cast<Real>();
   }
   return load;
 }
 
 void FluidCoupling::resetAverages() {
   m_window = 0;
-  for (Body& b : m_bodies) {
+  for (Body& b : *m_bodies) {
     b.impulse.setZero();
     b.angularImpulse.setZero();
   }
 }
 
 std::size_t FluidCoupling::sampleCount(BodyHandle h) const {
-  if (h.isNull() || h.index > m_bodies.size()) return 0;
-  const Body& b = m_bodies[h.index - 1];
-  return b.alive && b.generation == h.generation ? b.samples : 0;
+  const Body* b = m_bodies->find(h);
+  return b ? b->samples : 0;
 }
 
 BoundaryId FluidCoupling::boundaryOf(BodyHandle h) const {
-  if (h.isNull() || h.index > m_bodies.size()) return {};
-  const Body& b = m_bodies[h.index - 1];
-  return b.alive && b.generation == h.generation ? b.set : BoundaryId{};
+  const Body* b = m_bodies->find(h);
+  return b ? b->set : BoundaryId{};
 }
 
 CouplingReport FluidCoupling::takeReport() {
@@ -294,7 +279,7 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       Quat q;
     };
     std::vector<Live> live;
-    for (Body& b : m_bodies) {
+    for (Body& b : *m_bodies) {
       if (!b.alive) continue;
       btRigidBody& rb = *b.body;
       // The body's own transform, not the motion state's interpolated one.
@@ -358,7 +343,9 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       }
       const Real h = Real(stats.dt);
       for (Live& l : live) {
-        const BoundaryLoad load = *m_fluid->load(l.b->set);
+        const std::optional<BoundaryLoad> setLoad = m_fluid->load(l.b->set);
+        FLOTSAM_ASSERT(setLoad.has_value(), "a registered body's boundary set was removed behind the coupling");
+        const BoundaryLoad load = setLoad.value_or(BoundaryLoad{});
         l.b->impulse += (load.force * h).cast<double>();
         l.b->angularImpulse += (load.torque * h).cast<double>();
         if (load.contacts > 0) l.b->touched = true;
@@ -418,7 +405,7 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
 
 void FluidCoupling::postTick(btDynamicsWorld& world, double tick) {
   const auto tickStart = Clock::now();
-  for (Body& b : m_bodies) {
+  for (Body& b : *m_bodies) {
     if (!b.alive || !b.touched) continue;
     btRigidBody& rb = *b.body;
     if (rb.isStaticOrKinematicObject() || rb.getInvMass() <= 0) continue;

@@ -1,7 +1,8 @@
 // Boundary volumes after Akinci et al. 2012, eq. 4: V_b = 1 / Σ_k W(x_b − x_k),
 // the sum over the boundary samples k near b (b itself included).
-#include <flotsam/boundary.h>
-#include <flotsam/neighbor_search.h>
+#include "akinci2012.h"
+
+#include "../neighbors/neighbor_search.h"
 
 namespace flotsam {
 

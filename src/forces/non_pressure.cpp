@@ -22,7 +22,7 @@
 namespace flotsam {
 
 void computeNonPressureAccelerations(KernelType kernel, Real support, const NonPressureParams& p,
-                                     FluidWorld::State& s, int threads) {
+                                     WorldState& s, int threads) {
   const std::size_t n = s.x.size();
   const int nthreads = threads > 0 ? threads : 0;
   const bool viscous = p.viscosity > 0;
@@ -77,7 +77,7 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
   });
 }
 
-void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, FluidWorld::State& s, int threads) {
+void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s, int threads) {
   if (!(p.boundaryViscosity > 0) || !s.anyLoadReported ||
       s.boundaryPairAccel.size() != s.boundaryNbrs.indices.size())
     return;

@@ -20,7 +20,7 @@ struct NonPressureParams {
 /// and, when a boundary set reports its load, the boundary viscosity's part
 /// per fluid–boundary pair into s.boundaryPairAccel (zero otherwise).
 void computeNonPressureAccelerations(KernelType kernel, Real support, const NonPressureParams& p,
-                                     FluidWorld::State& s, int threads);
+                                     WorldState& s, int threads);
 
 /// Scales the boundary viscosity between the fluid and each free body (a
 /// rigid set whose RigidState responds to force) by β = 1 / (1 + dt tr(W K)),
@@ -33,6 +33,6 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
 /// λ(W K) < 1 for every mode, so the body relaxes to the fluid's velocity
 /// instead; a heavy body (W K dt ≪ 1) keeps its friction. Needs the pairs
 /// recorded (s.boundaryPairAccel).
-void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, FluidWorld::State& s, int threads);
+void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s, int threads);
 
 }  // namespace flotsam

@@ -1,4 +1,4 @@
-#include <flotsam/neighbor_search.h>
+#include "neighbor_search.h"
 
 #include <algorithm>
 #include <stdexcept>
@@ -227,6 +227,18 @@ std::uint64_t spreadBits(std::uint64_t v) {
   return v;
 }
 }  // namespace
+
+Aabb finiteBounds(std::span<const Vec3> x) {
+  Aabb bounds{Vec3::Constant(std::numeric_limits<Real>::max()),
+              Vec3::Constant(std::numeric_limits<Real>::lowest())};
+  for (const Vec3& p : x)
+    if (p.allFinite()) {
+      bounds.lo = bounds.lo.cwiseMin(p);
+      bounds.hi = bounds.hi.cwiseMax(p);
+    }
+  if (!(bounds.lo.array() <= bounds.hi.array()).all()) bounds = Aabb{};
+  return bounds;
+}
 
 std::vector<std::uint32_t> UniformGrid::zOrder(std::span<const Vec3> points) const {
   const std::size_t n = points.size();

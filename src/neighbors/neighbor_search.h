@@ -1,6 +1,6 @@
 #pragma once
-/// @file neighbor_search.h
-/// Uniform-grid neighbour search with contiguous neighbour lists.
+// Private to the fluid core (tests and benchmarks include it from src/):
+// uniform-grid neighbour search with contiguous neighbour lists.
 ///
 /// The grid's cells are at least the search radius wide, so every neighbour of
 /// a point lies in the 3×3×3 block of cells around it. Points are sorted by cell
@@ -149,6 +149,9 @@ void resizeWithoutCopy(std::vector<T>& v, std::size_t size) {
   v.resize(size);
 }
 
+/// Bounds of the finite points; an empty box at the origin when there are none.
+[[nodiscard]] Aabb finiteBounds(std::span<const Vec3> points);
+
 /// For each query point, the points of `grid` (indexing `points`, which the
 /// grid was built from) closer than `radius`. With `excludeSelf`, queries and
 /// points are the same set and i is left out of its own list. `threads` ≤ 0
@@ -158,6 +161,5 @@ void resizeWithoutCopy(std::vector<T>& v, std::size_t size) {
 void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
                         std::span<const Vec3> queries, Real radius, bool excludeSelf,
                         NeighborLists& out, int threads);
-
 
 }  // namespace flotsam

@@ -18,7 +18,7 @@
 // body feel the pressure at its face; for the divergence solve p_b = p_i,
 // since that pressure has no hydrostatic part). Both solvers thus push on a
 // wall and on a body with the same law, and a body's load is exactly minus
-// the wall terms on the fluid (State::boundaryPairAccel).
+// the wall terms on the fluid (WorldState::boundaryPairAccel).
 //
 // Factor ([BK17] eq. 11, in the form that yields a pressure rather than
 // the SCA paper's κ_i = p_i/ρ_i):
@@ -148,9 +148,9 @@ Real pushOutSpeed(const FluidDef& def) {
 
 class Dfsph final : public PressureSolver {
  public:
-  void initialize(FluidWorld&, FluidWorld::State&) override {}
+  void initialize(FluidWorld&, WorldState&) override {}
 
-  int solve(FluidWorld& world, FluidWorld::State& s, double dt, int threads) override {
+  int solve(FluidWorld& world, WorldState& s, double dt, int threads) override {
     m_converged = true;
     m_divergenceIterations = 0;
     if (s.x.empty() || !(dt > 0)) return 0;
@@ -171,7 +171,7 @@ class Dfsph final : public PressureSolver {
   enum class Mirror { Plain, Hydrostatic };
 
   struct Context {
-    FluidWorld::State& s;
+    WorldState& s;
     Real m, rho0, dt;
     Vec3 g;
     int nthreads;
@@ -189,7 +189,7 @@ class Dfsph final : public PressureSolver {
   };
 
   template <class Kernel>
-  int solveWith(const Kernel& K, FluidWorld& world, FluidWorld::State& s, Real dt, int threads) {
+  int solveWith(const Kernel& K, FluidWorld& world, WorldState& s, Real dt, int threads) {
     const FluidDef& def = world.def();
     const std::size_t n = s.x.size();
     const Context c{s, world.particleMass(), def.restDensity, dt, def.gravity, threads > 0 ? threads : 0};
@@ -258,7 +258,7 @@ class Dfsph final : public PressureSolver {
         iterate(c, density, def.maxIterations, s.scratch0, m_aDens, densitySource);
     m_converged = divergenceConverged && m_lastConverged;
 
-    // The pressure reported (State::p) is what acted over the step: both
+    // The pressure reported (WorldState::p) is what acted over the step: both
     // solves' pressure accelerations are applied for the same dt, so it is
     // their sum, Pa (in the settled tank the divergence part adds 0.1%).
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
@@ -276,7 +276,7 @@ class Dfsph final : public PressureSolver {
   // α_i of [BK17] eq. 11 (see the file comment).
   template <class Kernel>
   void computeFactors(const Kernel& K, const Context& c) {
-    FluidWorld::State& s = c.s;
+    WorldState& s = c.s;
     const std::size_t n = s.x.size();
     const Real half = K.support / 2;
     const Real gradRef = c.m * std::abs(K.dWdrOverR(half)) * half;
@@ -343,7 +343,7 @@ class Dfsph final : public PressureSolver {
   // velocities u = m_base + dt a into m_u.
   void accelerations(const Context& c, const std::vector<Real>& P, Mirror mirror,
                      std::vector<Vec3>& out) {
-    FluidWorld::State& s = c.s;
+    WorldState& s = c.s;
     const std::size_t n = s.x.size();
     const int nt = c.nthreads;
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
@@ -386,7 +386,7 @@ class Dfsph final : public PressureSolver {
   // exerts, per contact: minus the wall terms of accelerations() for that
   // body's samples, in the same expressions (Newton's third law per iterate).
   void contactLoads(const Context& c, const std::vector<Real>& P, Mirror mirror, std::size_t i) {
-    FluidWorld::State& s = c.s;
+    WorldState& s = c.s;
     const std::uint32_t first = m_contactBegin[i], last = m_contactBegin[i + 1];
     if (first == last) return;
     const Real rhoi = s.rho[i];
@@ -418,7 +418,7 @@ class Dfsph final : public PressureSolver {
   // fn(k, b, e) for each boundary neighbour entry k of particle i whose
   // sample b belongs to a coupled body, with e that body's contact entry of i.
   template <class Fn>
-  void forEachBodySample(const FluidWorld::State& s, std::size_t i, Fn&& fn) const {
+  void forEachBodySample(const WorldState& s, std::size_t i, Fn&& fn) const {
     const std::uint32_t first = m_contactBegin[i];
     for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
       const std::uint32_t b = s.boundaryNbrs.indices[k];
@@ -452,7 +452,7 @@ class Dfsph final : public PressureSolver {
   }
 
   // The coupled bodies of this step: active rigid sets that respond to force.
-  void gatherBodies(const FluidWorld::State& s) {
+  void gatherBodies(const WorldState& s) {
     m_bodies.clear();
     m_bodyOfSlot.assign(s.sets.size(), -1);
     for (std::size_t slot = 0; slot < s.sets.size(); ++slot) {
@@ -477,7 +477,7 @@ class Dfsph final : public PressureSolver {
   // G = Σ g_b, T = Σ r_b × g_b, H = Σ h_b g_b, TH = Σ h_b r_b × g_b. Then
   // each body's viscous load of the step and its Woodbury gain.
   void gatherContacts(const Context& c) {
-    FluidWorld::State& s = c.s;
+    WorldState& s = c.s;
     const std::size_t n = s.x.size();
     const int nt = c.nthreads;
     m_contactBegin.resize(n + 1);
@@ -567,7 +567,7 @@ class Dfsph final : public PressureSolver {
   // The wall terms of accelerations(), added per fluid–sample pair; the same
   // expressions, so a body's load is minus what its samples did to the fluid.
   void recordWallPairs(const Context& c, const std::vector<Real>& P, Mirror mirror) {
-    FluidWorld::State& s = c.s;
+    WorldState& s = c.s;
     const std::size_t n = s.x.size();
     const int nt = c.nthreads;
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
@@ -594,7 +594,7 @@ class Dfsph final : public PressureSolver {
   // by toSource(i); m_error[i] from it.
   template <class ToSource>
   void densityRate(const Context& c, const Solve& solve, ToSource& toSource) {
-    FluidWorld::State& s = c.s;
+    WorldState& s = c.s;
     const std::size_t n = s.x.size();
     const int nt = c.nthreads;
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
@@ -688,7 +688,7 @@ class Dfsph final : public PressureSolver {
   // λ of the Woodbury update (see the file comment) per body, from the
   // sources in m_source, and J_iᵀ λ per contact into m_contactLambda.
   void bodyCorrections(const Context& c) {
-    const FluidWorld::State& s = c.s;
+    const WorldState& s = c.s;
     for (CoupledBody& body : m_bodies) body.rhs.setZero();
     const std::size_t n = s.x.size();
     for (std::size_t i = 0; i < n; ++i) {

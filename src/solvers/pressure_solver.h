@@ -9,17 +9,17 @@
 
 namespace flotsam {
 
-/// A pressure solver adds the pressure acceleration to State::a, given
+/// A pressure solver adds the pressure acceleration to WorldState::a, given
 /// densities, neighbour lists and the non-pressure accelerations already in a,
 /// and records per fluid–boundary pair the part it caused when loads are
-/// reported (State::boundaryPairAccel).
+/// reported (WorldState::boundaryPairAccel).
 class PressureSolver {
  public:
   virtual ~PressureSolver() = default;
   /// Called once before the first step with the world fully populated.
-  virtual void initialize(FluidWorld& world, FluidWorld::State& s) = 0;
+  virtual void initialize(FluidWorld& world, WorldState& s) = 0;
   /// Adds pressure accelerations for a step of `dt`; returns iterations taken.
-  virtual int solve(FluidWorld& world, FluidWorld::State& s, double dt, int threads) = 0;
+  virtual int solve(FluidWorld& world, WorldState& s, double dt, int threads) = 0;
   /// Upper bound on dt from the solver (e.g. the speed of sound), s.
   [[nodiscard]] virtual double maxTimeStep(const FluidWorld& world) const = 0;
   /// Whether the last solve reached its tolerance.

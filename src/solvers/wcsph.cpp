@@ -32,9 +32,9 @@ namespace {
 
 class Wcsph final : public PressureSolver {
  public:
-  void initialize(FluidWorld&, FluidWorld::State&) override {}
+  void initialize(FluidWorld&, WorldState&) override {}
 
-  int solve(FluidWorld& world, FluidWorld::State& s, double, int threads) override {
+  int solve(FluidWorld& world, WorldState& s, double, int threads) override {
     const FluidDef& def = world.def();
     const Real kappa = world.stiffness();
     const Real rho0 = def.restDensity;

@@ -13,3 +13,8 @@ flotsam_add_test(test_dfsph physics flotsam::fluid test_dfsph.cpp)
 flotsam_add_test_with_known_defects(test_extremes physics flotsam::fluid
   "Solvers/TallColumn.HoldsHydrostaticPressureWhenOneHundredParticlesDeep/dfsph"
   test_extremes.cpp)
+# Tests of the core's internals (the neighbour search, Akinci volumes) read
+# its private headers from src/, as a user's code never does.
+foreach(target test_neighbors test_density test_world_api test_conservation test_dfsph)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+endforeach()

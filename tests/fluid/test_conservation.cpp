@@ -20,6 +20,8 @@
 #include <flotsam/kernels.h>
 #include <flotsam/sampling.h>
 
+#include "boundary/akinci2012.h"  // the core's own, from src/
+
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,6 +1,6 @@
 // The grid search against the definition of a neighbour list: every point
 // closer than the radius, found by brute force over all pairs.
-#include <flotsam/neighbor_search.h>
+#include "neighbors/neighbor_search.h"  // the core's own, from src/
 
 #include <gtest/gtest.h>
 

@@ -7,23 +7,17 @@
 /// so that a fluid particle sees Ψ_b = ρ0 V_b as the mass of the missing fluid
 /// and dense or sparse sampling does not change what the fluid feels.
 
-#include <flotsam/kernels.h>
+#include <flotsam/handle.h>
 #include <flotsam/real.h>
 
 #include <cstdint>
-#include <span>
 #include <vector>
 
 namespace flotsam {
 
-/// Handle of a boundary set in a FluidWorld: index + generation, null when
-/// index is zero. A handle to a removed set is stale and is refused.
-struct BoundaryId {
-  std::uint32_t index = 0;       ///< 1-based slot, 0 = null
-  std::uint32_t generation = 0;  ///< bumped when the slot is reused
-  [[nodiscard]] bool isNull() const { return index == 0; }
-  friend bool operator==(BoundaryId, BoundaryId) = default;
-};
+/// Handle of a boundary set in a FluidWorld (handle.h): index + generation,
+/// null when index is zero. A handle to a removed set is stale and is refused.
+using BoundaryId = Handle<struct BoundaryTag>;
 
 /// How a boundary set moves.
 enum class BoundaryMotion {
@@ -83,11 +77,5 @@ struct BoundaryLoad {
   /// Fluid–sample pairs that produced the load; 0 when no fluid touched the set.
   std::size_t contacts = 0;
 };
-
-/// Akinci volumes V_b = 1/Σ_k W_bk for `points` (self term included), computed
-/// with the given kernel support. Exposed for tests and for the coupling,
-/// which computes a rigid body's volumes once in its own frame.
-[[nodiscard]] std::vector<Real> akinciVolumes(std::span<const Vec3> points, KernelType kernel,
-                                              Real support, int threads);
 
 }  // namespace flotsam

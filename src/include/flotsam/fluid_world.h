@@ -25,6 +25,7 @@
 namespace flotsam {
 
 class PressureSolver;
+struct WorldState;  // the particles and the step's scratch, defined in the core's sources
 
 /// Names of the pressure solvers this build has, as a scene names them
 /// ("wcsph", "dfsph"), in registry order.
@@ -231,23 +232,12 @@ class FluidWorld {
   /// determinism checks.
   [[nodiscard]] std::uint64_t stateHash() const;
 
-  /// Particle and neighbour state shared with the solvers (src/world_state.h).
-  struct State;
-
  private:
   explicit FluidWorld(const FluidDef& def);
 
   /// Neighbour search and densities; their wall times into `times` if given.
   void prepareStep(int threads, StepTimes* times = nullptr);
   void computeNonPressure(double dt, int threads);
-  void integrate(double dt, int threads);
-  [[nodiscard]] std::size_t confine(int threads);
-  void computeLoads();
-  void diagnose(StepStats& stats, int threads);
-  void reorder();
-  void updateBoundaryVolumes(int threads);
-  [[nodiscard]] Real deriveStiffness() const;
-  [[nodiscard]] double maxSpeed() const;
 
   FluidDef m_def;
   Real m_mass = 0;
@@ -255,7 +245,7 @@ class FluidWorld {
   double m_time = 0;
   std::uint64_t m_steps = 0;
 
-  std::unique_ptr<State> m_s;
+  std::unique_ptr<WorldState> m_s;
   std::unique_ptr<PressureSolver> m_solver;
 };
 

@@ -42,6 +42,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -52,13 +53,9 @@ class btRigidBody;
 
 namespace flotsam::coupling {
 
-/// Handle of a body registered with a FluidCoupling; null when index is 0.
-struct BodyHandle {
-  std::uint32_t index = 0;
-  std::uint32_t generation = 0;
-  [[nodiscard]] bool isNull() const { return index == 0; }
-  friend bool operator==(BodyHandle, BodyHandle) = default;
-};
+/// Handle of a body registered with a FluidCoupling (flotsam/handle.h):
+/// index + generation, null when index is 0; a removed body's is stale.
+using BodyHandle = Handle<struct BodyTag>;
 
 /// Settings of a coupling.
 struct CouplingDef {
@@ -130,6 +127,7 @@ class FluidCoupling {
   /// Number of boundary samples of a body (0 if stale).
   [[nodiscard]] std::size_t sampleCount(BodyHandle handle) const;
   /// The fluid's boundary set of a body (null if stale), e.g. for output.
+  /// The coupling owns the set: read it, never remove it.
   [[nodiscard]] BoundaryId boundaryOf(BodyHandle handle) const;
 
   /// Figures of the fluid steps since the last call; clears them.
@@ -146,11 +144,11 @@ class FluidCoupling {
 
  private:
   struct Body;
+  struct Bodies;  // the bodies' slots (the core's SlotPool), by handle
   btDiscreteDynamicsWorld* m_world;
   FluidWorld* m_fluid;
   CouplingDef m_def;
-  std::vector<Body> m_bodies;
-  std::vector<std::size_t> m_freeBodies;  // slots of removed bodies, a min-heap, for addBody to reuse
+  std::unique_ptr<Bodies> m_bodies;
   CouplingReport m_report;
   CouplingTimes m_times;
   bool m_diverged = false;

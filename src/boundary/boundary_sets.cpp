@@ -1,0 +1,144 @@
+// The registry of boundary sets (Akinci et al. 2012, "Versatile rigid-fluid
+// coupling for incompressible SPH", ACM TOG 31(4)): slots by handle, poses,
+// the sets' Akinci volumes (eq. 4, akinci2012.cpp) and gathering the
+// samples near the fluid into the step's arrays.
+#include "boundary_sets.h"
+
+#include "akinci2012.h"
+#include "../world_state.h"
+
+#include <algorithm>
+#include <limits>
+
+namespace flotsam {
+
+namespace {
+// Threads for the volumes of a set of `samples`: one for a small body, whose
+// few samples would cost less than opening a parallel region (thousands of
+// bodies each opening one spent their set-up waking threads).
+int smallSetThreads(std::size_t samples) {
+  constexpr std::size_t kSerialBelow = 4096;
+  return samples < kSerialBelow ? 1 : 0;
+}
+}  // namespace
+
+BoundaryId addBoundarySet(WorldState& s, const BoundaryDef& def, KernelType kernel, Real support) {
+  const std::uint32_t slot = s.sets.acquire();
+  BoundarySlot& set = s.sets[slot];
+  set.motion = def.motion;
+  set.reportLoad = def.reportLoad;
+  set.local = def.localPoints;
+  set.state.rotation = def.rotation.normalized();
+  set.state.translation = def.translation;
+  set.world.resize(set.local.size());
+  const Mat3 R = set.state.rotation.toRotationMatrix();
+  for (std::size_t k = 0; k < set.local.size(); ++k)
+    set.world[k] = R * set.local[k] + set.state.translation;
+  if (!set.local.empty()) {
+    set.localBounds = {set.local[0], set.local[0]};
+    for (const Vec3& p : set.local) {
+      set.localBounds.lo = set.localBounds.lo.cwiseMin(p);
+      set.localBounds.hi = set.localBounds.hi.cwiseMax(p);
+    }
+  }
+  if (def.motion == BoundaryMotion::Static)
+    s.staticVolumesDirty = true;
+  else
+    set.volume = akinciVolumes(set.local, kernel, support, smallSetThreads(set.local.size()));
+  return s.sets.handleOf<BoundaryTag>(slot);
+}
+
+bool removeBoundarySet(WorldState& s, BoundaryId id) {
+  BoundarySlot* set = s.sets.find(id);
+  if (!set) return false;
+  if (set->motion == BoundaryMotion::Static) s.staticVolumesDirty = true;
+  s.sets.release(id.index - 1);
+  return true;
+}
+
+bool setBoundaryRigidState(WorldState& s, BoundaryId id, const RigidState& state) {
+  BoundarySlot* set = s.sets.find(id);
+  if (!set || set->motion != BoundaryMotion::Rigid) return false;
+  set->state = state;
+  set->state.rotation.normalize();
+  return true;
+}
+
+void updateStaticVolumes(WorldState& s, KernelType kernel, Real support, int threads) {
+  // A wall sample next to another wall's samples must count them, or
+  // corners get too much volume.
+  std::vector<Vec3> all;
+  for (const BoundarySlot& set : s.sets)
+    if (set.alive && set.motion == BoundaryMotion::Static)
+      all.insert(all.end(), set.world.begin(), set.world.end());
+  const std::vector<Real> volume = akinciVolumes(all, kernel, support, threads);
+  std::size_t k = 0;
+  for (BoundarySlot& set : s.sets)
+    if (set.alive && set.motion == BoundaryMotion::Static) {
+      set.volume.assign(volume.begin() + std::ptrdiff_t(k),
+                        volume.begin() + std::ptrdiff_t(k + set.world.size()));
+      k += set.world.size();
+    }
+  s.staticVolumesDirty = false;
+}
+
+Aabb worldBounds(const BoundarySlot& set) {
+  const Mat3 R = set.state.rotation.toRotationMatrix();
+  Aabb world{Vec3::Constant(std::numeric_limits<Real>::max()),
+             Vec3::Constant(std::numeric_limits<Real>::lowest())};
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 corner((c & 1) ? set.localBounds.hi[0] : set.localBounds.lo[0],
+                      (c & 2) ? set.localBounds.hi[1] : set.localBounds.lo[1],
+                      (c & 4) ? set.localBounds.hi[2] : set.localBounds.lo[2]);
+    const Vec3 p = R * corner + set.state.translation;
+    world.lo = world.lo.cwiseMin(p);
+    world.hi = world.hi.cwiseMax(p);
+  }
+  return world;
+}
+
+bool overlaps(const Aabb& a, const Aabb& b) {
+  return (a.lo.array() <= b.hi.array()).all() && (a.hi.array() >= b.lo.array()).all();
+}
+
+void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach, int threads) {
+  const int nthreads = threads > 0 ? threads : 0;
+  s.bx.clear();
+  s.bv.clear();
+  s.bpsi.clear();
+  s.bset.clear();
+  s.anyLoadReported = false;
+  for (std::size_t slot = 0; slot < s.sets.size(); ++slot) {
+    BoundarySlot& set = s.sets[slot];
+    set.load = BoundaryLoad{};
+    set.active = false;
+    if (!set.alive || set.local.empty()) continue;
+    const Mat3 R = set.state.rotation.toRotationMatrix();
+    if (s.x.empty() || !overlaps(worldBounds(set), reach)) continue;
+    FLOTSAM_ASSERT(set.volume.size() == set.local.size(), "a boundary set's volumes are stale");
+    set.active = true;
+    s.anyLoadReported = s.anyLoadReported || set.reportLoad;
+    const std::size_t first = s.bx.size();
+    const std::size_t count = set.local.size();
+    s.bx.resize(first + count);
+    s.bv.resize(first + count);
+    if (set.motion == BoundaryMotion::Rigid) {
+      const RigidState st = set.state;
+#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
+      for (std::size_t k = 0; k < count; ++k) {
+        const Vec3 w = R * set.local[k] + st.translation;
+        set.world[k] = w;
+        s.bx[first + k] = w;
+        s.bv[first + k] = st.linearVelocity + st.angularVelocity.cross(w - st.translation);
+      }
+    } else {
+      std::copy(set.world.begin(), set.world.end(), s.bx.begin() + std::ptrdiff_t(first));
+      std::fill(s.bv.begin() + std::ptrdiff_t(first), s.bv.end(), Vec3::Zero());
+    }
+    // Ψ_b = ρ0 V_b, the mass of the fluid a sample stands for (Akinci et al. 2012).
+    for (std::size_t k = 0; k < count; ++k) s.bpsi.push_back(restDensity * set.volume[k]);
+    s.bset.insert(s.bset.end(), count, std::uint32_t(slot));
+  }
+}
+
+}  // namespace flotsam

@@ -1,0 +1,27 @@
+// Reordering along a Z-curve of the neighbour grid's cells. Neighbours are
+// near in memory, and the particles of a cell are consecutive, so that the
+// search, taking its queries in index order, gathers a cell's candidates
+// once for all of them and lays the lists out in the order the solvers'
+// loops read them. The curve follows the grid's cells: the grid's own
+// row-major order puts neighbours a slab apart, and a Z-curve not aligned
+// with the cells gives lists an order of their own (bench/results/
+// 2core-x86_64/NOTES.md, "Reordering").
+#include "reorder.h"
+
+#include "../world_state.h"
+
+namespace flotsam {
+
+void reorderParticles(WorldState& s, Real support) {
+  s.fluidGrid.build(s.x, support, finiteBounds(s.x), false);
+  const std::vector<std::uint32_t> perm = s.fluidGrid.zOrder(s.x);
+  applyPermutation(s.x, perm);
+  applyPermutation(s.v, perm);
+  applyPermutation(s.rho, perm);
+  applyPermutation(s.p, perm);
+  applyPermutation(s.id, perm);
+  applyPermutation(s.scratch0, perm);
+  applyPermutation(s.scratch1, perm);
+}
+
+}  // namespace flotsam

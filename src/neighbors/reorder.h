@@ -1,0 +1,29 @@
+#pragma once
+// Private to the fluid core: reordering the particles for locality.
+
+#include "../invariants.h"
+
+#include <flotsam/real.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace flotsam {
+
+struct WorldState;
+
+/// data[k] = old data[perm[k]]; `perm` is a permutation of data's indices.
+template <class T>
+void applyPermutation(std::vector<T>& data, const std::vector<std::uint32_t>& perm) {
+  FLOTSAM_ASSERT(data.size() == perm.size(), "a particle array is out of step with the particle count");
+  std::vector<T> out(data.size());
+  for (std::size_t k = 0; k < perm.size(); ++k) out[k] = data[perm[k]];
+  data.swap(out);
+}
+
+/// Sorts every per-particle array of `s` along a Z-curve of the cells of
+/// the grid the next search builds (the same points, bounds and cell size,
+/// `support`, m).
+void reorderParticles(WorldState& s, Real support);
+
+}  // namespace flotsam

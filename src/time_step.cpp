@@ -1,0 +1,94 @@
+// The time-step rule (CFL, viscous and solver bounds) and the stiffness of
+// the weakly compressible equation of state.
+#include "time_step.h"
+
+#include "world_state.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace flotsam {
+
+namespace {
+// Explicit Laplacian viscosity is stable for dt ≤ 0.1 h² / ν (h the smoothing
+// length, 2r); past it the viscous term overshoots and rings.
+constexpr double kViscousDtFactor = 0.1;
+// Speed assumed when the scene gives no way to move (no gravity, no initial
+// velocity), m/s: only sets the stiffness of an otherwise idle fluid.
+constexpr Real kMinExpectedSpeed = Real(0.1);
+// Speed of sound as a multiple of the expected maximum speed: density
+// fluctuates by about (v/c)² = 1%.
+constexpr Real kSoundSpeedFactor = 10;
+}  // namespace
+
+double maxFluidSpeed(const WorldState& s) {
+  Real v2 = 0;
+  for (const Vec3& v : s.v) {
+    const Real q = v.squaredNorm();
+    // NaN fails the comparison; diagnose() reports it.
+    if (q > v2) v2 = q;
+  }
+  return std::sqrt(double(v2));
+}
+
+Real deriveStiffness(const FluidDef& def, const WorldState& s) {
+  Real speed = def.expectedSpeed;
+  if (!(speed > 0)) {
+    const Real g = def.gravity.norm();
+    Real v0 = 0;
+    for (const Vec3& v : s.v) v0 = std::max(v0, v.norm());
+    for (const BoundarySlot& set : s.sets)
+      if (set.alive && set.motion == BoundaryMotion::Rigid)
+        v0 = std::max(v0, set.state.linearVelocity.norm());
+    Real drop = 0;
+    if (g > 0 && !s.x.empty()) {
+      const Vec3 up = -def.gravity / g;
+      Real top = std::numeric_limits<Real>::lowest(), bottom = std::numeric_limits<Real>::max();
+      for (const Vec3& p : s.x) {
+        top = std::max(top, up.dot(p));
+        bottom = std::min(bottom, up.dot(p));
+      }
+      // A solid above the fluid may fall into it: its height counts too.
+      for (const BoundarySlot& set : s.sets)
+        if (set.alive)
+          for (const Vec3& p : set.world) {
+            bottom = std::min(bottom, up.dot(p));
+            if (set.motion == BoundaryMotion::Rigid) top = std::max(top, up.dot(p));
+          }
+      drop = std::max(Real(0), top - bottom);
+    }
+    speed = std::max(kMinExpectedSpeed, std::sqrt(2 * g * drop + v0 * v0));
+  }
+  const Real c = kSoundSpeedFactor * speed;
+  return c * c;
+}
+
+double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBound) {
+  if (def.fixedDt > 0) return def.fixedDt;
+  double dt = def.dtMax;
+  const double v = maxFluidSpeed(s);
+  if (v > 0) dt = std::min(dt, double(def.cfl) * 2.0 * double(def.particleRadius) / v);
+  // Solids near the fluid move its particles too: a fast body must not cross
+  // more than the CFL fraction of a particle per step either.
+  const Aabb reach = s.fluidBounds.inflated(4 * def.particleRadius);
+  double solidSpeed = 0;
+  for (const BoundarySlot& set : s.sets) {
+    if (!set.alive || set.motion != BoundaryMotion::Rigid || set.local.empty()) continue;
+    if (!overlaps(worldBounds(set), reach)) continue;
+    const Real arm = set.localBounds.lo.cwiseAbs().cwiseMax(set.localBounds.hi.cwiseAbs()).norm();
+    solidSpeed = std::max(solidSpeed, double(set.state.linearVelocity.norm() +
+                                             set.state.angularVelocity.norm() * arm));
+  }
+  if (solidSpeed > 0)
+    dt = std::min(dt, double(def.cfl) * 2.0 * double(def.particleRadius) / solidSpeed);
+  dt = std::min(dt, solverBound);
+  const double nu = std::max(def.viscosity, def.boundaryViscosity);
+  if (nu > 0) {
+    const double h = 2.0 * double(def.particleRadius);
+    dt = std::min(dt, kViscousDtFactor * h * h / nu);
+  }
+  return dt;
+}
+
+}  // namespace flotsam

@@ -1,0 +1,28 @@
+#pragma once
+// Private to the fluid core: the time-step rule and the WCSPH stiffness.
+
+#include <flotsam/fluid_world.h>
+
+namespace flotsam {
+
+struct WorldState;
+
+// Steps whose adaptive size falls below this fraction of dt_max are taken as
+// a blow-up: a healthy fluid never needs a millionth of its largest step.
+constexpr double kCollapsedDtFraction = 1e-6;
+
+/// The next step's size, s: fixed_dt if set, else the least of dt_max, the
+/// CFL bound cfl·2r/v for the fastest fluid particle and for the fastest
+/// rigid set near the fluid, `solverBound` (the pressure solver's, e.g. the
+/// speed of sound), and the viscous bound 0.1 h²/ν.
+[[nodiscard]] double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBound);
+
+/// The largest fluid speed, m/s (NaN speeds are skipped; diagnose() reports them).
+[[nodiscard]] double maxFluidSpeed(const WorldState& s);
+
+/// WCSPH stiffness κ = c², m²/s², from c = 10 × the expected maximum speed:
+/// FluidDef::expectedSpeed, or √(2 |g| H + v0²) from the particles and
+/// solids as they are now (FluidDef::stiffness documents H and v0).
+[[nodiscard]] Real deriveStiffness(const FluidDef& def, const WorldState& s);
+
+}  // namespace flotsam
