@@ -11,6 +11,7 @@ add_library(flotsam_fluid
   solvers/registry.cpp
   solvers/wcsph.cpp
   solvers/dfsph.cpp
+  solvers/dfsph_rigid_coupling.cpp
   integration.cpp
   time_step.cpp
   diagnostics.cpp

@@ -32,25 +32,20 @@
 // (the fluid and wall gradient sums) the particle's own part is (G + G_b)·G
 // rather than the paper's one-sided |G|². The two agree wherever fluid and
 // wall samples together fill the kernel (G = 0); at a surge front's tip on
-// the floor the one-sided α is about twice too long a step, and a particle
-// falling onto the floor at 0.75 m/s was sent back up at 1.4 m/s (measured
-// in the Martin–Moyce dam break at r = 2.5 mm).
+// the floor the one-sided α is about twice too long a step and bounces
+// particles off the floor.
 //
 // The divergence solve acts only where the velocities would leave a
 // particle compressed (ρ_i + dt Dρ_i/Dt > ρ0): a rarefied particle that is
-// being compressed is filling up, not violating incompressibility. Solving
-// for it anyway threw the spray sheet of that dam break apart at a 0.01%
-// tolerance (divergence pressures of 0.1 MPa on particles at 0.72 ρ0,
-// speeds of 9.5 m/s where the flow has 1.5).
+// being compressed is filling up, not violating incompressibility (solving
+// for it anyway threw a dam break's spray sheet apart).
 //
 // The clamp to compression only is the paper's: an update adds pressure
 // where the particle is compressed and never takes it away, so no pressure
 // is negative and a free surface (ρ < ρ0) does not pull. A projected update,
-// p ← max(0, p + α·source), which could also lower a pressure, was tried and
-// rejected: undamped it diverges on the checkerboard mode (the error grew
-// 1.15× per two iterations from the first compressed step), and damped by
-// 0.5 with a full warm start it carried errors from step to step until the
-// settled tank's pressure slope swung between −0.1 and 2.6.
+// p ← max(0, p + α·source), which could also lower a pressure, was rejected:
+// it diverges on the checkerboard mode, and damped it carries errors from
+// step to step (bench/results/2core-x86_64/NOTES.md).
 //
 // Strong coupling with free bodies (Gissler, Peer, Band, Bender, Teschner
 // 2019, "Interlinked SPH pressure solvers for strong fluid-rigid coupling",
@@ -86,11 +81,10 @@
 // extrapolation), and the final velocity change is then a single symmetric
 // sum, whose total momentum is zero to the rounding of one pass. Errors are
 // summed serially in index order (deterministic whatever the thread count).
+#include "dfsph_rigid_coupling.h"
 #include "pressure_solver.h"
 
 #include "../world_state.h"
-
-#include <Eigen/LU>
 
 #include <algorithm>
 #include <cmath>
@@ -107,31 +101,19 @@ namespace {
 // TimeStepDFSPH::divergenceSolve does. A full neighbourhood on the rest
 // lattice at support 4r has 26.
 constexpr std::size_t kMinDivergenceNeighbors = 20;
-// Warm starts. The density pressure is stored in Pa, which does not depend
-// on dt: the paper's rescaling of κ by the ratio of step sizes is the
-// identity in this form. The divergence pressure is stored as the impulse
-// p^v dt, Pa·s, and divided by the new dt. Both are halved, as in
+// Warm starts: the density pressure in Pa (independent of dt), the
+// divergence pressure as the impulse p^v dt, Pa·s. Both halved, as in
 // SPlisHSPlasH's TimeStepDFSPH: the update only adds pressure, so a warm
-// start that is too high cannot be taken back within the step. Measured on
-// the settled tank of test_dfsph.cpp (r = 10 mm, η = 0.1%, fitted
-// hydrostatic slope over the last of 2.5 s): 0.5 takes 9.6 iterations per
-// step, slope 0.99 ± 0.004; 0.75 takes 4.8, slope 1.0 ± 0.32 (0.45–2.1);
-// 1 lets the overshoot build up from step to step until the tank blows up
-// (21 m/s). SPlisHSPlasH also drops the warm start where the velocities
-// alone do not compress a particle; here that made the slope 40× noisier
-// (± 0.2) and is not done.
+// start too high cannot be taken back within the step; more, and the
+// settled tank's pressure grows noisy and then blows up (bench/results/
+// 2core-x86_64/NOTES.md).
 constexpr Real kDensityWarmStart = Real(0.5);
 constexpr Real kDivergenceWarmStart = Real(0.5);
-// Least iterations per solve. [BK17] Alg. 3 runs the density solve at least
-// twice ("l < 2"); without that a dam break, where most particles are at a
-// free surface below ρ0, meets the average tolerance with a few particles
-// compressed by 5% at a wall and lets them through it (185 r deep, measured).
-// Alg. 2 runs the divergence solve at least once ("l < 1"); that is not
-// copied: on the settled tank, forcing an update where the divergence is
-// already within tolerance made the fitted hydrostatic slope swing by up to
-// 30% (std over the last second 0.10–0.12, against 0.0015–0.0044 without, at
-// r = 10 mm; at 12.5 mm both are noisy, 0.10 and 0.08), and the dam break
-// stays inside its walls without it.
+// Least iterations per solve: the density solve at least twice, as [BK17]
+// Alg. 3 (a dam break's few compressed particles at a wall otherwise pass
+// the average tolerance and go through the wall); the divergence solve's
+// "at least once" of Alg. 2 is not copied (it makes the settled tank's
+// pressure noisy). Both measured in bench/results/2core-x86_64/NOTES.md.
 constexpr int kMinDensityIterations = 2;
 constexpr int kMinDivergenceIterations = 0;
 // α_i is set to zero where its denominator is below this fraction of one
@@ -168,7 +150,7 @@ class Dfsph final : public PressureSolver {
 
  private:
   // Which pressure a wall sample mirrors (see the file comment).
-  enum class Mirror { Plain, Hydrostatic };
+  using Mirror = DfsphMirror;
 
   struct Context {
     WorldState& s;
@@ -196,9 +178,9 @@ class Dfsph final : public PressureSolver {
     for (auto* v : {&m_alpha, &m_pr2, &m_source, &m_error, &m_pv, &m_wallVelocity, &m_wallReach})
       v->resize(n);
     for (auto* v : {&m_u, &m_base, &m_aDiv, &m_aDens, &m_wallGrad, &m_wallHead}) v->resize(n);
-    gatherBodies(s);
+    m_rigid.gatherBodies(s);
     computeFactors(K, c);
-    if (!m_bodies.empty()) gatherContacts(c);
+    if (!m_rigid.empty()) m_rigid.gatherContacts(s, m_alpha, c.m, c.g, c.nthreads);
     const int nt = c.nthreads;
 
     // (1) Divergence solve on the velocities the step starts with: source
@@ -221,7 +203,7 @@ class Dfsph final : public PressureSolver {
     // The bodies enter the density solve with the divergence solve's
     // pressure, the step's viscous load and their external accelerations
     // applied, as the fluid enters it with m_base below.
-    for (CoupledBody& body : m_bodies) {
+    for (DfsphRigidCoupling::CoupledBody& body : m_rigid.bodies) {
       body.baseV = body.v0 + dt * (body.invMass.cwiseProduct(body.force + body.viscousForce) + body.externalLinear);
       body.baseW = body.w0 + dt * (body.invInertia * (body.torque + body.viscousTorque) + body.externalAngular);
     }
@@ -251,7 +233,7 @@ class Dfsph final : public PressureSolver {
     const Real pushOut = c.rho0 * pushOutSpeed(def) * dt / (2 * def.particleRadius);
     auto densitySource = [&](std::size_t i) {
       Real error = share * (s.rho[i] - c.rho0);
-      if (!m_bodies.empty() && m_contactBegin[i] < m_contactBegin[i + 1]) error = std::min(error, pushOut);
+      if (!m_rigid.empty() && m_rigid.contactBegin[i] < m_rigid.contactBegin[i + 1]) error = std::min(error, pushOut);
       m_source[i] = error + dt * m_source[i];
     };
     const int densityIterations =
@@ -305,7 +287,7 @@ class Dfsph final : public PressureSolver {
         wallGrad += g;
         wallHead += head * g;
         // A coupled body's samples move with the iterate (densityRate).
-        if (m_bodies.empty() || m_bodyOfSlot[s.bset[b]] < 0)
+        if (m_rigid.empty() || m_rigid.bodyOfSlot[s.bset[b]] < 0)
           wallVelocity += s.bv[b].dot(g);
         else
           touchesBody = true;
@@ -335,8 +317,7 @@ class Dfsph final : public PressureSolver {
 
   // Pressure of wall sample b as seen from fluid particle i (p_i > 0).
   static Real wallPressure(const Context& c, Mirror mirror, Real pi, Real rhoi, const Vec3& xib) {
-    // x_b − x_i = −xib.
-    return mirror == Mirror::Hydrostatic ? std::max(Real(0), pi - rhoi * c.g.dot(xib)) : pi;
+    return dfsphWallPressure(c.g, mirror, pi, rhoi, xib);
   }
 
   // a = a(P) for pressures P (Pa), into `out`, given m_pr2 = P/ρ²; and the
@@ -377,191 +358,9 @@ class Dfsph final : public PressureSolver {
       }
       out[i] = a;
       m_u[i] = m_base[i] + c.dt * a;
-      if (!m_bodies.empty()) contactLoads(c, P, mirror, i);
+      if (!m_rigid.empty()) m_rigid.contactLoads(c.s, c.m, c.g, P, mirror, pr2i, m_wallReach[i], i);
     }
-    if (!m_bodies.empty()) updateBodyVelocities(c);
-  }
-
-  // The force and torque on each coupled body that particle i's pressure
-  // exerts, per contact: minus the wall terms of accelerations() for that
-  // body's samples, in the same expressions (Newton's third law per iterate).
-  void contactLoads(const Context& c, const std::vector<Real>& P, Mirror mirror, std::size_t i) {
-    WorldState& s = c.s;
-    const std::uint32_t first = m_contactBegin[i], last = m_contactBegin[i + 1];
-    if (first == last) return;
-    const Real rhoi = s.rho[i];
-    const Real pr2i = m_pr2[i];
-    for (std::uint32_t e = first; e < last; ++e) {
-      m_contactForce[e] = Vec3::Zero();
-      m_contactTorque[e] = Vec3::Zero();
-    }
-    if (!(P[i] > 0)) return;
-    if (mirror == Mirror::Plain || P[i] >= rhoi * m_wallReach[i]) {
-      const Real head = mirror == Mirror::Hydrostatic ? 1 / rhoi : 0;
-      for (std::uint32_t e = first; e < last; ++e) {
-        m_contactForce[e] = c.m * (2 * pr2i * m_contactG[e] - head * m_contactH[e]);
-        m_contactTorque[e] = c.m * (2 * pr2i * m_contactT[e] - head * m_contactTH[e]);
-      }
-      return;
-    }
-    const Real invRho2 = 1 / (rhoi * rhoi);
-    const Vec3 xi = s.x[i];
-    forEachBodySample(s, i, [&](std::uint32_t k, std::uint32_t b, std::uint32_t e) {
-      const Vec3 xib = xi - s.bx[b];
-      const Real pb = wallPressure(c, mirror, P[i], rhoi, xib);
-      const Vec3 f = c.m * s.bpsi[b] * (pr2i + pb * invRho2) * (xib * s.boundaryGradScale[k]);
-      m_contactForce[e] += f;
-      m_contactTorque[e] += (s.bx[b] - m_bodies[m_contactBody[e]].centre).cross(f);
-    });
-  }
-
-  // fn(k, b, e) for each boundary neighbour entry k of particle i whose
-  // sample b belongs to a coupled body, with e that body's contact entry of i.
-  template <class Fn>
-  void forEachBodySample(const WorldState& s, std::size_t i, Fn&& fn) const {
-    const std::uint32_t first = m_contactBegin[i];
-    for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
-      const std::uint32_t b = s.boundaryNbrs.indices[k];
-      const std::int32_t body = m_bodyOfSlot[s.bset[b]];
-      if (body < 0) continue;
-      std::uint32_t e = first;
-      while (m_contactBody[e] != std::uint32_t(body)) ++e;
-      fn(k, b, e);
-    }
-  }
-
-  // Each body's pressure force and torque of the iterate, summed over its
-  // contacts in index order, and the velocity they give it over the step.
-  void updateBodyVelocities(const Context& c) {
-    for (CoupledBody& body : m_bodies) {
-      body.forceSum.setZero();
-      body.torqueSum.setZero();
-    }
-    const std::size_t contacts = m_contactBody.size();
-    for (std::size_t e = 0; e < contacts; ++e) {
-      CoupledBody& body = m_bodies[m_contactBody[e]];
-      body.forceSum += m_contactForce[e].cast<double>();
-      body.torqueSum += m_contactTorque[e].cast<double>();
-    }
-    for (CoupledBody& body : m_bodies) {
-      body.force = body.forceSum.cast<Real>();
-      body.torque = body.torqueSum.cast<Real>();
-      body.v = body.baseV + c.dt * body.invMass.cwiseProduct(body.force);
-      body.w = body.baseW + c.dt * (body.invInertia * body.torque);
-    }
-  }
-
-  // The coupled bodies of this step: active rigid sets that respond to force.
-  void gatherBodies(const WorldState& s) {
-    m_bodies.clear();
-    m_bodyOfSlot.assign(s.sets.size(), -1);
-    for (std::size_t slot = 0; slot < s.sets.size(); ++slot) {
-      const BoundarySlot& set = s.sets[slot];
-      if (!set.alive || !set.active || set.motion != BoundaryMotion::Rigid || !set.state.responds()) continue;
-      m_bodyOfSlot[slot] = std::int32_t(m_bodies.size());
-      CoupledBody body;
-      body.centre = set.state.translation;
-      body.invMass = set.state.inverseMass;
-      body.invInertia = set.state.inverseInertia;
-      body.v0 = body.baseV = body.v = set.state.linearVelocity;
-      body.w0 = body.baseW = body.w = set.state.angularVelocity;
-      body.externalLinear = set.state.externalAcceleration;
-      body.externalAngular = set.state.externalAngularAcceleration;
-      m_bodies.push_back(body);
-    }
-  }
-
-  // Per fluid particle, one contact per coupled body among its boundary
-  // neighbours (in order of first appearance), with the step's sums over
-  // that body's samples b (r_b = x_b − centre, g_b = Ψ_b ∇W_ib, h_b = g·x_ib):
-  // G = Σ g_b, T = Σ r_b × g_b, H = Σ h_b g_b, TH = Σ h_b r_b × g_b. Then
-  // each body's viscous load of the step and its Woodbury gain.
-  void gatherContacts(const Context& c) {
-    WorldState& s = c.s;
-    const std::size_t n = s.x.size();
-    const int nt = c.nthreads;
-    m_contactBegin.resize(n + 1);
-    constexpr std::size_t kMaxBodiesPerParticle = 16;
-    auto distinctBodies = [&](std::size_t i, std::uint32_t* out) {
-      std::size_t count = 0;
-      for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
-        const std::int32_t body = m_bodyOfSlot[s.bset[s.boundaryNbrs.indices[k]]];
-        if (body < 0) continue;
-        bool seen = false;
-        for (std::size_t q = 0; q < count && !seen; ++q) seen = out[q] == std::uint32_t(body);
-        if (!seen && count < kMaxBodiesPerParticle) out[count++] = std::uint32_t(body);
-      }
-      return count;
-    };
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) {
-      std::uint32_t ids[kMaxBodiesPerParticle];
-      m_contactBegin[i + 1] = std::uint32_t(distinctBodies(i, ids));
-    }
-    m_contactBegin[0] = 0;
-    for (std::size_t i = 0; i < n; ++i) m_contactBegin[i + 1] += m_contactBegin[i];
-    const std::size_t contacts = m_contactBegin[n];
-    m_contactBody.resize(contacts);
-    for (auto* v : {&m_contactG, &m_contactT, &m_contactH, &m_contactTH, &m_contactForce, &m_contactTorque})
-      v->assign(contacts, Vec3::Zero());
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t first = m_contactBegin[i];
-      if (first == m_contactBegin[i + 1]) continue;
-      distinctBodies(i, &m_contactBody[first]);
-      const Vec3 xi = s.x[i];
-      forEachBodySample(s, i, [&](std::uint32_t k, std::uint32_t b, std::uint32_t e) {
-        const Vec3 xib = xi - s.bx[b];
-        const Vec3 g = s.bpsi[b] * (xib * s.boundaryGradScale[k]);
-        const Vec3 t = (s.bx[b] - m_bodies[m_contactBody[e]].centre).cross(g);
-        const Real head = c.g.dot(xib);
-        m_contactG[e] += g;
-        m_contactT[e] += t;
-        m_contactH[e] += head * g;
-        m_contactTH[e] += head * t;
-      });
-    }
-    // The viscous load of the step (non-pressure pairs, recorded when a set
-    // reports its load: a coupled body always does), in index order.
-    const bool viscous = s.anyLoadReported && s.boundaryPairAccel.size() == s.boundaryNbrs.indices.size();
-    for (CoupledBody& body : m_bodies) {
-      body.forceSum.setZero();
-      body.torqueSum.setZero();
-      body.gramian.setZero();
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t first = m_contactBegin[i], last = m_contactBegin[i + 1];
-      if (first == last) continue;
-      if (viscous)
-        for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
-          const std::uint32_t b = s.boundaryNbrs.indices[k];
-          const std::int32_t body = m_bodyOfSlot[s.bset[b]];
-          if (body < 0) continue;
-          CoupledBody& cb = m_bodies[std::size_t(body)];
-          const Eigen::Vector3d f = -double(c.m) * s.boundaryPairAccel[k].cast<double>();
-          cb.forceSum += f;
-          cb.torqueSum += (s.bx[b] - cb.centre).cast<double>().cross(f);
-        }
-      const double weight = double(m_alpha[i]) / (double(s.rho[i]) * double(s.rho[i]));
-      for (std::uint32_t e = first; e < last; ++e) {
-        Vector6d J;
-        J << m_contactG[e].cast<double>(), m_contactT[e].cast<double>();
-        m_bodies[m_contactBody[e]].gramian += weight * J * J.transpose();
-      }
-    }
-    const double twoM = 2 * double(c.m);
-    for (CoupledBody& body : m_bodies) {
-      body.viscousForce = body.forceSum.cast<Real>();
-      body.viscousTorque = body.torqueSum.cast<Real>();
-      Matrix6d W = Matrix6d::Zero();
-      W.topLeftCorner<3, 3>() = body.invMass.cast<double>().asDiagonal();
-      W.bottomRightCorner<3, 3>() = body.invInertia.cast<double>();
-      // (W⁻¹/2m + B)⁻¹ = 2m (I + 2m W B)⁻¹ W, which needs no W⁻¹ (a linear
-      // or angular factor of zero makes W singular).
-      const Matrix6d A = Matrix6d::Identity() + twoM * W * body.gramian;
-      body.gain = twoM * Eigen::FullPivLU<Matrix6d>(A).solve(W);
-      if (!body.gain.allFinite()) body.gain.setZero();
-    }
+    if (!m_rigid.empty()) m_rigid.updateBodyVelocities(c.dt);
   }
 
   // The wall terms of accelerations(), added per fluid–sample pair; the same
@@ -610,10 +409,10 @@ class Dfsph final : public PressureSolver {
       // Σ_b Ψ_b (u_i − v_b)·∇W_ib from the step's wall sums; the samples of
       // a coupled body move with the body's velocity of this iterate.
       Real solid = ui.dot(m_wallGrad[i]) - m_wallVelocity[i];
-      if (!m_bodies.empty())
-        for (std::uint32_t e = m_contactBegin[i]; e < m_contactBegin[i + 1]; ++e) {
-          const CoupledBody& body = m_bodies[m_contactBody[e]];
-          solid -= body.v.dot(m_contactG[e]) + body.w.dot(m_contactT[e]);
+      if (!m_rigid.empty())
+        for (std::uint32_t e = m_rigid.contactBegin[i]; e < m_rigid.contactBegin[i + 1]; ++e) {
+          const DfsphRigidCoupling::CoupledBody& body = m_rigid.bodies[m_rigid.contactBody[e]];
+          solid -= body.v.dot(m_rigid.contactG[e]) + body.w.dot(m_rigid.contactT[e]);
         }
       m_source[i] = c.m * fluid + solid;
       toSource(i);
@@ -644,7 +443,7 @@ class Dfsph final : public PressureSolver {
       densityRate(c, solve, toSource);
       double sum = 0;  // in index order: the same whatever the thread count
       for (std::size_t i = 0; i < n; ++i) sum += double(m_error[i]);
-      if (m_bodies.empty()) return sum / double(n);
+      if (m_rigid.empty()) return sum / double(n);
       // The particles touching a coupled body meet the tolerance on their
       // own too: a body's load comes from them alone, and the few squeezed
       // under a heavy body landing on the floor hardly move the average
@@ -652,7 +451,7 @@ class Dfsph final : public PressureSolver {
       double contactSum = 0;
       std::size_t contacts = 0;
       for (std::size_t i = 0; i < n; ++i)
-        if (m_contactBegin[i] < m_contactBegin[i + 1]) {
+        if (m_rigid.contactBegin[i] < m_rigid.contactBegin[i + 1]) {
           contactSum += double(m_error[i]);
           ++contacts;
         }
@@ -661,19 +460,19 @@ class Dfsph final : public PressureSolver {
     double err = averageError();
     int it = 0;
     while ((err > double(solve.tolerance) || it < solve.minIterations) && it < maxIterations) {
-      if (m_bodies.empty()) {
+      if (m_rigid.empty()) {
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
         for (std::size_t i = 0; i < n; ++i) {
           P[i] += m_alpha[i] * std::max(Real(0), m_source[i]) * solve.stepScale;
           m_pr2[i] = P[i] / (rho[i] * rho[i]);
         }
       } else {
-        bodyCorrections(c);
+        m_rigid.bodyCorrections(c.s, m_source, m_alpha);
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
         for (std::size_t i = 0; i < n; ++i) {
           Real source = std::max(Real(0), m_source[i]);
-          for (std::uint32_t e = m_contactBegin[i]; e < m_contactBegin[i + 1]; ++e)
-            source -= m_contactLambda[e];
+          for (std::uint32_t e = m_rigid.contactBegin[i]; e < m_rigid.contactBegin[i + 1]; ++e)
+            source -= m_rigid.contactLambda[e];
           P[i] = std::max(Real(0), P[i] + m_alpha[i] * source * solve.stepScale);
           m_pr2[i] = P[i] / (rho[i] * rho[i]);
         }
@@ -683,33 +482,6 @@ class Dfsph final : public PressureSolver {
     }
     m_lastConverged = err <= double(solve.tolerance);
     return it;
-  }
-
-  // λ of the Woodbury update (see the file comment) per body, from the
-  // sources in m_source, and J_iᵀ λ per contact into m_contactLambda.
-  void bodyCorrections(const Context& c) {
-    const WorldState& s = c.s;
-    for (CoupledBody& body : m_bodies) body.rhs.setZero();
-    const std::size_t n = s.x.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t first = m_contactBegin[i], last = m_contactBegin[i + 1];
-      if (first == last) continue;
-      const double source = std::max(0.0, double(m_source[i]));
-      if (source == 0) continue;
-      const double weight = source * double(m_alpha[i]) / (double(s.rho[i]) * double(s.rho[i]));
-      for (std::uint32_t e = first; e < last; ++e) {
-        Vector6d J;
-        J << m_contactG[e].cast<double>(), m_contactT[e].cast<double>();
-        m_bodies[m_contactBody[e]].rhs += weight * J;
-      }
-    }
-    for (CoupledBody& body : m_bodies) body.lambda = body.gain * body.rhs;
-    m_contactLambda.resize(m_contactBody.size());
-    for (std::size_t e = 0; e < m_contactBody.size(); ++e) {
-      const Vector6d& lambda = m_bodies[m_contactBody[e]].lambda;
-      m_contactLambda[e] = Real(m_contactG[e].cast<double>().dot(lambda.head<3>()) +
-                                m_contactT[e].cast<double>().dot(lambda.tail<3>()));
-    }
   }
 
   // Per particle, rebuilt each step (particles are reordered between steps;
@@ -725,31 +497,7 @@ class Dfsph final : public PressureSolver {
   // samples), beyond which the hydrostatic mirror clips no sample at zero.
   std::vector<Vec3> m_wallGrad, m_wallHead;
   std::vector<Real> m_wallVelocity, m_wallReach;
-  // Strong coupling (see the file comment). Per coupled body of the step:
-  using Vector6d = Eigen::Matrix<double, 6, 1>;
-  using Matrix6d = Eigen::Matrix<double, 6, 6>;
-  struct CoupledBody {
-    Vec3 centre = Vec3::Zero();
-    Vec3 invMass = Vec3::Zero();
-    Mat3 invInertia = Mat3::Zero();
-    Vec3 v0 = Vec3::Zero(), w0 = Vec3::Zero();          ///< at the start of the step
-    Vec3 externalLinear = Vec3::Zero(), externalAngular = Vec3::Zero();
-    Vec3 viscousForce = Vec3::Zero(), viscousTorque = Vec3::Zero();
-    Vec3 baseV = Vec3::Zero(), baseW = Vec3::Zero();    ///< before the current solve's pressure
-    Vec3 force = Vec3::Zero(), torque = Vec3::Zero();   ///< pressure load of the iterate
-    Vec3 v = Vec3::Zero(), w = Vec3::Zero();            ///< velocity of the iterate
-    Eigen::Vector3d forceSum = Eigen::Vector3d::Zero(), torqueSum = Eigen::Vector3d::Zero();
-    Matrix6d gramian = Matrix6d::Zero();  ///< Σ_i J_i J_iᵀ α_i/ρ_i²
-    Matrix6d gain = Matrix6d::Zero();     ///< (W⁻¹/2m + gramian)⁻¹
-    Vector6d rhs = Vector6d::Zero(), lambda = Vector6d::Zero();
-  };
-  std::vector<CoupledBody> m_bodies;
-  std::vector<std::int32_t> m_bodyOfSlot;  ///< body of a boundary slot, −1 for none
-  // Contacts: particle i's are [m_contactBegin[i], m_contactBegin[i + 1]).
-  std::vector<std::uint32_t> m_contactBegin, m_contactBody;
-  std::vector<Vec3> m_contactG, m_contactT, m_contactH, m_contactTH;
-  std::vector<Vec3> m_contactForce, m_contactTorque;  ///< of the iterate, per contact
-  std::vector<Real> m_contactLambda;                  ///< J_iᵀ λ of the body
+  DfsphRigidCoupling m_rigid;  // strong coupling with free bodies (dfsph_rigid_coupling.h)
   bool m_converged = true;
   bool m_lastConverged = true;
   int m_divergenceIterations = 0;
