@@ -7,9 +7,8 @@
 // shape_sampling.cpp and dropped distinct samples).
 //
 // Open addressing with linear probing and the points of a cell in a linked
-// list through one array: a sampler thinning a million candidates makes 27
-// lookups for each, and std::unordered_map's node per cell made that three
-// times slower.
+// list through one array: a sampler makes 27 lookups per candidate, and
+// std::unordered_map's node per cell is several times slower at that.
 
 #include <Eigen/Core>
 

@@ -13,12 +13,10 @@ namespace flotsam {
 
 namespace {
 // Cells are one search radius wide. Cells of half the radius, searched two
-// deep, would cover 5³/8 ≈ 15.6 radius³ around a query instead of 27 (125
-// candidates instead of 216 on the rest lattice), but with about one
-// particle per cell queries no longer share a cell's gathered candidates.
-// Measured (callgrind, bench_dam_break.json r = 0.025, 20 steps): 1.16G
-// instructions in the search at half cells, 0.59G at full; WCSPH 1000
-// steps, 2 threads: 4.2–4.4 s of search against 1.9 s.
+// deep, would cover 5³/8 ≈ 15.6 radius³ around a query instead of 27, but
+// with about one particle per cell queries no longer share a cell's
+// gathered candidates, and the search took twice as long
+// (bench/results/2core-x86_64/NOTES.md).
 // Entries per block of list storage a thread claims (64 KiB).
 constexpr std::size_t kListBlock = std::size_t(1) << 14;
 }  // namespace

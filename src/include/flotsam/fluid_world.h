@@ -103,8 +103,8 @@ struct FluidDef {
   /// Steps between reorderings of the particles along a Z-curve of the
   /// neighbour grid's cells (locality: the solvers' loops stream through the
   /// lists, and the search gathers a cell's candidates once for all its
-  /// particles). Every 8 steps: at 32, particles of the r = 25 mm dam break
-  /// had left their cells' runs and the search took 55% longer over 3 s.
+  /// particles). Every 8 steps: much longer and particles leave their cells'
+  /// runs between reorderings, and the search slows down.
   int reorderInterval = 8;
 };
 
