@@ -9,8 +9,8 @@
 // pair weight is symmetric in i and j, so m_i a_ij = −m_j a_ji and the term
 // conserves linear and angular momentum exactly (with m_j/ρ_j, particles of
 // unequal density, e.g. at the free surface, exchange unequal forces). Against a solid
-// (Akinci et al. 2012, sec. 4.2 in spirit) the sample b stands in for fluid of
-// mass Ψ_b = ρ0 V_b at ρ0, with the solid's velocity, which gives wall friction.
+// the boundary friction of Akinci et al. 2012 (sec. 4.2, in spirit: the sample
+// b stands in for fluid of mass Ψ_b = ρ0 V_b at ρ0, with the solid's velocity).
 //
 // Cohesion (Becker & Teschner 2007, "Weakly compressible SPH for free surface
 // flows", eq. 11): a_i = −(α / m_i) Σ_j m_j (x_i − x_j) W_ij.

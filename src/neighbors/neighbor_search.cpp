@@ -1,7 +1,7 @@
 #include "neighbor_search.h"
 
 #include <algorithm>
-#include <stdexcept>
+#include <new>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -207,8 +207,10 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
     // and the block ends no list fitted into.
     const std::size_t total = needed.load();
     const std::size_t want = total + total / 16 + (std::size_t(nthreads) + 1) * 2 * kListBlock;
-    if (want > std::size_t(std::numeric_limits<std::uint32_t>::max()))
-      throw std::length_error("buildNeighborLists: more than 2^32 neighbour entries");
+    // Past 2^32 entries (16 GiB of indices alone) the lists cannot be
+    // indexed: that is running out of memory, reported as every allocation
+    // failure in the library is, by std::bad_alloc (FluidWorld::step).
+    if (want > std::size_t(std::numeric_limits<std::uint32_t>::max())) throw std::bad_alloc();
     resizeWithoutCopy(out.indices, (want + kListBlock - 1) / kListBlock * kListBlock);
   }
 }

@@ -157,7 +157,8 @@ void resizeWithoutCopy(std::vector<T>& v, std::size_t size) {
 /// points are the same set and i is left out of its own list. `threads` ≤ 0
 /// uses OpenMP's default. Queries that share a cell and come one after the
 /// other (points in UniformGrid::zOrder) share the work of gathering their
-/// candidates. The lists are the same for any thread count.
+/// candidates. The lists are the same for any thread count. Throws
+/// std::bad_alloc when the lists would pass 2^32 entries.
 void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
                         std::span<const Vec3> queries, Real radius, bool excludeSelf,
                         NeighborLists& out, int threads);

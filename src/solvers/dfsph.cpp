@@ -12,6 +12,8 @@
 // Pressure acceleration, in the symmetric form that conserves momentum
 // between fluid particles (as wcsph.cpp):
 //   a_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij − Σ_b Ψ_b (p_i + p_b)/ρ_i² ∇W_ib
+// (the wall term is the boundary pressure force of Akinci et al. 2012,
+// eq. 10, with the boundary volume V_b of eq. 4 in Ψ_b = ρ0 V_b)
 // with the wall sample's pressure mirrored from the fluid particle exactly as
 // wcsph.cpp does (for the density solve p_b = max(0, p_i + ρ_i g·(x_b − x_i)),
 // the hydrostatic extrapolation of Adami et al. 2012, which makes a submerged

@@ -31,6 +31,14 @@ struct WorldState;  // the particles and the step's scratch, defined in the core
 /// ("wcsph", "dfsph"), in registry order.
 [[nodiscard]] std::span<const std::string_view> pressureSolverNames();
 
+/// Defaults of the solver settings that FluidDef and the scene format share
+/// (the scene reader's SimulationSettings reads these): one place for each.
+inline constexpr double kDefaultCfl = 0.4;                  ///< CFL number
+inline constexpr double kDefaultDtMax = 0.005;              ///< largest time step, s
+inline constexpr int kDefaultMaxIterations = 100;           ///< iteration cap of iterative solvers
+inline constexpr double kDefaultMaxDensityError = 0.001;    ///< fraction of ρ0
+inline constexpr double kDefaultMaxDivergenceError = 0.001; ///< fraction of ρ0 per step
+
 /// Settings of a fluid world. Every field has a valid default but the radius.
 struct FluidDef {
   /// Particle radius r, m, > 0. Lattice spacing 2r, support 4r, mass
@@ -71,19 +79,19 @@ struct FluidDef {
   /// Target average density error for iterative solvers: the mean over
   /// fluid particles of max(0, ρ* − ρ0)/ρ0 for the predicted density ρ*;
   /// fraction, > 0.
-  Real maxDensityError = Real(0.001);
+  Real maxDensityError = Real(kDefaultMaxDensityError);
   /// Target average divergence error of "dfsph": the mean over fluid
   /// particles of max(0, Dρ/Dt)·dt/ρ0 (the density change per step that the
   /// velocity field would cause); fraction per step, > 0. Default 0.001, as
   /// SPlisHSPlasH's DFSPH (0.1 %). Other solvers ignore it.
-  Real maxDivergenceError = Real(0.001);
+  Real maxDivergenceError = Real(kDefaultMaxDivergenceError);
   /// Iteration cap for iterative solvers, ≥ 1; "dfsph" applies it to each of
   /// its two solves (divergence and density).
-  int maxIterations = 100;
+  int maxIterations = kDefaultMaxIterations;
   /// CFL number: dt ≤ cfl · 2r / v_max.
-  Real cfl = Real(0.4);
+  Real cfl = Real(kDefaultCfl);
   /// Largest time step, s, > 0.
-  Real dtMax = Real(0.005);
+  Real dtMax = Real(kDefaultDtMax);
   /// Fixed time step, s; ≤ 0 means adaptive.
   Real fixedDt = 0;
   /// Gravity, m/s².
@@ -188,7 +196,10 @@ class FluidWorld {
   /// World positions of a set's samples (as of the last step). Empty if stale.
   [[nodiscard]] std::span<const Vec3> boundaryPositions(BoundaryId id) const;
 
-  /// Advances one time step, adaptive unless fixed_dt is set.
+  /// Advances one time step, adaptive unless fixed_dt is set. Trouble in the
+  /// step comes back in StepStats::flags; the one exception is running out
+  /// of memory (std::bad_alloc, as from any standard container, including
+  /// neighbour lists past 2^32 entries); the core throws nothing else.
   StepStats step(const StepContext& ctx);
   /// The step size the next step would take, s (CFL, dt_max, solver bounds).
   [[nodiscard]] double nextTimeStep() const;

@@ -10,6 +10,7 @@
 /// round `0.3` before the lattice count is taken. They are converted to Real
 /// once, when the world is built (world_builder.h).
 
+#include <flotsam/fluid_world.h>
 #include <flotsam/kernels.h>
 
 #include <Eigen/Core>
@@ -30,8 +31,9 @@ using SceneVec = Eigen::Vector3d;
 
 /// The `simulation` object.
 struct SimulationSettings {
-  /// Fluid particle radius r, m, > 0. Required. Lattice spacing 2r, particle
-  /// mass ρ0 (2r)³, kernel support 4r.
+  /// Fluid particle radius r, m, > 0. Required. Lattice spacing 2r, kernel
+  /// support 4r, particle mass ρ0 / Σ_k W(x_k) over the rest lattice (so a
+  /// block at rest reads ρ0 with either kernel; FluidDef::particleRadius).
   double particleRadius = 0;
   /// Smoothing kernel; key `kernel`, "cubic" (default) or "wendland".
   KernelType kernel = KernelType::CubicSpline;
@@ -48,17 +50,17 @@ struct SimulationSettings {
   /// the core from 10 × the expected maximum speed.
   std::optional<double> stiffness;
   /// Target average density error of iterative solvers, fraction of ρ0, > 0. Default 0.001.
-  double maxDensityError = 0.001;
+  double maxDensityError = kDefaultMaxDensityError;
   /// Extra key `max_divergence_error`: DFSPH's target average divergence
   /// error, the density change per step the velocity field would cause, as a
   /// fraction of ρ0, > 0. Default 0.001.
-  double maxDivergenceError = 0.001;
+  double maxDivergenceError = kDefaultMaxDivergenceError;
   /// Iteration cap of iterative solvers, ≥ 1. Default 100.
-  int maxIterations = 100;
+  int maxIterations = kDefaultMaxIterations;
   /// CFL number of the adaptive step, > 0. Default 0.4.
-  double cfl = 0.4;
+  double cfl = kDefaultCfl;
   /// Largest time step, s, > 0. Default 0.005.
-  double dtMax = 0.005;
+  double dtMax = kDefaultDtMax;
   /// Fixed time step, s, > 0; nullopt (default, or null): adaptive.
   std::optional<double> fixedDt;
   /// Gravity, m/s². Default (0, −9.81, 0).
