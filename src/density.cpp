@@ -2,6 +2,7 @@
 // Akinci et al. 2012, eq. 6 (each sample b counts as fluid of mass Ψ_b).
 #include "density.h"
 
+#include "kernels/sph_kernels.h"
 #include "world_state.h"
 
 namespace flotsam {

@@ -2,6 +2,7 @@
 // the sum over the boundary samples k near b (b itself included).
 #include "akinci2012.h"
 
+#include "../kernels/sph_kernels.h"
 #include "../neighbors/neighbor_search.h"
 
 namespace flotsam {

@@ -16,6 +16,8 @@
 // flows", eq. 11): a_i = −(α / m_i) Σ_j m_j (x_i − x_j) W_ij.
 #include "non_pressure.h"
 
+#include "../kernels/sph_kernels.h"
+
 #include <cmath>
 #include <vector>
 

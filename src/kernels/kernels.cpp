@@ -1,4 +1,4 @@
-#include <flotsam/kernels.h>
+#include "sph_kernels.h"
 
 namespace flotsam {
 

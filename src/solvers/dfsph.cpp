@@ -86,6 +86,7 @@
 #include "dfsph_rigid_coupling.h"
 #include "pressure_solver.h"
 
+#include "../kernels/sph_kernels.h"
 #include "../world_state.h"
 
 #include <algorithm>

@@ -3,6 +3,7 @@ flotsam_add_test(test_kernels unit flotsam::fluid test_kernels.cpp)
 flotsam_add_test(test_neighbors unit flotsam::fluid test_neighbors.cpp)
 flotsam_add_test(test_density unit flotsam::fluid test_density.cpp)
 flotsam_add_test(test_world_api unit flotsam::fluid test_world_api.cpp)
+flotsam_add_test(test_invariants unit flotsam::fluid test_invariants.cpp)
 flotsam_add_test(test_conservation physics flotsam::fluid test_conservation.cpp)
 flotsam_add_test(test_wcsph_physics physics flotsam::fluid test_wcsph_physics.cpp)
 flotsam_add_test(test_determinism regression flotsam::fluid test_determinism.cpp)
@@ -13,8 +14,8 @@ flotsam_add_test(test_dfsph physics flotsam::fluid test_dfsph.cpp)
 flotsam_add_test_with_known_defects(test_extremes physics flotsam::fluid
   "Solvers/TallColumn.HoldsHydrostaticPressureWhenOneHundredParticlesDeep/dfsph"
   test_extremes.cpp)
-# Tests of the core's internals (the neighbour search, Akinci volumes) read
+# Tests of the core's internals (kernels, neighbour search, Akinci volumes) read
 # its private headers from src/, as a user's code never does.
-foreach(target test_neighbors test_density test_world_api test_conservation test_dfsph)
+foreach(target test_kernels test_neighbors test_invariants test_density test_world_api test_conservation test_dfsph)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
 endforeach()

@@ -1,7 +1,7 @@
 // Properties every smoothing kernel must have, checked for each kernel type
 // against the analytic definition of a kernel (unit integral, compact support,
 // radial symmetry, ∇W = dW/dr · x/|x|), not against stored values.
-#include <flotsam/kernels.h>
+#include "kernels/sph_kernels.h"  // the core's own, from src/
 
 #include <gtest/gtest.h>
 

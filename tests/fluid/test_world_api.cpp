@@ -8,6 +8,7 @@
 #include <flotsam/sampling.h>
 
 #include "boundary/akinci2012.h"  // the core's own, from src/
+#include "kernels/sph_kernels.h"
 
 #include <gtest/gtest.h>
 
