@@ -100,9 +100,8 @@ SceneWorld::~SceneWorld() = default;
 
 namespace {
 
-// kMinExpectedSpeed of the core (fluid_world.cpp): the speed assumed when
-// nothing can move, m/s.
-constexpr Real kMinExpectedSpeed = Real(0.1);
+// The core's (fluid_world.h): the speed assumed when nothing can move, m/s.
+constexpr Real kMinSpeed = Real(flotsam::kMinExpectedSpeed);
 
 // The expected maximum speed for the WCSPH stiffness when some body cannot
 // reach the fluid within the scene's duration; 0 (the core derives it from
@@ -157,7 +156,7 @@ Real expectedSpeedWithoutFarBodies(const Scene& scene, const SceneBodies& bodies
     v0 = std::max(v0, speed);
   }
   if (!anyFar) return 0;
-  return std::max(kMinExpectedSpeed, std::sqrt(2 * gn * std::max(Real(0), top - bottom) + v0 * v0));
+  return std::max(kMinSpeed, std::sqrt(2 * gn * std::max(Real(0), top - bottom) + v0 * v0));
 }
 
 // Fills the scene's blocks as FluidWorld::addBlock does one by one (lattice

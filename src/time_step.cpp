@@ -14,9 +14,9 @@ namespace {
 // Explicit Laplacian viscosity is stable for dt ≤ 0.1 h² / ν (h the smoothing
 // length, 2r); past it the viscous term overshoots and rings.
 constexpr double kViscousDtFactor = 0.1;
-// Speed assumed when the scene gives no way to move (no gravity, no initial
-// velocity), m/s: only sets the stiffness of an otherwise idle fluid.
-constexpr Real kMinExpectedSpeed = Real(0.1);
+// kMinExpectedSpeed (fluid_world.h) only sets the stiffness of an otherwise
+// idle fluid.
+constexpr Real kMinSpeed = Real(kMinExpectedSpeed);
 // Speed of sound as a multiple of the expected maximum speed: density
 // fluctuates by about (v/c)² = 1%.
 constexpr Real kSoundSpeedFactor = 10;
@@ -58,7 +58,7 @@ Real deriveStiffness(const FluidDef& def, const WorldState& s) {
           }
       drop = std::max(Real(0), top - bottom);
     }
-    speed = std::max(kMinExpectedSpeed, std::sqrt(2 * g * drop + v0 * v0));
+    speed = std::max(kMinSpeed, std::sqrt(2 * g * drop + v0 * v0));
   }
   const Real c = kSoundSpeedFactor * speed;
   return c * c;

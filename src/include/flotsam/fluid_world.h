@@ -38,6 +38,9 @@ inline constexpr double kDefaultDtMax = 0.005;              ///< largest time st
 inline constexpr int kDefaultMaxIterations = 100;           ///< iteration cap of iterative solvers
 inline constexpr double kDefaultMaxDensityError = 0.001;    ///< fraction of ρ0
 inline constexpr double kDefaultMaxDivergenceError = 0.001; ///< fraction of ρ0 per step
+/// Least expected speed from which the WCSPH stiffness is derived, m/s: the
+/// speed assumed when nothing can move (no gravity, no initial velocity).
+inline constexpr double kMinExpectedSpeed = 0.1;
 
 /// Settings of a fluid world. Every field has a valid default but the radius.
 struct FluidDef {
