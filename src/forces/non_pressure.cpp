@@ -9,12 +9,14 @@
 // pair weight is symmetric in i and j, so m_i a_ij = −m_j a_ji and the term
 // conserves linear and angular momentum exactly (with m_j/ρ_j, particles of
 // unequal density, e.g. at the free surface, exchange unequal forces). Against a solid
-// (Akinci et al. 2012, sec. 4.2 in spirit) the sample b stands in for fluid of
-// mass Ψ_b = ρ0 V_b at ρ0, with the solid's velocity, which gives wall friction.
+// the boundary friction of Akinci et al. 2012 (sec. 4.2, in spirit: the sample
+// b stands in for fluid of mass Ψ_b = ρ0 V_b at ρ0, with the solid's velocity).
 //
 // Cohesion (Becker & Teschner 2007, "Weakly compressible SPH for free surface
 // flows", eq. 11): a_i = −(α / m_i) Σ_j m_j (x_i − x_j) W_ij.
 #include "non_pressure.h"
+
+#include "../kernels/sph_kernels.h"
 
 #include <cmath>
 #include <vector>
@@ -22,7 +24,7 @@
 namespace flotsam {
 
 void computeNonPressureAccelerations(KernelType kernel, Real support, const NonPressureParams& p,
-                                     FluidWorld::State& s, int threads) {
+                                     WorldState& s, int threads) {
   const std::size_t n = s.x.size();
   const int nthreads = threads > 0 ? threads : 0;
   const bool viscous = p.viscosity > 0;
@@ -77,7 +79,7 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
   });
 }
 
-void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, FluidWorld::State& s, int threads) {
+void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s, int threads) {
   if (!(p.boundaryViscosity > 0) || !s.anyLoadReported ||
       s.boundaryPairAccel.size() != s.boundaryNbrs.indices.size())
     return;

@@ -1,7 +1,7 @@
-#include <flotsam/neighbor_search.h>
+#include "neighbor_search.h"
 
 #include <algorithm>
-#include <stdexcept>
+#include <new>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -13,12 +13,10 @@ namespace flotsam {
 
 namespace {
 // Cells are one search radius wide. Cells of half the radius, searched two
-// deep, would cover 5³/8 ≈ 15.6 radius³ around a query instead of 27 (125
-// candidates instead of 216 on the rest lattice), but with about one
-// particle per cell queries no longer share a cell's gathered candidates.
-// Measured (callgrind, bench_dam_break.json r = 0.025, 20 steps): 1.16G
-// instructions in the search at half cells, 0.59G at full; WCSPH 1000
-// steps, 2 threads: 4.2–4.4 s of search against 1.9 s.
+// deep, would cover 5³/8 ≈ 15.6 radius³ around a query instead of 27, but
+// with about one particle per cell queries no longer share a cell's
+// gathered candidates, and the search took twice as long
+// (bench/results/2core-x86_64/NOTES.md).
 // Entries per block of list storage a thread claims (64 KiB).
 constexpr std::size_t kListBlock = std::size_t(1) << 14;
 }  // namespace
@@ -209,8 +207,10 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
     // and the block ends no list fitted into.
     const std::size_t total = needed.load();
     const std::size_t want = total + total / 16 + (std::size_t(nthreads) + 1) * 2 * kListBlock;
-    if (want > std::size_t(std::numeric_limits<std::uint32_t>::max()))
-      throw std::length_error("buildNeighborLists: more than 2^32 neighbour entries");
+    // Past 2^32 entries (16 GiB of indices alone) the lists cannot be
+    // indexed: that is running out of memory, reported as every allocation
+    // failure in the library is, by std::bad_alloc (FluidWorld::step).
+    if (want > std::size_t(std::numeric_limits<std::uint32_t>::max())) throw std::bad_alloc();
     resizeWithoutCopy(out.indices, (want + kListBlock - 1) / kListBlock * kListBlock);
   }
 }
@@ -227,6 +227,18 @@ std::uint64_t spreadBits(std::uint64_t v) {
   return v;
 }
 }  // namespace
+
+Aabb finiteBounds(std::span<const Vec3> x) {
+  Aabb bounds{Vec3::Constant(std::numeric_limits<Real>::max()),
+              Vec3::Constant(std::numeric_limits<Real>::lowest())};
+  for (const Vec3& p : x)
+    if (p.allFinite()) {
+      bounds.lo = bounds.lo.cwiseMin(p);
+      bounds.hi = bounds.hi.cwiseMax(p);
+    }
+  if (!(bounds.lo.array() <= bounds.hi.array()).all()) bounds = Aabb{};
+  return bounds;
+}
 
 std::vector<std::uint32_t> UniformGrid::zOrder(std::span<const Vec3> points) const {
   const std::size_t n = points.size();

@@ -25,10 +25,22 @@
 namespace flotsam {
 
 class PressureSolver;
+struct WorldState;  // the particles and the step's scratch, defined in the core's sources
 
 /// Names of the pressure solvers this build has, as a scene names them
 /// ("wcsph", "dfsph"), in registry order.
 [[nodiscard]] std::span<const std::string_view> pressureSolverNames();
+
+/// Defaults of the solver settings that FluidDef and the scene format share
+/// (the scene reader's SimulationSettings reads these): one place for each.
+inline constexpr double kDefaultCfl = 0.4;                  ///< CFL number
+inline constexpr double kDefaultDtMax = 0.005;              ///< largest time step, s
+inline constexpr int kDefaultMaxIterations = 100;           ///< iteration cap of iterative solvers
+inline constexpr double kDefaultMaxDensityError = 0.001;    ///< fraction of ρ0
+inline constexpr double kDefaultMaxDivergenceError = 0.001; ///< fraction of ρ0 per step
+/// Least expected speed from which the WCSPH stiffness is derived, m/s: the
+/// speed assumed when nothing can move (no gravity, no initial velocity).
+inline constexpr double kMinExpectedSpeed = 0.1;
 
 /// Settings of a fluid world. Every field has a valid default but the radius.
 struct FluidDef {
@@ -70,19 +82,19 @@ struct FluidDef {
   /// Target average density error for iterative solvers: the mean over
   /// fluid particles of max(0, ρ* − ρ0)/ρ0 for the predicted density ρ*;
   /// fraction, > 0.
-  Real maxDensityError = Real(0.001);
+  Real maxDensityError = Real(kDefaultMaxDensityError);
   /// Target average divergence error of "dfsph": the mean over fluid
   /// particles of max(0, Dρ/Dt)·dt/ρ0 (the density change per step that the
   /// velocity field would cause); fraction per step, > 0. Default 0.001, as
   /// SPlisHSPlasH's DFSPH (0.1 %). Other solvers ignore it.
-  Real maxDivergenceError = Real(0.001);
+  Real maxDivergenceError = Real(kDefaultMaxDivergenceError);
   /// Iteration cap for iterative solvers, ≥ 1; "dfsph" applies it to each of
   /// its two solves (divergence and density).
-  int maxIterations = 100;
+  int maxIterations = kDefaultMaxIterations;
   /// CFL number: dt ≤ cfl · 2r / v_max.
-  Real cfl = Real(0.4);
+  Real cfl = Real(kDefaultCfl);
   /// Largest time step, s, > 0.
-  Real dtMax = Real(0.005);
+  Real dtMax = Real(kDefaultDtMax);
   /// Fixed time step, s; ≤ 0 means adaptive.
   Real fixedDt = 0;
   /// Gravity, m/s².
@@ -102,8 +114,8 @@ struct FluidDef {
   /// Steps between reorderings of the particles along a Z-curve of the
   /// neighbour grid's cells (locality: the solvers' loops stream through the
   /// lists, and the search gathers a cell's candidates once for all its
-  /// particles). Every 8 steps: at 32, particles of the r = 25 mm dam break
-  /// had left their cells' runs and the search took 55% longer over 3 s.
+  /// particles). Every 8 steps: much longer and particles leave their cells'
+  /// runs between reorderings, and the search slows down.
   int reorderInterval = 8;
 };
 
@@ -187,7 +199,10 @@ class FluidWorld {
   /// World positions of a set's samples (as of the last step). Empty if stale.
   [[nodiscard]] std::span<const Vec3> boundaryPositions(BoundaryId id) const;
 
-  /// Advances one time step, adaptive unless fixed_dt is set.
+  /// Advances one time step, adaptive unless fixed_dt is set. Trouble in the
+  /// step comes back in StepStats::flags; the one exception is running out
+  /// of memory (std::bad_alloc, as from any standard container, including
+  /// neighbour lists past 2^32 entries); the core throws nothing else.
   StepStats step(const StepContext& ctx);
   /// The step size the next step would take, s (CFL, dt_max, solver bounds).
   [[nodiscard]] double nextTimeStep() const;
@@ -231,23 +246,12 @@ class FluidWorld {
   /// determinism checks.
   [[nodiscard]] std::uint64_t stateHash() const;
 
-  /// Particle and neighbour state shared with the solvers (src/world_state.h).
-  struct State;
-
  private:
   explicit FluidWorld(const FluidDef& def);
 
   /// Neighbour search and densities; their wall times into `times` if given.
   void prepareStep(int threads, StepTimes* times = nullptr);
   void computeNonPressure(double dt, int threads);
-  void integrate(double dt, int threads);
-  [[nodiscard]] std::size_t confine(int threads);
-  void computeLoads();
-  void diagnose(StepStats& stats, int threads);
-  void reorder();
-  void updateBoundaryVolumes(int threads);
-  [[nodiscard]] Real deriveStiffness() const;
-  [[nodiscard]] double maxSpeed() const;
 
   FluidDef m_def;
   Real m_mass = 0;
@@ -255,7 +259,7 @@ class FluidWorld {
   double m_time = 0;
   std::uint64_t m_steps = 0;
 
-  std::unique_ptr<State> m_s;
+  std::unique_ptr<WorldState> m_s;
   std::unique_ptr<PressureSolver> m_solver;
 };
 
