@@ -102,7 +102,7 @@ std::string divergenceReason(std::uint32_t flags, const StepStats& stats, const 
         " fluid particles left the " + (scene.container ? "container" : "domain") + ": lower " +
         (fixed ? "simulation.fixed_dt" : "simulation.cfl") + " or raise simulation.stiffness");
   if (flags & kStepDtCollapsed)
-    add("the adaptive time step fell below a millionth of dt_max (the fluid blew up): lower "
+    add("the adaptive time step fell below a millionth of a healthy fluid's (the fluid blew up): lower "
         "simulation.cfl or raise simulation.stiffness");
   if (reason.empty()) add("the time step did not advance: check simulation.dt_max and simulation.fixed_dt");
   return reason;

@@ -216,7 +216,8 @@ StepStats FluidWorld::step(const StepContext& ctx) {
   }
   prepareStep(ctx.threads, &stats.times);
   double dt = nextTimeStep();
-  if (m_def.fixedDt <= 0 && dt < kCollapsedDtFraction * m_def.dtMax) stats.flags |= kStepDtCollapsed;
+  if (m_def.fixedDt <= 0 && dt < kCollapsedDtFraction * healthyTimeStep(m_def, m_stiffness))
+    stats.flags |= kStepDtCollapsed;
   m_s->naturalDt = dt;
   if (ctx.dtLimit > 0) dt = std::min(dt, ctx.dtLimit);
   auto t = Clock::now();

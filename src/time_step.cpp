@@ -64,6 +64,18 @@ Real deriveStiffness(const FluidDef& def, const WorldState& s) {
   return c * c;
 }
 
+double healthyTimeStep(const FluidDef& def, Real stiffness) {
+  double dt = def.dtMax;
+  const double speed = std::sqrt(double(stiffness)) / double(kSoundSpeedFactor);
+  if (speed > 0) dt = std::min(dt, double(def.cfl) * 2.0 * double(def.particleRadius) / speed);
+  const double nu = std::max(def.viscosity, def.boundaryViscosity);
+  if (nu > 0) {
+    const double h = 2.0 * double(def.particleRadius);
+    dt = std::min(dt, kViscousDtFactor * h * h / nu);
+  }
+  return dt;
+}
+
 double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBound) {
   if (def.fixedDt > 0) return def.fixedDt;
   double dt = def.dtMax;

@@ -7,9 +7,14 @@ namespace flotsam {
 
 struct WorldState;
 
-// Steps whose adaptive size falls below this fraction of dt_max are taken as
-// a blow-up: a healthy fluid never needs a millionth of its largest step.
+// Steps whose adaptive size falls below this fraction of healthyTimeStep are
+// taken as a blow-up: particles a million times faster than expected.
 constexpr double kCollapsedDtFraction = 1e-6;
+
+/// The step a healthy fluid takes, s: the least of dt_max, the CFL bound at
+/// the expected speed (√κ / 10, see deriveStiffness) and the viscous bound.
+/// Not dt_max alone: dt_max = 1e30 s ("no cap") made every step a collapse.
+[[nodiscard]] double healthyTimeStep(const FluidDef& def, Real stiffness);
 
 /// The next step's size, s: fixed_dt if set, else the least of dt_max, the
 /// CFL bound cfl·2r/v for the fastest fluid particle and for the fastest

@@ -491,5 +491,47 @@ TEST_P(Impact, StopsAtTheWallWithoutPassingItWhenThrownAtTenMetresPerSecond) {
 
 INSTANTIATE_TEST_SUITE_P(Solvers, Impact, ::testing::Values("wcsph", "dfsph"), solverName);
 
+// ---------------------------------------------------------------------------
+// dt_max as "no cap".
+
+class NoStepCap : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(NoStepCap, RunsHealthyWhenDtMaxIsFarAboveEveryOtherBound) {
+  // A 0.2 m column at rest in a tank, dt_max = 1e30 s: the CFL and solver
+  // bounds set every step, and a healthy fluid must not be called a blow-up
+  // (kStepDtCollapsed once compared the step with a millionth of dt_max).
+  // Truth: the steps are those of the same tank with dt_max at its default,
+  // since dt_max never binds there either, to the bit.
+  constexpr int kSteps = 20;
+  const Real r = Real(0.01);
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.2), Real(0.4), Real(0.2))};
+  const auto run = [&](double dtMax) {
+    FluidDef def;
+    def.particleRadius = r;
+    def.solver = GetParam();
+    def.dtMax = dtMax;
+    def.domain = inner.inflated(2 * r);
+    auto world = createWorld(def);
+    EXPECT_TRUE(world);
+    world->addBlock(Vec3::Zero(), Vec3(Real(0.2), Real(0.2), Real(0.2)));
+    addContainer(*world, inner, kAllFaces);
+    std::uint32_t flags = 0;
+    std::vector<double> steps;
+    for (int k = 0; k < kSteps; ++k) {
+      const StepStats st = world->step({.threads = kThreads});
+      flags |= st.flags;
+      steps.push_back(st.dt);
+    }
+    return std::make_pair(flags, steps);
+  };
+  const auto [flags, steps] = run(1e30);
+  const auto [defaultFlags, defaultSteps] = run(FluidDef{}.dtMax);
+  EXPECT_EQ(flags & kDivergenceFlags, 0u) << "flags " << flags;
+  EXPECT_EQ(defaultFlags & kDivergenceFlags, 0u) << "flags " << defaultFlags;
+  EXPECT_EQ(steps, defaultSteps) << "dt_max bound a step it should not have";
+}
+
+INSTANTIATE_TEST_SUITE_P(Solvers, NoStepCap, ::testing::Values("wcsph", "dfsph"), solverName);
+
 }  // namespace
 }  // namespace flotsam

@@ -124,7 +124,7 @@ enum StepFlag : std::uint32_t {
   kStepOk = 0,
   kStepNonFinite = 1u << 0,         ///< NaN or inf in positions or velocities: lower dt_max or cfl
   kStepEscaped = 1u << 1,           ///< fluid left the domain in bulk: lower cfl, raise stiffness
-  kStepDtCollapsed = 1u << 2,       ///< adaptive step fell below 1e-6·dt_max: the fluid blew up
+  kStepDtCollapsed = 1u << 2,       ///< adaptive step fell below 1e-6 of a healthy fluid's (dt_max, the CFL step at the expected speed): the fluid blew up
   kStepSolverNotConverged = 1u << 3,///< iterative solver hit max_iterations
 };
 
