@@ -40,7 +40,7 @@ struct Options {
   double duration = 0.5;  ///< simulated time per repeat, s
   int threads = 2;
   int repeats = 3;
-  std::string csv;        ///< file to append the row to; empty: stdout only
+  std::string csv;  ///< file to append the row to; empty: stdout only
 };
 
 void printUsage(std::FILE* to) {
@@ -216,8 +216,8 @@ int main(int argc, char** argv) {
                    "bench_dam_break: warning: repeat %zu ended in state 0x%016" PRIx64
                    " after %llu steps, repeat 1 in 0x%016" PRIx64
                    " after %llu: the runs are not deterministic\n",
-                   k + 1, runs[k].hash, static_cast<unsigned long long>(runs[k].steps),
-                   first.hash, static_cast<unsigned long long>(first.steps));
+                   k + 1, runs[k].hash, static_cast<unsigned long long>(runs[k].steps), first.hash,
+                   static_cast<unsigned long long>(first.steps));
 
   std::vector<double> walls;
   for (const RunResult& r : runs) walls.push_back(r.wallSeconds);
@@ -225,8 +225,9 @@ int main(int argc, char** argv) {
   const double wallMedian = median(walls);
 
   char row[512];
-  std::snprintf(row, sizeof row, "%s,%g,%zu,%zu,%d,%llu,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,0x%016" PRIx64,
-                kSceneName, o.radius, first.particles, first.boundaryParticles, o.threads,
+  std::snprintf(row, sizeof row,
+                "%s,%g,%zu,%zu,%d,%llu,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,0x%016" PRIx64, kSceneName,
+                o.radius, first.particles, first.boundaryParticles, o.threads,
                 static_cast<unsigned long long>(first.steps), first.simulated, wallMin, wallMedian,
                 double(first.particles) * double(first.steps) / wallMedian,
                 first.simulated / wallMedian, first.avgDensityError, first.hash);
@@ -234,10 +235,12 @@ int main(int argc, char** argv) {
 
   if (!o.csv.empty()) {
     std::error_code ec;
-    const bool fresh = !std::filesystem::exists(o.csv, ec) || std::filesystem::file_size(o.csv, ec) == 0;
+    const bool fresh =
+        !std::filesystem::exists(o.csv, ec) || std::filesystem::file_size(o.csv, ec) == 0;
     std::ofstream file(o.csv, std::ios::app);
     if (!file) {
-      std::fprintf(stderr, "bench_dam_break: --csv = %s: cannot open for appending\n", o.csv.c_str());
+      std::fprintf(stderr, "bench_dam_break: --csv = %s: cannot open for appending\n",
+                   o.csv.c_str());
       return 1;
     }
     if (fresh) file << kCsvHeader << '\n';

@@ -112,9 +112,10 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "%s: %s\n", c.name.c_str(), error.c_str());
         return 1;
       }
-      std::printf("%s,%zu,%g,sample,%.4f,%.4f,samples=%zu surface_points=%zu collapsed=%zu dropped=%zu\n",
-                  c.name.c_str(), nt, double(r), t.min, t.median, s->points.size(), s->surfacePoints,
-                  s->collapsed, s->dropped);
+      std::printf(
+          "%s,%zu,%g,sample,%.4f,%.4f,samples=%zu surface_points=%zu collapsed=%zu dropped=%zu\n",
+          c.name.c_str(), nt, double(r), t.min, t.median, s->points.size(), s->surfacePoints,
+          s->collapsed, s->dropped);
     }
   }
   return 0;

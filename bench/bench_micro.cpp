@@ -26,7 +26,7 @@ using flotsam::Aabb;
 using flotsam::Real;
 using flotsam::Vec3;
 
-constexpr Real kRadius = Real(0.01);  // particle radius, m (lattice spacing 2r)
+constexpr Real kRadius = Real(0.01);    // particle radius, m (lattice spacing 2r)
 constexpr Real kSupport = 4 * kRadius;  // kernel support, as FluidWorld uses
 // Steps taken before timing: the lattice's first steps (static volumes, the
 // first neighbour lists at their initial size) are not what a running scene
@@ -47,11 +47,9 @@ struct BlockDims {
 };
 BlockDims blockFor(std::int64_t target) {
   if (target >= 100000) return {40, 50, 50};  // 100 000
-  return {20, 25, 20};                         // 10 000
+  return {20, 25, 20};                        // 10 000
 }
-Vec3 blockHi(const BlockDims& d) {
-  return 2 * kRadius * Vec3(Real(d.nx), Real(d.ny), Real(d.nz));
-}
+Vec3 blockHi(const BlockDims& d) { return 2 * kRadius * Vec3(Real(d.nx), Real(d.ny), Real(d.nz)); }
 
 Aabb boundsOf(const std::vector<Vec3>& points) {
   Aabb b{Vec3::Constant(std::numeric_limits<Real>::max()),
@@ -128,8 +126,8 @@ void BM_WcsphStep(benchmark::State& state) {
   }
   world->addBlock(Vec3::Zero(), hi);
   flotsam::BoundaryDef walls;
-  walls.localPoints = flotsam::sampleContainerWalls(container, kRadius,
-                                                    flotsam::kAllFaces & ~flotsam::kFaceYMax);
+  walls.localPoints =
+      flotsam::sampleContainerWalls(container, kRadius, flotsam::kAllFaces & ~flotsam::kFaceYMax);
   walls.reportLoad = false;
   world->addBoundary(walls);
 

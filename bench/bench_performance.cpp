@@ -49,7 +49,8 @@ void printUsage(std::FILE* to) {
   std::fprintf(
       to,
       "usage: bench_performance [--reference] [--scaling] [--coupling] [--out DIR] [--threads N]\n"
-      "                         [--duration-scale F] [--runs LIST] [--max-particles N] [--repeats K]\n"
+      "                         [--duration-scale F] [--runs LIST] [--max-particles N] [--repeats "
+      "K]\n"
       "                         [--steps N] [--assets DIR] [--work DIR]\n"
       "  --reference         the dam break against SPlisHSPlasH's figures (performance.csv)\n"
       "  --scaling           10k to 1M particles, and 1 against N threads (scaling.csv)\n"
@@ -57,13 +58,15 @@ void printUsage(std::FILE* to) {
       "                      (none of the three: all of them)\n"
       "  --out DIR           folder of the CSVs (default bench/results/2core-x86_64)\n"
       "  --threads N         OpenMP threads, >= 1 (default 2)\n"
-      "  --duration-scale F  multiplies every simulated duration, > 0 (default 1; 0.02 for a quick check)\n"
+      "  --duration-scale F  multiplies every simulated duration, > 0 (default 1; 0.02 for a quick "
+      "check)\n"
       "  --runs LIST         reference runs, comma-separated, of dfsph-0.025, dfsph-0.0125,\n"
       "                      wcsph-0.025, wcsph-0.0125 (default all)\n"
       "  --max-particles N   largest scaling size, of 10k 30k 100k 300k 1M (default 1000000)\n"
       "  --repeats K         repeats of every case, the median by loop time reported, >= 1\n"
       "                      (default 3; sizes of 1M run once)\n"
-      "  --steps N           timed steps of each scaling case, after %d warm-up, >= 1 (default %d)\n"
+      "  --steps N           timed steps of each scaling case, after %d warm-up, >= 1 (default "
+      "%d)\n"
       "  --assets DIR        the assets folder (default %s)\n"
       "  --work DIR          keep the runs' outputs here (default a temporary folder, removed)\n"
       "internal: bench_performance --one SCENE --result FILE [--threads N] [--work DIR]\n"
@@ -114,9 +117,10 @@ int main(int argc, char** argv) {
       o.coupling = true;
       continue;
     }
-    static const char* const kValued[] = {"--out",    "--threads", "--duration-scale", "--runs",   "--max-particles",
-                                          "--repeats", "--steps",  "--assets",         "--work",   "--one",
-                                          "--result",  "--set",    "--warmup"};
+    static const char* const kValued[] = {
+        "--out",     "--threads", "--duration-scale", "--runs", "--max-particles",
+        "--repeats", "--steps",   "--assets",         "--work", "--one",
+        "--result",  "--set",     "--warmup"};
     if (std::find(std::begin(kValued), std::end(kValued), flag) == std::end(kValued))
       return badFlag(flag + ": unknown flag");
     if (i + 1 >= argc) return badFlag(flag + ": missing value");
@@ -142,13 +146,14 @@ int main(int argc, char** argv) {
       if (o.runs.empty()) return badFlag("--runs: empty list");
     } else if (flag == "--max-particles") {
       if (!parseDouble(value, o.maxParticles) || o.maxParticles < smallestScalingSize())
-        return badFlag("--max-particles = " + value + ": must be a number >= " + g(smallestScalingSize()) +
-                       ", the smallest size");
+        return badFlag("--max-particles = " + value +
+                       ": must be a number >= " + g(smallestScalingSize()) + ", the smallest size");
     } else if (flag == "--repeats") {
       if (!parseInt(value, o.repeats) || o.repeats < 1)
         return badFlag("--repeats = " + value + ": must be an integer >= 1");
     } else if (flag == "--steps") {
-      if (!parseInt(value, o.steps) || o.steps < 1) return badFlag("--steps = " + value + ": must be an integer >= 1");
+      if (!parseInt(value, o.steps) || o.steps < 1)
+        return badFlag("--steps = " + value + ": must be an integer >= 1");
       child.steps = o.steps;
       stepsGiven = true;
     } else if (flag == "--assets") {
@@ -174,7 +179,8 @@ int main(int argc, char** argv) {
 
   if (one) {
     if (child.result.empty()) return badFlag("--one needs --result FILE");
-    if (!stepsGiven && child.work.empty()) return badFlag("--one without --steps runs the scene and needs --work DIR");
+    if (!stepsGiven && child.work.empty())
+      return badFlag("--one without --steps runs the scene and needs --work DIR");
     return runOne(child);
   }
   if (!childOnly.empty()) return badFlag(childOnly.front() + ": only with --one");
@@ -191,7 +197,8 @@ int main(int argc, char** argv) {
   if (temporary) {
     std::string pattern = (fs::temp_directory_path() / "bench_performance.XXXXXX").string();
     if (!mkdtemp(pattern.data())) {
-      std::fprintf(stderr, "bench_performance: cannot make a temporary folder: %s\n", std::strerror(errno));
+      std::fprintf(stderr, "bench_performance: cannot make a temporary folder: %s\n",
+                   std::strerror(errno));
       return 1;
     }
     work = pattern;

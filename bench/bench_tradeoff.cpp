@@ -90,9 +90,10 @@ constexpr double kBrickRadii[] = {0.01, 0.0075, 0.005};
 constexpr double kBrickWindow = 0.5;  // s at the end over which the draft is averaged
 
 // Martin & Moyce 1952, Phil. Trans. R. Soc. A 244, 312–324, n² = 2: (T, Z).
-constexpr double kMartinMoyce[][2] = {{0, 1.00},    {0.41, 1.11}, {0.84, 1.23}, {1.19, 1.44}, {1.43, 1.67},
-                                      {1.63, 1.89}, {1.82, 2.11}, {1.97, 2.33}, {2.20, 2.56}, {2.32, 2.78},
-                                      {2.50, 3.00}, {2.64, 3.22}, {2.82, 3.44}, {2.96, 3.67}};
+constexpr double kMartinMoyce[][2] = {{0, 1.00},    {0.41, 1.11}, {0.84, 1.23}, {1.19, 1.44},
+                                      {1.43, 1.67}, {1.63, 1.89}, {1.82, 2.11}, {1.97, 2.33},
+                                      {2.20, 2.56}, {2.32, 2.78}, {2.50, 3.00}, {2.64, 3.22},
+                                      {2.82, 3.44}, {2.96, 3.67}};
 constexpr double kFrontFrom = 0.8, kFrontTo = 3.0;  // T window of the front error
 
 // ---------------------------------------------------------------------------
@@ -123,7 +124,8 @@ double fluidEnergy(const flotsam::FluidWorld& w) {
   double e = 0;
   const auto x = w.positions();
   const auto v = w.velocities();
-  for (std::size_t i = 0; i < x.size(); ++i) e += 0.5 * m * double(v[i].squaredNorm()) + m * kG * double(x[i].y());
+  for (std::size_t i = 0; i < x.size(); ++i)
+    e += 0.5 * m * double(v[i].squaredNorm()) + m * kG * double(x[i].y());
   return e;
 }
 
@@ -179,9 +181,10 @@ void measureBrick(const fs::path& out, const Scene& scene, Outcome& o) {
   for (const auto& row : flotsam::cli::readCsvRows(out / "bodies.csv")) {
     if (row.size() < 9 || std::stod(row[0]) < duration - kBrickWindow - 1e-9) continue;
     BodyPose pose;
-    pose.position = flotsam::Vec3(Real(std::stod(row[2])), Real(std::stod(row[3])), Real(std::stod(row[4])));
-    pose.rotation = flotsam::Quat(Real(std::stod(row[8])), Real(std::stod(row[5])), Real(std::stod(row[6])),
-                                  Real(std::stod(row[7])));
+    pose.position =
+        flotsam::Vec3(Real(std::stod(row[2])), Real(std::stod(row[3])), Real(std::stod(row[4])));
+    pose.rotation = flotsam::Quat(Real(std::stod(row[8])), Real(std::stod(row[5])),
+                                  Real(std::stod(row[6])), Real(std::stod(row[7])));
     const BodyPose poses[] = {pose};
     const double level = flotsam::cli::waterLevel(scene, o.particlesEnd, poses);
     sum += flotsam::cli::submergedFraction(scene.bodies[0], pose.position, pose.rotation, level);
@@ -201,8 +204,8 @@ void measureBrick(const fs::path& out, const Scene& scene, Outcome& o) {
 // read directly: there the cut kernel, not the solver, sets their pressure.
 // Called per frame in the window: adds the frame's floor pressure over
 // ρ0 g H to floorSum; the density error is the last frame's.
-void measureHydrostatic(const flotsam::FluidWorld& w, const Scene& scene, Outcome& o, double& floorSum,
-                        int& floorFrames) {
+void measureHydrostatic(const flotsam::FluidWorld& w, const Scene& scene, Outcome& o,
+                        double& floorSum, int& floorFrames) {
   const double r = scene.simulation.particleRadius;
   const auto& box = *scene.container;
   const double area = (box.max.x() - box.min.x()) * (box.max.z() - box.min.z());
@@ -221,8 +224,10 @@ void measureHydrostatic(const flotsam::FluidWorld& w, const Scene& scene, Outcom
     errSum += err;
     errMax = std::max(errMax, err);
     const double d = surface - double(x[i].y());
-    const bool inside = double(x[i].x()) > box.min.x() + margin && double(x[i].x()) < box.max.x() - margin &&
-                        double(x[i].z()) > box.min.z() + margin && double(x[i].z()) < box.max.z() - margin;
+    const bool inside =
+        double(x[i].x()) > box.min.x() + margin &&
+        double(x[i].x())<box.max.x() - margin&& double(x[i].z())> box.min.z() + margin &&
+        double(x[i].z()) < box.max.z() - margin;
     if (!inside || d < margin || d > depth - margin) continue;
     sd += d;
     sp += double(p[i]);
@@ -240,21 +245,26 @@ void measureHydrostatic(const flotsam::FluidWorld& w, const Scene& scene, Outcom
 }
 
 Outcome run(const Setting& s, const fs::path& outDir, int threads) {
-  const char* text = s.scene == "hydrostatic" ? kHydrostatic : s.scene == "dam_break" ? kDamBreak : kBrick;
+  const char* text = s.scene == "hydrostatic" ? kHydrostatic
+                     : s.scene == "dam_break" ? kDamBreak
+                                              : kBrick;
   char buffer[64];
   auto number = [&](double v) {
     std::snprintf(buffer, sizeof buffer, "%.9g", v);
     return std::string(buffer);
   };
   const std::vector<std::string> overrides = {
-      "simulation.solver=" + s.solver, "simulation.kernel=" + s.kernel,
-      "simulation.particle_radius=" + number(s.radius), "simulation.cfl=" + number(s.cfl),
+      "simulation.solver=" + s.solver,
+      "simulation.kernel=" + s.kernel,
+      "simulation.particle_radius=" + number(s.radius),
+      "simulation.cfl=" + number(s.cfl),
       "simulation.max_density_error=" + number(s.tolerance),
       "simulation.max_divergence_error=" + number(s.tolerance)};
   Outcome o;
   const auto parsed = flotsam::cli::parseSceneText(text, s.scene + ".json", overrides);
   if (!parsed.ok()) {
-    for (const std::string& e : parsed.errors) std::fprintf(stderr, "bench_tradeoff: %s\n", e.c_str());
+    for (const std::string& e : parsed.errors)
+      std::fprintf(stderr, "bench_tradeoff: %s\n", e.c_str());
     o.status = "bad scene";
     return o;
   }
@@ -276,7 +286,8 @@ Outcome run(const Setting& s, const fs::path& outDir, int threads) {
       top = std::max(top, double(x.y()));
       bottom = std::min(bottom, double(x.y()));
     }
-    weightHeight = double(w.particleMass()) * double(w.particleCount()) * kG * (top - bottom + 2 * scene.simulation.particleRadius);
+    weightHeight = double(w.particleMass()) * double(w.particleCount()) * kG *
+                   (top - bottom + 2 * scene.simulation.particleRadius);
   }
   flotsam::cli::RunOptions options;
   options.outDir = outDir;
@@ -317,7 +328,9 @@ Outcome run(const Setting& s, const fs::path& outDir, int threads) {
 std::vector<Setting> sweep(const std::vector<std::string>& scenes) {
   std::vector<Setting> all;
   for (const std::string& scene : scenes) {
-    const double* radii = scene == "hydrostatic" ? kHydrostaticRadii : scene == "dam_break" ? kDamBreakRadii : kBrickRadii;
+    const double* radii = scene == "hydrostatic" ? kHydrostaticRadii
+                          : scene == "dam_break" ? kDamBreakRadii
+                                                 : kBrickRadii;
     for (const char* solver : {"wcsph", "dfsph"}) {
       Setting base{scene, solver};
       base.radius = radii[1];
@@ -348,7 +361,9 @@ std::vector<Setting> sweep(const std::vector<std::string>& scenes) {
 // Marks, per scene, the runs no other run of that scene beats in both cost
 // (wall s per simulated s) and headline error.
 void markPareto(const std::vector<Setting>& settings, std::vector<Outcome>& outcomes) {
-  auto cost = [&](std::size_t i) { return outcomes[i].summary.wallSeconds / outcomes[i].summary.simulatedSeconds; };
+  auto cost = [&](std::size_t i) {
+    return outcomes[i].summary.wallSeconds / outcomes[i].summary.simulatedSeconds;
+  };
   for (std::size_t i = 0; i < outcomes.size(); ++i) {
     if (!outcomes[i].ok || std::isnan(outcomes[i].headline)) continue;
     bool dominated = false;
@@ -362,7 +377,8 @@ void markPareto(const std::vector<Setting>& settings, std::vector<Outcome>& outc
 }
 
 constexpr const char* kHeader =
-    "scene,solver,radius,tolerance,cfl,kernel,precision,threads,status,particles_start,particles_end,"
+    "scene,solver,radius,tolerance,cfl,kernel,precision,threads,status,particles_start,particles_"
+    "end,"
     "steps,simulated_s,wall_s,wall_s_per_sim_s,avg_iterations,avg_density_error,max_density_error,"
     "energy_drift,rest_avg_density_error,rest_max_density_error,floor_pressure_error,front_error,"
     "front_error_shifted,front_shift_T,archimedes_error,headline_error,pareto";
@@ -377,15 +393,16 @@ std::string row(const Setting& s, const Outcome& o, int threads) {
   const auto& m = o.summary;
   const double perSim = m.simulatedSeconds > 0 ? m.wallSeconds / m.simulatedSeconds : NAN;
   std::string out = s.scene + "," + s.solver + "," + g(s.radius) + "," +
-                    (s.solver == "dfsph" ? g(s.tolerance) : std::string()) + "," + g(s.cfl) + "," + s.kernel +
-                    "," + (sizeof(Real) == 8 ? "double" : "float") + "," + std::to_string(threads) + "," +
-                    o.status + "," + std::to_string(o.particlesStart) + "," + std::to_string(o.particlesEnd) + "," +
-                    std::to_string(m.steps) + "," + g(m.simulatedSeconds) + "," + g(m.wallSeconds) + "," +
-                    g(perSim) + "," + g(m.avgSolverIterations) + "," + g(m.avgDensityError) + "," +
-                    g(m.maxDensityError) + "," + g(o.energyDrift) + "," + g(o.restAvgError) + "," +
-                    g(o.restMaxError) + "," + g(o.floorPressureError) + "," + g(o.frontError) + "," +
-                    g(o.frontErrorShifted) + "," + g(o.frontShift) + "," + g(o.archimedesError) + "," +
-                    g(o.headline) + "," + (o.pareto ? "1" : "0");
+                    (s.solver == "dfsph" ? g(s.tolerance) : std::string()) + "," + g(s.cfl) + "," +
+                    s.kernel + "," + (sizeof(Real) == 8 ? "double" : "float") + "," +
+                    std::to_string(threads) + "," + o.status + "," +
+                    std::to_string(o.particlesStart) + "," + std::to_string(o.particlesEnd) + "," +
+                    std::to_string(m.steps) + "," + g(m.simulatedSeconds) + "," + g(m.wallSeconds) +
+                    "," + g(perSim) + "," + g(m.avgSolverIterations) + "," + g(m.avgDensityError) +
+                    "," + g(m.maxDensityError) + "," + g(o.energyDrift) + "," + g(o.restAvgError) +
+                    "," + g(o.restMaxError) + "," + g(o.floorPressureError) + "," +
+                    g(o.frontError) + "," + g(o.frontErrorShifted) + "," + g(o.frontShift) + "," +
+                    g(o.archimedesError) + "," + g(o.headline) + "," + (o.pareto ? "1" : "0");
   return out;
 }
 
@@ -411,7 +428,8 @@ int main(int argc, char** argv) {
       printUsage(stdout);
       return 0;
     }
-    if (i + 1 >= argc || (flag != "--scenes" && flag != "--threads" && flag != "--csv" && flag != "--work")) {
+    if (i + 1 >= argc ||
+        (flag != "--scenes" && flag != "--threads" && flag != "--csv" && flag != "--work")) {
       std::fprintf(stderr, "bench_tradeoff: %s: unknown flag or missing value\n", argv[i]);
       printUsage(stderr);
       return 2;
@@ -431,7 +449,8 @@ int main(int argc, char** argv) {
     } else if (flag == "--threads") {
       const auto [ptr, ec] = std::from_chars(value.data(), value.data() + value.size(), threads);
       if (ec != std::errc() || ptr != value.data() + value.size() || threads < 1) {
-        std::fprintf(stderr, "bench_tradeoff: --threads = %s: must be an integer >= 1\n", value.c_str());
+        std::fprintf(stderr, "bench_tradeoff: --threads = %s: must be an integer >= 1\n",
+                     value.c_str());
         return 2;
       }
     } else if (flag == "--csv") {
@@ -445,10 +464,11 @@ int main(int argc, char** argv) {
   std::vector<Outcome> outcomes;
   for (std::size_t k = 0; k < settings.size(); ++k) {
     const Setting& s = settings[k];
-    std::fprintf(stderr, "[%zu/%zu] %s %s r=%g tol=%g cfl=%g %s ... ", k + 1, settings.size(), s.scene.c_str(),
-                 s.solver.c_str(), s.radius, s.tolerance, s.cfl, s.kernel.c_str());
+    std::fprintf(stderr, "[%zu/%zu] %s %s r=%g tol=%g cfl=%g %s ... ", k + 1, settings.size(),
+                 s.scene.c_str(), s.solver.c_str(), s.radius, s.tolerance, s.cfl, s.kernel.c_str());
     outcomes.push_back(run(s, work / ("run_" + std::to_string(k)), threads));
-    std::fprintf(stderr, "%s, %.1f s wall\n", outcomes.back().status.c_str(), outcomes.back().summary.wallSeconds);
+    std::fprintf(stderr, "%s, %.1f s wall\n", outcomes.back().status.c_str(),
+                 outcomes.back().summary.wallSeconds);
   }
   markPareto(settings, outcomes);
 

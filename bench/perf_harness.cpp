@@ -32,15 +32,23 @@ struct Field {
   double Measured::*member;
 };
 constexpr Field kFields[] = {
-    {"fluid_particles", &Measured::fluidParticles}, {"boundary_particles", &Measured::boundaryParticles},
-    {"steps", &Measured::steps},                     {"simulated_s", &Measured::simulated},
-    {"wall_s", &Measured::wall},                     {"loop_s", &Measured::loop},
-    {"fluid_s", &Measured::fluid},                   {"coupling_s", &Measured::coupling},
-    {"bullet_s", &Measured::bullet},                 {"search_s", &Measured::search},
-    {"pressure_s", &Measured::pressure},             {"avg_iterations", &Measured::iterations},
+    {"fluid_particles", &Measured::fluidParticles},
+    {"boundary_particles", &Measured::boundaryParticles},
+    {"steps", &Measured::steps},
+    {"simulated_s", &Measured::simulated},
+    {"wall_s", &Measured::wall},
+    {"loop_s", &Measured::loop},
+    {"fluid_s", &Measured::fluid},
+    {"coupling_s", &Measured::coupling},
+    {"bullet_s", &Measured::bullet},
+    {"search_s", &Measured::search},
+    {"pressure_s", &Measured::pressure},
+    {"avg_iterations", &Measured::iterations},
     {"avg_divergence_iterations", &Measured::divergenceIterations},
-    {"avg_density_error", &Measured::avgDensityError}, {"max_density_error", &Measured::maxDensityError},
-    {"rss_start_bytes", &Measured::rssStart},        {"peak_rss_bytes", &Measured::rssPeak},
+    {"avg_density_error", &Measured::avgDensityError},
+    {"max_density_error", &Measured::maxDensityError},
+    {"rss_start_bytes", &Measured::rssStart},
+    {"peak_rss_bytes", &Measured::rssPeak},
 };
 
 // The child hands its figures back as `key value` lines: a format both
@@ -82,12 +90,14 @@ double procStatusBytes(std::string_view key) {
   std::ifstream in("/proc/self/status");
   std::string line;
   while (std::getline(in, line))
-    if (line.size() > key.size() && line.compare(0, key.size(), key) == 0 && line[key.size()] == ':')
+    if (line.size() > key.size() && line.compare(0, key.size(), key) == 0 &&
+        line[key.size()] == ':')
       return 1024 * std::strtod(line.c_str() + key.size() + 1, nullptr);
   return kNaN;
 }
 
-constexpr std::uint32_t kDivergenceFlags = flotsam::kStepNonFinite | flotsam::kStepEscaped | flotsam::kStepDtCollapsed;
+constexpr std::uint32_t kDivergenceFlags =
+    flotsam::kStepNonFinite | flotsam::kStepEscaped | flotsam::kStepDtCollapsed;
 
 // The scaling's way: the world from the scene, `warmup` untimed steps, then
 // `steps` timed ones, the fluid alone. Exactly the steps asked for, none of
@@ -176,10 +186,12 @@ Measured runChild(const fs::path& scene, const fs::path& work, int threads,
   fs::create_directories(work, ec);
   const fs::path result = work / "result.txt";
   fs::remove(result, ec);
-  std::vector<std::string> args = {"bench_performance", "--one",     scene.string(), "--result",
-                                   result.string(),     "--threads", std::to_string(threads)};
+  std::vector<std::string> args = {
+      "bench_performance", "--one",     scene.string(),         "--result",
+      result.string(),     "--threads", std::to_string(threads)};
   if (steps > 0) {
-    args.insert(args.end(), {"--steps", std::to_string(steps), "--warmup", std::to_string(kWarmupSteps)});
+    args.insert(args.end(),
+                {"--steps", std::to_string(steps), "--warmup", std::to_string(kWarmupSteps)});
   } else {
     args.insert(args.end(), {"--work", work.string()});
   }
@@ -190,7 +202,8 @@ Measured runChild(const fs::path& scene, const fs::path& work, int threads,
   std::fflush(nullptr);  // the child shares our stdout and stderr
   pid_t pid = 0;
   Measured m;
-  if (const int e = posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv.data(), environ); e != 0) {
+  if (const int e = posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv.data(), environ);
+      e != 0) {
     m.message = std::string("cannot start /proc/self/exe: ") + std::strerror(e);
     return m;
   }
@@ -199,9 +212,10 @@ Measured runChild(const fs::path& scene, const fs::path& work, int threads,
   }
   if (!readMeasured(result, m)) {
     m = Measured{};
-    m.message = WIFSIGNALED(status) ? "the case was killed by signal " + std::to_string(WTERMSIG(status))
-                                    : "the case exited with " + std::to_string(WEXITSTATUS(status)) +
-                                          " and no result";
+    m.message =
+        WIFSIGNALED(status)
+            ? "the case was killed by signal " + std::to_string(WTERMSIG(status))
+            : "the case exited with " + std::to_string(WEXITSTATUS(status)) + " and no result";
   }
   return m;
 }
@@ -226,7 +240,8 @@ int runOne(const ChildOptions& c) {
     else
       runThroughRunner(*parsed.scene, c.threads, c.work, m);
     code = m.ok() ? 0 : m.status == "diverged" ? 3 : 1;
-    if (!m.ok()) std::fprintf(stderr, "bench_performance: %s: %s\n", c.scene.c_str(), m.message.c_str());
+    if (!m.ok())
+      std::fprintf(stderr, "bench_performance: %s: %s\n", c.scene.c_str(), m.message.c_str());
   }
   m.wall = std::chrono::duration<double>(Clock::now() - start).count();
   m.rssPeak = procStatusBytes("VmHWM");
@@ -238,12 +253,14 @@ int runOne(const ChildOptions& c) {
 }
 
 Repeated repeatCase(const std::string& label, const fs::path& scene, const fs::path& work,
-                    int threads, const std::vector<std::string>& overrides, int steps, int repeats) {
+                    int threads, const std::vector<std::string>& overrides, int steps,
+                    int repeats) {
   std::vector<Measured> all;
   for (int k = 0; k < repeats; ++k) {
     std::fprintf(stderr, "  %s, repeat %d/%d ... ", label.c_str(), k + 1, repeats);
     const auto start = Clock::now();
-    all.push_back(runChild(scene, work / ("repeat_" + std::to_string(k)), threads, overrides, steps));
+    all.push_back(
+        runChild(scene, work / ("repeat_" + std::to_string(k)), threads, overrides, steps));
     std::fprintf(stderr, "%s, %.1f s\n", all.back().status.c_str(),
                  std::chrono::duration<double>(Clock::now() - start).count());
     if (!all.back().ok()) break;  // a failure repeats itself: report it
@@ -257,9 +274,11 @@ Repeated repeatCase(const std::string& label, const fs::path& scene, const fs::p
   for (const Measured& m : all)
     if (m.hash != all.front().hash || m.steps != all.front().steps) r.hashesAgree = false;
   if (!r.hashesAgree)
-    std::fprintf(stderr, "bench_performance: %s: repeats ended in different states: their work differs\n",
+    std::fprintf(stderr,
+                 "bench_performance: %s: repeats ended in different states: their work differs\n",
                  label.c_str());
-  std::sort(all.begin(), all.end(), [](const Measured& a, const Measured& b) { return a.loop < b.loop; });
+  std::sort(all.begin(), all.end(),
+            [](const Measured& a, const Measured& b) { return a.loop < b.loop; });
   r.median = all[all.size() / 2];
   r.loopMin = all.front().loop;
   return r;
@@ -297,7 +316,8 @@ std::string percent(double v) { return std::isfinite(v) ? g(100 * v, "%.3g") + "
 std::string errorPercent(double v) { return std::isfinite(v) ? g(100 * v, "%.4f") + "%" : "-"; }
 std::string errorRange(const double (&r)[2]) {
   if (!std::isfinite(r[0])) return "-";
-  return r[0] == r[1] ? errorPercent(r[0]) : g(100 * r[0], "%.2f") + "-" + g(100 * r[1], "%.2f") + "%";
+  return r[0] == r[1] ? errorPercent(r[0])
+                      : g(100 * r[0], "%.2f") + "-" + g(100 * r[1], "%.2f") + "%";
 }
 std::string mb(double v) { return std::isfinite(v) ? g(v / 1e6, "%.0f") : "-"; }
 std::string hex(std::uint64_t v) {
@@ -321,7 +341,8 @@ void printCells(const std::vector<std::string>& cells, const std::vector<int>& w
   std::string line;
   for (std::size_t k = 0; k < cells.size(); ++k) {
     line += cells[k];
-    if (k + 1 < cells.size()) line.append(std::max<std::size_t>(2, widths[k] + 2 - cells[k].size()), ' ');
+    if (k + 1 < cells.size())
+      line.append(std::max<std::size_t>(2, widths[k] + 2 - cells[k].size()), ' ');
   }
   std::printf("%s\n", line.c_str());
 }

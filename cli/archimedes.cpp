@@ -2,7 +2,8 @@
 
 namespace flotsam::cli {
 
-double submergedFraction(const BodySettings& body, const Vec3& centre, const Quat& rotation, double level) {
+double submergedFraction(const BodySettings& body, const Vec3& centre, const Quat& rotation,
+                         double level) {
   if (body.shape.type != ShapeType::Box) return 0;
   constexpr int kGrid = 24;
   const Vec3 e = body.shape.halfExtents.cast<Real>();
@@ -10,7 +11,8 @@ double submergedFraction(const BodySettings& body, const Vec3& centre, const Qua
   for (int i = 0; i < kGrid; ++i)
     for (int j = 0; j < kGrid; ++j)
       for (int k = 0; k < kGrid; ++k) {
-        const Vec3 unit((Real(i) + Real(0.5)) / kGrid, (Real(j) + Real(0.5)) / kGrid, (Real(k) + Real(0.5)) / kGrid);
+        const Vec3 unit((Real(i) + Real(0.5)) / kGrid, (Real(j) + Real(0.5)) / kGrid,
+                        (Real(k) + Real(0.5)) / kGrid);
         const Vec3 local = e.cwiseProduct(2 * unit - Vec3::Ones());
         if ((rotation * local + centre).y() < level) ++below;
       }

@@ -66,8 +66,9 @@ void readMeshFile(const ObjectReader& r, const fs::path& baseDir, ShapeSettings&
   const fs::path given(*file);
   const fs::path resolved = given.is_absolute() ? given : baseDir / given;
   const auto fail = [&](const std::string& why) {
-    r.diag().error(r.pathOf("file"), "cannot read the mesh file " + quoteText(*file) + " (looked for " +
-                                         quoteText(resolved.string()) + "): " + why);
+    r.diag().error(r.pathOf("file"), "cannot read the mesh file " + quoteText(*file) +
+                                         " (looked for " + quoteText(resolved.string()) +
+                                         "): " + why);
   };
   std::error_code ec;
   const auto status = fs::status(resolved, ec);
@@ -87,7 +88,8 @@ void readScale(const ObjectReader& r, ShapeSettings& shape) {
     return;
   }
   if (!v->is_array()) {
-    r.diag().error(r.pathOf("scale"), "expected a number or an array of 3 numbers, got " + describe(*v));
+    r.diag().error(r.pathOf("scale"),
+                   "expected a number or an array of 3 numbers, got " + describe(*v));
     return;
   }
   if (const auto s = r.vec3("scale"); s && allPositive(*s, r.pathOf("scale"), "", r.diag()))
@@ -111,8 +113,8 @@ void readShape(const Json& object, const std::string& path, const fs::path& base
   shape.type = info->type;
   for (std::string_view key : keys::kShape) {
     if (key == "type" || key == info->keys[0] || key == info->keys[1] || !r.has(key)) continue;
-    diag.error(r.pathOf(key), "not used by a " + std::string(info->name) + " shape (" +
-                                  takesText(*info) + ")");
+    diag.error(r.pathOf(key),
+               "not used by a " + std::string(info->name) + " shape (" + takesText(*info) + ")");
   }
   switch (info->type) {
     case ShapeType::Box:
@@ -146,12 +148,13 @@ void readRotation(const Json& object, const std::string& path, Diagnostics& diag
     return;
   }
   if (angle && !(std::abs(*angle) <= kMaxAngleDeg)) {
-    diag.error(r.pathOf("angle_deg"), "must be within ±" + numberText(kMaxAngleDeg) + " degrees, got " +
-                                          numberText(*angle));
+    diag.error(r.pathOf("angle_deg"), "must be within ±" + numberText(kMaxAngleDeg) +
+                                          " degrees, got " + numberText(*angle));
     return;
   }
   if (axis && angle)
-    rotation = Eigen::Quaterniond(Eigen::AngleAxisd(*angle * std::numbers::pi / 180, axis->normalized()));
+    rotation =
+        Eigen::Quaterniond(Eigen::AngleAxisd(*angle * std::numbers::pi / 180, axis->normalized()));
 }
 
 // A name goes into bodies.csv unquoted, so it may not hold the CSV's own
@@ -183,8 +186,10 @@ void readBodies(const Json& array, std::string_view path, const fs::path& baseDi
       if (name->empty()) {
         diag.error(r.pathOf("name"), "must not be empty");
       } else if (!csvSafe(*name)) {
-        diag.error(r.pathOf("name"), "must not hold commas, quotes or control characters (it is a "
-                                     "bodies.csv field), got " + quoteText(*name));
+        diag.error(r.pathOf("name"),
+                   "must not hold commas, quotes or control characters (it is a "
+                   "bodies.csv field), got " +
+                       quoteText(*name));
       } else if (const auto [it, fresh] = firstWithName.emplace(*name, i); !fresh) {
         diag.error(r.pathOf("name"), "duplicate name " + quoteText(*name) + " (also " +
                                          indexPath(path, it->second) + ".name)");
@@ -199,8 +204,7 @@ void readBodies(const Json& array, std::string_view path, const fs::path& baseDi
     body.density = r.positive("density", "kg/m³");
     body.mass = r.positive("mass", "kg");
     const bool hasDensity = r.has("density"), hasMass = r.has("mass");
-    if (hasDensity && hasMass)
-      diag.error(p, "give density or mass, not both");
+    if (hasDensity && hasMass) diag.error(p, "give density or mass, not both");
     if (dynamic == true && !hasDensity && !hasMass)
       diag.error(r.pathOf("dynamic"), "a dynamic body needs density or mass");
     if (dynamic == false && (hasDensity || hasMass))
@@ -209,7 +213,8 @@ void readBodies(const Json& array, std::string_view path, const fs::path& baseDi
     body.dynamic = dynamic.value_or(hasDensity || hasMass);
 
     if (const auto v = r.vec3("position")) body.position = *v;
-    if (const Json* rot = r.object("rotation")) readRotation(*rot, r.pathOf("rotation"), diag, body.rotation);
+    if (const Json* rot = r.object("rotation"))
+      readRotation(*rot, r.pathOf("rotation"), diag, body.rotation);
     if (const auto v = r.vec3("linear_velocity")) body.linearVelocity = *v;
     if (const auto v = r.vec3("angular_velocity")) body.angularVelocity = *v;
     if (const auto v = r.nonNegative("friction", "")) body.friction = *v;

@@ -31,7 +31,8 @@ std::string shown(std::string_view text) {
 
 const char* usageText() {
   return "usage:\n"
-         "  flotsam run SCENE.json [--out DIR] [--set KEY=VALUE]... [--threads N] [--vtk] [--png] [--quiet] [--profile]\n"
+         "  flotsam run SCENE.json [--out DIR] [--set KEY=VALUE]... [--threads N] [--vtk] [--png] "
+         "[--quiet] [--profile]\n"
          "  flotsam check SCENE.json [--set KEY=VALUE]...\n"
          "  flotsam --help | --version\n"
          "\n"
@@ -43,7 +44,8 @@ const char* usageText() {
          "                     --set simulation.particle_radius=0.03 --set bodies.0.density=800\n"
          "                     (VALUE is JSON, or a string when it is not JSON); repeatable\n"
          "  --threads N        OpenMP threads (N >= 1; default: all)\n"
-         "  --vtk              write frames/fluid_NNNNN.vtu, bodies_NNNNN.vtu and .pvd collections\n"
+         "  --vtk              write frames/fluid_NNNNN.vtu, bodies_NNNNN.vtu and .pvd "
+         "collections\n"
          "  --png              write frames/frame_NNNNN.png previews\n"
          "  --quiet            no progress bar and no report on stdout\n"
          "  --profile          print where the wall time went, phase by phase\n"
@@ -125,7 +127,9 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
     } else if (hasInline) {
       return fail("option " + std::string(name) + " takes no value");
     }
-    const auto onlyRun = [&]() { return fail("option " + std::string(name) + " is for run, not check"); };
+    const auto onlyRun = [&]() {
+      return fail("option " + std::string(name) + " is for run, not check");
+    };
     if (name == "--set") {
       cl.overrides.emplace_back(value);
     } else if (name == "--out") {
@@ -135,14 +139,15 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
     } else if (name == "--threads") {
       if (!run) return onlyRun();
       const auto n = parseThreads(value);
-      if (!n) return fail("--threads: expected a whole number from 1 to " + std::to_string(kMaxThreads) +
-                          ", got " + shown(value));
+      if (!n)
+        return fail("--threads: expected a whole number from 1 to " + std::to_string(kMaxThreads) +
+                    ", got " + shown(value));
       cl.threads = *n;
       const unsigned hardware = std::thread::hardware_concurrency();
       if (hardware > 0 && unsigned(cl.threads) > hardware) {
-        result.warnings.push_back("warning: --threads " + std::to_string(cl.threads) + ": this machine has " +
-                                  std::to_string(hardware) + " hardware threads; using " +
-                                  std::to_string(hardware));
+        result.warnings.push_back("warning: --threads " + std::to_string(cl.threads) +
+                                  ": this machine has " + std::to_string(hardware) +
+                                  " hardware threads; using " + std::to_string(hardware));
         cl.threads = int(hardware);
       }
     } else if (name == "--vtk") {
@@ -161,7 +166,8 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
     }
   }
   if (positional.empty()) return fail("missing the scene file");
-  if (positional.size() > 1) return fail("unexpected argument " + shown(positional[1]) + " (one scene file at a time)");
+  if (positional.size() > 1)
+    return fail("unexpected argument " + shown(positional[1]) + " (one scene file at a time)");
   cl.scene = std::string(positional[0]);
   result.value = std::move(cl);
   return result;

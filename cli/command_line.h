@@ -20,10 +20,10 @@ struct CommandLine {
   /// threads is lowered to them, with a warning: results do not depend on
   /// the thread count, and OpenMP fails outright when it cannot create them.
   int threads = 0;
-  bool vtk = false;                    ///< --vtk
-  bool png = false;                    ///< --png
-  bool quiet = false;                  ///< --quiet
-  bool profile = false;                ///< --profile
+  bool vtk = false;      ///< --vtk
+  bool png = false;      ///< --png
+  bool quiet = false;    ///< --quiet
+  bool profile = false;  ///< --profile
 };
 
 /// A command line, or what is wrong with it (no "error: " prefix).

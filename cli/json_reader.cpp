@@ -15,8 +15,8 @@ namespace flotsam::cli {
 
 std::vector<std::string> Diagnostics::take() {
   if (m_suppressed > 0)
-    m_lines.push_back(m_kind + ": " + m_file + ": ... and " + std::to_string(m_suppressed) + " more " +
-                      (m_kind == "error" ? "problems" : "warnings") + " not shown");
+    m_lines.push_back(m_kind + ": " + m_file + ": ... and " + std::to_string(m_suppressed) +
+                      " more " + (m_kind == "error" ? "problems" : "warnings") + " not shown");
   m_suppressed = 0;
   return std::move(m_lines);
 }
@@ -146,7 +146,8 @@ std::size_t editDistance(std::string_view a, std::string_view b) {
     for (std::size_t j = 1; j <= m; ++j) {
       const std::size_t cost = lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1;
       cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + cost});
-      if (i > 1 && j > 1 && lower(a[i - 1]) == lower(b[j - 2]) && lower(a[i - 2]) == lower(b[j - 1]))
+      if (i > 1 && j > 1 && lower(a[i - 1]) == lower(b[j - 2]) &&
+          lower(a[i - 2]) == lower(b[j - 1]))
         cur[j] = std::min(cur[j], prev2[j - 2] + 1);
     }
     std::swap(prev2, prev);
@@ -246,7 +247,8 @@ std::optional<TooDeep> findTooDeep(std::string_view text) {
             deep.path = frames[f].isObject ? childPath(deep.path, frames[f].key)
                                            : indexPath(deep.path, frames[f].index);
           constexpr std::size_t kMaxPathShown = 200;
-          if (deep.path.size() > kMaxPathShown) deep.path = deep.path.substr(0, kMaxPathShown) + "...";
+          if (deep.path.size() > kMaxPathShown)
+            deep.path = deep.path.substr(0, kMaxPathShown) + "...";
           deep.line = line;
           deep.column = i - lineStart + 1;
           return deep;
@@ -300,8 +302,10 @@ std::optional<double> readNumber(const Json& value, std::string_view path, Diagn
   // The core holds every value as flotsam::Real: what overflows there is
   // infinite by the time it is used.
   if (!std::isfinite(static_cast<Real>(v))) {
-    diag.error(path, std::string("must fit the core's ") + kPrecisionName + " precision (magnitude at most " +
-                         shortReal(double(std::numeric_limits<Real>::max())) + "), got " + numberText(v));
+    diag.error(path, std::string("must fit the core's ") + kPrecisionName +
+                         " precision (magnitude at most " +
+                         shortReal(double(std::numeric_limits<Real>::max())) + "), got " +
+                         numberText(v));
     return std::nullopt;
   }
   return v;
@@ -377,7 +381,8 @@ std::optional<int> ObjectReader::integer(std::string_view key, int lo, int hi) c
     return std::nullopt;
   }
   if (*v < lo || *v > hi) {
-    std::string rule = *v < lo ? "must be >= " + std::to_string(lo) : "must be <= " + std::to_string(hi);
+    std::string rule =
+        *v < lo ? "must be >= " + std::to_string(lo) : "must be <= " + std::to_string(hi);
     m_diag.error(pathOf(key), rule + ", got " + numberText(*v));
     return std::nullopt;
   }

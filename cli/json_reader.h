@@ -9,8 +9,8 @@
 
 #include <Eigen/Core>
 
-#include <span>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -98,15 +98,18 @@ class ObjectReader {
   [[nodiscard]] std::optional<double> positive(std::string_view key, std::string_view unit,
                                                bool required = false) const;
   /// A finite number ≥ 0.
-  [[nodiscard]] std::optional<double> nonNegative(std::string_view key, std::string_view unit) const;
+  [[nodiscard]] std::optional<double> nonNegative(std::string_view key,
+                                                  std::string_view unit) const;
   /// A whole number in [lo, hi].
   [[nodiscard]] std::optional<int> integer(std::string_view key, int lo, int hi) const;
   /// A boolean.
   [[nodiscard]] std::optional<bool> boolean(std::string_view key) const;
   /// A string.
-  [[nodiscard]] std::optional<std::string> string(std::string_view key, bool required = false) const;
+  [[nodiscard]] std::optional<std::string> string(std::string_view key,
+                                                  bool required = false) const;
   /// An array of exactly three finite numbers.
-  [[nodiscard]] std::optional<Eigen::Vector3d> vec3(std::string_view key, bool required = false) const;
+  [[nodiscard]] std::optional<Eigen::Vector3d> vec3(std::string_view key,
+                                                    bool required = false) const;
   /// An object (returned for a nested reader), reporting a type mismatch.
   [[nodiscard]] const Json* object(std::string_view key, bool required = false) const;
   /// An array, reporting a type mismatch.
@@ -119,7 +122,6 @@ class ObjectReader {
                                    const char* what) const;
 
  public:
-
   /// Reports "missing (required)" for `key`.
   void missing(std::string_view key) const;
 

@@ -74,13 +74,16 @@ void printBodies(const Scene& scene, const SceneWorld& world) {
     if (b.shape.type == ShapeType::Convex || b.shape.type == ShapeType::Mesh)
       shape.append(" ").append(b.shape.file.filename().string());
     if (b.dynamic)
-      std::printf("  body %-12s dynamic, %s, mass %.4g kg, volume %.4g m³, density %.4g kg/m³ = %.3g ρ0, "
-                  "%zu boundary samples, %zu fluid particles displaced\n",
-                  b.name.c_str(), shape.c_str(), mass, volume, volume > 0 ? mass / volume : 0.0,
-                  volume > 0 ? mass / volume / rho0 : 0.0, samples, displaced);
+      std::printf(
+          "  body %-12s dynamic, %s, mass %.4g kg, volume %.4g m³, density %.4g kg/m³ = %.3g ρ0, "
+          "%zu boundary samples, %zu fluid particles displaced\n",
+          b.name.c_str(), shape.c_str(), mass, volume, volume > 0 ? mass / volume : 0.0,
+          volume > 0 ? mass / volume / rho0 : 0.0, samples, displaced);
     else
-      std::printf("  body %-12s static, %s, volume %.4g m³, %zu boundary samples, %zu fluid particles displaced\n",
-                  b.name.c_str(), shape.c_str(), volume, samples, displaced);
+      std::printf(
+          "  body %-12s static, %s, volume %.4g m³, %zu boundary samples, %zu fluid particles "
+          "displaced\n",
+          b.name.c_str(), shape.c_str(), volume, samples, displaced);
   }
 }
 
@@ -118,20 +121,23 @@ int checkScene(const CommandLine& cl) {
 // meshes, sampling, filling) is what the phases leave of the whole.
 void printProfile(const RunSummary& s) {
   const StepTimes& p = s.fluidPhases;
-  const double setup = std::max(0.0, s.wallSeconds - s.fluidSeconds - s.couplingSeconds -
-                                         s.bulletSeconds - s.outputSeconds);
+  const double setup = std::max(
+      0.0, s.wallSeconds - s.fluidSeconds - s.couplingSeconds - s.bulletSeconds - s.outputSeconds);
   const struct {
     const char* name;
     double seconds;
-  } rows[] = {{"neighbour search", p.search},    {"density", p.density},
-              {"non-pressure forces", p.nonPressure}, {"pressure solve", p.pressure},
+  } rows[] = {{"neighbour search", p.search},
+              {"density", p.density},
+              {"non-pressure forces", p.nonPressure},
+              {"pressure solve", p.pressure},
               {"integration, loads", p.integrate},
               // What a fluid step spends outside its timed phases (choosing
               // the step, the solver's set-up), so that the rows add up.
               {"fluid, other", std::max(0.0, s.fluidSeconds - p.search - p.density - p.nonPressure -
                                                  p.pressure - p.integrate)},
               {"coupling", s.couplingSeconds},
-              {"Bullet", s.bulletSeconds},        {"output", s.outputSeconds},
+              {"Bullet", s.bulletSeconds},
+              {"output", s.outputSeconds},
               {"set-up and the rest", setup}};
   std::printf("profile (wall s, share of %.3g s):\n", s.wallSeconds);
   for (const auto& r : rows)
@@ -144,8 +150,8 @@ int runSceneCommand(const CommandLine& cl) {
   if (!read) return kExitBadInput;
   const Scene& scene = *read;
   RunOptions options;
-  options.outDir = cl.outDir ? std::filesystem::path(*cl.outDir)
-                             : std::filesystem::path("out") / scene.name;
+  options.outDir =
+      cl.outDir ? std::filesystem::path(*cl.outDir) : std::filesystem::path("out") / scene.name;
   options.threads = cl.threads;
   if (options.threads == 0) {
     // Without --threads OpenMP's default applies, OMP_NUM_THREADS included:
@@ -155,8 +161,9 @@ int runSceneCommand(const CommandLine& cl) {
     const char* env = std::getenv("OMP_NUM_THREADS");
     const long asked = env ? std::strtol(env, nullptr, 10) : 0;
     if (hardware > 0 && asked > long(hardware)) {
-      std::fprintf(stderr, "warning: OMP_NUM_THREADS=%ld: this machine has %u hardware threads; using %u\n", asked,
-                   hardware, hardware);
+      std::fprintf(stderr,
+                   "warning: OMP_NUM_THREADS=%ld: this machine has %u hardware threads; using %u\n",
+                   asked, hardware, hardware);
       options.threads = int(hardware);
     }
   }
@@ -188,14 +195,16 @@ int runSceneCommand(const CommandLine& cl) {
     case RunStatus::Diverged:
       if (cl.profile) printProfile(s);
       std::fprintf(stderr, "error: %s: %s\n", scene.sourceName.c_str(), result.message.c_str());
-      std::fprintf(stderr, "flotsam: the outputs in %s are complete up to the last frame before that\n",
+      std::fprintf(stderr,
+                   "flotsam: the outputs in %s are complete up to the last frame before that\n",
                    out.c_str());
       return kExitDiverged;
     case RunStatus::BadInput:
       return setupFailed(scene, result.message);
     case RunStatus::Interrupted:
       std::fprintf(stderr, "error: %s: %s\n", scene.sourceName.c_str(), result.message.c_str());
-      std::fprintf(stderr, "flotsam: the outputs in %s are complete up to the last frame before that\n",
+      std::fprintf(stderr,
+                   "flotsam: the outputs in %s are complete up to the last frame before that\n",
                    out.c_str());
       return 128 + result.signal;  // the shells' code for a run ended by that signal
     case RunStatus::Failed:

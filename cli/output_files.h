@@ -26,17 +26,17 @@ inline constexpr std::string_view kBodiesCsvHeader =
 
 /// One row of fluid.csv.
 struct FluidRow {
-  double time = 0;               ///< s, the frame's time
-  std::uint64_t step = 0;        ///< steps taken
-  double dt = 0;                 ///< s, the last step's size (0 before any)
+  double time = 0;         ///< s, the frame's time
+  std::uint64_t step = 0;  ///< steps taken
+  double dt = 0;           ///< s, the last step's size (0 before any)
   std::size_t fluidParticles = 0;
   std::size_t boundaryParticles = 0;
-  double avgDensityError = 0;    ///< fraction of ρ0
-  double maxDensityError = 0;    ///< fraction of ρ0
-  int solverIterations = 0;      ///< in the last step
-  double maxSpeed = 0;           ///< m/s
-  double kineticEnergy = 0;      ///< J
-  Vec3 lo = Vec3::Zero();        ///< bounds of the fluid particles, m
+  double avgDensityError = 0;  ///< fraction of ρ0
+  double maxDensityError = 0;  ///< fraction of ρ0
+  int solverIterations = 0;    ///< in the last step
+  double maxSpeed = 0;         ///< m/s
+  double kineticEnergy = 0;    ///< J
+  Vec3 lo = Vec3::Zero();      ///< bounds of the fluid particles, m
   Vec3 hi = Vec3::Zero();
   /// Particles the confinement put back since the previous row (an extra
   /// column: a scene that relies on it shows here).

@@ -27,7 +27,8 @@ void putU32(std::vector<std::uint8_t>& out, std::uint32_t v) {
   out.push_back(std::uint8_t(v));
 }
 
-void putChunk(std::vector<std::uint8_t>& out, const char type[4], std::span<const std::uint8_t> data) {
+void putChunk(std::vector<std::uint8_t>& out, const char type[4],
+              std::span<const std::uint8_t> data) {
   putU32(out, static_cast<std::uint32_t>(data.size()));
   const std::size_t typeAt = out.size();
   out.insert(out.end(), type, type + 4);
@@ -54,11 +55,20 @@ void filterRow(int type, std::span<const std::uint8_t> row, std::span<const std:
     const int c = i >= kBytesPerPixel ? up[i - kBytesPerPixel] : 0;
     int predicted = 0;
     switch (type) {
-      case 1: predicted = a; break;
-      case 2: predicted = b; break;
-      case 3: predicted = (a + b) / 2; break;
-      case 4: predicted = paeth(a, b, c); break;
-      default: break;
+      case 1:
+        predicted = a;
+        break;
+      case 2:
+        predicted = b;
+        break;
+      case 3:
+        predicted = (a + b) / 2;
+        break;
+      case 4:
+        predicted = paeth(a, b, c);
+        break;
+      default:
+        break;
     }
     out[i] = std::uint8_t(row[i] - predicted);
   }
@@ -101,7 +111,8 @@ std::vector<std::uint8_t> encodePng(int width, int height, std::span<const std::
 
   uLongf zSize = compressBound(uLong(raw.size()));
   std::vector<std::uint8_t> z(zSize);
-  if (compress2(z.data(), &zSize, raw.data(), uLong(raw.size()), Z_DEFAULT_COMPRESSION) != Z_OK) return {};
+  if (compress2(z.data(), &zSize, raw.data(), uLong(raw.size()), Z_DEFAULT_COMPRESSION) != Z_OK)
+    return {};
   z.resize(zSize);
   constexpr std::size_t kMaxChunk = 0x7FFFFFFF;  // PNG chunk lengths are 31-bit
   if (z.size() > kMaxChunk) return {};
@@ -110,7 +121,8 @@ std::vector<std::uint8_t> encodePng(int width, int height, std::span<const std::
   std::vector<std::uint8_t> ihdr;
   putU32(ihdr, std::uint32_t(width));
   putU32(ihdr, std::uint32_t(height));
-  ihdr.insert(ihdr.end(), {8, 2, 0, 0, 0});  // 8 bits, RGB, deflate, adaptive filtering, no interlace
+  ihdr.insert(ihdr.end(),
+              {8, 2, 0, 0, 0});  // 8 bits, RGB, deflate, adaptive filtering, no interlace
   putChunk(png, "IHDR", ihdr);
   putChunk(png, "IDAT", z);
   putChunk(png, "IEND", {});

@@ -17,8 +17,8 @@ constexpr double kWallTransmission = 0.93;
 constexpr int kMarginPixels = 12;
 
 // Speed colour map, slow to fast: deep blue, cyan, yellow, red.
-constexpr std::array<std::array<double, 3>, 4> kSpeedStops = {{
-    {25, 70, 170}, {40, 185, 230}, {250, 220, 70}, {220, 45, 35}}};
+constexpr std::array<std::array<double, 3>, 4> kSpeedStops = {
+    {{25, 70, 170}, {40, 185, 230}, {250, 220, 70}, {220, 45, 35}}};
 
 std::array<double, 3> speedColour(double t) {
   t = std::clamp(t, 0.0, 1.0) * double(kSpeedStops.size() - 1);
@@ -43,7 +43,8 @@ PreviewRenderer::PreviewRenderer(const Aabb& region, Real particleRadius, Real s
   const double cy = 0.5 * (double(region.lo.y()) + double(region.hi.y()));
   m_originX = 0.5 * m_width - cx * m_scale;
   m_originY = 0.5 * m_height + cy * m_scale;
-  m_discRadius = std::clamp(double(particleRadius) * m_scale, 1.0, double(std::max(m_width, m_height)));
+  m_discRadius =
+      std::clamp(double(particleRadius) * m_scale, 1.0, double(std::max(m_width, m_height)));
   if (!std::isfinite(m_discRadius)) m_discRadius = 1;
   if (!(m_speedScale > 0)) m_speedScale = 1;
   m_rgb.resize(std::size_t(m_width) * std::size_t(m_height) * 3);
@@ -53,7 +54,8 @@ PreviewRenderer::PreviewRenderer(const Aabb& region, Real particleRadius, Real s
 
 bool PreviewRenderer::onCanvas(double px, double py, int reach) const {
   // Also keeps the conversions to int below in range.
-  return px > -reach - 1 && py > -reach - 1 && px < m_width + reach + 1 && py < m_height + reach + 1;
+  return px > -reach - 1 && py > -reach - 1 && px < m_width + reach + 1 &&
+         py < m_height + reach + 1;
 }
 
 void PreviewRenderer::project(const Vec3& p, double& px, double& py) const {
@@ -94,12 +96,14 @@ void PreviewRenderer::drawBoundary(std::span<const Vec3> points) {
   }
 }
 
-void PreviewRenderer::drawSolid(std::span<const Vec3> points, const std::array<std::uint8_t, 3>& rgb) {
+void PreviewRenderer::drawSolid(std::span<const Vec3> points,
+                                const std::array<std::uint8_t, 3>& rgb) {
   if (points.empty()) return;
   // Depth range of the body, for shading: nearer samples lighter.
   double zLo = std::numeric_limits<double>::infinity(), zHi = -zLo;
   for (const Vec3& p : points)
-    if (std::isfinite(double(p.z()))) zLo = std::min(zLo, double(p.z())), zHi = std::max(zHi, double(p.z()));
+    if (std::isfinite(double(p.z())))
+      zLo = std::min(zLo, double(p.z())), zHi = std::max(zHi, double(p.z()));
   const double zSpan = std::max(zHi - zLo, 1e-12);
   const int r = std::max(0, int(m_discRadius - 0.5));
   for (const Vec3& p : points) {
@@ -115,7 +119,8 @@ void PreviewRenderer::drawSolid(std::span<const Vec3> points, const std::array<s
         if (!(z > m_depth[pix])) continue;
         m_depth[pix] = z;
         for (int k = 0; k < 3; ++k)
-          m_rgb[3 * pix + std::size_t(k)] = std::uint8_t(std::clamp(rgb[std::size_t(k)] * shade, 0.0, 255.0));
+          m_rgb[3 * pix + std::size_t(k)] =
+              std::uint8_t(std::clamp(rgb[std::size_t(k)] * shade, 0.0, 255.0));
       }
   }
 }
@@ -142,7 +147,8 @@ void PreviewRenderer::drawFluid(std::span<const Vec3> positions, std::span<const
         // A sphere lit from the viewer: brighter at the centre.
         const double shade = 0.55 + 0.45 * std::sqrt(1 - d2);
         for (int k = 0; k < 3; ++k)
-          m_rgb[3 * pix + std::size_t(k)] = std::uint8_t(std::clamp(colour[std::size_t(k)] * shade, 0.0, 255.0));
+          m_rgb[3 * pix + std::size_t(k)] =
+              std::uint8_t(std::clamp(colour[std::size_t(k)] * shade, 0.0, 255.0));
       }
   }
 }
@@ -153,7 +159,8 @@ void PreviewRenderer::drawTimeBar(double fraction) {
   for (int y = std::max(0, m_height - 3); y < m_height; ++y)
     for (int x = 0; x < length; ++x)
       std::copy(kTimeBar.begin(), kTimeBar.end(),
-                m_rgb.begin() + std::ptrdiff_t(3 * (std::size_t(y) * std::size_t(m_width) + std::size_t(x))));
+                m_rgb.begin() +
+                    std::ptrdiff_t(3 * (std::size_t(y) * std::size_t(m_width) + std::size_t(x))));
 }
 
 }  // namespace flotsam::cli

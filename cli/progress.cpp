@@ -27,7 +27,9 @@ std::string clockText(double seconds) {
 }  // namespace
 
 ProgressBar::ProgressBar(double duration, bool enabled)
-    : m_duration(duration > 0 ? duration : 1), m_enabled(enabled), m_start(Clock::now()),
+    : m_duration(duration > 0 ? duration : 1),
+      m_enabled(enabled),
+      m_start(Clock::now()),
       m_lastDraw(m_start) {}
 
 ProgressBar::~ProgressBar() { finish(); }

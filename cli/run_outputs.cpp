@@ -134,7 +134,8 @@ bool RunOutputs::lockFolder(std::string& error) {
   while (::flock(m_lock, LOCK_EX | LOCK_NB) != 0) {
     if (errno == EINTR) continue;
     if (errno != EWOULDBLOCK) {
-      error = "cannot lock the output folder " + m_options.outDir.string() + ": " + std::strerror(errno);
+      error = "cannot lock the output folder " + m_options.outDir.string() + ": " +
+              std::strerror(errno);
       return false;
     }
     // Who holds it, when the holder wrote its process id.
@@ -166,10 +167,11 @@ bool RunOutputs::removeStaleFrames(std::string& error) {
   for (const fs::directory_entry& e : fs::directory_iterator(m_frames, ec)) {
     if (e.is_directory(ec)) continue;
     const std::string name = e.path().filename().string();
-    const bool vtk = m_options.vtk &&
-                     (isFrameFile(name, "fluid", "vtu") || isFrameFile(name, "bodies", "vtu") ||
-                      isFileOrTemporary(name, "boundary.vtu") || isFileOrTemporary(name, "fluid.pvd") ||
-                      isFileOrTemporary(name, "bodies.pvd"));
+    const bool vtk =
+        m_options.vtk &&
+        (isFrameFile(name, "fluid", "vtu") || isFrameFile(name, "bodies", "vtu") ||
+         isFileOrTemporary(name, "boundary.vtu") || isFileOrTemporary(name, "fluid.pvd") ||
+         isFileOrTemporary(name, "bodies.pvd"));
     const bool png = m_options.png && isFrameFile(name, "frame", "png");
     if (vtk || png) stale.push_back(e.path());
   }
@@ -240,7 +242,8 @@ bool RunOutputs::writeFrame(std::uint64_t index, const FluidRow& row, std::strin
   if (!written) {
     const bool fluidBack = m_fluidCsv.size() == fluidSize || m_fluidCsv.cutBack(fluidSize);
     const bool bodiesBack = m_bodiesCsv.size() == bodiesSize || m_bodiesCsv.cutBack(bodiesSize);
-    if (!fluidBack || !bodiesBack) error += " (and frame " + std::to_string(index) + "'s rows could not be taken back)";
+    if (!fluidBack || !bodiesBack)
+      error += " (and frame " + std::to_string(index) + "'s rows could not be taken back)";
   }
   return written;
 }
@@ -255,24 +258,48 @@ void RunOutputs::bodyRowValues(std::size_t i, double (&values)[19]) const {
   const auto load = m_world.bodies->coupling().averageLoad(bodies.handle(i));
   const Vec3 f = load ? load->force : Vec3::Zero();
   const Vec3 t = load ? load->torque : Vec3::Zero();
-  const double v[19] = {
-      pose.getOrigin().x(), pose.getOrigin().y(), pose.getOrigin().z(),
-      q.x(), q.y(), q.z(), q.w(),
-      body.getLinearVelocity().x(), body.getLinearVelocity().y(), body.getLinearVelocity().z(),
-      body.getAngularVelocity().x(), body.getAngularVelocity().y(), body.getAngularVelocity().z(),
-      f.x(), f.y(), f.z(), t.x(), t.y(), t.z()};
+  const double v[19] = {pose.getOrigin().x(),
+                        pose.getOrigin().y(),
+                        pose.getOrigin().z(),
+                        q.x(),
+                        q.y(),
+                        q.z(),
+                        q.w(),
+                        body.getLinearVelocity().x(),
+                        body.getLinearVelocity().y(),
+                        body.getLinearVelocity().z(),
+                        body.getAngularVelocity().x(),
+                        body.getAngularVelocity().y(),
+                        body.getAngularVelocity().z(),
+                        f.x(),
+                        f.y(),
+                        f.z(),
+                        t.x(),
+                        t.y(),
+                        t.z()};
   std::copy(std::begin(v), std::end(v), values);
 }
 
 std::string RunOutputs::findNonFinite(const FluidRow& row) const {
-  const double fluid[] = {row.time, row.dt, row.avgDensityError, row.maxDensityError, row.maxSpeed,
-                          row.kineticEnergy, row.lo.x(), row.lo.y(), row.lo.z(),
-                          row.hi.x(), row.hi.y(), row.hi.z()};
-  constexpr const char* kFluidColumns[] = {"time", "dt", "avg_density_error", "max_density_error",
-                                           "max_speed", "kinetic_energy", "min_x", "min_y", "min_z",
-                                           "max_x", "max_y", "max_z"};
+  const double fluid[] = {
+      row.time,          row.dt,     row.avgDensityError, row.maxDensityError, row.maxSpeed,
+      row.kineticEnergy, row.lo.x(), row.lo.y(),          row.lo.z(),          row.hi.x(),
+      row.hi.y(),        row.hi.z()};
+  constexpr const char* kFluidColumns[] = {"time",
+                                           "dt",
+                                           "avg_density_error",
+                                           "max_density_error",
+                                           "max_speed",
+                                           "kinetic_energy",
+                                           "min_x",
+                                           "min_y",
+                                           "min_z",
+                                           "max_x",
+                                           "max_y",
+                                           "max_z"};
   for (std::size_t c = 0; c < std::size(fluid); ++c)
-    if (!std::isfinite(fluid[c])) return std::string("fluid.csv's ") + kFluidColumns[c] + " = " + formatNumber(fluid[c]);
+    if (!std::isfinite(fluid[c]))
+      return std::string("fluid.csv's ") + kFluidColumns[c] + " = " + formatNumber(fluid[c]);
   if (m_world.bodies) {
     const SceneBodies& bodies = *m_world.bodies;
     for (std::size_t i = 0; i < bodies.size(); ++i) {
@@ -280,8 +307,8 @@ std::string RunOutputs::findNonFinite(const FluidRow& row) const {
       bodyRowValues(i, values);
       for (std::size_t c = 0; c < 19; ++c)
         if (!std::isfinite(values[c]))
-          return "body \"" + bodies.name(i) + "\" (bodies[" + std::to_string(i) + "]): " + kBodyColumns[c] +
-                 " = " + formatNumber(values[c]);
+          return "body \"" + bodies.name(i) + "\" (bodies[" + std::to_string(i) +
+                 "]): " + kBodyColumns[c] + " = " + formatNumber(values[c]);
     }
   }
   const FluidWorld& world = *m_world.world;
@@ -361,7 +388,8 @@ bool RunOutputs::writePngFrame(std::uint64_t index, double time, std::string& er
   }
   r.drawFluid(world.positions(), world.velocities());
   r.drawTimeBar(time / m_scene.simulation.duration);
-  return writePng(m_frames / frameName("frame", index, "png"), r.width(), r.height(), r.rgb(), error);
+  return writePng(m_frames / frameName("frame", index, "png"), r.width(), r.height(), r.rgb(),
+                  error);
 }
 
 bool RunOutputs::writeSummary(const RunResult& result, const std::optional<DivergedAt>& stopped,
@@ -399,11 +427,12 @@ bool RunOutputs::writeSummary(const RunResult& result, const std::optional<Diver
   // Before the summary itself is written, so output_s lacks only that.
   const StepTimes& ph = s.fluidPhases;
   j["time_seconds"] = {{"fluid", s.fluidSeconds},
-                       {"fluid_phases", {{"neighbour_search", ph.search},
-                                         {"density", ph.density},
-                                         {"non_pressure", ph.nonPressure},
-                                         {"pressure_solve", ph.pressure},
-                                         {"integrate_and_loads", ph.integrate}}},
+                       {"fluid_phases",
+                        {{"neighbour_search", ph.search},
+                         {"density", ph.density},
+                         {"non_pressure", ph.nonPressure},
+                         {"pressure_solve", ph.pressure},
+                         {"integrate_and_loads", ph.integrate}}},
                        {"coupling", s.couplingSeconds},
                        {"bullet", s.bulletSeconds},
                        {"output", s.outputSeconds}};
@@ -415,8 +444,8 @@ bool RunOutputs::writeSummary(const RunResult& result, const std::optional<Diver
   // would write null where a script expects a number.
   for (const auto& [key, value] : j.items())
     if (value.is_number_float() && !std::isfinite(value.get<double>())) {
-      error = "summary.json's " + key + " is " + formatNumber(value.get<double>()) +
-              ": not written";
+      error =
+          "summary.json's " + key + " is " + formatNumber(value.get<double>()) + ": not written";
       return false;
     }
   // The dump must not throw on a name with bytes that are not UTF-8.

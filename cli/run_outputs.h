@@ -18,9 +18,9 @@ namespace flotsam::cli {
 
 /// Where and why a run stopped early (diverged or interrupted), for summary.json.
 struct DivergedAt {
-  double time = 0;          ///< s, after the flagged (or the last) step
-  std::uint64_t step = 0;   ///< the flagged (or the last) step's number
-  std::string reason;       ///< what happened and which setting to change
+  double time = 0;         ///< s, after the flagged (or the last) step
+  std::uint64_t step = 0;  ///< the flagged (or the last) step's number
+  std::string reason;      ///< what happened and which setting to change
 };
 
 /// The output folder of one run.

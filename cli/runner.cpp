@@ -102,9 +102,11 @@ std::string divergenceReason(std::uint32_t flags, const StepStats& stats, const 
         " fluid particles left the " + (scene.container ? "container" : "domain") + ": lower " +
         (fixed ? "simulation.fixed_dt" : "simulation.cfl") + " or raise simulation.stiffness");
   if (flags & kStepDtCollapsed)
-    add("the adaptive time step fell below a millionth of a healthy fluid's (the fluid blew up): lower "
+    add("the adaptive time step fell below a millionth of a healthy fluid's (the fluid blew up): "
+        "lower "
         "simulation.cfl or raise simulation.stiffness");
-  if (reason.empty()) add("the time step did not advance: check simulation.dt_max and simulation.fixed_dt");
+  if (reason.empty())
+    add("the time step did not advance: check simulation.dt_max and simulation.fixed_dt");
   return reason;
 }
 
@@ -145,7 +147,8 @@ BodyWatch watchBodies(const Scene& scene, const SceneBodies& bodies) {
     watch.reach.push_back(reach);
     const double v = body.getLinearVelocity().length();
     const double w = double(body.getAngularVelocity().length()) * double(reach);
-    if (std::isfinite(v) && std::isfinite(w)) watch.initialSpeed = std::max({watch.initialSpeed, v, w});
+    if (std::isfinite(v) && std::isfinite(w))
+      watch.initialSpeed = std::max({watch.initialSpeed, v, w});
   }
   if (!(lo.array() <= hi.array()).all()) lo = hi = Eigen::Vector3d::Zero();
   // At least a kernel support, so that a scene of one point has a size.
@@ -157,7 +160,8 @@ BodyWatch watchBodies(const Scene& scene, const SceneBodies& bodies) {
   const Eigen::Vector3d& gravity = scene.simulation.gravity;
   const double g = gravity.norm();
   const Eigen::Vector3d extent = dhi - dlo;
-  const double height = g > 0 ? extent.cwiseProduct(gravity / g).cwiseAbs().sum() : extent.maxCoeff();
+  const double height =
+      g > 0 ? extent.cwiseProduct(gravity / g).cwiseAbs().sum() : extent.maxCoeff();
   watch.fallSpeed = std::sqrt(2 * std::max(g, kBodyBoundMinGravity) * height);
   watch.limits.maxSpeed = kBodySpeedSafety * (watch.fallSpeed + watch.initialSpeed);
   return watch;
@@ -177,25 +181,31 @@ std::optional<std::string> bodyTrouble(const BodyWatch& watch, const SceneBodies
              "'s values, or lower simulation.dt_max";
         break;
       case coupling::BodyFault::LeftDomain:
-        std::snprintf(buf, sizeof buf,
-                      "left the scene's domain: its centre is at %s m, the domain %s to %s m (the "
-                      "container, fluid blocks and bodies at the start, %.4g m across, with %g times "
-                      "that on every side)",
-                      pointText(c.position).c_str(), pointText(watch.limits.domain.lo).c_str(),
-                      pointText(watch.limits.domain.hi).c_str(), watch.size, kBodyDomainMargin);
+        std::snprintf(
+            buf, sizeof buf,
+            "left the scene's domain: its centre is at %s m, the domain %s to %s m (the "
+            "container, fluid blocks and bodies at the start, %.4g m across, with %g times "
+            "that on every side)",
+            pointText(c.position).c_str(), pointText(watch.limits.domain.lo).c_str(),
+            pointText(watch.limits.domain.hi).c_str(), watch.size, kBodyDomainMargin);
         s += buf;
-        s += ": a body much lighter than the fluid, or a step too long for the coupling, throws it; "
-             "check " + index + ".density or .mass, or lower simulation.dt_max";
+        s +=
+            ": a body much lighter than the fluid, or a step too long for the coupling, throws it; "
+            "check " +
+            index + ".density or .mass, or lower simulation.dt_max";
         break;
       case coupling::BodyFault::TooFast:
         std::snprintf(buf, sizeof buf,
                       "moves at %.4g m/s, faster than a body of this scene can (bound %.4g m/s = "
                       "%g x (%.4g m/s, a fall across the domain's height, + %.4g m/s, the fastest "
                       "initial speed))",
-                      c.speed, watch.limits.maxSpeed, kBodySpeedSafety, watch.fallSpeed, watch.initialSpeed);
+                      c.speed, watch.limits.maxSpeed, kBodySpeedSafety, watch.fallSpeed,
+                      watch.initialSpeed);
         s += buf;
-        s += ": a body much lighter than the fluid, or a step too long for the coupling, is thrown; "
-             "check " + index + ".density or .mass, or lower simulation.dt_max";
+        s +=
+            ": a body much lighter than the fluid, or a step too long for the coupling, is thrown; "
+            "check " +
+            index + ".density or .mass, or lower simulation.dt_max";
         break;
       case coupling::BodyFault::None:
         break;
@@ -207,9 +217,12 @@ std::optional<std::string> bodyTrouble(const BodyWatch& watch, const SceneBodies
 
 const char* signalName(int signal) {
   switch (signal) {
-    case SIGINT: return "SIGINT";
-    case SIGTERM: return "SIGTERM";
-    default: return "a signal";
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    default:
+      return "a signal";
   }
 }
 
@@ -302,16 +315,18 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
     const int signal = options.stopSignal ? options.stopSignal->load(std::memory_order_relaxed) : 0;
     if (signal == 0) return false;
     result.signal = signal;
-    interrupted = DivergedAt{world.time(), world.steps(), std::string("interrupted by ") + signalName(signal)};
+    interrupted = DivergedAt{world.time(), world.steps(),
+                             std::string("interrupted by ") + signalName(signal)};
     return true;
   };
   // Checks a frame's values before any of it is written: no output holds NaN or inf.
   const auto frameIsFinite = [&](std::uint64_t k) {
     std::string bad = outputs.findNonFinite(row);
     if (bad.empty()) return true;
-    diverged = DivergedAt{world.time(), world.steps(),
-                          "frame " + std::to_string(k) + " would hold a value that is not finite (" + bad +
-                              "): lower simulation.dt_max or simulation.cfl"};
+    diverged =
+        DivergedAt{world.time(), world.steps(),
+                   "frame " + std::to_string(k) + " would hold a value that is not finite (" + bad +
+                       "): lower simulation.dt_max or simulation.cfl"};
     return false;
   };
 
@@ -335,7 +350,8 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   const double tolerance = kFrameTimeTolerance / scene.simulation.outputFps;
   // No step is longer than this, so steps far from a frame need no look-ahead.
   const double longestStep = scene.simulation.fixedDt.value_or(scene.simulation.dtMax);
-  ProgressBar progress(scene.simulation.duration, options.progress && ProgressBar::stderrIsTerminal());
+  ProgressBar progress(scene.simulation.duration,
+                       options.progress && ProgressBar::stderrIsTerminal());
 
   for (std::uint64_t k = 1; k < frames && !diverged && !stopRequested(); ++k) {
     const double target = schedule.time(k);
@@ -352,8 +368,9 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
         tickSeconds += secondsSince(tickStart);
         if (bodies.coupling().diverged()) {
           const coupling::CouplingReport report = bodies.coupling().takeReport();
-          diverged = DivergedAt{world.time(), world.steps(),
-                                divergenceReason(report.flags & kDivergenceFlags, report.last, world, scene)};
+          diverged = DivergedAt{
+              world.time(), world.steps(),
+              divergenceReason(report.flags & kDivergenceFlags, report.last, world, scene)};
           break;
         }
         if (auto trouble = bodyTrouble(*watch, bodies)) {
@@ -383,7 +400,8 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
       std::uint32_t bad = stats.flags & kDivergenceFlags;
       if (!(world.time() > before)) bad |= kStepDtCollapsed;
       if (bad) {
-        diverged = DivergedAt{world.time(), world.steps(), divergenceReason(bad, stats, world, scene)};
+        diverged =
+            DivergedAt{world.time(), world.steps(), divergenceReason(bad, stats, world, scene)};
         break;
       }
       if (stopRequested()) break;
@@ -402,7 +420,8 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
       row.kineticEnergy = stats.kineticEnergy;
     }
     if (!finishRow(world, target, row)) {
-      diverged = DivergedAt{world.time(), world.steps(), divergenceReason(kStepNonFinite, stats, world, scene)};
+      diverged = DivergedAt{world.time(), world.steps(),
+                            divergenceReason(kStepNonFinite, stats, world, scene)};
       break;
     }
     if (!frameIsFinite(k)) break;
@@ -424,17 +443,21 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   summary.simulatedSeconds = world.time();
   summary.steps = world.steps();
   summary.avgSolverIterations = totals.steps ? totals.iterations / double(totals.steps) : 0;
-  summary.avgDivergenceIterations = totals.steps ? totals.divergenceIterations / double(totals.steps) : 0;
-  summary.avgDensityError = totals.time > 0 ? totals.errorTimesDt / totals.time : row.avgDensityError;
+  summary.avgDivergenceIterations =
+      totals.steps ? totals.divergenceIterations / double(totals.steps) : 0;
+  summary.avgDensityError =
+      totals.time > 0 ? totals.errorTimesDt / totals.time : row.avgDensityError;
   summary.maxDensityError = totals.maxError;
   summary.unconvergedSteps = totals.unconverged;
   const std::optional<DivergedAt>& stopped = diverged ? diverged : interrupted;
   if (stopped) {
     result.status = diverged ? RunStatus::Diverged : RunStatus::Interrupted;
     char when[96];
-    std::snprintf(when, sizeof when, "%s at t = %.6g s (step %llu)", diverged ? "diverged" : "interrupted",
-                  stopped->time, static_cast<unsigned long long>(stopped->step));
-    result.message = when + std::string(diverged ? ": " + stopped->reason : " by " + std::string(signalName(result.signal)));
+    std::snprintf(when, sizeof when, "%s at t = %.6g s (step %llu)",
+                  diverged ? "diverged" : "interrupted", stopped->time,
+                  static_cast<unsigned long long>(stopped->step));
+    result.message = when + std::string(diverged ? ": " + stopped->reason
+                                                 : " by " + std::string(signalName(result.signal)));
   } else {
     result.status = RunStatus::Ok;
   }

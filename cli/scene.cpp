@@ -4,8 +4,8 @@
 #include <flotsam/cli/scene.h>
 
 #include "json_reader.h"
-#include "scene_overrides.h"
 #include "scene_limits.h"
+#include "scene_overrides.h"
 #include "scene_reader.h"
 
 #include <cerrno>
@@ -59,12 +59,13 @@ class SceneSax {
     if (m_skipDepth > 0) return true;
     Frame& f = m_frames.back();
     f.key = k;
-    m_skipNext = true;  // unless the key is kept
+    m_skipNext = true;                           // unless the key is kept
     if (!k.empty() && k[0] == '_') return true;  // a comment
     if (f.keys.size() == kMaxKeysPerObject) {
       if (!f.overfull)
-        m_diag.error(pathOf(m_frames.size() - 1), "more than " + std::to_string(kMaxKeysPerObject) +
-                                                     " keys in one object (comments aside); the rest are ignored");
+        m_diag.error(pathOf(m_frames.size() - 1),
+                     "more than " + std::to_string(kMaxKeysPerObject) +
+                         " keys in one object (comments aside); the rest are ignored");
       f.overfull = true;
       return true;
     }
@@ -195,12 +196,18 @@ std::pair<std::size_t, std::size_t> lineColumn(std::string_view text, std::size_
 
 const char* shapeTypeName(ShapeType type) {
   switch (type) {
-    case ShapeType::Box: return "box";
-    case ShapeType::Sphere: return "sphere";
-    case ShapeType::Capsule: return "capsule";
-    case ShapeType::Cylinder: return "cylinder";
-    case ShapeType::Convex: return "convex";
-    case ShapeType::Mesh: return "mesh";
+    case ShapeType::Box:
+      return "box";
+    case ShapeType::Sphere:
+      return "sphere";
+    case ShapeType::Capsule:
+      return "capsule";
+    case ShapeType::Cylinder:
+      return "cylinder";
+    case ShapeType::Convex:
+      return "convex";
+    case ShapeType::Mesh:
+      return "mesh";
   }
   return "box";
 }
@@ -217,7 +224,8 @@ std::size_t blockLatticeCount(const FluidBlock& block, double particleRadius) {
     if (!(room >= -tolerance)) return 0;
     total *= std::floor((room + tolerance) / spacing) + 1;
   }
-  if (!(total < double(std::numeric_limits<std::size_t>::max()))) return std::numeric_limits<std::size_t>::max();
+  if (!(total < double(std::numeric_limits<std::size_t>::max())))
+    return std::numeric_limits<std::size_t>::max();
   return static_cast<std::size_t>(total);
 }
 

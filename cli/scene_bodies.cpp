@@ -185,7 +185,8 @@ void SceneBodies::buildBoxGrid(Real clearance) {
   }
   if (extents.empty()) return;
   // Cells as wide as the median body: a typical body meets a few cells.
-  std::nth_element(extents.begin(), extents.begin() + std::ptrdiff_t(extents.size() / 2), extents.end());
+  std::nth_element(extents.begin(), extents.begin() + std::ptrdiff_t(extents.size() / 2),
+                   extents.end());
   m_cell = std::max(extents[extents.size() / 2], 1e-9);
   for (std::size_t i = 0; i < m_boxes.size(); ++i) {
     const Aabb& b = m_boxes[i];
@@ -193,7 +194,8 @@ void SceneBodies::buildBoxGrid(Real clearance) {
     double cells = 1;
     bool wide = false;
     for (int a = 0; a < 3; ++a) {
-      const double l = std::floor(double(b.lo[a]) / m_cell), h = std::floor(double(b.hi[a]) / m_cell);
+      const double l = std::floor(double(b.lo[a]) / m_cell),
+                   h = std::floor(double(b.hi[a]) / m_cell);
       // Cells are keyed by 21 bits per axis: a box beyond them is asked everywhere.
       if (!(l > -(1 << 20) + 1 && h < (1 << 20) - 1)) wide = true;
       cells *= h - l + 1;
@@ -206,7 +208,8 @@ void SceneBodies::buildBoxGrid(Real clearance) {
     }
     for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
       for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
-        for (std::int64_t x = lo[0]; x <= hi[0]; ++x) m_boxCells[boxCellKey(x, y, z)].push_back(std::uint32_t(i));
+        for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+          m_boxCells[boxCellKey(x, y, z)].push_back(std::uint32_t(i));
   }
 }
 
@@ -231,15 +234,18 @@ std::size_t SceneBodies::blockingBody(const Vec3& p, Real clearance) const {
   const std::vector<std::uint32_t>* near = &kNoBodies;
   const double cx = std::floor(double(p.x()) / m_cell), cy = std::floor(double(p.y()) / m_cell),
                cz = std::floor(double(p.z()) / m_cell);
-  if (std::abs(cx) < (1 << 20) - 1 && std::abs(cy) < (1 << 20) - 1 && std::abs(cz) < (1 << 20) - 1) {
-    const auto it = m_boxCells.find(boxCellKey(std::int64_t(cx), std::int64_t(cy), std::int64_t(cz)));
+  if (std::abs(cx) < (1 << 20) - 1 && std::abs(cy) < (1 << 20) - 1 &&
+      std::abs(cz) < (1 << 20) - 1) {
+    const auto it =
+        m_boxCells.find(boxCellKey(std::int64_t(cx), std::int64_t(cy), std::int64_t(cz)));
     if (it != m_boxCells.end()) near = &it->second;
   }
   // Both lists are in scene order: merged, the first body that blocks is
   // the same as a scan of all bodies would find.
   std::size_t a = 0, b = 0;
   while (a < near->size() || b < m_everywhere.size()) {
-    const bool fromNear = b == m_everywhere.size() || (a < near->size() && (*near)[a] < m_everywhere[b]);
+    const bool fromNear =
+        b == m_everywhere.size() || (a < near->size() && (*near)[a] < m_everywhere[b]);
     const std::size_t i = fromNear ? (*near)[a++] : m_everywhere[b++];
     if (blockedBy(i)) return i;
   }

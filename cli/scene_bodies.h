@@ -13,9 +13,9 @@
 
 #include <cstdint>
 #include <memory>
-#include <unordered_map>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace flotsam::cli {
@@ -49,7 +49,8 @@ class SceneBodies {
 
   /// Couples the bodies with `fluid` (call once, after the fluid is filled).
   /// False and a message naming the body when a shape cannot be sampled.
-  [[nodiscard]] bool couple(FluidWorld& fluid, const coupling::CouplingDef& def, std::string& error);
+  [[nodiscard]] bool couple(FluidWorld& fluid, const coupling::CouplingDef& def,
+                            std::string& error);
 
   [[nodiscard]] btDiscreteDynamicsWorld& world() { return *m_world; }
   [[nodiscard]] coupling::FluidCoupling& coupling() { return *m_coupling; }

@@ -12,20 +12,30 @@ using namespace std::string_view_literals;
 
 inline constexpr std::array kTop = {"name"sv,  "description"sv, "simulation"sv,
                                     "fluid"sv, "container"sv,   "bodies"sv};
-inline constexpr std::array kSimulation = {
-    "particle_radius"sv, "kernel"sv, "solver"sv,  "stiffness"sv, "max_density_error"sv,
-    "max_divergence_error"sv, "max_iterations"sv, "cfl"sv, "dt_max"sv, "fixed_dt"sv,
-    "gravity"sv, "duration"sv, "output_fps"sv, "coupling"sv};
+inline constexpr std::array kSimulation = {"particle_radius"sv,
+                                           "kernel"sv,
+                                           "solver"sv,
+                                           "stiffness"sv,
+                                           "max_density_error"sv,
+                                           "max_divergence_error"sv,
+                                           "max_iterations"sv,
+                                           "cfl"sv,
+                                           "dt_max"sv,
+                                           "fixed_dt"sv,
+                                           "gravity"sv,
+                                           "duration"sv,
+                                           "output_fps"sv,
+                                           "coupling"sv};
 inline constexpr std::array kFluid = {"rest_density"sv, "viscosity"sv, "boundary_viscosity"sv,
                                       "surface_tension"sv, "blocks"sv};
 inline constexpr std::array kBlock = {"min"sv, "max"sv};
 inline constexpr std::array kContainer = {"min"sv, "max"sv, "open_top"sv};
 inline constexpr std::array kBody = {
-    "name"sv,     "shape"sv,           "dynamic"sv,          "density"sv,
-    "mass"sv,     "position"sv,        "rotation"sv,         "linear_velocity"sv,
-    "angular_velocity"sv, "friction"sv, "restitution"sv};
-inline constexpr std::array kShape = {"type"sv, "half_extents"sv, "radius"sv,
-                                      "height"sv, "file"sv, "scale"sv};
+    "name"sv,       "shape"sv,    "dynamic"sv,         "density"sv,          "mass"sv,
+    "position"sv,   "rotation"sv, "linear_velocity"sv, "angular_velocity"sv, "friction"sv,
+    "restitution"sv};
+inline constexpr std::array kShape = {"type"sv,   "half_extents"sv, "radius"sv,
+                                      "height"sv, "file"sv,         "scale"sv};
 inline constexpr std::array kRotation = {"axis"sv, "angle_deg"sv};
 
 /// The object a key belongs in ("simulation", "fluid", "container", or

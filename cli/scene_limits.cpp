@@ -27,12 +27,15 @@ std::string bodyPath(std::size_t i) { return "bodies[" + std::to_string(i) + "]"
 std::string sizeKey(const BodySettings& b, std::size_t i) {
   const std::string shape = bodyPath(i) + ".shape.";
   switch (b.shape.type) {
-    case ShapeType::Box: return shape + "half_extents";
+    case ShapeType::Box:
+      return shape + "half_extents";
     case ShapeType::Sphere:
     case ShapeType::Capsule:
-    case ShapeType::Cylinder: return shape + "radius";
+    case ShapeType::Cylinder:
+      return shape + "radius";
     case ShapeType::Convex:
-    case ShapeType::Mesh: return shape + (b.shape.scale == SceneVec::Ones() ? "file" : "scale");
+    case ShapeType::Mesh:
+      return shape + (b.shape.scale == SceneVec::Ones() ? "file" : "scale");
   }
   return shape + "type";
 }
@@ -158,14 +161,16 @@ void checkSceneLimits(const Scene& scene, Diagnostics& diag) {
 
   // The particle mass, ρ0 (2r)³, and what scales with it must be normal numbers.
   if (!normalReal(rho0 * std::pow(2 * r, 3)))
-    diag.error("simulation.particle_radius",
-               "the particle mass rest_density × (2 r)³ = " + numberText(rho0 * std::pow(2 * r, 3)) +
-                   " kg is out of the core's " + kPrecisionName + " range");
+    diag.error(
+        "simulation.particle_radius",
+        "the particle mass rest_density × (2 r)³ = " + numberText(rho0 * std::pow(2 * r, 3)) +
+            " kg is out of the core's " + kPrecisionName + " range");
   if (sim.gravity.norm() > kMaxGravity)
     diag.error("simulation.gravity", "|gravity| = " + numberText(sim.gravity.norm()) +
                                          " m/s² is more than " + numberText(kMaxGravity) + " m/s²");
   if (sim.cfl > kMaxCfl)
-    diag.error("simulation.cfl", "must be <= " + numberText(kMaxCfl) + ", got " + numberText(sim.cfl));
+    diag.error("simulation.cfl",
+               "must be <= " + numberText(kMaxCfl) + ", got " + numberText(sim.cfl));
 
   for (std::size_t i = 0; i < scene.fluid.blocks.size(); ++i) {
     const std::string path = indexPath("fluid.blocks", i);
@@ -190,15 +195,16 @@ void checkSceneLimits(const Scene& scene, Diagnostics& diag) {
     if (!b.dynamic) continue;
     const double density = bodyDensity(b);
     const std::string densityKey = path + (b.density ? ".density" : ".mass");
-    if (density > 0 && !(density >= kMinDensityRatio * rho0 && density <= kMaxDensityRatio * rho0)) {
+    if (density > 0 &&
+        !(density >= kMinDensityRatio * rho0 && density <= kMaxDensityRatio * rho0)) {
       std::string problem = b.density ? numberText(density) + " kg/m³"
                                       : numberText(*b.mass) + " kg over the body's " +
                                             shortNumber(g.volume) + " m³ is " +
                                             shortNumber(density) + " kg/m³";
       diag.error(densityKey, problem + ", " + shortNumber(density / rho0) +
                                  " times rest_density: a body's density must be within " +
-                                 numberText(kMinDensityRatio) + " to " + numberText(kMaxDensityRatio) +
-                                 " times rest_density");
+                                 numberText(kMinDensityRatio) + " to " +
+                                 numberText(kMaxDensityRatio) + " times rest_density");
       continue;
     }
     const double size = std::cbrt(g.volume);
@@ -229,8 +235,9 @@ void checkSceneMemory(const Scene& scene, double machineBytes, Diagnostics& diag
   const double fluid = estimatedFluidParticles(scene);
   const double fluidBytes = fluid * kBytesPerFluidParticle;
   if (fluidBytes > machineBytes) {
-    diag.error("fluid.blocks", "the blocks would need " + shortNumber(fluid) + " fluid particles (≈ " +
-                                   bytesText(fluidBytes) + ")" + at + more);
+    diag.error("fluid.blocks", "the blocks would need " + shortNumber(fluid) +
+                                   " fluid particles (≈ " + bytesText(fluidBytes) + ")" + at +
+                                   more);
     reported = true;
   }
   double samples = 0;
@@ -257,9 +264,10 @@ void checkSceneMemory(const Scene& scene, double machineBytes, Diagnostics& diag
   }
   const double total = fluidBytes + samples * kBytesPerBoundarySample;
   if (!reported && total > machineBytes)
-    diag.error("simulation.particle_radius",
-               "the scene would need " + shortNumber(fluid) + " fluid particles and " +
-                   shortNumber(samples) + " boundary samples (≈ " + bytesText(total) + ")" + at + more);
+    diag.error("simulation.particle_radius", "the scene would need " + shortNumber(fluid) +
+                                                 " fluid particles and " + shortNumber(samples) +
+                                                 " boundary samples (≈ " + bytesText(total) + ")" +
+                                                 at + more);
 }
 
 double physicalMemoryBytes() {
@@ -273,7 +281,8 @@ double physicalMemoryBytes() {
   return bytes;
 }
 
-std::vector<std::string> sceneWarnings(const Scene& scene, std::span<const std::string> overridden) {
+std::vector<std::string> sceneWarnings(const Scene& scene,
+                                       std::span<const std::string> overridden) {
   Diagnostics warn(scene.sourceName, "warning");
   for (const std::string& o : overridden) warn.markOverridden(o);
   const SimulationSettings& sim = scene.simulation;
@@ -282,15 +291,17 @@ std::vector<std::string> sceneWarnings(const Scene& scene, std::span<const std::
   if (r < kTestedMinRadius || r > kTestedMaxRadius)
     warn.error("simulation.particle_radius",
                numberText(r) + " m is outside the tested " + numberText(kTestedMinRadius) + " to " +
-                   numberText(kTestedMaxRadius) + " m" + (r > 1 ? " (the unit is metres, not millimetres)" : ""));
+                   numberText(kTestedMaxRadius) + " m" +
+                   (r > 1 ? " (the unit is metres, not millimetres)" : ""));
   if (rho0 < kTestedMinRestDensity || rho0 > kTestedMaxRestDensity)
     warn.error("fluid.rest_density", numberText(rho0) + " kg/m³ is outside the tested " +
                                          numberText(kTestedMinRestDensity) + " to " +
-                                         numberText(kTestedMaxRestDensity) + " kg/m³ (water is 1000)");
+                                         numberText(kTestedMaxRestDensity) +
+                                         " kg/m³ (water is 1000)");
   if (sim.gravity.norm() > kTestedMaxGravity)
     warn.error("simulation.gravity", "|gravity| = " + numberText(sim.gravity.norm()) +
-                                         " m/s² is more than the tested " + numberText(kTestedMaxGravity) +
-                                         " m/s²");
+                                         " m/s² is more than the tested " +
+                                         numberText(kTestedMaxGravity) + " m/s²");
   if (sim.cfl > kTestedMaxCfl)
     warn.error("simulation.cfl", numberText(sim.cfl) + " is more than the tested " +
                                      numberText(kTestedMaxCfl) + ": expect the run to diverge");
@@ -310,7 +321,8 @@ std::vector<std::string> sceneWarnings(const Scene& scene, std::span<const std::
     const double smallest = 2 * b.geometry.halfSize.minCoeff();
     if (smallest > 0 && smallest < kTestedMinBodySizeInRadii * r * (1 - 1e-9))
       warn.error(sizeKey(b, i), "the body is " + shortNumber(smallest) + " m thin, " +
-                                    shortNumber(smallest / r) + " particle radii; the tests cover bodies of " +
+                                    shortNumber(smallest / r) +
+                                    " particle radii; the tests cover bodies of " +
                                     numberText(kTestedMinBodySizeInRadii) + " radii and more");
   }
   return warn.take();

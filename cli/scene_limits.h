@@ -35,7 +35,7 @@ inline constexpr double kMinDynamicBodySizeInRadii = 0.1;
 /// The ranges the tests cover; outside them `flotsam check` warns.
 inline constexpr double kTestedMinRadius = 0.005;        ///< m
 inline constexpr double kTestedMaxRadius = 0.1;          ///< m
-inline constexpr double kTestedMinDensityRatio = 0.001;   ///< body density / ρ0
+inline constexpr double kTestedMinDensityRatio = 0.001;  ///< body density / ρ0
 inline constexpr double kTestedMaxDensityRatio = 100;    ///< body density / ρ0
 inline constexpr double kTestedMinRestDensity = 100;     ///< kg/m³
 inline constexpr double kTestedMaxRestDensity = 10000;   ///< kg/m³

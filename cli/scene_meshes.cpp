@@ -3,7 +3,6 @@
 #include <flotsam/coupling/bullet_math.h>
 #include <flotsam/coupling/mesh.h>
 
-
 #include <BulletCollision/Gimpact/btGImpactShape.h>
 #include <LinearMath/btConvexHullComputer.h>
 
@@ -16,18 +15,20 @@ namespace flotsam::cli {
 namespace {
 
 using coupling::MassProperties;
-using coupling::TriangleMesh;
 using coupling::toBullet;
+using coupling::TriangleMesh;
 
 // The convex hull of a mesh's vertices as a closed mesh, outward faces.
 std::optional<TriangleMesh> hullOf(const TriangleMesh& mesh) {
   std::vector<double> coords;
-  for (const Vec3& v : mesh.vertices) coords.insert(coords.end(), {double(v.x()), double(v.y()), double(v.z())});
+  for (const Vec3& v : mesh.vertices)
+    coords.insert(coords.end(), {double(v.x()), double(v.y()), double(v.z())});
   btConvexHullComputer computer;
   computer.compute(coords.data(), 3 * int(sizeof(double)), int(mesh.vertices.size()), 0, 0);
   if (computer.faces.size() < 4) return std::nullopt;
   TriangleMesh hull;
-  for (int i = 0; i < computer.vertices.size(); ++i) hull.vertices.push_back(coupling::fromBullet(computer.vertices[i]));
+  for (int i = 0; i < computer.vertices.size(); ++i)
+    hull.vertices.push_back(coupling::fromBullet(computer.vertices[i]));
   for (int f = 0; f < computer.faces.size(); ++f) {
     const btConvexHullComputer::Edge* start = &computer.edges[computer.faces[f]];
     std::vector<std::uint32_t> poly;
@@ -36,7 +37,8 @@ std::optional<TriangleMesh> hullOf(const TriangleMesh& mesh) {
       poly.push_back(std::uint32_t(e->getSourceVertex()));
       e = e->getNextEdgeOfFace();
     } while (e != start);
-    for (std::size_t k = 1; k + 1 < poly.size(); ++k) hull.triangles.push_back({poly[0], poly[k], poly[k + 1]});
+    for (std::size_t k = 1; k + 1 < poly.size(); ++k)
+      hull.triangles.push_back({poly[0], poly[k], poly[k + 1]});
   }
   // The computer's faces run one way round; make them face out.
   if (coupling::computeMassProperties(hull, 1).volume < 0) hull = coupling::flipped(hull);
@@ -44,7 +46,8 @@ std::optional<TriangleMesh> hullOf(const TriangleMesh& mesh) {
 }
 
 std::unique_ptr<btTriangleMesh> bulletTriangles(const TriangleMesh& mesh) {
-  auto t = std::make_unique<btTriangleMesh>(/*use32bitIndices=*/true, /*use4componentVertices=*/false);
+  auto t =
+      std::make_unique<btTriangleMesh>(/*use32bitIndices=*/true, /*use4componentVertices=*/false);
   for (const auto& tri : mesh.triangles)
     t->addTriangle(toBullet(mesh.vertices[tri[0]]), toBullet(mesh.vertices[tri[1]]),
                    toBullet(mesh.vertices[tri[2]]), /*removeDuplicateVertices=*/false);
@@ -69,7 +72,8 @@ std::optional<MeshBody> makeMeshBody(const BodySettings& body, double particleRa
   if (s.type == ShapeType::Convex) {
     auto hull = hullOf(*loaded);
     if (!hull) {
-      error = {"shape.file", file + ": the points of the mesh span no volume, so they have no convex hull"};
+      error = {"shape.file",
+               file + ": the points of the mesh span no volume, so they have no convex hull"};
       return std::nullopt;
     }
     surface = std::move(*hull);
@@ -86,7 +90,9 @@ std::optional<MeshBody> makeMeshBody(const BodySettings& body, double particleRa
     Eigen::Vector3d hi = -lo;
     for (const auto& t : surface.triangles) {
       const Eigen::Vector3d a = surface.vertices[t[0]].cast<double>();
-      area += 0.5 * (surface.vertices[t[1]].cast<double>() - a).cross(surface.vertices[t[2]].cast<double>() - a).norm();
+      area += 0.5 * (surface.vertices[t[1]].cast<double>() - a)
+                        .cross(surface.vertices[t[2]].cast<double>() - a)
+                        .norm();
     }
     for (const Vec3& v : surface.vertices) {
       lo = lo.cwiseMin(v.cast<double>());
@@ -123,8 +129,9 @@ std::optional<MeshBody> makeMeshBody(const BodySettings& body, double particleRa
     if (mb.volume < 0) {
       char volume[32];
       std::snprintf(volume, sizeof volume, "%.3g", mb.volume);
-      error = {"shape.file", file + ": the closed mesh is inside out (its volume is " + std::string(volume) +
-                                 " m³: the faces point inward); reverse the order of each face's vertices"};
+      error = {"shape.file",
+               file + ": the closed mesh is inside out (its volume is " + std::string(volume) +
+                   " m³: the faces point inward); reverse the order of each face's vertices"};
       return std::nullopt;
     }
   }
@@ -143,7 +150,8 @@ std::optional<MeshBody> makeMeshBody(const BodySettings& body, double particleRa
     mb.shape = std::move(gimpact);
   } else {
     mb.triangles = bulletTriangles(surface);
-    auto bvh = std::make_unique<btBvhTriangleMeshShape>(mb.triangles.get(), /*useQuantizedAabbCompression=*/true);
+    auto bvh = std::make_unique<btBvhTriangleMeshShape>(mb.triangles.get(),
+                                                        /*useQuantizedAabbCompression=*/true);
     bvh->setMargin(margin);
     mb.shape = std::move(bvh);
   }

@@ -55,7 +55,8 @@ void readName(const ObjectReader& top, Scene& scene) {
   if (bad) {
     top.diag().error("name",
                      "must be usable as a folder name (not empty, \".\" or \"..\", no \"/\", "
-                     "\"\\\" or control characters), got " + quoteText(*name));
+                     "\"\\\" or control characters), got " +
+                         quoteText(*name));
     return;
   }
   scene.name = *name;
@@ -74,7 +75,8 @@ void readSimulation(const Json& object, Diagnostics& diag, SimulationSettings& s
     if (const auto type = kernelFromName(*kernel))
       sim.kernel = *type;
     else
-      diag.error(r.pathOf("kernel"), "unknown kernel " + quoteText(*kernel) + " (expected cubic or wendland)");
+      diag.error(r.pathOf("kernel"),
+                 "unknown kernel " + quoteText(*kernel) + " (expected cubic or wendland)");
   }
 
   if (const auto solver = r.string("solver")) {
@@ -83,15 +85,16 @@ void readSimulation(const Json& object, Diagnostics& diag, SimulationSettings& s
     if (std::any_of(kBuiltSolvers.begin(), kBuiltSolvers.end(), is))
       sim.solver = *solver;
     else
-      diag.error(r.pathOf("solver"),
-                 "unknown solver " + quoteText(*solver) + " (available: " + joinNames(kBuiltSolvers) + ")");
+      diag.error(r.pathOf("solver"), "unknown solver " + quoteText(*solver) +
+                                         " (available: " + joinNames(kBuiltSolvers) + ")");
   }
 
   if (const auto coupling = r.string("coupling")) {
     if (*coupling == "strong" || *coupling == "weak")
       sim.strongCoupling = *coupling == "strong";
     else
-      diag.error(r.pathOf("coupling"), "unknown coupling " + quoteText(*coupling) + " (expected strong or weak)");
+      diag.error(r.pathOf("coupling"),
+                 "unknown coupling " + quoteText(*coupling) + " (expected strong or weak)");
   }
 
   if (const Json* k = r.find("stiffness"); k && !k->is_null())
@@ -194,7 +197,8 @@ void checkBlocksInContainer(const Scene& scene, Diagnostics& diag) {
       if (b.min[a] < c.min[a] - kContainerTolerance) add("min", b.min[a], "<", c.min[a]);
       if (b.max[a] > c.max[a] + kContainerTolerance) add("max", b.max[a], ">", c.max[a]);
     }
-    if (!out.empty()) diag.error(indexPath("fluid.blocks", i), "lies outside the container: " + out);
+    if (!out.empty())
+      diag.error(indexPath("fluid.blocks", i), "lies outside the container: " + out);
   }
 }
 
@@ -205,9 +209,10 @@ void checkParticleCounts(const Scene& scene, Diagnostics& diag) {
   double total = 0;
   for (const FluidBlock& b : scene.fluid.blocks) total += double(blockLatticeCount(b, r));
   if (total == 0) {
-    diag.error("fluid.blocks", "the blocks hold no fluid particles at particle_radius = " +
-                                   numberText(r) + " m (a block must be at least 2r = " +
-                                   numberText(2 * r) + " m wide on every axis)");
+    diag.error("fluid.blocks",
+               "the blocks hold no fluid particles at particle_radius = " + numberText(r) +
+                   " m (a block must be at least 2r = " + numberText(2 * r) +
+                   " m wide on every axis)");
   } else if (total > kMaxSceneParticles) {
     diag.error("fluid.blocks", "the blocks hold about " + numberText(total) +
                                    " particles at particle_radius = " + numberText(r) +
@@ -266,7 +271,8 @@ void readScene(const Json& root, const SceneReadOptions& options, Diagnostics& d
       const ShapeType t = scene.bodies[i].shape.type;
       if (t != ShapeType::Convex && t != ShapeType::Mesh) continue;
       MeshBodyError why;
-      const auto mb = makeMeshBody(scene.bodies[i], radiusOk ? scene.simulation.particleRadius : 0.01, why);
+      const auto mb =
+          makeMeshBody(scene.bodies[i], radiusOk ? scene.simulation.particleRadius : 0.01, why);
       if (mb)
         scene.bodies[i].geometry = mb->geometry;
       else
@@ -276,8 +282,9 @@ void readScene(const Json& root, const SceneReadOptions& options, Diagnostics& d
 
   if (scene.container && blocksOk) checkBlocksInContainer(scene, diag);
   if (blocksOk && scene.fluid.blocks.empty())
-    diag.error("fluid.blocks", "the scene has no fluid: add a block, e.g. "
-                               "{\"min\": [0, 0, 0], \"max\": [0.2, 0.2, 0.2]}");
+    diag.error("fluid.blocks",
+               "the scene has no fluid: add a block, e.g. "
+               "{\"min\": [0, 0, 0], \"max\": [0.2, 0.2, 0.2]}");
   else if (blocksOk && radiusOk && containerOk)
     checkParticleCounts(scene, diag);
   // Across keys, on values each of which was read without a problem.

@@ -35,7 +35,8 @@ void appendBinaryArray(std::string& out, const void* data, std::size_t bytes) {
   out.reserve(out.size() + (buf.size() + 2) / 3 * 4 + 1);
   std::size_t i = 0;
   for (; i + 3 <= buf.size(); i += 3) {
-    const std::uint32_t v = (std::uint32_t(buf[i]) << 16) | (std::uint32_t(buf[i + 1]) << 8) | buf[i + 2];
+    const std::uint32_t v =
+        (std::uint32_t(buf[i]) << 16) | (std::uint32_t(buf[i + 1]) << 8) | buf[i + 2];
     out += kBase64[(v >> 18) & 63];
     out += kBase64[(v >> 12) & 63];
     out += kBase64[(v >> 6) & 63];
@@ -68,11 +69,20 @@ std::string xmlEscape(std::string_view text) {
   std::string out;
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -176,7 +186,8 @@ bool PvdCollection::open(const std::filesystem::path& path, std::string& error) 
     error = "cannot create " + path.string() + ": " + std::strerror(errno);
     return false;
   }
-  std::string xml = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"";
+  std::string xml =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"";
   xml += kByteOrder;
   xml += "\">\n  <Collection>\n";
   xml += kPvdTrailer;

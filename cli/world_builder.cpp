@@ -9,9 +9,9 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <unordered_map>
-#include <limits>
 
 namespace flotsam::cli {
 
@@ -31,7 +31,8 @@ FluidDef fluidDefFromScene(const Scene& scene) {
   def.solver = sim.solver;
   def.restDensity = Real(scene.fluid.restDensity);
   def.viscosity = Real(scene.fluid.viscosity);
-  def.boundaryViscosity = scene.fluid.boundaryViscosity ? Real(*scene.fluid.boundaryViscosity) : Real(-1);
+  def.boundaryViscosity =
+      scene.fluid.boundaryViscosity ? Real(*scene.fluid.boundaryViscosity) : Real(-1);
   def.surfaceTension = Real(scene.fluid.surfaceTension);
   def.stiffness = sim.stiffness ? Real(*sim.stiffness) : Real(0);
   def.maxDensityError = Real(sim.maxDensityError);
@@ -53,7 +54,8 @@ FluidDef fluidDefFromScene(const Scene& scene) {
         confinement.lo[bit / 2] = -std::numeric_limits<Real>::infinity();
     }
     def.confinement = confinement;
-    Aabb domain = containerBox(*scene.container).inflated(Real(kDomainMarginInRadii) * def.particleRadius);
+    Aabb domain =
+        containerBox(*scene.container).inflated(Real(kDomainMarginInRadii) * def.particleRadius);
     if (scene.container->openTop) {
       // The lid's face bit is 1 << (2·axis + side), side 1 for the max face.
       const int bit = std::countr_zero(static_cast<std::uint32_t>(topFace(def.gravity)));
@@ -72,8 +74,10 @@ FluidDef fluidDefFromScene(const Scene& scene) {
 std::vector<Vec3> containerWallSamples(const Scene& scene) {
   if (!scene.container) return {};
   std::uint32_t faces = kAllFaces;
-  if (scene.container->openTop) faces &= ~static_cast<std::uint32_t>(topFace(toReal(scene.simulation.gravity)));
-  return sampleContainerWalls(containerBox(*scene.container), Real(scene.simulation.particleRadius), faces);
+  if (scene.container->openTop)
+    faces &= ~static_cast<std::uint32_t>(topFace(toReal(scene.simulation.gravity)));
+  return sampleContainerWalls(containerBox(*scene.container), Real(scene.simulation.particleRadius),
+                              faces);
 }
 
 std::vector<BodyPose> bodyPoses(const SceneWorld& world) {
@@ -121,7 +125,8 @@ Real expectedSpeedWithoutFarBodies(const Scene& scene, const SceneBodies& bodies
     bottom = std::numeric_limits<Real>::max();
     top = std::numeric_limits<Real>::lowest();
     for (int c = 0; c < 8; ++c) {
-      const Vec3 corner((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? hi.z() : lo.z());
+      const Vec3 corner((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(),
+                        (c & 4) ? hi.z() : lo.z());
       bottom = std::min(bottom, up.dot(corner));
       top = std::max(top, up.dot(corner));
     }
@@ -165,19 +170,23 @@ Real expectedSpeedWithoutFarBodies(const Scene& scene, const SceneBodies& bodies
 // particles of all blocks are bucketed once, not once per block (which is
 // quadratic in the blocks), identical blocks are filled once, and a
 // point is put to the bodies only when no block took it already.
-void fillBlocks(const Scene& scene, FluidWorld& world, const SceneBodies* bodies, SceneWorld& built) {
+void fillBlocks(const Scene& scene, FluidWorld& world, const SceneBodies* bodies,
+                SceneWorld& built) {
   const Real r = Real(scene.simulation.particleRadius);
   const Real d = 2 * r;
   const Real clearance = r;
   const auto cellKey = [d](const Vec3& p, int dx, int dy, int dz) {
     const Eigen::Array3d c = (p.template cast<double>() / double(d)).array().floor();
-    const auto pack = [](double v, int off) { return std::uint64_t(std::int64_t(v) + off + (1 << 20)) & 0x1fffff; };
+    const auto pack = [](double v, int off) {
+      return std::uint64_t(std::int64_t(v) + off + (1 << 20)) & 0x1fffff;
+    };
     return pack(c[0], dx) | pack(c[1], dy) << 21 | pack(c[2], dz) << 42;
   };
   std::vector<Vec3> accepted(world.positions().begin(), world.positions().end());
   const std::size_t existing = accepted.size();
   std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> buckets;
-  for (std::size_t i = 0; i < accepted.size(); ++i) buckets[cellKey(accepted[i], 0, 0, 0)].push_back(std::uint32_t(i));
+  for (std::size_t i = 0; i < accepted.size(); ++i)
+    buckets[cellKey(accepted[i], 0, 0, 0)].push_back(std::uint32_t(i));
   const auto taken = [&](const Vec3& p) {
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
@@ -222,12 +231,13 @@ std::string noFluidError(const Scene& scene, const SceneWorld& built) {
     if (first == SceneBodies::kNone) first = i;
     ++count;
   }
-  if (first == SceneBodies::kNone) return "fluid.blocks: the scene's blocks hold no fluid particles";
+  if (first == SceneBodies::kNone)
+    return "fluid.blocks: the scene's blocks hold no fluid particles";
   for (std::size_t i = 0; i < built.displacedByBody.size(); ++i)
     if (built.displacedByBody[i] > 0) {
       if (!names.empty()) names += ", ";
-      names += "bodies[" + std::to_string(i) + "] \"" + scene.bodies[i].name + "\": " +
-               std::to_string(built.displacedByBody[i]);
+      names += "bodies[" + std::to_string(i) + "] \"" + scene.bodies[i].name +
+               "\": " + std::to_string(built.displacedByBody[i]);
     }
   std::string message = "bodies[" + std::to_string(first) + "].shape: ";
   if (count == 1)
@@ -235,11 +245,13 @@ std::string noFluidError(const Scene& scene, const SceneWorld& built) {
   else
     message += "the bodies take the place of all ";
   message += std::to_string(built.skippedInBodies);
-  message += " fluid particles of the blocks (lattice points in or within one particle radius of a body: ";
+  message +=
+      " fluid particles of the blocks (lattice points in or within one particle radius of a body: ";
   message += names;
   message += "), so no fluid is left";
   if (scene.bodies[first].shape.type == ShapeType::Mesh)
-    message += "; an inside-out or self-intersecting static mesh counts all space outside it as inside";
+    message +=
+        "; an inside-out or self-intersecting static mesh counts all space outside it as inside";
   return message;
 }
 
@@ -258,7 +270,8 @@ SceneWorldResult buildSceneWorld(const Scene& scene, int threads,
     }
   }
   FluidDef def = fluidDefFromScene(scene);
-  if (built.bodies && !(def.stiffness > 0)) def.expectedSpeed = expectedSpeedWithoutFarBodies(scene, *built.bodies);
+  if (built.bodies && !(def.stiffness > 0))
+    def.expectedSpeed = expectedSpeedWithoutFarBodies(scene, *built.bodies);
   built.world = FluidWorld::create(def, &error);
   if (!built.world) {
     result.error = "the fluid core refused the scene's settings: " +

@@ -39,8 +39,9 @@ int main(int argc, char** argv) {
       const auto& b = scene.bodies[i];
       const double rho = b.density ? *b.density : 0;
       const double ratio = rho / scene.fluid.restDensity;
-      reports.push_back({b.name, ratio, std::min(1.0, ratio),
-                         flotsam::cli::submergedFraction(b, poses[i].position, poses[i].rotation, level)});
+      reports.push_back(
+          {b.name, ratio, std::min(1.0, ratio),
+           flotsam::cli::submergedFraction(b, poses[i].position, poses[i].rotation, level)});
     }
   };
   const auto run = flotsam::cli::runScene(scene, options);
@@ -49,12 +50,15 @@ int main(int argc, char** argv) {
     return run.status == flotsam::cli::RunStatus::Diverged ? 3 : 1;
   }
   std::printf("\nBuoyancy after %.1f s: %zu fluid particles, %zu boundary particles\n",
-              run.summary.simulatedSeconds, run.summary.fluidParticles, run.summary.boundaryParticles);
-  std::printf("%-8s %12s %12s %12s %10s\n", "brick", "rho/rho0", "submerged", "Archimedes", "error");
+              run.summary.simulatedSeconds, run.summary.fluidParticles,
+              run.summary.boundaryParticles);
+  std::printf("%-8s %12s %12s %12s %10s\n", "brick", "rho/rho0", "submerged", "Archimedes",
+              "error");
   for (const Report& r : reports)
     std::printf("%-8s %12.3f %12.3f %12.3f %+10.3f\n", r.name.c_str(), r.ratio, r.measured,
                 r.expected, r.measured - r.expected);
-  std::printf("\n%llu fluid steps in %.1f s wall; outputs: %s/{bodies.csv,fluid.csv,summary.json}\n",
-              static_cast<unsigned long long>(run.summary.steps), run.summary.wallSeconds, outDir.c_str());
+  std::printf(
+      "\n%llu fluid steps in %.1f s wall; outputs: %s/{bodies.csv,fluid.csv,summary.json}\n",
+      static_cast<unsigned long long>(run.summary.steps), run.summary.wallSeconds, outDir.c_str());
   return 0;
 }

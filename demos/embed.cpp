@@ -64,13 +64,14 @@ int main() {
   }
 
   for (int frame = 1; frame <= 150; ++frame) {
-    if (frame == 120) coupling.resetAverages();                             // average the last 0.5 s
+    if (frame == 120) coupling.resetAverages();                        // average the last 0.5 s
     world.stepSimulation(btScalar(1.0 / 60), 4, btScalar(1.0 / 240));  // as before Flotsam
   }
   for (int i = 0; i < 4; ++i)
     std::printf("crate %d (%4.0f kg/m3): y = %.3f m, fluid force %6.2f N, weight %5.2f N\n", i,
                 double(density[i]), double(crates[i]->getCenterOfMassPosition().y()),
-                double(coupling.averageLoad(handles[i])->force.y()), 9.81 / crates[i]->getInvMass());
+                double(coupling.averageLoad(handles[i])->force.y()),
+                9.81 / crates[i]->getInvMass());
   for (auto& crate : crates) world.removeRigidBody(crate.get());
   world.removeRigidBody(&ground);
   return coupling.diverged() ? 3 : 0;

@@ -28,7 +28,8 @@ int main(int argc, char** argv) {
   // bodies.csv columns: time,name,x,y,z,...,vx,vy,vz (9-11); fluid.csv: max_y is column 14.
   const auto bodies = flotsam::cli::readCsvRows(outDir + "/bodies.csv");
   const auto fluid = flotsam::cli::readCsvRows(outDir + "/fluid.csv");
-  std::printf("\n%8s %12s %14s %16s\n", "t [s]", "brick y [m]", "brick vy [m/s]", "top of fluid [m]");
+  std::printf("\n%8s %12s %14s %16s\n", "t [s]", "brick y [m]", "brick vy [m/s]",
+              "top of fluid [m]");
   for (std::size_t k = 0; k < bodies.size() && k < fluid.size(); k += 5)
     std::printf("%8.2f %12.3f %14.3f %16.3f\n", std::stod(bodies[k][0]), std::stod(bodies[k][3]),
                 std::stod(bodies[k][10]), std::stod(fluid[k][14]));

@@ -7,7 +7,8 @@
 
 namespace flotsam {
 
-void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support, Real mass, int threads) {
+void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support, Real mass,
+                                  int threads) {
   const int nthreads = threads > 0 ? threads : 0;
   const std::size_t n = s.x.size();
   const Real m = mass;

@@ -12,7 +12,8 @@ struct WorldState;
 /// into s.rho, m/ρ_i into s.volume, and each pair's dW/dr / r into
 /// s.fluidGradScale and s.boundaryGradScale, from one distance per pair.
 /// `mass` is a fluid particle's, kg; `threads` ≤ 0 uses OpenMP's default.
-void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support, Real mass, int threads);
+void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support, Real mass,
+                                  int threads);
 
 /// Σ_k W(x_k) over the rest lattice (spacing 2r) around a particle, itself
 /// included, 1/m³: the particle mass is ρ0 over it, so that a block at rest

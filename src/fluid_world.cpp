@@ -38,8 +38,9 @@ bool nonNegative(Real v) { return std::isfinite(v) && v >= 0; }
 // removes in its first step, violently.
 FluidWorld::FluidWorld(const FluidDef& def) : m_def(def), m_s(std::make_unique<WorldState>()) {
   const Real d = 2 * def.particleRadius;
-  m_mass = def.particleRadius > 0 ? def.restDensity / latticeKernelSum(def.kernel, def.particleRadius)
-                                  : def.restDensity * d * d * d;
+  m_mass = def.particleRadius > 0
+               ? def.restDensity / latticeKernelSum(def.kernel, def.particleRadius)
+               : def.restDensity * d * d * d;
   if (m_def.boundaryViscosity < 0) m_def.boundaryViscosity = m_def.viscosity;
 }
 
@@ -64,10 +65,10 @@ std::unique_ptr<FluidWorld> FluidWorld::create(const FluidDef& def, std::string*
   if (def.maxIterations < 1) return fail("max_iterations: must be >= 1");
   if (!def.gravity.allFinite()) return fail("gravity: must be finite");
   auto solver = makePressureSolver(def.solver);
-  if (!solver)
-  {
+  if (!solver) {
     std::string names;
-    for (std::string_view n : pressureSolverNames()) names += (names.empty() ? "" : ", ") + std::string(n);
+    for (std::string_view n : pressureSolverNames())
+      names += (names.empty() ? "" : ", ") + std::string(n);
     return fail("solver: unknown solver \"" + def.solver + "\" (available: " + names + ")");
   }
   std::unique_ptr<FluidWorld> world(new FluidWorld(def));

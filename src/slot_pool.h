@@ -40,7 +40,8 @@ class SlotPool {
 
   /// Frees the live slot `index`: reset to Slot{}, generation kept.
   void release(std::uint32_t index) {
-    FLOTSAM_ASSERT(index < m_slots.size() && m_slots[index].alive, "releasing a slot that is not live");
+    FLOTSAM_ASSERT(index < m_slots.size() && m_slots[index].alive,
+                   "releasing a slot that is not live");
     const std::uint32_t generation = m_slots[index].generation;
     m_slots[index] = Slot{};
     m_slots[index].generation = generation;

@@ -98,7 +98,8 @@ std::string toBinaryStl(const Mesh& m) {
     const auto& c = m.v[t[2]];
     const double u[3] = {double(p[0]) - a[0], double(p[1]) - a[1], double(p[2]) - a[2]};
     const double w[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
-    double nrm[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    double nrm[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                     u[0] * w[1] - u[1] * w[0]};
     const double len = std::sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
     for (double& x : nrm) putFloat(s, float(x / len));
     for (const auto* q : {&a, &p, &c})
@@ -189,11 +190,11 @@ Mesh wedge() {
     m.add(0.25, 0.125, z);
   }
   // 0 1 2 at z = -1/8, 3 4 5 at z = +1/8.
-  m.tri(0, 2, 1);     // back cap (normal −z)
-  m.tri(3, 4, 5);     // front cap (+z)
-  m.quad(0, 1, 4, 3); // bottom (−y)
-  m.quad(1, 2, 5, 4); // vertical face (+x)
-  m.quad(2, 0, 3, 5); // slope
+  m.tri(0, 2, 1);      // back cap (normal −z)
+  m.tri(3, 4, 5);      // front cap (+z)
+  m.quad(0, 1, 4, 3);  // bottom (−y)
+  m.quad(1, 2, 5, 4);  // vertical face (+x)
+  m.quad(2, 0, 3, 5);  // slope
   return m;
 }
 
@@ -225,7 +226,8 @@ Mesh boatHull() {
     rings.push_back(ring);
   }
   const std::uint32_t stem = m.add(kLength / 2, kDeck, 0);
-  const int n = kSection + 1;  // points per ring; edge j joins j and (j + 1) % n, n − 1 → 0 is the deck
+  const int n =
+      kSection + 1;  // points per ring; edge j joins j and (j + 1) % n, n − 1 → 0 is the deck
   for (int i = 0; i + 1 < kStations; ++i)
     for (int j = 0; j < n; ++j) {
       const int k = (j + 1) % n;
@@ -273,7 +275,7 @@ Mesh funnel() {
 // the whole L, so no cap edge leaves the polygon's vertices.
 Mesh lBlock() {
   constexpr double kLeg = 0.2, kThick = 0.06, kHalfDepth = 0.05;
-  const double poly[6][2] = {{0, 0},          {kLeg, 0},  {kLeg, kThick},
+  const double poly[6][2] = {{0, 0},           {kLeg, 0},      {kLeg, kThick},
                              {kThick, kThick}, {kThick, kLeg}, {0, kLeg}};
   Mesh m;
   for (const double z : {-kHalfDepth, kHalfDepth})
@@ -356,8 +358,8 @@ int main(int argc, char** argv) {
       bool ok = false;
       const std::string have = readFile(path, ok);
       if (!ok || !(f.obj ? sameObj(have, f.content) : have == f.content)) {
-        std::cerr << path << ": differs from what make_meshes writes; rerun make_meshes "
-                  << dir << " and commit the result\n";
+        std::cerr << path << ": differs from what make_meshes writes; rerun make_meshes " << dir
+                  << " and commit the result\n";
         ++bad;
       }
       continue;

@@ -52,8 +52,8 @@ std::optional<TriangleMesh> meshOfShape(const btCollisionShape& shape) {
     const unsigned char* indexBase = nullptr;
     int numVerts = 0, vertexStride = 0, indexStride = 0, numFaces = 0;
     PHY_ScalarType vertexType = PHY_FLOAT, indexType = PHY_INTEGER;
-    mi->getLockedReadOnlyVertexIndexBase(&vertexBase, numVerts, vertexType, vertexStride, &indexBase,
-                                         indexStride, numFaces, indexType, part);
+    mi->getLockedReadOnlyVertexIndexBase(&vertexBase, numVerts, vertexType, vertexStride,
+                                         &indexBase, indexStride, numFaces, indexType, part);
     const auto first = std::uint32_t(mesh.vertices.size());
     for (int i = 0; i < numVerts; ++i) {
       const unsigned char* v = vertexBase + std::size_t(i) * std::size_t(vertexStride);

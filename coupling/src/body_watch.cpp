@@ -48,9 +48,10 @@ BodyCheck checkBody(const btRigidBody& body, Real reach, const BodyLimits& limit
   const btVector3& w = body.getAngularVelocity();
   check.position = fromBullet(x);
   check.speed = std::max(length(v), length(w) * double(reach));
-  const bool rotationFinite = std::isfinite(q.x()) && std::isfinite(q.y()) && std::isfinite(q.z()) &&
-                              std::isfinite(q.w()) && finite(pose.getBasis().getRow(0)) &&
-                              finite(pose.getBasis().getRow(1)) && finite(pose.getBasis().getRow(2));
+  const bool rotationFinite =
+      std::isfinite(q.x()) && std::isfinite(q.y()) && std::isfinite(q.z()) &&
+      std::isfinite(q.w()) && finite(pose.getBasis().getRow(0)) &&
+      finite(pose.getBasis().getRow(1)) && finite(pose.getBasis().getRow(2));
   if (!finite(x) || !rotationFinite || !finite(v) || !finite(w) || !std::isfinite(check.speed))
     check.fault = BodyFault::NotFinite;
   else if (!limits.domain.contains(check.position))

@@ -84,7 +84,8 @@ struct StaticContact {
   Vec3 normal, point;
   Real distance;
 };
-std::vector<StaticContact> staticContacts(btCollisionWorld& world, btRigidBody& body, const Vec3& x, const Quat& q) {
+std::vector<StaticContact> staticContacts(btCollisionWorld& world, btRigidBody& body, const Vec3& x,
+                                          const Quat& q) {
   struct Collect : btCollisionWorld::ContactResultCallback {
     const btCollisionObject* self = nullptr;
     std::vector<StaticContact> found;
@@ -95,7 +96,8 @@ std::vector<StaticContact> staticContacts(btCollisionWorld& world, btRigidBody& 
       if (!other->isStaticOrKinematicObject() || cp.getDistance() >= 0) return 0;
       // m_normalWorldOnB points from B towards A.
       const btVector3 n = selfIsA ? cp.m_normalWorldOnB : -cp.m_normalWorldOnB;
-      found.push_back({fromBullet(n), fromBullet(selfIsA ? cp.getPositionWorldOnA() : cp.getPositionWorldOnB()),
+      found.push_back({fromBullet(n),
+                       fromBullet(selfIsA ? cp.getPositionWorldOnA() : cp.getPositionWorldOnB()),
                        Real(cp.getDistance())});
       return 0;
     }
@@ -116,8 +118,9 @@ std::vector<StaticContact> staticContacts(btCollisionWorld& world, btRigidBody& 
 // normal and loses its velocity into each contact (an inelastic impulse at
 // the point, sequentially over the points); friction, restitution and
 // body–body contacts stay Bullet's, at the tick.
-void holdOffStaticContacts(btCollisionWorld& world, btRigidBody& body, Real invMass, const Vec3& linearFactor,
-                           const Vec3& angularFactor, const Mat3& invI, Vec3& x, const Quat& q, Vec3& v, Vec3& w) {
+void holdOffStaticContacts(btCollisionWorld& world, btRigidBody& body, Real invMass,
+                           const Vec3& linearFactor, const Vec3& angularFactor, const Mat3& invI,
+                           Vec3& x, const Quat& q, Vec3& v, Vec3& w) {
   const std::vector<StaticContact> contacts = staticContacts(world, body, x, q);
   if (contacts.empty()) return;
   const StaticContact* deepest = &contacts[0];
@@ -125,7 +128,8 @@ void holdOffStaticContacts(btCollisionWorld& world, btRigidBody& body, Real invM
     if (c.distance < deepest->distance) deepest = &c;
   const Vec3 push = -deepest->distance * deepest->normal;
   x += linearFactor.cwiseProduct(push);
-  constexpr int kPasses = 4;  // sequential impulses over a face's four corners settle in a few passes
+  constexpr int kPasses =
+      4;  // sequential impulses over a face's four corners settle in a few passes
   for (int pass = 0; pass < kPasses; ++pass)
     for (const StaticContact& c : contacts) {
       const Vec3 arm = c.point + push - x;
@@ -344,7 +348,8 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       const Real h = Real(stats.dt);
       for (Live& l : live) {
         const std::optional<BoundaryLoad> setLoad = m_fluid->load(l.b->set);
-        FLOTSAM_ASSERT(setLoad.has_value(), "a registered body's boundary set was removed behind the coupling");
+        FLOTSAM_ASSERT(setLoad.has_value(),
+                       "a registered body's boundary set was removed behind the coupling");
         const BoundaryLoad load = setLoad.value_or(BoundaryLoad{});
         l.b->impulse += (load.force * h).cast<double>();
         l.b->angularImpulse += (load.torque * h).cast<double>();
@@ -357,8 +362,9 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
           l.w += h * l.angularFactor.cwiseProduct(invI * (load.torque + l.externalTorque));
           l.x += h * l.v;
           l.q = integrateRotation(l.q, l.w, h);
-          if (l.b->touched) holdOffStaticContacts(*m_world, *l.b->body, l.invMass, l.linearFactor, l.angularFactor,
-                                                   invI, l.x, l.q, l.v, l.w);
+          if (l.b->touched)
+            holdOffStaticContacts(*m_world, *l.b->body, l.invMass, l.linearFactor, l.angularFactor,
+                                  invI, l.x, l.q, l.v, l.w);
         } else {
           // Static and kinematic bodies move as Bullet moves them.
           l.x += h * l.v;
@@ -368,8 +374,9 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       // The leak guard, at the bodies' poses at the end of the step.
       for (const Live& l : live)
         if (l.b->guard && l.b->touched)
-          stats.rescuedParticles += l.b->guard->apply(l.q, l.x, l.v, l.w, m_fluid->correctablePositions(),
-                                                      m_fluid->correctableVelocities());
+          stats.rescuedParticles +=
+              l.b->guard->apply(l.q, l.x, l.v, l.w, m_fluid->correctablePositions(),
+                                m_fluid->correctableVelocities());
       m_report.last = stats;
       if (m_def.onFluidStep) m_def.onFluidStep(stats);
     }

@@ -8,8 +8,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <csignal>
 #include <chrono>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -39,7 +39,8 @@ constexpr std::size_t kHeaderBytes = 1 + sizeof(std::uint64_t);
 void dieQuietly() { _exit(kDiedInSanitizer); }
 
 void childSetup() {
-  for (int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL, SIGTERM, SIGALRM}) std::signal(sig, SIG_DFL);
+  for (int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL, SIGTERM, SIGALRM})
+    std::signal(sig, SIG_DFL);
   // A terminal's Ctrl-C reaches the whole process group: the caller decides
   // what an interrupt means, and the child finishes within its time.
   std::signal(SIGINT, SIG_IGN);
@@ -52,7 +53,8 @@ void childSetup() {
   const long pageSize = ::sysconf(_SC_PAGESIZE);
   const long physical = ::sysconf(_SC_PHYS_PAGES);
   if (statm && pageSize > 0 && physical > 0) {
-    const rlim_t limit = rlim_t((pages + (unsigned long long)physical) * (unsigned long long)pageSize);
+    const rlim_t limit =
+        rlim_t((pages + (unsigned long long)physical) * (unsigned long long)pageSize);
     const rlimit r{limit, limit};
     (void)::setrlimit(RLIMIT_AS, &r);
   }
@@ -85,7 +87,8 @@ bool writeAll(int fd, const char* data, std::size_t size) {
   header[0] = ok ? 1 : 0;
   const std::uint64_t size = answer.size();
   std::memcpy(header + 1, &size, sizeof size);
-  const bool sent = writeAll(fd, header, sizeof header) && writeAll(fd, answer.data(), answer.size());
+  const bool sent =
+      writeAll(fd, header, sizeof header) && writeAll(fd, answer.data(), answer.size());
   ::close(fd);
   _exit(sent ? 0 : 1);
 }
@@ -104,7 +107,8 @@ std::string describeStatus(int status) {
 
 }  // namespace
 
-IsolatedResult runIsolated(const std::function<bool(std::string&)>& work, const IsolationLimits& limits) {
+IsolatedResult runIsolated(const std::function<bool(std::string&)>& work,
+                           const IsolationLimits& limits) {
   IsolatedResult result;
   int fds[2];
   if (::pipe(fds) != 0) {
@@ -172,7 +176,8 @@ IsolatedResult runIsolated(const std::function<bool(std::string&)>& work, const 
   if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0) || !haveHeader ||
       received.size() != kHeaderBytes + expected) {
     result.problem = describeStatus(status);
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) result.problem = "ended without a whole answer";
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      result.problem = "ended without a whole answer";
     return result;
   }
   result.ok = received[0] == 1;

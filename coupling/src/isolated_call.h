@@ -12,14 +12,15 @@
 namespace flotsam::coupling {
 
 struct IsolationLimits {
-  double seconds = 60;                        ///< wall time before the child is killed
+  double seconds = 60;                                ///< wall time before the child is killed
   std::size_t maxAnswerBytes = std::size_t(1) << 31;  ///< a longer answer is refused
 };
 
 struct IsolatedResult {
-  bool ok = false;      ///< the work ran to its end and said it succeeded
-  std::string answer;   ///< what the work wrote: its result, or its own problem when !ok
-  std::string problem;  ///< why there is no answer (crash, time, size); empty when the work answered
+  bool ok = false;     ///< the work ran to its end and said it succeeded
+  std::string answer;  ///< what the work wrote: its result, or its own problem when !ok
+  std::string
+      problem;  ///< why there is no answer (crash, time, size); empty when the work answered
 };
 
 /// Runs `work` in a forked child. `work` fills its string (the answer) and

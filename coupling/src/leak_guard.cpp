@@ -95,7 +95,8 @@ std::optional<ConvexSupport> ConvexSupport::fromShape(const btConvexShape& shape
   switch (shape.getShapeType()) {
     case BOX_SHAPE_PROXYTYPE:
       s.m_kind = Kind::Box;
-      s.m_halfExtents = fromBullet(static_cast<const btBoxShape&>(shape).getHalfExtentsWithMargin());
+      s.m_halfExtents =
+          fromBullet(static_cast<const btBoxShape&>(shape).getHalfExtentsWithMargin());
       if (!(s.m_halfExtents.minCoeff() > 0)) {
         if (error) *error = "box: every half extent must be > 0 m";
         return std::nullopt;
@@ -144,7 +145,8 @@ std::optional<ConvexSupport> ConvexSupport::fromShape(const btConvexShape& shape
   return s;
 }
 
-std::optional<ConvexSupport> ConvexSupport::fromPoints(std::vector<Vec3> points, std::string* error) {
+std::optional<ConvexSupport> ConvexSupport::fromPoints(std::vector<Vec3> points,
+                                                       std::string* error) {
   for (const Vec3& p : points)
     if (!p.allFinite()) {
       if (error) *error = "convex hull: a point is not finite";
@@ -187,7 +189,8 @@ std::optional<ConvexSupport> ConvexSupport::fromPoints(std::vector<Vec3> points,
   // Face planes, for the nearest face (Bullet's hull computer, as
   // sampleShape uses for the same points).
   std::vector<double> coords;
-  for (const Vec3& p : points) coords.insert(coords.end(), {double(p.x()), double(p.y()), double(p.z())});
+  for (const Vec3& p : points)
+    coords.insert(coords.end(), {double(p.x()), double(p.y()), double(p.z())});
   btConvexHullComputer hull;
   hull.compute(coords.data(), 3 * int(sizeof(double)), int(points.size()), 0, 0);
   for (int f = 0; f < hull.faces.size(); ++f) {

@@ -82,8 +82,8 @@ class MeshBvh {
 
   std::vector<Vec3d> m_verts;
   std::vector<std::array<std::uint32_t, 3>> m_tris;
-  std::vector<Vec3d> m_faceNormal;        // unit (zero for a zero-area triangle)
-  std::vector<Vec3d> m_vertexNormal;      // angle weighted, not normalised
+  std::vector<Vec3d> m_faceNormal;                 // unit (zero for a zero-area triangle)
+  std::vector<Vec3d> m_vertexNormal;               // angle weighted, not normalised
   std::vector<std::array<Vec3d, 3>> m_edgeNormal;  // per triangle edge: sum of both faces' normals
   std::vector<std::vector<std::uint32_t>> m_vertexTris;
   std::vector<Node> m_nodes;

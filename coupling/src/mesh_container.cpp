@@ -57,8 +57,8 @@ std::string checkGlb(std::string_view b) {
 // ---- PLY ------------------------------------------------------------------
 
 struct PlyProperty {
-  int size = 0;        // bytes of a scalar, or of a list's items
-  int countSize = 0;   // bytes of a list's count; 0 for a scalar
+  int size = 0;       // bytes of a scalar, or of a list's items
+  int countSize = 0;  // bytes of a list's count; 0 for a scalar
 };
 
 struct PlyElement {
@@ -70,8 +70,7 @@ struct PlyElement {
 int plyTypeSize(std::string_view t) {
   if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
   if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" ||
-      t == "float32")
+  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32")
     return 4;
   if (t == "double" || t == "float64") return 8;
   return 0;
@@ -99,7 +98,9 @@ std::optional<std::uint64_t> parseCount(std::string_view s) {
   return v;
 }
 
-bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+bool isSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
+}
 
 // Walks the body of a binary PLY; an element that runs past the end is the problem.
 std::string walkBinaryPly(std::string_view body, const std::vector<PlyElement>& elements,
@@ -164,8 +165,8 @@ std::string walkAsciiPly(std::string_view body, const std::vector<PlyElement>& e
                  " items but " + bytesText(body.size() - at) + " remain";
         for (std::uint64_t k = 0; k < *items; ++k)
           if (!next())
-            return "PLY: a list of element \"" + e.name + "\" declares " +
-                   std::to_string(*items) + " items but the file ends after " + std::to_string(k);
+            return "PLY: a list of element \"" + e.name + "\" declares " + std::to_string(*items) +
+                   " items but the file ends after " + std::to_string(k);
       }
     }
   }
@@ -188,10 +189,14 @@ std::string checkPly(std::string_view b) {
       break;
     }
     if (w[0] == "format" && w.size() >= 2) {
-      if (w[1] == "ascii") format = Format::Ascii;
-      else if (w[1] == "binary_little_endian") format = Format::BinaryLittle;
-      else if (w[1] == "binary_big_endian") format = Format::BinaryBig;
-      else return "PLY: unknown format \"" + std::string(w[1].substr(0, 32)) + "\"";
+      if (w[1] == "ascii")
+        format = Format::Ascii;
+      else if (w[1] == "binary_little_endian")
+        format = Format::BinaryLittle;
+      else if (w[1] == "binary_big_endian")
+        format = Format::BinaryBig;
+      else
+        return "PLY: unknown format \"" + std::string(w[1].substr(0, 32)) + "\"";
     } else if (w[0] == "element") {
       if (w.size() < 3) return "PLY: an \"element\" line without a name and a count";
       const auto count = parseCount(w[2]);
@@ -207,13 +212,14 @@ std::string checkPly(std::string_view b) {
         p.countSize = plyTypeSize(w[2]);
         p.size = plyTypeSize(w[3]);
         if (p.countSize == 0 || p.size == 0)
-          return "PLY: unknown property type in \"property list " + std::string(w[2].substr(0, 16)) +
-                 " " + std::string(w[3].substr(0, 16)) + "\"";
+          return "PLY: unknown property type in \"property list " +
+                 std::string(w[2].substr(0, 16)) + " " + std::string(w[3].substr(0, 16)) + "\"";
         if (p.countSize == 8) return "PLY: a list whose length is a floating-point number";
       } else {
         if (w.size() < 2) return "PLY: a \"property\" line without a type";
         p.size = plyTypeSize(w[1]);
-        if (p.size == 0) return "PLY: unknown property type \"" + std::string(w[1].substr(0, 32)) + "\"";
+        if (p.size == 0)
+          return "PLY: unknown property type \"" + std::string(w[1].substr(0, 32)) + "\"";
       }
       elements.back().properties.push_back(p);
     }

@@ -5,10 +5,10 @@
 #include "mesh_container.h"
 
 #include <assimp/DefaultIOSystem.h>
-#include <assimp/Importer.hpp>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 
 #include <cerrno>
 #include <cmath>
@@ -29,8 +29,8 @@ using Mat4d = Eigen::Matrix4d;
 
 Mat4d fromAssimp(const aiMatrix4x4& m) {
   Mat4d out;
-  out << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2,
-      m.d3, m.d4;
+  out << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3,
+      m.d4;
   return out;
 }
 
@@ -87,8 +87,9 @@ bool collect(const aiScene& scene, const Eigen::Vector3d& scale, TriangleMesh& o
     // (the merged vertex order, hence the welding, follows the file).
     for (unsigned c = item.node->mNumChildren; c-- > 0;) {
       const aiNode* child = item.node->mChildren[c];
-      if (child) stack.push_back({child, item.transform * fromAssimp(child->mTransformation),
-                                  item.depth + 1});
+      if (child)
+        stack.push_back(
+            {child, item.transform * fromAssimp(child->mTransformation), item.depth + 1});
     }
   }
   return true;
@@ -106,8 +107,10 @@ bool recountPrimitiveTypes(const aiScene& scene) {
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const unsigned n = mesh->mFaces[f].mNumIndices;
       if (n == 0 || !mesh->mFaces[f].mIndices) return false;
-      types |= n == 1 ? aiPrimitiveType_POINT : n == 2 ? aiPrimitiveType_LINE
-               : n == 3 ? aiPrimitiveType_TRIANGLE : aiPrimitiveType_POLYGON;
+      types |= n == 1   ? aiPrimitiveType_POINT
+               : n == 2 ? aiPrimitiveType_LINE
+               : n == 3 ? aiPrimitiveType_TRIANGLE
+                        : aiPrimitiveType_POLYGON;
     }
     mesh->mPrimitiveTypes = types;
   }
@@ -122,7 +125,8 @@ std::string refusal(const std::string& path) {
   const auto status = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(status)) return "no such file";
   if (std::filesystem::is_directory(status)) return "is a folder, not a mesh file";
-  if (!std::filesystem::is_regular_file(status)) return "is not a regular file (a pipe or a device)";
+  if (!std::filesystem::is_regular_file(status))
+    return "is not a regular file (a pipe or a device)";
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec) return "cannot tell the file's size: " + ec.message();
   if (size > kMaxMeshFileBytes)
@@ -160,7 +164,8 @@ std::string readWithAssimp(const std::string& path, const Vec3& scale, TriangleM
   importer.SetIOHandler(guard.release());  // the importer deletes it
   // Points and lines carry no volume or surface: SortByPType splits them
   // into meshes of their own and this drops those meshes.
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   // Not aiProcess_FindDegenerates: in assimp 5.2 it also drops triangles
   // under an absolute area of 1e-6 (file units²), holes in a fine mesh in
   // metres; weldVertices drops the truly degenerate ones instead.
@@ -219,7 +224,8 @@ bool deserialise(const std::string& in, TriangleMesh& mesh) {
   const char* at = in.data() + sizeof counts;
   if (counts[0]) std::memcpy(mesh.vertices.data()->data(), at, mesh.vertices.size() * sizeof(Vec3));
   at += mesh.vertices.size() * sizeof(Vec3);
-  if (counts[1]) std::memcpy(mesh.triangles.data(), at, mesh.triangles.size() * sizeof(mesh.triangles[0]));
+  if (counts[1])
+    std::memcpy(mesh.triangles.data(), at, mesh.triangles.size() * sizeof(mesh.triangles[0]));
   return true;
 }
 
@@ -278,17 +284,20 @@ std::optional<TriangleMesh> loadMesh(const std::string& path, const Vec3& scale,
   if (!read.problem.empty()) return fail("assimp " + read.problem + " while reading it");
   if (!read.ok) return fail(read.answer);
   TriangleMesh mesh;
-  if (!deserialise(read.answer, mesh)) return fail("the reading process answered with a malformed mesh");
+  if (!deserialise(read.answer, mesh))
+    return fail("the reading process answered with a malformed mesh");
 
   for (const Vec3& v : mesh.vertices)
     if (!v.allFinite()) return fail("a vertex is not finite after the node transforms and scale");
-  if (mesh.triangles.empty()) return fail("the file holds no triangles (points and lines are ignored)");
+  if (mesh.triangles.empty())
+    return fail("the file holds no triangles (points and lines are ignored)");
   // The diagonal in double: in float its square overflows from 1.8e19 m on,
   // and an infinite tolerance would weld every vertex into one.
   const Aabb box = bounds(mesh);
   const double diagonal = (box.hi - box.lo).cast<double>().norm();
   if (!(diagonal * 1e-6 < double(std::numeric_limits<Real>::max())))
-    return fail("the mesh spans " + std::to_string(diagonal) + " m, beyond what the core's numbers hold");
+    return fail("the mesh spans " + std::to_string(diagonal) +
+                " m, beyond what the core's numbers hold");
   weldVertices(mesh, Real(1e-6 * diagonal));
   if (mesh.triangles.empty())
     return fail("every triangle of the file is degenerate (a repeated corner)");

@@ -308,13 +308,20 @@ ClosestHit MeshBvh::closest(const Vec3d& p) const {
 Vec3d MeshBvh::pseudonormal(const ClosestHit& hit) const {
   const auto& t = m_tris[hit.triangle];
   switch (hit.feature) {
-    case Feature::Face: return m_faceNormal[hit.triangle];
-    case Feature::Edge0: return m_edgeNormal[hit.triangle][0];
-    case Feature::Edge1: return m_edgeNormal[hit.triangle][1];
-    case Feature::Edge2: return m_edgeNormal[hit.triangle][2];
-    case Feature::Vertex0: return m_vertexNormal[t[0]];
-    case Feature::Vertex1: return m_vertexNormal[t[1]];
-    case Feature::Vertex2: return m_vertexNormal[t[2]];
+    case Feature::Face:
+      return m_faceNormal[hit.triangle];
+    case Feature::Edge0:
+      return m_edgeNormal[hit.triangle][0];
+    case Feature::Edge1:
+      return m_edgeNormal[hit.triangle][1];
+    case Feature::Edge2:
+      return m_edgeNormal[hit.triangle][2];
+    case Feature::Vertex0:
+      return m_vertexNormal[t[0]];
+    case Feature::Vertex1:
+      return m_vertexNormal[t[1]];
+    case Feature::Vertex2:
+      return m_vertexNormal[t[2]];
   }
   return m_faceNormal[hit.triangle];
 }

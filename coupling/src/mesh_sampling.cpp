@@ -10,8 +10,8 @@
 
 #include <algorithm>
 #include <array>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <numbers>
 #include <sstream>
@@ -448,9 +448,8 @@ std::vector<Vec3> mergeClose(const std::vector<Vec3d>& points, double r) {
   std::vector<Vec3d> kept;
   std::vector<Vec3> out;
   for (const Vec3d& p : points) {
-    const bool free = grid.forEachNear(p, [&](std::uint32_t j) {
-      return (kept[j] - p).squaredNorm() >= radius * radius;
-    });
+    const bool free = grid.forEachNear(
+        p, [&](std::uint32_t j) { return (kept[j] - p).squaredNorm() >= radius * radius; });
     if (!free) continue;
     grid.insert(p, std::uint32_t(kept.size()));
     kept.push_back(p);
@@ -490,8 +489,8 @@ std::optional<MeshSamples> sampleMesh(const TriangleMesh& mesh, const MeshSampli
       const MeshTopology topo = checkClosed(welded);
       std::ostringstream m;
       m << "two layers inside need a closed mesh; this one has " << topo.boundaryEdges
-        << " boundary, " << topo.nonManifoldEdges << " non-manifold and "
-        << topo.misorientedEdges << " misoriented edges";
+        << " boundary, " << topo.nonManifoldEdges << " non-manifold and " << topo.misorientedEdges
+        << " misoriented edges";
       report(m.str());
     }
     inside = true;
@@ -528,12 +527,16 @@ std::optional<MeshSamples> sampleMesh(const TriangleMesh& mesh, const MeshSampli
       for (const Vec3d& n : sampler.directions(s, d)) {
         Vec3d placed;
         switch (sampler.place(s.p, n, d, placed)) {
-          case Sampler::Placed::Exact: raw.push_back(placed); break;
+          case Sampler::Placed::Exact:
+            raw.push_back(placed);
+            break;
           case Sampler::Placed::Collapsed:
             raw.push_back(placed);
             ++out.collapsed;
             break;
-          case Sampler::Placed::Dropped: ++out.dropped; break;
+          case Sampler::Placed::Dropped:
+            ++out.dropped;
+            break;
         }
       }
   }

@@ -105,7 +105,7 @@ class PointHashGrid {
   }
 
   double m_inv;
-  std::vector<Slot> m_slots;        // power-of-two size, at most half full
+  std::vector<Slot> m_slots;  // power-of-two size, at most half full
   std::size_t m_used = 0;
   std::vector<std::uint32_t> m_next;  // per point id: the next point of its cell
 };

@@ -15,13 +15,13 @@
 #include <LinearMath/btConvexHullComputer.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <limits>
 #include <memory>
 #include <numbers>
-#include <array>
-#include <cstdint>
 #include <set>
 
 namespace flotsam::coupling {
@@ -258,7 +258,8 @@ class ShapeDistance {
       }
       case COMPOUND_SHAPE_PROXYTYPE: {
         Real d = std::numeric_limits<Real>::max();
-        for (const Child& c : m_children) d = std::min(d, (*c.distance)(fromBullet(c.inverse * toBullet(p))));
+        for (const Child& c : m_children)
+          d = std::min(d, (*c.distance)(fromBullet(c.inverse * toBullet(p))));
         return d;
       }
       case TRIANGLE_MESH_SHAPE_PROXYTYPE:
@@ -300,7 +301,8 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       break;
     }
     case SPHERE_SHAPE_PROXYTYPE:
-      sampleSphere(layer, std::max(Real(0), static_cast<const btSphereShape&>(shape).getRadius() - inset),
+      sampleSphere(layer,
+                   std::max(Real(0), static_cast<const btSphereShape&>(shape).getRadius() - inset),
                    spacing);
       break;
     case CAPSULE_SHAPE_PROXYTYPE: {
@@ -331,7 +333,8 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       const auto& compound = static_cast<const btCompoundShape&>(shape);
       std::vector<ShapeDistance> childDistance;
       childDistance.reserve(std::size_t(compound.getNumChildShapes()));
-      for (int j = 0; j < compound.getNumChildShapes(); ++j) childDistance.emplace_back(*compound.getChildShape(j));
+      for (int j = 0; j < compound.getNumChildShapes(); ++j)
+        childDistance.emplace_back(*compound.getChildShape(j));
       for (int c = 0; c < compound.getNumChildShapes(); ++c) {
         // A child's face where it joins or enters another child lies inside
         // the union: no fluid reaches it, so it gets no samples (they would
@@ -374,7 +377,8 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
     default:
       if (error)
         *error = std::string("unsupported collision shape \"") + shape.getName() +
-                 "\" (box, sphere, capsule, cylinder, convex hull, triangle mesh or a compound of these)";
+                 "\" (box, sphere, capsule, cylinder, convex hull, triangle mesh or a compound of "
+                 "these)";
       return false;
   }
   const Real step = kLayerStep * r;
@@ -440,6 +444,8 @@ std::optional<std::vector<Vec3>> sampleShape(const btCollisionShape& shape, Real
   return points;
 }
 
-Real signedDistance(const btCollisionShape& shape, const Vec3& p) { return ShapeDistance(shape)(p); }
+Real signedDistance(const btCollisionShape& shape, const Vec3& p) {
+  return ShapeDistance(shape)(p);
+}
 
 }  // namespace flotsam::coupling

@@ -4,8 +4,8 @@
 // samples near the fluid into the step's arrays.
 #include "boundary_sets.h"
 
-#include "akinci2012.h"
 #include "../world_state.h"
+#include "akinci2012.h"
 
 #include <algorithm>
 #include <limits>

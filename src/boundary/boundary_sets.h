@@ -20,13 +20,13 @@ struct BoundarySlot {
   std::uint32_t generation = 0;
   BoundaryMotion motion = BoundaryMotion::Static;
   bool reportLoad = true;
-  std::vector<Vec3> local;    ///< samples in the set's frame
-  std::vector<Real> volume;   ///< Akinci V_b, m³ (Akinci et al. 2012, eq. 4)
-  std::vector<Vec3> world;    ///< samples in the world, as of the last update
+  std::vector<Vec3> local;   ///< samples in the set's frame
+  std::vector<Real> volume;  ///< Akinci V_b, m³ (Akinci et al. 2012, eq. 4)
+  std::vector<Vec3> world;   ///< samples in the world, as of the last update
   RigidState state;
   Aabb localBounds;
   BoundaryLoad load;
-  bool active = false;        ///< near the fluid in this step
+  bool active = false;  ///< near the fluid in this step
 };
 
 /// Adds a set in the lowest free slot: a rigid set's volumes are computed

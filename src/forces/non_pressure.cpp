@@ -79,7 +79,8 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
   });
 }
 
-void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s, int threads) {
+void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s,
+                           int threads) {
   if (!(p.boundaryViscosity > 0) || !s.anyLoadReported ||
       s.boundaryPairAccel.size() != s.boundaryNbrs.indices.size())
     return;
@@ -87,7 +88,8 @@ void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, World
   std::vector<double> trace(sets, 0.0);
   bool any = false;
   for (std::size_t slot = 0; slot < sets; ++slot)
-    any = any || (s.sets[slot].active && s.sets[slot].motion == BoundaryMotion::Rigid && s.sets[slot].state.responds());
+    any = any || (s.sets[slot].active && s.sets[slot].motion == BoundaryMotion::Rigid &&
+                  s.sets[slot].state.responds());
   if (!any) return;
   constexpr Real kDim = 3;
   const Real eps = Real(0.01) * p.smoothingLength * p.smoothingLength;
@@ -101,8 +103,9 @@ void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, World
       const BoundarySlot& set = s.sets[s.bset[b]];
       if (set.motion != BoundaryMotion::Rigid || !set.state.responds()) continue;
       const Vec3 xib = s.x[i] - s.bx[b];
-      const double c = std::abs(double(wallFactor * (s.bpsi[b] / s.rho[i]) * s.boundaryGradScale[k]) /
-                                double(xib.squaredNorm() + eps));
+      const double c =
+          std::abs(double(wallFactor * (s.bpsi[b] / s.rho[i]) * s.boundaryGradScale[k]) /
+                   double(xib.squaredNorm() + eps));
       const Eigen::Vector3d x = xib.cast<double>();
       const Eigen::Vector3d moment = (s.bx[b] - set.state.translation).cast<double>().cross(x);
       const double linear = x.dot(set.state.inverseMass.cast<double>().cwiseProduct(x));
@@ -110,7 +113,8 @@ void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, World
       trace[s.bset[b]] += double(mass) * c * (linear + angular);
     }
   std::vector<Real> keep(sets, 1);
-  for (std::size_t slot = 0; slot < sets; ++slot) keep[slot] = Real(1 / (1 + double(dt) * trace[slot]));
+  for (std::size_t slot = 0; slot < sets; ++slot)
+    keep[slot] = Real(1 / (1 + double(dt) * trace[slot]));
   const int nthreads = threads > 0 ? threads : 0;
 #pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
   for (std::size_t i = 0; i < n; ++i)

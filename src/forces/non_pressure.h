@@ -33,6 +33,7 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
 /// λ(W K) < 1 for every mode, so the body relaxes to the fluid's velocity
 /// instead; a heavy body (W K dt ≪ 1) keeps its friction. Needs the pairs
 /// recorded (s.boundaryPairAccel).
-void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s, int threads);
+void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s,
+                           int threads);
 
 }  // namespace flotsam

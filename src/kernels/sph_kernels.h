@@ -68,8 +68,8 @@ struct WendlandC2Kernel {
   WendlandC2Kernel() = default;
   explicit WendlandC2Kernel(Real supportRadius)
       : support(supportRadius),
-        alpha(Real(21) / (Real(2) * std::numbers::pi_v<Real> * supportRadius * supportRadius *
-                          supportRadius)),
+        alpha(Real(21) /
+              (Real(2) * std::numbers::pi_v<Real> * supportRadius * supportRadius * supportRadius)),
         invR(Real(1) / supportRadius) {}
 
   [[nodiscard]] Real W(Real r) const {

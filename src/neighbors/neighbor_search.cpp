@@ -1,10 +1,10 @@
 #include "neighbor_search.h"
 
 #include <algorithm>
-#include <new>
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <new>
 #include <numeric>
 
 #include <omp.h>
@@ -147,7 +147,8 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
           grid.forEachRunAround(c, [&](std::uint32_t begin, std::uint32_t end) {
             const std::size_t need = candidates + (end - begin);
             if (scratch.candidate.size() < need) {
-              for (auto* v : {&scratch.cx, &scratch.cy, &scratch.cz, &scratch.d2}) v->resize(2 * need);
+              for (auto* v : {&scratch.cx, &scratch.cy, &scratch.cz, &scratch.d2})
+                v->resize(2 * need);
               scratch.candidate.resize(2 * need);
             }
             scratch.runs.push_back({begin, end, std::uint32_t(candidates)});
@@ -180,7 +181,8 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
             }
         }
         if (!spilled && at + candidates > limit) {
-          const std::size_t blocks = (std::max(candidates, kListBlock) + kListBlock - 1) / kListBlock;
+          const std::size_t blocks =
+              (std::max(candidates, kListBlock) + kListBlock - 1) / kListBlock;
           at = nextBlock.fetch_add(blocks) * kListBlock;
           limit = at + blocks * kListBlock;
           spilled = limit > capacity;

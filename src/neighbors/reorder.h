@@ -15,7 +15,8 @@ struct WorldState;
 /// data[k] = old data[perm[k]]; `perm` is a permutation of data's indices.
 template <class T>
 void applyPermutation(std::vector<T>& data, const std::vector<std::uint32_t>& perm) {
-  FLOTSAM_ASSERT(data.size() == perm.size(), "a particle array is out of step with the particle count");
+  FLOTSAM_ASSERT(data.size() == perm.size(),
+                 "a particle array is out of step with the particle count");
   std::vector<T> out(data.size());
   for (std::size_t k = 0; k < perm.size(); ++k) out[k] = data[perm[k]];
   data.swap(out);

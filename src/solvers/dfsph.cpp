@@ -177,7 +177,8 @@ class Dfsph final : public PressureSolver {
   int solveWith(const Kernel& K, FluidWorld& world, WorldState& s, Real dt, int threads) {
     const FluidDef& def = world.def();
     const std::size_t n = s.x.size();
-    const Context c{s, world.particleMass(), def.restDensity, dt, def.gravity, threads > 0 ? threads : 0};
+    const Context c{s,  world.particleMass(), def.restDensity,
+                    dt, def.gravity,          threads > 0 ? threads : 0};
     for (auto* v : {&m_alpha, &m_pr2, &m_source, &m_error, &m_pv, &m_wallVelocity, &m_wallReach})
       v->resize(n);
     for (auto* v : {&m_u, &m_base, &m_aDiv, &m_aDens, &m_wallGrad, &m_wallHead}) v->resize(n);
@@ -193,8 +194,8 @@ class Dfsph final : public PressureSolver {
       m_base[i] = s.v[i];
       m_pv[i] = s.scratch1[i] / dt;
     }
-    const Solve divergence{Mirror::Plain, kDivergenceWarmStart, 1 / dt, dt / c.rho0,
-                            def.maxDivergenceError, kMinDivergenceIterations};
+    const Solve divergence{Mirror::Plain, kDivergenceWarmStart,   1 / dt,
+                           dt / c.rho0,   def.maxDivergenceError, kMinDivergenceIterations};
     auto divergenceSource = [&](std::size_t i) {
       const std::size_t count = s.fluidNbrs.of(i).size() + s.boundaryNbrs.of(i).size();
       if (count < kMinDivergenceNeighbors || s.rho[i] + dt * m_source[i] <= c.rho0) m_source[i] = 0;
@@ -207,18 +208,20 @@ class Dfsph final : public PressureSolver {
     // pressure, the step's viscous load and their external accelerations
     // applied, as the fluid enters it with m_base below.
     for (DfsphRigidCoupling::CoupledBody& body : m_rigid.bodies) {
-      body.baseV = body.v0 + dt * (body.invMass.cwiseProduct(body.force + body.viscousForce) + body.externalLinear);
-      body.baseW = body.w0 + dt * (body.invInertia * (body.torque + body.viscousTorque) + body.externalAngular);
+      body.baseV = body.v0 + dt * (body.invMass.cwiseProduct(body.force + body.viscousForce) +
+                                   body.externalLinear);
+      body.baseW = body.w0 + dt * (body.invInertia * (body.torque + body.viscousTorque) +
+                                   body.externalAngular);
     }
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
     for (std::size_t i = 0; i < n; ++i) s.scratch1[i] = m_pv[i] * dt;
 
-    // (2) Constant-density solve on v* = v + Δv_divergence + dt a_nonpressure:
-    // source ρ*_i − ρ0 ([BK17] sec. 3.3), error max(0, ρ* − ρ0)/ρ0.
+      // (2) Constant-density solve on v* = v + Δv_divergence + dt a_nonpressure:
+      // source ρ*_i − ρ0 ([BK17] sec. 3.3), error max(0, ρ* − ρ0)/ρ0.
 #pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
     for (std::size_t i = 0; i < n; ++i) m_base[i] = s.v[i] + dt * (m_aDiv[i] + s.a[i]);
-    const Solve density{Mirror::Hydrostatic, kDensityWarmStart, 1 / (dt * dt), 1 / c.rho0,
-                         def.maxDensityError, kMinDensityIterations};
+    const Solve density{Mirror::Hydrostatic, kDensityWarmStart,   1 / (dt * dt),
+                        1 / c.rho0,          def.maxDensityError, kMinDensityIterations};
     // The density error the step starts with is removed at the rate of a
     // full step: a step cut short (to land on a frame or a Bullet tick)
     // removes its share dt/naturalDt of it. Removing all of it within the
@@ -236,7 +239,8 @@ class Dfsph final : public PressureSolver {
     const Real pushOut = c.rho0 * pushOutSpeed(def) * dt / (2 * def.particleRadius);
     auto densitySource = [&](std::size_t i) {
       Real error = share * (s.rho[i] - c.rho0);
-      if (!m_rigid.empty() && m_rigid.contactBegin[i] < m_rigid.contactBegin[i + 1]) error = std::min(error, pushOut);
+      if (!m_rigid.empty() && m_rigid.contactBegin[i] < m_rigid.contactBegin[i + 1])
+        error = std::min(error, pushOut);
       m_source[i] = error + dt * m_source[i];
     };
     const int densityIterations =
@@ -429,8 +433,8 @@ class Dfsph final : public PressureSolver {
   // `a` leaves with their accelerations. Returns the updates taken, at most
   // `maxIterations`, and sets m_lastConverged.
   template <class ToSource>
-  int iterate(const Context& c, const Solve& solve, int maxIterations,
-              std::vector<Real>& P, std::vector<Vec3>& a, ToSource&& toSource) {
+  int iterate(const Context& c, const Solve& solve, int maxIterations, std::vector<Real>& P,
+              std::vector<Vec3>& a, ToSource&& toSource) {
     const std::size_t n = c.s.x.size();
     const int nt = c.nthreads;
     // Warm start (see kDensityWarmStart); P ≥ 0 holds already, max() only

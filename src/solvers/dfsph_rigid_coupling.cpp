@@ -41,7 +41,8 @@ void DfsphRigidCoupling::gatherBodies(const WorldState& s) {
   bodyOfSlot.assign(s.sets.size(), -1);
   for (std::size_t slot = 0; slot < s.sets.size(); ++slot) {
     const BoundarySlot& set = s.sets[slot];
-    if (!set.alive || !set.active || set.motion != BoundaryMotion::Rigid || !set.state.responds()) continue;
+    if (!set.alive || !set.active || set.motion != BoundaryMotion::Rigid || !set.state.responds())
+      continue;
     bodyOfSlot[slot] = std::int32_t(bodies.size());
     CoupledBody body;
     body.centre = set.state.translation;
@@ -107,7 +108,8 @@ void DfsphRigidCoupling::gatherContacts(const WorldState& s, const std::vector<R
   }
   // The viscous load of the step (non-pressure pairs, recorded when a set
   // reports its load: a coupled body always does), in index order.
-  const bool viscous = s.anyLoadReported && s.boundaryPairAccel.size() == s.boundaryNbrs.indices.size();
+  const bool viscous =
+      s.anyLoadReported && s.boundaryPairAccel.size() == s.boundaryNbrs.indices.size();
   for (CoupledBody& body : bodies) {
     body.forceSum.setZero();
     body.torqueSum.setZero();
@@ -171,7 +173,7 @@ void DfsphRigidCoupling::bodyCorrections(const WorldState& s, const std::vector<
   for (std::size_t e = 0; e < contactBody.size(); ++e) {
     const Vector6d& lambda = bodies[contactBody[e]].lambda;
     contactLambda[e] = Real(contactG[e].cast<double>().dot(lambda.head<3>()) +
-                              contactT[e].cast<double>().dot(lambda.tail<3>()));
+                            contactT[e].cast<double>().dot(lambda.tail<3>()));
   }
 }
 

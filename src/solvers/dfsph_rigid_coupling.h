@@ -18,7 +18,8 @@ namespace flotsam {
 enum class DfsphMirror { Plain, Hydrostatic };
 
 /// Pressure of wall sample b as seen from fluid particle i (p_i > 0); xib = x_i − x_b.
-inline Real dfsphWallPressure(const Vec3& g, DfsphMirror mirror, Real pi, Real rhoi, const Vec3& xib) {
+inline Real dfsphWallPressure(const Vec3& g, DfsphMirror mirror, Real pi, Real rhoi,
+                              const Vec3& xib) {
   // x_b − x_i = −xib.
   return mirror == DfsphMirror::Hydrostatic ? std::max(Real(0), pi - rhoi * g.dot(xib)) : pi;
 }
@@ -33,14 +34,15 @@ class DfsphRigidCoupling {
   /// Per fluid particle, its contacts and their sums; each body's viscous
   /// load of the step and its Woodbury gain. `alpha` is DFSPH's factor α_i,
   /// `m` a fluid particle's mass, kg; `gravity` m/s².
-  void gatherContacts(const WorldState& s, const std::vector<Real>& alpha, Real m, const Vec3& gravity,
-                      int nthreads);
+  void gatherContacts(const WorldState& s, const std::vector<Real>& alpha, Real m,
+                      const Vec3& gravity, int nthreads);
   /// Each body's pressure force and torque of the iterate and the velocity
   /// they give it over the step `dt`, s.
   void updateBodyVelocities(Real dt);
   /// λ of the Woodbury update per body from the solve's sources, and J_iᵀ λ
   /// per contact into contactLambda.
-  void bodyCorrections(const WorldState& s, const std::vector<Real>& source, const std::vector<Real>& alpha);
+  void bodyCorrections(const WorldState& s, const std::vector<Real>& source,
+                       const std::vector<Real>& alpha);
 
   [[nodiscard]] bool empty() const { return bodies.empty(); }
 
@@ -99,12 +101,12 @@ class DfsphRigidCoupling {
     Vec3 centre = Vec3::Zero();
     Vec3 invMass = Vec3::Zero();
     Mat3 invInertia = Mat3::Zero();
-    Vec3 v0 = Vec3::Zero(), w0 = Vec3::Zero();          ///< at the start of the step
+    Vec3 v0 = Vec3::Zero(), w0 = Vec3::Zero();  ///< at the start of the step
     Vec3 externalLinear = Vec3::Zero(), externalAngular = Vec3::Zero();
     Vec3 viscousForce = Vec3::Zero(), viscousTorque = Vec3::Zero();
-    Vec3 baseV = Vec3::Zero(), baseW = Vec3::Zero();    ///< before the current solve's pressure
-    Vec3 force = Vec3::Zero(), torque = Vec3::Zero();   ///< pressure load of the iterate
-    Vec3 v = Vec3::Zero(), w = Vec3::Zero();            ///< velocity of the iterate
+    Vec3 baseV = Vec3::Zero(), baseW = Vec3::Zero();   ///< before the current solve's pressure
+    Vec3 force = Vec3::Zero(), torque = Vec3::Zero();  ///< pressure load of the iterate
+    Vec3 v = Vec3::Zero(), w = Vec3::Zero();           ///< velocity of the iterate
     Eigen::Vector3d forceSum = Eigen::Vector3d::Zero(), torqueSum = Eigen::Vector3d::Zero();
     Matrix6d gramian = Matrix6d::Zero();  ///< Σ_i J_i J_iᵀ α_i/ρ_i²
     Matrix6d gain = Matrix6d::Zero();     ///< (W⁻¹/2m + gramian)⁻¹
@@ -116,7 +118,7 @@ class DfsphRigidCoupling {
   std::vector<std::uint32_t> contactBegin, contactBody;
   std::vector<Vec3> contactG, contactT, contactH, contactTH;
   std::vector<Vec3> contactForce, contactTorque;  ///< of the iterate, per contact
-  std::vector<Real> contactLambda;                  ///< J_iᵀ λ of the body
+  std::vector<Real> contactLambda;                ///< J_iᵀ λ of the body
 };
 
 }  // namespace flotsam

@@ -69,7 +69,8 @@ class Wcsph final : public PressureSolver {
             const Vec3 xib = xi - s.bx[b];
             // x_b − x_i = −xib.
             const Real pb = std::max(Real(0), s.p[i] - rhoi * g.dot(xib));
-            const Vec3 ab = -s.bpsi[b] * (dpi + pb * invRho2) * (xib * s.boundaryGradScale[begin + k]);
+            const Vec3 ab =
+                -s.bpsi[b] * (dpi + pb * invRho2) * (xib * s.boundaryGradScale[begin + k]);
             a += ab;
             if (recordPairs) s.boundaryPairAccel[begin + k] += ab;
           }

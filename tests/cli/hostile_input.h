@@ -5,9 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -47,10 +47,10 @@ inline constexpr bool kCapAddressSpace = true;
 inline constexpr rlim_t kAddressSpaceCap = rlim_t(4) << 30;
 
 struct Outcome {
-  int code = -1;        ///< exit code; 128 + signal when killed
+  int code = -1;  ///< exit code; 128 + signal when killed
   std::string out, err;
-  double seconds = 0;   ///< wall time
-  double peakMiB = 0;   ///< peak resident memory of the child
+  double seconds = 0;  ///< wall time
+  double peakMiB = 0;  ///< peak resident memory of the child
 };
 
 inline std::string readText(const fs::path& path) {

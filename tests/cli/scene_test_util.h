@@ -17,7 +17,6 @@
 
 namespace flotsam::cli::scene_test {
 
-
 // The smallest valid scene; tests splice their keys into it.
 inline constexpr const char* kMinimal = R"({
   "simulation": { "particle_radius": 0.05, "duration": 0.1 },
@@ -31,13 +30,14 @@ inline std::string joined(const std::vector<std::string>& lines) {
 }
 
 inline SceneResult parse(const std::string& text, std::vector<std::string> overrides = {},
-                  SceneReadOptions options = {}) {
+                         SceneReadOptions options = {}) {
   return parseSceneText(text, "scene.json", overrides, options);
 }
 
 // The errors of a scene that must fail.
-inline std::vector<std::string> errorsOf(const std::string& text, std::vector<std::string> overrides = {},
-                                  SceneReadOptions options = {}) {
+inline std::vector<std::string> errorsOf(const std::string& text,
+                                         std::vector<std::string> overrides = {},
+                                         SceneReadOptions options = {}) {
   const SceneResult r = parse(text, std::move(overrides), options);
   EXPECT_FALSE(r.ok()) << "the scene was accepted:\n" << text;
   EXPECT_FALSE(r.errors.empty());
@@ -45,7 +45,8 @@ inline std::vector<std::string> errorsOf(const std::string& text, std::vector<st
 }
 
 // Whether one of `lines` holds every one of `parts`.
-inline bool hasLine(const std::vector<std::string>& lines, std::initializer_list<std::string> parts) {
+inline bool hasLine(const std::vector<std::string>& lines,
+                    std::initializer_list<std::string> parts) {
   for (const std::string& line : lines) {
     bool all = true;
     for (const std::string& p : parts) all = all && line.find(p) != std::string::npos;

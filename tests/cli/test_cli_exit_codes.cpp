@@ -27,7 +27,8 @@ constexpr const char* kFluidHeader =
     "time,step,dt,fluid_particles,boundary_particles,avg_density_error,max_density_error,"
     "solver_iterations,max_speed,kinetic_energy,min_x,min_y,min_z,max_x,max_y,max_z,"
     "rescued_particles";
-constexpr const char* kBodiesHeader = "time,name,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,fx,fy,fz,tx,ty,tz";
+constexpr const char* kBodiesHeader =
+    "time,name,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,fx,fy,fz,tx,ty,tz";
 
 constexpr const char* kTinyScene = R"({
   "name": "tiny",
@@ -117,11 +118,16 @@ TEST_F(FlotsamProgram, PrintsHelpAndVersion) {
 }
 
 TEST_F(FlotsamProgram, ExitsWith2OnABadCommandLine) {
-  for (const std::vector<std::string>& args :
-       {std::vector<std::string>{}, {"frobnicate"}, {"run"}, {"run", "a.json", "b.json"},
-        {"run", "x.json", "--frobnicate"}, {"run", "x.json", "--threads", "0"},
-        {"run", "x.json", "--threads", "two"}, {"run", "x.json", "--threads"},
-        {"check", "x.json", "--vtk"}, {"run", "x.json", "--vtk=yes"}}) {
+  for (const std::vector<std::string>& args : {std::vector<std::string>{},
+                                               {"frobnicate"},
+                                               {"run"},
+                                               {"run", "a.json", "b.json"},
+                                               {"run", "x.json", "--frobnicate"},
+                                               {"run", "x.json", "--threads", "0"},
+                                               {"run", "x.json", "--threads", "two"},
+                                               {"run", "x.json", "--threads"},
+                                               {"check", "x.json", "--vtk"},
+                                               {"run", "x.json", "--vtk=yes"}}) {
     const Outcome o = flotsam(args);
     EXPECT_EQ(o.code, 2) << "args: " << ::testing::PrintToString(args) << "\n" << o.err;
     expectErrorLines(o);
@@ -137,11 +143,17 @@ TEST_F(FlotsamProgram, ExitsWith2OnAMissingOrBadScene) {
                          "fluid": { "rest_density": 0, "blocks": [ { "min": [0,0,0], "max": [1,1,1] } ] } })");
   const Outcome bad = flotsam({"check", "bad.json"});
   EXPECT_EQ(bad.code, 2);
-  EXPECT_NE(bad.err.find("error: bad.json: simulation.particle_radius: must be > 0 m, got -0.02\n"), std::string::npos) << bad.err;
-  EXPECT_NE(bad.err.find("error: bad.json: fluid.rest_density: must be > 0 kg/m³, got 0\n"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("error: bad.json: simulation.particle_radius: must be > 0 m, got -0.02\n"),
+            std::string::npos)
+      << bad.err;
+  EXPECT_NE(bad.err.find("error: bad.json: fluid.rest_density: must be > 0 kg/m³, got 0\n"),
+            std::string::npos)
+      << bad.err;
   EXPECT_TRUE(bad.out.empty());
 
-  write("garbage.json", "\x7f" "ELF not a scene");
+  write("garbage.json",
+        "\x7f"
+        "ELF not a scene");
   EXPECT_EQ(flotsam({"run", "garbage.json"}).code, 2);
   write("array.json", "[]");
   EXPECT_EQ(flotsam({"run", "array.json"}).code, 2);
@@ -153,7 +165,8 @@ std::string meshScene(const std::string& shape, const std::string& extra) {
   "simulation": { "particle_radius": 0.025, "duration": 0.05, "output_fps": 40 },
   "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.1, 0.1, 0.1] } ] },
   "container": { "min": [0, 0, 0], "max": [0.6, 0.4, 0.3] },
-  "bodies": [ { "name": "m", "shape": )" + shape + R"(, "position": [0.4, 0.1, 0.15])" + extra + " } ]\n}";
+  "bodies": [ { "name": "m", "shape": )" +
+         shape + R"(, "position": [0.4, 0.1, 0.15])" + extra + " } ]\n}";
 }
 
 TEST_F(FlotsamProgram, PrintsWhereTheTimeWentWithProfile) {
@@ -180,15 +193,20 @@ TEST_F(FlotsamProgram, PrintsWhereTheTimeWentWithProfile) {
 
 TEST_F(FlotsamProgram, ExitsWith2OnEveryBadMesh) {
   // A closed unit-ish tetrahedron, its inside-out twin, an open square and junk.
-  const std::string tet = "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+  const std::string tet =
+      "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
   write("tet.obj", tet);
-  write("inside_out.obj", "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 2 3\nf 1 4 2\nf 1 3 4\nf 2 4 3\n");
+  write("inside_out.obj",
+        "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 2 3\nf 1 4 2\nf 1 3 4\nf 2 4 3\n");
   write("open.obj", "v 0 0 0\nv 0.1 0 0\nv 0.1 0 0.1\nv 0 0 0.1\nf 1 2 3\nf 1 3 4\n");
-  write("flat.obj", "v 0 0 0\nv 0.1 0 0\nv 0.1 0 0.1\nv 0 0 0.1\nf 1 2 3\nf 1 3 4\nf 1 3 2\nf 1 4 3\n");
+  write("flat.obj",
+        "v 0 0 0\nv 0.1 0 0\nv 0.1 0 0.1\nv 0 0 0.1\nf 1 2 3\nf 1 3 4\nf 1 3 2\nf 1 4 3\n");
   write("empty.obj", "# nothing\n");
-  constexpr char kGarbageStl[] = "solid \x01\x02\xff garbage\x00\x7f";  // a NUL inside: sized by sizeof
+  constexpr char kGarbageStl[] =
+      "solid \x01\x02\xff garbage\x00\x7f";  // a NUL inside: sized by sizeof
   write("garbage.stl", std::string(kGarbageStl, sizeof kGarbageStl - 1));
-  write("truncated.stl", std::string(84, '\0').replace(80, 4, "\x10\x00\x00\x00"));  // 16 facets promised, none there
+  write("truncated.stl", std::string(84, '\0').replace(
+                             80, 4, "\x10\x00\x00\x00"));  // 16 facets promised, none there
   write("half.obj", tet.substr(0, tet.size() / 2) + "f 1 2 9");
   const struct {
     std::string shape, extra, key, says;
@@ -198,19 +216,26 @@ TEST_F(FlotsamProgram, ExitsWith2OnEveryBadMesh) {
       {R"({"type": "mesh", "file": "garbage.stl"})", "", "bodies[0].shape.file", ""},
       {R"({"type": "mesh", "file": "truncated.stl"})", "", "bodies[0].shape.file", ""},
       {R"({"type": "convex", "file": "half.obj"})", "", "bodies[0].shape.file", ""},
-      {R"({"type": "mesh", "file": "inside_out.obj"})", R"(, "density": 500)", "bodies[0].shape.file", "inside out"},
-      {R"({"type": "mesh", "file": "open.obj"})", R"(, "density": 500)", "bodies[0].shape.file", "not closed"},
-      {R"({"type": "mesh", "file": "flat.obj"})", R"(, "density": 500)", "bodies[0].shape.file", ""},
-      {R"({"type": "convex", "file": "open.obj"})", R"(, "density": 500)", "bodies[0].shape.file", "no volume"},
+      {R"({"type": "mesh", "file": "inside_out.obj"})", R"(, "density": 500)",
+       "bodies[0].shape.file", "inside out"},
+      {R"({"type": "mesh", "file": "open.obj"})", R"(, "density": 500)", "bodies[0].shape.file",
+       "not closed"},
+      {R"({"type": "mesh", "file": "flat.obj"})", R"(, "density": 500)", "bodies[0].shape.file",
+       ""},
+      {R"({"type": "convex", "file": "open.obj"})", R"(, "density": 500)", "bodies[0].shape.file",
+       "no volume"},
       {R"({"type": "mesh", "file": "tet.obj", "scale": 0})", "", "bodies[0].shape.scale", "> 0"},
-      {R"({"type": "mesh", "file": "tet.obj", "scale": [1, -1, 1]})", "", "bodies[0].shape.scale[1]", "> 0"},
+      {R"({"type": "mesh", "file": "tet.obj", "scale": [1, -1, 1]})", "",
+       "bodies[0].shape.scale[1]", "> 0"},
   };
   for (const auto& c : cases) {
     write("mesh.json", meshScene(c.shape, c.extra));
     for (const char* command : {"check", "run"}) {
       const Outcome o = flotsam({command, "mesh.json", "--quiet"});
       EXPECT_EQ(o.code, 2) << c.shape << c.extra << "\n" << o.err;
-      EXPECT_EQ(o.err.rfind("error: mesh.json: " + c.key + ": ", 0), 0u) << c.shape << c.extra << "\n" << o.err;
+      EXPECT_EQ(o.err.rfind("error: mesh.json: " + c.key + ": ", 0), 0u)
+          << c.shape << c.extra << "\n"
+          << o.err;
       EXPECT_NE(o.err.find(c.says), std::string::npos) << c.shape << c.extra << "\n" << o.err;
       EXPECT_FALSE(fs::exists(m_dir / "out")) << "a bad mesh wrote outputs";
     }
@@ -273,12 +298,15 @@ TEST_F(FlotsamProgram, QuietRunsPrintNothing) {
 TEST_F(FlotsamProgram, LeavesAnExistingOutputFolderAloneWhenTheSceneIsBad) {
   fs::create_directories(m_dir / "keep");
   write("keep/fluid.csv", "old results\n");
-  write("bad.json", R"({ "simulation": { "particle_radius": 0.025, "duration": 0.05, "kernel": "quintic" },
+  write("bad.json",
+        R"({ "simulation": { "particle_radius": 0.025, "duration": 0.05, "kernel": "quintic" },
                          "fluid": { "blocks": [ { "min": [0,0,0], "max": [0.1,0.1,0.1] } ] } })");
   const auto before = fs::last_write_time(m_dir / "keep" / "fluid.csv");
   const Outcome o = flotsam({"run", "bad.json", "--out", "keep", "--vtk", "--png"});
   EXPECT_EQ(o.code, 2);
-  EXPECT_NE(o.err.find("unknown kernel \"quintic\" (expected cubic or wendland)"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("unknown kernel \"quintic\" (expected cubic or wendland)"),
+            std::string::npos)
+      << o.err;
   EXPECT_EQ(readText(m_dir / "keep" / "fluid.csv"), "old results\n");
   EXPECT_EQ(fs::last_write_time(m_dir / "keep" / "fluid.csv"), before);
   std::size_t entries = 0;
@@ -288,8 +316,9 @@ TEST_F(FlotsamProgram, LeavesAnExistingOutputFolderAloneWhenTheSceneIsBad) {
 
 TEST_F(FlotsamProgram, ExitsWith3WhenTheSimulationDiverges) {
   write("tiny.json", kTinyScene);
-  const Outcome o = flotsam({"run", "tiny.json", "--out", "d", "--set", "simulation.gravity=[0,-10000,0]",
-                             "--set", "simulation.fixed_dt=0.01"});
+  const Outcome o =
+      flotsam({"run", "tiny.json", "--out", "d", "--set", "simulation.gravity=[0,-10000,0]",
+               "--set", "simulation.fixed_dt=0.01"});
   ASSERT_EQ(o.code, 3) << o.err;
   // A warning line (gravity beyond the tested range) may come first.
   const std::size_t at = o.err.find("error: tiny.json: diverged at t = ");
@@ -300,7 +329,8 @@ TEST_F(FlotsamProgram, ExitsWith3WhenTheSimulationDiverges) {
   ASSERT_GE(fluid.size(), 2u);
   EXPECT_EQ(fluid[0], kFluidHeader);
   EXPECT_EQ(fluid[1].rfind("0,0,0,", 0), 0u) << fluid[1];
-  EXPECT_NE(readText(m_dir / "d" / "summary.json").find("\"status\": \"diverged\""), std::string::npos);
+  EXPECT_NE(readText(m_dir / "d" / "summary.json").find("\"status\": \"diverged\""),
+            std::string::npos);
 }
 
 TEST_F(FlotsamProgram, ExitsWith1WhenTheOutputFolderCannotBeMade) {

@@ -46,8 +46,8 @@ constexpr double kRho0 = 1000;
 constexpr int kThreads = 2;
 
 fs::path tempDir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("flotsam_test_extremes_" + name + "_" + std::to_string(::getpid()));
+  const fs::path dir = fs::temp_directory_path() /
+                       ("flotsam_test_extremes_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
 }
@@ -66,7 +66,8 @@ double parseNumber(const std::string& s) {
   if (s.empty()) return std::numeric_limits<double>::quiet_NaN();
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
-  return end == s.c_str() + s.size() && std::isfinite(v) ? v : std::numeric_limits<double>::quiet_NaN();
+  return end == s.c_str() + s.size() && std::isfinite(v) ? v
+                                                         : std::numeric_limits<double>::quiet_NaN();
 }
 
 struct Table {
@@ -150,8 +151,9 @@ Outputs expectValidOutputs(const Scene& scene, const RunResult& run, const fs::p
     EXPECT_EQ(row.size(), out.fluid.header.size()) << "fluid.csv row " << k;
     for (std::size_t c = 0; c < row.size(); ++c)
       EXPECT_TRUE(std::isfinite(parseNumber(row[c])))
-          << "fluid.csv row " << k << " column " << out.fluid.header.at(std::min(c, out.fluid.header.size() - 1))
-          << ": \"" << row[c] << "\"";
+          << "fluid.csv row " << k << " column "
+          << out.fluid.header.at(std::min(c, out.fluid.header.size() - 1)) << ": \"" << row[c]
+          << "\"";
     if (k < schedule.count()) {
       EXPECT_NEAR(out.fluid.at(k, "time"), schedule.time(k), 1e-9) << "row " << k;
     }
@@ -164,13 +166,15 @@ Outputs expectValidOutputs(const Scene& scene, const RunResult& run, const fs::p
     EXPECT_EQ(row.size(), out.bodies.header.size()) << "bodies.csv row " << k;
     for (std::size_t c = 0; c < row.size(); ++c) {
       if (c == 1) continue;  // the name
-      EXPECT_TRUE(std::isfinite(parseNumber(row[c]))) << "bodies.csv row " << k << ": \"" << row[c] << "\"";
+      EXPECT_TRUE(std::isfinite(parseNumber(row[c])))
+          << "bodies.csv row " << k << ": \"" << row[c] << "\"";
     }
   }
   return out;
 }
 
-Scene sceneFromText(const std::string& text, const std::string& name, const std::vector<std::string>& overrides) {
+Scene sceneFromText(const std::string& text, const std::string& name,
+                    const std::vector<std::string>& overrides) {
   const SceneResult r = parseSceneText(text, name + ".json", overrides);
   for (const std::string& e : r.errors) ADD_FAILURE() << e;
   return r.ok() ? *r.scene : Scene{};
@@ -240,7 +244,8 @@ TEST_P(StepLimits, HoldsOrStopsAsDivergedWithValidOutputsAndNoEnergyGained) {
   options.threads = kThreads;
   const auto start = std::chrono::steady_clock::now();
   const RunResult run = runScene(scene, options);
-  const double runTime = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double runTime =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const Outputs out = expectValidOutputs(scene, run, options.outDir);
 
   double worst = 0;  // largest KE over its bound
@@ -254,13 +259,16 @@ TEST_P(StepLimits, HoldsOrStopsAsDivergedWithValidOutputsAndNoEnergyGained) {
       worstRow = k;
     }
   }
-  std::printf("[ measured ] %s %s: %s at t = %.4g s after %llu steps (%zu rows), largest KE over the height "
-              "lost %.3f (row %zu), run %.2f s%s%s\n",
-              solver.c_str(), c.name, out.diverged ? "diverged" : "finished", out.endTime,
-              static_cast<unsigned long long>(run.summary.steps), out.fluid.rows.size(), worst, worstRow, runTime,
-              out.diverged ? ": " : "", out.diverged ? run.message.c_str() : "");
-  EXPECT_LE(worst, 1 + 1e-6) << "kinetic energy above the potential energy released, row " << worstRow
-                             << " (t = " << (out.fluid.rows.empty() ? 0.0 : out.fluid.at(worstRow, "time"))
+  std::printf(
+      "[ measured ] %s %s: %s at t = %.4g s after %llu steps (%zu rows), largest KE over the "
+      "height "
+      "lost %.3f (row %zu), run %.2f s%s%s\n",
+      solver.c_str(), c.name, out.diverged ? "diverged" : "finished", out.endTime,
+      static_cast<unsigned long long>(run.summary.steps), out.fluid.rows.size(), worst, worstRow,
+      runTime, out.diverged ? ": " : "", out.diverged ? run.message.c_str() : "");
+  EXPECT_LE(worst, 1 + 1e-6) << "kinetic energy above the potential energy released, row "
+                             << worstRow << " (t = "
+                             << (out.fluid.rows.empty() ? 0.0 : out.fluid.at(worstRow, "time"))
                              << " s)";
   fs::remove_all(options.outDir);
 }
@@ -283,10 +291,11 @@ const StepCase kStepCases[] = {
      {"fluid.viscosity=1", "simulation.fixed_dt=0.0004", "simulation.duration=0.1"}},
 };
 
-INSTANTIATE_TEST_SUITE_P(SolversAndSteps, StepLimits,
-                         ::testing::Combine(::testing::Values(std::string("wcsph"), std::string("dfsph")),
-                                            ::testing::ValuesIn(kStepCases)),
-                         [](const auto& info) { return std::get<0>(info.param) + "_" + std::get<1>(info.param).name; });
+INSTANTIATE_TEST_SUITE_P(
+    SolversAndSteps, StepLimits,
+    ::testing::Combine(::testing::Values(std::string("wcsph"), std::string("dfsph")),
+                       ::testing::ValuesIn(kStepCases)),
+    [](const auto& info) { return std::get<0>(info.param) + "_" + std::get<1>(info.param).name; });
 
 // ---------------------------------------------------------------------------
 // Bodies of 0.05 and 20 ρ0.
@@ -307,7 +316,8 @@ std::string tankWithCube(double density) {
 constexpr double kCubeHalf = 0.06;  // m
 
 Quat rowRotation(const Table& t, std::size_t k) {
-  return Quat(Real(t.at(k, "qw")), Real(t.at(k, "qx")), Real(t.at(k, "qy")), Real(t.at(k, "qz"))).normalized();
+  return Quat(Real(t.at(k, "qw")), Real(t.at(k, "qx")), Real(t.at(k, "qy")), Real(t.at(k, "qz")))
+      .normalized();
 }
 Vec3 rowVec(const Table& t, std::size_t k, const char* x, const char* y, const char* z) {
   return Vec3(Real(t.at(k, x)), Real(t.at(k, y)), Real(t.at(k, z)));
@@ -322,7 +332,8 @@ double submergedFraction(const Vec3& c, const Quat& q, double e, double level, i
   for (int i = 0; i < n; ++i)
     for (int k = 0; k < n; ++k) {
       const double x = -e + 2 * e * (i + 0.5) / n, z = -e + 2 * e * (k + 0.5) / n;
-      const double rest = rest0 - double(up.x()) * x - double(up.z()) * z;  // up.y · t ≤ rest is below
+      const double rest =
+          rest0 - double(up.x()) * x - double(up.z()) * z;  // up.y · t ≤ rest is below
       const double uy = double(up.y());
       double len;
       if (std::abs(uy) < 1e-9)
@@ -339,7 +350,8 @@ double submergedFraction(const Vec3& c, const Quat& q, double e, double level, i
 // The free surface where the fluid's own volume, N (2r)³, and the cube's
 // volume below it fill the tank's floor area (as the coupling tests do:
 // independent of how the surface particles lie).
-double levelFromVolume(const Scene& scene, std::size_t fluidParticles, const Vec3& c, const Quat& q) {
+double levelFromVolume(const Scene& scene, std::size_t fluidParticles, const Vec3& c,
+                       const Quat& q) {
   const double r = scene.simulation.particleRadius;
   const auto& box = *scene.container;
   const double area = (box.max.x() - box.min.x()) * (box.max.z() - box.min.z());
@@ -348,7 +360,9 @@ double levelFromVolume(const Scene& scene, std::size_t fluidParticles, const Vec
   double lo = box.min.y(), hi = box.max.y() + 1;
   for (int it = 0; it < 60; ++it) {
     const double mid = 0.5 * (lo + hi);
-    (area * (mid - box.min.y()) - cube * submergedFraction(c, q, kCubeHalf, mid) - fluid > 0 ? hi : lo) = mid;
+    (area * (mid - box.min.y()) - cube * submergedFraction(c, q, kCubeHalf, mid) - fluid > 0 ? hi
+                                                                                             : lo) =
+        mid;
   }
   return 0.5 * (lo + hi);
 }
@@ -364,7 +378,8 @@ struct BodyRun {
 
 BodyRun runCube(double density, const char* solver) {
   BodyRun b;
-  b.scene = sceneFromText(tankWithCube(density), "cube", {std::string("simulation.solver=") + solver});
+  b.scene =
+      sceneFromText(tankWithCube(density), "cube", {std::string("simulation.solver=") + solver});
   RunOptions options;
   options.outDir = tempDir(std::string("cube_") + std::to_string(int(density)) + "_" + solver);
   options.threads = kThreads;
@@ -413,10 +428,11 @@ TEST_P(ExtremeBodies, FloatsAt5PercentDraftWhenOneTwentiethAsDenseAsWater) {
   }
   ASSERT_GT(samples, 0);
   fraction /= samples;
-  std::printf("[ measured ] %s 0.05 rho0 cube: submerged fraction %.4f over the last %.1f s (%.4f to %.4f; "
-              "Archimedes %.3f, tolerance %.3f), %llu fluid steps, run %.1f s\n",
-              GetParam(), fraction, kWindow, lowest, highest, kDensity / kRho0, tolerance,
-              static_cast<unsigned long long>(b.run.summary.steps), b.runTime);
+  std::printf(
+      "[ measured ] %s 0.05 rho0 cube: submerged fraction %.4f over the last %.1f s (%.4f to %.4f; "
+      "Archimedes %.3f, tolerance %.3f), %llu fluid steps, run %.1f s\n",
+      GetParam(), fraction, kWindow, lowest, highest, kDensity / kRho0, tolerance,
+      static_cast<unsigned long long>(b.run.summary.steps), b.runTime);
   EXPECT_NEAR(fraction, kDensity / kRho0, tolerance);
 }
 
@@ -445,19 +461,21 @@ TEST_P(ExtremeBodies, SinksAndRestsOnTheFloorWithNoFluidInsideWhenTwentyTimesAsD
   const Vec3 c = b.poses[0].position;
   const Quat q = b.poses[0].rotation;
   std::size_t inside = 0;
-  double deepest = std::numeric_limits<double>::max();  // least distance of a centre outside the faces, m
+  double deepest =
+      std::numeric_limits<double>::max();  // least distance of a centre outside the faces, m
   for (const Vec3& p : b.fluid) {
     const Vec3 local = q.conjugate() * (p - c);
     const double outside = double((local.cwiseAbs() - Vec3::Constant(Real(kCubeHalf))).maxCoeff());
     deepest = std::min(deepest, outside);
     if (outside < 0) ++inside;
   }
-  std::printf("[ measured ] %s 20 rho0 cube: centre y %.4f m (half extent %.3f, %+.2f r; bound r), largest "
-              "speed over the last %.1f s %.4f m/s (bound %.3f), fluid centres inside %zu (nearest %+.4f m "
-              "outside a face), %llu fluid steps, run %.1f s\n",
-              GetParam(), double(c.y()), kCubeHalf, (double(c.y()) - kCubeHalf) / r, kWindow, endSpeed,
-              kRestSpeedFraction * speedScale, inside, deepest, static_cast<unsigned long long>(b.run.summary.steps),
-              b.runTime);
+  std::printf(
+      "[ measured ] %s 20 rho0 cube: centre y %.4f m (half extent %.3f, %+.2f r; bound r), largest "
+      "speed over the last %.1f s %.4f m/s (bound %.3f), fluid centres inside %zu (nearest %+.4f m "
+      "outside a face), %llu fluid steps, run %.1f s\n",
+      GetParam(), double(c.y()), kCubeHalf, (double(c.y()) - kCubeHalf) / r, kWindow, endSpeed,
+      kRestSpeedFraction * speedScale, inside, deepest,
+      static_cast<unsigned long long>(b.run.summary.steps), b.runTime);
   EXPECT_NEAR(double(c.y()), kCubeHalf, r) << "m: centre height at the end";
   EXPECT_LT(endSpeed, kRestSpeedFraction * speedScale) << "m/s over the last " << kWindow << " s";
   EXPECT_EQ(inside, 0u) << "fluid particle centres inside the cube at the end";
@@ -485,7 +503,7 @@ TEST_P(HighSpeedEntry, GainsNoEnergyAndLetsNoFluidInWhenASphereHitsTheWaterAtTen
   // contacts are found at the start of a tick). (4) No fluid particle centre
   // inside the sphere at the end.
   constexpr double kRadius = 0.05, kDensity = 2500, kSpeed = 10;  // m, kg/m³, m/s
-  constexpr double kTick = 1.0 / 240;                              // s, the runner's longest Bullet tick
+  constexpr double kTick = 1.0 / 240;  // s, the runner's longest Bullet tick
   const std::string text = R"({
     "simulation": { "particle_radius": 0.0125, "duration": 0.3, "output_fps": 100 },
     "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.3, 0.2, 0.3] } ] },
@@ -493,7 +511,8 @@ TEST_P(HighSpeedEntry, GainsNoEnergyAndLetsNoFluidInWhenASphereHitsTheWaterAtTen
     "bodies": [ { "name": "ball", "shape": { "type": "sphere", "radius": 0.05 }, "density": 2500,
                   "position": [0.15, 0.27, 0.15], "linear_velocity": [0, -10, 0] } ]
   })";
-  const Scene scene = sceneFromText(text, "entry", {std::string("simulation.solver=") + GetParam()});
+  const Scene scene =
+      sceneFromText(text, "entry", {std::string("simulation.solver=") + GetParam()});
   ASSERT_EQ(scene.bodies.size(), 1u);
   const InitialFluid f0 = initialFluid(scene);
   ASSERT_GT(f0.mass, 0);
@@ -512,7 +531,8 @@ TEST_P(HighSpeedEntry, GainsNoEnergyAndLetsNoFluidInWhenASphereHitsTheWaterAtTen
   };
   const auto start = std::chrono::steady_clock::now();
   const RunResult run = runScene(scene, options);
-  const double runTime = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double runTime =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const Outputs out = expectValidOutputs(scene, run, options.outDir);
   fs::remove_all(options.outDir);
   ASSERT_EQ(out.bodies.rows.size(), out.fluid.rows.size());
@@ -520,9 +540,11 @@ TEST_P(HighSpeedEntry, GainsNoEnergyAndLetsNoFluidInWhenASphereHitsTheWaterAtTen
   double worstEnergy = 0, lowest = std::numeric_limits<double>::max(), fastest = 0;
   std::size_t worstRow = 0;
   for (std::size_t k = 0; k < out.bodies.rows.size(); ++k) {
-    const Vec3 v = rowVec(out.bodies, k, "vx", "vy", "vz"), w = rowVec(out.bodies, k, "wx", "wy", "wz");
+    const Vec3 v = rowVec(out.bodies, k, "vx", "vy", "vz"),
+               w = rowVec(out.bodies, k, "wx", "wy", "wz");
     const double y = out.bodies.at(k, "y");
-    const double body = 0.5 * m * double(v.squaredNorm()) + 0.5 * inertia * double(w.squaredNorm()) + m * kG * y;
+    const double body =
+        0.5 * m * double(v.squaredNorm()) + 0.5 * inertia * double(w.squaredNorm()) + m * kG * y;
     const double total = body + out.fluid.at(k, "kinetic_energy");
     const double available = e0 + f0.mass * kG * (f0.centreY - out.fluid.at(k, "min_y"));
     if (total / available > worstEnergy) {
@@ -536,14 +558,19 @@ TEST_P(HighSpeedEntry, GainsNoEnergyAndLetsNoFluidInWhenASphereHitsTheWaterAtTen
   if (!poses.empty())
     for (const Vec3& p : fluid)
       if ((p - poses[0].position).norm() < Real(kRadius)) ++inside;
-  std::printf("[ measured ] %s 10 m/s sphere: %s at t = %.3g s, %llu fluid steps; largest energy over what is "
-              "available %.4f (row %zu), fastest %.2f m/s, lowest point %+.4f m (bound %+.4f), fluid centres "
-              "inside at the end %zu, run %.1f s%s%s\n",
-              GetParam(), out.diverged ? "diverged" : "finished", out.endTime,
-              static_cast<unsigned long long>(run.summary.steps), worstEnergy, worstRow, fastest, lowest,
-              -kSpeed * kTick, inside, runTime, out.diverged ? ": " : "", out.diverged ? run.message.c_str() : "");
-  EXPECT_LE(worstEnergy, 1 + 1e-6) << "row " << worstRow << ": sphere energy plus fluid kinetic energy above "
-                                   << "what was there to begin with";
+  std::printf(
+      "[ measured ] %s 10 m/s sphere: %s at t = %.3g s, %llu fluid steps; largest energy over what "
+      "is "
+      "available %.4f (row %zu), fastest %.2f m/s, lowest point %+.4f m (bound %+.4f), fluid "
+      "centres "
+      "inside at the end %zu, run %.1f s%s%s\n",
+      GetParam(), out.diverged ? "diverged" : "finished", out.endTime,
+      static_cast<unsigned long long>(run.summary.steps), worstEnergy, worstRow, fastest, lowest,
+      -kSpeed * kTick, inside, runTime, out.diverged ? ": " : "",
+      out.diverged ? run.message.c_str() : "");
+  EXPECT_LE(worstEnergy, 1 + 1e-6)
+      << "row " << worstRow << ": sphere energy plus fluid kinetic energy above "
+      << "what was there to begin with";
   EXPECT_GT(lowest, -kSpeed * kTick) << "m: the sphere went through the floor";
   EXPECT_EQ(inside, 0u) << "fluid particle centres inside the sphere at the end";
 }

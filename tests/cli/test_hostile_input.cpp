@@ -27,9 +27,11 @@ std::string sceneWith(const std::string& bodies, const std::string& simulationEx
   return R"({ "name": "hostile",
     "simulation": { "particle_radius": 0.025, "solver": "wcsph", "duration": 0.02, "output_fps": 50)" +
          simulationExtra + R"( },
-    "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.5, 0.3, 0.5] } ])" + fluidExtra + R"( },
+    "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.5, 0.3, 0.5] } ])" +
+         fluidExtra + R"( },
     "container": { "min": [0, 0, 0], "max": [0.5, 0.6, 0.5] },
-    "bodies": [ )" + bodies + " ] }";
+    "bodies": [ )" +
+         bodies + " ] }";
 }
 
 constexpr const char* kBrick =
@@ -62,20 +64,23 @@ constexpr double kRefusalMiB = 200;
 // --- class 1: nesting -------------------------------------------------------
 
 TEST(HostileReader, RefusesNestingDeeperThanTheBoundWithTheKey) {
-  const std::string deep = R"({ "simulation": { "x": )" + std::string(100000, '[') +
-                           std::string(100000, ']') + "} }";
+  const std::string deep =
+      R"({ "simulation": { "x": )" + std::string(100000, '[') + std::string(100000, ']') + "} }";
   SceneResult r;
   const double t = secondsOf([&] { r = parseSceneText(deep, "deep.json"); });
   ASSERT_FALSE(r.ok());
   ASSERT_EQ(r.errors.size(), 1u) << joined(r.errors);
-  EXPECT_EQ(r.errors[0].rfind("error: deep.json: simulation.x: nested deeper than 64 arrays or objects", 0), 0u)
+  EXPECT_EQ(r.errors[0].rfind(
+                "error: deep.json: simulation.x: nested deeper than 64 arrays or objects", 0),
+            0u)
       << r.errors[0];
   EXPECT_LT(t, kReadBound);
 }
 
 TEST(HostileReader, RefusesADeepSetValueWithItsKey) {
   const std::string value = "simulation.y=" + std::string(100000, '[') + std::string(100000, ']');
-  const SceneResult r = parseSceneText(sceneWith(kBrick), "s.json", std::vector<std::string>{value});
+  const SceneResult r =
+      parseSceneText(sceneWith(kBrick), "s.json", std::vector<std::string>{value});
   ASSERT_FALSE(r.ok());
   EXPECT_TRUE(anyLineHas(r.errors, "simulation.y: nested deeper than 64")) << joined(r.errors);
 }
@@ -85,13 +90,17 @@ class HostileProgram : public HostileInput {};
 TEST_F(HostileProgram, RefusesADeepSceneWithoutCrashingWhenSetAddsAKey) {
   // nlohmann copies a tree recursively: adding a key beside a deep value
   // overflowed the stack (exit 139, nothing on stderr).
-  write("deep.json", R"({ "simulation": { "x": )" + std::string(100000, '[') + std::string(100000, ']') + "} }");
+  write("deep.json",
+        R"({ "simulation": { "x": )" + std::string(100000, '[') + std::string(100000, ']') + "} }");
   for (const std::vector<std::string>& args :
        {std::vector<std::string>{"check", "deep.json", "--set", "simulation.y=1"},
         std::vector<std::string>{"run", "deep.json", "--out", "o", "--set", "simulation.y=1"}}) {
     const Outcome o = flotsam(args);
     EXPECT_EQ(o.code, 2) << o.err;
-    EXPECT_EQ(o.err.rfind("error: deep.json: simulation.x: nested deeper than 64 arrays or objects", 0), 0u) << o.err;
+    EXPECT_EQ(
+        o.err.rfind("error: deep.json: simulation.x: nested deeper than 64 arrays or objects", 0),
+        0u)
+        << o.err;
     EXPECT_LT(o.peakMiB, kRefusalMiB);
     EXPECT_LT(o.seconds, kReadBound);
   }
@@ -100,8 +109,8 @@ TEST_F(HostileProgram, RefusesADeepSceneWithoutCrashingWhenSetAddsAKey) {
 TEST(HostileReader, WritesEveryErrorOnOneLineWhenAKeyHoldsANewline) {
   // A key with a newline ("a\nb", or raw in text refused before parsing)
   // split its error over two lines (found by fuzz_scene).
-  const SceneResult known = parseSceneText(R"({ "simulation": { "particle_radius": 0.02, "duration": 1, "a\nb": 1 } })",
-                                           "k.json");
+  const SceneResult known = parseSceneText(
+      R"({ "simulation": { "particle_radius": 0.02, "duration": 1, "a\nb": 1 } })", "k.json");
   ASSERT_FALSE(known.errors.empty());
   for (const std::string& e : known.errors) EXPECT_EQ(e.find('\n'), std::string::npos) << e;
   const std::string deep = "{ \"x\ny\": " + std::string(100, '[') + std::string(100, ']') + " }";
@@ -127,7 +136,8 @@ TEST(HostileReader, RefusesAnObjectOfTooManyKeysOnce) {
   SceneResult r;
   const double t = secondsOf([&] { r = parseSceneText(sceneWith(kBrick, members), "keys.json"); });
   ASSERT_FALSE(r.ok());
-  EXPECT_TRUE(anyLineHas(r.errors, "error: keys.json: simulation: more than 1000 keys in one object"))
+  EXPECT_TRUE(
+      anyLineHas(r.errors, "error: keys.json: simulation: more than 1000 keys in one object"))
       << r.errors.front();
   EXPECT_LE(r.errors.size(), 1001u + 1u);  // the cap's line, and the unknown keys it kept
   EXPECT_LT(t, kReadBound);
@@ -137,7 +147,8 @@ TEST(HostileReader, FillsOneHundredThousandIdenticalBlocksOnce) {
   std::string blocks;
   for (int i = 0; i < 100000; ++i) blocks += R"(, { "min": [0, 0, 0], "max": [0.5, 0.3, 0.5] })";
   const std::string text = R"({ "simulation": { "particle_radius": 0.025, "duration": 0.02 },
-    "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.5, 0.3, 0.5] })" + blocks + R"( ] },
+    "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.5, 0.3, 0.5] })" +
+                           blocks + R"( ] },
     "container": { "min": [0, 0, 0], "max": [0.5, 0.6, 0.5] } })";
   SceneResult r;
   std::optional<flotsam::cli::SceneWorldResult> built;
@@ -156,16 +167,20 @@ TEST(HostileReader, FillsOneHundredThousandIdenticalBlocksOnce) {
 
 TEST_F(HostileProgram, RefusesADamBreakOfBillionsOfParticlesBeforeAllocating) {
   write("tiny.json", sceneWith(""));
-  const std::vector<std::string> set = {"--set", "simulation.particle_radius=0.00018"};  // 1.6e9 particles
+  const std::vector<std::string> set = {"--set",
+                                        "simulation.particle_radius=0.00018"};  // 1.6e9 particles
   for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"check", "tiny.json"}, std::vector<std::string>{"run", "tiny.json", "--out", "o"}}) {
+       {std::vector<std::string>{"check", "tiny.json"},
+        std::vector<std::string>{"run", "tiny.json", "--out", "o"}}) {
     std::vector<std::string> all = args;
     all.insert(all.end(), set.begin(), set.end());
     const Outcome o = flotsam(all);
     const std::string command = args[0];
     EXPECT_EQ(o.code, 2) << command << "\n" << o.err;
-    EXPECT_NE(o.err.find("error: tiny.json: fluid.blocks: the blocks would need 1.6e+09 fluid particles (≈ 9"),
-              std::string::npos)
+    EXPECT_NE(
+        o.err.find(
+            "error: tiny.json: fluid.blocks: the blocks would need 1.6e+09 fluid particles (≈ 9"),
+        std::string::npos)
         << o.err;
     EXPECT_LT(o.peakMiB, kRefusalMiB);
     EXPECT_LT(o.seconds, kReadBound);
@@ -174,14 +189,19 @@ TEST_F(HostileProgram, RefusesADamBreakOfBillionsOfParticlesBeforeAllocating) {
 }
 
 TEST_F(HostileProgram, RefusesABodyOfFortyKilometresWithItsSampleEstimate) {
-  write("big.json", sceneWith(R"({ "name": "huge", "shape": { "type": "box", "half_extents": [40000, 40000, 40000] }, "density": 500, "position": [0.25, 0.5, 0.25] })"));
+  write(
+      "big.json",
+      sceneWith(
+          R"({ "name": "huge", "shape": { "type": "box", "half_extents": [40000, 40000, 40000] }, "density": 500, "position": [0.25, 0.5, 0.25] })"));
   for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"check", "big.json"}, std::vector<std::string>{"run", "big.json", "--out", "o"}}) {
+       {std::vector<std::string>{"check", "big.json"},
+        std::vector<std::string>{"run", "big.json", "--out", "o"}}) {
     const Outcome o = flotsam(args);
     EXPECT_EQ(o.code, 2) << o.err;
-    EXPECT_NE(o.err.find("error: big.json: bodies[0].shape.half_extents: the body would need 3.1e+13 "
-                         "boundary samples (≈ "),
-              std::string::npos)
+    EXPECT_NE(
+        o.err.find("error: big.json: bodies[0].shape.half_extents: the body would need 3.1e+13 "
+                   "boundary samples (≈ "),
+        std::string::npos)
         << o.err;
     EXPECT_LT(o.peakMiB, kRefusalMiB);
   }
@@ -193,16 +213,18 @@ TEST_F(HostileProgram, LowersThreadsBeyondTheMachineWithAWarning) {
   const std::string many = std::to_string(hardware + 1);
   const Outcome o = flotsam({"run", "s.json", "--out", "o", "--quiet", "--threads", many});
   EXPECT_EQ(o.code, 0) << o.err;
-  EXPECT_EQ(o.err.rfind("warning: --threads " + many + ": this machine has " + std::to_string(hardware) +
-                            " hardware threads; using " + std::to_string(hardware),
-                        0),
-            0u)
+  EXPECT_EQ(
+      o.err.rfind("warning: --threads " + many + ": this machine has " + std::to_string(hardware) +
+                      " hardware threads; using " + std::to_string(hardware),
+                  0),
+      0u)
       << o.err;
   EXPECT_NE(readText(m_dir / "o" / "summary.json").find("\"threads\": " + std::to_string(hardware)),
             std::string::npos);
   const Outcome absurd = flotsam({"run", "s.json", "--out", "o2", "--threads", "100000"});
   EXPECT_EQ(absurd.code, 2);
-  EXPECT_EQ(absurd.err.rfind("error: --threads: expected a whole number from 1 to", 0), 0u) << absurd.err;
+  EXPECT_EQ(absurd.err.rfind("error: --threads: expected a whole number from 1 to", 0), 0u)
+      << absurd.err;
 }
 
 TEST_F(HostileProgram, LowersOmpNumThreadsBeyondTheMachineWithAWarning) {
@@ -214,8 +236,9 @@ TEST_F(HostileProgram, LowersOmpNumThreadsBeyondTheMachineWithAWarning) {
   const Outcome o = flotsam({"run", "s.json", "--out", "o", "--quiet"});
   ::unsetenv("OMP_NUM_THREADS");
   EXPECT_EQ(o.code, 0) << o.err;
-  EXPECT_EQ(o.err.rfind("warning: OMP_NUM_THREADS=" + many + ": this machine has " + std::to_string(hardware) +
-                            " hardware threads; using " + std::to_string(hardware),
+  EXPECT_EQ(o.err.rfind("warning: OMP_NUM_THREADS=" + many + ": this machine has " +
+                            std::to_string(hardware) + " hardware threads; using " +
+                            std::to_string(hardware),
                         0),
             0u)
       << o.err;
@@ -244,24 +267,67 @@ std::vector<Mutant> mutants() {
   const std::string slab =
       R"({ "name": "slab", "shape": { "type": "box", "half_extents": [0.3, 0.2, 0.3] }, "dynamic": false, "position": [0.25, 0.15, 0.25] })";
   return {
-      {"angle", sceneWith(brick), {"bodies.0.rotation={\"axis\": [0, 0, 1], \"angle_deg\": 1e308}"},
-       "bodies[0].rotation.angle_deg: must fit the core's", true},
-      {"angle_turns", sceneWith(brick), {"bodies.0.rotation={\"axis\": [0, 0, 1], \"angle_deg\": 1e7}"},
+      {"angle",
+       sceneWith(brick),
+       {"bodies.0.rotation={\"axis\": [0, 0, 1], \"angle_deg\": 1e308}"},
+       "bodies[0].rotation.angle_deg: must fit the core's",
+       true},
+      {"angle_turns",
+       sceneWith(brick),
+       {"bodies.0.rotation={\"axis\": [0, 0, 1], \"angle_deg\": 1e7}"},
        "bodies[0].rotation.angle_deg: must be within"},
-      {"position", sceneWith(brick), {"bodies.0.position=[1e39, 0.4, 0.25]"},
-       "bodies[0].position[0]: must fit the core's", true},
-      {"far_position", sceneWith(brick), {"bodies.0.position=[1e30, 0.4, 0.25]"},
+      {"position",
+       sceneWith(brick),
+       {"bodies.0.position=[1e39, 0.4, 0.25]"},
+       "bodies[0].position[0]: must fit the core's",
+       true},
+      {"far_position",
+       sceneWith(brick),
+       {"bodies.0.position=[1e30, 0.4, 0.25]"},
        "bodies[0].position[0]: 1e+30 m: too far from the origin"},
-      {"density", sceneWith(brick), {"bodies.0.density=1e-40"}, "bodies[0].density: is too small for the core's", true},
-      {"density_ratio", sceneWith(brick), {"bodies.0.density=1e-9"}, "bodies[0].density: 1e-09 kg/m³"},
+      {"density",
+       sceneWith(brick),
+       {"bodies.0.density=1e-40"},
+       "bodies[0].density: is too small for the core's",
+       true},
+      {"density_ratio",
+       sceneWith(brick),
+       {"bodies.0.density=1e-9"},
+       "bodies[0].density: 1e-09 kg/m³"},
       {"mass", sceneWith(massive), {}, "bodies[0].mass: 1e+30 kg over the body's"},
-      {"gravity", sceneWith(brick), {"simulation.gravity=[0, -1e39, 0]"}, "simulation.gravity[1]: must fit", true},
-      {"gravity_large", sceneWith(brick), {"simulation.gravity=[0, -1e30, 0]"}, "simulation.gravity: |gravity| ="},
-      {"cfl", sceneWith(brick), {"simulation.cfl=1e39"}, "simulation.cfl: must fit the core's", true},
-      {"dt_max", sceneWith(brick), {"simulation.dt_max=1e39"}, "simulation.dt_max: must fit the core's", true},
-      {"rest_density", sceneWith(brick), {"fluid.rest_density=1e39"}, "fluid.rest_density: must fit the core's", true},
-      {"radius", sceneWith(giantSphere), {}, "bodies[0].shape.radius: the body reaches 1.7e+38 m", true},
-      {"swallowed", sceneWith(slab), {}, "bodies[0].shape: the body \"slab\" takes the place of all 600 fluid particles"},
+      {"gravity",
+       sceneWith(brick),
+       {"simulation.gravity=[0, -1e39, 0]"},
+       "simulation.gravity[1]: must fit",
+       true},
+      {"gravity_large",
+       sceneWith(brick),
+       {"simulation.gravity=[0, -1e30, 0]"},
+       "simulation.gravity: |gravity| ="},
+      {"cfl",
+       sceneWith(brick),
+       {"simulation.cfl=1e39"},
+       "simulation.cfl: must fit the core's",
+       true},
+      {"dt_max",
+       sceneWith(brick),
+       {"simulation.dt_max=1e39"},
+       "simulation.dt_max: must fit the core's",
+       true},
+      {"rest_density",
+       sceneWith(brick),
+       {"fluid.rest_density=1e39"},
+       "fluid.rest_density: must fit the core's",
+       true},
+      {"radius",
+       sceneWith(giantSphere),
+       {},
+       "bodies[0].shape.radius: the body reaches 1.7e+38 m",
+       true},
+      {"swallowed",
+       sceneWith(slab),
+       {},
+       "bodies[0].shape: the body \"slab\" takes the place of all 600 fluid particles"},
   };
 }
 
@@ -270,7 +336,8 @@ TEST_F(HostileProgram, RefusesValuesTheCoreCannotHoldWithTheSameLineFromCheckAnd
     SCOPED_TRACE(m.name);
     if (m.beyondFloat && sizeof(flotsam::Real) == sizeof(double)) continue;
     write("m.json", m.scene);
-    std::vector<std::string> check = {"check", "m.json"}, run = {"run", "m.json", "--out", "o", "--quiet"};
+    std::vector<std::string> check = {"check", "m.json"},
+                             run = {"run", "m.json", "--out", "o", "--quiet"};
     for (const std::string& s : m.set) {
       for (auto* args : {&check, &run}) {
         args->push_back("--set");
@@ -280,11 +347,13 @@ TEST_F(HostileProgram, RefusesValuesTheCoreCannotHoldWithTheSameLineFromCheckAnd
     const Outcome c = flotsam(check), r = flotsam(run);
     EXPECT_EQ(c.code, 2) << c.err;
     EXPECT_EQ(r.code, 2) << r.err;
-    const auto checkErrors = linesStarting(c.err, "error: "), runErrors = linesStarting(r.err, "error: ");
+    const auto checkErrors = linesStarting(c.err, "error: "),
+               runErrors = linesStarting(r.err, "error: ");
     ASSERT_FALSE(checkErrors.empty()) << c.err;
     EXPECT_EQ(checkErrors, runErrors);
     const std::string expected = "error: m.json: " + m.line;
-    EXPECT_EQ(checkErrors[0].rfind(expected, 0), 0u) << checkErrors[0] << "\nexpected: " << expected;
+    EXPECT_EQ(checkErrors[0].rfind(expected, 0), 0u)
+        << checkErrors[0] << "\nexpected: " << expected;
     EXPECT_FALSE(fs::exists(m_dir / "o")) << "run wrote outputs";
   }
 }
@@ -296,7 +365,10 @@ TEST_F(HostileProgram, RefusesAnInsideOutStaticMeshWhenRead) {
         "v -0.1 -0.1 0.1\nv 0.1 -0.1 0.1\nv 0.1 0.1 0.1\nv -0.1 0.1 0.1\n"
         "f 1 2 3\nf 1 3 4\nf 5 7 6\nf 5 8 7\nf 1 6 2\nf 1 5 6\nf 4 3 7\nf 4 7 8\nf 1 4 8\nf 1 8 5\n"
         "f 2 6 7\nf 2 7 3\n");
-  write("m.json", sceneWith(R"({ "name": "hull", "shape": { "type": "mesh", "file": "inside_out.obj" }, "dynamic": false, "position": [0.25, 0.45, 0.25] })"));
+  write(
+      "m.json",
+      sceneWith(
+          R"({ "name": "hull", "shape": { "type": "mesh", "file": "inside_out.obj" }, "dynamic": false, "position": [0.25, 0.45, 0.25] })"));
   const Outcome c = flotsam({"check", "m.json"}), r = flotsam({"run", "m.json", "--out", "o"});
   EXPECT_EQ(c.code, 2);
   EXPECT_EQ(r.code, 2);
@@ -309,7 +381,10 @@ TEST_F(HostileProgram, RefusesAMeshFileThatIsAFifoWithoutBlocking) {
   // Opening a FIFO with no writer blocks for ever: `check` hung on it.
   const fs::path fifo = m_dir / "pipe.obj";
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  write("f.json", sceneWith(R"({ "name": "pipe", "shape": { "type": "mesh", "file": "pipe.obj" }, "dynamic": false, "position": [0.25, 0.45, 0.25] })"));
+  write(
+      "f.json",
+      sceneWith(
+          R"({ "name": "pipe", "shape": { "type": "mesh", "file": "pipe.obj" }, "dynamic": false, "position": [0.25, 0.45, 0.25] })"));
   const Outcome o = flotsam({"check", "f.json"});
   EXPECT_EQ(o.code, 2) << o.err;
   EXPECT_NE(o.err.find("error: f.json: bodies[0].shape.file: "), std::string::npos) << o.err;
@@ -324,38 +399,48 @@ TEST_F(HostileProgram, RefusesATinyDynamicMesh) {
         "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 4 7 3\nf 4 8 7\nf 1 8 4\nf 1 5 8\n"
         "f 2 7 6\nf 2 3 7\n");
   // 1 nm across (scale 5e-9 of a 0.2 m cube).
-  write("m.json", sceneWith(R"({ "name": "speck", "shape": { "type": "mesh", "file": "cube.obj", "scale": 5e-9 }, "density": 500, "position": [0.25, 0.45, 0.25] })"));
+  write(
+      "m.json",
+      sceneWith(
+          R"({ "name": "speck", "shape": { "type": "mesh", "file": "cube.obj", "scale": 5e-9 }, "density": 500, "position": [0.25, 0.45, 0.25] })"));
   const Outcome c = flotsam({"check", "m.json"}), r = flotsam({"run", "m.json", "--out", "o"});
   EXPECT_EQ(c.code, 2) << c.err;
   EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_EQ(c.err.rfind("error: m.json: bodies[0].shape.scale: a dynamic body of 1e-27 m³", 0), 0u) << c.err;
+  EXPECT_EQ(c.err.rfind("error: m.json: bodies[0].shape.scale: a dynamic body of 1e-27 m³", 0), 0u)
+      << c.err;
 }
 
 // --- check: bodies and warnings ---------------------------------------------
 
 TEST_F(HostileProgram, CheckListsEachBodyAndWarnsOutsideTheTestedRanges) {
-  write("s.json", sceneWith(
-                      R"({ "name": "feather", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 0.5, "position": [0.25, 0.45, 0.25] },
+  write(
+      "s.json",
+      sceneWith(
+          R"({ "name": "feather", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 0.5, "position": [0.25, 0.45, 0.25] },
                          { "name": "post", "shape": { "type": "sphere", "radius": 0.05 }, "dynamic": false, "position": [0.1, 0.1, 0.1] })"));
   const Outcome o = flotsam({"check", "s.json", "--set", "simulation.particle_radius=0.2"});
   // r = 0.2 m leaves no particle in the block: an error; r = 0.004 m warns.
   EXPECT_EQ(o.code, 2);
   const Outcome w = flotsam({"check", "s.json", "--set", "simulation.particle_radius=0.004"});
   ASSERT_EQ(w.code, 0) << w.err;
-  EXPECT_NE(w.err.find("warning: s.json: simulation.particle_radius: 0.004 m is outside the tested 0.005 to 0.1 m (from --set)"),
+  EXPECT_NE(w.err.find("warning: s.json: simulation.particle_radius: 0.004 m is outside the tested "
+                       "0.005 to 0.1 m (from --set)"),
             std::string::npos)
       << w.err;
-  EXPECT_NE(w.err.find("warning: s.json: bodies[0].density: 0.0005 ρ0 (0.5 kg/m³) is outside the tested 0.001 to 100 ρ0 "
+  EXPECT_NE(w.err.find("warning: s.json: bodies[0].density: 0.0005 ρ0 (0.5 kg/m³) is outside the "
+                       "tested 0.001 to 100 ρ0 "
                        "(density is in kg/m³"),
             std::string::npos)
       << w.err;
   EXPECT_TRUE(linesStarting(w.err, "error: ").empty()) << w.err;
   const auto feather = linesStarting(w.out, "  body feather");
   ASSERT_EQ(feather.size(), 1u) << w.out;
-  EXPECT_NE(feather[0].find("dynamic, box, mass 0.0005 kg, volume 0.001 m³, density 0.5 kg/m³ = 0.0005 ρ0, "),
+  EXPECT_NE(feather[0].find(
+                "dynamic, box, mass 0.0005 kg, volume 0.001 m³, density 0.5 kg/m³ = 0.0005 ρ0, "),
             std::string::npos)
       << feather[0];
-  EXPECT_NE(feather[0].find(" boundary samples, 0 fluid particles displaced"), std::string::npos) << feather[0];
+  EXPECT_NE(feather[0].find(" boundary samples, 0 fluid particles displaced"), std::string::npos)
+      << feather[0];
   const auto post = linesStarting(w.out, "  body post");
   ASSERT_EQ(post.size(), 1u) << w.out;
   EXPECT_NE(post[0].find("static, sphere, volume 0.0005236 m³, "), std::string::npos) << post[0];

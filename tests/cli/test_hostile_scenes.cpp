@@ -20,11 +20,13 @@ class HostileScene : public HostileInput {};
 
 std::string pool(const std::string& bodies, double duration) {
   return R"({ "name": "pool",
-    "simulation": { "particle_radius": 0.025, "solver": "wcsph", "duration": )" + std::to_string(duration) +
+    "simulation": { "particle_radius": 0.025, "solver": "wcsph", "duration": )" +
+         std::to_string(duration) +
          R"(, "output_fps": 20 },
     "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.5, 0.3, 0.5] } ] },
     "container": { "min": [0, 0, 0], "max": [0.5, 0.6, 0.5] },
-    "bodies": [ )" + bodies + " ] }";
+    "bodies": [ )" +
+         bodies + " ] }";
 }
 
 // `"steps": N` of a summary.json.
@@ -38,7 +40,10 @@ TEST_F(HostileScene, RefusesSixtyMegabytesOfNestedBracketsInBoundedMemory) {
   write("nested.json", std::string(60'000'000, '['));
   const Outcome o = flotsam({"check", "nested.json"});
   EXPECT_EQ(o.code, 2) << o.err;
-  EXPECT_EQ(o.err.rfind("error: nested.json: nested deeper than 64 arrays or objects (at line 1, column 65)", 0), 0u)
+  EXPECT_EQ(
+      o.err.rfind(
+          "error: nested.json: nested deeper than 64 arrays or objects (at line 1, column 65)", 0),
+      0u)
       << o.err.substr(0, 300);
   // The file itself is read whole (60 MB, under the 64 MiB cap); the tree
   // of 60 million arrays (3 GB, exit 1 "out of memory") is never built.
@@ -53,7 +58,8 @@ TEST_F(HostileScene, SamplesAConvexBoatAsFastAsTheMeshBoat) {
     return R"({ "simulation": { "particle_radius": 0.0125, "solver": "wcsph", "duration": 0.02 },
       "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [1.2, 0.2, 0.5] } ] },
       "container": { "min": [0, 0, 0], "max": [1.2, 0.6, 0.5] },
-      "bodies": [ { "name": "boat", "shape": { "type": ")" + std::string(type) + R"(", "file": ")" + hull +
+      "bodies": [ { "name": "boat", "shape": { "type": ")" +
+           std::string(type) + R"(", "file": ")" + hull +
            R"(" }, "density": 400, "position": [0.6, 0.2, 0.25] } ] })";
   };
   write("mesh.json", boat("mesh"));
@@ -70,9 +76,17 @@ TEST_F(HostileScene, SamplesAConvexBoatAsFastAsTheMeshBoat) {
 }
 
 TEST_F(HostileScene, RunsAsFastWithABodyTenKilometresAboveThePool) {
-  write("ref.json", pool(R"({ "name": "near", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 500, "position": [0.25, 0.42, 0.25] })", 0.1));
-  write("far.json", pool(R"({ "name": "near", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 500, "position": [0.25, 0.42, 0.25] },
-                          { "name": "far", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 500, "position": [0.25, 10000, 0.25] })", 0.1));
+  write(
+      "ref.json",
+      pool(
+          R"({ "name": "near", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 500, "position": [0.25, 0.42, 0.25] })",
+          0.1));
+  write(
+      "far.json",
+      pool(
+          R"({ "name": "near", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 500, "position": [0.25, 0.42, 0.25] },
+                          { "name": "far", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 500, "position": [0.25, 10000, 0.25] })",
+          0.1));
   const Outcome ref = flotsam({"run", "ref.json", "--out", "ref", "--quiet", "--threads", "1"});
   const Outcome far = flotsam({"run", "far.json", "--out", "far", "--quiet", "--threads", "1"});
   ASSERT_EQ(ref.code, 0) << ref.err;
@@ -92,15 +106,18 @@ std::string spheres(int count) {
   std::string bodies;
   for (int i = 0; i < count; ++i) {
     char body[200];
-    std::snprintf(body, sizeof body,
-                  R"(%s{ "name": "b%d", "shape": { "type": "sphere", "radius": 0.01 }, "density": 500, "position": [%.3f, %.3f, %.3f] })",
-                  i ? ", " : "", i, 0.02 + 0.04 * (i % 100), 0.3 + 0.04 * (i / 5000), 0.02 + 0.04 * ((i / 100) % 50));
+    std::snprintf(
+        body, sizeof body,
+        R"(%s{ "name": "b%d", "shape": { "type": "sphere", "radius": 0.01 }, "density": 500, "position": [%.3f, %.3f, %.3f] })",
+        i ? ", " : "", i, 0.02 + 0.04 * (i % 100), 0.3 + 0.04 * (i / 5000),
+        0.02 + 0.04 * ((i / 100) % 50));
     bodies += body;
   }
   return R"({ "simulation": { "particle_radius": 0.025, "solver": "wcsph", "duration": 0.01 },
     "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [4, 0.2, 2] } ] },
     "container": { "min": [0, 0, 0], "max": [4, 1, 2] },
-    "bodies": [ )" + bodies + " ] }";
+    "bodies": [ )" +
+         bodies + " ] }";
 }
 
 TEST_F(HostileScene, SetsUpThousandsOfBodiesInLinearTime) {
@@ -114,8 +131,10 @@ TEST_F(HostileScene, SetsUpThousandsOfBodiesInLinearTime) {
   // to every body, Bullet's pair search per removed body: 5,000 took 0.9 s,
   // 20,000 9.5 s); midway on a log scale.
   constexpr double kEightTimesTheBodies = 20;
-  EXPECT_LT(large.seconds, kEightTimesTheBodies * small.seconds) << small.seconds << " s, " << large.seconds << " s";
-  constexpr double kPerBodyMiB = 0.01;  // 82 MB for 20,000: the scene's tree, Bullet's bodies, samples
+  EXPECT_LT(large.seconds, kEightTimesTheBodies * small.seconds)
+      << small.seconds << " s, " << large.seconds << " s";
+  constexpr double kPerBodyMiB =
+      0.01;  // 82 MB for 20,000: the scene's tree, Bullet's bodies, samples
   EXPECT_LT(large.peakMiB, 100 + kPerBodyMiB * 40000);
 }
 

@@ -33,7 +33,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path tempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("flotsam_test_" + name + "_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("flotsam_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -92,10 +93,12 @@ TEST(MeshBodies, FloatALikeThePrimitiveBoxOfTheSameSize) {
       "simulation": { "particle_radius": 0.0125, "solver": "wcsph", "duration": 2.5, "output_fps": 10 },
       "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.3, 0.15, 0.3] } ] },
       "container": { "min": [0, 0, 0], "max": [0.3, 0.4, 0.3] },
-      "bodies": [ )" + body + " ] }";
+      "bodies": [ )" +
+           body + " ] }";
   };
   const Finished primitive = runText(
-      scene(R"({ "name": "b", "shape": { "type": "box", "half_extents": [0.06, 0.04, 0.06] }, "density": 500,
+      scene(
+          R"({ "name": "b", "shape": { "type": "box", "half_extents": [0.06, 0.04, 0.06] }, "density": 500,
                  "position": [0.15, 0.17, 0.15] })"),
       dir / "primitive.json", dir / "out_primitive");
   const Finished mesh = runText(
@@ -106,9 +109,11 @@ TEST(MeshBodies, FloatALikeThePrimitiveBoxOfTheSameSize) {
   ASSERT_EQ(mesh.run.status, RunStatus::Ok) << mesh.run.message;
   ASSERT_EQ(primitive.poses.size(), 1u);
   ASSERT_EQ(mesh.poses.size(), 1u);
-  const double height = 0.08, dy = double(mesh.poses[0].position.y() - primitive.poses[0].position.y());
-  EXPECT_LT(std::abs(dy) / height, 0.05) << "centre heights " << mesh.poses[0].position.y() << " (mesh) and "
-                                         << primitive.poses[0].position.y() << " (primitive)";
+  const double height = 0.08,
+               dy = double(mesh.poses[0].position.y() - primitive.poses[0].position.y());
+  EXPECT_LT(std::abs(dy) / height, 0.05)
+      << "centre heights " << mesh.poses[0].position.y() << " (mesh) and "
+      << primitive.poses[0].position.y() << " (primitive)";
   // Attitude: both stay flat (b/h = 1.5 > √(6·0.5·0.5) = 1.22: stable upright).
   EXPECT_LT(tiltDeg(primitive.poses[0].rotation), 3);
   EXPECT_LT(tiltDeg(mesh.poses[0].rotation), 3);
@@ -131,7 +136,9 @@ TEST(MeshBodies, LeaveNoFluidInsideAnObstacleAfterADamBreak) {
   std::vector<Vec3> fluid;
   RunOptions options;
   options.outDir = out;
-  options.onFinish = [&](const SceneWorld& w) { fluid.assign(w.world->positions().begin(), w.world->positions().end()); };
+  options.onFinish = [&](const SceneWorld& w) {
+    fluid.assign(w.world->positions().begin(), w.world->positions().end());
+  };
   const RunResult run = runScene(*r.scene, options);
   ASSERT_EQ(run.status, RunStatus::Ok) << run.message;
   std::string error;
@@ -152,8 +159,10 @@ TEST(MeshBodies, LeaveNoFluidInsideAnObstacleAfterADamBreak) {
   }
   EXPECT_GT(nearWedge, 20u) << "the surge never reached the wedge: the test would prove nothing";
   EXPECT_EQ(inside, 0u) << "deepest " << deepest << " m";
-  std::printf("[ measured ] %zu fluid particles within 0.1 m of the wedge, none inside; rescued %llu in 0.8 s\n",
-              nearWedge, static_cast<unsigned long long>(rescuedTotal(out / "fluid.csv")));
+  std::printf(
+      "[ measured ] %zu fluid particles within 0.1 m of the wedge, none inside; rescued %llu in "
+      "0.8 s\n",
+      nearWedge, static_cast<unsigned long long>(rescuedTotal(out / "fluid.csv")));
   fs::remove_all(out);
 }
 

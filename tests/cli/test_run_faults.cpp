@@ -88,9 +88,9 @@ struct Outcome {
 
 // What a child gets beyond its arguments.
 struct ChildSetup {
-  std::optional<rlim_t> fileSizeLimit;          // RLIMIT_FSIZE, bytes, with SIGXFSZ ignored
-  std::map<std::string, std::string> setEnv;    // variables to set
-  std::vector<std::string> unsetEnv;            // variables to remove
+  std::optional<rlim_t> fileSizeLimit;        // RLIMIT_FSIZE, bytes, with SIGXFSZ ignored
+  std::map<std::string, std::string> setEnv;  // variables to set
+  std::vector<std::string> unsetEnv;          // variables to remove
 };
 
 class RunFaults : public ::testing::Test {
@@ -105,7 +105,9 @@ class RunFaults : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(m_dir); }
 
-  void write(const std::string& name, const std::string& text) const { std::ofstream(m_dir / name) << text; }
+  void write(const std::string& name, const std::string& text) const {
+    std::ofstream(m_dir / name) << text;
+  }
 
   // Starts flotsam with `args` in the test's folder, stdout and stderr into
   // files named after `tag`; SIGINT and SIGTERM take their default action.
@@ -181,7 +183,8 @@ class RunFaults : public ::testing::Test {
 
 // Every line of a CSV file ends in a newline and has `fields` fields, none
 // of them NaN or infinite; returns the data rows (header left out).
-std::vector<std::vector<std::string>> expectWholeFiniteRows(const fs::path& path, std::size_t fields) {
+std::vector<std::vector<std::string>> expectWholeFiniteRows(const fs::path& path,
+                                                            std::size_t fields) {
   const std::string text = readText(path);
   EXPECT_FALSE(text.empty()) << path;
   EXPECT_TRUE(text.empty() || text.back() == '\n') << path << " ends inside a row";
@@ -237,8 +240,9 @@ TEST_F(RunFaults, StopsAsDivergedWhenALightBodyIsThrownFasterThanTheSceneAllows)
   // A body of 1 kg/m³ under water, coupled weakly: the explicit coupling,
   // which has no added mass, throws it at ~100 m/s; a fall across this
   // scene's domain gives ~13 m/s. It ended 95 m up with exit 0.
-  const Outcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--set", "bodies.0.density=1",
-                         "--set", "bodies.0.position=[0.2,0.15,0.1]", "--set", "simulation.coupling=weak"});
+  const Outcome o =
+      run({"run", "pool.json", "--out", "o", "--quiet", "--set", "bodies.0.density=1", "--set",
+           "bodies.0.position=[0.2,0.15,0.1]", "--set", "simulation.coupling=weak"});
   ASSERT_EQ(o.code, 3) << o.err;
   EXPECT_EQ(o.err.rfind("error: pool.json: diverged at t = ", 0), 0u) << o.err;
   EXPECT_NE(o.err.find("(step "), std::string::npos) << o.err;
@@ -254,11 +258,13 @@ TEST_F(RunFaults, StopsAsDivergedWhenALightBodyIsThrownFasterThanTheSceneAllows)
 TEST_F(RunFaults, StopsAsDivergedWhenABodyLeavesTheScenesDomain) {
   // Launched at 60 m/s (the bound allows that and more: it counts initial
   // speeds), it rises 180 m; the domain ends 4 m above the pool.
-  const Outcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--set",
-                         "bodies.0.linear_velocity=[0,60,0]"});
+  const Outcome o = run(
+      {"run", "pool.json", "--out", "o", "--quiet", "--set", "bodies.0.linear_velocity=[0,60,0]"});
   ASSERT_EQ(o.code, 3) << o.err;
-  EXPECT_NE(o.err.find("body \"brick\" (bodies[0]) left the scene's domain"), std::string::npos) << o.err;
-  EXPECT_NE(o.err.find("0.4 m across, with 10 times that on every side"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("body \"brick\" (bodies[0]) left the scene's domain"), std::string::npos)
+      << o.err;
+  EXPECT_NE(o.err.find("0.4 m across, with 10 times that on every side"), std::string::npos)
+      << o.err;
   const auto bodies = expectWholeFiniteRows(m_dir / "o" / "bodies.csv", kBodiesFields);
   ASSERT_FALSE(bodies.empty());
   EXPECT_EQ(bodies.front()[0], "0");
@@ -268,7 +274,8 @@ TEST_F(RunFaults, StopsAsDivergedWhenABodyLeavesTheScenesDomain) {
 
 TEST_F(RunFaults, LetsABodyThatStaysInItsSceneRunToTheEnd) {
   // The pool's brick floats: no watch may fire (a bound that is too tight would).
-  const Outcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--set", "simulation.duration=0.4"});
+  const Outcome o =
+      run({"run", "pool.json", "--out", "o", "--quiet", "--set", "simulation.duration=0.4"});
   ASSERT_EQ(o.code, 0) << o.err;
   EXPECT_EQ(expectWholeFiniteRows(m_dir / "o" / "bodies.csv", kBodiesFields).size(), 11u);
   EXPECT_EQ(summaryStatus(m_dir / "o"), "ok");
@@ -278,11 +285,12 @@ TEST_F(RunFaults, NeverWritesNaNForAnAngleThatOverflowsFloat) {
   // 1e308 degrees is finite in double and infinite in float: every row was
   // -nan under exit 0. The reader may refuse it (exit 2, nothing written)
   // or the watch catch it (exit 3); no output may hold NaN either way.
-  const Outcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--set",
-                         "bodies.0.rotation.angle_deg=1e308"});
+  const Outcome o = run(
+      {"run", "pool.json", "--out", "o", "--quiet", "--set", "bodies.0.rotation.angle_deg=1e308"});
   ASSERT_TRUE(o.code == 2 || o.code == 3) << o.code << "\n" << o.err;
   if (o.code == 3) {
-    EXPECT_NE(o.err.find("diverged at t = 0 s (step 0): body \"brick\""), std::string::npos) << o.err;
+    EXPECT_NE(o.err.find("diverged at t = 0 s (step 0): body \"brick\""), std::string::npos)
+        << o.err;
     expectWholeFiniteRows(m_dir / "o" / "bodies.csv", kBodiesFields);
     expectWholeFiniteRows(m_dir / "o" / "fluid.csv", kFluidFields);
     EXPECT_EQ(summaryStatus(m_dir / "o"), "diverged");
@@ -332,12 +340,15 @@ TEST_F(RunFaults, LeavesNoTruncatedFrameWhenTheDiskIsFull) {
 // ---- class: two runs into one folder -------------------------------------
 
 TEST_F(RunFaults, RefusesASecondRunIntoAFolderInUseAndLeavesTheFirstsFilesAlone) {
-  const pid_t first = start({"run", "pool.json", "--out", "o", "--quiet", "--set", "simulation.duration=60"}, "first");
+  const pid_t first = start(
+      {"run", "pool.json", "--out", "o", "--quiet", "--set", "simulation.duration=60"}, "first");
   ASSERT_TRUE(waitForLines(m_dir / "o" / "bodies.csv", 3)) << "the first run did not start";
   const std::string fluidBefore = readText(m_dir / "o" / "fluid.csv");
-  const Outcome second = run({"run", "pool.json", "--out", "o", "--quiet", "--vtk", "--set", "simulation.output_fps=50"});
+  const Outcome second = run(
+      {"run", "pool.json", "--out", "o", "--quiet", "--vtk", "--set", "simulation.output_fps=50"});
   EXPECT_EQ(second.code, 1) << second.err;
-  EXPECT_EQ(second.err.rfind("error: the output folder o is in use by another run", 0), 0u) << second.err;
+  EXPECT_EQ(second.err.rfind("error: the output folder o is in use by another run", 0), 0u)
+      << second.err;
   EXPECT_FALSE(fs::exists(m_dir / "o" / "frames")) << "the refused run touched the folder";
   // The first run's file only grew, by its own rows.
   const std::string fluidAfter = readText(m_dir / "o" / "fluid.csv");
@@ -358,7 +369,8 @@ TEST_F(RunFaults, RefusesASecondRunIntoAFolderInUseAndLeavesTheFirstsFilesAlone)
 TEST_F(RunFaults, EndsWithASummaryAndTheShellsCodeOnSigintAndSigterm) {
   for (const int sig : {SIGINT, SIGTERM}) {
     const std::string out = "o" + std::to_string(sig);
-    const pid_t pid = start({"run", "pool.json", "--out", out, "--quiet", "--set", "simulation.duration=60"}, out);
+    const pid_t pid = start(
+        {"run", "pool.json", "--out", out, "--quiet", "--set", "simulation.duration=60"}, out);
     ASSERT_TRUE(waitForLines(m_dir / out / "bodies.csv", 3)) << "the run did not start";
     const auto sent = Clock::now();
     ::kill(pid, sig);
@@ -376,7 +388,8 @@ TEST_F(RunFaults, EndsWithASummaryAndTheShellsCodeOnSigintAndSigterm) {
 }
 
 TEST_F(RunFaults, EndsAtOnceOnASecondSignalWithTheFilesWhole) {
-  const pid_t pid = start({"run", "pool.json", "--out", "o", "--quiet", "--set", "simulation.duration=60"}, "run");
+  const pid_t pid = start(
+      {"run", "pool.json", "--out", "o", "--quiet", "--set", "simulation.duration=60"}, "run");
   ASSERT_TRUE(waitForLines(m_dir / "o" / "bodies.csv", 3)) << "the run did not start";
   // Both signals pending while it is stopped, so that the second one
   // arrives before the first has ended the run.
@@ -385,7 +398,8 @@ TEST_F(RunFaults, EndsAtOnceOnASecondSignalWithTheFilesWhole) {
   ::kill(pid, SIGTERM);
   ::kill(pid, SIGCONT);
   const Outcome o = finish(pid, "run");
-  EXPECT_TRUE(o.signal == SIGINT || o.signal == SIGTERM) << "exit " << o.code << ", signal " << o.signal;
+  EXPECT_TRUE(o.signal == SIGINT || o.signal == SIGTERM)
+      << "exit " << o.code << ", signal " << o.signal;
   expectWholeFiniteRows(m_dir / "o" / "fluid.csv", kFluidFields);
   expectWholeFiniteRows(m_dir / "o" / "bodies.csv", kBodiesFields);
 }
@@ -399,25 +413,36 @@ std::set<std::string> filesIn(const fs::path& dir) {
 }
 
 TEST_F(RunFaults, RemovesTheFramesAnEarlierRunLeftAndOnlyThose) {
-  ASSERT_EQ(run({"run", "pool.json", "--out", "o", "--quiet", "--vtk", "--png", "--set", "simulation.duration=0.2"}).code, 0);
+  ASSERT_EQ(run({"run", "pool.json", "--out", "o", "--quiet", "--vtk", "--png", "--set",
+                 "simulation.duration=0.2"})
+                .code,
+            0);
   write("o/frames/notes.txt", "the user's own\n");
   write("o/frames/frame_00099.png.tmp", "left by a run that was killed");
   // A shorter rerun: frames 0..2 at 25 frames/s.
-  const Outcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--vtk", "--png", "--set", "simulation.duration=0.08"});
+  const Outcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--vtk", "--png", "--set",
+                         "simulation.duration=0.08"});
   ASSERT_EQ(o.code, 0) << o.err;
   std::set<std::string> expected = {"notes.txt", "fluid.pvd", "bodies.pvd"};
   for (const char* k : {"0", "1", "2"})
-    for (const auto& [stem, extension] : {std::pair{"fluid", "vtu"}, {"bodies", "vtu"}, {"frame", "png"}})
+    for (const auto& [stem, extension] :
+         {std::pair{"fluid", "vtu"}, {"bodies", "vtu"}, {"frame", "png"}})
       expected.insert(std::string(stem) + "_0000" + k + "." + extension);
   EXPECT_EQ(filesIn(m_dir / "o" / "frames"), expected);
   const std::string pvd = readText(m_dir / "o" / "frames" / "fluid.pvd");
   std::size_t listed = 0;
-  for (std::size_t at = pvd.find("<DataSet"); at != std::string::npos; at = pvd.find("<DataSet", at + 1)) ++listed;
+  for (std::size_t at = pvd.find("<DataSet"); at != std::string::npos;
+       at = pvd.find("<DataSet", at + 1))
+    ++listed;
   EXPECT_EQ(listed, 3u);
   // A run without --vtk leaves the VTK frames: they are not its kind.
-  ASSERT_EQ(run({"run", "pool.json", "--out", "o", "--quiet", "--png", "--set", "simulation.duration=0.04"}).code, 0);
+  ASSERT_EQ(run({"run", "pool.json", "--out", "o", "--quiet", "--png", "--set",
+                 "simulation.duration=0.04"})
+                .code,
+            0);
   const std::set<std::string> after = filesIn(m_dir / "o" / "frames");
-  EXPECT_TRUE(after.count("fluid_00002.vtu") && after.count("fluid.pvd") && after.count("notes.txt"));
+  EXPECT_TRUE(after.count("fluid_00002.vtu") && after.count("fluid.pvd") &&
+              after.count("notes.txt"));
   EXPECT_TRUE(after.count("frame_00001.png") && !after.count("frame_00002.png"));
 }
 
@@ -457,15 +482,17 @@ TEST_F(RunFaults, WaitsPassivelyUnlessTheUserChoseAPolicy) {
   ChildSetup unset;
   unset.unsetEnv = {"OMP_WAIT_POLICY", "GOMP_SPINCOUNT"};
   unset.setEnv = {{"OMP_DISPLAY_ENV", "verbose"}};
-  const Outcome passive = run({"run", "pool.json", "--out", "o", "--quiet", "--threads", "2", "--set",
-                               "simulation.duration=0.04"}, unset);
+  const Outcome passive = run({"run", "pool.json", "--out", "o", "--quiet", "--threads", "2",
+                               "--set", "simulation.duration=0.04"},
+                              unset);
   ASSERT_EQ(passive.code, 0) << passive.err;
   EXPECT_EQ(reportedWaitPolicy(passive.err), "passive") << passive.err;
 
   ChildSetup active = unset;
   active.setEnv["OMP_WAIT_POLICY"] = "ACTIVE";
-  const Outcome chosen = run({"run", "pool.json", "--out", "o", "--quiet", "--threads", "2", "--set",
-                              "simulation.duration=0.04"}, active);
+  const Outcome chosen = run({"run", "pool.json", "--out", "o", "--quiet", "--threads", "2",
+                              "--set", "simulation.duration=0.04"},
+                             active);
   ASSERT_EQ(chosen.code, 0) << chosen.err;
   EXPECT_EQ(reportedWaitPolicy(chosen.err), "active") << chosen.err;
 }

@@ -37,7 +37,8 @@ Scene tinyScene(std::vector<std::string> overrides = {}) {
 }
 
 fs::path tempDir(const std::string& name) {
-  const auto dir = fs::temp_directory_path() / ("flotsam_test_runner_" + name + "_" + std::to_string(::getpid()));
+  const auto dir = fs::temp_directory_path() /
+                   ("flotsam_test_runner_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
 }
@@ -106,7 +107,8 @@ TEST(WorldBuilder, LeavesTheLidOutOfAnOpenContainer) {
   }
   bool lid = false;
   for (const Vec3& p : containerWallSamples(closed))
-    lid = lid || (p.y() > Real(0.2) && p.x() > 0 && p.x() < Real(0.2) && p.z() > 0 && p.z() < Real(0.1));
+    lid = lid ||
+          (p.y() > Real(0.2) && p.x() > 0 && p.x() < Real(0.2) && p.z() > 0 && p.z() < Real(0.1));
   EXPECT_TRUE(lid);
 }
 
@@ -115,7 +117,8 @@ TEST(WorldBuilder, ExtendsTheDomainAboveAnOpenTop) {
   ASSERT_TRUE(def.domain.has_value());
   const Real margin = Real(kDomainMarginInRadii * 0.025);
   EXPECT_NEAR(def.domain->lo.y(), -margin, 1e-6);
-  EXPECT_NEAR(def.domain->hi.y(), Real(0.2) + margin + Real(0.2), 1e-6);  // one container height above
+  EXPECT_NEAR(def.domain->hi.y(), Real(0.2) + margin + Real(0.2),
+              1e-6);  // one container height above
   EXPECT_NEAR(def.domain->hi.x(), Real(0.2) + margin, 1e-6);
   const FluidDef down = fluidDefFromScene(tinyScene({"simulation.gravity=[0,0,-9.81]"}));
   EXPECT_NEAR(down.domain->hi.z(), Real(0.1) + margin + Real(0.1), 1e-6);
@@ -126,12 +129,12 @@ TEST(WorldBuilder, ExtendsTheDomainAboveAnOpenTop) {
 }
 
 TEST(WorldBuilder, MapsEverySettingIntoTheFluidDef) {
-  const FluidDef def = fluidDefFromScene(tinyScene(
-      {"simulation.kernel=wendland", "simulation.stiffness=500", "simulation.fixed_dt=0.001",
-       "simulation.cfl=0.3", "simulation.dt_max=0.002", "simulation.max_iterations=7",
-       "simulation.max_density_error=0.01", "simulation.max_divergence_error=0.02",
-       "simulation.solver=dfsph", "fluid.rest_density=900", "fluid.viscosity=0.02",
-       "fluid.surface_tension=0.1"}));
+  const FluidDef def = fluidDefFromScene(
+      tinyScene({"simulation.kernel=wendland", "simulation.stiffness=500",
+                 "simulation.fixed_dt=0.001", "simulation.cfl=0.3", "simulation.dt_max=0.002",
+                 "simulation.max_iterations=7", "simulation.max_density_error=0.01",
+                 "simulation.max_divergence_error=0.02", "simulation.solver=dfsph",
+                 "fluid.rest_density=900", "fluid.viscosity=0.02", "fluid.surface_tension=0.1"}));
   EXPECT_EQ(def.kernel, KernelType::WendlandC2);
   EXPECT_EQ(def.solver, "dfsph");
   EXPECT_EQ(def.maxDivergenceError, Real(0.02));
@@ -169,14 +172,16 @@ TEST(Runner, WritesOneRowPerFrameAtMultiplesOfTheInterval) {
     EXPECT_EQ(std::count(row.begin(), row.end(), ','), 16) << row;
   }
   EXPECT_EQ(fluid[1].rfind("0,0,0,8,", 0), 0u) << "the t = 0 row before any step: " << fluid[1];
-  EXPECT_EQ(readLines(options.outDir / "bodies.csv"),
-            std::vector<std::string>{"time,name,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,fx,fy,fz,tx,ty,tz"});
+  EXPECT_EQ(
+      readLines(options.outDir / "bodies.csv"),
+      std::vector<std::string>{"time,name,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,fx,fy,fz,tx,ty,tz"});
 
   const std::string summary = readText(options.outDir / "summary.json");
-  for (const char* key : {"\"status\": \"ok\"", "\"wall_seconds\"", "\"simulated_seconds\"", "\"steps\"",
-                          "\"fluid_particles\": 8", "\"boundary_particles\"", "\"avg_solver_iterations\"",
-                          "\"avg_density_error\"", "\"max_density_error\"", "\"threads\": 1",
-                          "\"solver\": \"dfsph\"", "\"precision\""})
+  for (const char* key :
+       {"\"status\": \"ok\"", "\"wall_seconds\"", "\"simulated_seconds\"", "\"steps\"",
+        "\"fluid_particles\": 8", "\"boundary_particles\"", "\"avg_solver_iterations\"",
+        "\"avg_density_error\"", "\"max_density_error\"", "\"threads\": 1", "\"solver\": \"dfsph\"",
+        "\"precision\""})
     EXPECT_NE(summary.find(key), std::string::npos) << key << " in\n" << summary;
   EXPECT_FALSE(fs::exists(options.outDir / "summary.json.tmp"));
 
@@ -198,12 +203,16 @@ TEST(Runner, WritesVtkAndPngFramesWhenAsked) {
   const RunResult result = runScene(tinyScene({"simulation.output_fps=40"}), options);
   ASSERT_EQ(result.status, RunStatus::Ok) << result.message;
   const fs::path frames = options.outDir / "frames";
-  for (const char* name : {"fluid_00000.vtu", "fluid_00002.vtu", "bodies_00000.vtu", "bodies_00002.vtu",
-                           "frame_00000.png", "frame_00002.png", "fluid.pvd", "bodies.pvd"})
+  for (const char* name :
+       {"fluid_00000.vtu", "fluid_00002.vtu", "bodies_00000.vtu", "bodies_00002.vtu",
+        "frame_00000.png", "frame_00002.png", "fluid.pvd", "bodies.pvd"})
     EXPECT_TRUE(fs::exists(frames / name)) << name;
   EXPECT_FALSE(fs::exists(frames / "fluid_00003.vtu"));
   const auto pvd = readLines(frames / "fluid.pvd");
-  EXPECT_EQ(std::count_if(pvd.begin(), pvd.end(), [](const std::string& l) { return l.find("<DataSet") != std::string::npos; }), 3);
+  EXPECT_EQ(
+      std::count_if(pvd.begin(), pvd.end(),
+                    [](const std::string& l) { return l.find("<DataSet") != std::string::npos; }),
+      3);
   fs::remove_all(options.outDir);
 }
 
@@ -215,7 +224,8 @@ TEST(Runner, FailsWithAMessageWhenTheFolderCannotBeMade) {
   options.outDir = dir / "file" / "out";
   const RunResult result = runScene(tinyScene(), options);
   EXPECT_EQ(result.status, RunStatus::Failed);
-  EXPECT_NE(result.message.find("cannot create the output folder"), std::string::npos) << result.message;
+  EXPECT_NE(result.message.find("cannot create the output folder"), std::string::npos)
+      << result.message;
   fs::remove_all(dir);
 }
 
@@ -226,9 +236,10 @@ TEST(Runner, StopsAndSaysWhyWhenTheFluidDiverges) {
   RunOptions options;
   options.outDir = tempDir("diverge");
   options.threads = 1;
-  const RunResult result = runScene(
-      tinyScene({"simulation.solver=wcsph", "simulation.gravity=[0,-10000,0]", "simulation.fixed_dt=0.01"}),
-      options);
+  const RunResult result =
+      runScene(tinyScene({"simulation.solver=wcsph", "simulation.gravity=[0,-10000,0]",
+                          "simulation.fixed_dt=0.01"}),
+               options);
   ASSERT_EQ(result.status, RunStatus::Diverged) << result.message;
   EXPECT_NE(result.message.find("diverged at t = "), std::string::npos) << result.message;
   EXPECT_NE(result.message.find("(step "), std::string::npos) << result.message;
@@ -256,7 +267,8 @@ TEST(Runner, WritesOneBodiesRowPerBodyPerFrameWhenTheSceneHasBodies) {
       { "name": "ball", "shape": { "type": "sphere", "radius": 0.06 }, "density": 500, "position": [0.1, 0.16, 0.1] },
       { "name": "post", "shape": { "type": "box", "half_extents": [0.03, 0.1, 0.03] }, "position": [0.24, 0.1, 0.1] }
     ]
-  })", "bodies.json");
+  })",
+                                       "bodies.json");
   ASSERT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors[0]);
   RunOptions options;
   options.outDir = tempDir("bodies");
@@ -278,7 +290,8 @@ TEST(Runner, WritesOneBodiesRowPerBodyPerFrameWhenTheSceneHasBodies) {
   const std::string& post = rows.back();
   std::vector<double> v;
   std::stringstream ss(post);
-  for (std::string cell; std::getline(ss, cell, ',');) v.push_back(cell == "post" ? 0 : std::stod(cell));
+  for (std::string cell; std::getline(ss, cell, ',');)
+    v.push_back(cell == "post" ? 0 : std::stod(cell));
   ASSERT_EQ(v.size(), 21u);
   EXPECT_GT(v[16], 0) << "fy on the post: " << post;
   // The time split covers the run: the parts are not negative and sum to no

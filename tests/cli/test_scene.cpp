@@ -66,7 +66,8 @@ TEST(SceneDefaults, UsesDfsphUnlessTheSceneNamesWcsph) {
   const SceneResult wcsph = parse(withSimulation(R"("solver": "wcsph")"));
   ASSERT_TRUE(wcsph.ok()) << joined(wcsph.errors);
   EXPECT_EQ(wcsph.scene->simulation.solver, "wcsph");
-  const SceneResult named = parse(withSimulation(R"("solver": "dfsph", "max_divergence_error": 0.0005)"));
+  const SceneResult named =
+      parse(withSimulation(R"("solver": "dfsph", "max_divergence_error": 0.0005)"));
   ASSERT_TRUE(named.ok()) << joined(named.errors);
   EXPECT_EQ(named.scene->simulation.solver, "dfsph");
   EXPECT_EQ(named.scene->simulation.maxDivergenceError, 0.0005);
@@ -123,16 +124,17 @@ TEST(SceneParsing, AcceptsNullForOptionalStiffnessAndFixedDt) {
 
 TEST(SceneParsing, CountsLatticePointsAsTheFormatSays) {
   // "a 0.3 m block at r = 0.0125 holds exactly 12 particles along that axis"
-  EXPECT_EQ(blockLatticeCount({SceneVec(0, 0, 0), SceneVec(0.3, 0.3, 0.3)}, 0.0125), 12u * 12u * 12u);
+  EXPECT_EQ(blockLatticeCount({SceneVec(0, 0, 0), SceneVec(0.3, 0.3, 0.3)}, 0.0125),
+            12u * 12u * 12u);
   EXPECT_EQ(blockLatticeCount({SceneVec(0, 0, 0), SceneVec(0.1, 0.2, 0.3)}, 0.05), 1u * 2u * 3u);
   EXPECT_EQ(blockLatticeCount({SceneVec(0, 0, 0), SceneVec(0.09, 1, 1)}, 0.05), 0u);
 }
 
-
 TEST(SceneFiles, ReportsAMissingFileOrAFolder) {
   const SceneResult missing = loadScene("/nonexistent/scene.json");
   ASSERT_FALSE(missing.ok());
-  EXPECT_ERROR(missing.errors, "error: /nonexistent/scene.json: cannot read the scene: no such file");
+  EXPECT_ERROR(missing.errors,
+               "error: /nonexistent/scene.json: cannot read the scene: no such file");
   const SceneResult folder = loadScene(std::filesystem::temp_directory_path());
   ASSERT_FALSE(folder.ok());
   EXPECT_ERROR(folder.errors, "cannot read the scene: it is a folder");
@@ -151,9 +153,10 @@ TEST(SceneFiles, LoadsAFileFromDisk) {
 // --set
 
 TEST(SceneOverrides, ParsesValuesAsJsonOrElseAsStrings) {
-  const SceneResult r = parse(kMinimal, {"simulation.particle_radius=0.04", "simulation.kernel=wendland",
-                                         "simulation.solver=\"wcsph\"", "simulation.gravity=[0,0,-1]",
-                                         "simulation.fixed_dt=null", "fluid.blocks.0.max=[0.3,0.3,0.3]"});
+  const SceneResult r =
+      parse(kMinimal, {"simulation.particle_radius=0.04", "simulation.kernel=wendland",
+                       "simulation.solver=\"wcsph\"", "simulation.gravity=[0,0,-1]",
+                       "simulation.fixed_dt=null", "fluid.blocks.0.max=[0.3,0.3,0.3]"});
   ASSERT_TRUE(r.ok()) << joined(r.errors);
   EXPECT_EQ(r.scene->simulation.particleRadius, 0.04);
   EXPECT_EQ(r.scene->simulation.kernel, KernelType::WendlandC2);
@@ -163,8 +166,8 @@ TEST(SceneOverrides, ParsesValuesAsJsonOrElseAsStrings) {
 }
 
 TEST(SceneOverrides, CreatesKeysThatDoNotExistYet) {
-  const SceneResult r = parse(kMinimal, {"simulation.cfl=0.2", "container.min=[0,0,0]", "container.max=[1,1,1]",
-                                         "name=renamed"});
+  const SceneResult r = parse(kMinimal, {"simulation.cfl=0.2", "container.min=[0,0,0]",
+                                         "container.max=[1,1,1]", "name=renamed"});
   ASSERT_TRUE(r.ok()) << joined(r.errors);
   EXPECT_EQ(r.scene->simulation.cfl, 0.2);
   ASSERT_TRUE(r.scene->container.has_value());
@@ -173,7 +176,8 @@ TEST(SceneOverrides, CreatesKeysThatDoNotExistYet) {
 
 TEST(SceneOverrides, ValidatesOverriddenValuesAndSaysWhereTheyCameFrom) {
   const auto e = errorsOf(kMinimal, {"simulation.particle_radius=-1", "simulation.cfll=1"});
-  EXPECT_ERROR(e, "error: scene.json: simulation.particle_radius: must be > 0 m, got -1 (from --set)");
+  EXPECT_ERROR(e,
+               "error: scene.json: simulation.particle_radius: must be > 0 m, got -1 (from --set)");
   EXPECT_ERROR(e, "simulation.cfll: unknown key (did you mean \"cfl\"?) (from --set)");
   // The string fallback: a typo'd number is a string, refused as one.
   EXPECT_ERROR(errorsOf(kMinimal, {"simulation.cfl=0,4"}),
@@ -181,21 +185,27 @@ TEST(SceneOverrides, ValidatesOverriddenValuesAndSaysWhereTheyCameFrom) {
 }
 
 TEST(SceneOverrides, RefusesMalformedOverrides) {
-  EXPECT_ERROR(errorsOf(kMinimal, {"simulation.cfl"}), "error: --set simulation.cfl: expected KEY=VALUE (no '=')");
-  EXPECT_ERROR(errorsOf(kMinimal, {"=3"}), "error: --set =3: expected KEY=VALUE (the key is empty)");
-  EXPECT_ERROR(errorsOf(kMinimal, {"simulation..cfl=3"}), "error: --set simulation..cfl=3: empty key in the path");
+  EXPECT_ERROR(errorsOf(kMinimal, {"simulation.cfl"}),
+               "error: --set simulation.cfl: expected KEY=VALUE (no '=')");
+  EXPECT_ERROR(errorsOf(kMinimal, {"=3"}),
+               "error: --set =3: expected KEY=VALUE (the key is empty)");
+  EXPECT_ERROR(errorsOf(kMinimal, {"simulation..cfl=3"}),
+               "error: --set simulation..cfl=3: empty key in the path");
 }
 
 TEST(SceneOverrides, RefusesPathsThroughValuesThatAreNotObjects) {
   EXPECT_ERROR(errorsOf(kMinimal, {"simulation.duration.x=1"}),
-               "error: --set simulation.duration.x=1: simulation.duration is a number, not an object or array");
-  EXPECT_ERROR(errorsOf(kMinimal, {"fluid.blocks.x.min=1"}),
-               "--set fluid.blocks.x.min=1: fluid.blocks is an array: expected an index, got \"x\"");
+               "error: --set simulation.duration.x=1: simulation.duration is a number, not an "
+               "object or array");
+  EXPECT_ERROR(
+      errorsOf(kMinimal, {"fluid.blocks.x.min=1"}),
+      "--set fluid.blocks.x.min=1: fluid.blocks is an array: expected an index, got \"x\"");
 }
 
 TEST(SceneOverrides, RefusesListIndicesOutOfRange) {
-  EXPECT_ERROR(errorsOf(kMinimal, {"fluid.blocks.1.min=[0,0,0]"}),
-               "error: --set fluid.blocks.1.min=[0,0,0]: index 1 is out of range: fluid.blocks has 1 entry");
+  EXPECT_ERROR(
+      errorsOf(kMinimal, {"fluid.blocks.1.min=[0,0,0]"}),
+      "error: --set fluid.blocks.1.min=[0,0,0]: index 1 is out of range: fluid.blocks has 1 entry");
 }
 
 TEST(SceneOverrides, CannotApplyToATopLevelThatIsNotAnObject) {

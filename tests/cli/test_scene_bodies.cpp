@@ -30,8 +30,8 @@ std::string withBodies(const std::string& bodies) {
 }
 
 TEST(SceneBodies, AcceptsPrimitiveBodiesAndRefusesThemOnlyWhenAskedTo) {
-  const std::string brick =
-      withBodies(R"({ "name": "brick", "shape": { "type": "box", "half_extents": [0.1, 0.05, 0.05] }, "density": 500 })");
+  const std::string brick = withBodies(
+      R"({ "name": "brick", "shape": { "type": "box", "half_extents": [0.1, 0.05, 0.05] }, "density": 500 })");
   EXPECT_TRUE(parse(brick).ok()) << joined(errorsOf(brick));
   SceneReadOptions fluidOnly;
   fluidOnly.acceptBodies = false;
@@ -46,7 +46,8 @@ TEST(SceneBodies, ReadsMeshFilesWhenTheSceneIsLoaded) {
   // closed, outward-facing solid, and that is checked at load (exit 2), not
   // when the run starts. This tetrahedron's faces do not agree on a winding.
   const auto dir = tempDir("rock");
-  std::ofstream(dir / "rock.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
+  std::ofstream(dir / "rock.obj")
+      << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
   std::ofstream(dir / "scene.json") << withBodies(
       R"({ "name": "rock", "shape": { "type": "mesh", "file": "rock.obj" }, "dynamic": false })");
   const SceneResult r = loadScene(dir / "scene.json");
@@ -55,7 +56,8 @@ TEST(SceneBodies, ReadsMeshFilesWhenTheSceneIsLoaded) {
       R"({ "name": "rock", "shape": { "type": "mesh", "file": "rock.obj" }, "density": 2500 })");
   const SceneResult dynamic = loadScene(dir / "scene.json");
   ASSERT_EQ(dynamic.errors.size(), 1u) << joined(dynamic.errors);
-  EXPECT_NE(dynamic.errors[0].find("bodies[0].shape.file: "), std::string::npos) << dynamic.errors[0];
+  EXPECT_NE(dynamic.errors[0].find("bodies[0].shape.file: "), std::string::npos)
+      << dynamic.errors[0];
   EXPECT_NE(dynamic.errors[0].find("not closed"), std::string::npos) << dynamic.errors[0];
   std::filesystem::remove_all(dir);
 }
@@ -109,7 +111,9 @@ TEST(SceneBodies, ReportsEveryProblemOfEveryBody) {
   EXPECT_ERROR(e, "error: scene.json: bodies[0].shape.half_extents[1]: must be > 0 m, got -0.1");
   EXPECT_ERROR(e, "bodies[0].density: must be > 0 kg/m³, got -3");
   EXPECT_ERROR(e, "bodies[1].name: duplicate name \"a\" (also bodies[0].name)");
-  EXPECT_ERROR(e, "bodies[1].shape.type: unknown shape type \"cube\" (expected box, sphere, capsule, cylinder, convex or mesh)");
+  EXPECT_ERROR(e,
+               "bodies[1].shape.type: unknown shape type \"cube\" (expected box, sphere, capsule, "
+               "cylinder, convex or mesh)");
   EXPECT_ERROR(e, "bodies[1].mass: must be > 0 kg, got 0");
   EXPECT_ERROR(e, "bodies[2].shape.height: not used by a sphere shape (a sphere takes radius)");
   EXPECT_ERROR(e, "bodies[2]: give density or mass, not both");
@@ -120,14 +124,16 @@ TEST(SceneBodies, ReportsEveryProblemOfEveryBody) {
   EXPECT_ERROR(e, "bodies[3].shape.file: missing (required)");
   EXPECT_ERROR(e, "bodies[3].dynamic: a dynamic body needs density or mass");
   EXPECT_ERROR(e, "bodies[4].name: missing (required)");
-  EXPECT_ERROR(e, "bodies[4].shape.file: cannot read the mesh file \"missing.obj\"", "no such file");
+  EXPECT_ERROR(e, "bodies[4].shape.file: cannot read the mesh file \"missing.obj\"",
+               "no such file");
   EXPECT_ERROR(e, "bodies[4].shape.scale: must be > 0, got -2");
   EXPECT_ERROR(e, "bodies[5]: expected an object, got 3");
 }
 
 TEST(SceneBodies, ResolvesMeshFilesAgainstTheSceneFolder) {
   const auto dir = tempDir("mesh");
-  std::ofstream(dir / "hull.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
+  std::ofstream(dir / "hull.obj")
+      << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
   std::ofstream(dir / "scene.json") << withBodies(
       R"({ "name": "hull", "shape": { "type": "convex", "file": "hull.obj", "scale": [1, 2, 3] }, "mass": 1 })");
   // The file is found next to the scene and read (its hull has a volume).
@@ -141,13 +147,15 @@ TEST(SceneBodies, ResolvesMeshFilesAgainstTheSceneFolder) {
 TEST(SceneBodies, OverridesReachIntoTheBodyList) {
   SceneReadOptions accept;
   accept.acceptBodies = true;
-  const std::string text = withBodies(R"({ "name": "b", "shape": { "type": "sphere", "radius": 0.1 }, "density": 500 })");
+  const std::string text = withBodies(
+      R"({ "name": "b", "shape": { "type": "sphere", "radius": 0.1 }, "density": 500 })");
   const SceneResult r = parse(text, {"bodies.0.density=800"}, accept);
   ASSERT_TRUE(r.ok()) << joined(r.errors);
   EXPECT_EQ(r.scene->bodies[0].density, 800);
   EXPECT_ERROR(errorsOf(text, {"bodies.0.density=-1"}, accept),
                "bodies[0].density: must be > 0 kg/m³, got -1 (from --set)");
-  EXPECT_ERROR(errorsOf(text, {"bodies.3.density=1"}, accept), "index 3 is out of range: bodies has 1 entry");
+  EXPECT_ERROR(errorsOf(text, {"bodies.3.density=1"}, accept),
+               "index 3 is out of range: bodies has 1 entry");
 }
 
 }  // namespace

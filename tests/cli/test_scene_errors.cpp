@@ -27,12 +27,14 @@ TEST(SceneErrors, ReportsAnEmptyFileAsMalformed) {
 }
 
 TEST(SceneErrors, RefusesATopLevelThatIsNotAnObject) {
-  EXPECT_ERROR(errorsOf("[1, 2, 3]"), "error: scene.json: expected a JSON object at the top level, got an array of 3");
+  EXPECT_ERROR(errorsOf("[1, 2, 3]"),
+               "error: scene.json: expected a JSON object at the top level, got an array of 3");
   EXPECT_ERROR(errorsOf("42"), "expected a JSON object at the top level, got 42");
 }
 
 TEST(SceneErrors, ReportsWrongTypesWithWhatWasFound) {
-  const auto e = errorsOf(withSimulation(R"("cfl": "fast", "gravity": [0, "down", 0], "max_iterations": true)"));
+  const auto e = errorsOf(
+      withSimulation(R"("cfl": "fast", "gravity": [0, "down", 0], "max_iterations": true)"));
   EXPECT_ERROR(e, "error: scene.json: simulation.cfl: expected a number, got string \"fast\"");
   EXPECT_ERROR(e, "simulation.gravity[1]: expected a number, got string \"down\"");
   EXPECT_ERROR(e, "simulation.max_iterations: expected a number, got true");
@@ -53,7 +55,8 @@ TEST(SceneErrors, ReportsMissingRequiredKeys) {
 }
 
 TEST(SceneErrors, RejectsUnknownKeysAndSuggestsTheClosestKnownOne) {
-  const auto e = errorsOf(withSimulation(R"("partcle_radius": 0.05, "dtmax": 0.01, "colour": "blue")"));
+  const auto e =
+      errorsOf(withSimulation(R"("partcle_radius": 0.05, "dtmax": 0.01, "colour": "blue")"));
   EXPECT_ERROR(e, "simulation.partcle_radius: unknown key (did you mean \"particle_radius\"?)");
   EXPECT_ERROR(e, "simulation.dtmax: unknown key (did you mean \"dt_max\"?)");
   EXPECT_ERROR(e, "simulation.colour: unknown key");
@@ -63,7 +66,8 @@ TEST(SceneErrors, RejectsUnknownKeysAndSuggestsTheClosestKnownOne) {
 TEST(SceneErrors, SaysWhereAKeyInTheWrongSectionBelongs) {
   const auto e = errorsOf(withSimulation(R"("rest_density": 1000)"));
   EXPECT_ERROR(e, "simulation.rest_density: unknown key (it belongs in fluid)");
-  const auto f = errorsOf(R"({ "particle_radius": 0.05, "simulation": { "particle_radius": 0.05, "duration": 1 },
+  const auto f = errorsOf(
+      R"({ "particle_radius": 0.05, "simulation": { "particle_radius": 0.05, "duration": 1 },
                               "fluid": { "blocks": [ { "min": [0,0,0], "max": [1,1,1] } ] } })");
   EXPECT_ERROR(f, "error: scene.json: particle_radius: unknown key (it belongs in simulation)");
 }
@@ -76,7 +80,7 @@ TEST(SceneErrors, AllowsCommentKeysNameAndDescription) {
 }
 
 struct RangeCase {
-  const char* members;   // JSON members for `simulation`, or for `fluid` when fluid is true
+  const char* members;  // JSON members for `simulation`, or for `fluid` when fluid is true
   bool fluid;
   const char* expected;  // the line's key path and problem
 };
@@ -95,16 +99,23 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         RangeCase{R"("cfl": 0)", false, "simulation.cfl: must be > 0, got 0"},
         RangeCase{R"("dt_max": -0.1)", false, "simulation.dt_max: must be > 0 s, got -0.1"},
-        RangeCase{R"("output_fps": 0)", false, "simulation.output_fps: must be > 0 frames/s, got 0"},
-        RangeCase{R"("max_density_error": 0)", false, "simulation.max_density_error: must be > 0, got 0"},
+        RangeCase{R"("output_fps": 0)", false,
+                  "simulation.output_fps: must be > 0 frames/s, got 0"},
+        RangeCase{R"("max_density_error": 0)", false,
+                  "simulation.max_density_error: must be > 0, got 0"},
         RangeCase{R"("stiffness": -5)", false, "simulation.stiffness: must be > 0 m²/s², got -5"},
-        RangeCase{R"("max_iterations": 0)", false, "simulation.max_iterations: must be >= 1, got 0"},
-        RangeCase{R"("max_iterations": 2.5)", false, "simulation.max_iterations: must be a whole number, got 2.5"},
-        RangeCase{R"("max_iterations": 1e12)", false, "simulation.max_iterations: must be <= 2147483647, got 1e+12"},
-        RangeCase{R"("fixed_dt": 0)", false, "simulation.fixed_dt: must be > 0 s (or null for the adaptive step), got 0"},
+        RangeCase{R"("max_iterations": 0)", false,
+                  "simulation.max_iterations: must be >= 1, got 0"},
+        RangeCase{R"("max_iterations": 2.5)", false,
+                  "simulation.max_iterations: must be a whole number, got 2.5"},
+        RangeCase{R"("max_iterations": 1e12)", false,
+                  "simulation.max_iterations: must be <= 2147483647, got 1e+12"},
+        RangeCase{R"("fixed_dt": 0)", false,
+                  "simulation.fixed_dt: must be > 0 s (or null for the adaptive step), got 0"},
         RangeCase{R"("rest_density": -3)", true, "fluid.rest_density: must be > 0 kg/m³, got -3"},
         RangeCase{R"("viscosity": -0.01)", true, "fluid.viscosity: must be >= 0 m²/s, got -0.01"},
-        RangeCase{R"("surface_tension": -1)", true, "fluid.surface_tension: must be >= 0, got -1"}));
+        RangeCase{R"("surface_tension": -1)", true,
+                  "fluid.surface_tension: must be >= 0, got -1"}));
 
 TEST(SceneErrors, RefusesNonPositiveRadiusAndDuration) {
   const auto e = errorsOf(R"({ "simulation": { "particle_radius": 0, "duration": -1 },
@@ -115,7 +126,8 @@ TEST(SceneErrors, RefusesNonPositiveRadiusAndDuration) {
 
 TEST(SceneErrors, RefusesUnknownKernelsAndSolvers) {
   EXPECT_ERROR(errorsOf(withSimulation(R"("kernel": "quintic")")),
-               "error: scene.json: simulation.kernel: unknown kernel \"quintic\" (expected cubic or wendland)");
+               "error: scene.json: simulation.kernel: unknown kernel \"quintic\" (expected cubic "
+               "or wendland)");
   EXPECT_ERROR(errorsOf(withSimulation(R"("solver": "pcisph")")),
                "simulation.solver: unknown solver \"pcisph\" (available: wcsph or dfsph)");
 }
@@ -134,8 +146,9 @@ TEST(SceneErrors, RefusesFluidOutsideTheContainer) {
                            { "min": [-0.1, 0, 0], "max": [0.2, 1.5, 0.2] } ] },
     "container": { "min": [0, 0, 0], "max": [1, 1, 1] } })");
   ASSERT_EQ(e.size(), 1u) << joined(e);
-  EXPECT_ERROR(e, "fluid.blocks[1]: lies outside the container: min.x = -0.1 < container.min.x = 0, "
-                  "max.y = 1.5 > container.max.y = 1");
+  EXPECT_ERROR(e,
+               "fluid.blocks[1]: lies outside the container: min.x = -0.1 < container.min.x = 0, "
+               "max.y = 1.5 > container.max.y = 1");
 }
 
 TEST(SceneErrors, AcceptsFluidTouchingTheContainerWithinRounding) {
@@ -148,8 +161,10 @@ TEST(SceneErrors, AcceptsFluidTouchingTheContainerWithinRounding) {
 TEST(SceneErrors, RefusesAnEmptyScene) {
   EXPECT_ERROR(errorsOf(R"({ "simulation": { "particle_radius": 0.05, "duration": 0.1 } })"),
                "error: scene.json: fluid.blocks: the scene has no fluid");
-  EXPECT_ERROR(errorsOf(R"({ "simulation": { "particle_radius": 0.05, "duration": 0.1 }, "fluid": { "blocks": [] } })"),
-               "fluid.blocks: the scene has no fluid");
+  EXPECT_ERROR(
+      errorsOf(
+          R"({ "simulation": { "particle_radius": 0.05, "duration": 0.1 }, "fluid": { "blocks": [] } })"),
+      "fluid.blocks: the scene has no fluid");
   EXPECT_ERROR(errorsOf(R"({ "simulation": { "particle_radius": 0.05, "duration": 0.1 },
                             "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.09, 1, 1] } ] } })"),
                "fluid.blocks: the blocks hold no fluid particles at particle_radius = 0.05 m");
@@ -159,8 +174,10 @@ TEST(SceneErrors, RefusesNumbersTooLargeForADouble) {
   // nlohmann refuses them while parsing (out_of_range.406, no position given).
   const auto e = errorsOf("{\n  \"simulation\": { \"cfl\": 1e999 } }");
   ASSERT_EQ(e.size(), 1u) << joined(e);
-  EXPECT_ERROR(e, "error: scene.json: line 2, column 26: malformed JSON: number overflow parsing '1e999'");
-  EXPECT_ERROR(errorsOf(withSimulation(R"("gravity": [0, -1e999, 0])")), "malformed JSON: number overflow");
+  EXPECT_ERROR(
+      e, "error: scene.json: line 2, column 26: malformed JSON: number overflow parsing '1e999'");
+  EXPECT_ERROR(errorsOf(withSimulation(R"("gravity": [0, -1e999, 0])")),
+               "malformed JSON: number overflow");
   // Through --set the value is not JSON, so it is a string, refused as one.
   EXPECT_ERROR(errorsOf(kMinimal, {"simulation.cfl=1e999"}),
                "simulation.cfl: expected a number, got string \"1e999\" (from --set)");
@@ -179,7 +196,8 @@ TEST(SceneErrors, RefusesScenesTooLargeToHold) {
 }
 
 TEST(SceneErrors, RefusesKeysWrittenTwice) {
-  const auto e = errorsOf(R"({ "simulation": { "particle_radius": 0.05, "duration": 0.1, "cfl": 0.4, "cfl": 4 },
+  const auto e = errorsOf(
+      R"({ "simulation": { "particle_radius": 0.05, "duration": 0.1, "cfl": 0.4, "cfl": 4 },
     "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.2, 0.2, 0.2], "max": [0.3, 0.3, 0.3] } ] } })");
   EXPECT_ERROR(e, "simulation.cfl: duplicate key");
   EXPECT_ERROR(e, "fluid.blocks[0].max: duplicate key");
@@ -193,7 +211,8 @@ TEST(SceneErrors, RefusesNamesThatCannotNameAFolder) {
 }
 
 TEST(SceneErrors, ReportsEveryProblemNotOnlyTheFirst) {
-  const auto e = errorsOf(R"({ "simulation": { "particle_radius": -1, "duration": 0, "kernel": "x", "oops": 1 },
+  const auto e = errorsOf(
+      R"({ "simulation": { "particle_radius": -1, "duration": 0, "kernel": "x", "oops": 1 },
                               "fluid": { "rest_density": 0, "blocks": [ { "min": [1, 1, 1], "max": [0, 0, 0] } ] },
                               "container": { "min": [0, 0, 0] } })");
   EXPECT_GE(e.size(), 7u) << joined(e);
@@ -206,8 +225,12 @@ TEST(SceneErrors, DoesNotCrashOnHostileInput) {
   EXPECT_FALSE(parse(std::string(100000, '{')).ok());
   EXPECT_FALSE(parse("\xff\xfe\x00garbage").ok());
   EXPECT_FALSE(parse(std::string("{\"simulation\": \"\xc3\x28\"}")).ok());  // invalid UTF-8
-  EXPECT_FALSE(parse(R"({"simulation": {"particle_radius": 1e308, "duration": 1e308}, "fluid": {"blocks": [{"min": [-1e308,-1e308,-1e308], "max": [1e308,1e308,1e308]}]}})").ok());
-  EXPECT_FALSE(parse(R"({"simulation": {"particle_radius": 18446744073709551616, "duration": -0}})").ok());
+  EXPECT_FALSE(
+      parse(
+          R"({"simulation": {"particle_radius": 1e308, "duration": 1e308}, "fluid": {"blocks": [{"min": [-1e308,-1e308,-1e308], "max": [1e308,1e308,1e308]}]}})")
+          .ok());
+  EXPECT_FALSE(
+      parse(R"({"simulation": {"particle_radius": 18446744073709551616, "duration": -0}})").ok());
   // A raw control character in a key: nlohmann refuses it; the message must
   // not carry it to the terminal.
   const auto e = errorsOf(std::string("{\"a\x01\": 1}"));

@@ -55,23 +55,25 @@ TEST(Stack, StaysStackedForFiveSecondsWhenATwoDenseBoxRestsOnAThreeDenseBoxOnThe
     const std::vector<BodyPose> poses = bodyPoses(w);
     if (poses.size() != 2) return;
     const Vec3 b = poses[0].position, t = poses[1].position;
-    worstDrift = std::max(worstDrift, double(Eigen::Vector2f(float(t.x() - b.x()), float(t.z() - b.z())).norm()));
+    worstDrift = std::max(
+        worstDrift, double(Eigen::Vector2f(float(t.x() - b.x()), float(t.z() - b.z())).norm()));
     worstTop = std::max(worstTop, std::abs(double(t.y()) - 0.09));
     worstBottom = std::max(worstBottom, std::abs(double(b.y()) - 0.03));
     ++frames;
   };
   const RunResult run = runScene(scene, options);
   fs::remove_all(options.outDir);
-  std::printf("[ measured ] stack over 5 s: top's drift off the bottom %.4f m (%.2f r), heights off rest: top "
-              "%.4f m, bottom %.4f m, %zu frames, %.1f iterations per step\n",
-              worstDrift, worstDrift / r, worstTop, worstBottom, frames, run.summary.avgSolverIterations);
+  std::printf(
+      "[ measured ] stack over 5 s: top's drift off the bottom %.4f m (%.2f r), heights off rest: "
+      "top "
+      "%.4f m, bottom %.4f m, %zu frames, %.1f iterations per step\n",
+      worstDrift, worstDrift / r, worstTop, worstBottom, frames, run.summary.avgSolverIterations);
   ASSERT_EQ(run.status, RunStatus::Ok) << run.message;
   EXPECT_GT(frames, 40u);
   EXPECT_LT(worstDrift, r);
   EXPECT_LT(worstTop, r);
   EXPECT_LT(worstBottom, r);
 }
-
 
 TEST(LightBodyUnderWater, StaysInThePoolWhenAThousandthAsDenseAsWaterAndReleasedBelowTheSurface) {
   // A 0.001 ρ0 brick (0.12 × 0.1 × 0.1 m) released with its top at the
@@ -105,29 +107,31 @@ TEST_P(ShippedScene, RunsUnderTheDefaultSolverThroughItsBodiesLanding) {
   // splash brick enters at 2.5 m/s, the boat's bricks and the bench's twenty
   // bricks drop onto the water.
   constexpr double kSeconds = 0.7;
-  const fs::path file = fs::path(FLOTSAM_ASSETS_DIR) / "scenes" / (std::string(GetParam()) + ".json");
+  const fs::path file =
+      fs::path(FLOTSAM_ASSETS_DIR) / "scenes" / (std::string(GetParam()) + ".json");
   const std::vector<std::string> overrides = {"simulation.duration=" + std::to_string(kSeconds),
-                                               "simulation.output_fps=10"};
+                                              "simulation.output_fps=10"};
   const SceneResult parsed = loadScene(file, overrides);
   for (const std::string& e : parsed.errors) ADD_FAILURE() << e;
   ASSERT_TRUE(parsed.ok());
   EXPECT_EQ(parsed.scene->simulation.solver, "dfsph") << "the scene names a solver";
   EXPECT_FALSE(parsed.scene->bodies.empty());
   RunOptions options;
-  options.outDir =
-      fs::temp_directory_path() / ("flotsam_test_shipped_" + std::string(GetParam()) + "_" + std::to_string(::getpid()));
+  options.outDir = fs::temp_directory_path() / ("flotsam_test_shipped_" + std::string(GetParam()) +
+                                                "_" + std::to_string(::getpid()));
   fs::remove_all(options.outDir);
   options.threads = 2;
   const RunResult run = runScene(*parsed.scene, options);
   fs::remove_all(options.outDir);
-  std::printf("[ measured ] %s for %.1f s under dfsph: %s, %.1f iterations per step\n", GetParam(), kSeconds,
-              run.status == RunStatus::Ok ? "ok" : run.message.c_str(), run.summary.avgSolverIterations);
+  std::printf("[ measured ] %s for %.1f s under dfsph: %s, %.1f iterations per step\n", GetParam(),
+              kSeconds, run.status == RunStatus::Ok ? "ok" : run.message.c_str(),
+              run.summary.avgSolverIterations);
   EXPECT_EQ(run.status, RunStatus::Ok) << run.message;
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
-                         ::testing::Values("buoyancy", "splash", "embed", "boat", "dam_break_obstacle",
-                                           "bench_bricks"));
+                         ::testing::Values("buoyancy", "splash", "embed", "boat",
+                                           "dam_break_obstacle", "bench_bricks"));
 
 }  // namespace
 }  // namespace flotsam::cli

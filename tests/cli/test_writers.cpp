@@ -21,10 +21,9 @@
 namespace flotsam::cli {
 namespace {
 
-
 std::uint32_t readU32(const std::vector<std::uint8_t>& b, std::size_t at) {
-  return (std::uint32_t(b[at]) << 24) | (std::uint32_t(b[at + 1]) << 16) | (std::uint32_t(b[at + 2]) << 8) |
-         b[at + 3];
+  return (std::uint32_t(b[at]) << 24) | (std::uint32_t(b[at + 1]) << 16) |
+         (std::uint32_t(b[at + 2]) << 8) | b[at + 3];
 }
 
 std::string readText(const std::filesystem::path& path) {
@@ -35,13 +34,15 @@ std::string readText(const std::filesystem::path& path) {
 }
 
 std::filesystem::path tempDir(const char* name) {
-  const auto dir = std::filesystem::temp_directory_path() / (std::string(name) + "_" + std::to_string(::getpid()));
+  const auto dir = std::filesystem::temp_directory_path() /
+                   (std::string(name) + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
 }
 
-std::vector<std::uint8_t> checkedIdat(const std::vector<std::uint8_t>& png, int& width, int& height) {
+std::vector<std::uint8_t> checkedIdat(const std::vector<std::uint8_t>& png, int& width,
+                                      int& height) {
   const std::uint8_t signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
   EXPECT_EQ(std::memcmp(png.data(), signature, 8), 0);
   std::vector<std::uint8_t> idat;
@@ -49,16 +50,20 @@ std::vector<std::uint8_t> checkedIdat(const std::vector<std::uint8_t>& png, int&
   std::string last;
   while (at + 12 <= png.size()) {
     const std::uint32_t len = readU32(png, at);
-    const std::string type(png.begin() + std::ptrdiff_t(at + 4), png.begin() + std::ptrdiff_t(at + 8));
+    const std::string type(png.begin() + std::ptrdiff_t(at + 4),
+                           png.begin() + std::ptrdiff_t(at + 8));
     const auto body = std::span(png).subspan(at + 4, len + 4);
-    EXPECT_EQ(readU32(png, at + 8 + len), std::uint32_t(::crc32(0, body.data(), uInt(body.size())))) << type;
+    EXPECT_EQ(readU32(png, at + 8 + len), std::uint32_t(::crc32(0, body.data(), uInt(body.size()))))
+        << type;
     if (type == "IHDR") {
       width = int(readU32(png, at + 8));
       height = int(readU32(png, at + 12));
       EXPECT_EQ(png[at + 16], 8);  // bit depth
       EXPECT_EQ(png[at + 17], 2);  // RGB
     }
-    if (type == "IDAT") idat.insert(idat.end(), png.begin() + std::ptrdiff_t(at + 8), png.begin() + std::ptrdiff_t(at + 8 + len));
+    if (type == "IDAT")
+      idat.insert(idat.end(), png.begin() + std::ptrdiff_t(at + 8),
+                  png.begin() + std::ptrdiff_t(at + 8 + len));
     last = type;
     at += 12 + len;
   }
@@ -101,7 +106,9 @@ TEST(PngWriter, EncodesPixelsThatInflateAndUnfilterToTheImage) {
   for (int y = 0; y < kH; ++y)
     for (int x = 0; x < kW * 3; ++x) {
       const std::size_t i = std::size_t(y) * kW * 3 + std::size_t(x);
-      rgb[i] = y < 50 ? std::uint8_t((i * 2654435761u) >> 13) : y < 100 ? std::uint8_t(x + 2 * y) : 77;
+      rgb[i] = y < 50    ? std::uint8_t((i * 2654435761u) >> 13)
+               : y < 100 ? std::uint8_t(x + 2 * y)
+                         : 77;
     }
   const auto png = encodePng(kW, kH, rgb);
   ASSERT_FALSE(png.empty());
@@ -111,7 +118,8 @@ TEST(PngWriter, EncodesPixelsThatInflateAndUnfilterToTheImage) {
   ASSERT_EQ(h, kH);
   std::vector<int> filters;
   EXPECT_EQ(decodeRows(idat, w, h, filters), rgb);
-  EXPECT_GT(std::set<int>(filters.begin(), filters.end()).size(), 1u) << "one filter for every kind of row";
+  EXPECT_GT(std::set<int>(filters.begin(), filters.end()).size(), 1u)
+      << "one filter for every kind of row";
   // The flat and gradient rows compress: well under the raw size.
   EXPECT_LT(png.size(), rgb.size() * 2 / 3);
 }
@@ -132,7 +140,9 @@ TEST(PreviewRenderer, DrawsFluidOverWallsAndStaysInsideTheImage) {
   r.drawFluid(fluid, velocity);
   r.drawTimeBar(0.5);
   ASSERT_EQ(r.rgb().size(), 64u * 48u * 3u);
-  const auto pixel = [&](int x, int y) { return &r.rgb()[(std::size_t(y) * 64 + std::size_t(x)) * 3]; };
+  const auto pixel = [&](int x, int y) {
+    return &r.rgb()[(std::size_t(y) * 64 + std::size_t(x)) * 3];
+  };
   // The centre shows the slow (blue) particle; a corner far from everything the background.
   EXPECT_GT(pixel(32, 24)[2], pixel(32, 24)[0]);
   EXPECT_EQ(pixel(2, 2)[0], pixel(60, 2)[0]);
@@ -153,7 +163,8 @@ TEST(VtkWriter, WritesPointsVertexCellsAndPointData) {
   EXPECT_NE(xml.find("type=\"UnstructuredGrid\""), std::string::npos);
   EXPECT_NE(xml.find("header_type=\"UInt64\""), std::string::npos);
   EXPECT_NE(xml.find("NumberOfPoints=\"2\" NumberOfCells=\"2\""), std::string::npos);
-  EXPECT_NE(xml.find("Name=\"velocity\" NumberOfComponents=\"3\" format=\"binary\""), std::string::npos);
+  EXPECT_NE(xml.find("Name=\"velocity\" NumberOfComponents=\"3\" format=\"binary\""),
+            std::string::npos);
   EXPECT_NE(xml.find("Name=\"density\""), std::string::npos);
   EXPECT_NE(xml.find("Name=\"types\""), std::string::npos);
   EXPECT_NE(xml.find("</VTKFile>"), std::string::npos);
@@ -181,8 +192,13 @@ TEST(VtkWriter, KeepsTheCollectionValidAfterEveryFrame) {
   ASSERT_TRUE(pvd.add(0.02, "fluid_00001.vtu", error)) << error;
   text = readText(dir / "fluid.pvd");
   EXPECT_TRUE(text.ends_with(trailer)) << text;
-  EXPECT_NE(text.find("<DataSet timestep=\"0\" group=\"\" part=\"0\" file=\"fluid_00000.vtu\"/>"), std::string::npos) << text;
-  EXPECT_NE(text.find("<DataSet timestep=\"0.02\" group=\"\" part=\"0\" file=\"fluid_00001.vtu\"/>"), std::string::npos) << text;
+  EXPECT_NE(text.find("<DataSet timestep=\"0\" group=\"\" part=\"0\" file=\"fluid_00000.vtu\"/>"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(
+      text.find("<DataSet timestep=\"0.02\" group=\"\" part=\"0\" file=\"fluid_00001.vtu\"/>"),
+      std::string::npos)
+      << text;
   EXPECT_EQ(text.find(trailer), text.size() - trailer.size()) << "the trailer appears once";
   pvd.close();
   std::filesystem::remove_all(dir);

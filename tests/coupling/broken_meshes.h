@@ -65,7 +65,8 @@ inline std::string glbFile(const GlbLies& lies = {}) {
   body += bin;
   std::string out = "glTF";
   putU32(out, 2);
-  putU32(out, lies.totalLength >= 0 ? std::uint32_t(lies.totalLength) : std::uint32_t(12 + body.size()));
+  putU32(out,
+         lies.totalLength >= 0 ? std::uint32_t(lies.totalLength) : std::uint32_t(12 + body.size()));
   return out + body;
 }
 
@@ -84,13 +85,15 @@ inline std::string plyFile(PlyFormat format, const PlyLies& lies = {}) {
   const Tetrahedron t;
   const bool wideCount = lies.firstListLength >= 0;
   std::string s = "ply\nformat ";
-  s += format == PlyFormat::Ascii ? "ascii" : format == PlyFormat::BinaryLittle ? "binary_little_endian"
-                                                                               : "binary_big_endian";
+  s += format == PlyFormat::Ascii          ? "ascii"
+       : format == PlyFormat::BinaryLittle ? "binary_little_endian"
+                                           : "binary_big_endian";
   s += " 1.0\ncomment written by tests/coupling/broken_meshes.h\n";
   s += "element vertex " + std::to_string(lies.vertexCount >= 0 ? lies.vertexCount : 4) + "\n";
   s += "property float x\nproperty float y\nproperty float z\n";
   s += "element face " + std::to_string(lies.faceCount >= 0 ? lies.faceCount : 4) + "\n";
-  s += wideCount ? "property list uint int vertex_indices\n" : "property list uchar int vertex_indices\n";
+  s += wideCount ? "property list uint int vertex_indices\n"
+                 : "property list uchar int vertex_indices\n";
   s += "end_header\n";
   const bool big = format == PlyFormat::BinaryBig;
   for (const auto& v : t.vertices) {
@@ -143,7 +146,8 @@ inline std::string objFile(const std::vector<std::array<double, 3>>& vertices,
     s += line;
   }
   for (const auto& f : t.faces)
-    s += "f " + std::to_string(f[0] + 1) + " " + std::to_string(f[1] + 1) + " " + std::to_string(f[2] + 1) + "\n";
+    s += "f " + std::to_string(f[0] + 1) + " " + std::to_string(f[1] + 1) + " " +
+         std::to_string(f[2] + 1) + "\n";
   return s + extraLines;
 }
 
@@ -151,7 +155,8 @@ inline std::string objFile(const std::vector<std::array<double, 3>>& vertices,
 inline std::vector<std::array<double, 3>> tetCorners(double s, double offset = 0) {
   const Tetrahedron t;
   std::vector<std::array<double, 3>> out;
-  for (const auto& v : t.vertices) out.push_back({v[0] * s + offset, v[1] * s + offset, v[2] * s + offset});
+  for (const auto& v : t.vertices)
+    out.push_back({v[0] * s + offset, v[1] * s + offset, v[2] * s + offset});
   return out;
 }
 
@@ -177,11 +182,13 @@ inline std::vector<DegenerateMesh> degenerateMeshes() {
   out.push_back({"nan_vertex", objFile(with(0, {nan, 0, 0}))});
   out.push_back({"inf_vertex", objFile(with(1, {inf, 0, 0}))});
   out.push_back({"collinear", objFile({{0, 0, 0}, {0.1, 0, 0}, {0.2, 0, 0}, {0.3, 0, 0}})});
-  out.push_back({"one_point", objFile({{0.1, 0.1, 0.1}, {0.1, 0.1, 0.1}, {0.1, 0.1, 0.1}, {0.1, 0.1, 0.1}})});
+  out.push_back(
+      {"one_point", objFile({{0.1, 0.1, 0.1}, {0.1, 0.1, 0.1}, {0.1, 0.1, 0.1}, {0.1, 0.1, 0.1}})});
   out.push_back({"one_nanometre", objFile(tetCorners(1e-8))});
   out.push_back({"far_away", objFile(tetCorners(1, 1e30))});
   out.push_back({"huge", objFile(tetCorners(1e31))});
-  out.push_back({"float_overflow", objFile({{-3e38, 0, 0}, {3e38, 0, 0}, {0, 3e38, 0}, {0, 0, 3e38}})});
+  out.push_back(
+      {"float_overflow", objFile({{-3e38, 0, 0}, {3e38, 0, 0}, {0, 3e38, 0}, {0, 0, 3e38}})});
   out.push_back({"non_manifold", objFile(tetCorners(1), "v 0.05 -0.05 0.05\nf 1 2 5\n")});
   out.push_back({"open", objFile(tetCorners(1)).substr(0, objFile(tetCorners(1)).rfind("f "))});
   out.push_back({"bad_indices", objFile(tetCorners(1), "f 1 2 999999999\nf -7 -8 -9\nf 0 0 0\n")});

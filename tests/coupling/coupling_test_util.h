@@ -43,7 +43,9 @@ struct BoxBody {
 
   BoxBody(btDiscreteDynamicsWorld* w, const Vec3& halfExtents, Real mass, const Vec3& centre,
           const Quat& rotation = Quat::Identity())
-      : shape(toBullet(halfExtents)), motion(btTransform(toBullet(rotation), toBullet(centre))), world(w) {
+      : shape(toBullet(halfExtents)),
+        motion(btTransform(toBullet(rotation), toBullet(centre))),
+        world(w) {
     btVector3 inertia(0, 0, 0);
     if (mass > 0) shape.calculateLocalInertia(mass, inertia);
     body = std::make_unique<btRigidBody>(
@@ -61,7 +63,8 @@ struct BoxBody {
 
 /// Points on the faces of the box [−e, e], `step` apart (edges and corners
 /// included), moved by `pose`.
-inline std::vector<Vec3> boxSurface(const Vec3& e, Real step, const btTransform& pose = btTransform::getIdentity()) {
+inline std::vector<Vec3> boxSurface(const Vec3& e, Real step,
+                                    const btTransform& pose = btTransform::getIdentity()) {
   std::vector<Vec3> out;
   for (int axis = 0; axis < 3; ++axis) {
     const int u = (axis + 1) % 3, w = (axis + 2) % 3;
@@ -85,7 +88,8 @@ inline std::vector<Vec3> boxSurface(const Vec3& e, Real step, const btTransform&
 /// blow-up raises diverged(). Null fluid (and a test failure) when the
 /// settings are refused.
 inline std::unique_ptr<FluidWorld> makeTankFluid(BulletWorld& bw, const Aabb& inner, Real radius,
-                                                 bool domainCheck, std::unique_ptr<StaticWalls>& walls,
+                                                 bool domainCheck,
+                                                 std::unique_ptr<StaticWalls>& walls,
                                                  const std::string& solver = "wcsph") {
   FluidDef def;
   def.particleRadius = radius;
@@ -114,10 +118,13 @@ inline std::unique_ptr<FluidWorld> makeTankFluid(BulletWorld& bw, const Aabb& in
 /// it, coupled. No fluid particle starts inside the body or within r of it.
 struct TankDef {
   Real particleRadius = Real(0.0125);  ///< m
-  Vec3 size = Vec3(Real(0.3), Real(0.4), Real(0.3));  ///< tank inner size, m (x and z multiples of 2r: the fill lattice then meets the walls)
-  Real depth = Real(0.2);              ///< fluid fill height, m
-  Vec3 halfExtents = Vec3::Constant(Real(0.06));  ///< body, m
-  Real bodyDensity = 500;              ///< kg/m³; 0 makes the body static
+  Vec3 size = Vec3(
+      Real(0.3), Real(0.4),
+      Real(
+          0.3));  ///< tank inner size, m (x and z multiples of 2r: the fill lattice then meets the walls)
+  Real depth = Real(0.2);                                     ///< fluid fill height, m
+  Vec3 halfExtents = Vec3::Constant(Real(0.06));              ///< body, m
+  Real bodyDensity = 500;                                     ///< kg/m³; 0 makes the body static
   Vec3 bodyCentre = Vec3(Real(0.15), Real(0.2), Real(0.15));  ///< m
   /// Report a fluid particle that leaves the tank (grown by 2r, open top
   /// reaching far up) as escaped, so that a blow-up raises diverged().

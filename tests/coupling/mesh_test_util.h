@@ -35,7 +35,6 @@ inline constexpr double kPi = std::numbers::pi;
 inline constexpr Real kR = Real(0.01);  // particle radius of the sampling tests, m
 inline const std::string kMeshDir = FLOTSAM_MESH_DIR;
 
-
 // Float geometry of ~0.1 m: mass properties are summed in double from float
 // corners (1e-8 m), so a relative 1e-5 is far above rounding and far below
 // any modelling error a test looks for.
@@ -48,8 +47,8 @@ inline constexpr Real kGeomEps = Real(1e-3) * kR;
 inline TriangleMesh boxMesh(const Vec3& e, const Vec3& c = Vec3::Zero()) {
   TriangleMesh m;
   for (int i = 0; i < 8; ++i)
-    m.vertices.push_back(c + Vec3((i & 1) ? e.x() : -e.x(), (i & 2) ? e.y() : -e.y(),
-                                  (i & 4) ? e.z() : -e.z()));
+    m.vertices.push_back(
+        c + Vec3((i & 1) ? e.x() : -e.x(), (i & 2) ? e.y() : -e.y(), (i & 4) ? e.z() : -e.z()));
   const std::uint32_t f[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
                                  {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const auto& q : f) {
@@ -77,7 +76,8 @@ inline TriangleMesh subdividedBox(const Vec3& e, int n) {
         }
       for (int i = 0; i < n; ++i)
         for (int j = 0; j < n; ++j) {
-          const std::uint32_t a = base + std::uint32_t(i * (n + 1) + j), b = a + std::uint32_t(n + 1);
+          const std::uint32_t a = base + std::uint32_t(i * (n + 1) + j),
+                              b = a + std::uint32_t(n + 1);
           // (u, w, axis) is right-handed: u × w = +axis.
           if (side > 0) {
             m.triangles.push_back({a, b, b + 1});
@@ -91,7 +91,6 @@ inline TriangleMesh subdividedBox(const Vec3& e, int n) {
   weldVertices(m, Real(1e-6) * e.norm());
   return m;
 }
-
 
 // Smallest distance from the origin to a face plane of a mesh about it.
 inline double inscribedRadius(const TriangleMesh& m) {
@@ -117,8 +116,9 @@ inline TriangleMesh load(const std::string& name, const Vec3& scale = Vec3::Ones
   return mesh ? *mesh : TriangleMesh{};
 }
 
-inline std::vector<Vec3> samplePoints(const TriangleMesh& mesh, MeshSampleLayers layers = MeshSampleLayers::Automatic,
-                               Real r = kR, MeshSamples* stats = nullptr) {
+inline std::vector<Vec3> samplePoints(const TriangleMesh& mesh,
+                                      MeshSampleLayers layers = MeshSampleLayers::Automatic,
+                                      Real r = kR, MeshSamples* stats = nullptr) {
   MeshSamplingDef def;
   def.particleRadius = r;
   def.layers = layers;
@@ -147,7 +147,8 @@ inline std::vector<Vec3> meshSurface(const TriangleMesh& m, int count, std::uint
   std::vector<double> cumulative;
   double total = 0;
   for (const auto& t : m.triangles) {
-    total += double((m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).norm());
+    total += double(
+        (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).norm());
     cumulative.push_back(total);
   }
   std::mt19937 rng(seed);
@@ -155,8 +156,8 @@ inline std::vector<Vec3> meshSurface(const TriangleMesh& m, int count, std::uint
   std::vector<Vec3> out;
   for (int i = 0; i < count; ++i) {
     const auto it = std::lower_bound(cumulative.begin(), cumulative.end(), uni(rng) * total);
-    const auto& t = m.triangles[std::size_t(std::min<std::ptrdiff_t>(it - cumulative.begin(),
-                                                                     std::ptrdiff_t(m.triangles.size()) - 1))];
+    const auto& t = m.triangles[std::size_t(
+        std::min<std::ptrdiff_t>(it - cumulative.begin(), std::ptrdiff_t(m.triangles.size()) - 1))];
     double a = uni(rng), b = uni(rng);
     if (a + b > 1) a = 1 - a, b = 1 - b;
     out.push_back((m.vertices[t[0]].cast<double>() +

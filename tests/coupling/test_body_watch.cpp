@@ -26,7 +26,8 @@ struct Cube {
   Cube() {
     btVector3 inertia;
     shape.calculateLocalInertia(1, inertia);
-    body = std::make_unique<btRigidBody>(btRigidBody::btRigidBodyConstructionInfo(1, nullptr, &shape, inertia));
+    body = std::make_unique<btRigidBody>(
+        btRigidBody::btRigidBodyConstructionInfo(1, nullptr, &shape, inertia));
   }
 };
 
@@ -52,7 +53,8 @@ TEST(BodyWatch, ReachHoldsTheCubesCornersAndBoundsFollowThePose) {
 TEST(BodyWatch, PassesAFiniteBodyInsideTheDomainAndUnderTheBound) {
   Cube c;
   c.body->setLinearVelocity(btVector3(9, 0, 0));
-  const coupling::BodyCheck check = coupling::checkBody(*c.body, coupling::bodyReach(*c.body), unitLimits());
+  const coupling::BodyCheck check =
+      coupling::checkBody(*c.body, coupling::bodyReach(*c.body), unitLimits());
   EXPECT_EQ(check.fault, BodyFault::None);
   EXPECT_FLOAT_EQ(float(check.speed), 9.0f);
 }
@@ -62,8 +64,11 @@ TEST(BodyWatch, ReportsANonFinitePositionOrientationOrVelocity) {
   const Real inf = std::numeric_limits<Real>::infinity();
   for (int what = 0; what < 4; ++what) {
     Cube c;
-    if (what == 0) c.body->setCenterOfMassTransform(btTransform(btQuaternion::getIdentity(), btVector3(nan, 0, 0)));
-    if (what == 1) c.body->setCenterOfMassTransform(btTransform(btQuaternion(nan, 0, 0, 1), btVector3(0, 0, 0)));
+    if (what == 0)
+      c.body->setCenterOfMassTransform(
+          btTransform(btQuaternion::getIdentity(), btVector3(nan, 0, 0)));
+    if (what == 1)
+      c.body->setCenterOfMassTransform(btTransform(btQuaternion(nan, 0, 0, 1), btVector3(0, 0, 0)));
     if (what == 2) c.body->setLinearVelocity(btVector3(0, inf, 0));
     if (what == 3) c.body->setAngularVelocity(btVector3(0, 0, nan));
     EXPECT_EQ(coupling::checkBody(*c.body, coupling::bodyReach(*c.body), unitLimits()).fault,
@@ -75,7 +80,8 @@ TEST(BodyWatch, ReportsANonFinitePositionOrientationOrVelocity) {
 TEST(BodyWatch, ReportsACentreOutsideTheDomain) {
   Cube c;
   c.body->setCenterOfMassTransform(btTransform(btQuaternion::getIdentity(), btVector3(0, 1.5, 0)));
-  const coupling::BodyCheck check = coupling::checkBody(*c.body, coupling::bodyReach(*c.body), unitLimits());
+  const coupling::BodyCheck check =
+      coupling::checkBody(*c.body, coupling::bodyReach(*c.body), unitLimits());
   EXPECT_EQ(check.fault, BodyFault::LeftDomain);
   EXPECT_FLOAT_EQ(float(check.position.y()), 1.5f);
 }

@@ -24,10 +24,10 @@ namespace {
 
 using test::BoxBody;
 using test::BulletWorld;
-using test::Tank;
-using test::TankDef;
 using test::kSmallDepth;
 using test::smallTank;
+using test::Tank;
+using test::TankDef;
 
 constexpr btScalar kTick = btScalar(1.0 / 60);
 constexpr Real kG = Real(9.81);
@@ -76,11 +76,13 @@ TEST(EmbeddingContract, LeavesABodyBitIdenticalToPlainBulletWhenNoFluidTouchesIt
     coupled.frame();
     const btTransform& a = plain.box.body->getCenterOfMassTransform();
     const btTransform& b = coupled.box.body->getCenterOfMassTransform();
-    ASSERT_TRUE(sameBits(a.getOrigin(), b.getOrigin()) && sameBits(a.getBasis()[0], b.getBasis()[0]) &&
-                sameBits(a.getBasis()[1], b.getBasis()[1]) && sameBits(a.getBasis()[2], b.getBasis()[2]))
+    ASSERT_TRUE(
+        sameBits(a.getOrigin(), b.getOrigin()) && sameBits(a.getBasis()[0], b.getBasis()[0]) &&
+        sameBits(a.getBasis()[1], b.getBasis()[1]) && sameBits(a.getBasis()[2], b.getBasis()[2]))
         << "frame " << f << ": poses differ";
-    ASSERT_TRUE(sameBits(plain.box.body->getLinearVelocity(), coupled.box.body->getLinearVelocity()) &&
-                sameBits(plain.box.body->getAngularVelocity(), coupled.box.body->getAngularVelocity()))
+    ASSERT_TRUE(
+        sameBits(plain.box.body->getLinearVelocity(), coupled.box.body->getLinearVelocity()) &&
+        sameBits(plain.box.body->getAngularVelocity(), coupled.box.body->getAngularVelocity()))
         << "frame " << f << ": velocities differ";
   }
   // The coupling did run its fluid all along, and the body felt none of it.
@@ -219,7 +221,7 @@ TEST(EmbeddingContract, WakesASleepingBodyWhenFluidTouchesIt) {
 TEST(EmbeddingContract, LeavesASunkBodyAtRestWhenItLiesOnTheFloor) {
   // Truth: Bullet's own resting contact (test_static_walls.cpp): a box on
   // the floor has |v| < 1e-2 m/s, and sunk in water it must too.
-  constexpr Real kRestSpeed = Real(1e-2);      // m/s, as test_static_walls.cpp
+  constexpr Real kRestSpeed = Real(1e-2);       // m/s, as test_static_walls.cpp
   constexpr Real kRestTolerance = Real(0.005);  // m, Bullet's margin
   Tank tank(smallTank(20000, Real(0.059)));
   ASSERT_TRUE(tank.fluid);
@@ -240,8 +242,9 @@ TEST(StaticBody, ReportsAnUpwardLoadWhenSubmerged) {
   ASSERT_TRUE(load);
   EXPECT_GT(load->force.y(), 0);
   EXPECT_EQ(tank.box->centre(), Vec3(Real(0.14), Real(0.1), Real(0.14)));
-  std::printf("[ measured ] static body's load over the first 10 ticks: %.3f N up (ρ0 g V = %.3f N)\n",
-              double(load->force.y()), 1000 * 9.81 * 8 * 0.059 * 0.059 * 0.059);
+  std::printf(
+      "[ measured ] static body's load over the first 10 ticks: %.3f N up (ρ0 g V = %.3f N)\n",
+      double(load->force.y()), 1000 * 9.81 * 8 * 0.059 * 0.059 * 0.059);
 }
 
 }  // namespace
@@ -262,17 +265,17 @@ TEST(Determinism, GivesBitIdenticalFluidAndBodiesWhenThreadCountChanges) {
     for (int i = 0; i < kTicks; ++i) {
       a.bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60));
       b.bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60));
-  }
-  EXPECT_EQ(a.fluid->stateHash(), b.fluid->stateHash());
-  const btTransform& ta = a.box->body->getCenterOfMassTransform();
-  const btTransform& tb = b.box->body->getCenterOfMassTransform();
-  for (int k = 0; k < 3; ++k) {
-    EXPECT_EQ(ta.getOrigin()[k], tb.getOrigin()[k]);
-    EXPECT_EQ(a.box->body->getLinearVelocity()[k], b.box->body->getLinearVelocity()[k]);
-    EXPECT_EQ(a.box->body->getAngularVelocity()[k], b.box->body->getAngularVelocity()[k]);
-  }
-  EXPECT_EQ(ta.getRotation().w(), tb.getRotation().w());
-  EXPECT_GT(a.fluid->steps(), std::uint64_t(kTicks));  // the fluid did sub-step
+    }
+    EXPECT_EQ(a.fluid->stateHash(), b.fluid->stateHash());
+    const btTransform& ta = a.box->body->getCenterOfMassTransform();
+    const btTransform& tb = b.box->body->getCenterOfMassTransform();
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(ta.getOrigin()[k], tb.getOrigin()[k]);
+      EXPECT_EQ(a.box->body->getLinearVelocity()[k], b.box->body->getLinearVelocity()[k]);
+      EXPECT_EQ(a.box->body->getAngularVelocity()[k], b.box->body->getAngularVelocity()[k]);
+    }
+    EXPECT_EQ(ta.getRotation().w(), tb.getRotation().w());
+    EXPECT_GT(a.fluid->steps(), std::uint64_t(kTicks));  // the fluid did sub-step
   }
 }
 

@@ -53,12 +53,12 @@ constexpr double kDegree = std::numbers::pi / 180;
 // starts inside the body or within r of it.
 
 struct PoolDef {
-  Real particleRadius = Real(0.0125);  ///< m
+  Real particleRadius = Real(0.0125);                 ///< m
   Vec3 size = Vec3(Real(0.3), Real(0.4), Real(0.3));  ///< tank inner size, m (x, z multiples of 2r)
-  Real depth = Real(0.2);              ///< fluid fill height, m
+  Real depth = Real(0.2);                             ///< fluid fill height, m
   bool withBody = true;
-  Vec3 halfExtents = Vec3::Constant(Real(0.05));  ///< body, m
-  Real bodyDensity = 500;              ///< kg/m³; 0 makes the body static
+  Vec3 halfExtents = Vec3::Constant(Real(0.05));              ///< body, m
+  Real bodyDensity = 500;                                     ///< kg/m³; 0 makes the body static
   Vec3 bodyCentre = Vec3(Real(0.15), Real(0.2), Real(0.15));  ///< m
   Quat bodyRotation = Quat::Identity();
   int threads = 2;
@@ -287,11 +287,14 @@ AttitudeResult runAttitude(const AttitudeCase& c, double releasedSeconds) {
 }
 
 void printAttitude(const char* name, const AttitudeResult& r) {
-  std::printf("[ measured ] %s held: level %.4f m, centre %.4f m, fluid torque z %.5f N·m, hydrostatics "
-              "%.5f N·m (ratio %.3f)\n",
-              name, r.level, r.centreY, r.heldTorqueZ, r.hydrostaticTorqueZ, r.heldTorqueZ / r.hydrostaticTorqueZ);
+  std::printf(
+      "[ measured ] %s held: level %.4f m, centre %.4f m, fluid torque z %.5f N·m, hydrostatics "
+      "%.5f N·m (ratio %.3f)\n",
+      name, r.level, r.centreY, r.heldTorqueZ, r.hydrostaticTorqueZ,
+      r.heldTorqueZ / r.hydrostaticTorqueZ);
   std::printf("[ measured ] %s released, tilt every 0.25 s (deg):", name);
-  for (std::size_t k = 0; k < r.tilts.size(); k += kTicksPerSecond / 4) std::printf(" %.1f", r.tilts[k] / kDegree);
+  for (std::size_t k = 0; k < r.tilts.size(); k += kTicksPerSecond / 4)
+    std::printf(" %.1f", r.tilts[k] / kDegree);
   std::printf(", at the end %.2f\n", r.tilts.empty() ? 0.0 : r.tilts.back() / kDegree);
 }
 
@@ -315,14 +318,15 @@ TEST(Attitude, RightsAFlatPlankWhenReleasedTilted) {
   // as the plank is half wide), so a third is generous. With no torque it
   // would stay near 20°; with the wrong sign it would turn over.
   constexpr double kTilt0 = 20 * kDegree;
-  constexpr double kReleased = 2.0;  // s
+  constexpr double kReleased = 2.0;   // s
   constexpr double kEndWindow = 0.5;  // s
   constexpr double kEndTiltFraction = 1.0 / 3;
   constexpr double kTorqueFactor = 2;
-  const AttitudeCase c{Vec3(Real(0.1), Real(0.04), Real(0.1)), kTilt0, Vec3(Real(0.32), Real(0.3), Real(0.32)),
-                       Real(0.12)};
+  const AttitudeCase c{Vec3(Real(0.1), Real(0.04), Real(0.1)), kTilt0,
+                       Vec3(Real(0.32), Real(0.3), Real(0.32)), Real(0.12)};
   for (int deg = 5; deg < 90; deg += 5)
-    ASSERT_LT(halfDenseTorqueZ(c.halfExtents, deg * kDegree), 0) << "hydrostatics at " << deg << "°";
+    ASSERT_LT(halfDenseTorqueZ(c.halfExtents, deg * kDegree), 0)
+        << "hydrostatics at " << deg << "°";
   const AttitudeResult r = runAttitude(c, kReleased);
   ASSERT_FALSE(r.tilts.empty());
   printAttitude("plank", r);
@@ -333,9 +337,10 @@ TEST(Attitude, RightsAFlatPlankWhenReleasedTilted) {
   EXPECT_LT(ratio, kTorqueFactor);
   const auto window = std::ptrdiff_t(kEndWindow * kTicksPerSecond);
   const double endMax = *std::max_element(r.tilts.end() - window, r.tilts.end());
-  EXPECT_LT(endMax, kEndTiltFraction * kTilt0) << "largest tilt over the last " << kEndWindow << " s, rad";
-  std::printf("[ measured ] plank: largest tilt over the last %.1f s %.2f deg (bound %.2f)\n", kEndWindow,
-              endMax / kDegree, kEndTiltFraction * kTilt0 / kDegree);
+  EXPECT_LT(endMax, kEndTiltFraction * kTilt0)
+      << "largest tilt over the last " << kEndWindow << " s, rad";
+  std::printf("[ measured ] plank: largest tilt over the last %.1f s %.2f deg (bound %.2f)\n",
+              kEndWindow, endMax / kDegree, kEndTiltFraction * kTilt0 / kDegree);
 }
 
 TEST(Attitude, TipsATallBlockOntoItsSideWhenReleasedNearlyUpright) {
@@ -353,15 +358,16 @@ TEST(Attitude, TipsATallBlockOntoItsSideWhenReleasedNearlyUpright) {
   // a third of the initial 85° over the last 0.5 s of 2.5 s (the plank's
   // bound mirrored, for the same reason).
   constexpr double kTilt0 = 5 * kDegree;
-  constexpr double kReleased = 2.5;  // s
+  constexpr double kReleased = 2.5;   // s
   constexpr double kEndWindow = 0.5;  // s
   constexpr double kEndFraction = 1.0 / 3;
   constexpr double kTorqueFactor = 2;
   constexpr double kStable = 90 * kDegree;
-  const AttitudeCase c{Vec3(Real(0.03), Real(0.06), Real(0.03)), kTilt0, Vec3(Real(0.24), Real(0.3), Real(0.24)),
-                       Real(0.12)};
+  const AttitudeCase c{Vec3(Real(0.03), Real(0.06), Real(0.03)), kTilt0,
+                       Vec3(Real(0.24), Real(0.3), Real(0.24)), Real(0.12)};
   for (int deg = 5; deg < 90; deg += 5)
-    ASSERT_GT(halfDenseTorqueZ(c.halfExtents, deg * kDegree), 0) << "hydrostatics at " << deg << "°";
+    ASSERT_GT(halfDenseTorqueZ(c.halfExtents, deg * kDegree), 0)
+        << "hydrostatics at " << deg << "°";
   const AttitudeResult r = runAttitude(c, kReleased);
   ASSERT_FALSE(r.tilts.empty());
   printAttitude("tall block", r);
@@ -374,8 +380,8 @@ TEST(Attitude, TipsATallBlockOntoItsSideWhenReleasedNearlyUpright) {
   const double endMin = *std::min_element(r.tilts.end() - window, r.tilts.end());
   const double bound = kStable - kEndFraction * (kStable - kTilt0);
   EXPECT_GT(endMin, bound) << "smallest tilt over the last " << kEndWindow << " s, rad";
-  std::printf("[ measured ] tall block: smallest tilt over the last %.1f s %.2f deg (bound %.2f)\n", kEndWindow,
-              endMin / kDegree, bound / kDegree);
+  std::printf("[ measured ] tall block: smallest tilt over the last %.1f s %.2f deg (bound %.2f)\n",
+              kEndWindow, endMin / kDegree, bound / kDegree);
 }
 
 // ---------------------------------------------------------------------------
@@ -404,8 +410,8 @@ TEST(StaticBody, RaisesNoCurrentsWhenHeldInFluidAtRest) {
   // window spans about three sloshing periods, so a body that stirs
   // nothing stays well within 2×. A current of the tank's own residual
   // speed (a few mm/s) added around the body exceeds it.
-  constexpr double kSettle = 1.5;   // s
-  constexpr double kWindow = 1.5;   // s
+  constexpr double kSettle = 1.5;  // s
+  constexpr double kWindow = 1.5;  // s
   constexpr double kRelativeFactor = 2;
   PoolDef def;
   def.particleRadius = Real(0.0125);
@@ -415,10 +421,10 @@ TEST(StaticBody, RaisesNoCurrentsWhenHeldInFluidAtRest) {
   def.bodyDensity = 0;
   def.bodyCentre = Vec3(Real(0.125), Real(0.1), Real(0.125));  // on lattice mid-planes
   struct Measured {
-    double ke = 0;       // mean over the window, J
-    double eps = 0;      // mean density error over the window
-    double mass = 0;     // kg
-    double c = 0;        // m/s
+    double ke = 0;    // mean over the window, J
+    double eps = 0;   // mean density error over the window
+    double mass = 0;  // kg
+    double c = 0;     // m/s
     bool diverged = false;
   };
   auto measure = [&](bool withBody) {
@@ -446,12 +452,15 @@ TEST(StaticBody, RaisesNoCurrentsWhenHeldInFluidAtRest) {
   const double acoustic = 0.5 * with.mass * std::pow(with.eps * with.c, 2);
   EXPECT_LT(with.ke, acoustic) << "J; the acoustic bound ½ M (ε c)²";
   const double v2With = 2 * with.ke / with.mass, v2Without = 2 * without.ke / without.mass;
-  EXPECT_LT(v2With, kRelativeFactor * v2Without) << "mean square speed, m²/s², with and without the body";
-  std::printf("[ measured ] static cube: mean KE over [%.1f, %.1f] s %.3e J (rms speed %.2f mm/s); acoustic bound "
-              "%.3e J (eps %.5f, c %.1f m/s, M %.2f kg); without the cube %.3e J (rms speed %.2f mm/s); "
-              "mean-square-speed ratio %.2f (bound %.1f)\n",
-              kSettle, kSettle + kWindow, with.ke, 1e3 * std::sqrt(v2With), acoustic, with.eps, with.c, with.mass,
-              without.ke, 1e3 * std::sqrt(v2Without), v2With / v2Without, kRelativeFactor);
+  EXPECT_LT(v2With, kRelativeFactor * v2Without)
+      << "mean square speed, m²/s², with and without the body";
+  std::printf(
+      "[ measured ] static cube: mean KE over [%.1f, %.1f] s %.3e J (rms speed %.2f mm/s); "
+      "acoustic bound "
+      "%.3e J (eps %.5f, c %.1f m/s, M %.2f kg); without the cube %.3e J (rms speed %.2f mm/s); "
+      "mean-square-speed ratio %.2f (bound %.1f)\n",
+      kSettle, kSettle + kWindow, with.ke, 1e3 * std::sqrt(v2With), acoustic, with.eps, with.c,
+      with.mass, without.ke, 1e3 * std::sqrt(v2Without), v2With / v2Without, kRelativeFactor);
 }
 
 // ---------------------------------------------------------------------------
@@ -498,17 +507,21 @@ TEST(SinkingBody, ComesToRestOnTheFloorWhenTwiceAsDenseAsWater) {
   double endSpeed = 0;
   for (int k = 0; k < ticks; ++k) {
     pool.tick();
-    if (k >= windowStart) endSpeed = std::max(endSpeed, double(pool.box->body->getLinearVelocity().length()));
+    if (k >= windowStart)
+      endSpeed = std::max(endSpeed, double(pool.box->body->getLinearVelocity().length()));
   }
   ASSERT_FALSE(pool.coupling->diverged());
   const double y = pool.box->centre().y();
   const double r = def.particleRadius;
   EXPECT_NEAR(y, he, r) << "centre height, m";
-  EXPECT_LT(endSpeed, kRestSpeedFraction * speedScale) << "largest speed over the last " << kEndWindow << " s, m/s";
-  std::printf("[ measured ] 2 rho0 cube after %.0f s: centre %.4f m (half extent %.4f, %+.4f m = %+.2f r; bound "
-              "r), tilt %.2f deg, largest speed over the last %.1f s %.5f m/s (bound %.3f)\n",
-              kSeconds, y, he, y - he, (y - he) / r, tilt(*pool.box->body) / kDegree, kEndWindow, endSpeed,
-              kRestSpeedFraction * speedScale);
+  EXPECT_LT(endSpeed, kRestSpeedFraction * speedScale)
+      << "largest speed over the last " << kEndWindow << " s, m/s";
+  std::printf(
+      "[ measured ] 2 rho0 cube after %.0f s: centre %.4f m (half extent %.4f, %+.4f m = %+.2f r; "
+      "bound "
+      "r), tilt %.2f deg, largest speed over the last %.1f s %.5f m/s (bound %.3f)\n",
+      kSeconds, y, he, y - he, (y - he) / r, tilt(*pool.box->body) / kDegree, kEndWindow, endSpeed,
+      kRestSpeedFraction * speedScale);
 }
 
 // ---------------------------------------------------------------------------
@@ -539,8 +552,10 @@ TEST(DroppedBrick, NeitherTunnelsThroughTheFloorNorLetsFluidInWhenDroppedFromHei
   def.depth = Real(0.1);
   def.halfExtents = Vec3(Real(0.06), Real(0.025), Real(0.04));
   def.bodyDensity = Real(20 * kRho0);
-  def.bodyCentre = Vec3(Real(0.15), Real(double(def.depth) + kDrop + double(def.halfExtents.y())), Real(0.15));
-  const double vMax = std::sqrt(2 * kG * (double(def.bodyCentre.y()) - double(def.halfExtents.y())));
+  def.bodyCentre =
+      Vec3(Real(0.15), Real(double(def.depth) + kDrop + double(def.halfExtents.y())), Real(0.15));
+  const double vMax =
+      std::sqrt(2 * kG * (double(def.bodyCentre.y()) - double(def.halfExtents.y())));
   const double penetrationBound = vMax * kSubstep;
   Pool pool(def);
   ASSERT_TRUE(pool.fluid);
@@ -552,7 +567,8 @@ TEST(DroppedBrick, NeitherTunnelsThroughTheFloorNorLetsFluidInWhenDroppedFromHei
     const btRigidBody& b = *pool.box->body;
     const btTransform& pose = b.getCenterOfMassTransform();
     for (int i = 0; i < 8; ++i) {
-      const Vec3 corner((i & 1 ? 1 : -1) * e.x(), (i & 2 ? 1 : -1) * e.y(), (i & 4 ? 1 : -1) * e.z());
+      const Vec3 corner((i & 1 ? 1 : -1) * e.x(), (i & 2 ? 1 : -1) * e.y(),
+                        (i & 4 ? 1 : -1) * e.z());
       lowest = std::min(lowest, double(pose(toBullet(corner)).y()));
     }
     maxSpeed = std::max(maxSpeed, double(b.getLinearVelocity().length()));
@@ -576,11 +592,14 @@ TEST(DroppedBrick, NeitherTunnelsThroughTheFloorNorLetsFluidInWhenDroppedFromHei
   EXPECT_GT(endSd, 0) << "a fluid particle is inside the brick at the end, m";
   EXPECT_GT(runMinSd, 0) << "a fluid particle was inside the brick at a tick's end, m";
   EXPECT_NEAR(pool.box->centre().y(), e.y(), r) << "centre height at the end, m";
-  std::printf("[ measured ] 20 rho0 brick: largest speed %.2f m/s; lowest corner %.4f m (bound %.4f); centre at "
-              "the end %.4f m (half height %.4f); minimum signed distance of a fluid particle to the brick: "
-              "at the end %.4f m, over the run %.4f m (r = %.4f)\n",
-              maxSpeed, lowest, -penetrationBound, double(pool.box->centre().y()), double(e.y()), endSd, runMinSd,
-              r);
+  std::printf(
+      "[ measured ] 20 rho0 brick: largest speed %.2f m/s; lowest corner %.4f m (bound %.4f); "
+      "centre at "
+      "the end %.4f m (half height %.4f); minimum signed distance of a fluid particle to the "
+      "brick: "
+      "at the end %.4f m, over the run %.4f m (r = %.4f)\n",
+      maxSpeed, lowest, -penetrationBound, double(pool.box->centre().y()), double(e.y()), endSd,
+      runMinSd, r);
 }
 
 }  // namespace

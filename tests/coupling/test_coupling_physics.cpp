@@ -29,10 +29,10 @@ namespace {
 
 using test::BoxBody;
 using test::BulletWorld;
-using test::Tank;
-using test::TankDef;
 using test::kSmallDepth;
 using test::smallTank;
+using test::Tank;
+using test::TankDef;
 
 constexpr double kRho0 = 1000;
 constexpr double kG = 9.81;
@@ -58,8 +58,8 @@ Draft measureDraft(double density, const char* solver) {
   def.bodyCentre.y() = def.depth;  // half submerged: bottom at depth − he
   Tank tank(def);
   if (!tank.fluid) return {};
-  constexpr double kSettle = 2.0;    // s: heave settles in ~1 s (ν = 0.01 m²/s damps it)
-  constexpr int kWindowTicks = 30;   // then 0.5 s of averaging
+  constexpr double kSettle = 2.0;   // s: heave settles in ~1 s (ν = 0.01 m²/s damps it)
+  constexpr int kWindowTicks = 30;  // then 0.5 s of averaging
   tank.run(kSettle);
   Draft d{0, 0};
   int samples = 0;
@@ -106,13 +106,15 @@ TEST_P(FloatingCube, FloatsAtArchimedesDraftWhenReleasedHalfSubmerged) {
   ASSERT_FALSE(std::isnan(d.fraction)) << "the coupling diverged";
   EXPECT_NEAR(d.fraction, expected, draftTolerance())
       << solver << ", density " << density << " kg/m³: submerged fraction " << d.fraction;
-  std::printf("[ measured ] %s, density %.0f: submerged fraction %.3f (Archimedes %.3f; from the top "
-              "particles' 98th percentile: %.3f)\n",
-              solver, density, d.fraction, expected, d.fromTopParticles);
+  std::printf(
+      "[ measured ] %s, density %.0f: submerged fraction %.3f (Archimedes %.3f; from the top "
+      "particles' 98th percentile: %.3f)\n",
+      solver, density, d.fraction, expected, d.fromTopParticles);
 }
 
 INSTANTIATE_TEST_SUITE_P(Densities, FloatingCube,
-                         ::testing::Combine(::testing::Values(250, 500, 750), ::testing::Values("wcsph", "dfsph")),
+                         ::testing::Combine(::testing::Values(250, 500, 750),
+                                            ::testing::Values("wcsph", "dfsph")),
                          [](const auto& info) {
                            return std::string(std::get<1>(info.param)) + "Density" +
                                   std::to_string(std::get<0>(info.param));
@@ -123,7 +125,8 @@ TEST(SolverParity, WcsphAndDfsphFloatACubeAtTheSameDraft) {
   // tolerance (FloatingCube), so the two drafts agree to twice it.
   const Draft w = measureDraft(500, "wcsph"), d = measureDraft(500, "dfsph");
   ASSERT_FALSE(std::isnan(w.fraction) || std::isnan(d.fraction)) << "a coupling diverged";
-  std::printf("[ measured ] 0.5 rho0 cube: submerged fraction wcsph %.4f, dfsph %.4f\n", w.fraction, d.fraction);
+  std::printf("[ measured ] 0.5 rho0 cube: submerged fraction wcsph %.4f, dfsph %.4f\n", w.fraction,
+              d.fraction);
   EXPECT_NEAR(w.fraction, d.fraction, 2 * draftTolerance());
 }
 
@@ -173,11 +176,12 @@ TEST(SubmergedBody, FeelsTheWeightOfDisplacedWaterUpwardWhenHeldStill) {
   EXPECT_LT(std::hypot(double(load.force.x()), double(load.force.z())), kAsymmetryTolerance * fy);
   EXPECT_LT(double(load.torque.norm()), kAsymmetryTolerance * fy * he)
       << "torque " << load.torque.transpose() << " N·m";
-  std::printf("[ measured ] submerged cube: F = (%.4f, %.3f, %.4f) N, rho0 g V = %.3f N (ratio %.4f, "
-              "tolerance %.3f), |torque| = %.5f N·m (F·he = %.3f N·m), %zu contacts\n",
-              double(load.force.x()), fy, double(load.force.z()), weight, fy / weight, tolerance,
-              double(load.torque.norm()), fy * he,
-              tank.fluid->load(tank.coupling->boundaryOf(tank.handle))->contacts);
+  std::printf(
+      "[ measured ] submerged cube: F = (%.4f, %.3f, %.4f) N, rho0 g V = %.3f N (ratio %.4f, "
+      "tolerance %.3f), |torque| = %.5f N·m (F·he = %.3f N·m), %zu contacts\n",
+      double(load.force.x()), fy, double(load.force.z()), weight, fy / weight, tolerance,
+      double(load.torque.norm()), fy * he,
+      tank.fluid->load(tank.coupling->boundaryOf(tank.handle))->contacts);
 }
 
 // ---------------------------------------------------------------------------
@@ -186,10 +190,10 @@ TEST(SubmergedBody, FeelsTheWeightOfDisplacedWaterUpwardWhenHeldStill) {
 struct DropResult {
   bool finite = true;
   bool diverged = false;
-  double maxSpeed = 0;   // body, m/s
+  double maxSpeed = 0;  // body, m/s
   Vec3 centre = Vec3::Zero();
   Vec3 velocity = Vec3::Zero();
-  double fraction = 0;   // submerged fraction at the end
+  double fraction = 0;  // submerged fraction at the end
 };
 
 // Drops a cube of `density` from 5 cm above the water into the tank and
@@ -204,10 +208,12 @@ DropResult dropCube(double density, double seconds) {
   if (!tank.fluid) return out;
   const int ticks = int(std::lround(seconds * kTicksPerSecond));
   for (int k = 0; k < ticks; ++k) {
-    tank.bw.world.stepSimulation(btScalar(1.0 / kTicksPerSecond), 1, btScalar(1.0 / kTicksPerSecond));
+    tank.bw.world.stepSimulation(btScalar(1.0 / kTicksPerSecond), 1,
+                                 btScalar(1.0 / kTicksPerSecond));
     const btRigidBody& b = *tank.box->body;
     const Vec3 x = fromBullet(b.getCenterOfMassPosition()), v = fromBullet(b.getLinearVelocity());
-    if (!x.allFinite() || !v.allFinite() || !fromBullet(b.getAngularVelocity()).allFinite()) out.finite = false;
+    if (!x.allFinite() || !v.allFinite() || !fromBullet(b.getAngularVelocity()).allFinite())
+      out.finite = false;
     out.maxSpeed = std::max(out.maxSpeed, double(v.norm()));
     if (tank.coupling->diverged()) break;
   }
@@ -236,8 +242,9 @@ TEST(SubCycling, FloatsAVeryLightBodyStablyWhenTickIs1Over60) {
   EXPECT_LT(r.maxSpeed, kMaxSpeed);
   EXPECT_LT(r.fraction, kFloatingFractionMax);
   EXPECT_GT(r.fraction, 0) << "the cube is not in the water";
-  std::printf("[ measured ] 0.05 rho0 cube after 2 s: submerged fraction %.3f, max speed %.2f m/s\n",
-              r.fraction, r.maxSpeed);
+  std::printf(
+      "[ measured ] 0.05 rho0 cube after 2 s: submerged fraction %.3f, max speed %.2f m/s\n",
+      r.fraction, r.maxSpeed);
 }
 
 TEST(SubCycling, SinksAVeryHeavyBodyToTheFloorWhenTickIs1Over60) {
@@ -250,9 +257,10 @@ TEST(SubCycling, SinksAVeryHeavyBodyToTheFloorWhenTickIs1Over60) {
   EXPECT_FALSE(r.diverged);
   EXPECT_LT(r.maxSpeed, kMaxSpeed);
   EXPECT_NEAR(r.centre.y(), 0.06, kRestTolerance);
-  std::printf("[ measured ] 20 rho0 cube after 2 s: centre y %.4f m (half extent 0.06), max speed "
-              "%.2f m/s, velocity at rest %.4f m/s\n",
-              double(r.centre.y()), r.maxSpeed, double(r.velocity.y()));
+  std::printf(
+      "[ measured ] 20 rho0 cube after 2 s: centre y %.4f m (half extent 0.06), max speed "
+      "%.2f m/s, velocity at rest %.4f m/s\n",
+      double(r.centre.y()), r.maxSpeed, double(r.velocity.y()));
 }
 
 // ---------------------------------------------------------------------------
@@ -276,7 +284,8 @@ TEST(Sleeping, KeepsAFloatingBodyAwakeWhenItComesToRest) {
   ASSERT_TRUE(tank.fluid);
   tank.run(kSeconds);
   EXPECT_TRUE(tank.box->body->isActive());
-  EXPECT_LT(tank.box->body->getLinearVelocity().length(), Real(0.8)) << "not at rest: the test proves nothing";
+  EXPECT_LT(tank.box->body->getLinearVelocity().length(), Real(0.8))
+      << "not at rest: the test proves nothing";
 }
 
 // ---------------------------------------------------------------------------
@@ -373,19 +382,22 @@ TEST_P(NewtonsThirdLaw, ConservesMomentumBetweenFluidAndBodyWhenBodyPushesFluid)
     const double steps = double(report.fluidSteps);
     const double tolP = steps * kEps * (f1.grossP + b1.grossP);
     const double tolL = steps * kEps * (f1.grossL + b1.grossL);
-    const Eigen::Vector3d impulse = coupling.averageLoad(h)->force.cast<double>() * double(btScalar(1.0 / 60));
-    const Eigen::Vector3d dPf = f1.P - f0.P, dPb = b1.P - b0.P, dLf = f1.L - f0.L, dLb = b1.L - b0.L;
+    const Eigen::Vector3d impulse =
+        coupling.averageLoad(h)->force.cast<double>() * double(btScalar(1.0 / 60));
+    const Eigen::Vector3d dPf = f1.P - f0.P, dPb = b1.P - b0.P, dLf = f1.L - f0.L,
+                          dLb = b1.L - b0.L;
     EXPECT_GT(impulse.norm(), 100 * tolP) << "too small an exchange to test";
     EXPECT_LT((dPf + impulse).norm(), tolP) << "tick " << t << ": fluid " << dPf.transpose()
                                             << " vs recorded impulse " << impulse.transpose();
-    EXPECT_LT((dPf + dPb).norm(), tolP) << "tick " << t << ": fluid " << dPf.transpose() << " body "
-                                        << dPb.transpose();
-    EXPECT_LT((dLf + dLb).norm(), tolL) << "tick " << t << ": fluid " << dLf.transpose() << " body "
-                                        << dLb.transpose();
-    std::printf("[ measured ] tick %d (%g fluid steps): |impulse| %.3e N·s, |dP_fluid + impulse| "
-                "%.2e, |dP_fluid + dP_body| %.2e (bound %.2e), |dL_fluid + dL_body| %.2e (bound %.2e)\n",
-                t, steps, impulse.norm(), (dPf + impulse).norm(), (dPf + dPb).norm(), tolP,
-                (dLf + dLb).norm(), tolL);
+    EXPECT_LT((dPf + dPb).norm(), tolP)
+        << "tick " << t << ": fluid " << dPf.transpose() << " body " << dPb.transpose();
+    EXPECT_LT((dLf + dLb).norm(), tolL)
+        << "tick " << t << ": fluid " << dLf.transpose() << " body " << dLb.transpose();
+    std::printf(
+        "[ measured ] tick %d (%g fluid steps): |impulse| %.3e N·s, |dP_fluid + impulse| "
+        "%.2e, |dP_fluid + dP_body| %.2e (bound %.2e), |dL_fluid + dL_body| %.2e (bound %.2e)\n",
+        t, steps, impulse.norm(), (dPf + impulse).norm(), (dPf + dPb).norm(), tolP,
+        (dLf + dLb).norm(), tolL);
   }
 }
 
@@ -396,7 +408,8 @@ INSTANTIATE_TEST_SUITE_P(
                       std::tuple("dfsph", true, 3), std::tuple("dfsph", true, 5),
                       std::tuple("dfsph", true, 100)),
     [](const auto& info) {
-      return std::string(std::get<0>(info.param)) + (std::get<1>(info.param) ? "_strong_" : "_weak_") +
+      return std::string(std::get<0>(info.param)) +
+             (std::get<1>(info.param) ? "_strong_" : "_weak_") +
              std::to_string(std::get<2>(info.param)) + "_iterations";
     });
 

@@ -58,7 +58,8 @@ TEST(IsolatedCall, ReportsAnAbort) {
 }
 
 TEST(IsolatedCall, ReportsAnExceptionAsAFailure) {
-  const IsolatedResult r = runIsolated([](std::string&) -> bool { throw std::runtime_error("bad"); });
+  const IsolatedResult r =
+      runIsolated([](std::string&) -> bool { throw std::runtime_error("bad"); });
   EXPECT_FALSE(r.ok);
   EXPECT_TRUE(r.problem.empty()) << r.problem;
   EXPECT_EQ(r.answer, "failed: bad");
@@ -74,7 +75,8 @@ TEST(IsolatedCall, KillsWorkThatRunsPastItsTime) {
         return true;
       },
       limits);
-  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.problem.find("did not finish"), std::string::npos) << r.problem;
   // The child is killed at its deadline, not waited for: well under its 60 s.

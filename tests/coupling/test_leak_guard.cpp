@@ -38,10 +38,10 @@ TEST(LeakGuard, PushesAParticleInsideABoxToItsFaceAndStopsItsInwardMotion) {
   EXPECT_NEAR(x[0].x(), 0.05, 1e-6);
   EXPECT_NEAR(x[0].z(), 0.02, 1e-6);
   EXPECT_LT((v[0] - Vec3(1, 0, Real(0.5))).norm(), 1e-5);  // inward part gone, the rest kept
-  EXPECT_EQ(x[1], Vec3(Real(0.05), Real(0.13), 0));         // outside: untouched
+  EXPECT_EQ(x[1], Vec3(Real(0.05), Real(0.13), 0));        // outside: untouched
   EXPECT_EQ(v[1], Vec3(0, -1, 0));
-  EXPECT_NEAR(x[2].y(), -0.1, 1e-5);                        // out through −y,
-  EXPECT_EQ(v[2], Vec3(0, -1, 0));                          // already moving out
+  EXPECT_NEAR(x[2].y(), -0.1, 1e-5);  // out through −y,
+  EXPECT_EQ(v[2], Vec3(0, -1, 0));    // already moving out
   // Once out, it stays out: the next call finds nothing.
   EXPECT_EQ(rescueParticles(*solid, x, v), 0u);
 }
@@ -49,7 +49,8 @@ TEST(LeakGuard, PushesAParticleInsideABoxToItsFaceAndStopsItsInwardMotion) {
 TEST(LeakGuard, PushesAParticleInsideAHullOntoTheFaceAboveIt) {
   // A tetrahedron; the particle sits just under its slanted face.
   btConvexHullShape hull;
-  const Vec3 corners[4] = {Vec3(0, 0, 0), Vec3(Real(0.3), 0, 0), Vec3(0, Real(0.3), 0), Vec3(0, 0, Real(0.3))};
+  const Vec3 corners[4] = {Vec3(0, 0, 0), Vec3(Real(0.3), 0, 0), Vec3(0, Real(0.3), 0),
+                           Vec3(0, 0, Real(0.3))};
   for (const Vec3& c : corners) hull.addPoint(toBullet(c - Vec3::Constant(Real(0.075))));
   std::string error;
   const auto solid = ConvexSupport::fromShape(hull, &error);
@@ -77,7 +78,8 @@ TEST(LeakGuard, TakesTheNearestWayOutOfAFlatBox) {
   std::string error;
   const auto solid = ConvexSupport::fromShape(shape, &error);
   ASSERT_TRUE(solid) << error;
-  for (const Vec3& p : {Vec3(Real(0.8), 0, 0), Vec3(Real(0.8), Real(0.03), Real(0.5)), Vec3(0, 0, 0)}) {
+  for (const Vec3& p :
+       {Vec3(Real(0.8), 0, 0), Vec3(Real(0.8), Real(0.03), Real(0.5)), Vec3(0, 0, 0)}) {
     const auto pen = findPenetration(*solid, p);
     ASSERT_TRUE(pen) << p.transpose();
     EXPECT_NEAR(pen->depth, 0.1 - std::abs(double(p.y())), 1e-5) << p.transpose();
@@ -115,7 +117,8 @@ TEST(LeakGuard, SphereDepthIsExact) {
   EXPECT_NEAR(pen->depth, 0.2 - double(p.norm()), 1e-5);
   EXPECT_GT(pen->normal.dot(p.normalized()), 1 - 1e-4);
   EXPECT_FALSE(findPenetration(*solid, Vec3(Real(0.2), Real(0.1), 0)));
-  EXPECT_FALSE(ConvexSupport::fromPoints({Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), Vec3(1, 1, 0)}, &error));
+  EXPECT_FALSE(ConvexSupport::fromPoints(
+      {Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), Vec3(1, 1, 0)}, &error));
   EXPECT_NE(error.find("coplanar"), std::string::npos) << error;
 }
 

@@ -46,8 +46,8 @@ struct TempDir {
   fs::path path;
   TempDir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path = fs::temp_directory_path() /
-           ("flotsam_test_mesh_files_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    path = fs::temp_directory_path() / ("flotsam_test_mesh_files_" + std::string(info->name()) +
+                                        "_" + std::to_string(::getpid()));
     fs::create_directories(path);
   }
   ~TempDir() {
@@ -109,26 +109,42 @@ TEST(MeshContainer, RefusesEveryDeclaredSizeBeyondTheFileInBoundedTimeAndMemory)
   const struct {
     std::string name, bytes, says;
   } files[] = {
-      {"json_chunk.glb", test::glbFile({.jsonLength = kLie}), "chunk 0 (JSON) declares 2147483632 bytes"},
-      {"bin_chunk.glb", test::glbFile({.binLength = kLie}), "chunk 1 (BIN) declares 2147483632 bytes"},
+      {"json_chunk.glb", test::glbFile({.jsonLength = kLie}),
+       "chunk 0 (JSON) declares 2147483632 bytes"},
+      {"bin_chunk.glb", test::glbFile({.binLength = kLie}),
+       "chunk 1 (BIN) declares 2147483632 bytes"},
       {"total.glb", test::glbFile({.totalLength = kLie}), "the header declares 2147483632 bytes"},
-      {"vertices_ascii.ply", test::plyFile(PlyFormat::Ascii, {.vertexCount = 2000000000}), "2000000000 \"vertex\" elements"},
-      {"vertices_le.ply", test::plyFile(PlyFormat::BinaryLittle, {.vertexCount = 2000000000}), "2000000000 \"vertex\" elements"},
-      {"vertices_be.ply", test::plyFile(PlyFormat::BinaryBig, {.vertexCount = 2000000000}), "2000000000 \"vertex\" elements"},
-      {"faces_le.ply", test::plyFile(PlyFormat::BinaryLittle, {.faceCount = 20}), "20 \"face\" elements but the file ends after 4"},
-      {"faces_ascii.ply", test::plyFile(PlyFormat::Ascii, {.faceCount = 20}), "20 \"face\" elements but the file ends after 4"},
-      {"list_le.ply", test::plyFile(PlyFormat::BinaryLittle, {.firstListLength = 2000000000}), "declares 2000000000 items"},
-      {"list_ascii.ply", test::plyFile(PlyFormat::Ascii, {.firstListLength = 2000000000}), "declares 2000000000 items"},
+      {"vertices_ascii.ply", test::plyFile(PlyFormat::Ascii, {.vertexCount = 2000000000}),
+       "2000000000 \"vertex\" elements"},
+      {"vertices_le.ply", test::plyFile(PlyFormat::BinaryLittle, {.vertexCount = 2000000000}),
+       "2000000000 \"vertex\" elements"},
+      {"vertices_be.ply", test::plyFile(PlyFormat::BinaryBig, {.vertexCount = 2000000000}),
+       "2000000000 \"vertex\" elements"},
+      {"faces_le.ply", test::plyFile(PlyFormat::BinaryLittle, {.faceCount = 20}),
+       "20 \"face\" elements but the file ends after 4"},
+      {"faces_ascii.ply", test::plyFile(PlyFormat::Ascii, {.faceCount = 20}),
+       "20 \"face\" elements but the file ends after 4"},
+      {"list_le.ply", test::plyFile(PlyFormat::BinaryLittle, {.firstListLength = 2000000000}),
+       "declares 2000000000 items"},
+      {"list_ascii.ply", test::plyFile(PlyFormat::Ascii, {.firstListLength = 2000000000}),
+       "declares 2000000000 items"},
       // Found by fuzz_mesh: assimp 5.2 looped for ever on a PLY header
       // without its end.
-      {"no_end_header.ply", test::plyFile(PlyFormat::Ascii).replace(test::plyFile(PlyFormat::Ascii).find("end_header"), 10, "end_heade"), "no \"end_header\" line"},
-      {"magic_and_junk.ply", "ply\xc7\nformat ascii 1.0\nelement vertex 4\nproperty float x\n", "no \"end_header\" line"},
-      {"no_format.ply", "ply\nelement vertex 1\nproperty float x\nend_header\n0\n", "no \"format\" line"},
+      {"no_end_header.ply",
+       test::plyFile(PlyFormat::Ascii)
+           .replace(test::plyFile(PlyFormat::Ascii).find("end_header"), 10, "end_heade"),
+       "no \"end_header\" line"},
+      {"magic_and_junk.ply", "ply\xc7\nformat ascii 1.0\nelement vertex 4\nproperty float x\n",
+       "no \"end_header\" line"},
+      {"no_format.ply", "ply\nelement vertex 1\nproperty float x\nend_header\n0\n",
+       "no \"format\" line"},
       // Found by fuzz_mesh: faces of no corners, which assimp 5.2's
       // Triangulate step met with a failed assertion, aborting the process.
       {"faces_without_corners.ply",
-       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-       "element face 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0\n0\n",
+       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty "
+       "float z\n"
+       "element face 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 "
+       "0\n0\n0\n",
        "a face without corners"},
       // The count of a binary STL that disagrees with the file's size: not
       // binary STL to assimp, and no ASCII STL either.
@@ -228,7 +244,8 @@ TEST(MeshLoading, LoadsOrRefusesDegenerateGeometryInBoundedTime) {
 TEST(MeshLoading, KeepsAHugeMeshWhole) {
   const TempDir dir;
   std::string error;
-  const auto mesh = loadMesh(dir.write("huge.obj", test::objFile(test::tetCorners(1e31))), Vec3::Ones(), &error);
+  const auto mesh =
+      loadMesh(dir.write("huge.obj", test::objFile(test::tetCorners(1e31))), Vec3::Ones(), &error);
   ASSERT_TRUE(mesh) << error;
   EXPECT_EQ(mesh->vertices.size(), 4u);
   EXPECT_EQ(mesh->triangles.size(), 4u);

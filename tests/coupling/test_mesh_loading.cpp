@@ -73,7 +73,8 @@ TEST(MeshLoading, GivesAnErrorForAMissingFile) {
 // of nothing else holds no triangles.
 TEST(MeshLoading, IgnoresPointsAndLines) {
   const TempDir dir;
-  const std::string tet = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+  const std::string tet =
+      "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
   std::string error;
   const auto mixed = loadMesh(dir.write("mixed.obj", tet + "l 1 2 3\np 4\n"), Vec3::Ones(), &error);
   ASSERT_TRUE(mixed) << error;
@@ -89,8 +90,9 @@ TEST(MeshLoading, RefusesAScaleThatIsZeroOrNotFinite) {
   const std::string path = kMeshDir + "/wedge.obj";
   EXPECT_FALSE(loadMesh(path, Vec3(0, 1, 1), &error));
   EXPECT_NE(error.find("scale[0] = 0: must be finite and non-zero"), std::string::npos) << error;
-  EXPECT_FALSE(loadMesh(path, Vec3(1, std::numeric_limits<Real>::infinity(), std::numeric_limits<Real>::quiet_NaN()),
-                        &error));
+  EXPECT_FALSE(loadMesh(
+      path, Vec3(1, std::numeric_limits<Real>::infinity(), std::numeric_limits<Real>::quiet_NaN()),
+      &error));
   EXPECT_NE(error.find("scale[1]"), std::string::npos) << error;
   EXPECT_NE(error.find("scale[2]"), std::string::npos) << error;
 }
@@ -110,10 +112,13 @@ TEST(MeshLoading, GivesErrorsNotCrashesForTruncatedAndGarbageFiles) {
     mustFail.push_back(dir.write("empty." + ext, ""));
   }
   mustFail.push_back(dir.write("text.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0"));
-  const std::string stl = readBytes(kMeshDir + "/wedge.stl"), gltf = readBytes(kMeshDir + "/wedge.gltf");
+  const std::string stl = readBytes(kMeshDir + "/wedge.stl"),
+                    gltf = readBytes(kMeshDir + "/wedge.gltf");
   for (const double f : {0.1, 0.5, 0.95}) {
-    mustFail.push_back(dir.write("cut" + std::to_string(int(f * 100)) + ".stl", stl.substr(0, std::size_t(f * double(stl.size())))));
-    mustFail.push_back(dir.write("cut" + std::to_string(int(f * 100)) + ".gltf", gltf.substr(0, std::size_t(f * double(gltf.size())))));
+    mustFail.push_back(dir.write("cut" + std::to_string(int(f * 100)) + ".stl",
+                                 stl.substr(0, std::size_t(f * double(stl.size())))));
+    mustFail.push_back(dir.write("cut" + std::to_string(int(f * 100)) + ".gltf",
+                                 gltf.substr(0, std::size_t(f * double(gltf.size())))));
   }
   const std::string obj = readBytes(kMeshDir + "/boat_hull.obj");
   mustFail.push_back(dir.write("vertices_only.obj", obj.substr(0, obj.size() / 10)));
@@ -123,7 +128,8 @@ TEST(MeshLoading, GivesErrorsNotCrashesForTruncatedAndGarbageFiles) {
     EXPECT_EQ(error.rfind(path, 0), 0u) << error;
   }
   for (const double f : {0.7, 0.9, 0.99}) {
-    const std::string path = dir.write("cut.obj", obj.substr(0, std::size_t(f * double(obj.size()))));
+    const std::string path =
+        dir.write("cut.obj", obj.substr(0, std::size_t(f * double(obj.size()))));
     std::string error;
     const auto m = loadMesh(path, Vec3::Ones(), &error);
     if (m) {

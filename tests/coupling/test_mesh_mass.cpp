@@ -33,7 +33,8 @@ TEST(MeshMassProperties, MatchesAnalyticBoxWhenOffTheOrigin) {
   EXPECT_NEAR(p.mass, m, kRel * m);
   EXPECT_LT((p.centreOfMass - c).norm(), 1e-6);
   // I = m (b² + c²) / 3 in half extents, about the centre.
-  const double I[3] = {m * (e.y() * e.y() + e.z() * e.z()) / 3, m * (e.z() * e.z() + e.x() * e.x()) / 3,
+  const double I[3] = {m * (e.y() * e.y() + e.z() * e.z()) / 3,
+                       m * (e.z() * e.z() + e.x() * e.x()) / 3,
                        m * (e.x() * e.x() + e.y() * e.y()) / 3};
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
@@ -45,8 +46,9 @@ TEST(MeshMassProperties, MatchesAnalyticBoxWhenOffTheOrigin) {
 // s = Σ vᵢ, over a tetrahedron with corners vᵢ: a formula of the corners
 // alone, not of the triangles' divergence integrals.
 TEST(MeshMassProperties, MatchesTononFormulaForATetrahedron) {
-  const std::array<Eigen::Vector3d, 4> v = {Eigen::Vector3d(0.1, -0.2, 0.05), Eigen::Vector3d(0.45, -0.1, 0.0),
-                                            Eigen::Vector3d(0.2, 0.3, 0.1), Eigen::Vector3d(0.15, -0.05, 0.4)};
+  const std::array<Eigen::Vector3d, 4> v = {
+      Eigen::Vector3d(0.1, -0.2, 0.05), Eigen::Vector3d(0.45, -0.1, 0.0),
+      Eigen::Vector3d(0.2, 0.3, 0.1), Eigen::Vector3d(0.15, -0.05, 0.4)};
   TriangleMesh m;
   for (const auto& p : v) m.vertices.push_back(p.cast<Real>());
   double V = (v[1] - v[0]).cross(v[2] - v[0]).dot(v[3] - v[0]) / 6;
@@ -69,7 +71,8 @@ TEST(MeshMassProperties, MatchesTononFormulaForATetrahedron) {
   EXPECT_NEAR(p.volume, V, kRel * V);
   EXPECT_LT((p.centreOfMass.cast<double>() - com).norm(), 1e-6);
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) EXPECT_NEAR(p.inertia(i, j), I(i, j), 1e-4 * I.trace()) << i << "," << j;
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(p.inertia(i, j), I(i, j), 1e-4 * I.trace()) << i << "," << j;
 }
 
 // The unit corner tetrahedron's textbook figures: V = 1/6, centre 1/4,
@@ -102,7 +105,8 @@ TEST(MeshMassProperties, IcosphereLiesBetweenItsInscribedAndCircumscribedBalls) 
     const MassProperties p = computeMassProperties(m, rho);
     EXPECT_GE(p.volume, 4 * kPi / 3 * std::pow(rin, 3) * (1 - kRel)) << level;
     EXPECT_LE(p.volume, 4 * kPi / 3 * std::pow(rout, 3) * (1 + kRel)) << level;
-    const double Iin = 8 * kPi / 15 * rho * std::pow(rin, 5), Iout = 8 * kPi / 15 * rho * std::pow(rout, 5);
+    const double Iin = 8 * kPi / 15 * rho * std::pow(rin, 5),
+                 Iout = 8 * kPi / 15 * rho * std::pow(rout, 5);
     for (int i = 0; i < 3; ++i) {
       EXPECT_GE(p.inertia(i, i), Iin * (1 - kRel)) << level;
       EXPECT_LE(p.inertia(i, i), Iout * (1 + kRel)) << level;
@@ -152,7 +156,8 @@ TEST(MeshMassProperties, LBlockMatchesItsTwoBoxes) {
   EXPECT_NEAR(p.mass, mass, kRel * mass);
   EXPECT_LT((p.centreOfMass.cast<double>() - com).norm(), 1e-6);
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) EXPECT_NEAR(p.inertia(i, j), I(i, j), 1e-4 * I.trace()) << i << "," << j;
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(p.inertia(i, j), I(i, j), 1e-4 * I.trace()) << i << "," << j;
 }
 
 TEST(MeshMassProperties, PrincipalFrameDiagonalisesARotatedBox) {
@@ -164,7 +169,8 @@ TEST(MeshMassProperties, PrincipalFrameDiagonalisesARotatedBox) {
   const MassProperties p = computeMassProperties(m, rho);
   const double mass = 8 * double(e.prod()) * rho;
   // Smallest moment about the longest axis.
-  const double expect[3] = {mass * (e.y() * e.y() + e.z() * e.z()) / 3, mass * (e.x() * e.x() + e.z() * e.z()) / 3,
+  const double expect[3] = {mass * (e.y() * e.y() + e.z() * e.z()) / 3,
+                            mass * (e.x() * e.x() + e.z() * e.z()) / 3,
                             mass * (e.x() * e.x() + e.y() * e.y()) / 3};
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(p.principalMoments[i], expect[i], 1e-4 * expect[2]);
   EXPECT_NEAR(p.principalAxes.determinant(), 1, 1e-5);
@@ -199,7 +205,8 @@ Submerged submerged(const std::vector<Eigen::Vector3d>& v, const TriangleMesh& m
       const Eigen::Vector3d& a = v[t[std::size_t(k)]];
       const Eigen::Vector3d& b = v[t[std::size_t((k + 1) % 3)]];
       if (a.y() <= c) poly.push_back(a);
-      if ((a.y() <= c) != (b.y() <= c)) poly.push_back(a + (b - a) * ((c - a.y()) / (b.y() - a.y())));
+      if ((a.y() <= c) != (b.y() <= c))
+        poly.push_back(a + (b - a) * ((c - a.y()) / (b.y() - a.y())));
     }
     for (std::size_t k = 1; k + 1 < poly.size(); ++k) {
       const Eigen::Vector3d& p0 = poly[0];
@@ -251,7 +258,8 @@ TEST(BoatHull, FloatsUprightAtHalfTheWatersDensity) {
   const double displaced = double(props->mass) / rhoWater;
   std::vector<Eigen::Vector3d> upright;
   for (const Vec3& p : m.vertices) upright.push_back(p.cast<double>());
-  const auto turned = [&](const std::vector<Eigen::Vector3d>& v, const Eigen::Vector3d& axis, double angle) {
+  const auto turned = [&](const std::vector<Eigen::Vector3d>& v, const Eigen::Vector3d& axis,
+                          double angle) {
     const Eigen::Matrix3d Rm = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
     std::vector<Eigen::Vector3d> out;
     for (const auto& p : v) out.push_back(G + Rm * (p - G));
@@ -261,7 +269,8 @@ TEST(BoatHull, FloatsUprightAtHalfTheWatersDensity) {
   const auto torque = [&](const std::vector<Eigen::Vector3d>& v) {
     const Submerged s = submerged(v, m, waterline(v, m, displaced));
     EXPECT_NEAR(s.volume, displaced, 1e-6 * displaced);
-    return Eigen::Vector3d((s.centre - G).cross(Eigen::Vector3d::UnitY() * (rhoWater * 9.81 * displaced)));
+    return Eigen::Vector3d(
+        (s.centre - G).cross(Eigen::Vector3d::UnitY() * (rhoWater * 9.81 * displaced)));
   };
   const Eigen::Vector3d z = Eigen::Vector3d::UnitZ(), x = Eigen::Vector3d::UnitX();
   double lo = -0.3, hi = 0.3;  // trim angle, rad: the torque about z changes sign across it
@@ -279,8 +288,8 @@ TEST(BoatHull, FloatsUprightAtHalfTheWatersDensity) {
     if (std::abs(upright[i].y() - 0.05) < 1e-6) deck = std::min(deck, level[i].y());
   EXPECT_GT(deck - water, 0.005) << "freeboard at the lowest deck point, m";
   // Restoring torques: opposite to the heel, at least 1 mm of righting arm.
-  for (const auto& [axis, angle] : {std::pair{x, 0.15}, std::pair{x, -0.15}, std::pair{z, 0.05},
-                                    std::pair{z, -0.05}}) {
+  for (const auto& [axis, angle] :
+       {std::pair{x, 0.15}, std::pair{x, -0.15}, std::pair{z, 0.05}, std::pair{z, -0.05}}) {
     const double t = torque(turned(level, axis, angle)).dot(axis);
     EXPECT_LT(t * angle, 0) << "axis " << axis.transpose() << ", angle " << angle;
     EXPECT_GT(std::abs(t) / (rhoWater * 9.81 * displaced), 0.001) << "righting arm, m";

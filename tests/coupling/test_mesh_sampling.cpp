@@ -38,7 +38,8 @@ using test::boxSurface;
 TEST(MeshSampling, CubeLayersLieAtDepthRAnd2RAndCoverEveryFace) {
   const Vec3 e = Vec3::Constant(Real(0.1));
   MeshSamples stats;
-  const std::vector<Vec3> points = samplePoints(boxMesh(e), MeshSampleLayers::Automatic, kR, &stats);
+  const std::vector<Vec3> points =
+      samplePoints(boxMesh(e), MeshSampleLayers::Automatic, kR, &stats);
   EXPECT_TRUE(stats.inside);
   EXPECT_EQ(stats.collapsed, 0u);
   EXPECT_EQ(stats.dropped, 0u);
@@ -127,7 +128,8 @@ TEST(MeshSampling, FineIcosphereIsThinnedAndStillCovered) {
   MeshSamples stats;
   const std::vector<Vec3> points = samplePoints(m, MeshSampleLayers::Automatic, r, &stats);
   const double grid = 4 * kPi * double(R) * double(R) / (4 * double(r) * double(r));
-  EXPECT_LT(double(stats.surfacePoints), 3 * grid) << stats.surfacePoints << " of " << m.vertices.size();
+  EXPECT_LT(double(stats.surfacePoints), 3 * grid)
+      << stats.surfacePoints << " of " << m.vertices.size();
   EXPECT_GT(double(stats.surfacePoints), grid);
   const MeshQuery query(m);
   std::vector<Vec3> first;
@@ -146,7 +148,8 @@ TEST(MeshSampling, FineIcosphereIsThinnedAndStillCovered) {
 TEST(MeshSampling, ThinPlateCollapsesToItsMiddle) {
   const Vec3 e(5 * kR, Real(0.6) * kR, 5 * kR);
   MeshSamples stats;
-  const std::vector<Vec3> points = samplePoints(boxMesh(e), MeshSampleLayers::Automatic, kR, &stats);
+  const std::vector<Vec3> points =
+      samplePoints(boxMesh(e), MeshSampleLayers::Automatic, kR, &stats);
   EXPECT_GT(stats.collapsed, 0u);
   for (const Vec3& p : points) {
     EXPECT_LT(boxSdf(e, p), 0) << p.transpose();

@@ -20,7 +20,8 @@ using namespace mesh_test;
 
 TEST(MeshValidation, RefusesAnInsideOutMeshForADynamicBody) {
   std::string error;
-  EXPECT_FALSE(dynamicMassProperties(flipped(boxMesh(Vec3::Constant(Real(0.1)))), 500, "bodies[2].shape", &error));
+  EXPECT_FALSE(dynamicMassProperties(flipped(boxMesh(Vec3::Constant(Real(0.1)))), 500,
+                                     "bodies[2].shape", &error));
   EXPECT_NE(error.find("bodies[2].shape"), std::string::npos) << error;
   EXPECT_NE(error.find("inside out"), std::string::npos) << error;
   EXPECT_TRUE(dynamicMassProperties(boxMesh(Vec3::Constant(Real(0.1))), 500, "", &error)) << error;
@@ -56,7 +57,8 @@ TEST(MeshValidation, RefusesADensityThatIsNotPositive) {
   const TriangleMesh m = boxMesh(Vec3::Constant(Real(0.1)));
   EXPECT_FALSE(dynamicMassProperties(m, -3, "bodies[0]", &error));
   EXPECT_NE(error.find("density = -3: must be > 0"), std::string::npos) << error;
-  EXPECT_FALSE(dynamicMassProperties(m, std::numeric_limits<Real>::quiet_NaN(), "bodies[0]", &error));
+  EXPECT_FALSE(
+      dynamicMassProperties(m, std::numeric_limits<Real>::quiet_NaN(), "bodies[0]", &error));
 }
 
 TEST(MeshTopology, CountsBoundaryNonManifoldAndMisorientedEdges) {

@@ -68,7 +68,8 @@ Real curvedCoverage(Real R) { return kR * std::sqrt(1 + 4 * R / (R - kR)); }
 
 // Points on a sphere of radius R about `centre` (Fibonacci lattice), those
 // with sign·(y − centre.y) ≥ 0 only when `hemisphere` is ±1.
-std::vector<Vec3> sphereSurface(Real R, Real step, const Vec3& centre = Vec3::Zero(), int hemisphere = 0) {
+std::vector<Vec3> sphereSurface(Real R, Real step, const Vec3& centre = Vec3::Zero(),
+                                int hemisphere = 0) {
   const int n = int(std::ceil(4 * kPi * R * R / (step * step)));
   std::vector<Vec3> out;
   for (int k = 0; k < n; ++k) {
@@ -154,23 +155,26 @@ std::vector<ShapeCase> shapeCases() {
                      s.shape = s.parts.back().get();
                      return s;
                    },
-                   [](Real step) { return sphereSurface(kSphereR, step); }, curvedCoverage(kSphereR)});
-  cases.push_back({"Capsule",
-                   [] {
-                     OwnedShape s;
-                     s.parts.push_back(std::make_unique<btCapsuleShape>(kCapsuleR, 2 * kCapsuleHalf));
-                     s.shape = s.parts.back().get();
-                     return s;
-                   },
-                   [](Real step) {
-                     auto pts = tubeSurface(kCapsuleR, -kCapsuleHalf, kCapsuleHalf, step);
-                     for (const int sign : {1, -1}) {
-                       const auto cap = sphereSurface(kCapsuleR, step, Vec3(0, Real(sign) * kCapsuleHalf, 0), sign);
-                       pts.insert(pts.end(), cap.begin(), cap.end());
-                     }
-                     return pts;
-                   },
-                   curvedCoverage(kCapsuleR)});
+                   [](Real step) { return sphereSurface(kSphereR, step); },
+                   curvedCoverage(kSphereR)});
+  cases.push_back(
+      {"Capsule",
+       [] {
+         OwnedShape s;
+         s.parts.push_back(std::make_unique<btCapsuleShape>(kCapsuleR, 2 * kCapsuleHalf));
+         s.shape = s.parts.back().get();
+         return s;
+       },
+       [](Real step) {
+         auto pts = tubeSurface(kCapsuleR, -kCapsuleHalf, kCapsuleHalf, step);
+         for (const int sign : {1, -1}) {
+           const auto cap =
+               sphereSurface(kCapsuleR, step, Vec3(0, Real(sign) * kCapsuleHalf, 0), sign);
+           pts.insert(pts.end(), cap.begin(), cap.end());
+         }
+         return pts;
+       },
+       curvedCoverage(kCapsuleR)});
   cases.push_back({"Cylinder",
                    [] {
                      OwnedShape s;
@@ -200,7 +204,8 @@ std::vector<ShapeCase> shapeCases() {
                      s.shape = s.parts.back().get();
                      return s;
                    },
-                   [](Real step) { return boxSurface(Vec3::Constant(kHullHalf), step); }, kFlatCoverage});
+                   [](Real step) { return boxSurface(Vec3::Constant(kHullHalf), step); },
+                   kFlatCoverage});
   cases.push_back({"CompoundOfTwoBoxes",
                    [] {
                      OwnedShape s;
@@ -262,7 +267,8 @@ TEST_P(ShapeSampling, ReachesEverySurfacePointWithinTheSpacingBoundWhenSampled) 
   Vec3 worstPoint = Vec3::Zero();
   for (const Vec3& q : surface) {
     // The points must lie on the surface, or the test measures nothing.
-    ASSERT_NEAR(signedDistance(*s.shape, q), 0, kGeomEps) << GetParam().name << " at " << q.transpose();
+    ASSERT_NEAR(signedDistance(*s.shape, q), 0, kGeomEps)
+        << GetParam().name << " at " << q.transpose();
     Real best = std::numeric_limits<Real>::max();
     for (const Vec3& p : *samples) best = std::min(best, (p - q).squaredNorm());
     if (best > worst) {
@@ -404,7 +410,8 @@ TEST(SignedDistance, IsExactForPrimitivesInsideAndOutside) {
   EXPECT_NEAR(signedDistance(box, Vec3::Zero()), Real(-0.1), kTol);
   EXPECT_NEAR(signedDistance(box, Vec3(Real(0.05), Real(0.1), 0)), Real(-0.05), kTol);
   EXPECT_NEAR(signedDistance(box, Vec3(Real(0.15), 0, 0)), Real(0.05), kTol);
-  EXPECT_NEAR(signedDistance(box, Vec3(Real(0.13), Real(0.24), 0)), Real(0.05), kTol);  // 3-4-5 off an edge
+  EXPECT_NEAR(signedDistance(box, Vec3(Real(0.13), Real(0.24), 0)), Real(0.05),
+              kTol);  // 3-4-5 off an edge
 
   btSphereShape sphere(Real(0.2));
   EXPECT_NEAR(signedDistance(sphere, Vec3(Real(0.1), 0, 0)), Real(-0.1), kTol);
@@ -415,13 +422,15 @@ TEST(SignedDistance, IsExactForPrimitivesInsideAndOutside) {
   EXPECT_NEAR(signedDistance(capsule, Vec3::Zero()), Real(-0.1), kTol);
   EXPECT_NEAR(signedDistance(capsule, Vec3(Real(0.3), Real(0.15), 0)), Real(0.2), kTol);
   EXPECT_NEAR(signedDistance(capsule, Vec3(0, Real(0.25), 0)), Real(-0.05), kTol);
-  EXPECT_NEAR(signedDistance(capsule, Vec3(Real(0.3), Real(0.6), 0)), Real(0.4), kTol);  // off the cap's centre: 0.5 − 0.1
+  EXPECT_NEAR(signedDistance(capsule, Vec3(Real(0.3), Real(0.6), 0)), Real(0.4),
+              kTol);  // off the cap's centre: 0.5 − 0.1
 
   btCylinderShape cylinder(btVector3(Real(0.1), Real(0.2), Real(0.1)));
   EXPECT_NEAR(signedDistance(cylinder, Vec3::Zero()), Real(-0.1), kTol);
   EXPECT_NEAR(signedDistance(cylinder, Vec3(0, Real(0.15), Real(0.02))), Real(-0.05), kTol);
   EXPECT_NEAR(signedDistance(cylinder, Vec3(Real(0.2), 0, 0)), Real(0.1), kTol);
-  EXPECT_NEAR(signedDistance(cylinder, Vec3(0, Real(0.24), Real(0.13))), Real(0.05), kTol);  // off the rim
+  EXPECT_NEAR(signedDistance(cylinder, Vec3(0, Real(0.24), Real(0.13))), Real(0.05),
+              kTol);  // off the rim
 
   btBoxShape child(btVector3(Real(0.1), Real(0.1), Real(0.1)));
   btCompoundShape compound;
@@ -478,7 +487,8 @@ TEST(ShapeSampling, GivesRestDensityToFluidRestingOnAFace) {
   const Vec3 target(kR, half + kR, kR);  // a lattice point over the face's middle
   std::size_t best = 0;
   for (std::size_t i = 0; i < fluid->particleCount(); ++i)
-    if ((fluid->positions()[i] - target).norm() < (fluid->positions()[best] - target).norm()) best = i;
+    if ((fluid->positions()[i] - target).norm() < (fluid->positions()[best] - target).norm())
+      best = i;
   ASSERT_LT((fluid->positions()[best] - target).norm(), kGeomEps);
   const double rho = fluid->densities()[best];
   EXPECT_NEAR(rho / 1000, 1.0, kFaceDensityTol) << "rho = " << rho;
@@ -563,7 +573,8 @@ TEST(ShapeSamplingCost, SamplesAHullOfManyPointsWithoutRebuildingItPerSample) {
   const auto start = std::chrono::steady_clock::now();
   std::string error;
   const auto samples = sampleShape(hull, Real(0.005), &error);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_TRUE(samples) << error;
   EXPECT_GT(samples->size(), 1000u);
   EXPECT_LT(seconds, kManyPointHullSeconds) << samples->size() << " samples";

@@ -30,9 +30,8 @@ TEST(BulletMath, RoundTripsVectorsAndQuaternions) {
 TEST(StaticWalls, BoxComesToRestOnTheFloorWhenDropped) {
   BulletWorld bw;
   const Aabb box{Vec3(0, 0, 0), Vec3(1, 1, 1)};
-  const flotsam::coupling::StaticWalls walls(bw.world, box,
-                                             flotsam::kAllFaces & ~flotsam::topFace(Vec3(0, -1, 0)),
-                                             Real(0.1));
+  const flotsam::coupling::StaticWalls walls(
+      bw.world, box, flotsam::kAllFaces & ~flotsam::topFace(Vec3(0, -1, 0)), Real(0.1));
   EXPECT_EQ(walls.size(), 5u);
 
   constexpr Real kHalf = Real(0.1);

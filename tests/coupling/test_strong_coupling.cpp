@@ -31,9 +31,9 @@ namespace {
 using test::Tank;
 using test::TankDef;
 
-constexpr double kRho0 = 1000;          // kg/m³
-constexpr double kSettle = 2.0;         // s before the averaging window
-constexpr double kWindow = 0.5;         // s of averaging, a row every 1/12 s
+constexpr double kRho0 = 1000;   // kg/m³
+constexpr double kSettle = 2.0;  // s before the averaging window
+constexpr double kWindow = 0.5;  // s of averaging, a row every 1/12 s
 constexpr int kTicksPerSecond = 60;
 // Where SPH puts a solid's face is known to about half a particle radius,
 // so a 0.12 m cube's draft is known to r/2 of its height: 0.052 at
@@ -94,7 +94,8 @@ SweepResult releaseCube(double ratio, bool strong) {
   std::uint64_t steps = 0;
   double iterations = 0;
   auto tick = [&] {
-    tank.bw.world.stepSimulation(btScalar(1.0 / kTicksPerSecond), 1, btScalar(1.0 / kTicksPerSecond));
+    tank.bw.world.stepSimulation(btScalar(1.0 / kTicksPerSecond), 1,
+                                 btScalar(1.0 / kTicksPerSecond));
     const CouplingReport report = tank.coupling->takeReport();
     steps += report.fluidSteps;
     iterations += double(report.fluidSteps) * report.last.solverIterations;
@@ -130,11 +131,13 @@ TEST_P(DensitySweep, FloatsAtArchimedesDraftOrRestsFlatOnTheFloorWhenReleasedAtT
   const SweepResult r = releaseCube(ratio, true);
   const double radius = double(TankDef{}.particleRadius);
   const double half = double(TankDef{}.halfExtents.y());
-  std::printf("[ measured ] %g rho0: submerged %.3f (Archimedes %.3f, error %+.3f), tilt %.1f deg, centre y "
-              "%.4f m (%+.2f r over the floor rest), max speed %.2f m/s, fluid inside %zu, %.1f iterations "
-              "per step, %.1f s\n",
-              ratio, r.fraction, std::min(1.0, ratio), r.fraction - std::min(1.0, ratio), r.tilt, r.centreY,
-              (r.centreY - half) / radius, r.maxSpeed, r.inside, r.iterations, r.wall);
+  std::printf(
+      "[ measured ] %g rho0: submerged %.3f (Archimedes %.3f, error %+.3f), tilt %.1f deg, centre "
+      "y "
+      "%.4f m (%+.2f r over the floor rest), max speed %.2f m/s, fluid inside %zu, %.1f iterations "
+      "per step, %.1f s\n",
+      ratio, r.fraction, std::min(1.0, ratio), r.fraction - std::min(1.0, ratio), r.tilt, r.centreY,
+      (r.centreY - half) / radius, r.maxSpeed, r.inside, r.iterations, r.wall);
   ASSERT_FALSE(r.diverged) << "the run stopped";
   EXPECT_EQ(r.inside, 0u) << "fluid particle centres inside the body";
   if (ratio < 1) {
@@ -146,7 +149,8 @@ TEST_P(DensitySweep, FloatsAtArchimedesDraftOrRestsFlatOnTheFloorWhenReleasedAtT
 }
 
 INSTANTIATE_TEST_SUITE_P(Densities, DensitySweep,
-                         ::testing::Values(0.001, 0.01, 0.05, 0.2, 0.5, 0.8, 0.95, 2.0, 20.0, 100.0),
+                         ::testing::Values(0.001, 0.01, 0.05, 0.2, 0.5, 0.8, 0.95, 2.0, 20.0,
+                                           100.0),
                          [](const auto& info) {
                            char text[32];
                            std::snprintf(text, sizeof text, "%g", info.param);
@@ -180,9 +184,11 @@ TEST(HeavyLanding, RestsWithNothingThrownOutWhenATwentyTimesDenseBrickDropsFromT
   const double radius = double(def.particleRadius);
   const double y = tank.box->centre().y();
   const double tilt = tiltDeg(*tank.box->body);
-  std::printf("[ measured ] 20 rho0 brick from 0.3 m: centre y %.4f m (half height 0.04, %+.2f r), tilt %.1f deg, "
-              "%zu particles outside the tank, %zu inside the brick\n",
-              y, (y - 0.04) / radius, tilt, out, fluidInside(tank));
+  std::printf(
+      "[ measured ] 20 rho0 brick from 0.3 m: centre y %.4f m (half height 0.04, %+.2f r), tilt "
+      "%.1f deg, "
+      "%zu particles outside the tank, %zu inside the brick\n",
+      y, (y - 0.04) / radius, tilt, out, fluidInside(tank));
   EXPECT_EQ(out, 0u) << "fluid particles thrown out of the tank";
   EXPECT_NEAR(y, 0.04, radius);
   EXPECT_LT(tilt, kMaxTiltDeg);
@@ -218,9 +224,11 @@ TEST(FloatingLoad, ReadsTheBodysWeightFrameToFrameWithinAFewPercentWhenAfloatAtR
   for (double f : loads) mean += f / double(loads.size());
   for (double f : loads) var += (f - mean) * (f - mean) / double(loads.size());
   const double spread = std::sqrt(var);
-  std::printf("[ measured ] 0.5 rho0 cube at rest: fluid force %.3f N per frame (weight %.3f N), spread %.3f N = "
-              "%.1f%% of the weight over %zu frames\n",
-              mean, weight, spread, 100 * spread / weight, loads.size());
+  std::printf(
+      "[ measured ] 0.5 rho0 cube at rest: fluid force %.3f N per frame (weight %.3f N), spread "
+      "%.3f N = "
+      "%.1f%% of the weight over %zu frames\n",
+      mean, weight, spread, 100 * spread / weight, loads.size());
   EXPECT_NEAR(mean, weight, kMaxMeanError * weight);
   EXPECT_LT(spread, kMaxSpread * weight);
 }
@@ -243,10 +251,12 @@ TEST(WallContact, StaysAfloatAtItsDraftWhenACurrentPressesItAgainstTheWall) {
   ASSERT_TRUE(tank.fluid);
   constexpr Real kCurrent = Real(0.3);  // m/s, along +x
   for (Vec3& v : tank.fluid->correctableVelocities()) v = Vec3(kCurrent, 0, 0);
-  double nearest = std::numeric_limits<double>::max();  // least gap between the cube's face and the wall, m
+  double nearest =
+      std::numeric_limits<double>::max();  // least gap between the cube's face and the wall, m
   double fraction = 0;
   int samples = 0;
-  for (int k = 0; k < int((kSettle + kWindow) * kTicksPerSecond) && !tank.coupling->diverged(); ++k) {
+  for (int k = 0; k < int((kSettle + kWindow) * kTicksPerSecond) && !tank.coupling->diverged();
+       ++k) {
     tank.run(1.0 / kTicksPerSecond);
     btVector3 lo, hi;
     tank.box->body->getAabb(lo, hi);
@@ -259,8 +269,10 @@ TEST(WallContact, StaysAfloatAtItsDraftWhenACurrentPressesItAgainstTheWall) {
   ASSERT_FALSE(tank.coupling->diverged());
   ASSERT_GT(samples, 0);
   fraction /= samples;
-  std::printf("[ measured ] 0.5 rho0 cube against the wall: nearest gap %.4f m (%.2f r), submerged %.3f at the end\n",
-              nearest, nearest / double(r), fraction);
+  std::printf(
+      "[ measured ] 0.5 rho0 cube against the wall: nearest gap %.4f m (%.2f r), submerged %.3f at "
+      "the end\n",
+      nearest, nearest / double(r), fraction);
   EXPECT_LT(nearest, 2 * double(r)) << "the current never brought the cube to the wall";
   EXPECT_NEAR(fraction, 0.5, kDraftTolerance);
   EXPECT_EQ(fluidInside(tank), 0u);

@@ -40,13 +40,15 @@ inline Line fitLine(const std::vector<double>& d, const std::vector<double>& p) 
 /// bulk: more than `margin` from the floor, the surface and the side walls
 /// of `inner` (`depth` the fluid's full depth), where the kernel is not cut
 /// by a boundary. Appended to `ds` and `ps`.
-inline void bulkPressureByDepth(const FluidWorld& world, const Aabb& inner, double surface, double depth,
-                                double margin, std::vector<double>& ds, std::vector<double>& ps) {
+inline void bulkPressureByDepth(const FluidWorld& world, const Aabb& inner, double surface,
+                                double depth, double margin, std::vector<double>& ds,
+                                std::vector<double>& ps) {
   const auto x = world.positions();
   const auto p = world.pressures();
   for (std::size_t i = 0; i < x.size(); ++i) {
     const double d = surface - double(x[i].y());
-    const bool awayFromWalls = x[i].x() > inner.lo.x() + margin && x[i].x() < inner.hi.x() - margin &&
+    const bool awayFromWalls = x[i].x() > inner.lo.x() + margin &&
+                               x[i].x() < inner.hi.x() - margin &&
                                x[i].z() > inner.lo.z() + margin && x[i].z() < inner.hi.z() - margin;
     if (awayFromWalls && d > margin && d < depth - margin) {
       ds.push_back(d);

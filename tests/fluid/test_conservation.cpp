@@ -89,8 +89,8 @@ Totals totals(const FluidWorld& w) {
 // formulas in wcsph.cpp and non_pressure.cpp. Only their size is used: it
 // sets the rounding bound, not the expected value (which is zero).
 struct PairSums {
-  double dtForce = 0;    // dt Σ_i n_i Σ_j m |a_ij|
-  double dtTorque = 0;   // dt Σ_i n_i |x_i| Σ_j m |a_ij|
+  double dtForce = 0;   // dt Σ_i n_i Σ_j m |a_ij|
+  double dtTorque = 0;  // dt Σ_i n_i |x_i| Σ_j m |a_ij|
 };
 PairSums pairSums(const FluidWorld& w, const std::vector<Vec3>& x, const std::vector<Vec3>& v,
                   double dt) {
@@ -116,8 +116,8 @@ PairSums pairSums(const FluidWorld& w, const std::vector<Vec3>& x, const std::ve
         const double dpj = double(p[j]) / (double(rho[j]) * rho[j]);
         sum += m * (dpi + dpj) * grad;
         const double vx = std::abs((v[i] - v[j]).cast<double>().dot(xij.cast<double>()));
-        sum += 10 * double(def.viscosity) * m * double(def.restDensity) / (double(rho[i]) * rho[j]) * vx /
-               (r * r + 0.01 * h * h) * grad;
+        sum += 10 * double(def.viscosity) * m * double(def.restDensity) /
+               (double(rho[i]) * rho[j]) * vx / (r * r + 0.01 * h * h) * grad;
         sum += double(def.surfaceTension) * r * double(K.W(Real(r)));
       }
       s.dtForce += dt * n * m * sum;
@@ -165,12 +165,13 @@ FluidDef closedDef() {
 void expectConserved(FluidWorld& w, int steps) {
   for (int k = 0; k < steps; ++k) {
     const Conservation c = stepOnce(w);
-    ASSERT_GT(c.exchanged, 1e3 * c.tolP) << "the forces must do something for the test to mean anything";
-    EXPECT_LT(c.dP.norm(), c.tolP) << "step " << k << ": |ΔP| = " << c.dP.norm()
-                                   << " kg·m/s, rounding bound " << c.tolP
-                                   << ", momentum exchanged " << c.exchanged;
-    EXPECT_LT(c.dL.norm(), c.tolL) << "step " << k << ": |ΔL| = " << c.dL.norm()
-                                   << " kg·m²/s, rounding bound " << c.tolL;
+    ASSERT_GT(c.exchanged, 1e3 * c.tolP)
+        << "the forces must do something for the test to mean anything";
+    EXPECT_LT(c.dP.norm(), c.tolP)
+        << "step " << k << ": |ΔP| = " << c.dP.norm() << " kg·m/s, rounding bound " << c.tolP
+        << ", momentum exchanged " << c.exchanged;
+    EXPECT_LT(c.dL.norm(), c.tolL)
+        << "step " << k << ": |ΔL| = " << c.dL.norm() << " kg·m²/s, rounding bound " << c.tolL;
   }
 }
 
@@ -234,7 +235,8 @@ TEST(Momentum, IsConservedByViscosityWhenDensitiesAreEqual) {
   auto world = createWorld(def);
   ASSERT_TRUE(world);
   const std::vector<Vec3> x = {Vec3(0, 0, 0), Vec3(Real(0.015), Real(0.01), Real(-0.005))};
-  const std::vector<Vec3> v = {Vec3(Real(0.3), Real(-0.1), 0), Vec3(Real(-0.2), Real(0.2), Real(0.4))};
+  const std::vector<Vec3> v = {Vec3(Real(0.3), Real(-0.1), 0),
+                               Vec3(Real(-0.2), Real(0.2), Real(0.4))};
   world->addParticles(x, v);
   expectConserved(*world, 3);
 }
@@ -256,8 +258,7 @@ TEST(Momentum, ChangesByGravityMinusWallLoadWhenFluidPushesOnWalls) {
   ASSERT_TRUE(world);
   const auto [id, samples] = test::addThrownBlockInClosedBox(*world);
   // Ψ_b = ρ0 V_b for the rounding bound, by eq. 4 over the one static set.
-  const std::vector<Real> volume =
-      akinciVolumes(samples, def.kernel, world->supportRadius(), 1);
+  const std::vector<Real> volume = akinciVolumes(samples, def.kernel, world->supportRadius(), 1);
   const double m = world->particleMass();
   const double M = m * double(world->particleCount());
   const V3d g = def.gravity.cast<double>();
@@ -297,24 +298,27 @@ TEST(Momentum, ChangesByGravityMinusWallLoadWhenFluidPushesOnWalls) {
         const double grad = std::abs(double(K.dWdrOverR(r))) * r;
         const double h = 2 * double(kRadius);
         sum += psi * 2 * double(p[i]) / (double(rho[i]) * rho[i]) * grad;
-        sum += 10 * double(def.boundaryViscosity) * psi / rho[i] *
-               std::abs(double(v[i].dot(xib))) / (double(r) * r + 0.01 * h * h) * grad;
+        sum += 10 * double(def.boundaryViscosity) * psi / rho[i] * std::abs(double(v[i].dot(xib))) /
+               (double(r) * r + 0.01 * h * h) * grad;
       }
       wallTerms += stats.dt * n * m * sum;
       // Arms of the fluid particle and of the samples, at most |x_i| + R.
-      wallTorqueTerms += stats.dt * n * m * sum * (double(x[i].norm()) + double(world->supportRadius()));
+      wallTorqueTerms +=
+          stats.dt * n * m * sum * (double(x[i].norm()) + double(world->supportRadius()));
     }
     const double tol = kRoundingSafety * kEps *
                        (fluid.dtForce + wallTerms + after.absP + before.absP + stats.dt * F.norm());
     const double tolL = kRoundingSafety * kEps *
                         (fluid.dtTorque + wallTorqueTerms + 2 * (after.absL + before.absL) +
                          stats.dt * (tau.norm() + gravityTorque.norm()));
-    ASSERT_GT(F.norm() * stats.dt, 1e3 * tol) << "the walls must be loaded for the test to mean anything";
-    EXPECT_LT(residual.norm(), tol) << "step " << k << ": ΔP − dt (M g − F) = " << residual.transpose()
-                                    << " kg·m/s, rounding bound " << tol << ", F = " << F.transpose();
-    EXPECT_LT(residualL.norm(), tolL) << "step " << k << ": ΔL − dt (Σ m x × g − τ) = "
-                                      << residualL.transpose() << " kg·m²/s, rounding bound " << tolL
-                                      << ", τ = " << tau.transpose();
+    ASSERT_GT(F.norm() * stats.dt, 1e3 * tol)
+        << "the walls must be loaded for the test to mean anything";
+    EXPECT_LT(residual.norm(), tol)
+        << "step " << k << ": ΔP − dt (M g − F) = " << residual.transpose()
+        << " kg·m/s, rounding bound " << tol << ", F = " << F.transpose();
+    EXPECT_LT(residualL.norm(), tolL)
+        << "step " << k << ": ΔL − dt (Σ m x × g − τ) = " << residualL.transpose()
+        << " kg·m²/s, rounding bound " << tolL << ", τ = " << tau.transpose();
   }
 }
 

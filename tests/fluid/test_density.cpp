@@ -63,7 +63,8 @@ TEST(Density, IsRestDensityWhenInteriorOfCubicSplineRestLattice) {
   constexpr double kRestDensityTol = 0.01;  // fraction of ρ0
   auto world = createWorld(restDef(KernelType::CubicSpline));
   ASSERT_TRUE(world);
-  ASSERT_EQ(world->addBlock(Vec3::Zero(), kLatticeHi), std::size_t(kLatticeSide * kLatticeSide * kLatticeSide));
+  ASSERT_EQ(world->addBlock(Vec3::Zero(), kLatticeHi),
+            std::size_t(kLatticeSide * kLatticeSide * kLatticeSide));
   world->computeDensities(1);
   const std::size_t i = nearestParticle(*world, kInterior);
   ASSERT_LT((world->positions()[i] - kInterior).norm(), Real(1e-6));
@@ -111,9 +112,9 @@ TEST(Density, IsNearRestDensityWhenFirstLayerNextToSampledWalls) {
   const struct {
     const char* wall;
     Vec3 at;
-  } probes[] = {{"floor", Vec3(mid, first, mid)},    {"ceiling", Vec3(mid, last, mid)},
-                {"x min", Vec3(first, mid, mid)},    {"x max", Vec3(last, mid, mid)},
-                {"z min", Vec3(mid, mid, first)},    {"z max", Vec3(mid, mid, last)},
+  } probes[] = {{"floor", Vec3(mid, first, mid)}, {"ceiling", Vec3(mid, last, mid)},
+                {"x min", Vec3(first, mid, mid)}, {"x max", Vec3(last, mid, mid)},
+                {"z min", Vec3(mid, mid, first)}, {"z max", Vec3(mid, mid, last)},
                 {"interior", Vec3(mid, mid, mid)}};
   for (const auto& probe : probes) {
     const std::size_t i = nearestParticle(*world, probe.at);
@@ -183,7 +184,8 @@ TEST(AkinciVolumes, EqualsInverseOfBruteForceKernelSumWhenPointsAreIrregular) {
         for (std::size_t b = 0; b < points.size(); ++b) {
           double sum = 0;
           for (const Vec3& xk : points)
-            if ((xk - points[b]).squaredNorm() < support * support) sum += double(K.W((xk - points[b]).norm()));
+            if ((xk - points[b]).squaredNorm() < support * support)
+              sum += double(K.W((xk - points[b]).norm()));
           ASSERT_NEAR(double(volume[b]) * sum, 1.0, kSumRelTol)
               << kernelName(type) << " sample " << b << " threads " << threads;
         }
@@ -207,7 +209,8 @@ TEST(AkinciVolumes, ApproachesAreaPerSampleOverPlaneIntegralWhenPlaneIsFinelySam
       const std::vector<Real> volume = akinciVolumes(points, type, support, 1);
       const std::size_t centre = points.size() / 2;
       ASSERT_EQ(points[centre], Vec3::Zero());
-      const double I0 = visitKernel(type, support, [](const auto& K) { return planeIntegral(K, 0); });
+      const double I0 =
+          visitKernel(type, support, [](const auto& K) { return planeIntegral(K, 0); });
       EXPECT_NEAR(double(volume[centre]) * I0 / (double(spacing) * spacing), 1.0, kPlaneSumTol)
           << kernelName(type) << " s=" << spacing;
     }

@@ -68,7 +68,8 @@ SceneRun runScene(int threads) {
 }
 
 bool sameBits(const StepStats& a, const StepStats& b) {
-  return std::memcmp(&a.dt, &b.dt, sizeof(double)) == 0 && a.solverIterations == b.solverIterations &&
+  return std::memcmp(&a.dt, &b.dt, sizeof(double)) == 0 &&
+         a.solverIterations == b.solverIterations &&
          std::memcmp(&a.avgDensityError, &b.avgDensityError, sizeof(double)) == 0 &&
          std::memcmp(&a.maxDensityError, &b.maxDensityError, sizeof(double)) == 0 &&
          std::memcmp(&a.maxSpeed, &b.maxSpeed, sizeof(double)) == 0 &&

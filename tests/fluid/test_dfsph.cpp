@@ -34,9 +34,9 @@ namespace flotsam {
 namespace {
 
 using test::addContainer;
+using test::createWorld;
 using test::fitLine;
 using test::Line;
-using test::createWorld;
 using V3d = Eigen::Vector3d;
 
 constexpr double kG = 9.81;
@@ -237,13 +237,15 @@ TEST_P(DfsphTank, SettlesToRestDensityAndHydrostaticPressureWhenLeftAtRest) {
   EXPECT_GT(averaged, 0);
   const double slope = slopeSum / averaged;
   const double midRatio = midSum / averaged;
-  std::printf("[ dfsph tank %s ] n=%zu steps=%llu dt=%.4g s (WCSPH %.4g s, ratio %.1f) "
-              "iterations/step %.2f (last half %.2f, max %d) dp/dd=%.4f ρ0g p(d_mid)=%.4f ρ0g d_mid (mean of %d) "
-              "ρ err=%.3g (solver %.3g) div err=%.3g max speed=%.4f m/s run %.1f s\n",
-              tc.name, n, static_cast<unsigned long long>(world->steps()), last.dt, wcsphDt,
-              last.dt / wcsphDt, double(iterations) / double(world->steps()),
-              double(lateIterations) / double(std::max(1L, lateSteps)), maxIterationsTaken, slope,
-              midRatio, averaged, densityError, last.avgDensityError, divergence, last.maxSpeed, runTime);
+  std::printf(
+      "[ dfsph tank %s ] n=%zu steps=%llu dt=%.4g s (WCSPH %.4g s, ratio %.1f) "
+      "iterations/step %.2f (last half %.2f, max %d) dp/dd=%.4f ρ0g p(d_mid)=%.4f ρ0g d_mid (mean "
+      "of %d) "
+      "ρ err=%.3g (solver %.3g) div err=%.3g max speed=%.4f m/s run %.1f s\n",
+      tc.name, n, static_cast<unsigned long long>(world->steps()), last.dt, wcsphDt,
+      last.dt / wcsphDt, double(iterations) / double(world->steps()),
+      double(lateIterations) / double(std::max(1L, lateSteps)), maxIterationsTaken, slope, midRatio,
+      averaged, densityError, last.avgDensityError, divergence, last.maxSpeed, runTime);
   EXPECT_NEAR(slope, 1.0, kPressureTol) << "dp/dd over ρ0 g";
   EXPECT_NEAR(midRatio, 1.0, kPressureTol) << "p at mid-depth over ρ0 g d_mid";
 }
@@ -279,7 +281,8 @@ TEST(SolverParity, WcsphAndDfsphAgreeOnTheHydrostaticProfileWhenTankSettles) {
     addContainer(*world, inner, kAllFaces & ~kFaceYMax);
     while (world->time() < kSettleTime) {
       const StepStats st = world->step({.threads = kThreads});
-      EXPECT_EQ(st.flags & ~kStepSolverNotConverged, kStepOk) << solver << " at t = " << world->time();
+      EXPECT_EQ(st.flags & ~kStepSolverNotConverged, kStepOk)
+          << solver << " at t = " << world->time();
       if (st.flags & ~kStepSolverNotConverged) break;
       if (world->time() <= kSettleTime - kAverageWindow) continue;
       const HydrostaticFit fit = fitHydrostatic(*world, inner);
@@ -296,8 +299,10 @@ TEST(SolverParity, WcsphAndDfsphAgreeOnTheHydrostaticProfileWhenTankSettles) {
   const HydrostaticFit wcsph = settle("wcsph"), dfsph = settle("dfsph");
   ASSERT_GT(wcsph.samples, 0u);
   ASSERT_GT(dfsph.samples, 0u);
-  std::printf("[ measured ] dp/dd: wcsph %.4f, dfsph %.4f rho0 g; p(d_mid): wcsph %.4f, dfsph %.4f rho0 g d_mid\n",
-              wcsph.slope, dfsph.slope, wcsph.midRatio, dfsph.midRatio);
+  std::printf(
+      "[ measured ] dp/dd: wcsph %.4f, dfsph %.4f rho0 g; p(d_mid): wcsph %.4f, dfsph %.4f rho0 g "
+      "d_mid\n",
+      wcsph.slope, dfsph.slope, wcsph.midRatio, dfsph.midRatio);
   EXPECT_NEAR(wcsph.slope, dfsph.slope, kParityTol);
   EXPECT_NEAR(wcsph.midRatio, dfsph.midRatio, kParityTol);
 }
@@ -314,8 +319,8 @@ std::vector<Vec3> jitteredCluster(int side, Real spacing, Real jitter, unsigned 
   for (int k = 0; k < side; ++k)
     for (int j = 0; j < side; ++j)
       for (int i = 0; i < side; ++i)
-        x.push_back(Vec3(spacing * Real(i), spacing * Real(j), spacing * Real(k)) - Vec3::Constant(centre) +
-                    jitter * Vec3(u(rng), u(rng), u(rng)));
+        x.push_back(Vec3(spacing * Real(i), spacing * Real(j), spacing * Real(k)) -
+                    Vec3::Constant(centre) + jitter * Vec3(u(rng), u(rng), u(rng)));
   return x;
 }
 
@@ -369,8 +374,10 @@ TEST(DfsphMomentum, IsConservedByBothSolvesWhenClusterIsCompressedAndMoving) {
     const StepStats stats = world->step({.threads = kThreads});
     ASSERT_EQ(stats.flags & ~kStepSolverNotConverged, kStepOk);
     const auto [dP, exchanged] = momentumChange(before, world->velocities(), m);
-    std::printf("[ dfsph momentum ] step %d iterations %d |ΔP| = %.3g kg·m/s, Σ m|Δv| = %.3g (ratio %.2g)\n",
-                step, stats.solverIterations, dP.norm(), exchanged, dP.norm() / exchanged);
+    std::printf(
+        "[ dfsph momentum ] step %d iterations %d |ΔP| = %.3g kg·m/s, Σ m|Δv| = %.3g (ratio "
+        "%.2g)\n",
+        step, stats.solverIterations, dP.norm(), exchanged, dP.norm() / exchanged);
     ASSERT_GT(exchanged, 0.0);
     EXPECT_LT(dP.norm(), kRelativeTol * exchanged) << "step " << step;
   }
@@ -408,9 +415,10 @@ TEST(DfsphMomentum, ChangesByGravityMinusWallLoadWhenFluidPushesOnWalls) {
     const V3d residual = dP - stats.dt * (M * g - F);
     const double moved = stats.dt * F.norm() + exchanged;
     if (k % 10 == 0)
-      std::printf("[ dfsph wall load ] step %d iterations %d |F| = %.4g N, |ΔP − dt (M g − F)| = %.3g "
-                  "(%.2g of the momentum moved)\n",
-                  k, stats.solverIterations, F.norm(), residual.norm(), residual.norm() / moved);
+      std::printf(
+          "[ dfsph wall load ] step %d iterations %d |F| = %.4g N, |ΔP − dt (M g − F)| = %.3g "
+          "(%.2g of the momentum moved)\n",
+          k, stats.solverIterations, F.norm(), residual.norm(), residual.norm() / moved);
     EXPECT_LT(residual.norm(), kRelativeTol * moved) << "step " << k << ", F = " << F.transpose();
   }
 }
@@ -424,7 +432,7 @@ TEST(DfsphDamBreak, StaysBoundedAtSeveralTimesTheWcsphStepWhenColumnCollapses) {
   // the front hits the far wall near 0.25 s and runs up it, the splash falls
   // back. Truth: a contained fluid stays finite and in its box; a particle
   // centre past the first sample layer (r outside a face) has gone through.
-  constexpr double kEndTime = 0.6;         // s
+  constexpr double kEndTime = 0.6;  // s
   // "Several times" WCSPH's step, mean over the run. WCSPH's is its acoustic
   // bound, 0.4 · 2r / c with c = 10 √(2 g H) ≈ 20 m/s: 0.2 ms. DFSPH's is the
   // adaptive step of the world's other bounds, here the explicit viscosity's
@@ -471,17 +479,19 @@ TEST(DfsphDamBreak, StaysBoundedAtSeveralTimesTheWcsphStepWhenColumnCollapses) {
     maxIterationsTaken = std::max(maxIterationsTaken, stats.solverIterations);
     if (stats.flags & kStepSolverNotConverged) ++notConverged;
     for (const Vec3& x : world->positions())
-      worstPenetration = std::max(worstPenetration, double((inner.lo - x).cwiseMax(x - inner.hi).maxCoeff()));
+      worstPenetration =
+          std::max(worstPenetration, double((inner.lo - x).cwiseMax(x - inner.hi).maxCoeff()));
     times.push_back(world->time());
     fronts.push_back(front());
   }
   const double runTime = seconds(start);
   const double meanDt = world->time() / double(world->steps());
-  std::printf("[ dfsph dam ] n=%zu steps=%llu mean dt=%.4g s min %.4g s (WCSPH %.4g s, ratio %.1f) "
-              "iterations/step %.2f (max %d, %d steps at the cap) deepest %.3f r run %.1f s\n",
-              n, static_cast<unsigned long long>(world->steps()), meanDt, minDt, wcsphDt, meanDt / wcsphDt,
-              double(iterations) / double(world->steps()), maxIterationsTaken, notConverged,
-              worstPenetration / r, runTime);
+  std::printf(
+      "[ dfsph dam ] n=%zu steps=%llu mean dt=%.4g s min %.4g s (WCSPH %.4g s, ratio %.1f) "
+      "iterations/step %.2f (max %d, %d steps at the cap) deepest %.3f r run %.1f s\n",
+      n, static_cast<unsigned long long>(world->steps()), meanDt, minDt, wcsphDt, meanDt / wcsphDt,
+      double(iterations) / double(world->steps()), maxIterationsTaken, notConverged,
+      worstPenetration / r, runTime);
   EXPECT_EQ(flags & (kStepNonFinite | kStepEscaped | kStepDtCollapsed), 0u) << "flags " << flags;
   for (const Vec3& x : world->positions()) ASSERT_TRUE(x.allFinite());
   EXPECT_LT(worstPenetration, double(r)) << "a centre went through the first sample layer";
@@ -491,7 +501,7 @@ TEST(DfsphDamBreak, StaysBoundedAtSeveralTimesTheWcsphStepWhenColumnCollapses) {
   // (fig. 3, n² = 2; the same points and ±25% band as test_wcsph_physics.cpp).
   constexpr double kFrontBand = 0.25;
   const double a = 0.1, scale = std::sqrt(2 * kG / a);  // T = t · scale
-  auto frontAt = [&](double t) {  // linear between steps
+  auto frontAt = [&](double t) {                        // linear between steps
     for (std::size_t k = 1; k < times.size(); ++k)
       if (times[k] >= t) {
         const double w = (t - times[k - 1]) / (times[k] - times[k - 1]);
@@ -499,7 +509,8 @@ TEST(DfsphDamBreak, StaysBoundedAtSeveralTimesTheWcsphStepWhenColumnCollapses) {
       }
     return fronts.back();
   };
-  for (const auto& [T, Z] : {std::pair{1.219, 1.474}, std::pair{1.997, 2.292}, std::pair{2.547, 2.995}}) {
+  for (const auto& [T, Z] :
+       {std::pair{1.219, 1.474}, std::pair{1.997, 2.292}, std::pair{2.547, 2.995}}) {
     const double z = frontAt(T / scale) / a;
     std::printf("  T=%.2f Z=%.3f (M&M %.3f)", T, z, Z);
     EXPECT_NEAR(z / Z, 1.0, kFrontBand) << "T = " << T;
@@ -528,7 +539,8 @@ TEST(DfsphDeterminism, IsBitIdenticalWhenThreadCountChanges) {
     if (!world) return std::uint64_t(0);
     world->addBlock(inner.lo, Vec3(inner.hi.x(), Real(0.3), inner.hi.z()));
     addContainer(*world, inner, kAllFaces & ~kFaceYMax);
-    for (int k = 0; k < kSteps; ++k) *iterations += world->step({.threads = threads}).solverIterations;
+    for (int k = 0; k < kSteps; ++k)
+      *iterations += world->step({.threads = threads}).solverIterations;
     return world->stateHash();
   };
   long iterations1 = 0, iterations2 = 0;

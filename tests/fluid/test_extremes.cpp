@@ -145,7 +145,8 @@ TEST_P(TallColumn, HoldsHydrostaticPressureWhenOneHundredParticlesDeep) {
   long iterations = 0;
   int capped = 0, averaged = 0;
   double slopeSum = 0, bottomSum = 0, depth = 0, windowSpeed = 0, windowRms = 0;
-  double slopeMin = std::numeric_limits<double>::max(), slopeMax = std::numeric_limits<double>::lowest();
+  double slopeMin = std::numeric_limits<double>::max(),
+         slopeMax = std::numeric_limits<double>::lowest();
   while (world->time() < kSettleTime + kAverageWindow) {
     const StepStats s = world->step({.threads = kThreads});
     flags |= s.flags;
@@ -160,12 +161,14 @@ TEST_P(TallColumn, HoldsHydrostaticPressureWhenOneHundredParticlesDeep) {
       slopeMax = std::max(slopeMax, f.slope);
       depth = f.depth;
       windowSpeed = std::max(windowSpeed, s.maxSpeed);
-      windowRms = std::max(windowRms, std::sqrt(2 * s.kineticEnergy / (double(world->particleMass()) * double(n))));
+      windowRms = std::max(
+          windowRms, std::sqrt(2 * s.kineticEnergy / (double(world->particleMass()) * double(n))));
       ++averaged;
     }
   }
   const double runTime = seconds(start);
-  EXPECT_EQ(flags & kDivergenceFlags, 0u) << "flags " << flags << " at t = " << world->time() << " s";
+  EXPECT_EQ(flags & kDivergenceFlags, 0u)
+      << "flags " << flags << " at t = " << world->time() << " s";
   EXPECT_TRUE(allFinite(*world));
   ASSERT_GT(averaged, 0) << "stopped before the averaging window";
   const double slope = slopeSum / averaged, bottom = bottomSum / averaged;
@@ -175,13 +178,16 @@ TEST_P(TallColumn, HoldsHydrostaticPressureWhenOneHundredParticlesDeep) {
   for (const Vec3& x : world->positions())
     if (!inner.contains(x)) ++outside;
   const double restSpeed = kRestSpeedFraction * std::sqrt(2 * kG * H);
-  std::printf("[ measured ] %s column %dx%dx%d: depth %.4f m, dp/dd = %.4f ρ0 g (range over the window "
-              "%.3f to %.3f), p near the bottom = %.4f ρ0 g d (mean of %d steps), largest rms speed in the window "
-              "%.4f m/s (bound %.3f; largest particle speed %.3f m/s), %zu particles out of the duct, %llu steps, "
-              "%.2f iterations/step, %d at the cap, run %.1f s\n",
-              GetParam(), kSide, kDepth, kSide, depth, slope, slopeMin, slopeMax, bottom, averaged, windowRms,
-              restSpeed, windowSpeed, outside, static_cast<unsigned long long>(world->steps()),
-              double(iterations) / double(world->steps()), capped, runTime);
+  std::printf(
+      "[ measured ] %s column %dx%dx%d: depth %.4f m, dp/dd = %.4f ρ0 g (range over the window "
+      "%.3f to %.3f), p near the bottom = %.4f ρ0 g d (mean of %d steps), largest rms speed in the "
+      "window "
+      "%.4f m/s (bound %.3f; largest particle speed %.3f m/s), %zu particles out of the duct, %llu "
+      "steps, "
+      "%.2f iterations/step, %d at the cap, run %.1f s\n",
+      GetParam(), kSide, kDepth, kSide, depth, slope, slopeMin, slopeMax, bottom, averaged,
+      windowRms, restSpeed, windowSpeed, outside, static_cast<unsigned long long>(world->steps()),
+      double(iterations) / double(world->steps()), capped, runTime);
   EXPECT_EQ(outside, 0u) << "particles out of the duct";
   EXPECT_NEAR(slope, 1.0, kPressureTol) << "dp/dd over ρ0 g";
   EXPECT_NEAR(bottom, 1.0, kPressureTol) << "p over ρ0 g d, 3r above the floor";
@@ -274,7 +280,8 @@ TEST_P(HighViscosity, DecaysMonotonicallyUnderTheViscousStepBoundWhenStirredInAN
     flags |= s.flags;
     if (s.flags & kDivergenceFlags) break;
     largestDt = std::max(largestDt, s.dt);
-    if (s.dt > dtBound * (1 + 1e-6)) ++overBound;  // the bound is computed in double from a float radius
+    if (s.dt > dtBound * (1 + 1e-6))
+      ++overBound;  // the bound is computed in double from a float radius
     if (s.kineticEnergy > previous) {
       ++rises;
       largestRise = std::max(largestRise, s.kineticEnergy / previous - 1);
@@ -283,20 +290,26 @@ TEST_P(HighViscosity, DecaysMonotonicallyUnderTheViscousStepBoundWhenStirredInAN
   }
   const double runTime = seconds(start);
   const double bound = std::exp(-rate * world->time());
-  std::printf("[ measured ] %s ν = %g m²/s in a no-slip tank: %llu steps, largest dt %.4g s (bound 0.1 h²/ν = "
-              "%.4g s), KE rose in %d steps (largest rise %.3g), KE/KE0 after %.3g ms = %.3g (Poincaré bound "
-              "%.3g), run %.2f s\n",
-              solver.c_str(), nu, static_cast<unsigned long long>(world->steps()), largestDt, dtBound, rises,
-              largestRise, 1e3 * world->time(), previous / ke0, bound, runTime);
+  std::printf(
+      "[ measured ] %s ν = %g m²/s in a no-slip tank: %llu steps, largest dt %.4g s (bound 0.1 "
+      "h²/ν = "
+      "%.4g s), KE rose in %d steps (largest rise %.3g), KE/KE0 after %.3g ms = %.3g (Poincaré "
+      "bound "
+      "%.3g), run %.2f s\n",
+      solver.c_str(), nu, static_cast<unsigned long long>(world->steps()), largestDt, dtBound,
+      rises, largestRise, 1e3 * world->time(), previous / ke0, bound, runTime);
   EXPECT_EQ(flags & kDivergenceFlags, 0u) << "flags " << flags;
   EXPECT_TRUE(allFinite(*world));
-  EXPECT_EQ(overBound, 0) << "steps longer than 0.1 h²/ν = " << dtBound << " s (largest " << largestDt << ")";
-  EXPECT_EQ(rises, 0) << "steps in which the kinetic energy rose (largest by " << largestRise << ")";
+  EXPECT_EQ(overBound, 0) << "steps longer than 0.1 h²/ν = " << dtBound << " s (largest "
+                          << largestDt << ")";
+  EXPECT_EQ(rises, 0) << "steps in which the kinetic energy rose (largest by " << largestRise
+                      << ")";
   EXPECT_LE(previous / ke0, bound) << "KE/KE0 at t = " << world->time() << " s";
 }
 
 INSTANTIATE_TEST_SUITE_P(SolversAndViscosities, HighViscosity,
-                         ::testing::Combine(::testing::Values(std::string("wcsph"), std::string("dfsph")),
+                         ::testing::Combine(::testing::Values(std::string("wcsph"),
+                                                              std::string("dfsph")),
                                             ::testing::Values(1.0, 10.0)),
                          viscousName);
 
@@ -377,21 +390,23 @@ TEST_P(HighViscosityFreeBlock, SpinsDownToRigidRotationKeepingAngularMomentumWhe
   }
   const double runTime = seconds(start);
   const double excess = (s.ke - s.rigidEnergy) / (s0.ke - s0.rigidEnergy);
-  std::printf("[ measured ] %s ν = %g m²/s free block: %llu steps, |ΔL| at most %.3g of its rounding bound, "
-              "KE/KE0 at the end %.5f, rigid rotation's %.5f, lowest KE/KE_rigid %.6f, excess left %.3g "
-              "(bound %.3g), run %.2f s\n",
-              GetParam(), kNu, static_cast<unsigned long long>(world->steps()), worstL, s.ke / s0.ke,
-              s0.rigidEnergy / s0.ke, lowest, excess, kExcessLeft, runTime);
+  std::printf(
+      "[ measured ] %s ν = %g m²/s free block: %llu steps, |ΔL| at most %.3g of its rounding "
+      "bound, "
+      "KE/KE0 at the end %.5f, rigid rotation's %.5f, lowest KE/KE_rigid %.6f, excess left %.3g "
+      "(bound %.3g), run %.2f s\n",
+      GetParam(), kNu, static_cast<unsigned long long>(world->steps()), worstL, s.ke / s0.ke,
+      s0.rigidEnergy / s0.ke, lowest, excess, kExcessLeft, runTime);
   EXPECT_EQ(flags & kDivergenceFlags, 0u) << "flags " << flags;
   EXPECT_TRUE(allFinite(*world));
-  EXPECT_LE(worstL, 1.0) << "angular momentum changed by more than rounding: L0 = " << s0.L.transpose()
-                         << ", L = " << s.L.transpose();
+  EXPECT_LE(worstL, 1.0) << "angular momentum changed by more than rounding: L0 = "
+                         << s0.L.transpose() << ", L = " << s.L.transpose();
   EXPECT_GE(lowest, 1 - 1e-6) << "KE below the rigid rotation's: impossible at fixed L";
   EXPECT_LT(excess, kExcessLeft) << "KE above rigid rotation, as a fraction of the start's excess";
 }
 
-INSTANTIATE_TEST_SUITE_P(Solvers, HighViscosityFreeBlock, ::testing::Values("wcsph", "dfsph"), solverName);
-
+INSTANTIATE_TEST_SUITE_P(Solvers, HighViscosityFreeBlock, ::testing::Values("wcsph", "dfsph"),
+                         solverName);
 
 // ---------------------------------------------------------------------------
 // A 10 m/s impact.
@@ -417,8 +432,8 @@ TEST_P(Impact, StopsAtTheWallWithoutPassingItWhenThrownAtTenMetresPerSecond) {
   // (4) Volume: the water cannot be squeezed into the wall; it can at most
   //     spread into a layer of its volume over the wall's area, V/A thick,
   //     so its centre of mass stays at least V/(2A) = 12.5 mm off the wall.
-  constexpr double kSpeed = 10;     // m/s
-  constexpr double kEndTime = 0.03; // s
+  constexpr double kSpeed = 10;      // m/s
+  constexpr double kEndTime = 0.03;  // s
   constexpr double kRelativeTol = 1e-6;
   const Real r = Real(0.005);
   const Aabb inner{Vec3::Zero(), Vec3(Real(0.3), Real(0.2), Real(0.2))};
@@ -430,8 +445,9 @@ TEST_P(Impact, StopsAtTheWallWithoutPassingItWhenThrownAtTenMetresPerSecond) {
   def.domain = inner.inflated(2 * r);
   auto world = createWorld(def);
   ASSERT_TRUE(world);
-  const std::size_t n = world->addBlock(Vec3(Real(0.05), Real(0.05), Real(0.05)),
-                                        Vec3(Real(0.15), Real(0.15), Real(0.15)), Vec3(Real(kSpeed), 0, 0));
+  const std::size_t n =
+      world->addBlock(Vec3(Real(0.05), Real(0.05), Real(0.05)),
+                      Vec3(Real(0.15), Real(0.15), Real(0.15)), Vec3(Real(kSpeed), 0, 0));
   ASSERT_EQ(n, 1000u);
   BoundaryDef walls;
   walls.localPoints = sampleContainerWalls(inner, r, kAllFaces);
@@ -474,19 +490,23 @@ TEST_P(Impact, StopsAtTheWallWithoutPassingItWhenThrownAtTenMetresPerSecond) {
   const double runTime = seconds(start);
   double px = 0;
   for (const Vec3& v : world->velocities()) px += m * double(v.x());
-  std::printf("[ measured ] %s 10 m/s impact: %llu steps, deepest centre %+.3f r past a face (bound r), "
-              "largest KE/KE0 %.6f, momentum residual at most %.2g of the momentum moved (bound %.0e), wall "
-              "impulse %.3f M v, x-momentum at the end %+.3f M v, closest centre of mass %.4f m off the wall "
-              "(bound %.4f), largest density error %.3f, run %.2f s\n",
-              GetParam(), static_cast<unsigned long long>(world->steps()), deepest / double(r), keMax / ke0,
-              worstResidual, kRelativeTol, impulse / (M * kSpeed), px / (M * kSpeed), wallX - xcmMax,
-              wallX - closestCentre, densityErrorMax, runTime);
+  std::printf(
+      "[ measured ] %s 10 m/s impact: %llu steps, deepest centre %+.3f r past a face (bound r), "
+      "largest KE/KE0 %.6f, momentum residual at most %.2g of the momentum moved (bound %.0e), "
+      "wall "
+      "impulse %.3f M v, x-momentum at the end %+.3f M v, closest centre of mass %.4f m off the "
+      "wall "
+      "(bound %.4f), largest density error %.3f, run %.2f s\n",
+      GetParam(), static_cast<unsigned long long>(world->steps()), deepest / double(r), keMax / ke0,
+      worstResidual, kRelativeTol, impulse / (M * kSpeed), px / (M * kSpeed), wallX - xcmMax,
+      wallX - closestCentre, densityErrorMax, runTime);
   EXPECT_EQ(flags & kDivergenceFlags, 0u) << "flags " << flags;
   EXPECT_TRUE(allFinite(*world));
   EXPECT_LT(deepest, double(r)) << "m: a centre went through the wall's first sample layer";
   EXPECT_LE(keMax, ke0 * (1 + kRelativeTol)) << "J: kinetic energy above the throw's";
   EXPECT_LT(worstResidual, kRelativeTol) << "fluid momentum change against −dt × wall load";
-  EXPECT_LT(xcmMax, closestCentre) << "m: the centre of mass came closer to the wall than a flattened layer";
+  EXPECT_LT(xcmMax, closestCentre)
+      << "m: the centre of mass came closer to the wall than a flattened layer";
 }
 
 INSTANTIATE_TEST_SUITE_P(Solvers, Impact, ::testing::Values("wcsph", "dfsph"), solverName);

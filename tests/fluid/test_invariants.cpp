@@ -24,7 +24,8 @@ TEST(Invariants, ApplyPermutationAbortsWhenSizesDisagree) {
   std::vector<int> data{1, 2, 3};
   const std::vector<std::uint32_t> perm{0, 1};
   // It used to return silently, leaving one array in the old order.
-  EXPECT_DEATH(applyPermutation(data, perm), "reorder.h:[0-9]+: FLOTSAM_ASSERT\\(data.size\\(\\) == perm.size\\(\\)\\) failed");
+  EXPECT_DEATH(applyPermutation(data, perm),
+               "reorder.h:[0-9]+: FLOTSAM_ASSERT\\(data.size\\(\\) == perm.size\\(\\)\\) failed");
 #else
   GTEST_SKIP() << "FLOTSAM_ASSERT is off in this build (NDEBUG without FLOTSAM_VALIDATE)";
 #endif

@@ -56,7 +56,8 @@ TYPED_TEST(KernelTest, VanishesWithItsGradientAtAndBeyondTheSupport) {
       const Real r = R * f;
       EXPECT_EQ(K.W(r), 0) << TypeParam::kName << " R=" << R << " r/R=" << f;
       const Vec3 x = Vec3(1, 2, -2).normalized() * r;
-      EXPECT_EQ(K.gradW(x, x.norm()), Vec3::Zero()) << TypeParam::kName << " R=" << R << " r/R=" << f;
+      EXPECT_EQ(K.gradW(x, x.norm()), Vec3::Zero())
+          << TypeParam::kName << " R=" << R << " r/R=" << f;
     }
   }
 }
@@ -130,14 +131,15 @@ TYPED_TEST(KernelTest, GradientMatchesCentralDifferenceOfW) {
     const TypeParam K(R);
     const Real delta = kRelStep * R;
     const double scale = double(K.W0()) / double(R);
-    for (Real f : {Real(0.01), Real(0.1), Real(0.25), Real(0.4), Real(0.6), Real(0.75),
-                   Real(0.9), Real(0.97)}) {
+    for (Real f : {Real(0.01), Real(0.1), Real(0.25), Real(0.4), Real(0.6), Real(0.75), Real(0.9),
+                   Real(0.97)}) {
       const Real r = f * R;
       const double fd = (double(K.W(r + delta)) - double(K.W(r - delta))) / (2 * double(delta));
       const Vec3 x = d * r;
       const Vec3 g = K.gradW(x, x.norm());
       // The radial component of ∇W is dW/dr.
-      EXPECT_NEAR(double(g.dot(d)), fd, kFdTol * scale) << TypeParam::kName << " R=" << R << " r/R=" << f;
+      EXPECT_NEAR(double(g.dot(d)), fd, kFdTol * scale)
+          << TypeParam::kName << " R=" << R << " r/R=" << f;
       // And ∇W has no tangential component.
       EXPECT_NEAR(double((g - g.dot(d) * d).norm()), 0, kFdTol * scale);
     }

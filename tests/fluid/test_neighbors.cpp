@@ -120,8 +120,8 @@ TEST(NeighborSearch, EqualsBruteForceWhenPointsAreUniformClusteredOrOutsideTheRe
         pairs += expected[i].size();
         if (found[i] != expected[i]) ++wrong;
       }
-      EXPECT_EQ(wrong, 0u) << c.name << " excludeSelf=" << excludeSelf << ": " << wrong
-                           << " of " << expected.size() << " lists differ";
+      EXPECT_EQ(wrong, 0u) << c.name << " excludeSelf=" << excludeSelf << ": " << wrong << " of "
+                           << expected.size() << " lists differ";
       EXPECT_GT(pairs, c.points.size()) << c.name << ": the case must have neighbours to find";
     }
 }
@@ -146,7 +146,8 @@ TEST(NeighborSearch, FindsPairsJustInsideTheRadiusWhenTheyStraddleCellBorders) {
       for (int t = int(8 * u(rng)); t > 0; --t) x1 = std::nextafter(x1, Real(-1e9));
       Vec3 p1(x1, origin.y() + Real(0.5), origin.z() + Real(0.5)), p2 = p1;
       p2.x() = x1 + radius;
-      while (!((p2 - p1).squaredNorm() < radius * radius)) p2.x() = std::nextafter(p2.x(), Real(-1e9));
+      while (!((p2 - p1).squaredNorm() < radius * radius))
+        p2.x() = std::nextafter(p2.x(), Real(-1e9));
       points.push_back(p1);
       points.push_back(p2);
     }
@@ -275,7 +276,8 @@ TEST(GridZOrder, PutsEachCellsPointsTogetherInIndexOrderWhenPointsAreClustered) 
     grid.cellOf(points[perm[k]], c);
     const std::size_t key = grid.cellKey(c);
     if (key != lastKey) {
-      EXPECT_EQ(std::find(seen.begin(), seen.end(), key), seen.end()) << "cell visited twice, at " << k;
+      EXPECT_EQ(std::find(seen.begin(), seen.end(), key), seen.end())
+          << "cell visited twice, at " << k;
       seen.push_back(key);
       lastKey = key;
     } else {

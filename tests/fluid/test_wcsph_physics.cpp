@@ -21,9 +21,9 @@ namespace flotsam {
 namespace {
 
 using test::addContainer;
+using test::createWorld;
 using test::fitLine;
 using test::Line;
-using test::createWorld;
 
 constexpr double kG = 9.81;
 constexpr double kRho0 = 1000;
@@ -58,7 +58,7 @@ TEST_P(HydrostaticTank, SettlesToHydrostaticPressureWhenLeftAtRest) {
   // brute-force evaluation on the settled state gives Σ_j m ∇W_ij ≠ 0 (a
   // zeroth-order term of −2.2% g) and Σ_j V_j x_ij,y ∂_y W_ij = 0.989 instead
   // of 1 — the known lack of first-order consistency of the symmetric form.
-  constexpr double kPressureTol = 0.05;       // relative, slope and mid-depth value
+  constexpr double kPressureTol = 0.05;         // relative, slope and mid-depth value
   constexpr double kAvgDensityErrorMax = 0.01;  // WCSPH targets (v/c)² = 1%; at rest it is far less
   // "At rest": residual sloshing and noise below 5% of the free-fall speed
   // from the fluid's height (a dam-break flow would reach about 1).
@@ -114,10 +114,11 @@ TEST_P(HydrostaticTank, SettlesToHydrostaticPressureWhenLeftAtRest) {
   const double slope = line.b / (kRho0 * kG);
   const double dMid = depth / 2;
   const double midRatio = line.at(dMid) / (kRho0 * kG * dMid);
-  std::printf("[ tank %s ] n=%zu steps=%llu depth=%.4f dp/dd=%.4f ρ0g p(d_mid)=%.4f ρ0g d_mid "
-              "avg ρ err=%.4f%% max speed=%.4f m/s\n",
-              tc.name, n, static_cast<unsigned long long>(world->steps()), depth, slope, midRatio,
-              100 * last.avgDensityError, last.maxSpeed);
+  std::printf(
+      "[ tank %s ] n=%zu steps=%llu depth=%.4f dp/dd=%.4f ρ0g p(d_mid)=%.4f ρ0g d_mid "
+      "avg ρ err=%.4f%% max speed=%.4f m/s\n",
+      tc.name, n, static_cast<unsigned long long>(world->steps()), depth, slope, midRatio,
+      100 * last.avgDensityError, last.maxSpeed);
   EXPECT_NEAR(slope, 1.0, kPressureTol) << "dp/dd over ρ0 g";
   EXPECT_NEAR(midRatio, 1.0, kPressureTol) << "p at mid-depth over ρ0 g d_mid, d_mid = " << dMid;
 }
@@ -149,10 +150,10 @@ struct DamCase {
 };
 void PrintTo(const DamCase& c, std::ostream* os) { *os << c.name; }
 
-constexpr double kDamWidth = 0.1;           // a, m
+constexpr double kDamWidth = 0.1;             // a, m
 constexpr double kDamHeight = 2 * kDamWidth;  // H = 2a, m
-constexpr double kDamEndTime = 0.35;        // s; the front reaches the far wall near 0.25 s
-constexpr double kFrontWindow = 0.01;       // s between front samples
+constexpr double kDamEndTime = 0.35;          // s; the front reaches the far wall near 0.25 s
+constexpr double kFrontWindow = 0.01;         // s between front samples
 
 struct DamResult {
   std::size_t particles = 0;
@@ -197,7 +198,8 @@ const DamResult& simulateDamBreak(const DamCase& dc) {
   double nextSample = kFrontWindow;
   while (world->time() < kDamEndTime - 1e-9) {
     // Land exactly on the sample times so that Z(T) is read, not extrapolated.
-    const StepStats stats = world->step({.dtLimit = nextSample - world->time(), .threads = kThreads});
+    const StepStats stats =
+        world->step({.dtLimit = nextSample - world->time(), .threads = kThreads});
     res.flags |= stats.flags;
     for (const Vec3& x : world->positions()) {
       const double past = (inner.lo - x).cwiseMax(x - inner.hi).maxCoeff();
@@ -236,7 +238,8 @@ TEST_P(DamBreak, SurgeFrontFollowsMartinMoyceWhenColumnCollapses) {
   const DamCase dc = GetParam();
   const DamResult& res = simulateDamBreak(dc);
   ASSERT_GT(res.particles, 500u);
-  EXPECT_EQ(res.flags & (kStepNonFinite | kStepEscaped | kStepDtCollapsed), 0u) << "flags " << res.flags;
+  EXPECT_EQ(res.flags & (kStepNonFinite | kStepEscaped | kStepDtCollapsed), 0u)
+      << "flags " << res.flags;
 
   const double a = kDamWidth, H = kDamHeight;
   double fastest = 0;
@@ -288,12 +291,10 @@ TEST_P(DamBreak, KeepsEveryParticleInsideTheWallSamplesWhenColumnCollapses) {
   std::printf("  deepest centre past a face: %.3f r\n", res.worstPenetration / dc.radius);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Resolutions, DamBreak,
-    ::testing::Values(
-        DamCase{"r5mm", Real(0.005), Real(0.05)},
-        DamCase{"r2_5mm", Real(0.0025), Real(0.02)}),
-    [](const auto& info) { return std::string(info.param.name); });
+INSTANTIATE_TEST_SUITE_P(Resolutions, DamBreak,
+                         ::testing::Values(DamCase{"r5mm", Real(0.005), Real(0.05)},
+                                           DamCase{"r2_5mm", Real(0.0025), Real(0.02)}),
+                         [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace
 }  // namespace flotsam

@@ -91,7 +91,8 @@ TEST(FluidDefCheck, RefusesOtherOutOfRangeSettingsAndNamesEachField) {
       {"dt_max", [](FluidDef& d) { d.dtMax = -1; }},
       {"max_iterations", [](FluidDef& d) { d.maxIterations = 0; }},
       {"max_divergence_error", [](FluidDef& d) { d.maxDivergenceError = 0; }},
-      {"max_divergence_error", [](FluidDef& d) { d.maxDivergenceError = std::numeric_limits<Real>::quiet_NaN(); }},
+      {"max_divergence_error",
+       [](FluidDef& d) { d.maxDivergenceError = std::numeric_limits<Real>::quiet_NaN(); }},
       {"gravity", [](FluidDef& d) { d.gravity.x() = std::numeric_limits<Real>::infinity(); }},
   };
   for (const Case& c : cases) {
@@ -102,7 +103,9 @@ TEST(FluidDefCheck, RefusesOtherOutOfRangeSettingsAndNamesEachField) {
   }
 }
 
-std::vector<Vec3> someSamples() { return sampleBoxSurface(Aabb{Vec3::Zero(), Vec3::Constant(Real(0.1))}, Real(0.02), kAllFaces); }
+std::vector<Vec3> someSamples() {
+  return sampleBoxSurface(Aabb{Vec3::Zero(), Vec3::Constant(Real(0.1))}, Real(0.02), kAllFaces);
+}
 
 TEST(BoundaryHandles, AreNonNullAndDistinctWhenAdded) {
   auto world = createWorld(validDef());
@@ -151,7 +154,8 @@ TEST(BoundaryHandles, StayStaleWhenTheirSlotIsReused) {
   EXPECT_EQ(world->load(old), std::nullopt);
   EXPECT_FALSE(world->setRigidState(old, RigidState{}));
   EXPECT_FALSE(world->removeBoundary(old));
-  EXPECT_TRUE(world->load(reused).has_value()) << "removing through the old handle must not touch the new set";
+  EXPECT_TRUE(world->load(reused).has_value())
+      << "removing through the old handle must not touch the new set";
   EXPECT_TRUE(world->setRigidState(reused, RigidState{}));
 }
 
@@ -255,8 +259,8 @@ TEST(ComputeDensities, MatchesBruteForceSumsWhenCalledAfterParticlesMoved) {
     worst = std::max(worst, diff / rho);
     if (diff > kSumRelTol * rho) ++wrong;
   }
-  EXPECT_EQ(wrong, 0u) << wrong << " of " << x.size() << " densities differ; worst by "
-                       << worst << " relative";
+  EXPECT_EQ(wrong, 0u) << wrong << " of " << x.size() << " densities differ; worst by " << worst
+                       << " relative";
 }
 
 TEST(Stepping, AdvancesTimeByTheReportedStepWhenAdaptive) {
@@ -310,12 +314,12 @@ TEST(Confinement, PutsAnEscapedCentreBackOnTheFaceAndStopsItsOutwardMotion) {
   EXPECT_EQ(stats.rescuedParticles, 1u);
   const Vec3 x = world->positions()[0];
   const Vec3 v = world->velocities()[0];
-  EXPECT_EQ(x.x(), 0);                                   // back on the face
-  EXPECT_EQ(v.x(), 0);                                   // no motion into the wall
-  EXPECT_FLOAT_EQ(x.y(), Real(0.5) + Real(0.02));        // tangential motion kept
+  EXPECT_EQ(x.x(), 0);                             // back on the face
+  EXPECT_EQ(v.x(), 0);                             // no motion into the wall
+  EXPECT_FLOAT_EQ(x.y(), Real(0.5) + Real(0.02));  // tangential motion kept
   EXPECT_EQ(v.y(), v0.y());
   EXPECT_EQ(v.z(), v0.z());
-  EXPECT_EQ(world->step({}).rescuedParticles, 0u);       // moving along the face: inside
+  EXPECT_EQ(world->step({}).rescuedParticles, 0u);  // moving along the face: inside
 }
 
 }  // namespace

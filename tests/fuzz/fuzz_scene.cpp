@@ -69,13 +69,21 @@ double estimatedParticles(const Scene& scene) {
     const ShapeSettings& s = b.shape;
     double size = 0;  // a length that bounds the shape, m
     switch (s.type) {
-      case ShapeType::Box: size = 2 * s.halfExtents.maxCoeff(); break;
-      case ShapeType::Sphere: size = 2 * s.radius; break;
+      case ShapeType::Box:
+        size = 2 * s.halfExtents.maxCoeff();
+        break;
+      case ShapeType::Sphere:
+        size = 2 * s.radius;
+        break;
       case ShapeType::Capsule:
-      case ShapeType::Cylinder: size = 2 * s.radius + s.height; break;
+      case ShapeType::Cylinder:
+        size = 2 * s.radius + s.height;
+        break;
       // The shipped meshes fit in a metre; other files are read, not built.
       case ShapeType::Convex:
-      case ShapeType::Mesh: size = s.scale.cwiseAbs().maxCoeff(); break;
+      case ShapeType::Mesh:
+        size = s.scale.cwiseAbs().maxCoeff();
+        break;
     }
     n += surfaceSamples(6 * size * size, r);
   }

@@ -22,7 +22,8 @@ char extensionByte(const std::string& ext) {
   return 0;
 }
 
-void put(const fs::path& dir, const std::string& name, const std::string& ext, const std::string& bytes) {
+void put(const fs::path& dir, const std::string& name, const std::string& ext,
+         const std::string& bytes) {
   std::ofstream(dir / (name + "." + ext), std::ios::binary) << extensionByte(ext) << bytes;
 }
 
@@ -36,7 +37,8 @@ int main(int argc, char** argv) {
   const fs::path assets = argv[1], out = argv[2];
   fs::create_directories(out);
   for (const auto& entry : fs::directory_iterator(assets)) {
-    const std::string ext = entry.path().extension().string().substr(entry.path().extension().empty() ? 0 : 1);
+    const std::string ext =
+        entry.path().extension().string().substr(entry.path().extension().empty() ? 0 : 1);
     if (ext == "cpp" || entry.file_size() > 32 * 1024) continue;
     std::ifstream in(entry.path(), std::ios::binary);
     std::ostringstream s;
@@ -52,12 +54,17 @@ int main(int argc, char** argv) {
   put(out, "tet_ascii", "ply", flotsam::test::plyFile(PlyFormat::Ascii));
   put(out, "tet_le", "ply", flotsam::test::plyFile(PlyFormat::BinaryLittle));
   put(out, "tet_be", "ply", flotsam::test::plyFile(PlyFormat::BinaryBig));
-  put(out, "lie_vertices_le", "ply", flotsam::test::plyFile(PlyFormat::BinaryLittle, {.vertexCount = 2000000000}));
-  put(out, "lie_vertices_ascii", "ply", flotsam::test::plyFile(PlyFormat::Ascii, {.vertexCount = 2000000000}));
-  put(out, "lie_list_le", "ply", flotsam::test::plyFile(PlyFormat::BinaryLittle, {.firstListLength = 2000000000}));
-  put(out, "lie_list_ascii", "ply", flotsam::test::plyFile(PlyFormat::Ascii, {.firstListLength = 2000000000}));
+  put(out, "lie_vertices_le", "ply",
+      flotsam::test::plyFile(PlyFormat::BinaryLittle, {.vertexCount = 2000000000}));
+  put(out, "lie_vertices_ascii", "ply",
+      flotsam::test::plyFile(PlyFormat::Ascii, {.vertexCount = 2000000000}));
+  put(out, "lie_list_le", "ply",
+      flotsam::test::plyFile(PlyFormat::BinaryLittle, {.firstListLength = 2000000000}));
+  put(out, "lie_list_ascii", "ply",
+      flotsam::test::plyFile(PlyFormat::Ascii, {.firstListLength = 2000000000}));
   put(out, "tet", "stl", flotsam::test::stlFile());
   put(out, "lie_count", "stl", flotsam::test::stlFile(100000000));
-  for (const auto& m : flotsam::test::degenerateMeshes()) put(out, "degenerate_" + m.name, "obj", m.bytes);
+  for (const auto& m : flotsam::test::degenerateMeshes())
+    put(out, "degenerate_" + m.name, "obj", m.bytes);
   return 0;
 }

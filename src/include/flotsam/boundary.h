@@ -43,10 +43,10 @@ struct BoundaryDef {
 /// Pose and velocity of a rigid set for the coming step, and, for a body
 /// the pressure solver may couple strongly, how it responds to a force.
 struct RigidState {
-  Quat rotation = Quat::Identity();   ///< body frame to world
-  Vec3 translation = Vec3::Zero();    ///< origin of the body frame (its centre of mass), m
-  Vec3 linearVelocity = Vec3::Zero(); ///< velocity of the frame origin, m/s
-  Vec3 angularVelocity = Vec3::Zero();///< rad/s, world frame
+  Quat rotation = Quat::Identity();     ///< body frame to world
+  Vec3 translation = Vec3::Zero();      ///< origin of the body frame (its centre of mass), m
+  Vec3 linearVelocity = Vec3::Zero();   ///< velocity of the frame origin, m/s
+  Vec3 angularVelocity = Vec3::Zero();  ///< rad/s, world frame
 
   /// Strong coupling (DFSPH, after Gissler et al. 2019): a set with a
   /// nonzero response is a free body whose velocity the pressure solve

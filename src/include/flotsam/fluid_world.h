@@ -33,11 +33,11 @@ struct WorldState;  // the particles and the step's scratch, defined in the core
 
 /// Defaults of the solver settings that FluidDef and the scene format share
 /// (the scene reader's SimulationSettings reads these): one place for each.
-inline constexpr double kDefaultCfl = 0.4;                  ///< CFL number
-inline constexpr double kDefaultDtMax = 0.005;              ///< largest time step, s
-inline constexpr int kDefaultMaxIterations = 100;           ///< iteration cap of iterative solvers
-inline constexpr double kDefaultMaxDensityError = 0.001;    ///< fraction of ρ0
-inline constexpr double kDefaultMaxDivergenceError = 0.001; ///< fraction of ρ0 per step
+inline constexpr double kDefaultCfl = 0.4;                   ///< CFL number
+inline constexpr double kDefaultDtMax = 0.005;               ///< largest time step, s
+inline constexpr int kDefaultMaxIterations = 100;            ///< iteration cap of iterative solvers
+inline constexpr double kDefaultMaxDensityError = 0.001;     ///< fraction of ρ0
+inline constexpr double kDefaultMaxDivergenceError = 0.001;  ///< fraction of ρ0 per step
 /// Least expected speed from which the WCSPH stiffness is derived, m/s: the
 /// speed assumed when nothing can move (no gravity, no initial velocity).
 inline constexpr double kMinExpectedSpeed = 0.1;
@@ -122,10 +122,12 @@ struct FluidDef {
 /// What went wrong in a step, each naming the setting to change.
 enum StepFlag : std::uint32_t {
   kStepOk = 0,
-  kStepNonFinite = 1u << 0,         ///< NaN or inf in positions or velocities: lower dt_max or cfl
-  kStepEscaped = 1u << 1,           ///< fluid left the domain in bulk: lower cfl, raise stiffness
-  kStepDtCollapsed = 1u << 2,       ///< adaptive step fell below 1e-6 of a healthy fluid's (dt_max, the CFL step at the expected speed): the fluid blew up
-  kStepSolverNotConverged = 1u << 3,///< iterative solver hit max_iterations
+  kStepNonFinite = 1u << 0,  ///< NaN or inf in positions or velocities: lower dt_max or cfl
+  kStepEscaped = 1u << 1,    ///< fluid left the domain in bulk: lower cfl, raise stiffness
+  kStepDtCollapsed =
+      1u
+      << 2,  ///< adaptive step fell below 1e-6 of a healthy fluid's (dt_max, the CFL step at the expected speed): the fluid blew up
+  kStepSolverNotConverged = 1u << 3,  ///< iterative solver hit max_iterations
 };
 
 /// Wall time of a step's phases, s (steady clock), for profiling.
@@ -139,20 +141,20 @@ struct StepTimes {
 
 /// Figures of the last step.
 struct StepStats {
-  double dt = 0;                 ///< s
-  int solverIterations = 0;      ///< pressure solver iterations (1 for WCSPH)
+  double dt = 0;             ///< s
+  int solverIterations = 0;  ///< pressure solver iterations (1 for WCSPH)
   /// Of solverIterations, those of DFSPH's divergence solve (0 for WCSPH);
   /// the rest are its constant-density solve's.
   int divergenceIterations = 0;
-  double avgDensityError = 0;    ///< mean of max(0, ρ−ρ0)/ρ0 over fluid particles
-  double maxDensityError = 0;    ///< max of the same
-  double maxSpeed = 0;           ///< m/s, after the step
-  double kineticEnergy = 0;      ///< J, after the step
+  double avgDensityError = 0;  ///< mean of max(0, ρ−ρ0)/ρ0 over fluid particles
+  double maxDensityError = 0;  ///< max of the same
+  double maxSpeed = 0;         ///< m/s, after the step
+  double kineticEnergy = 0;    ///< J, after the step
   std::size_t escapedParticles = 0;
-  std::size_t rescuedParticles = 0;        ///< put back inside the confinement this step
-  std::size_t activeBoundaryParticles = 0; ///< boundary samples in this step's search
+  std::size_t rescuedParticles = 0;         ///< put back inside the confinement this step
+  std::size_t activeBoundaryParticles = 0;  ///< boundary samples in this step's search
   std::uint32_t flags = kStepOk;
-  StepTimes times;                         ///< where the step's wall time went
+  StepTimes times;  ///< where the step's wall time went
 };
 
 /// Dependencies of a step, passed in rather than taken from globals.

@@ -26,7 +26,8 @@ enum BoxFace : std::uint32_t {
 
 /// Samples the chosen faces of `box` on a grid no coarser than `spacing` (m)
 /// along each edge, edges and corners included once.
-[[nodiscard]] std::vector<Vec3> sampleBoxSurface(const Aabb& box, Real spacing, std::uint32_t faces);
+[[nodiscard]] std::vector<Vec3> sampleBoxSurface(const Aabb& box, Real spacing,
+                                                 std::uint32_t faces);
 
 /// Boundary samples for the walls of a container whose fluid lives inside
 /// `inner`, for fluid particles of radius r. Two layers of samples lie outside

@@ -53,10 +53,10 @@ class PreviewRenderer {
 
   int m_width;
   int m_height;
-  double m_scale = 1;      ///< pixels per metre
-  double m_originX = 0;    ///< pixel x of world x = 0
-  double m_originY = 0;    ///< pixel y of world y = 0 (y grows downwards in the image)
-  double m_discRadius = 1; ///< pixels
+  double m_scale = 1;       ///< pixels per metre
+  double m_originX = 0;     ///< pixel x of world x = 0
+  double m_originY = 0;     ///< pixel y of world y = 0 (y grows downwards in the image)
+  double m_discRadius = 1;  ///< pixels
   Real m_speedScale = 1;
   std::vector<std::uint8_t> m_rgb;
   std::vector<float> m_depth;  ///< z of the fluid or solid drawn at each pixel

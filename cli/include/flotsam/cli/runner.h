@@ -58,18 +58,19 @@ enum class RunStatus {
 
 /// Figures of a run, as written to summary.json.
 struct RunSummary {
-  double wallSeconds = 0;          ///< wall-clock time of the whole run, s
-  double simulatedSeconds = 0;     ///< simulated time reached, s
-  std::uint64_t steps = 0;         ///< time steps taken
-  std::size_t fluidParticles = 0;  ///< fluid particles
+  double wallSeconds = 0;             ///< wall-clock time of the whole run, s
+  double simulatedSeconds = 0;        ///< simulated time reached, s
+  std::uint64_t steps = 0;            ///< time steps taken
+  std::size_t fluidParticles = 0;     ///< fluid particles
   std::size_t boundaryParticles = 0;  ///< boundary samples of all sets
-  double avgSolverIterations = 0;  ///< mean pressure-solver iterations per step
+  double avgSolverIterations = 0;     ///< mean pressure-solver iterations per step
   /// Of avgSolverIterations, DFSPH's divergence solve's (0 for WCSPH).
   double avgDivergenceIterations = 0;
-  double avgDensityError = 0;      ///< time average (weighted by dt) of the per-step average density error
-  double maxDensityError = 0;      ///< largest per-step maximum density error
-  int threads = 0;                 ///< OpenMP threads used
-  std::uint64_t frames = 0;        ///< output frames (fluid.csv rows) written
+  double avgDensityError =
+      0;  ///< time average (weighted by dt) of the per-step average density error
+  double maxDensityError = 0;          ///< largest per-step maximum density error
+  int threads = 0;                     ///< OpenMP threads used
+  std::uint64_t frames = 0;            ///< output frames (fluid.csv rows) written
   std::uint64_t unconvergedSteps = 0;  ///< steps whose iterative solver stopped at max_iterations
   /// Where the wall time went, s: fluid steps, the coupling's own work in
   /// Bullet's ticks (poses, loads, sub-cycling), the rest of Bullet's

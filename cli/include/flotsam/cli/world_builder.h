@@ -90,7 +90,6 @@ struct BodyPose {
 /// raise the WCSPH stiffness derived from drop heights (FluidDef::expectedSpeed).
 /// `threads` and `onFluidStep` go to the coupling (coupling::CouplingDef).
 [[nodiscard]] SceneWorldResult buildSceneWorld(
-    const Scene& scene, int threads = 0,
-    std::function<void(const StepStats&)> onFluidStep = {});
+    const Scene& scene, int threads = 0, std::function<void(const StepStats&)> onFluidStep = {});
 
 }  // namespace flotsam::cli

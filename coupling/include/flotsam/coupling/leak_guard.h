@@ -70,7 +70,7 @@ class ConvexSupport {
     Vec3 normal;  // outward, unit
     Real offset;  // normal · x = offset on the face
   };
-  std::vector<Plane> m_planes;        // hull faces
+  std::vector<Plane> m_planes;             // hull faces
   const btConvexShape* m_shape = nullptr;  // borrowed: Kind::Bullet
   Vec3 m_centre = Vec3::Zero();
   Aabb m_bounds;

@@ -22,7 +22,7 @@ namespace flotsam::coupling {
 /// from outside (the right-hand normal points out of the solid), as OBJ, STL
 /// and glTF have them.
 struct TriangleMesh {
-  std::vector<Vec3> vertices;                        ///< m
+  std::vector<Vec3> vertices;                           ///< m
   std::vector<std::array<std::uint32_t, 3>> triangles;  ///< indices into vertices
 };
 
@@ -57,9 +57,9 @@ std::size_t weldVertices(TriangleMesh& mesh, Real tolerance);
 
 /// Result of checkClosed: how the triangles share their edges.
 struct MeshTopology {
-  std::size_t edges = 0;            ///< distinct undirected edges
-  std::size_t boundaryEdges = 0;    ///< edges of exactly one triangle (holes, open rims)
-  std::size_t nonManifoldEdges = 0; ///< edges of three or more triangles
+  std::size_t edges = 0;             ///< distinct undirected edges
+  std::size_t boundaryEdges = 0;     ///< edges of exactly one triangle (holes, open rims)
+  std::size_t nonManifoldEdges = 0;  ///< edges of three or more triangles
   /// Edges of two triangles that run the same way along them: neighbours
   /// with opposite winding (one of them flipped).
   std::size_t misorientedEdges = 0;
@@ -79,8 +79,8 @@ struct MeshTopology {
 
 /// Mass properties of a solid of uniform density bounded by a mesh.
 struct MassProperties {
-  Real volume = 0;               ///< m³; negative when the mesh is inside out
-  Real mass = 0;                 ///< kg, density × volume
+  Real volume = 0;                   ///< m³; negative when the mesh is inside out
+  Real mass = 0;                     ///< kg, density × volume
   Vec3 centreOfMass = Vec3::Zero();  ///< m, mesh frame
   /// Inertia tensor about the centre of mass, mesh axes, kg·m². Symmetric.
   Mat3 inertia = Mat3::Zero();

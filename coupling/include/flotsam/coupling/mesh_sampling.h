@@ -33,9 +33,9 @@ struct MeshSamplingDef {
 
 /// What sampleMesh made.
 struct MeshSamples {
-  std::vector<Vec3> points;      ///< m, mesh frame, no two closer than 0.002 r
-  bool inside = false;           ///< true: two layers inside; false: on the surface
-  std::size_t surfacePoints = 0; ///< points on the surface the layers were grown from
+  std::vector<Vec3> points;       ///< m, mesh frame, no two closer than 0.002 r
+  bool inside = false;            ///< true: two layers inside; false: on the surface
+  std::size_t surfacePoints = 0;  ///< points on the surface the layers were grown from
   /// Samples placed midway across a feature thinner than twice their depth
   /// (see sampleMesh).
   std::size_t collapsed = 0;
@@ -87,7 +87,6 @@ struct MeshSamples {
 /// nullopt and a message in `error` for r not finite and > 0, an empty mesh,
 /// a non-finite vertex, or Inside for a mesh that is not closed.
 [[nodiscard]] std::optional<MeshSamples> sampleMesh(const TriangleMesh& mesh,
-                                                    const MeshSamplingDef& def,
-                                                    std::string* error);
+                                                    const MeshSamplingDef& def, std::string* error);
 
 }  // namespace flotsam::coupling
