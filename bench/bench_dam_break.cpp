@@ -146,7 +146,7 @@ struct RunResult {
 bool runOnce(const Options& o, RunResult& out, std::string* error) {
   auto world = buildDamBreak(Real(o.radius), error);
   if (!world) return false;
-  const flotsam::StepContext ctx{0, o.threads};
+  const flotsam::StepContext ctx{.threads = o.threads};
   double errorSum = 0;
   // Only the stepping loop is timed: building the world (lattice fill,
   // wall sampling) is not what a scene costs per simulated second. The first

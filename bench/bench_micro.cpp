@@ -95,9 +95,11 @@ void BM_NeighborSearch(benchmark::State& state) {
   // build their storage is reused, so allocation is not what is timed.
   flotsam::UniformGrid grid;
   flotsam::NeighborLists lists;
+  flotsam::ThreadPool pool(threads);
+  const flotsam::Parallel par(&pool.taskSystem());
   for (auto _ : state) {
-    grid.build(points, kSupport, region, false);
-    flotsam::buildNeighborLists(grid, points, points, kSupport, true, lists, threads);
+    grid.build(points, kSupport, region, false, std::size_t(1) << 24, par);
+    flotsam::buildNeighborLists(grid, points, points, kSupport, true, lists, par);
     benchmark::DoNotOptimize(lists.indices.data());
     benchmark::ClobberMemory();
   }
@@ -131,7 +133,7 @@ void BM_WcsphStep(benchmark::State& state) {
   walls.reportLoad = false;
   world->addBoundary(walls);
 
-  const flotsam::StepContext ctx{0, threads};
+  const flotsam::StepContext ctx{.threads = threads};
   std::uint32_t flags = 0;
   for (int k = 0; k < kWarmupSteps; ++k) flags |= world->step(ctx).flags;
   for (auto _ : state) {
@@ -150,7 +152,8 @@ void BM_WcsphStep(benchmark::State& state) {
   flotsam::UniformGrid grid;
   flotsam::NeighborLists lists;
   grid.build(points, world->supportRadius(), boundsOf(points), false);
-  flotsam::buildNeighborLists(grid, points, points, world->supportRadius(), true, lists, threads);
+  flotsam::buildNeighborLists(grid, points, points, world->supportRadius(), true, lists,
+                              flotsam::Parallel());
   setCounters(state, points.size(), world->boundaryParticleCount(), lists.indices.size());
 }
 

@@ -115,7 +115,7 @@ void stepDirectly(const Scene& scene, int threads, int warmup, int steps, Measur
   flotsam::FluidWorld& world = *built.value->world;
   m.fluidParticles = double(world.particleCount());
   m.boundaryParticles = double(world.boundaryParticleCount());
-  const flotsam::StepContext context{0, threads};
+  const flotsam::StepContext context{.threads = threads};
   for (int k = 0; k < warmup; ++k)
     if (world.step(context).flags & kDivergenceFlags) {
       m.status = "diverged";

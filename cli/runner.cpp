@@ -395,7 +395,7 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
       }
       const double before = world.time();
       const auto stepStart = Clock::now();
-      onFluidStep(world.step(StepContext{limit, threads}));
+      onFluidStep(world.step({.dtLimit = limit, .threads = threads}));
       summary.fluidSeconds += secondsSince(stepStart);
       std::uint32_t bad = stats.flags & kDivergenceFlags;
       if (!(world.time() > before)) bad |= kStepDtCollapsed;

@@ -16,6 +16,7 @@ add_library(flotsam_fluid
   time_step.cpp
   diagnostics.cpp
   fluid_world.cpp
+  thread_pool.cpp
 )
 add_library(flotsam::fluid ALIAS flotsam_fluid)
 set_target_properties(flotsam_fluid PROPERTIES EXPORT_NAME fluid POSITION_INDEPENDENT_CODE ON)
@@ -25,7 +26,7 @@ target_include_directories(flotsam_fluid PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # The private headers, by their path under src/ ("boundary/boundary_sets.h").
 target_include_directories(flotsam_fluid PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(flotsam_fluid PUBLIC Eigen3::Eigen PRIVATE OpenMP::OpenMP_CXX)
+target_link_libraries(flotsam_fluid PUBLIC Eigen3::Eigen Threads::Threads)
 if(FLOTSAM_DOUBLE)
   target_compile_definitions(flotsam_fluid PUBLIC FLOTSAM_DOUBLE)
 endif()

@@ -8,8 +8,7 @@
 namespace flotsam {
 
 void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support, Real mass,
-                                  int threads) {
-  const int nthreads = threads > 0 ? threads : 0;
+                                  const Parallel& par) {
   const std::size_t n = s.x.size();
   const Real m = mass;
   s.volume.resize(n);
@@ -17,8 +16,7 @@ void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support
   resizeWithoutCopy(s.boundaryGradScale, s.boundaryNbrs.indices.size());
   visitKernel(kernel, support, [&](const auto& K) {
     const Real w0 = K.W0();
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-    for (std::size_t i = 0; i < n; ++i) {
+    par.forEach(n, [&](std::size_t i) {
       const Vec3 xi = s.x[i];
       Real fluid = w0;
       for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
@@ -36,7 +34,7 @@ void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support
       }
       s.rho[i] = m * fluid + solid;
       s.volume[i] = m / s.rho[i];
-    }
+    });
   });
 }
 

@@ -1,5 +1,6 @@
 #pragma once
 // Private to the fluid core: densities from the step's neighbour lists.
+#include "parallel.h"
 
 #include <flotsam/kernels.h>
 #include <flotsam/real.h>
@@ -11,9 +12,9 @@ struct WorldState;
 /// ρ_i = m W(0) + Σ_j m W_ij + Σ_b Ψ_b W_ib (Akinci et al. 2012, eq. 6)
 /// into s.rho, m/ρ_i into s.volume, and each pair's dW/dr / r into
 /// s.fluidGradScale and s.boundaryGradScale, from one distance per pair.
-/// `mass` is a fluid particle's, kg; `threads` ≤ 0 uses OpenMP's default.
+/// `mass` is a fluid particle's, kg; the loops run on `par`.
 void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support, Real mass,
-                                  int threads);
+                                  const Parallel& par);
 
 /// Σ_k W(x_k) over the rest lattice (spacing 2r) around a particle, itself
 /// included, 1/m³: the particle mass is ρ0 over it, so that a block at rest

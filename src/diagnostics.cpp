@@ -19,15 +19,14 @@ std::uint64_t fnv1a(std::uint64_t h, const void* data, std::size_t bytes) {
 }
 }  // namespace
 
-void diagnose(WorldState& s, const FluidDef& def, Real mass, StepStats& stats, int threads) {
+void diagnose(WorldState& s, const FluidDef& def, Real mass, StepStats& stats,
+              const Parallel& par) {
   const std::size_t n = s.x.size();
   const double rho0 = def.restDensity;
   constexpr std::size_t kBlock = 4096;
   const std::size_t blocks = (n + kBlock - 1) / kBlock;
   s.diagnosticBlocks.resize(blocks);
-  const int nthreads = threads > 0 ? threads : 0;
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-  for (std::size_t blk = 0; blk < blocks; ++blk) {
+  par.forEach(blocks, [&](std::size_t blk) {
     DiagnosticBlock d;
     for (std::size_t i = blk * kBlock; i < std::min(n, (blk + 1) * kBlock); ++i) {
       const double err = std::max(0.0, (double(s.rho[i]) - rho0) / rho0);
@@ -40,7 +39,7 @@ void diagnose(WorldState& s, const FluidDef& def, Real mass, StepStats& stats, i
       if (def.domain && !def.domain->contains(s.x[i])) ++d.escaped;
     }
     s.diagnosticBlocks[blk] = d;
-  }
+  });
   double sumErr = 0, maxErr = 0, ke = 0, v2max = 0;
   bool finite = true;
   std::size_t escaped = 0;

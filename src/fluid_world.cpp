@@ -159,34 +159,36 @@ std::span<const Vec3> FluidWorld::boundaryPositions(BoundaryId id) const {
   return set->world;
 }
 
-void FluidWorld::prepareStep(int threads, StepTimes* times) {
+void FluidWorld::prepareStep(const TaskSystem& tasks, StepTimes* times) {
+  const Parallel par(&tasks);
   const auto searchStart = Clock::now();
   WorldState& s = *m_s;
   const Real support = supportRadius();
   if (m_def.reorderInterval > 0 && m_steps % std::uint64_t(m_def.reorderInterval) == 0)
     reorderParticles(s, support);
-  if (s.staticVolumesDirty) updateStaticVolumes(s, m_def.kernel, support, threads);
+  if (s.staticVolumesDirty) updateStaticVolumes(s, m_def.kernel, support, par);
 
   const Aabb bounds = finiteBounds(s.x);
   s.fluidBounds = bounds;
   const Aabb reach = bounds.inflated(support);
-  gatherBoundarySamples(s, m_def.restDensity, reach, threads);
+  gatherBoundarySamples(s, m_def.restDensity, reach, par);
 
   constexpr std::size_t kMaxCells = std::size_t(1) << 24;
-  s.fluidGrid.build(s.x, support, bounds, false, kMaxCells, threads);
-  s.boundaryGrid.build(s.bx, support, reach, true, kMaxCells, threads);
-  buildNeighborLists(s.fluidGrid, s.x, s.x, support, true, s.fluidNbrs, threads);
-  buildNeighborLists(s.boundaryGrid, s.bx, s.x, support, false, s.boundaryNbrs, threads);
+  s.fluidGrid.build(s.x, support, bounds, false, kMaxCells, par);
+  s.boundaryGrid.build(s.bx, support, reach, true, kMaxCells, par);
+  buildNeighborLists(s.fluidGrid, s.x, s.x, support, true, s.fluidNbrs, par);
+  buildNeighborLists(s.boundaryGrid, s.bx, s.x, support, false, s.boundaryNbrs, par);
   const auto densityStart = Clock::now();
   if (times) times->search = secondsBetween(searchStart, densityStart);
 
-  computeDensitiesAndGradients(s, m_def.kernel, support, m_mass, threads);
+  computeDensitiesAndGradients(s, m_def.kernel, support, m_mass, par);
   if (times) times->density = secondsBetween(densityStart, Clock::now());
 }
 
-void FluidWorld::computeDensities(int threads) { prepareStep(threads); }
+void FluidWorld::computeDensities(int threads) { prepareStep(taskSystem({.threads = threads})); }
 
-void FluidWorld::computeNonPressure(double dt, int threads) {
+void FluidWorld::computeNonPressure(double dt, const TaskSystem& tasks) {
+  const Parallel par(&tasks);
   WorldState& s = *m_s;
   NonPressureParams params;
   params.gravity = m_def.gravity;
@@ -195,8 +197,8 @@ void FluidWorld::computeNonPressure(double dt, int threads) {
   params.boundaryViscosity = m_def.boundaryViscosity;
   params.surfaceTension = m_def.surfaceTension;
   params.smoothingLength = 2 * m_def.particleRadius;
-  computeNonPressureAccelerations(m_def.kernel, supportRadius(), params, s, threads);
-  limitFreeBodyFriction(params, m_mass, Real(dt), s, threads);
+  computeNonPressureAccelerations(m_def.kernel, supportRadius(), params, s, par);
+  limitFreeBodyFriction(params, m_mass, Real(dt), s, par);
 }
 
 Real FluidWorld::stiffness() const {
@@ -204,9 +206,22 @@ Real FluidWorld::stiffness() const {
   return m_def.stiffness > 0 ? m_def.stiffness : deriveStiffness(m_def, *m_s);
 }
 
-double FluidWorld::nextTimeStep() const {
-  if (m_def.fixedDt > 0) return m_def.fixedDt;
-  return chooseTimeStep(m_def, *m_s, m_solver->maxTimeStep(*this));
+double FluidWorld::nextTimeStep(const StepContext& ctx) const {
+  double dt = m_def.fixedDt > 0
+                  ? m_def.fixedDt
+                  : chooseTimeStep(m_def, *m_s, m_solver->maxTimeStep(*this), ctx.stretchCfl);
+  if (ctx.dtLimit > 0) dt = std::min(dt, ctx.dtLimit);
+  return dt;
+}
+
+const TaskSystem& FluidWorld::taskSystem(const StepContext& ctx) {
+  if (ctx.tasks) return *ctx.tasks;
+  const int threads = ctx.threads > 0 ? ctx.threads : defaultThreadCount();
+  if (!m_pool || m_pool->threadCount() != threads) {
+    m_pool.reset();  // its threads end before the new pool's start
+    m_pool = std::make_unique<ThreadPool>(threads);
+  }
+  return m_pool->taskSystem();
 }
 
 StepStats FluidWorld::step(const StepContext& ctx) {
@@ -215,30 +230,33 @@ StepStats FluidWorld::step(const StepContext& ctx) {
     m_stiffness = m_def.stiffness > 0 ? m_def.stiffness : deriveStiffness(m_def, *m_s);
     m_solver->initialize(*this, *m_s);
   }
-  prepareStep(ctx.threads, &stats.times);
+  const TaskSystem& tasks = taskSystem(ctx);
+  const Parallel par(&tasks);
+  prepareStep(tasks, &stats.times);
   double dt = nextTimeStep();
   if (m_def.fixedDt <= 0 && dt < kCollapsedDtFraction * healthyTimeStep(m_def, m_stiffness))
     stats.flags |= kStepDtCollapsed;
+  if (ctx.stretchCfl > 0) dt = nextTimeStep({.stretchCfl = ctx.stretchCfl});
   m_s->naturalDt = dt;
   if (ctx.dtLimit > 0) dt = std::min(dt, ctx.dtLimit);
   auto t = Clock::now();
-  computeNonPressure(dt, ctx.threads);
+  computeNonPressure(dt, tasks);
   auto next = Clock::now();
   stats.times.nonPressure = secondsBetween(t, next);
   t = next;
-  stats.solverIterations = m_solver->solve(*this, *m_s, dt, ctx.threads);
+  stats.solverIterations = m_solver->solve(*this, *m_s, dt, par);
   stats.divergenceIterations = m_solver->divergenceIterations();
   if (!m_solver->converged()) stats.flags |= kStepSolverNotConverged;
   next = Clock::now();
   stats.times.pressure = secondsBetween(t, next);
   t = next;
-  integrate(*m_s, dt, ctx.threads);
-  stats.rescuedParticles = m_def.confinement ? confine(*m_s, *m_def.confinement, ctx.threads) : 0;
+  integrate(*m_s, dt, par);
+  stats.rescuedParticles = m_def.confinement ? confine(*m_s, *m_def.confinement, par) : 0;
   computeBoundaryLoads(*m_s, m_mass);
   m_time += dt;
   ++m_steps;
   stats.dt = dt;
-  diagnose(*m_s, m_def, m_mass, stats, ctx.threads);
+  diagnose(*m_s, m_def, m_mass, stats, par);
   stats.times.integrate = secondsBetween(t, Clock::now());
   return stats;
 }

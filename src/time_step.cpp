@@ -76,11 +76,14 @@ double healthyTimeStep(const FluidDef& def, Real stiffness) {
   return dt;
 }
 
-double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBound) {
+double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBound,
+                      double stretchCfl) {
   if (def.fixedDt > 0) return def.fixedDt;
-  double dt = def.dtMax;
+  const bool stretched = stretchCfl > 0;
+  const double cfl = stretched ? stretchCfl : double(def.cfl);
+  double dt = stretched ? std::numeric_limits<double>::infinity() : double(def.dtMax);
   const double v = maxFluidSpeed(s);
-  if (v > 0) dt = std::min(dt, double(def.cfl) * 2.0 * double(def.particleRadius) / v);
+  if (v > 0) dt = std::min(dt, cfl * 2.0 * double(def.particleRadius) / v);
   // Solids near the fluid move its particles too: a fast body must not cross
   // more than the CFL fraction of a particle per step either.
   const Aabb reach = s.fluidBounds.inflated(4 * def.particleRadius);
@@ -92,14 +95,17 @@ double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBou
     solidSpeed = std::max(solidSpeed, double(set.state.linearVelocity.norm() +
                                              set.state.angularVelocity.norm() * arm));
   }
-  if (solidSpeed > 0)
-    dt = std::min(dt, double(def.cfl) * 2.0 * double(def.particleRadius) / solidSpeed);
+  if (solidSpeed > 0) dt = std::min(dt, cfl * 2.0 * double(def.particleRadius) / solidSpeed);
   dt = std::min(dt, solverBound);
   const double nu = std::max(def.viscosity, def.boundaryViscosity);
   if (nu > 0) {
     const double h = 2.0 * double(def.particleRadius);
     dt = std::min(dt, kViscousDtFactor * h * h / nu);
   }
+  // A fluid at rest stretched without bound would take one step of any
+  // length: a stretched step stays within ten unstretched dt_max.
+  constexpr double kStretchDtMaxFactor = 10;
+  if (stretched) dt = std::min(dt, kStretchDtMaxFactor * double(def.dtMax));
   return dt;
 }
 

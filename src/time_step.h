@@ -19,8 +19,10 @@ constexpr double kCollapsedDtFraction = 1e-6;
 /// The next step's size, s: fixed_dt if set, else the least of dt_max, the
 /// CFL bound cfl·2r/v for the fastest fluid particle and for the fastest
 /// rigid set near the fluid, `solverBound` (the pressure solver's, e.g. the
-/// speed of sound), and the viscous bound 0.1 h²/ν.
-[[nodiscard]] double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBound);
+/// speed of sound), and the viscous bound 0.1 h²/ν. `stretchCfl` > 0
+/// replaces cfl in the CFL bounds and lifts dt_max (StepContext::stretchCfl).
+[[nodiscard]] double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBound,
+                                    double stretchCfl = 0);
 
 /// The largest fluid speed, m/s (NaN speeds are skipped; diagnose() reports them).
 [[nodiscard]] double maxFluidSpeed(const WorldState& s);

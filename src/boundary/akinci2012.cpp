@@ -8,7 +8,7 @@
 namespace flotsam {
 
 std::vector<Real> akinciVolumes(std::span<const Vec3> points, KernelType kernel, Real support,
-                                int threads) {
+                                const Parallel& par) {
   std::vector<Real> volume(points.size(), 0);
   if (points.empty()) return volume;
   Aabb box{points[0], points[0]};
@@ -18,13 +18,9 @@ std::vector<Real> akinciVolumes(std::span<const Vec3> points, KernelType kernel,
   }
   UniformGrid grid;
   grid.build(points, support, box, false);
-  const int nthreads = threads > 0 ? threads : 0;
   visitKernel(kernel, support, [&](const auto& K) {
-    // Declared in the generic lambda, not the function: clang 14 refuses a
-    // nested lambda inside an OpenMP loop that captures the function's local.
     const Real r2 = support * support;
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-    for (std::size_t b = 0; b < points.size(); ++b) {
+    par.forEach(points.size(), [&](std::size_t b) {
       const Vec3 xb = points[b];
       Real sum = 0;
       grid.forEachCandidate(xb, [&](std::uint32_t k) {
@@ -32,7 +28,7 @@ std::vector<Real> akinciVolumes(std::span<const Vec3> points, KernelType kernel,
         if (d2 < r2) sum += K.W(std::sqrt(d2));
       });
       volume[b] = Real(1) / sum;  // sum ≥ W(0) > 0: b is its own neighbour
-    }
+    });
   });
   return volume;
 }

@@ -12,16 +12,6 @@
 
 namespace flotsam {
 
-namespace {
-// Threads for the volumes of a set of `samples`: one for a small body, whose
-// few samples would cost less than opening a parallel region (thousands of
-// bodies each opening one spent their set-up waking threads).
-int smallSetThreads(std::size_t samples) {
-  constexpr std::size_t kSerialBelow = 4096;
-  return samples < kSerialBelow ? 1 : 0;
-}
-}  // namespace
-
 BoundaryId addBoundarySet(WorldState& s, const BoundaryDef& def, KernelType kernel, Real support) {
   const std::uint32_t slot = s.sets.acquire();
   BoundarySlot& set = s.sets[slot];
@@ -44,7 +34,10 @@ BoundaryId addBoundarySet(WorldState& s, const BoundaryDef& def, KernelType kern
   if (def.motion == BoundaryMotion::Static)
     s.staticVolumesDirty = true;
   else
-    set.volume = akinciVolumes(set.local, kernel, support, smallSetThreads(set.local.size()));
+    // On the calling thread, outside any step: a body's own samples take
+    // milliseconds, and thousands of small bodies each waking threads spent
+    // their set-up doing so.
+    set.volume = akinciVolumes(set.local, kernel, support, Parallel());
   return s.sets.handleOf<BoundaryTag>(slot);
 }
 
@@ -64,14 +57,14 @@ bool setBoundaryRigidState(WorldState& s, BoundaryId id, const RigidState& state
   return true;
 }
 
-void updateStaticVolumes(WorldState& s, KernelType kernel, Real support, int threads) {
+void updateStaticVolumes(WorldState& s, KernelType kernel, Real support, const Parallel& par) {
   // A wall sample next to another wall's samples must count them, or
   // corners get too much volume.
   std::vector<Vec3> all;
   for (const BoundarySlot& set : s.sets)
     if (set.alive && set.motion == BoundaryMotion::Static)
       all.insert(all.end(), set.world.begin(), set.world.end());
-  const std::vector<Real> volume = akinciVolumes(all, kernel, support, threads);
+  const std::vector<Real> volume = akinciVolumes(all, kernel, support, par);
   std::size_t k = 0;
   for (BoundarySlot& set : s.sets)
     if (set.alive && set.motion == BoundaryMotion::Static) {
@@ -101,8 +94,8 @@ bool overlaps(const Aabb& a, const Aabb& b) {
   return (a.lo.array() <= b.hi.array()).all() && (a.hi.array() >= b.lo.array()).all();
 }
 
-void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach, int threads) {
-  const int nthreads = threads > 0 ? threads : 0;
+void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach,
+                           const Parallel& par) {
   s.bx.clear();
   s.bv.clear();
   s.bpsi.clear();
@@ -124,13 +117,12 @@ void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach, i
     s.bv.resize(first + count);
     if (set.motion == BoundaryMotion::Rigid) {
       const RigidState st = set.state;
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-      for (std::size_t k = 0; k < count; ++k) {
+      par.forEach(count, [&](std::size_t k) {
         const Vec3 w = R * set.local[k] + st.translation;
         set.world[k] = w;
         s.bx[first + k] = w;
         s.bv[first + k] = st.linearVelocity + st.angularVelocity.cross(w - st.translation);
-      }
+      });
     } else {
       std::copy(set.world.begin(), set.world.end(), s.bx.begin() + std::ptrdiff_t(first));
       std::fill(s.bv.begin() + std::ptrdiff_t(first), s.bv.end(), Vec3::Zero());

@@ -2,6 +2,7 @@
 // Private to the fluid core: the registry of boundary sets (slots, adding,
 // removing, poses), their Akinci volumes, and gathering the samples near
 // the fluid into the step's arrays.
+#include "parallel.h"
 
 #include <flotsam/boundary.h>
 #include <flotsam/kernels.h>
@@ -39,7 +40,7 @@ bool setBoundaryRigidState(WorldState& s, BoundaryId id, const RigidState& state
 
 /// Recomputes the Akinci volumes of all static sets together: they are one
 /// solid as far as the fluid can tell.
-void updateStaticVolumes(WorldState& s, KernelType kernel, Real support, int threads);
+void updateStaticVolumes(WorldState& s, KernelType kernel, Real support, const Parallel& par);
 
 /// World bounds of a set from its local bounds' eight corners.
 [[nodiscard]] Aabb worldBounds(const BoundarySlot& set);
@@ -51,6 +52,6 @@ void updateStaticVolumes(WorldState& s, KernelType kernel, Real support, int thr
 /// 2012, with V_b of eq. 4) and s.bset; marks those sets
 /// active and clears every set's load. A set farther away is left out
 /// entirely: its samples are neither moved nor searched.
-void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach, int threads);
+void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach, const Parallel& par);
 
 }  // namespace flotsam

@@ -24,9 +24,8 @@
 namespace flotsam {
 
 void computeNonPressureAccelerations(KernelType kernel, Real support, const NonPressureParams& p,
-                                     WorldState& s, int threads) {
+                                     WorldState& s, const Parallel& par) {
   const std::size_t n = s.x.size();
-  const int nthreads = threads > 0 ? threads : 0;
   const bool viscous = p.viscosity > 0;
   const bool wallFriction = p.boundaryViscosity > 0;
   const bool cohesive = p.surfaceTension > 0;
@@ -38,8 +37,7 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
   const Real wallFactor = 2 * (kDim + 2) * p.boundaryViscosity;
 
   visitKernel(kernel, support, [&](const auto& K) {
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-    for (std::size_t i = 0; i < n; ++i) {
+    par.forEach(n, [&](std::size_t i) {
       Vec3 a = p.gravity;
       const Vec3 xi = s.x[i];
       const Vec3 vi = s.v[i];
@@ -75,12 +73,12 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
         }
       }
       s.a[i] = a;
-    }
+    });
   });
 }
 
 void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s,
-                           int threads) {
+                           const Parallel& par) {
   if (!(p.boundaryViscosity > 0) || !s.anyLoadReported ||
       s.boundaryPairAccel.size() != s.boundaryNbrs.indices.size())
     return;
@@ -115,15 +113,14 @@ void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, World
   std::vector<Real> keep(sets, 1);
   for (std::size_t slot = 0; slot < sets; ++slot)
     keep[slot] = Real(1 / (1 + double(dt) * trace[slot]));
-  const int nthreads = threads > 0 ? threads : 0;
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-  for (std::size_t i = 0; i < n; ++i)
+  par.forEach(n, [&](std::size_t i) {
     for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
       const Real beta = keep[s.bset[s.boundaryNbrs.indices[k]]];
       if (beta == 1) continue;
       s.a[i] -= (1 - beta) * s.boundaryPairAccel[k];
       s.boundaryPairAccel[k] *= beta;
     }
+  });
 }
 
 }  // namespace flotsam

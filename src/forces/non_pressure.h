@@ -1,5 +1,6 @@
 #pragma once
 // Private to the fluid core: gravity, viscosity and cohesion accelerations.
+#include "parallel.h"
 
 #include <flotsam/kernels.h>
 
@@ -20,7 +21,7 @@ struct NonPressureParams {
 /// and, when a boundary set reports its load, the boundary viscosity's part
 /// per fluid–boundary pair into s.boundaryPairAccel (zero otherwise).
 void computeNonPressureAccelerations(KernelType kernel, Real support, const NonPressureParams& p,
-                                     WorldState& s, int threads);
+                                     WorldState& s, const Parallel& par);
 
 /// Scales the boundary viscosity between the fluid and each free body (a
 /// rigid set whose RigidState responds to force) by β = 1 / (1 + dt tr(W K)),
@@ -34,6 +35,6 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
 /// instead; a heavy body (W K dt ≪ 1) keeps its friction. Needs the pairs
 /// recorded (s.boundaryPairAccel).
 void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s,
-                           int threads);
+                           const Parallel& par);
 
 }  // namespace flotsam

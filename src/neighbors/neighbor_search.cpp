@@ -7,8 +7,6 @@
 #include <new>
 #include <numeric>
 
-#include <omp.h>
-
 namespace flotsam {
 
 namespace {
@@ -22,7 +20,7 @@ constexpr std::size_t kListBlock = std::size_t(1) << 14;
 }  // namespace
 
 void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& region,
-                        bool skipOutside, std::size_t maxCells, int threads) {
+                        bool skipOutside, std::size_t maxCells, const Parallel& par) {
   constexpr double kCellMargin = 1e-6;
   // Widen the cells until the grid fits in maxCells; wider cells stay correct.
   // The origin sits on a multiple of the cell size below region.lo: cells
@@ -52,19 +50,15 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
   constexpr std::uint32_t kSkipped = ~0u;
   // The cells in parallel (the double arithmetic is most of the work), the
   // counts and the scatter in order.
-  const int nthreads = threads > 0 ? threads : 0;
-  const std::ptrdiff_t count = std::ptrdiff_t(points.size());
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-  for (std::ptrdiff_t k = 0; k < count; ++k) {
-    const std::size_t i = std::size_t(k);
+  par.forEach(points.size(), [&](std::size_t i) {
     if (skipOutside && !inside.contains(points[i])) {
       m_cellOfPoint[i] = kSkipped;
-      continue;
+      return;
     }
     int c[3];
     cellOf(points[i], c);
     m_cellOfPoint[i] = std::uint32_t((std::size_t(c[2]) * m_dims[1] + c[1]) * m_dims[0] + c[0]);
-  }
+  });
   std::uint32_t kept = 0;
   for (std::size_t i = 0; i < points.size(); ++i)
     if (m_cellOfPoint[i] != kSkipped) {
@@ -97,14 +91,14 @@ void UniformGrid::cellOf(const Vec3& x, int c[3]) const {
 
 void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
                         std::span<const Vec3> queries, Real radius, bool excludeSelf,
-                        NeighborLists& out, int threads) {
+                        NeighborLists& out, const Parallel& par) {
   (void)points;  // the grid holds its own copy, in cell order
   const std::size_t n = queries.size();
   const Real r2 = radius * radius;
   out.begin.resize(n);
   out.end.resize(n);
-  const int nthreads = threads > 0 ? threads : omp_get_max_threads();
-  out.threadScratch.resize(std::size_t(std::max(1, nthreads)));
+  const std::size_t workers = par.workers();
+  out.threadScratch.resize(workers);
   // Queries in FluidWorld's particle order (a Z-curve of the grid's cells)
   // come in runs that share a cell of `grid`: the candidates of a cell are gathered once into
   // coordinate arrays, and each query of the run only computes distances
@@ -126,14 +120,19 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
     std::atomic<std::size_t> nextBlock{0};
     std::atomic<bool> overflow{false};
     std::atomic<std::size_t> needed{0};
-#pragma omp parallel num_threads(nthreads) if (nthreads != 1)
-    {
-      const std::size_t t = std::size_t(omp_get_thread_num());
-      const std::size_t teams = std::size_t(omp_get_num_threads());
-      const std::size_t k0 = n * t / teams, k1 = n * (t + 1) / teams;
-      NeighborLists::ThreadScratch& scratch = out.threadScratch[t];
-      std::size_t at = 0, limit = 0, took = 0, candidates = 0;
-      bool spilled = false;  // out of storage: lists are only counted from here on
+    for (NeighborLists::ThreadScratch& scratch : out.threadScratch) {
+      scratch.at = scratch.limit = 0;
+      scratch.spilled = false;
+    }
+    par.forRange(n, [&](std::size_t k0, std::size_t k1, std::uint32_t worker) {
+      // A worker keeps filling its block across the chunks it runs, so that
+      // however finely a task system splits the range, each worker leaves
+      // at most one partial block.
+      NeighborLists::ThreadScratch& scratch = out.threadScratch[worker];
+      std::size_t& at = scratch.at;
+      std::size_t& limit = scratch.limit;
+      bool& spilled = scratch.spilled;  // out of storage: lists are only counted from here on
+      std::size_t took = 0, candidates = 0;
       std::size_t lastKey = ~std::size_t(0);
       for (std::size_t i = k0; i < k1; ++i) {
         const Vec3 xi = queries[i];
@@ -203,12 +202,12 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
       }
       needed += took;
       if (spilled) overflow = true;
-    }
+    });
     if (!overflow) return;
     // Room for the lists, a sixteenth more, and per thread a partial block
     // and the block ends no list fitted into.
     const std::size_t total = needed.load();
-    const std::size_t want = total + total / 16 + (std::size_t(nthreads) + 1) * 2 * kListBlock;
+    const std::size_t want = total + total / 16 + (workers + 1) * 2 * kListBlock;
     // Past 2^32 entries (16 GiB of indices alone) the lists cannot be
     // indexed: that is running out of memory, reported as every allocation
     // failure in the library is, by std::bad_alloc (FluidWorld::step).

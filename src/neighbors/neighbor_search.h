@@ -9,6 +9,7 @@
 /// monotone and moves no coordinate across more than it already differed, so
 /// two points within the radius still fall in adjacent cells and the search
 /// stays exact for points anywhere; a far-away stray only costs time.
+#include "parallel.h"
 
 #include <flotsam/real.h>
 
@@ -28,10 +29,10 @@ class UniformGrid {
   /// neighbour) and clamped into border cells otherwise. At most `maxCells`
   /// cells are used: cells widen beyond `radius` when the region is large.
   /// The cells' origin is a multiple of the cell size, so cells stay in place
-  /// as the region moves. `threads` ≤ 0 uses OpenMP's default; the result is
-  /// the same for any thread count.
+  /// as the region moves. Runs on `par`; the result is the same for any
+  /// task system.
   void build(std::span<const Vec3> points, Real radius, const Aabb& region, bool skipOutside,
-             std::size_t maxCells = std::size_t(1) << 24, int threads = 1);
+             std::size_t maxCells = std::size_t(1) << 24, const Parallel& par = Parallel());
 
   /// Calls f(j) for every point j in the 27 cells around x (a superset of the
   /// points within the radius, in a fixed order); the caller tests the distance.
@@ -132,6 +133,8 @@ struct NeighborLists {
     std::vector<Real> cx, cy, cz, d2;      ///< their coordinates and distances²
     std::vector<Run> runs;                 ///< where the candidates came from
     std::vector<std::uint32_t> spill;      ///< a list with no room in `indices`
+    std::size_t at = 0, limit = 0;         ///< the worker's block of `indices` in a build
+    bool spilled = false;                  ///< the worker found `indices` full in a build
   };
   std::vector<ThreadScratch> threadScratch;
 };
@@ -154,13 +157,13 @@ void resizeWithoutCopy(std::vector<T>& v, std::size_t size) {
 
 /// For each query point, the points of `grid` (indexing `points`, which the
 /// grid was built from) closer than `radius`. With `excludeSelf`, queries and
-/// points are the same set and i is left out of its own list. `threads` ≤ 0
-/// uses OpenMP's default. Queries that share a cell and come one after the
+/// points are the same set and i is left out of its own list. Runs on
+/// `par`. Queries that share a cell and come one after the
 /// other (points in UniformGrid::zOrder) share the work of gathering their
-/// candidates. The lists are the same for any thread count. Throws
+/// candidates. The lists are the same for any task system. Throws
 /// std::bad_alloc when the lists would pass 2^32 entries.
 void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
                         std::span<const Vec3> queries, Real radius, bool excludeSelf,
-                        NeighborLists& out, int threads);
+                        NeighborLists& out, const Parallel& par);
 
 }  // namespace flotsam

@@ -135,12 +135,12 @@ class Dfsph final : public PressureSolver {
  public:
   void initialize(FluidWorld&, WorldState&) override {}
 
-  int solve(FluidWorld& world, WorldState& s, double dt, int threads) override {
+  int solve(FluidWorld& world, WorldState& s, double dt, const Parallel& par) override {
     m_converged = true;
     m_divergenceIterations = 0;
     if (s.x.empty() || !(dt > 0)) return 0;
     return visitKernel(world.def().kernel, world.supportRadius(),
-                       [&](const auto& K) { return solveWith(K, world, s, Real(dt), threads); });
+                       [&](const auto& K) { return solveWith(K, world, s, Real(dt), par); });
   }
 
   // No acoustic bound: the world's CFL, viscous and dt_max bounds apply.
@@ -159,7 +159,7 @@ class Dfsph final : public PressureSolver {
     WorldState& s;
     Real m, rho0, dt;
     Vec3 g;
-    int nthreads;
+    Parallel par;
   };
 
   // One of the two solves: what its walls mirror, its warm start, and the
@@ -174,26 +174,23 @@ class Dfsph final : public PressureSolver {
   };
 
   template <class Kernel>
-  int solveWith(const Kernel& K, FluidWorld& world, WorldState& s, Real dt, int threads) {
+  int solveWith(const Kernel& K, FluidWorld& world, WorldState& s, Real dt, const Parallel& par) {
     const FluidDef& def = world.def();
     const std::size_t n = s.x.size();
-    const Context c{s,  world.particleMass(), def.restDensity,
-                    dt, def.gravity,          threads > 0 ? threads : 0};
+    const Context c{s, world.particleMass(), def.restDensity, dt, def.gravity, par};
     for (auto* v : {&m_alpha, &m_pr2, &m_source, &m_error, &m_pv, &m_wallVelocity, &m_wallReach})
       v->resize(n);
     for (auto* v : {&m_u, &m_base, &m_aDiv, &m_aDens, &m_wallGrad, &m_wallHead}) v->resize(n);
     m_rigid.gatherBodies(s);
     computeFactors(K, c);
-    if (!m_rigid.empty()) m_rigid.gatherContacts(s, m_alpha, c.m, c.g, c.nthreads);
-    const int nt = c.nthreads;
+    if (!m_rigid.empty()) m_rigid.gatherContacts(s, m_alpha, c.m, c.g, c.par);
 
     // (1) Divergence solve on the velocities the step starts with: source
     // Dρ/Dt ([BK17] eq. 9), error max(0, Dρ/Dt) dt/ρ0.
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) {
+    c.par.forEach(n, [&](std::size_t i) {
       m_base[i] = s.v[i];
       m_pv[i] = s.scratch1[i] / dt;
-    }
+    });
     const Solve divergence{Mirror::Plain, kDivergenceWarmStart,   1 / dt,
                            dt / c.rho0,   def.maxDivergenceError, kMinDivergenceIterations};
     auto divergenceSource = [&](std::size_t i) {
@@ -213,13 +210,11 @@ class Dfsph final : public PressureSolver {
       body.baseW = body.w0 + dt * (body.invInertia * (body.torque + body.viscousTorque) +
                                    body.externalAngular);
     }
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) s.scratch1[i] = m_pv[i] * dt;
+    c.par.forEach(n, [&](std::size_t i) { s.scratch1[i] = m_pv[i] * dt; });
 
-      // (2) Constant-density solve on v* = v + Δv_divergence + dt a_nonpressure:
-      // source ρ*_i − ρ0 ([BK17] sec. 3.3), error max(0, ρ* − ρ0)/ρ0.
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) m_base[i] = s.v[i] + dt * (m_aDiv[i] + s.a[i]);
+    // (2) Constant-density solve on v* = v + Δv_divergence + dt a_nonpressure:
+    // source ρ*_i − ρ0 ([BK17] sec. 3.3), error max(0, ρ* − ρ0)/ρ0.
+    c.par.forEach(n, [&](std::size_t i) { m_base[i] = s.v[i] + dt * (m_aDiv[i] + s.a[i]); });
     const Solve density{Mirror::Hydrostatic, kDensityWarmStart,   1 / (dt * dt),
                         1 / c.rho0,          def.maxDensityError, kMinDensityIterations};
     // The density error the step starts with is removed at the rate of a
@@ -250,11 +245,10 @@ class Dfsph final : public PressureSolver {
     // The pressure reported (WorldState::p) is what acted over the step: both
     // solves' pressure accelerations are applied for the same dt, so it is
     // their sum, Pa (in the settled tank the divergence part adds 0.1%).
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) {
+    c.par.forEach(n, [&](std::size_t i) {
       s.a[i] += m_aDiv[i] + m_aDens[i];
       s.p[i] = s.scratch0[i] + m_pv[i];
-    }
+    });
     if (s.anyLoadReported) {
       recordWallPairs(c, m_pv, Mirror::Plain);
       recordWallPairs(c, s.scratch0, Mirror::Hydrostatic);
@@ -270,9 +264,7 @@ class Dfsph final : public PressureSolver {
     const Real half = K.support / 2;
     const Real gradRef = c.m * std::abs(K.dWdrOverR(half)) * half;
     const Real minDenominator = kMinFactorDenominator * gradRef * gradRef;
-    const int nt = c.nthreads;
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) {
+    c.par.forEach(n, [&](std::size_t i) {
       const Vec3 xi = s.x[i];
       Vec3 sumGrad = Vec3::Zero();
       Real sumSquares = 0;
@@ -319,7 +311,7 @@ class Dfsph final : public PressureSolver {
       // factor stays that of a particle in a full kernel.
       const Real denominator = own + sumSquares + (touchesBody ? wallSquares : 0);
       m_alpha[i] = denominator > minDenominator ? s.rho[i] * s.rho[i] / denominator : 0;
-    }
+    });
   }
 
   // Pressure of wall sample b as seen from fluid particle i (p_i > 0).
@@ -333,9 +325,7 @@ class Dfsph final : public PressureSolver {
                      std::vector<Vec3>& out) {
     WorldState& s = c.s;
     const std::size_t n = s.x.size();
-    const int nt = c.nthreads;
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) {
+    c.par.forEach(n, [&](std::size_t i) {
       const Vec3 xi = s.x[i];
       const Real pr2i = m_pr2[i];
       Vec3 a = Vec3::Zero();
@@ -366,7 +356,7 @@ class Dfsph final : public PressureSolver {
       out[i] = a;
       m_u[i] = m_base[i] + c.dt * a;
       if (!m_rigid.empty()) m_rigid.contactLoads(c.s, c.m, c.g, P, mirror, pr2i, m_wallReach[i], i);
-    }
+    });
     if (!m_rigid.empty()) m_rigid.updateBodyVelocities(c.dt);
   }
 
@@ -375,10 +365,8 @@ class Dfsph final : public PressureSolver {
   void recordWallPairs(const Context& c, const std::vector<Real>& P, Mirror mirror) {
     WorldState& s = c.s;
     const std::size_t n = s.x.size();
-    const int nt = c.nthreads;
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!(P[i] > 0)) continue;
+    c.par.forEach(n, [&](std::size_t i) {
+      if (!(P[i] > 0)) return;
       const Vec3 xi = s.x[i];
       const Real rhoi = s.rho[i];
       const Real invRho2 = 1 / (rhoi * rhoi);
@@ -392,7 +380,7 @@ class Dfsph final : public PressureSolver {
         s.boundaryPairAccel[begin + k] -=
             s.bpsi[b] * (pr2i + pb * invRho2) * (xib * s.boundaryGradScale[begin + k]);
       }
-    }
+    });
   }
 
   // m_source[i] = Σ_j m (u_i − u_j)·∇W_ij + Σ_b Ψ_b (u_i − v_b)·∇W_ib, the
@@ -402,9 +390,7 @@ class Dfsph final : public PressureSolver {
   void densityRate(const Context& c, const Solve& solve, ToSource& toSource) {
     WorldState& s = c.s;
     const std::size_t n = s.x.size();
-    const int nt = c.nthreads;
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) {
+    c.par.forEach(n, [&](std::size_t i) {
       const Vec3 xi = s.x[i];
       const Vec3 ui = m_u[i];
       Real fluid = 0;
@@ -424,7 +410,7 @@ class Dfsph final : public PressureSolver {
       m_source[i] = c.m * fluid + solid;
       toSource(i);
       m_error[i] = std::max(Real(0), m_source[i]) * solve.errorScale;
-    }
+    });
   }
 
   // Jacobi iterations of one solve ([BK17] Alg. 2 and 3). `toSource(i)`
@@ -436,15 +422,13 @@ class Dfsph final : public PressureSolver {
   int iterate(const Context& c, const Solve& solve, int maxIterations, std::vector<Real>& P,
               std::vector<Vec3>& a, ToSource&& toSource) {
     const std::size_t n = c.s.x.size();
-    const int nt = c.nthreads;
     // Warm start (see kDensityWarmStart); P ≥ 0 holds already, max() only
     // guards against a state written by another solver.
     const std::vector<Real>& rho = c.s.rho;
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-    for (std::size_t i = 0; i < n; ++i) {
+    c.par.forEach(n, [&](std::size_t i) {
       P[i] = solve.warmStart * std::max(Real(0), P[i]);
       m_pr2[i] = P[i] / (rho[i] * rho[i]);
-    }
+    });
     auto averageError = [&] {
       accelerations(c, P, solve.mirror, a);
       densityRate(c, solve, toSource);
@@ -468,21 +452,19 @@ class Dfsph final : public PressureSolver {
     int it = 0;
     while ((err > double(solve.tolerance) || it < solve.minIterations) && it < maxIterations) {
       if (m_rigid.empty()) {
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-        for (std::size_t i = 0; i < n; ++i) {
+        c.par.forEach(n, [&](std::size_t i) {
           P[i] += m_alpha[i] * std::max(Real(0), m_source[i]) * solve.stepScale;
           m_pr2[i] = P[i] / (rho[i] * rho[i]);
-        }
+        });
       } else {
         m_rigid.bodyCorrections(c.s, m_source, m_alpha);
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-        for (std::size_t i = 0; i < n; ++i) {
+        c.par.forEach(n, [&](std::size_t i) {
           Real source = std::max(Real(0), m_source[i]);
           for (std::uint32_t e = m_rigid.contactBegin[i]; e < m_rigid.contactBegin[i + 1]; ++e)
             source -= m_rigid.contactLambda[e];
           P[i] = std::max(Real(0), P[i] + m_alpha[i] * source * solve.stepScale);
           m_pr2[i] = P[i] / (rho[i] * rho[i]);
-        }
+        });
       }
       err = averageError();
       ++it;

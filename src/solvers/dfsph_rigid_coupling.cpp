@@ -62,9 +62,8 @@ void DfsphRigidCoupling::gatherBodies(const WorldState& s) {
 // G = Σ g_b, T = Σ r_b × g_b, H = Σ h_b g_b, TH = Σ h_b r_b × g_b. Then
 // each body's viscous load of the step and its Woodbury gain.
 void DfsphRigidCoupling::gatherContacts(const WorldState& s, const std::vector<Real>& alpha, Real m,
-                                        const Vec3& gravity, int nthreads) {
+                                        const Vec3& gravity, const Parallel& par) {
   const std::size_t n = s.x.size();
-  const int nt = nthreads;
   contactBegin.resize(n + 1);
   constexpr std::size_t kMaxBodiesPerParticle = 16;
   auto distinctBodies = [&](std::size_t i, std::uint32_t* out) {
@@ -78,21 +77,19 @@ void DfsphRigidCoupling::gatherContacts(const WorldState& s, const std::vector<R
     }
     return count;
   };
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-  for (std::size_t i = 0; i < n; ++i) {
+  par.forEach(n, [&](std::size_t i) {
     std::uint32_t ids[kMaxBodiesPerParticle];
     contactBegin[i + 1] = std::uint32_t(distinctBodies(i, ids));
-  }
+  });
   contactBegin[0] = 0;
   for (std::size_t i = 0; i < n; ++i) contactBegin[i + 1] += contactBegin[i];
   const std::size_t contacts = contactBegin[n];
   contactBody.resize(contacts);
   for (auto* v : {&contactG, &contactT, &contactH, &contactTH, &contactForce, &contactTorque})
     v->assign(contacts, Vec3::Zero());
-#pragma omp parallel for schedule(static) num_threads(nt) if (nt != 1)
-  for (std::size_t i = 0; i < n; ++i) {
+  par.forEach(n, [&](std::size_t i) {
     const std::uint32_t first = contactBegin[i];
-    if (first == contactBegin[i + 1]) continue;
+    if (first == contactBegin[i + 1]) return;
     distinctBodies(i, &contactBody[first]);
     const Vec3 xi = s.x[i];
     forEachBodySample(s, i, [&](std::uint32_t k, std::uint32_t b, std::uint32_t e) {
@@ -105,7 +102,7 @@ void DfsphRigidCoupling::gatherContacts(const WorldState& s, const std::vector<R
       contactH[e] += head * g;
       contactTH[e] += head * t;
     });
-  }
+  });
   // The viscous load of the step (non-pressure pairs, recorded when a set
   // reports its load: a coupled body always does), in index order.
   const bool viscous =

@@ -3,6 +3,7 @@
 // (Gissler et al. 2019, "Interlinked SPH pressure solvers for strong
 // fluid-rigid coupling", ACM TOG 38(1), sec. 4; dfsph.cpp's file comment
 // derives the Woodbury-preconditioned update used here).
+#include "parallel.h"
 
 #include <flotsam/real.h>
 
@@ -35,7 +36,7 @@ class DfsphRigidCoupling {
   /// load of the step and its Woodbury gain. `alpha` is DFSPH's factor α_i,
   /// `m` a fluid particle's mass, kg; `gravity` m/s².
   void gatherContacts(const WorldState& s, const std::vector<Real>& alpha, Real m,
-                      const Vec3& gravity, int nthreads);
+                      const Vec3& gravity, const Parallel& par);
   /// Each body's pressure force and torque of the iterate and the velocity
   /// they give it over the step `dt`, s.
   void updateBodyVelocities(Real dt);

@@ -34,24 +34,20 @@ class Wcsph final : public PressureSolver {
  public:
   void initialize(FluidWorld&, WorldState&) override {}
 
-  int solve(FluidWorld& world, WorldState& s, double, int threads) override {
+  int solve(FluidWorld& world, WorldState& s, double, const Parallel& par) override {
     const FluidDef& def = world.def();
     const Real kappa = world.stiffness();
     const Real rho0 = def.restDensity;
     const Real m = world.particleMass();
     const std::size_t n = s.x.size();
-    const int nthreads = threads > 0 ? threads : 0;
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-    for (std::size_t i = 0; i < n; ++i) s.p[i] = std::max(Real(0), kappa * (s.rho[i] - rho0));
+    par.forEach(n, [&](std::size_t i) { s.p[i] = std::max(Real(0), kappa * (s.rho[i] - rho0)); });
     // p/ρ² per particle, reused by every pair.
     std::vector<Real>& dp = s.scratch0;
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-    for (std::size_t i = 0; i < n; ++i) dp[i] = s.p[i] / (s.rho[i] * s.rho[i]);
+    par.forEach(n, [&](std::size_t i) { dp[i] = s.p[i] / (s.rho[i] * s.rho[i]); });
     const bool recordPairs = s.anyLoadReported;
     const Vec3 g = def.gravity;
     {
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads != 1)
-      for (std::size_t i = 0; i < n; ++i) {
+      par.forEach(n, [&](std::size_t i) {
         const Real dpi = dp[i];
         const Vec3 xi = s.x[i];
         Vec3 a = Vec3::Zero();
@@ -76,7 +72,7 @@ class Wcsph final : public PressureSolver {
           }
         }
         s.a[i] += a;
-      }
+      });
     }
     return 1;
   }

@@ -1,5 +1,6 @@
 # Tests of the fluid core (flotsam::fluid), one executable per subject.
 flotsam_add_test(test_kernels unit flotsam::fluid test_kernels.cpp)
+flotsam_add_test(test_task_system unit flotsam::fluid test_task_system.cpp)
 flotsam_add_test(test_neighbors unit flotsam::fluid test_neighbors.cpp)
 flotsam_add_test(test_density unit flotsam::fluid test_density.cpp)
 flotsam_add_test(test_world_api unit flotsam::fluid test_world_api.cpp)
@@ -16,6 +17,6 @@ flotsam_add_test_with_known_defects(test_extremes physics flotsam::fluid
   test_extremes.cpp)
 # Tests of the core's internals (kernels, neighbour search, Akinci volumes) read
 # its private headers from src/, as a user's code never does.
-foreach(target test_kernels test_neighbors test_invariants test_density test_world_api test_conservation test_dfsph)
+foreach(target test_kernels test_task_system test_neighbors test_invariants test_density test_world_api test_conservation test_dfsph)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
 endforeach()

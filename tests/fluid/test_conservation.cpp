@@ -258,7 +258,8 @@ TEST(Momentum, ChangesByGravityMinusWallLoadWhenFluidPushesOnWalls) {
   ASSERT_TRUE(world);
   const auto [id, samples] = test::addThrownBlockInClosedBox(*world);
   // Ψ_b = ρ0 V_b for the rounding bound, by eq. 4 over the one static set.
-  const std::vector<Real> volume = akinciVolumes(samples, def.kernel, world->supportRadius(), 1);
+  const std::vector<Real> volume =
+      akinciVolumes(samples, def.kernel, world->supportRadius(), Parallel());
   const double m = world->particleMass();
   const double M = m * double(world->particleCount());
   const V3d g = def.gravity.cast<double>();

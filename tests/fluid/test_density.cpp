@@ -178,7 +178,9 @@ TEST(AkinciVolumes, EqualsInverseOfBruteForceKernelSumWhenPointsAreIrregular) {
   const Real support = 4 * kRadius;
   for (KernelType type : {KernelType::CubicSpline, KernelType::WendlandC2})
     for (int threads : {1, 2}) {
-      const std::vector<Real> volume = akinciVolumes(points, type, support, threads);
+      ThreadPool pool(threads);
+      const std::vector<Real> volume =
+          akinciVolumes(points, type, support, Parallel(&pool.taskSystem()));
       ASSERT_EQ(volume.size(), points.size());
       visitKernel(type, support, [&](const auto& K) {
         for (std::size_t b = 0; b < points.size(); ++b) {
@@ -206,7 +208,7 @@ TEST(AkinciVolumes, ApproachesAreaPerSampleOverPlaneIntegralWhenPlaneIsFinelySam
   for (KernelType type : {KernelType::CubicSpline, KernelType::WendlandC2})
     for (Real spacing : {kRadius, kRadius / 2}) {
       const auto points = planeSamples(spacing, 3 * support);
-      const std::vector<Real> volume = akinciVolumes(points, type, support, 1);
+      const std::vector<Real> volume = akinciVolumes(points, type, support, Parallel());
       const std::size_t centre = points.size() / 2;
       ASSERT_EQ(points[centre], Vec3::Zero());
       const double I0 =

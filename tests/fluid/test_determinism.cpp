@@ -5,11 +5,16 @@
 
 #include <flotsam/fluid_world.h>
 #include <flotsam/sampling.h>
+#include <flotsam/task_system.h>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
+#include <memory>
+#include <string>
+#include <thread>
 #include <type_traits>
 #include <vector>
 
@@ -30,8 +35,10 @@ struct SceneRun {
   std::vector<std::uint32_t> ids;
 };
 
-SceneRun runScene(int threads) {
+SceneRun runScene(int threads, const TaskSystem* tasks = nullptr,
+                  const std::string& solver = "wcsph") {
   FluidDef def;
+  def.solver = solver;
   def.particleRadius = kRadius;
   def.surfaceTension = 1;
   const Aabb inner{Vec3::Zero(), Vec3(Real(0.16), Real(0.12), Real(0.03))};
@@ -59,7 +66,7 @@ SceneRun runScene(int threads) {
     state.angularVelocity = Vec3(0, 0, Real(1));
     state.rotation = Quat(Eigen::AngleAxis<Real>(Real(0.002) * Real(k), Vec3::UnitZ()));
     EXPECT_TRUE(world->setRigidState(id, state));
-    run.stats.push_back(world->step({.threads = threads}));
+    run.stats.push_back(world->step({.tasks = tasks, .threads = threads}));
     run.loads.push_back(*world->load(id));
   }
   run.hash = world->stateHash();
@@ -104,6 +111,68 @@ TEST(Determinism, GivesBitIdenticalStateWhenRunOnOneTwoOrThreeThreads) {
   EXPECT_FALSE(std::is_sorted(one.ids.begin(), one.ids.end())) << "no reordering happened";
   EXPECT_GT(one.stats.back().kineticEnergy, 0);
   EXPECT_GT(one.loads.back().force.norm(), 0);
+}
+
+// A user's task system as a game engine might bind one: each task runs on
+// `workers` fresh std::threads that claim chunks of minRange items from an
+// atomic counter (so chunks and their order differ from the built-in
+// pool's), and finishTask joins them.
+struct SpawningTasks {
+  std::uint32_t workers;
+  struct Task {
+    std::vector<std::thread> threads;
+  };
+  TaskSystem system() {
+    TaskSystem t;
+    t.workerCount = workers;
+    t.userContext = this;
+    t.enqueueTask = [](TaskCallback* fn, std::size_t count, std::size_t minRange, void* ctx,
+                       void* user) -> void* {
+      auto* self = static_cast<SpawningTasks*>(user);
+      auto task = std::make_unique<Task>();
+      auto next = std::make_shared<std::atomic<std::size_t>>(0);
+      for (std::uint32_t w = 0; w < self->workers; ++w)
+        task->threads.emplace_back([=] {
+          for (;;) {
+            const std::size_t begin = next->fetch_add(minRange);
+            if (begin >= count) return;
+            fn(begin, std::min(count, begin + minRange), w, ctx);
+          }
+        });
+      ++self->tasks;
+      return task.release();
+    };
+    t.finishTask = [](void* handle, void*) {
+      std::unique_ptr<Task> task(static_cast<Task*>(handle));
+      for (std::thread& th : task->threads) th.join();
+    };
+    return t;
+  }
+  std::size_t tasks = 0;
+};
+
+// The same scene under the built-in pool, a user's task system backed by
+// std::thread and one thread gives the same bits, for both solvers.
+TEST(Determinism, GivesBitIdenticalStateUnderAUserTaskSystem) {
+  for (const std::string solver : {"wcsph", "dfsph"}) {
+    const SceneRun serial = runScene(1, nullptr, solver);
+    const SceneRun pool = runScene(2, nullptr, solver);
+    SpawningTasks user{3};
+    const TaskSystem system = user.system();
+    const SceneRun spawned = runScene(0, &system, solver);
+    EXPECT_GT(user.tasks, std::size_t(kSteps)) << "the user's task system was not used";
+    ASSERT_EQ(spawned.stats.size(), serial.stats.size());
+    EXPECT_EQ(pool.hash, serial.hash) << solver;
+    EXPECT_EQ(spawned.hash, serial.hash) << solver << std::hex << ": one thread 0x" << serial.hash
+                                         << ", user tasks 0x" << spawned.hash;
+    for (int k = 0; k < kSteps; ++k) {
+      EXPECT_TRUE(sameBits(spawned.stats[std::size_t(k)], serial.stats[std::size_t(k)]))
+          << solver << ": step stats differ at step " << k;
+      EXPECT_TRUE(sameBits(spawned.loads[std::size_t(k)], serial.loads[std::size_t(k)]))
+          << solver << ": paddle load differs at step " << k;
+    }
+    EXPECT_EQ(spawned.ids, serial.ids);
+  }
 }
 
 TEST(Determinism, MatchesThePinnedHashWhenBuiltInFloat) {

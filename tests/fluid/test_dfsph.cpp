@@ -73,7 +73,8 @@ void PrintTo(const TankCase& c, std::ostream* os) { *os << c.name; }
 // force from the world's positions and velocities and the walls' samples
 // (Akinci volumes by eq. 4 over the one static set), not by the solver.
 double divergenceError(const FluidWorld& w, const std::vector<Vec3>& walls, double dt) {
-  const std::vector<Real> volume = akinciVolumes(walls, w.def().kernel, w.supportRadius(), 1);
+  const std::vector<Real> volume =
+      akinciVolumes(walls, w.def().kernel, w.supportRadius(), Parallel());
   const auto x = w.positions();
   const auto v = w.velocities();
   const double m = w.particleMass();

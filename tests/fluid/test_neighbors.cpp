@@ -111,7 +111,7 @@ TEST(NeighborSearch, EqualsBruteForceWhenPointsAreUniformClusteredOrOutsideTheRe
       ASSERT_EQ(grid.size(), c.points.size()) << c.name;
       EXPECT_LE(std::size_t(grid.dims()[0]) * grid.dims()[1] * grid.dims()[2], c.maxCells);
       NeighborLists lists;
-      buildNeighborLists(grid, c.points, c.points, c.radius, excludeSelf, lists, 1);
+      buildNeighborLists(grid, c.points, c.points, c.radius, excludeSelf, lists, Parallel());
       ASSERT_EQ(lists.queryCount(), c.points.size());
       const auto expected = bruteForce(c.points, c.points, c.radius, excludeSelf);
       const auto found = sortedLists(lists);
@@ -154,7 +154,7 @@ TEST(NeighborSearch, FindsPairsJustInsideTheRadiusWhenTheyStraddleCellBorders) {
     UniformGrid grid;
     grid.build(points, radius, Aabb{origin, origin + Vec3::Constant(22 * radius)}, false);
     NeighborLists lists;
-    buildNeighborLists(grid, points, points, radius, true, lists, 1);
+    buildNeighborLists(grid, points, points, radius, true, lists, Parallel());
     for (std::size_t i = 0; i < points.size(); i += 2) {
       ++pairs;
       const auto of = lists.of(i);
@@ -172,7 +172,8 @@ TEST(NeighborSearch, EqualsBruteForceWhenQueriesAreAnotherSet) {
   UniformGrid grid;
   grid.build(points, Real(0.1), boundsOf(points), false);
   NeighborLists lists;
-  buildNeighborLists(grid, points, queries, Real(0.1), false, lists, 2);
+  ThreadPool pool(2);
+  buildNeighborLists(grid, points, queries, Real(0.1), false, lists, Parallel(&pool.taskSystem()));
   EXPECT_EQ(sortedLists(lists), bruteForce(points, queries, Real(0.1), false));
 }
 
@@ -181,8 +182,9 @@ TEST(NeighborSearch, GivesIdenticalListsWhenRunOnOneOrTwoThreads) {
     UniformGrid grid;
     grid.build(c.points, c.radius, c.region, false, c.maxCells);
     NeighborLists one, two;
-    buildNeighborLists(grid, c.points, c.points, c.radius, true, one, 1);
-    buildNeighborLists(grid, c.points, c.points, c.radius, true, two, 2);
+    buildNeighborLists(grid, c.points, c.points, c.radius, true, one, Parallel());
+    ThreadPool pool(2);
+    buildNeighborLists(grid, c.points, c.points, c.radius, true, two, Parallel(&pool.taskSystem()));
     // Not just the same sets: the same order, which the solvers' sums
     // follow. (Where in `indices` a list lies depends on the threads.)
     ASSERT_EQ(one.queryCount(), two.queryCount()) << c.name;
@@ -212,7 +214,7 @@ TEST(NeighborSearch, DropsExactlyThePointsOutsideTheRegionWhenSkipOutside) {
   // Queries anywhere find exactly the inside points within the radius.
   const auto queries = uniformPoints(800, Aabb{Vec3::Zero(), Vec3::Ones()}, 9);
   NeighborLists lists;
-  buildNeighborLists(grid, points, queries, radius, false, lists, 1);
+  buildNeighborLists(grid, points, queries, radius, false, lists, Parallel());
   auto expected = bruteForce(inside, queries, radius, false);
   for (List& l : expected)
     for (std::uint32_t& k : l) k = insideIndex[k];
@@ -226,7 +228,7 @@ TEST(NeighborSearch, ReturnsEmptyListsWhenThereAreNoPoints) {
   EXPECT_EQ(grid.size(), 0u);
   const std::vector<Vec3> queries = {Vec3::Zero(), Vec3::Constant(Real(0.5))};
   NeighborLists lists;
-  buildNeighborLists(grid, none, queries, Real(0.1), false, lists, 1);
+  buildNeighborLists(grid, none, queries, Real(0.1), false, lists, Parallel());
   ASSERT_EQ(lists.queryCount(), 2u);
   EXPECT_TRUE(lists.of(0).empty());
   EXPECT_TRUE(lists.of(1).empty());

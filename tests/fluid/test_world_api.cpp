@@ -244,7 +244,7 @@ TEST(ComputeDensities, MatchesBruteForceSumsWhenCalledAfterParticlesMoved) {
   const Aabb inner{Vec3::Zero(), Vec3(Real(0.12), Real(0.2), Real(0.06))};
   const std::vector<Vec3> samples = sampleContainerWalls(inner, kRadius, kAllFaces & ~kFaceYMax);
   const std::vector<Real> volume =
-      akinciVolumes(samples, world->def().kernel, world->supportRadius(), 1);
+      akinciVolumes(samples, world->def().kernel, world->supportRadius(), Parallel());
   const CubicSplineKernel K(world->supportRadius());
   const auto x = world->positions();
   const double m = world->particleMass(), rho0 = world->def().restDensity;

@@ -12,6 +12,7 @@
 #include <flotsam/boundary.h>
 #include <flotsam/kernels.h>
 #include <flotsam/real.h>
+#include <flotsam/task_system.h>
 
 #include <cstdint>
 #include <functional>
@@ -163,7 +164,19 @@ struct StepContext {
   /// none. A step shortened by this limit never raises kStepDtCollapsed: that
   /// flag looks at the step the fluid itself asked for.
   double dtLimit = 0;
-  /// OpenMP threads for this step; ≤ 0 uses OpenMP's default.
+  /// The task system that runs the step's parallel loops (task_system.h),
+  /// e.g. a game engine's job system; it outlives the call. Null: the
+  /// world's own ThreadPool of `threads` threads. The results are the same
+  /// bits either way.
+  const TaskSystem* tasks = nullptr;
+  /// A step stretched to meet a frame budget (CouplingDef::maxStepsPerTick):
+  /// when > 0, the CFL number of this step instead of FluidDef::cfl, and
+  /// dt_max is lifted (to 10 dt_max); the viscous and the pressure solver's
+  /// own bounds (WCSPH's speed of sound) still hold. 0: the fluid's own step.
+  double stretchCfl = 0;
+  /// Threads of the world's own pool when `tasks` is null, the calling
+  /// thread included; ≤ 0: defaultThreadCount(). The pool is made at the
+  /// first step and again only when this changes.
   int threads = 0;
 };
 
@@ -206,8 +219,9 @@ class FluidWorld {
   /// of memory (std::bad_alloc, as from any standard container, including
   /// neighbour lists past 2^32 entries); the core throws nothing else.
   StepStats step(const StepContext& ctx);
-  /// The step size the next step would take, s (CFL, dt_max, solver bounds).
-  [[nodiscard]] double nextTimeStep() const;
+  /// The step size the next step would take, s (CFL, dt_max, solver bounds),
+  /// with `ctx`'s stretchCfl (and its dtLimit) applied.
+  [[nodiscard]] double nextTimeStep(const StepContext& ctx = {}) const;
 
   /// Simulated time, s, and steps taken.
   [[nodiscard]] double time() const { return m_time; }
@@ -241,7 +255,8 @@ class FluidWorld {
   [[nodiscard]] std::span<Vec3> correctableVelocities();
 
   /// Recomputes densities (not pressures, which belong to the solver) for the
-  /// current positions without advancing; for diagnostics and tests.
+  /// current positions without advancing, on the world's own pool of
+  /// `threads` threads (≤ 0: defaultThreadCount()); for diagnostics and tests.
   void computeDensities(int threads);
 
   /// Fixed-order hash of positions and velocities (bit patterns), for
@@ -252,8 +267,10 @@ class FluidWorld {
   explicit FluidWorld(const FluidDef& def);
 
   /// Neighbour search and densities; their wall times into `times` if given.
-  void prepareStep(int threads, StepTimes* times = nullptr);
-  void computeNonPressure(double dt, int threads);
+  void prepareStep(const TaskSystem& tasks, StepTimes* times = nullptr);
+  void computeNonPressure(double dt, const TaskSystem& tasks);
+  /// ctx.tasks, or the world's own pool sized for ctx.threads.
+  const TaskSystem& taskSystem(const StepContext& ctx);
 
   FluidDef m_def;
   Real m_mass = 0;
@@ -263,6 +280,7 @@ class FluidWorld {
 
   std::unique_ptr<WorldState> m_s;
   std::unique_ptr<PressureSolver> m_solver;
+  std::unique_ptr<ThreadPool> m_pool;  // made by the first step without StepContext::tasks
 };
 
 }  // namespace flotsam
