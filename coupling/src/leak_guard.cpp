@@ -6,6 +6,7 @@
 
 #include <BulletCollision/CollisionShapes/btBoxShape.h>
 #include <BulletCollision/CollisionShapes/btCapsuleShape.h>
+#include <BulletCollision/CollisionShapes/btConeShape.h>
 #include <BulletCollision/CollisionShapes/btConvexHullShape.h>
 #include <BulletCollision/CollisionShapes/btConvexShape.h>
 #include <BulletCollision/CollisionShapes/btCylinderShape.h>
@@ -123,6 +124,18 @@ std::optional<ConvexSupport> ConvexSupport::fromShape(const btConvexShape& shape
       s.m_radius = e[(s.m_upAxis + 1) % 3];
       break;
     }
+    case CONE_SHAPE_PROXYTYPE: {
+      const auto& cone = static_cast<const btConeShape&>(shape);
+      s.m_kind = Kind::Cone;
+      s.m_upAxis = cone.getConeUpIndex();
+      s.m_radius = cone.getRadius();
+      s.m_halfHeight = cone.getHeight() / 2;
+      if (!(s.m_halfHeight > 0)) {
+        if (error) *error = std::string(shape.getName()) + ": the height must be > 0 m";
+        return std::nullopt;
+      }
+      break;
+    }
     case CONVEX_HULL_SHAPE_PROXYTYPE: {
       const auto& hull = static_cast<const btConvexHullShape&>(shape);
       std::vector<Vec3> points;
@@ -136,7 +149,8 @@ std::optional<ConvexSupport> ConvexSupport::fromShape(const btConvexShape& shape
       s.m_shape = &shape;
       break;
   }
-  if ((s.m_kind == Kind::Sphere || s.m_kind == Kind::Capsule || s.m_kind == Kind::Cylinder) &&
+  if ((s.m_kind == Kind::Sphere || s.m_kind == Kind::Capsule || s.m_kind == Kind::Cylinder ||
+       s.m_kind == Kind::Cone) &&
       !(s.m_radius > 0)) {
     if (error) *error = std::string(shape.getName()) + ": the radius must be > 0 m";
     return std::nullopt;
@@ -238,6 +252,29 @@ std::optional<Vec3> ConvexSupport::nearestFaceNormal(const Vec3& p) const {
       }
       return Vec3(radial / rho);
     }
+    case Kind::Cone: {
+      // The base, or the side's tangent plane through the point's meridian.
+      Vec3 radial = p;
+      radial[m_upAxis] = 0;
+      const Real rho = radial.norm();
+      Vec3 u = Vec3::Zero();
+      if (rho > 0)
+        u = radial / rho;
+      else
+        u[(m_upAxis + 1) % 3] = 1;  // on the axis every meridian is as near
+      const Real slant = std::hypot(m_radius, 2 * m_halfHeight);
+      Vec3 side = u * (2 * m_halfHeight / slant);
+      side[m_upAxis] = m_radius / slant;
+      Vec3 apex = Vec3::Zero();
+      apex[m_upAxis] = m_halfHeight;
+      const Real toSide = -side.dot(p - apex), toBase = p[m_upAxis] + m_halfHeight;
+      if (toBase < toSide) {
+        Vec3 down = Vec3::Zero();
+        down[m_upAxis] = -1;
+        return down;
+      }
+      return side;
+    }
     case Kind::Points: {
       if (m_planes.empty()) return std::nullopt;
       const Plane* best = &m_planes[0];
@@ -271,6 +308,7 @@ void ConvexSupport::finish() {
     case Kind::Sphere:
     case Kind::Capsule:
     case Kind::Cylinder:
+    case Kind::Cone:  // the origin is on the axis, halfway up: inside
       m_centre = Vec3::Zero();
       break;
     case Kind::Points: {
@@ -319,6 +357,17 @@ Vec3 ConvexSupport::support(const Vec3& d) const {
       Vec3 p = len > 0 ? Vec3(radial * (m_radius / len)) : Vec3::Zero();
       p[m_upAxis] = d[m_upAxis] >= 0 ? m_halfHeight : -m_halfHeight;
       return p;
+    }
+    case Kind::Cone: {
+      // The apex, or the rim point farthest along d's part across the axis.
+      Vec3 apex = Vec3::Zero();
+      apex[m_upAxis] = m_halfHeight;
+      Vec3 radial = d;
+      radial[m_upAxis] = 0;
+      const Real len = radial.norm();
+      Vec3 rim = len > 0 ? Vec3(radial * (m_radius / len)) : Vec3::Zero();
+      rim[m_upAxis] = -m_halfHeight;
+      return d.dot(apex) >= d.dot(rim) ? apex : rim;
     }
     case Kind::Points: {
       std::size_t best = 0;

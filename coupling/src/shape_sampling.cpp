@@ -9,6 +9,7 @@
 #include <BulletCollision/CollisionShapes/btBoxShape.h>
 #include <BulletCollision/CollisionShapes/btCapsuleShape.h>
 #include <BulletCollision/CollisionShapes/btCompoundShape.h>
+#include <BulletCollision/CollisionShapes/btConeShape.h>
 #include <BulletCollision/CollisionShapes/btConvexHullShape.h>
 #include <BulletCollision/CollisionShapes/btCylinderShape.h>
 #include <BulletCollision/CollisionShapes/btSphereShape.h>
@@ -50,6 +51,25 @@ struct Sample {
   Vec3 n;
 };
 
+// Capsules, cylinders and cones are sampled and measured along local y. One
+// along x or z is the same shape turned by the cyclic rotation that takes y
+// to its axis (for x: y → x, z → y, x → z), a proper rotation, so the
+// samples along x are those along y turned, never mirrored.
+// Canonical axis i is local axis (i + up + 2) % 3.
+struct AxisFrame {
+  int up = 1;  // the shape's local axis: 0, 1 or 2
+  [[nodiscard]] Vec3 toLocal(const Vec3& c) const {
+    Vec3 p;
+    for (int i = 0; i < 3; ++i) p[(i + up + 2) % 3] = c[i];
+    return p;
+  }
+  [[nodiscard]] Vec3 toCanonical(const Vec3& p) const {
+    Vec3 c;
+    for (int i = 0; i < 3; ++i) c[i] = p[(i + up + 2) % 3];
+    return c;
+  }
+};
+
 int divisions(Real length, Real spacing) {
   return std::max(1, int(std::ceil(length / spacing - Real(1e-6))));
 }
@@ -77,9 +97,10 @@ Vec3 radial(const Vec3& p) {
   return len > 0 ? Vec3(d / len) : Vec3(1, 0, 0);
 }
 
-// Filled disc of radius R at height y with normal ±y, as concentric rings.
-void disc(std::vector<Sample>& out, Real R, Real y, Real spacing) {
-  const Vec3 n(0, y >= 0 ? 1 : -1, 0);
+// Filled disc of radius R at height y, normal −y when `down` and +y
+// otherwise, as concentric rings.
+void disc(std::vector<Sample>& out, Real R, Real y, Real spacing, bool down) {
+  const Vec3 n(0, down ? -1 : 1, 0);
   const int count = divisions(R, spacing);
   for (int k = 0; k <= count; ++k)
     ring(out, R * Real(k) / Real(count), y, spacing, [&](const Vec3&) { return n; });
@@ -118,8 +139,8 @@ void sampleBox(std::vector<Sample>& out, const Vec3& e, Real spacing) {
 void sampleCylinder(std::vector<Sample>& out, Real R, Real H, Real spacing) {
   const int ny = divisions(2 * H, spacing);
   for (int k = 0; k <= ny; ++k) ring(out, R, -H + 2 * H * Real(k) / Real(ny), spacing, radial);
-  disc(out, R, H, spacing);
-  disc(out, R, -H, spacing);
+  disc(out, R, H, spacing, false);
+  disc(out, R, -H, spacing, true);
 }
 
 // Capsule along y: radius R, half height H of the straight part.
@@ -135,6 +156,24 @@ void sampleCapsule(std::vector<Sample>& out, Real R, Real H, Real spacing) {
            [&](const Vec3& p) { return Vec3((p - centre).normalized()); });
     }
   }
+}
+
+// Cone along y, apex up: base radius R at y = yBase, apex at y = yApex
+// (> yBase). Rings up the slant from the rim to the apex, and the base.
+void sampleCone(std::vector<Sample>& out, Real R, Real yBase, Real yApex, Real spacing) {
+  const Real h = yApex - yBase;
+  const Real slant = std::hypot(R, h);
+  const Real nr = h / slant, ny = R / slant;  // the side's outward normal: radial, up
+  const int n = divisions(slant, spacing);
+  for (int k = 0; k <= n; ++k) {
+    const Real t = Real(k) / Real(n);
+    ring(out, R * (1 - t), yBase + t * h, spacing, [&](const Vec3& p) {
+      // The apex has no side normal: its second layer goes straight down.
+      if (std::hypot(p.x(), p.z()) <= Real(1e-6) * spacing) return Vec3(Vec3::UnitY());
+      return Vec3(nr * radial(p) + Vec3(0, ny, 0));
+    });
+  }
+  disc(out, R, yBase, spacing, true);
 }
 
 void sampleTriangle(std::vector<Sample>& out, const Vec3& a, const Vec3& b, const Vec3& c,
@@ -179,9 +218,42 @@ void sampleHull(std::vector<Sample>& out, const btConvexHullShape& hull, Real in
   }
 }
 
-// Signed distance to a primitive (box, sphere, capsule, cylinder); the
+// Signed distance to a cone along y of base radius R at y = −H and apex at
+// y = H: the distance, in the (ρ, y) half-plane, to the base segment and the
+// slant segment, negative inside.
+Real coneDistance(Real R, Real H, const Vec3& p) {
+  using Vec2 = Eigen::Matrix<Real, 2, 1>;
+  const Vec2 q(std::hypot(p.x(), p.z()), p.y());
+  const auto toSegment = [&](const Vec2& a, const Vec2& b) {
+    const Vec2 ab = b - a;
+    const Real t = std::clamp((q - a).dot(ab) / ab.squaredNorm(), Real(0), Real(1));
+    return (q - a - t * ab).norm();
+  };
+  const Vec2 centre(0, -H), rim(R, -H), apex(0, H);
+  const Real d = std::min(toSegment(centre, rim), toSegment(rim, apex));
+  const bool inside = q.y() >= -H && 2 * H * q.x() <= R * (H - q.y());
+  return inside ? -d : d;
+}
+
+// The local axis of a capsule, cylinder or cone; -1 for other shapes.
+int shapeAxis(const btCollisionShape& shape) {
+  switch (shape.getShapeType()) {
+    case CAPSULE_SHAPE_PROXYTYPE:
+      return static_cast<const btCapsuleShape&>(shape).getUpAxis();
+    case CYLINDER_SHAPE_PROXYTYPE:
+      return static_cast<const btCylinderShape&>(shape).getUpAxis();
+    case CONE_SHAPE_PROXYTYPE:
+      return static_cast<const btConeShape&>(shape).getConeUpIndex();
+    default:
+      return -1;
+  }
+}
+
+// Signed distance to a primitive (box, sphere, capsule, cylinder, cone); the
 // largest Real for any other shape.
-Real primitiveDistance(const btCollisionShape& shape, const Vec3& p) {
+Real primitiveDistance(const btCollisionShape& shape, const Vec3& local) {
+  const int axis = shapeAxis(shape);
+  const Vec3 p = axis >= 0 ? AxisFrame{axis}.toCanonical(local) : local;
   switch (shape.getShapeType()) {
     case BOX_SHAPE_PROXYTYPE: {
       const Vec3 e = fromBullet(static_cast<const btBoxShape&>(shape).getHalfExtentsWithMargin());
@@ -199,10 +271,14 @@ Real primitiveDistance(const btCollisionShape& shape, const Vec3& p) {
     case CYLINDER_SHAPE_PROXYTYPE: {
       const Vec3 e =
           fromBullet(static_cast<const btCylinderShape&>(shape).getHalfExtentsWithMargin());
-      const Real dr = std::hypot(p.x(), p.z()) - e.x();
-      const Real dy = std::abs(p.y()) - e.y();
+      const Real dr = std::hypot(p.x(), p.z()) - e[(axis + 1) % 3];
+      const Real dy = std::abs(p.y()) - e[axis];
       return std::hypot(std::max(dr, Real(0)), std::max(dy, Real(0))) +
              std::min(std::max(dr, dy), Real(0));
+    }
+    case CONE_SHAPE_PROXYTYPE: {
+      const auto& cone = static_cast<const btConeShape&>(shape);
+      return coneDistance(cone.getRadius(), cone.getHeight() / 2, p);
     }
     default:
       return std::numeric_limits<Real>::max();
@@ -307,23 +383,27 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       break;
     case CAPSULE_SHAPE_PROXYTYPE: {
       const auto& capsule = static_cast<const btCapsuleShape&>(shape);
-      if (capsule.getUpAxis() != 1) {
-        if (error) *error = "capsule: only capsules along local y are supported";
-        return false;
-      }
       sampleCapsule(layer, std::max(Real(0), capsule.getRadius() - inset), capsule.getHalfHeight(),
                     spacing);
       break;
     }
     case CYLINDER_SHAPE_PROXYTYPE: {
       const auto& cylinder = static_cast<const btCylinderShape&>(shape);
-      if (cylinder.getUpAxis() != 1) {
-        if (error) *error = "cylinder: only cylinders along local y are supported";
-        return false;
-      }
+      const int axis = cylinder.getUpAxis();
       const Vec3 e = fromBullet(cylinder.getHalfExtentsWithMargin());
-      sampleCylinder(layer, std::max(Real(0), e.x() - inset), std::max(Real(0), e.y() - inset),
-                     spacing);
+      sampleCylinder(layer, std::max(Real(0), e[(axis + 1) % 3] - inset),
+                     std::max(Real(0), e[axis] - inset), spacing);
+      break;
+    }
+    case CONE_SHAPE_PROXYTYPE: {
+      // The cone r further in along both faces' normals: the base rises by
+      // r, the side moves r in, so the apex sinks by r / sin(half angle).
+      const auto& cone = static_cast<const btConeShape&>(shape);
+      const Real R = cone.getRadius(), H = cone.getHeight() / 2;
+      const Real sinHalfAngle = R / std::hypot(R, 2 * H);
+      const Real yBase = -H + inset, yApex = H - inset / sinHalfAngle;
+      if (yApex > yBase && R > 0)
+        sampleCone(layer, R * (yApex - yBase) / (2 * H), yBase, yApex, spacing);
       break;
     }
     case CONVEX_HULL_SHAPE_PROXYTYPE:
@@ -377,9 +457,13 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
     default:
       if (error)
         *error = std::string("unsupported collision shape \"") + shape.getName() +
-                 "\" (box, sphere, capsule, cylinder, convex hull, triangle mesh or a compound of "
-                 "these)";
+                 "\" (box, sphere, capsule, cylinder, cone, convex hull, triangle mesh or a "
+                 "compound of these)";
       return false;
+  }
+  if (const int axis = shapeAxis(shape); axis >= 0) {
+    const AxisFrame frame{axis};
+    for (Sample& s : layer) s = {frame.toLocal(s.p), frame.toLocal(s.n)};
   }
   const Real step = kLayerStep * r;
   const ShapeDistance signedDistance(shape);

@@ -12,6 +12,7 @@
 #include <BulletCollision/CollisionShapes/btConeShape.h>
 #include <BulletCollision/CollisionShapes/btConvexHullShape.h>
 #include <BulletCollision/CollisionShapes/btSphereShape.h>
+#include <BulletCollision/CollisionShapes/btUniformScalingShape.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -87,11 +88,13 @@ TEST(LeakGuard, TakesTheNearestWayOutOfAFlatBox) {
   }
 }
 
-// A cone is known to the guard only by Bullet's support mapping (with the
-// margin Bullet adds outside it): MPR and EPA find the way out. A point
+// A cone seen through btUniformScalingShape (a shape the guard has no
+// formula for) is known to it only by Bullet's support mapping, with the
+// margin Bullet adds outside it: MPR and EPA find the way out. A point
 // above the middle of the base leaves through it, 0.05 m + the margin down.
 TEST(LeakGuard, PushesOutOfAShapeKnownOnlyByItsSupport) {
-  const btConeShape cone(Real(0.2), Real(0.4));  // apex at y = 0.2, base at −0.2
+  btConeShape inner(Real(0.2), Real(0.4));  // apex at y = 0.2, base at −0.2
+  const btUniformScalingShape cone(&inner, 1);
   std::string error;
   const auto solid = ConvexSupport::fromShape(cone, &error);
   ASSERT_TRUE(solid) << error;
@@ -104,6 +107,47 @@ TEST(LeakGuard, PushesOutOfAShapeKnownOnlyByItsSupport) {
   EXPECT_NEAR(x[0].x(), 0.01, 1e-4);
   EXPECT_FALSE(findPenetration(*solid, x[0]));
   EXPECT_LT(v[0].norm(), 1e-6);  // it was moving up, into the cone
+}
+
+TEST(LeakGuard, PushesOutOfAConeThroughItsNearestFaceWithoutTheMargin) {
+  // Truth: the cone of sampleShape (its radius and height, no margin), along
+  // y and along x. Radius 0.3, height 0.8: the side's outward normal is
+  // (0.8, 0.3) / √0.73 in the (radial, axial) plane.
+  const Real slant = std::sqrt(Real(0.73));
+  constexpr double kTol = 1e-5;  // the guard's 1e-6 of the 0.9 m size, and float
+  const btConeShape coneY(Real(0.3), Real(0.8));
+  const btConeShapeX coneX(Real(0.3), Real(0.8));
+  for (const btConeShape* cone :
+       {static_cast<const btConeShape*>(&coneY), static_cast<const btConeShape*>(&coneX)}) {
+    const int up = cone->getConeUpIndex();
+    const int across = (up + 1) % 3;
+    std::string error;
+    const auto solid = ConvexSupport::fromShape(*cone, &error);
+    ASSERT_TRUE(solid) << error;
+    // Just above the base's middle: out through the base, 0.05 m.
+    Vec3 p = Vec3::Zero();
+    p[up] = Real(-0.35);
+    auto pen = findPenetration(*solid, p);
+    ASSERT_TRUE(pen) << cone->getName();
+    EXPECT_NEAR(pen->depth, 0.05, kTol) << cone->getName();
+    EXPECT_NEAR(pen->normal[up], -1, kTol) << cone->getName();
+    // 0.05 m inside the side's middle: out along the side's normal.
+    Vec3 n = Vec3::Zero();
+    n[across] = Real(0.8) / slant;
+    n[up] = Real(0.3) / slant;
+    Vec3 mid = Vec3::Zero();
+    mid[across] = Real(0.15);
+    pen = findPenetration(*solid, mid - Real(0.05) * n);
+    ASSERT_TRUE(pen) << cone->getName();
+    EXPECT_NEAR(pen->depth, 0.05, kTol) << cone->getName();
+    EXPECT_GT(double(pen->normal.dot(n)), 1 - kTol) << cone->getName();
+    // Just outside the side, within the margin Bullet adds: not inside.
+    EXPECT_FALSE(findPenetration(*solid, mid + Real(0.01) * n)) << cone->getName();
+    // The bounds are the cone's own.
+    EXPECT_NEAR(solid->bounds().hi[up], 0.4, kTol);
+    EXPECT_NEAR(solid->bounds().lo[up], -0.4, kTol);
+    EXPECT_NEAR(solid->bounds().hi[across], 0.3, kTol);
+  }
 }
 
 TEST(LeakGuard, SphereDepthIsExact) {

@@ -9,6 +9,7 @@
 #include <flotsam/coupling/shape_sampling.h>
 #include <flotsam/fluid_world.h>
 
+#include <BulletCollision/CollisionShapes/btConeShape.h>
 #include <BulletCollision/CollisionShapes/btConvexHullShape.h>
 #include <btBulletDynamicsCommon.h>
 #include <gtest/gtest.h>
@@ -120,13 +121,62 @@ std::vector<Vec3> octahedronSurface(Real a, Real step) {
   return out;
 }
 
+// The side of a cone along y, base radius R at y = −H, apex at y = H.
+std::vector<Vec3> coneSideSurface(Real R, Real H, Real step) {
+  std::vector<Vec3> out;
+  const int ny = int(std::ceil(std::hypot(R, 2 * H) / step));
+  for (int j = 0; j <= ny; ++j) {
+    const Real t = Real(j) / Real(ny), rho = R * (1 - t);
+    const int na = std::max(1, int(std::ceil(2 * kPi * rho / step)));
+    for (int i = 0; i < na; ++i) {
+      const Real a = 2 * kPi * Real(i) / Real(na);
+      out.emplace_back(rho * std::cos(a), -H + 2 * H * t, rho * std::sin(a));
+    }
+  }
+  return out;
+}
+
+// The rotation that turns a shape along y into the same shape along `axis`
+// (x: 120° about (1, 1, 1) backwards, taking y to x; z: forwards, y to z),
+// the one shape_sampling.h names.
+btQuaternion turnFromY(int axis) {
+  const btVector3 diagonal = btVector3(1, 1, 1).normalized();
+  if (axis == 0) return {diagonal, -2 * kPi / 3};
+  if (axis == 2) return {diagonal, 2 * kPi / 3};
+  return btQuaternion::getIdentity();
+}
+
+std::vector<Vec3> turned(std::vector<Vec3> points, int axis) {
+  const btTransform turn(turnFromY(axis));
+  for (Vec3& p : points) p = fromBullet(turn * toBullet(p));
+  return points;
+}
+
 const Vec3 kBoxHalf(Real(0.1), Real(0.07), Real(0.05));
 constexpr Real kSphereR = Real(0.08);
 constexpr Real kCapsuleR = Real(0.05), kCapsuleHalf = Real(0.05);
 constexpr Real kCylinderR = Real(0.06), kCylinderHalf = Real(0.08);
+// Half angle ≈ 30°: both the apex (60°) and the rim (60°) as sharp as each
+// other, so neither dominates the coverage bound.
+constexpr Real kConeR = Real(0.08), kConeHalf = Real(0.07);
 constexpr Real kHullHalf = Real(0.07);
 constexpr Real kOctaA = Real(0.1);
 const Vec3 kChildHalf(Real(0.05), Real(0.04), Real(0.04));
+
+// A cone's first layer is r inside both faces, so it stands off the sharp
+// parts: the apex by r / sin α, the rim by r √(2 / (1 − sin α)) (the point
+// r from both faces of a wedge whose normals meet at −sin α), and along the
+// rim a sample is up to half the inner ring's spacing (r) away, seen R / R'
+// larger from the outer rim. Elsewhere the bound of a curved surface.
+Real coneCoverage() {
+  const Real sinA = kConeR / std::hypot(kConeR, 2 * kConeHalf);
+  const Real apexGap = kR / sinA;
+  const Real rimGap = kR * std::sqrt(2 / (1 - sinA));
+  const Real innerHeight = 2 * kConeHalf - kR - kR / sinA;
+  const Real innerR = kConeR * innerHeight / (2 * kConeHalf);
+  const Real rim = std::sqrt(rimGap * rimGap + kConeR / innerR * kR * kR);
+  return std::max({apexGap, rim, curvedCoverage(innerR)});
+}
 
 // Two boxes 6r apart, one turned about y: the compound's children and the
 // transforms that place them.
@@ -192,6 +242,76 @@ std::vector<ShapeCase> shapeCases() {
                      return pts;
                    },
                    curvedCoverage(kCylinderR)});
+  // The same shapes along x and z: Bullet's X and Z classes, their surfaces
+  // the y ones turned (turnFromY).
+  const auto capsuleSurface = [](Real step) {
+    auto pts = tubeSurface(kCapsuleR, -kCapsuleHalf, kCapsuleHalf, step);
+    for (const int sign : {1, -1}) {
+      const auto cap = sphereSurface(kCapsuleR, step, Vec3(0, Real(sign) * kCapsuleHalf, 0), sign);
+      pts.insert(pts.end(), cap.begin(), cap.end());
+    }
+    return pts;
+  };
+  const auto cylinderSurface = [](Real step) {
+    auto pts = tubeSurface(kCylinderR, -kCylinderHalf, kCylinderHalf, step);
+    for (const Real y : {-kCylinderHalf, kCylinderHalf}) {
+      const auto cap = discSurface(kCylinderR, y, step);
+      pts.insert(pts.end(), cap.begin(), cap.end());
+    }
+    return pts;
+  };
+  const auto coneSurface = [](Real step) {
+    auto pts = coneSideSurface(kConeR, kConeHalf, step);
+    const auto base = discSurface(kConeR, -kConeHalf, step);
+    pts.insert(pts.end(), base.begin(), base.end());
+    return pts;
+  };
+  for (const int axis : {0, 2}) {
+    const std::string suffix = axis == 0 ? "X" : "Z";
+    cases.push_back(
+        {"Capsule" + suffix,
+         [axis] {
+           OwnedShape s;
+           if (axis == 0)
+             s.parts.push_back(std::make_unique<btCapsuleShapeX>(kCapsuleR, 2 * kCapsuleHalf));
+           else
+             s.parts.push_back(std::make_unique<btCapsuleShapeZ>(kCapsuleR, 2 * kCapsuleHalf));
+           s.shape = s.parts.back().get();
+           return s;
+         },
+         [=](Real step) { return turned(capsuleSurface(step), axis); }, curvedCoverage(kCapsuleR)});
+    cases.push_back({"Cylinder" + suffix,
+                     [axis] {
+                       OwnedShape s;
+                       btVector3 e(kCylinderR, kCylinderR, kCylinderR);
+                       e[axis] = kCylinderHalf;
+                       if (axis == 0)
+                         s.parts.push_back(std::make_unique<btCylinderShapeX>(e));
+                       else
+                         s.parts.push_back(std::make_unique<btCylinderShapeZ>(e));
+                       s.shape = s.parts.back().get();
+                       return s;
+                     },
+                     [=](Real step) { return turned(cylinderSurface(step), axis); },
+                     curvedCoverage(kCylinderR)});
+  }
+  for (const int axis : {0, 1, 2}) {
+    cases.push_back({std::string("Cone") + (axis == 0   ? "X"
+                                            : axis == 2 ? "Z"
+                                                        : ""),
+                     [axis] {
+                       OwnedShape s;
+                       if (axis == 0)
+                         s.parts.push_back(std::make_unique<btConeShapeX>(kConeR, 2 * kConeHalf));
+                       else if (axis == 2)
+                         s.parts.push_back(std::make_unique<btConeShapeZ>(kConeR, 2 * kConeHalf));
+                       else
+                         s.parts.push_back(std::make_unique<btConeShape>(kConeR, 2 * kConeHalf));
+                       s.shape = s.parts.back().get();
+                       return s;
+                     },
+                     [=](Real step) { return turned(coneSurface(step), axis); }, coneCoverage()});
+  }
   cases.push_back({"ConvexHullOfCubeCorners",
                    [] {
                      OwnedShape s;
@@ -303,6 +423,88 @@ TEST_P(ShapeSampling, LeavesNoDuplicateSamplesWhereFacesMeet) {
 INSTANTIATE_TEST_SUITE_P(Shapes, ShapeSampling, ::testing::ValuesIn(shapeCases()),
                          [](const auto& info) { return info.param.name; });
 
+TEST(ShapeSampling, SamplesAShapeAlongXOrZAsTheSameShapeAlongYTurned) {
+  // Truth: a capsule, cylinder or cone along x or z is the one along y
+  // turned (turnFromY, built here from Bullet's quaternion), so its samples
+  // are the y shape's turned, one for one. Bullet's own support mapping
+  // confirms the turn puts the y shape's extreme point where the x or z
+  // shape has it.
+  for (const int axis : {0, 2}) {
+    btVector3 e(kCylinderR, kCylinderR, kCylinderR);
+    e[axis] = kCylinderHalf;
+    std::unique_ptr<btConvexShape> capsule, cylinder, cone;
+    if (axis == 0) {
+      capsule = std::make_unique<btCapsuleShapeX>(kCapsuleR, 2 * kCapsuleHalf);
+      cylinder = std::make_unique<btCylinderShapeX>(e);
+      cone = std::make_unique<btConeShapeX>(kConeR, 2 * kConeHalf);
+    } else {
+      capsule = std::make_unique<btCapsuleShapeZ>(kCapsuleR, 2 * kCapsuleHalf);
+      cylinder = std::make_unique<btCylinderShapeZ>(e);
+      cone = std::make_unique<btConeShapeZ>(kConeR, 2 * kConeHalf);
+    }
+    const btCapsuleShape capsuleY(kCapsuleR, 2 * kCapsuleHalf);
+    const btCylinderShape cylinderY(btVector3(kCylinderR, kCylinderHalf, kCylinderR));
+    const btConeShape coneY(kConeR, 2 * kConeHalf);
+    const std::pair<const btConvexShape*, const btConvexShape*> pairs[] = {
+        {&capsuleY, capsule.get()}, {&cylinderY, cylinder.get()}, {&coneY, cone.get()}};
+    const btTransform turn(turnFromY(axis));
+    for (const auto& [y, other] : pairs) {
+      const btVector3 d(Real(0.3), Real(0.9), Real(-0.2));  // any direction off the axes
+      const Vec3 tipY = fromBullet(turn * y->localGetSupportingVertexWithoutMargin(d));
+      const Vec3 tip = fromBullet(other->localGetSupportingVertexWithoutMargin(turn * d));
+      ASSERT_LT((tipY - tip).norm(), kGeomEps) << other->getName() << ": the turn is not Bullet's";
+      std::string error;
+      const auto samplesY = sampleShape(*y, kR, &error);
+      const auto samples = sampleShape(*other, kR, &error);
+      ASSERT_TRUE(samplesY && samples) << error;
+      ASSERT_EQ(samples->size(), samplesY->size()) << other->getName();
+      const std::vector<Vec3> expected = turned(*samplesY, axis);
+      Real worst = 0;
+      for (std::size_t i = 0; i < expected.size(); ++i)
+        worst = std::max(worst, ((*samples)[i] - expected[i]).norm());
+      EXPECT_LT(worst, kGeomEps) << other->getName();
+    }
+  }
+}
+
+TEST(SignedDistance, IsExactForAConeAndForShapesAlongXAndZ) {
+  // Truth: closed-form distances. A cone of radius 0.3 and height 0.8 (half
+  // height 0.4): its side has slope 3:8 and length √0.73 (0.854 m).
+  constexpr Real kTol = Real(1e-6);  // float arithmetic on lengths of ~0.1 m
+  const Real slant = std::sqrt(Real(0.73));
+  btConeShape cone(Real(0.3), Real(0.8));
+  EXPECT_NEAR(signedDistance(cone, Vec3(0, Real(-0.3), 0)), Real(-0.1), kTol);  // to the base
+  EXPECT_NEAR(signedDistance(cone, Vec3(0, Real(-0.5), 0)), Real(0.1), kTol);   // under it
+  EXPECT_NEAR(signedDistance(cone, Vec3(0, Real(0.5), 0)), Real(0.1), kTol);    // over the apex
+  // On the axis at y = 0: to the side, (0.4 · 0.3) / slant = 0.12 / slant.
+  EXPECT_NEAR(signedDistance(cone, Vec3::Zero()), -Real(0.12) / slant, kTol);
+  // Outside the rim, beyond both faces: the distance to the rim point.
+  EXPECT_NEAR(signedDistance(cone, Vec3(Real(0.6), Real(-0.8), 0)), Real(0.5), kTol);
+  // Outside the side, 0.1 m along its normal (0.8, 0.3) / slant from its middle.
+  const Vec3 mid(Real(0.15), 0, 0);
+  const Vec3 n = Vec3(Real(0.8), Real(0.3), 0) / slant;
+  EXPECT_NEAR(signedDistance(cone, mid + Real(0.1) * n), Real(0.1), kTol);
+  EXPECT_NEAR(signedDistance(cone, mid - Real(0.05) * n), Real(-0.05), kTol);
+
+  // Along x and z: the y shape's distances at the turned points.
+  btConeShapeX coneX(Real(0.3), Real(0.8));
+  EXPECT_NEAR(signedDistance(coneX, Vec3(Real(0.5), 0, 0)), Real(0.1), kTol);  // over the apex
+  EXPECT_NEAR(signedDistance(coneX, Vec3(Real(-0.3), 0, 0)), Real(-0.1), kTol);
+  btConeShapeZ coneZ(Real(0.3), Real(0.8));
+  EXPECT_NEAR(signedDistance(coneZ, Vec3(0, 0, Real(-0.5))), Real(0.1), kTol);  // under the base
+  btCapsuleShapeX capsuleX(Real(0.1), Real(0.4));
+  EXPECT_NEAR(signedDistance(capsuleX, Vec3(Real(0.25), 0, 0)), Real(-0.05), kTol);
+  EXPECT_NEAR(signedDistance(capsuleX, Vec3(Real(0.15), Real(0.3), 0)), Real(0.2), kTol);
+  btCapsuleShapeZ capsuleZ(Real(0.1), Real(0.4));
+  EXPECT_NEAR(signedDistance(capsuleZ, Vec3(0, 0, Real(-0.35))), Real(0.05), kTol);
+  btCylinderShapeX cylinderX(btVector3(Real(0.2), Real(0.1), Real(0.1)));
+  EXPECT_NEAR(signedDistance(cylinderX, Vec3(Real(0.15), Real(0.02), 0)), Real(-0.05), kTol);
+  EXPECT_NEAR(signedDistance(cylinderX, Vec3(Real(0.24), Real(0.13), 0)), Real(0.05), kTol);
+  btCylinderShapeZ cylinderZ(btVector3(Real(0.1), Real(0.1), Real(0.2)));
+  EXPECT_NEAR(signedDistance(cylinderZ, Vec3(0, Real(0.2), 0)), Real(0.1), kTol);
+  EXPECT_NEAR(signedDistance(cylinderZ, Vec3(0, 0, Real(0.25))), Real(0.05), kTol);
+}
+
 TEST(ShapeSampling, CollapsesOntoTheMidplaneWhenThinnerThanTwoRadii) {
   // A plate 2 · 0.5r thick: its layers would pass the centre, so they
   // collapse onto the midplane (y = 0) and stay inside the plate.
@@ -368,16 +570,6 @@ TEST(ShapeSampling, RefusesWithAMessageWhenShapeIsUnsupported) {
   btStaticPlaneShape plane(btVector3(0, 1, 0), 0);
   EXPECT_FALSE(sampleShape(plane, kR, &error));
   EXPECT_NE(error.find(plane.getName()), std::string::npos) << error;
-
-  error.clear();
-  btCapsuleShapeX sideways(Real(0.05), Real(0.1));
-  EXPECT_FALSE(sampleShape(sideways, kR, &error));
-  EXPECT_NE(error.find("capsule"), std::string::npos) << error;
-
-  error.clear();
-  btCylinderShapeZ lying(btVector3(Real(0.05), Real(0.05), Real(0.1)));
-  EXPECT_FALSE(sampleShape(lying, kR, &error));
-  EXPECT_NE(error.find("cylinder"), std::string::npos) << error;
 
   // A compound is refused as a whole when one child cannot be sampled.
   error.clear();

@@ -31,8 +31,10 @@ class ConvexSupport {
  public:
   /// The solid of a Bullet convex shape, the surface the boundary samples
   /// of sampleShape are made for: a box's or a cylinder's half extents with
-  /// the margin (sharp edges), a sphere's or a capsule's radius, a convex
-  /// hull's points (without the margin, which Bullet adds outside them).
+  /// the margin (sharp edges), a sphere's or a capsule's radius, a cone's
+  /// radius and height and a convex hull's points (both without the margin,
+  /// which Bullet adds outside them); capsule, cylinder and cone along their
+  /// own axis (x, y or z).
   /// Other convex shapes use Bullet's own support with the margin
   /// (localGetSupportingVertex); the shape is borrowed by those and must
   /// outlive this. nullopt and a message in `error` for a shape without
@@ -47,7 +49,7 @@ class ConvexSupport {
   [[nodiscard]] Vec3 support(const Vec3& direction) const;
   /// Outward unit normal of the part of the surface nearest to `inside` (a
   /// point inside the solid, m), where the solid's faces are known: the
-  /// nearest face of a box, a cylinder or a hull (by its face planes), the
+  /// nearest face of a box, a cylinder, a cone or a hull (by its face planes), the
   /// radial direction of a sphere or a capsule. nullopt for another Bullet
   /// shape, known only by its support mapping.
   [[nodiscard]] std::optional<Vec3> nearestFaceNormal(const Vec3& inside) const;
@@ -57,14 +59,14 @@ class ConvexSupport {
   [[nodiscard]] const Aabb& bounds() const { return m_bounds; }
 
  private:
-  enum class Kind { Box, Sphere, Capsule, Cylinder, Points, Bullet };
+  enum class Kind { Box, Sphere, Capsule, Cylinder, Cone, Points, Bullet };
   ConvexSupport() = default;
   void finish();
   Kind m_kind = Kind::Points;
   Vec3 m_halfExtents = Vec3::Zero();  // box, cylinder (radius in the two other axes)
-  Real m_radius = 0;                  // sphere, capsule, cylinder
-  Real m_halfHeight = 0;              // capsule, cylinder
-  int m_upAxis = 1;                   // capsule, cylinder
+  Real m_radius = 0;                  // sphere, capsule, cylinder, cone (its base)
+  Real m_halfHeight = 0;              // capsule, cylinder, cone (apex at +, base at −)
+  int m_upAxis = 1;                   // capsule, cylinder, cone
   std::vector<Vec3> m_points;         // hull
   struct Plane {
     Vec3 normal;  // outward, unit

@@ -18,20 +18,28 @@ namespace flotsam::coupling {
 /// apart, like the container walls (flotsam::sampleContainerWalls explains
 /// why the samples sit inside: a fluid particle at rest r outside the surface
 /// then sees ρ0). Layers that would pass the shape's centre collapse onto it.
-/// Box, sphere, capsule (y), cylinder (y), convex hull, triangle meshes
-/// (btBvhTriangleMeshShape, btGImpactMeshShape: sampleMesh in
+/// Box, sphere, capsule, cylinder and cone (along any local axis: Bullet's
+/// btCapsuleShape/X/Z, btCylinderShape/X/Z, btConeShape/X/Z), convex hull,
+/// triangle meshes (btBvhTriangleMeshShape, btGImpactMeshShape: sampleMesh in
 /// mesh_sampling.h, inside a closed mesh, on the surface of an open one) and
 /// compounds of these are sampled; nullopt and a message in `error` for any
-/// other shape. A compound is sampled as its union: faces of a child hidden
-/// inside another child get no samples. A convex hull is sampled at its points, without
-/// Bullet's collision margin (0.04 m by default, outside the points): give
-/// a hull a margin well below r (setMargin) so that contact and fluid see
-/// the same surface.
+/// other shape. A shape along x or z gets the samples of the same shape
+/// along y turned by the rotation taking (x, y, z) to (y, z, x) for x and to
+/// (z, x, y) for z (a sample's coordinates permuted cyclically). A compound
+/// is sampled as its union: faces of a child hidden inside another child get
+/// no samples. A cone is Bullet's (apex at +height/2 on its axis, base at
+/// −height/2) and a convex hull is sampled at its points, both without
+/// Bullet's collision margin (0.04 m by default, outside the surface): give
+/// them a margin well below r (setMargin) so that contact and fluid see the
+/// same surface. Layers of an inset feature come no closer to it than the
+/// inset allows: a cone's apex of half angle α is r / sin α above the first
+/// layer's apex.
 [[nodiscard]] std::optional<std::vector<Vec3>> sampleShape(const btCollisionShape& shape,
                                                            Real particleRadius, std::string* error);
 
 /// Signed distance from `local` (shape frame, m) to the shape's surface:
-/// negative inside. Exact for the primitives; for a convex hull it is the
+/// negative inside. Exact for the primitives (box, sphere, and capsule,
+/// cylinder and cone along any axis); for a convex hull it is the
 /// largest face-plane distance, exact inside and a lower bound outside near
 /// edges and corners (so tests against it err towards "too close"). For a
 /// triangle mesh it builds a MeshQuery per call (slow: keep a MeshQuery for
