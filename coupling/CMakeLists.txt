@@ -9,6 +9,7 @@ add_library(flotsam_coupling
   src/fluid_coupling.cpp
   src/shape_sampling.cpp
   src/static_walls.cpp
+  src/tank.cpp
   src/mesh.cpp
   src/mesh_io.cpp
   src/isolated_call.cpp

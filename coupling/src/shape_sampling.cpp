@@ -532,4 +532,16 @@ Real signedDistance(const btCollisionShape& shape, const Vec3& p) {
   return ShapeDistance(shape)(p);
 }
 
+struct ShapeDistanceField::Impl {
+  ShapeDistance distance;
+};
+
+ShapeDistanceField::ShapeDistanceField(const btCollisionShape& shape)
+    : m_impl(std::make_unique<Impl>(Impl{ShapeDistance(shape)})) {}
+ShapeDistanceField::~ShapeDistanceField() = default;
+ShapeDistanceField::ShapeDistanceField(ShapeDistanceField&&) noexcept = default;
+ShapeDistanceField& ShapeDistanceField::operator=(ShapeDistanceField&&) noexcept = default;
+
+Real ShapeDistanceField::operator()(const Vec3& local) const { return m_impl->distance(local); }
+
 }  // namespace flotsam::coupling

@@ -1,6 +1,8 @@
 # Tests of the coupling (flotsam::coupling), one executable per subject.
 flotsam_add_test(test_static_walls unit flotsam::coupling test_static_walls.cpp)
 flotsam_add_test(test_shape_sampling unit flotsam::coupling test_shape_sampling.cpp)
+flotsam_add_test(test_tank unit flotsam::coupling test_tank.cpp)
+flotsam_add_test(test_tank_physics physics flotsam::coupling test_tank_physics.cpp)
 flotsam_add_test(test_coupling_api unit flotsam::coupling test_coupling_api.cpp)
 flotsam_add_test(test_body_watch unit flotsam::coupling test_body_watch.cpp)
 flotsam_add_test(test_coupling_physics physics flotsam::coupling test_coupling_physics.cpp)

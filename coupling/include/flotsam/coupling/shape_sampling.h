@@ -5,6 +5,7 @@
 
 #include <flotsam/real.h>
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,5 +46,23 @@ namespace flotsam::coupling {
 /// triangle mesh it builds a MeshQuery per call (slow: keep a MeshQuery for
 /// many points). The largest Real for shapes it does not know.
 [[nodiscard]] Real signedDistance(const btCollisionShape& shape, const Vec3& local);
+
+/// signedDistance for many points of one shape: what a query needs (a
+/// hull's face planes, a mesh's query structure, a compound's children) is
+/// built once, here, so that each call costs what the shape's formula does.
+/// Borrows `shape`, which must outlive this.
+class ShapeDistanceField {
+ public:
+  explicit ShapeDistanceField(const btCollisionShape& shape);
+  ~ShapeDistanceField();
+  ShapeDistanceField(ShapeDistanceField&&) noexcept;
+  ShapeDistanceField& operator=(ShapeDistanceField&&) noexcept;
+  /// signedDistance(shape, local), m.
+  [[nodiscard]] Real operator()(const Vec3& local) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
 
 }  // namespace flotsam::coupling

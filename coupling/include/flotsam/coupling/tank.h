@@ -1,0 +1,79 @@
+#pragma once
+/// @file tank.h
+/// A tank of fluid in one call: its walls as static Bullet bodies and as the
+/// fluid's boundary samples (the same box and faces for both), and the fluid
+/// that fills it, kept out of the bodies already standing in it.
+
+#include <flotsam/coupling/static_walls.h>
+#include <flotsam/fluid_world.h>
+
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+class btDiscreteDynamicsWorld;
+class btRigidBody;
+
+namespace flotsam::coupling {
+
+/// Settings of a tank. The fluid's up is against its gravity
+/// (FluidDef::gravity; +y when gravity is zero, see flotsam::topFace).
+struct TankDef {
+  /// The tank's inside, m: the fluid lives in [lo, hi]. Required: finite,
+  /// lo < hi on every axis.
+  Aabb box;
+  /// Leave out the lid (the face against gravity). Default true.
+  bool openTop = true;
+  /// Thickness of the Bullet wall slabs outside each face, m, > 0. Thick
+  /// enough that a fast body is not carried through a wall in one tick.
+  /// Default 0.5 m (as the scene reader's walls).
+  Real wallThickness = Real(0.5);
+  /// Depth of fluid above the floor, along up, m, ≥ 0 (0: no fluid, unless
+  /// `fluidBox` is given); the fluid fills the whole floor to that depth.
+  /// Ignored when `fluidBox` is set. Default 0.
+  Real fillDepth = 0;
+  /// A box of fluid instead of a fill depth, m; must lie inside `box`.
+  /// Filled like FluidWorld::addBlock: lattice of spacing 2r, the first
+  /// point at lo + r, none past hi − r. Default none.
+  std::optional<Aabb> fluidBox;
+  /// Initial velocity of the fluid, m/s. Default zero.
+  Vec3 velocity = Vec3::Zero();
+  /// Bodies the fluid must not start in (borrowed, only read here): a
+  /// lattice point inside a body's collision shape, at its centre-of-mass
+  /// transform, or closer than `clearance` to its surface gets no particle
+  /// (as the scene format's bodies; flotsam check reports the count). Any
+  /// shape sampleShape takes; for an open triangle mesh, points within
+  /// `clearance` of either side. Usually the bodies you register (or will
+  /// register) with the FluidCoupling. Default none. Must not be null.
+  std::vector<const btRigidBody*> excludeBodies;
+  /// Distance a fluid particle keeps from a body's surface at the start, m;
+  /// < 0 uses the particle radius r (the default, -1). Closer than r, a
+  /// particle overlaps the body's boundary samples and the fluid starts
+  /// compressed.
+  Real clearance = -1;
+};
+
+/// What makeTank made. Owns the Bullet walls (removed from the world when
+/// the Tank is destroyed, so destroy it before the world); the fluid's
+/// boundary set and particles belong to the FluidWorld.
+struct Tank {
+  std::unique_ptr<StaticWalls> walls;  ///< the static slabs in the Bullet world
+  BoundaryId boundary;                 ///< the walls' boundary set in the fluid
+  std::uint32_t faces = 0;             ///< flotsam::BoxFace bits of the walls made
+  std::size_t particles = 0;           ///< fluid particles added
+  std::size_t excluded = 0;            ///< lattice points left empty for excludeBodies
+};
+
+/// Makes the tank `def` in `world` and `fluid`: the walls (StaticWalls and
+/// sampleContainerWalls + addBoundary, load not reported: nobody reads it),
+/// then the fluid (addBlock, skipping points in or near excludeBodies and
+/// points already holding a particle). Both are borrowed. Set the fluid's
+/// confinement and domain (FluidDef) yourself when you want them: they are
+/// fixed when the FluidWorld is created. nullopt, one line per problem in
+/// `error` (`TankDef.box: ...`), and nothing added when `def` is invalid.
+[[nodiscard]] std::optional<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid,
+                                           const TankDef& def, std::string* error = nullptr);
+
+}  // namespace flotsam::coupling

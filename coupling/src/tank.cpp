@@ -1,0 +1,135 @@
+#include "body_guard.h"
+
+#include <flotsam/coupling/bullet_math.h>
+#include <flotsam/coupling/shape_sampling.h>
+#include <flotsam/coupling/tank.h>
+#include <flotsam/sampling.h>
+
+#include <btBulletDynamicsCommon.h>
+
+#include <bit>
+#include <cmath>
+#include <sstream>
+
+namespace flotsam::coupling {
+
+namespace {
+
+// One excluded body: its pose, its bounds grown by the clearance (a cheap
+// first test) and its distance.
+struct Obstacle {
+  btTransform inverse;  // world to body frame
+  btVector3 lo, hi;     // world AABB grown by the clearance
+  std::optional<ShapeDistanceField> field;
+  std::unique_ptr<MeshQuery> openMesh;  // an open mesh: no inside, both sides count
+};
+
+std::string vecText(const Vec3& v) {
+  std::ostringstream s;
+  s << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
+  return s.str();
+}
+
+bool isBox(const Aabb& b) {
+  return b.lo.allFinite() && b.hi.allFinite() && (b.lo.array() < b.hi.array()).all();
+}
+
+}  // namespace
+
+std::optional<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid, const TankDef& def,
+                             std::string* error) {
+  std::vector<std::string> problems;
+  if (!isBox(def.box))
+    problems.push_back("TankDef.box: lo " + vecText(def.box.lo) + " must be < hi " +
+                       vecText(def.box.hi) + " on every axis, and finite (m)");
+  if (!(def.wallThickness > 0) || !std::isfinite(def.wallThickness))
+    problems.push_back("TankDef.wallThickness: must be > 0 m, got " +
+                       std::to_string(def.wallThickness));
+  if (!(def.fillDepth >= 0) || !std::isfinite(def.fillDepth))
+    problems.push_back("TankDef.fillDepth: must be >= 0 m, got " + std::to_string(def.fillDepth));
+  if (def.fluidBox) {
+    if (!isBox(*def.fluidBox))
+      problems.push_back("TankDef.fluidBox: lo " + vecText(def.fluidBox->lo) + " must be < hi " +
+                         vecText(def.fluidBox->hi) + " on every axis, and finite (m)");
+    else if (isBox(def.box) &&
+             !(def.box.contains(def.fluidBox->lo) && def.box.contains(def.fluidBox->hi)))
+      problems.push_back("TankDef.fluidBox: [" + vecText(def.fluidBox->lo) + ", " +
+                         vecText(def.fluidBox->hi) + "] must lie inside the tank's box [" +
+                         vecText(def.box.lo) + ", " + vecText(def.box.hi) + "] (m)");
+  }
+  if (!def.velocity.allFinite()) problems.push_back("TankDef.velocity: must be finite (m/s)");
+  if (!std::isfinite(def.clearance)) problems.push_back("TankDef.clearance: must be finite (m)");
+  for (std::size_t i = 0; i < def.excludeBodies.size(); ++i)
+    if (!def.excludeBodies[i] || !def.excludeBodies[i]->getCollisionShape())
+      problems.push_back("TankDef.excludeBodies[" + std::to_string(i) +
+                         "]: must be a body with a collision shape, got null");
+  if (!problems.empty()) {
+    if (error) {
+      error->clear();
+      for (std::size_t i = 0; i < problems.size(); ++i) *error += (i ? "\n" : "") + problems[i];
+    }
+    return std::nullopt;
+  }
+
+  const Real r = fluid.def().particleRadius;
+  const Real clearance = def.clearance < 0 ? r : def.clearance;
+  const BoxFace top = topFace(fluid.def().gravity);
+  Tank tank;
+  tank.faces = def.openTop ? (kAllFaces & ~std::uint32_t(top)) : std::uint32_t(kAllFaces);
+  tank.walls = std::make_unique<StaticWalls>(world, def.box, tank.faces, def.wallThickness);
+  BoundaryDef walls;
+  walls.localPoints = sampleContainerWalls(def.box, r, tank.faces);
+  walls.motion = BoundaryMotion::Static;
+  walls.reportLoad = false;  // nobody reads the load on the walls
+  tank.boundary = fluid.addBoundary(walls);
+
+  // The fluid: the whole floor to fillDepth along up, or the fluid box.
+  std::optional<Aabb> block = def.fluidBox;
+  if (!block && def.fillDepth > 0) {
+    // The lid's face bit is 1 << (2·axis + side), side 1 for the max face.
+    const int bit = std::countr_zero(std::uint32_t(top));
+    const int axis = bit / 2;
+    block = def.box;
+    if (bit % 2 == 1)
+      block->hi[axis] = std::min(def.box.hi[axis], def.box.lo[axis] + def.fillDepth);
+    else
+      block->lo[axis] = std::max(def.box.lo[axis], def.box.hi[axis] - def.fillDepth);
+  }
+  if (!block) return tank;
+
+  std::vector<Obstacle> obstacles;
+  for (const btRigidBody* body : def.excludeBodies) {
+    const btCollisionShape& shape = *body->getCollisionShape();
+    Obstacle o;
+    const btTransform& pose = body->getCenterOfMassTransform();
+    o.inverse = pose.inverse();
+    shape.getAabb(pose, o.lo, o.hi);
+    o.lo -= btVector3(clearance, clearance, clearance);
+    o.hi += btVector3(clearance, clearance, clearance);
+    if (auto mesh = meshOfShape(shape)) {
+      weldVertices(*mesh, 0);
+      if (!checkClosed(*mesh).closed()) o.openMesh = std::make_unique<MeshQuery>(*mesh);
+    }
+    if (!o.openMesh) o.field.emplace(shape);
+    obstacles.push_back(std::move(o));
+  }
+  const auto keep = [&](const Vec3& p) {
+    const btVector3 q = toBullet(p);
+    for (const Obstacle& o : obstacles) {
+      if (q.x() < o.lo.x() || q.y() < o.lo.y() || q.z() < o.lo.z() || q.x() > o.hi.x() ||
+          q.y() > o.hi.y() || q.z() > o.hi.z())
+        continue;
+      const Vec3 local = fromBullet(o.inverse * q);
+      const Real d = o.openMesh ? std::abs(o.openMesh->signedDistance(local)) : (*o.field)(local);
+      if (d <= clearance) {
+        ++tank.excluded;
+        return false;
+      }
+    }
+    return true;
+  };
+  tank.particles = fluid.addBlock(block->lo, block->hi, def.velocity, keep);
+  return tank;
+}
+
+}  // namespace flotsam::coupling

@@ -1,0 +1,195 @@
+// makeTank (tank.h) and the shapes along x and the cone (shape_sampling.h)
+// against hydrostatics: a tank's fluid stays in and its column rests where
+// its volume puts it; a half-dense capsule lying along x and a half-dense
+// cone held upright float at Archimedes' draft. Coarse (r = 20 mm, ~400
+// particles), a few seconds each.
+#include "coupling_test_util.h"
+
+#include <flotsam/coupling/fluid_coupling.h>
+#include <flotsam/coupling/tank.h>
+#include <flotsam/fluid_world.h>
+
+#include <BulletCollision/CollisionShapes/btConeShape.h>
+#include <btBulletDynamicsCommon.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <numbers>
+#include <string>
+
+namespace flotsam::coupling {
+namespace {
+
+using test::BulletWorld;
+
+constexpr Real kR = Real(0.02);  // particle radius of the tank test, m
+// Particle radius and pool of the floating bodies: at r = 20 mm a body 5r
+// across floats 0.5–0.9 r low (a sphere too), beyond the r/2 the draft is
+// known to; at 12.5 mm within it.
+constexpr Real kFloatR = Real(0.0125);
+const Aabb kPool{Vec3::Zero(), Vec3(Real(0.3), Real(0.35), Real(0.25))};
+const Aabb kBox{Vec3::Zero(), Vec3(Real(0.4), Real(0.4), Real(0.32))};
+constexpr Real kDepth = Real(0.2);
+constexpr double kRho0 = 1000;
+constexpr double kPi = std::numbers::pi;
+
+std::unique_ptr<FluidWorld> makeFluid(Real radius, const Aabb& box) {
+  FluidDef def;
+  def.particleRadius = radius;
+  def.solver = "dfsph";
+  // A particle that leaves the tank (grown by 2r, the open top reaching far
+  // up) is reported, so that a blow-up raises diverged().
+  Aabb domain = box.inflated(2 * radius);
+  domain.hi.y() += 10;
+  def.domain = domain;
+  std::string error;
+  auto fluid = FluidWorld::create(def, &error);
+  EXPECT_TRUE(fluid) << error;
+  return fluid;
+}
+
+/// A rigid body that removes itself from its world when destroyed.
+struct Body {
+  std::unique_ptr<btCollisionShape> shape;
+  btDefaultMotionState motion;
+  std::unique_ptr<btRigidBody> body;
+  btDiscreteDynamicsWorld* world;
+  Body(btDiscreteDynamicsWorld& w, std::unique_ptr<btCollisionShape> s, Real mass,
+       const btTransform& pose)
+      : shape(std::move(s)), motion(pose), world(&w) {
+    btVector3 inertia(0, 0, 0);
+    if (mass > 0) shape->calculateLocalInertia(mass, inertia);
+    body = std::make_unique<btRigidBody>(
+        btRigidBody::btRigidBodyConstructionInfo(mass, &motion, shape.get(), inertia));
+    world->addRigidBody(body.get());
+  }
+  ~Body() { world->removeRigidBody(body.get()); }
+};
+
+TEST(Tank, HoldsItsFluidAtTheLevelItsVolumeGivesWhenSettled) {
+  // Truth: the walls hold the fluid (no particle leaves the box) and, the
+  // fluid being incompressible to 0.1% (DFSPH), the column's mean height
+  // stays the fill's, D/2. Tolerance: the first layer settles r ± r/2 from
+  // a wall (test_coupling_physics.cpp), moving the column by up to r/2.
+  constexpr Real kMeanHeightTol = kR / 2;
+  BulletWorld bw;
+  auto fluid = makeFluid(kR, kBox);
+  ASSERT_TRUE(fluid);
+  TankDef def;
+  def.box = kBox;
+  def.fillDepth = kDepth;
+  auto tank = makeTank(bw.world, *fluid, def);
+  ASSERT_TRUE(tank);
+  FluidCoupling coupling(bw.world, *fluid);
+  for (int i = 0; i < 60 && !coupling.diverged(); ++i)
+    bw.world.stepSimulation(Real(1) / 60, 1, Real(1) / 60);
+  ASSERT_FALSE(coupling.diverged());
+  double mean = 0;
+  for (const Vec3& p : fluid->positions()) {
+    ASSERT_TRUE(kBox.contains(p)) << p.transpose();
+    mean += double(p.y());
+  }
+  mean /= double(fluid->particleCount());
+  EXPECT_NEAR(mean, kDepth / 2, kMeanHeightTol);
+  std::printf("[ measured ] settled column's mean height %.4f m (fill %.4f m / 2)\n", mean,
+              double(kDepth) / 2);
+}
+
+// Where SPH puts a solid's face is known to about half a particle radius
+// (the first fluid layer settles r ± r/2 from it, test_coupling_physics.cpp),
+// so a floating body's height is known to r/2.
+constexpr double kDraftTol = 0.5 * double(kFloatR);
+
+// A half-dense body of volume V floats half submerged, so the level L holds
+// the fluid's volume N (2r)³ and V/2 over the floor: L = (N (2r)³ + V/2) / A.
+double halfDenseLevel(std::size_t particles, double volume) {
+  const double area = double(kPool.hi.x() - kPool.lo.x()) * double(kPool.hi.z() - kPool.lo.z());
+  const double r = kFloatR;
+  return (double(particles) * 8 * r * r * r + volume / 2) / area;
+}
+
+// Mean height of `body` over 0.5 s after `settle` seconds of 1/60 s ticks;
+// NaN when the coupling diverged.
+double settledHeight(BulletWorld& bw, FluidCoupling& coupling, const btRigidBody& body,
+                     double settle) {
+  const auto tick = [&] { bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60)); };
+  for (int i = 0; i < int(settle * 60) && !coupling.diverged(); ++i) tick();
+  double sum = 0;
+  constexpr int kWindow = 30;
+  for (int i = 0; i < kWindow; ++i) {
+    tick();
+    sum += double(body.getCenterOfMassPosition().y());
+  }
+  return coupling.diverged() ? NAN : sum / kWindow;
+}
+
+TEST(FloatingShape, FloatsACapsuleLyingAlongXAtArchimedesDraftWhenHalfDense) {
+  // Truth: Archimedes. Half dense, the capsule floats half submerged, which
+  // for a capsule lying along x puts its axis on the level. Released 2.4 r
+  // high, it must sink to it.
+  BulletWorld bw;
+  auto fluid = makeFluid(kFloatR, kPool);
+  ASSERT_TRUE(fluid);
+  const double R = 0.05, H = 0.04;  // radius, half the straight part, m
+  const double volume = kPi * R * R * 2 * H + 4.0 / 3.0 * kPi * R * R * R;
+  const Real start = kDepth + Real(0.03);
+  Body capsule(bw.world, std::make_unique<btCapsuleShapeX>(Real(R), Real(2 * H)),
+               Real(0.5 * kRho0 * volume),
+               btTransform(btQuaternion::getIdentity(), btVector3(Real(0.15), start, Real(0.125))));
+  TankDef def;
+  def.box = kPool;
+  def.fillDepth = kDepth;
+  def.excludeBodies = {capsule.body.get()};
+  std::string error;
+  auto tank = makeTank(bw.world, *fluid, def, &error);
+  ASSERT_TRUE(tank) << error;
+  FluidCoupling coupling(bw.world, *fluid);
+  ASSERT_FALSE(coupling.addBody(*capsule.body, &error).isNull()) << error;
+  const double expected = halfDenseLevel(fluid->particleCount(), volume);
+  const double y = settledHeight(bw, coupling, *capsule.body, 2.5);
+  ASSERT_FALSE(std::isnan(y)) << "the coupling diverged";
+  EXPECT_NEAR(y, expected, kDraftTol);
+  std::printf("[ measured ] capsule along x: axis at %.4f m, Archimedes %.4f m (%.2f r off)\n", y,
+              expected, (y - expected) / double(kFloatR));
+}
+
+TEST(FloatingShape, FloatsAnUprightConeAtArchimedesDraftWhenHalfDense) {
+  // Truth: Archimedes. Half dense and held upright (no rotation: Bullet puts
+  // a cone's centre of mass halfway up, where a real cone's is a quarter up,
+  // so it would tip), the cone floats with half its volume below the level:
+  // the part above is a cone of half the volume, (1/2)^(1/3) of the height,
+  // so the base is h (1 − 2^(−1/3)) below the level. Released 2.4 r low.
+  BulletWorld bw;
+  auto fluid = makeFluid(kFloatR, kPool);
+  ASSERT_TRUE(fluid);
+  const double R = 0.08, h = 0.12;  // base radius, height, m
+  const double volume = kPi * R * R * h / 3;
+  const double draft = h * (1 - std::cbrt(0.5));
+  auto shape = std::make_unique<btConeShape>(Real(R), Real(h));
+  shape->setMargin(Real(0.1) * kFloatR);  // contact and fluid see the same cone
+  const Real start = Real(kDepth - draft + h / 2 - 0.03);
+  Body cone(bw.world, std::move(shape), Real(0.5 * kRho0 * volume),
+            btTransform(btQuaternion::getIdentity(), btVector3(Real(0.15), start, Real(0.125))));
+  cone.body->setAngularFactor(0);
+  TankDef def;
+  def.box = kPool;
+  def.fillDepth = kDepth;
+  def.excludeBodies = {cone.body.get()};
+  std::string error;
+  auto tank = makeTank(bw.world, *fluid, def, &error);
+  ASSERT_TRUE(tank) << error;
+  FluidCoupling coupling(bw.world, *fluid);
+  ASSERT_FALSE(coupling.addBody(*cone.body, &error).isNull()) << error;
+  // The origin of Bullet's cone is halfway up: the base is h/2 below it.
+  const double expected = halfDenseLevel(fluid->particleCount(), volume) - draft + h / 2;
+  const double y = settledHeight(bw, coupling, *cone.body, 2.5);
+  ASSERT_FALSE(std::isnan(y)) << "the coupling diverged";
+  EXPECT_NEAR(y, expected, kDraftTol);
+  std::printf("[ measured ] upright cone: centre at %.4f m, Archimedes %.4f m (%.2f r off)\n", y,
+              expected, (y - expected) / double(kFloatR));
+}
+
+}  // namespace
+}  // namespace flotsam::coupling
