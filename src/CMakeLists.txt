@@ -16,6 +16,7 @@ add_library(flotsam_fluid
   time_step.cpp
   diagnostics.cpp
   fluid_world.cpp
+  fluid_query.cpp
 )
 add_library(flotsam::fluid ALIAS flotsam_fluid)
 set_target_properties(flotsam_fluid PROPERTIES EXPORT_NAME fluid POSITION_INDEPENDENT_CODE ON)
