@@ -121,7 +121,7 @@ std::optional<ConvexSupport> ConvexSupport::fromShape(const btConvexShape& shape
       s.m_upAxis = cylinder.getUpAxis();
       const Vec3 e = fromBullet(cylinder.getHalfExtentsWithMargin());
       s.m_halfHeight = e[s.m_upAxis];
-      s.m_radius = e[(s.m_upAxis + 1) % 3];
+      s.m_radius = cylinder.getRadius();  // the half extent Bullet's support reads
       break;
     }
     case CONE_SHAPE_PROXYTYPE: {

@@ -269,10 +269,11 @@ Real primitiveDistance(const btCollisionShape& shape, const Vec3& local) {
       return (p - axisPoint).norm() - capsule.getRadius();
     }
     case CYLINDER_SHAPE_PROXYTYPE: {
-      const Vec3 e =
-          fromBullet(static_cast<const btCylinderShape&>(shape).getHalfExtentsWithMargin());
-      const Real dr = std::hypot(p.x(), p.z()) - e[(axis + 1) % 3];
-      const Real dy = std::abs(p.y()) - e[axis];
+      // getRadius: the half extent Bullet's own support reads as the radius
+      // (x for the y and z classes, y for the x class).
+      const auto& cylinder = static_cast<const btCylinderShape&>(shape);
+      const Real dr = std::hypot(p.x(), p.z()) - cylinder.getRadius();
+      const Real dy = std::abs(p.y()) - fromBullet(cylinder.getHalfExtentsWithMargin())[axis];
       return std::hypot(std::max(dr, Real(0)), std::max(dy, Real(0))) +
              std::min(std::max(dr, dy), Real(0));
     }
@@ -391,7 +392,7 @@ bool sampleInto(std::vector<Vec3>& out, const btCollisionShape& shape, const btT
       const auto& cylinder = static_cast<const btCylinderShape&>(shape);
       const int axis = cylinder.getUpAxis();
       const Vec3 e = fromBullet(cylinder.getHalfExtentsWithMargin());
-      sampleCylinder(layer, std::max(Real(0), e[(axis + 1) % 3] - inset),
+      sampleCylinder(layer, std::max(Real(0), cylinder.getRadius() - inset),
                      std::max(Real(0), e[axis] - inset), spacing);
       break;
     }

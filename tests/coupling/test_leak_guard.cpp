@@ -11,6 +11,7 @@
 #include <BulletCollision/CollisionShapes/btBoxShape.h>
 #include <BulletCollision/CollisionShapes/btConeShape.h>
 #include <BulletCollision/CollisionShapes/btConvexHullShape.h>
+#include <BulletCollision/CollisionShapes/btCylinderShape.h>
 #include <BulletCollision/CollisionShapes/btSphereShape.h>
 #include <BulletCollision/CollisionShapes/btUniformScalingShape.h>
 #include <gtest/gtest.h>
@@ -147,6 +148,31 @@ TEST(LeakGuard, PushesOutOfAConeThroughItsNearestFaceWithoutTheMargin) {
     EXPECT_NEAR(solid->bounds().hi[up], 0.4, kTol);
     EXPECT_NEAR(solid->bounds().lo[up], -0.4, kTol);
     EXPECT_NEAR(solid->bounds().hi[across], 0.3, kTol);
+  }
+}
+
+TEST(LeakGuard, ReadsACylindersRadiusFromTheHalfExtentBulletReads) {
+  // Truth: Bullet's own support mapping. A cylinder's radius is one of its
+  // two cross half extents (x for btCylinderShape and btCylinderShapeZ, y
+  // for btCylinderShapeX); given uneven ones, Bullet collides with the round
+  // cylinder of that radius, and so must the guard.
+  constexpr double kTol = 1e-6;  // exact support points, float
+  const btCylinderShape y(btVector3(Real(0.1), Real(0.2), Real(0.05)));
+  const btCylinderShapeX x(btVector3(Real(0.2), Real(0.1), Real(0.05)));
+  const btCylinderShapeZ z(btVector3(Real(0.1), Real(0.05), Real(0.2)));
+  for (const btCylinderShape* cylinder :
+       {static_cast<const btCylinderShape*>(&y), static_cast<const btCylinderShape*>(&x),
+        static_cast<const btCylinderShape*>(&z)}) {
+    std::string error;
+    const auto solid = ConvexSupport::fromShape(*cylinder, &error);
+    ASSERT_TRUE(solid) << error;
+    for (int axis = 0; axis < 3; ++axis) {
+      btVector3 d(0, 0, 0);
+      d[axis] = 1;
+      const double bullet = double(cylinder->localGetSupportingVertex(d)[axis]);  // with margin
+      EXPECT_NEAR(double(solid->bounds().hi[axis]), bullet, kTol)
+          << cylinder->getName() << " along axis " << axis;
+    }
   }
 }
 
