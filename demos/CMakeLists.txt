@@ -11,5 +11,7 @@ endfunction()
 flotsam_add_demo(buoyancy flotsam::scene)
 flotsam_add_demo(splash flotsam::scene)
 flotsam_add_demo(dam_break flotsam::scene)
+# A tank in one call, bodies starting in the water, surface and velocity queries.
+flotsam_add_demo(tank flotsam::coupling)
 # The README's embedding example, verbatim; run as a test.
 flotsam_add_demo(embed flotsam::coupling)

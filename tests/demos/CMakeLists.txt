@@ -9,3 +9,8 @@ if(TARGET embed)
   set_tests_properties(Demo.EmbedRunsToTheEnd PROPERTIES LABELS physics
                        ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endif()
+if(TARGET tank)
+  add_test(NAME Demo.TankRunsToTheEnd COMMAND tank)
+  set_tests_properties(Demo.TankRunsToTheEnd PROPERTIES LABELS physics
+                       ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+endif()
