@@ -77,8 +77,12 @@ TEST(Tank, MakesTheWallsInBulletAndInTheFluidAndTheFluidFromOneBox) {
   ASSERT_TRUE(tank) << error;
   EXPECT_EQ(tank->walls->size(), 5u);
   EXPECT_EQ(tank->faces, kAllFaces & ~std::uint32_t(kFaceYMax));
-  EXPECT_EQ(fluid->boundaryPositions(tank->boundary).size(),
-            sampleContainerWalls(kBox, kR, tank->faces).size());
+  // The very samples of sampleContainerWalls, whose walls the core's
+  // hydrostatic tests (test_dfsph, test_wcsph_physics) hold fluid with.
+  const auto samples = fluid->boundaryPositions(tank->boundary);
+  const std::vector<Vec3> walls = sampleContainerWalls(kBox, kR, tank->faces);
+  ASSERT_EQ(samples.size(), walls.size());
+  for (std::size_t i = 0; i < walls.size(); ++i) ASSERT_EQ(samples[i], walls[i]) << "sample " << i;
   const std::size_t lattice =
       latticeAlong(kBox.hi.x()) * latticeAlong(kDepth) * latticeAlong(kBox.hi.z());
   EXPECT_EQ(tank->particles, lattice);
