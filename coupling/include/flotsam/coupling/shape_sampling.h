@@ -53,6 +53,7 @@ namespace flotsam::coupling {
 /// Borrows `shape`, which must outlive this.
 class ShapeDistanceField {
  public:
+  /// Builds the field of `shape` (any shape signedDistance knows).
   explicit ShapeDistanceField(const btCollisionShape& shape);
   ~ShapeDistanceField();
   ShapeDistanceField(ShapeDistanceField&&) noexcept;
