@@ -17,6 +17,7 @@ add_library(flotsam_fluid
   diagnostics.cpp
   fluid_world.cpp
   thread_pool.cpp
+  fluid_query.cpp
 )
 add_library(flotsam::fluid ALIAS flotsam_fluid)
 set_target_properties(flotsam_fluid PROPERTIES EXPORT_NAME fluid POSITION_INDEPENDENT_CODE ON)
