@@ -11,10 +11,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace flotsam::coupling {
@@ -158,6 +162,9 @@ struct FluidCoupling::Body {
   // Impulse of the fluid over the averaging window, N·s and N·m·s.
   Eigen::Vector3d impulse = Eigen::Vector3d::Zero();
   Eigen::Vector3d angularImpulse = Eigen::Vector3d::Zero();
+  // The same over the last tick.
+  Eigen::Vector3d tickImpulse = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tickAngularImpulse = Eigen::Vector3d::Zero();
   // Sub-cycled state of the current tick.
   bool touched = false;
   Vec3 x0 = Vec3::Zero(), x1 = Vec3::Zero(), v1 = Vec3::Zero(), w1 = Vec3::Zero();
@@ -167,15 +174,52 @@ struct FluidCoupling::Body {
 
 struct FluidCoupling::Bodies : SlotPool<FluidCoupling::Body> {};
 
+namespace {
+// Why `def` cannot couple `fluid` with `world`; empty when it can. Call
+// with the registry locked.
+std::string refusal(const btDynamicsWorld& world, const FluidWorld& fluid, const CouplingDef& def) {
+  if (registry().count(&world))
+    return "this Bullet world already has a FluidCoupling (one coupling per world: add the "
+           "bodies to it)";
+  for (const auto& [w, c] : registry())
+    if (&c->fluid() == &fluid)
+      return "this FluidWorld is already coupled with another Bullet world (one coupling per "
+             "fluid)";
+  if (def.maxStepsPerTick < 0)
+    return "CouplingDef::maxStepsPerTick must be >= 0, got " + std::to_string(def.maxStepsPerTick);
+  if (!(def.tickBudgetSeconds >= 0) || !std::isfinite(def.tickBudgetSeconds))
+    return "CouplingDef::tickBudgetSeconds must be finite and >= 0";
+  if (!(def.budgetCfl > 0) || !std::isfinite(def.budgetCfl))
+    return "CouplingDef::budgetCfl must be finite and > 0";
+  return {};
+}
+}  // namespace
+
+std::unique_ptr<FluidCoupling> FluidCoupling::create(btDiscreteDynamicsWorld& world,
+                                                     FluidWorld& fluid, const CouplingDef& def,
+                                                     std::string* error) {
+  {
+    std::lock_guard lock(registryMutex());
+    const std::string why = refusal(world, fluid, def);
+    if (!why.empty()) {
+      if (error) *error = why;
+      return nullptr;
+    }
+  }
+  return std::make_unique<FluidCoupling>(world, fluid, def);
+}
+
 FluidCoupling::FluidCoupling(btDiscreteDynamicsWorld& world, FluidWorld& fluid,
                              const CouplingDef& def)
     : m_world(&world), m_fluid(&fluid), m_def(def), m_bodies(std::make_unique<Bodies>()) {
-  m_prevPre = CallbackPeek::pre(world);
-  m_prevPost = CallbackPeek::post(world);
   {
     std::lock_guard lock(registryMutex());
+    const std::string why = refusal(world, fluid, def);
+    if (!why.empty()) throw std::logic_error("FluidCoupling: " + why);
     registry()[&world] = this;
   }
+  m_prevPre = CallbackPeek::pre(world);
+  m_prevPost = CallbackPeek::post(world);
   void* userInfo = world.getWorldUserInfo();
   world.setInternalTickCallback(preTickCallback, userInfo, true);
   world.setInternalTickCallback(postTickCallback, userInfo, false);
@@ -232,6 +276,22 @@ bool FluidCoupling::removeBody(BodyHandle h) {
   return true;
 }
 
+std::optional<AverageLoad> FluidCoupling::tickLoad(BodyHandle h) const {
+  const Body* b = m_bodies->find(h);
+  if (!b) return std::nullopt;
+  AverageLoad load;
+  if (m_tick.tick > 0 && m_tick.fluidSteps > 0) {
+    load.force = (b->tickImpulse / m_tick.tick).cast<Real>();
+    load.torque = (b->tickAngularImpulse / m_tick.tick).cast<Real>();
+  }
+  return load;
+}
+
+bool FluidCoupling::callbacksReplaced() const {
+  return CallbackPeek::pre(*m_world) != &preTickCallback ||
+         CallbackPeek::post(*m_world) != &postTickCallback;
+}
+
 std::optional<AverageLoad> FluidCoupling::averageLoad(BodyHandle h) const {
   const Body* b = m_bodies->find(h);
   if (!b) return std::nullopt;
@@ -251,6 +311,13 @@ void FluidCoupling::resetAverages() {
   }
 }
 
+std::vector<btRigidBody*> FluidCoupling::bodies() const {
+  std::vector<btRigidBody*> out;
+  for (const Body& b : *m_bodies)
+    if (b.alive) out.push_back(b.body);
+  return out;
+}
+
 std::size_t FluidCoupling::sampleCount(BodyHandle h) const {
   const Body* b = m_bodies->find(h);
   return b ? b->samples : 0;
@@ -262,6 +329,15 @@ BoundaryId FluidCoupling::boundaryOf(BodyHandle h) const {
 }
 
 CouplingReport FluidCoupling::takeReport() {
+  if (m_def.abortOnMisuse && callbacksReplaced()) {
+    std::fprintf(stderr,
+                 "flotsam: FluidCoupling: the world's tick callbacks are no longer the "
+                 "coupling's (setInternalTickCallback was called after the coupling was made): "
+                 "the fluid does not advance. Install your callbacks before creating the "
+                 "coupling; they are chained.\n");
+    std::fflush(stderr);
+    std::abort();
+  }
   CouplingReport r = m_report;
   m_report = CouplingReport{};
   m_report.flags = r.flags & (kStepNonFinite | kStepEscaped | kStepDtCollapsed);
@@ -272,6 +348,15 @@ CouplingReport FluidCoupling::takeReport() {
 void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
   const auto tickStart = Clock::now();
   double fluidSeconds = 0;
+  m_preTickRan = true;
+  const std::uint64_t missed = m_tick.missedTicks;
+  m_tick = TickStats{};
+  m_tick.tick = tick;
+  m_tick.missedTicks = missed;
+  for (Body& b : *m_bodies) {
+    b.tickImpulse.setZero();
+    b.tickAngularImpulse.setZero();
+  }
   if (!m_diverged && tick > 0) {
     struct Live {
       Body* b;
@@ -309,6 +394,27 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       live.push_back(l);
     }
 
+    // The frame budget: a cap on this tick's steps, from maxStepsPerTick
+    // and from the wall budget at the cost per step measured so far.
+    int cap = m_def.maxStepsPerTick;
+    if (m_def.tickBudgetSeconds > 0 && m_secondsPerStep > 0) {
+      const double affordable = std::floor(m_def.tickBudgetSeconds / m_secondsPerStep);
+      const int byTime = int(std::clamp(affordable, 1.0, 1e6));
+      cap = cap > 0 ? std::min(cap, byTime) : byTime;
+    }
+    StepContext ctx;
+    ctx.tasks = m_def.tasks;
+    ctx.threads = m_def.threads;
+    {
+      const double own = m_fluid->nextTimeStep();
+      m_tick.stepsWanted = own > 0 ? int(std::min(1e9, std::ceil(tick / own - 1e-9))) : 0;
+      if (cap > 0 && m_tick.stepsWanted > cap) {
+        m_tick.budgetBound = true;
+        ctx.stretchCfl = m_def.budgetCfl;
+      }
+    }
+    const double budgetDt = cap > 0 ? tick / cap : 0;
+
     double elapsed = 0;
     while (elapsed < tick * (1 - 1e-9)) {
       for (const Live& l : live) {
@@ -328,14 +434,24 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
         m_fluid->setRigidState(l.b->set, state);
       }
       // Split what is left of the tick evenly rather than leaving a sliver.
+      // Under the budget the steps are stretched to budgetDt at most; a
+      // fluid that needs shorter steps even then gets them.
       const double remaining = tick - elapsed;
-      const double next = m_fluid->nextTimeStep();
-      const double dt = remaining / std::ceil(remaining / next - 1e-9);
+      StepContext free = ctx;
+      free.dtLimit = 0;
+      double next = m_fluid->nextTimeStep(free);
+      if (m_tick.budgetBound) {
+        if (next < budgetDt * (1 - 1e-9)) m_tick.overBudget = true;
+        next = std::min(next, budgetDt);
+      }
+      ctx.dtLimit = remaining / std::ceil(remaining / next - 1e-9);
       const auto stepStart = Clock::now();
-      StepStats stats = m_fluid->step(StepContext{dt, m_def.threads});
+      StepStats stats = m_fluid->step(ctx);
       fluidSeconds += secondsSince(stepStart);
       elapsed += stats.dt;
       ++m_report.fluidSteps;
+      ++m_tick.fluidSteps;
+      m_tick.solverIterations += stats.solverIterations;
       m_report.flags |= stats.flags;
       if (!(stats.dt > 0)) m_report.flags |= kStepDtCollapsed;  // no progress: never loop forever
       if ((stats.flags | m_report.flags) & (kStepNonFinite | kStepEscaped | kStepDtCollapsed)) {
@@ -353,6 +469,8 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
         const BoundaryLoad load = setLoad.value_or(BoundaryLoad{});
         l.b->impulse += (load.force * h).cast<double>();
         l.b->angularImpulse += (load.torque * h).cast<double>();
+        l.b->tickImpulse += (load.force * h).cast<double>();
+        l.b->tickAngularImpulse += (load.torque * h).cast<double>();
         if (load.contacts > 0) l.b->touched = true;
         if (l.dynamic) {
           // Symplectic Euler for the body, at the fluid's step.
@@ -407,11 +525,34 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
   }
   m_times.fluidSeconds += fluidSeconds;
   m_times.couplingSeconds += secondsSince(tickStart) - fluidSeconds;
+  if (m_tick.fluidSteps > 0) {
+    // The cost per step, smoothed over ticks (a quarter weight for the
+    // newest), for the wall budget.
+    const double perStep = fluidSeconds / m_tick.fluidSteps;
+    m_secondsPerStep = m_secondsPerStep > 0 ? 0.75 * m_secondsPerStep + 0.25 * perStep : perStep;
+  }
+  m_tick.wallSeconds = secondsSince(tickStart);
   if (m_prevPre) m_prevPre(&world, btScalar(tick));
 }
 
 void FluidCoupling::postTick(btDynamicsWorld& world, double tick) {
   const auto tickStart = Clock::now();
+  if (!m_preTickRan) {
+    // Bullet ticked without our pre-tick hook: it was replaced, and the
+    // fluid stood still while the bodies moved on.
+    ++m_tick.missedTicks;
+    ++m_report.missedTicks;
+    if (m_def.abortOnMisuse) {
+      std::fprintf(stderr,
+                   "flotsam: FluidCoupling: Bullet ticked without the coupling's pre-tick callback "
+                   "(setInternalTickCallback was called after the coupling was made, replacing "
+                   "it): the fluid did not advance. Install your callbacks before creating the "
+                   "coupling; they are chained.\n");
+      std::fflush(stderr);
+      std::abort();
+    }
+  }
+  m_preTickRan = false;
   for (Body& b : *m_bodies) {
     if (!b.alive || !b.touched) continue;
     btRigidBody& rb = *b.body;

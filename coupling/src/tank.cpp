@@ -1,6 +1,7 @@
 #include "body_guard.h"
 
 #include <flotsam/coupling/bullet_math.h>
+#include <flotsam/coupling/fluid_coupling.h>
 #include <flotsam/coupling/shape_sampling.h>
 #include <flotsam/coupling/tank.h>
 #include <flotsam/sampling.h>
@@ -130,6 +131,12 @@ std::optional<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid, 
   };
   tank.particles = fluid.addBlock(block->lo, block->hi, def.velocity, keep);
   return tank;
+}
+
+std::optional<Tank> makeTank(FluidCoupling& coupling, const TankDef& def, std::string* error) {
+  TankDef withBodies = def;
+  for (const btRigidBody* body : coupling.bodies()) withBodies.excludeBodies.push_back(body);
+  return makeTank(coupling.world(), coupling.fluid(), withBodies, error);
 }
 
 }  // namespace flotsam::coupling

@@ -57,10 +57,10 @@ struct FluidDef {
   /// iterates to maxDivergenceError and maxDensityError, no acoustic bound on
   /// the time step). With "dfsph", pressures() is the pressure, Pa, that
   /// acted over the step (density solve plus divergence solve). Unknown
-  /// names are refused by FluidWorld::create. The core's default is
-  /// "wcsph", which needs no tolerance to be chosen; scene files default to
-  /// "dfsph" (shared scene format).
-  std::string solver = "wcsph";
+  /// names are refused by FluidWorld::create. The default is "dfsph", as
+  /// the scene format's: several times faster than "wcsph" for the same
+  /// compression, whose speed of sound caps its step.
+  std::string solver = "dfsph";
   /// Rest density ρ0, kg/m³, > 0.
   Real restDensity = 1000;
   /// Kinematic viscosity ν, m²/s, ≥ 0; 0 skips the term.

@@ -10,10 +10,19 @@
 ///   first (one installed later replaces the coupling's). The world's user
 ///   info pointer stays the user's: Bullet shares one pointer between both
 ///   callbacks, so the coupling finds itself by the world's address instead.
-///   The destructor restores the previous callbacks. One coupling per world.
+///   The destructor restores the previous callbacks. One coupling per world
+///   and per fluid: a second is refused (create() returns null, the
+///   constructor throws std::logic_error).
+/// - A callback installed after the coupling replaces it, and the fluid
+///   stops. The coupling notices: its post-tick hook finds a tick whose
+///   pre-tick never came (both counted in TickStats::missedTicks and
+///   CouplingReport::missedTicks), and callbacksReplaced() compares the
+///   world's callbacks with its own. With CouplingDef::abortOnMisuse (the
+///   default in builds without NDEBUG) it prints what happened and aborts.
 /// - Per Bullet tick of length Δt (the fixedTimeStep of stepSimulation), the
 ///   pre-tick callback advances the fluid by exactly Δt in as many CFL-limited
-///   steps as it needs, on the calling thread (OpenMP inside). Before each
+///   steps as it needs (or as the frame budget allows, see CouplingDef), on
+///   the calling thread, its parallel loops on CouplingDef::tasks. Before each
 ///   fluid step it moves every registered body's samples to the body's pose
 ///   and velocity; after it, the step's fluid force and torque act on the body
 ///   for exactly that step.
@@ -37,6 +46,7 @@
 ///   its shape. Remove a body (removeBody) before deleting it.
 
 #include <flotsam/fluid_world.h>
+#include <flotsam/task_system.h>
 
 #include <LinearMath/btScalar.h>
 
@@ -57,10 +67,45 @@ namespace flotsam::coupling {
 /// index + generation, null when index is 0; a removed body's is stale.
 using BodyHandle = Handle<struct BodyTag>;
 
+/// True in builds without NDEBUG (the default of CouplingDef::abortOnMisuse).
+#ifdef NDEBUG
+inline constexpr bool kDebugBuild = false;
+#else
+inline constexpr bool kDebugBuild = true;
+#endif
+
 /// Settings of a coupling.
 struct CouplingDef {
-  /// OpenMP threads for the fluid steps; ≤ 0 uses OpenMP's default.
+  /// The task system the fluid steps run their parallel loops on, e.g. the
+  /// game engine's job system (flotsam/task_system.h); it outlives the
+  /// coupling. Null: the fluid world's own ThreadPool of `threads`.
+  const TaskSystem* tasks = nullptr;
+  /// Threads of the fluid world's own pool when `tasks` is null, the calling
+  /// thread included; ≤ 0: defaultThreadCount().
   int threads = 0;
+  /// Frame budget: the most fluid steps in one Bullet tick, ≥ 0; 0: no
+  /// bound. When the fluid's own steps (CFL, dt_max) would take more, the
+  /// tick's steps are stretched to tick / maxStepsPerTick, past dt_max, up to
+  /// the CFL bound at `budgetCfl` (StepContext::stretchCfl); a tick that
+  /// needs more steps even then takes them (the fluid is never given a step
+  /// it cannot survive) and is flagged overBudget. Deterministic: the same
+  /// scene takes the same steps on any machine.
+  int maxStepsPerTick = 0;
+  /// Wall-time budget per tick, s, ≥ 0; 0: none. Turned into a step cap as
+  /// above from the wall time per fluid step measured over the ticks so far
+  /// (the least of it and maxStepsPerTick applies), so that a game's frame
+  /// holds when the machine is busy. The steps then depend on the machine's
+  /// speed: use maxStepsPerTick alone where runs must repeat bit for bit.
+  double tickBudgetSeconds = 0;
+  /// Largest CFL number of a step stretched for the budget, > 0. SPH with
+  /// symplectic Euler stays stable to about 1 (a particle moves at most one
+  /// spacing a step); the default leaves a margin, and the scene's own cfl
+  /// (0.4) is the accurate choice.
+  double budgetCfl = 0.8;
+  /// Abort with a message when the coupling finds itself misused (its tick
+  /// callback replaced); false: only report it (TickStats::missedTicks,
+  /// callbacksReplaced()).
+  bool abortOnMisuse = kDebugBuild;
   /// Called after every fluid step with its figures, on the thread that
   /// called stepSimulation, inside Bullet's tick (touch nothing of Bullet's
   /// there). Optional; e.g. for statistics or a progress bar.
@@ -88,9 +133,23 @@ struct AverageLoad {
   Vec3 torque = Vec3::Zero();  ///< N·m about the centre of mass, world frame
 };
 
+/// What the last Bullet tick did to the fluid.
+struct TickStats {
+  double tick = 0;           ///< s, the tick's length (Bullet's fixedTimeStep)
+  int fluidSteps = 0;        ///< fluid steps taken in the tick
+  int stepsWanted = 0;       ///< steps the fluid's own step size would have taken
+  int solverIterations = 0;  ///< pressure-solver iterations, summed over the steps
+  double wallSeconds = 0;    ///< wall time in the tick callbacks, s
+  bool budgetBound = false;  ///< the steps were stretched to meet the budget
+  bool overBudget = false;   ///< the budget could not be met within budgetCfl
+  std::uint64_t missedTicks =
+      0;  ///< ticks so far in which the fluid did not run: callback replaced
+};
+
 /// What the fluid did during the ticks since the last call to takeReport.
 struct CouplingReport {
   std::uint64_t fluidSteps = 0;
+  std::uint64_t missedTicks = 0;  ///< ticks Bullet took without the fluid (callback replaced)
   std::uint32_t flags = kStepOk;  ///< StepFlag bits seen in any step
   StepStats last;                 ///< the last fluid step's figures
   double failedAt = -1;           ///< fluid time of the first step that raised a divergence flag, s
@@ -105,7 +164,14 @@ struct CouplingTimes {
 /// The coupling; see the file comment for the contract.
 class FluidCoupling {
  public:
-  /// Couples `fluid` with `world`; both are borrowed and must outlive this.
+  /// Couples `fluid` with `world`; both are borrowed and must outlive the
+  /// coupling. Null and a message in `error` when either already has a
+  /// coupling or a setting is out of range.
+  [[nodiscard]] static std::unique_ptr<FluidCoupling> create(btDiscreteDynamicsWorld& world,
+                                                             FluidWorld& fluid,
+                                                             const CouplingDef& def = {},
+                                                             std::string* error = nullptr);
+  /// As create(), throwing std::logic_error where create() returns null.
   FluidCoupling(btDiscreteDynamicsWorld& world, FluidWorld& fluid, const CouplingDef& def = {});
   ~FluidCoupling();
   FluidCoupling(const FluidCoupling&) = delete;
@@ -122,21 +188,36 @@ class FluidCoupling {
 
   /// Average fluid load on the body since the last resetAverages, nullopt if stale.
   [[nodiscard]] std::optional<AverageLoad> averageLoad(BodyHandle handle) const;
+  /// Fluid load on the body averaged over the last Bullet tick (zero when the
+  /// fluid did not touch it), nullopt if stale; needs no reset.
+  [[nodiscard]] std::optional<AverageLoad> tickLoad(BodyHandle handle) const;
   /// Starts a new averaging window for every body.
   void resetAverages();
+  /// The registered bodies, in handle order (borrowed, as registered).
+  [[nodiscard]] std::vector<btRigidBody*> bodies() const;
   /// Number of boundary samples of a body (0 if stale).
   [[nodiscard]] std::size_t sampleCount(BodyHandle handle) const;
   /// The fluid's boundary set of a body (null if stale), e.g. for output.
   /// The coupling owns the set: read it, never remove it.
   [[nodiscard]] BoundaryId boundaryOf(BodyHandle handle) const;
 
-  /// Figures of the fluid steps since the last call; clears them.
+  /// Figures of the fluid steps since the last call; clears them. With
+  /// abortOnMisuse, aborts with a message when callbacksReplaced().
   CouplingReport takeReport();
   /// Time spent in the tick callbacks since the coupling was made.
   [[nodiscard]] const CouplingTimes& times() const { return m_times; }
   /// True once a fluid step raised a divergence flag; the fluid stops
   /// advancing from then on (Bullet keeps ticking).
   [[nodiscard]] bool diverged() const { return m_diverged; }
+  /// The fluid and the world this couples.
+  [[nodiscard]] FluidWorld& fluid() const { return *m_fluid; }
+  [[nodiscard]] btDiscreteDynamicsWorld& world() const { return *m_world; }
+  /// Figures of the last Bullet tick: steps, wall time, budget.
+  [[nodiscard]] const TickStats& lastTick() const { return m_tick; }
+  /// True when the world's tick callbacks are no longer the coupling's: a
+  /// callback installed after the coupling replaced it, and the fluid no
+  /// longer advances (see the file comment).
+  [[nodiscard]] bool callbacksReplaced() const;
 
   /// Internal: the pre- and post-tick hooks (public for Bullet's C callback).
   void preTick(btDynamicsWorld& world, double dt);
@@ -151,6 +232,9 @@ class FluidCoupling {
   std::unique_ptr<Bodies> m_bodies;
   CouplingReport m_report;
   CouplingTimes m_times;
+  TickStats m_tick;
+  bool m_preTickRan = false;    // since the last post-tick
+  double m_secondsPerStep = 0;  // measured, for tickBudgetSeconds
   bool m_diverged = false;
   double m_window = 0;
   // The callbacks and user info the world had before us, chained.

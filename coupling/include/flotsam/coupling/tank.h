@@ -76,4 +76,12 @@ struct Tank {
 [[nodiscard]] std::optional<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid,
                                            const TankDef& def, std::string* error = nullptr);
 
+class FluidCoupling;
+
+/// As above, in the coupling's world and fluid, with the fluid kept out of
+/// every body registered with `coupling` (as well as def.excludeBodies):
+/// register the bodies first, then make the tank.
+[[nodiscard]] std::optional<Tank> makeTank(FluidCoupling& coupling, const TankDef& def,
+                                           std::string* error = nullptr);
+
 }  // namespace flotsam::coupling
