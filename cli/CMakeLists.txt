@@ -3,6 +3,7 @@
 add_library(flotsam_scene STATIC
   archimedes.cpp
   body_reader.cpp
+  html_viewer.cpp
   json_reader.cpp
   number_format.cpp
   output_files.cpp
@@ -17,6 +18,7 @@ add_library(flotsam_scene STATIC
   scene_meshes.cpp
   scene_overrides.cpp
   scene_reader.cpp
+  viewer_page.cpp
   vtk_writer.cpp
   world_builder.cpp)
 add_library(flotsam::scene ALIAS flotsam_scene)

@@ -32,7 +32,7 @@ std::string shown(std::string_view text) {
 const char* usageText() {
   return "usage:\n"
          "  flotsam run SCENE.json [--out DIR] [--set KEY=VALUE]... [--threads N] [--vtk] [--png] "
-         "[--quiet] [--profile]\n"
+         "[--html] [--quiet] [--profile]\n"
          "  flotsam check SCENE.json [--set KEY=VALUE]...\n"
          "  flotsam --help | --version\n"
          "\n"
@@ -47,6 +47,8 @@ const char* usageText() {
          "  --vtk              write frames/fluid_NNNNN.vtu, bodies_NNNNN.vtu and .pvd "
          "collections\n"
          "  --png              write frames/frame_NNNNN.png previews\n"
+         "  --html             write view.html, a page that plays the run back in a browser\n"
+         "                     (three.js from libjs-three, or the file FLOTSAM_THREE_JS names)\n"
          "  --quiet            no progress bar and no report on stdout\n"
          "  --profile          print where the wall time went, phase by phase\n"
          "\n"
@@ -156,6 +158,9 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
     } else if (name == "--png") {
       if (!run) return onlyRun();
       cl.png = true;
+    } else if (name == "--html") {
+      if (!run) return onlyRun();
+      cl.html = true;
     } else if (name == "--profile") {
       if (!run) return onlyRun();
       cl.profile = true;

@@ -22,6 +22,7 @@ struct CommandLine {
   int threads = 0;
   bool vtk = false;      ///< --vtk
   bool png = false;      ///< --png
+  bool html = false;     ///< --html
   bool quiet = false;    ///< --quiet
   bool profile = false;  ///< --profile
 };

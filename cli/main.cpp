@@ -169,6 +169,10 @@ int runSceneCommand(const CommandLine& cl) {
   }
   options.vtk = cl.vtk;
   options.png = cl.png;
+  options.html = cl.html;
+  // Where three.js is, when not where libjs-three puts it.
+  if (const char* threeJs = std::getenv("FLOTSAM_THREE_JS"); threeJs && *threeJs)
+    options.threeJs = threeJs;
   options.progress = !cl.quiet;
   options.stopSignal = &installStopSignals();
 

@@ -3,6 +3,7 @@
 // frame by frame (fluid.csv, bodies.csv, VTK and PNG frames) and at the end
 // (summary.json). The runner decides when; this decides what and where.
 
+#include <flotsam/cli/html_viewer.h>
 #include <flotsam/cli/preview_renderer.h>
 #include <flotsam/cli/runner.h>
 #include <flotsam/cli/vtk_writer.h>
@@ -51,6 +52,10 @@ class RunOutputs {
   /// PNG frames when asked for. False and `error` on failure.
   [[nodiscard]] bool writeFrame(std::uint64_t index, const FluidRow& row, std::string& error);
 
+  /// Writes view.html when asked for (--html): the frames recorded so far.
+  /// False and `error` on failure.
+  [[nodiscard]] bool writeViewer(std::string& error);
+
   /// Writes summary.json (through a temporary and a rename); `stopped` says
   /// where a diverged or interrupted run stopped.
   [[nodiscard]] bool writeSummary(const RunResult& result, const std::optional<DivergedAt>& stopped,
@@ -67,6 +72,8 @@ class RunOutputs {
   [[nodiscard]] bool writeBodyRows(double time, std::string& error);
   [[nodiscard]] bool writeVtkFrame(std::uint64_t index, double time, std::string& error);
   [[nodiscard]] bool writePngFrame(std::uint64_t index, double time, std::string& error);
+  [[nodiscard]] bool openViewer(std::string& error);
+  void recordViewerFrame(std::uint64_t index, double time);
 
   const Scene& m_scene;
   const RunOptions& m_options;
@@ -78,6 +85,8 @@ class RunOutputs {
   PvdCollection m_fluidPvd;
   PvdCollection m_bodiesPvd;
   std::unique_ptr<PreviewRenderer> m_renderer;
+  std::unique_ptr<ViewerRecorder> m_viewer;
+  std::string m_threeJs;  // read when the folder is opened: a run never ends without it
 };
 
 }  // namespace flotsam::cli

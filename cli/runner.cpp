@@ -284,6 +284,15 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
       rescuedSinceRow += s.rescuedParticles;
     }
   };
+  if (options.html) {
+    // Before the world is built: a run that cannot write its page does not start.
+    std::string text, problem;
+    if (!readThreeJs(options.threeJs, text, problem)) {
+      result.status = RunStatus::BadInput;
+      result.message = "--html: three.js " + options.threeJs.string() + ": " + problem;
+      return result;
+    }
+  }
   SceneWorldResult built = buildSceneWorld(scene, threads, onFluidStep);
   if (!built.ok()) {
     result.status = RunStatus::BadInput;
@@ -462,7 +471,9 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
     result.status = RunStatus::Ok;
   }
   summary.wallSeconds = secondsSince(start);
-  if (!outputs.writeSummary(result, stopped, error) || !outputs.close(error)) return fail(error);
+  if (!outputs.writeViewer(error) || !outputs.writeSummary(result, stopped, error) ||
+      !outputs.close(error))
+    return fail(error);
   return result;
 }
 

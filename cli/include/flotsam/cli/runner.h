@@ -8,6 +8,7 @@
 /// accumulated), the last at `duration`; the step before a frame is limited
 /// so that it ends there.
 
+#include <flotsam/cli/html_viewer.h>
 #include <flotsam/cli/scene.h>
 #include <flotsam/cli/world_builder.h>
 
@@ -30,6 +31,12 @@ struct RunOptions {
   bool vtk = false;
   /// Write frames/frame_NNNNN.png previews.
   bool png = false;
+  /// Write view.html, the playback page (html_viewer.h), at the end of the
+  /// run, also one that diverged or was interrupted.
+  bool html = false;
+  /// three.js, inlined into view.html; a run with `html` whose file cannot
+  /// be read is refused as RunStatus::BadInput before anything is written.
+  std::filesystem::path threeJs = kDefaultThreeJsPath;
   /// Draw a progress bar on stderr (only when stderr is a terminal).
   bool progress = false;
   /// When not null: a flag a signal handler sets to the signal's number
