@@ -36,12 +36,19 @@ void putU16(std::uint8_t* at, std::uint16_t v) {
   at[1] = std::uint8_t(v >> 8);
 }
 
-// A JSON text that can stand inside a <script> element: "</" never appears
-// in it ("<\/" means the same in a JSON string).
-std::string scriptSafe(std::string text) {
-  for (std::size_t at = text.find("</"); at != std::string::npos; at = text.find("</", at + 3))
-    text.replace(at, 2, "<\\/");
-  return text;
+// A JSON text that can stand inside a <script> element: no "<" in it, so
+// no "</script" or "<!--" (JSON has "<" only in strings, where \u003c means
+// the same).
+std::string scriptSafe(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (char c : text) {
+    if (c == '<')
+      out += "\\u003c";
+    else
+      out += c;
+  }
+  return out;
 }
 
 // The same for three.js's own text: "</script" would end its element early.

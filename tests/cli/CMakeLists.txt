@@ -56,3 +56,10 @@ flotsam_add_test(test_hostile_scenes physics flotsam::scene test_hostile_scenes.
 target_compile_definitions(test_hostile_scenes PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>"
   FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 add_dependencies(test_hostile_scenes flotsam)
+
+# --html: the recorder, the page, and view.html after runs that finished,
+# diverged or were interrupted.
+flotsam_add_test(test_html_viewer unit flotsam::scene test_html_viewer.cpp)
+target_compile_definitions(test_html_viewer PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
+target_link_libraries(test_html_viewer PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(test_html_viewer flotsam)

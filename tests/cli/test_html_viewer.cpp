@@ -1,0 +1,292 @@
+// `flotsam run --html` (shared/scene-format.md; cli/include/flotsam/cli/
+// html_viewer.h): what the recorder keeps of each frame and within its cap,
+// the page's escaping, and the program's view.html after a run that
+// finished, diverged or was interrupted, and without three.js.
+#include <flotsam/cli/html_viewer.h>
+
+#include "run_child.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#ifndef FLOTSAM_EXE
+#error "FLOTSAM_EXE must name the flotsam binary"
+#endif
+
+namespace {
+
+namespace fs = std::filesystem;
+using flotsam::Real;
+using flotsam::Vec3;
+using namespace flotsam::cli;
+using flotsam::test::Child;
+using flotsam::test::ChildOutcome;
+using flotsam::test::readText;
+
+// The scenes here end within a second; a run past this is hung.
+constexpr auto kRunTimeout = std::chrono::seconds(60);
+// uint16 coordinates within a frame's bounds: half a step of extent/65535,
+// plus float rounding of the decoded value (a few ulps of a 1 m coordinate).
+constexpr double kHalfStep = 0.5 / 65535;
+constexpr double kFloatSlack = 1e-6;
+
+// A 0.4 m pool with a box body, as in the fault tests.
+constexpr const char* kPoolScene = R"({
+  "name": "pool",
+  "simulation": { "particle_radius": 0.025, "solver": "dfsph", "duration": 0.2, "output_fps": 25 },
+  "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.4, 0.2, 0.2] } ] },
+  "container": { "min": [0, 0, 0], "max": [0.4, 0.4, 0.2], "open_top": true },
+  "bodies": [
+    { "name": "brick", "shape": { "type": "box", "half_extents": [0.06, 0.05, 0.05] }, "density": 500,
+      "position": [0.2, 0.3, 0.1], "rotation": { "axis": [0, 0, 1], "angle_deg": 10 } }
+  ]
+})";
+
+std::uint16_t u16(const std::vector<std::uint8_t>& d, std::size_t at) {
+  return std::uint16_t(d[at] | (d[at + 1] << 8));
+}
+
+// Deterministic points in [lo, lo + extent), a linear congruential sequence.
+std::vector<Vec3> points(std::size_t n, const Vec3& lo, const Vec3& extent) {
+  std::vector<Vec3> p(n);
+  std::uint64_t s = 12345;
+  const auto next = [&] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return double(s >> 11) / double(1ull << 53);
+  };
+  for (Vec3& x : p)
+    for (int k = 0; k < 3; ++k) x[k] = lo[k] + Real(next()) * extent[k];
+  return p;
+}
+
+ViewerSettings settings(std::size_t cap = kViewerMaxFrameBytes) {
+  ViewerSettings s;
+  s.name = "test";
+  s.particleRadius = 0.01;
+  s.duration = 1;
+  s.outputFps = 50;
+  s.speedScale = 2;
+  s.pressureScale = 1000;
+  s.maxFrameBytes = cap;
+  return s;
+}
+
+TEST(ViewerRecorder, QuantizesPositionsWithinHalfAStepOfTheFramesBounds) {
+  const Vec3 lo(-0.3f, 0.1f, 0.2f), extent(1.6f, 0.8f, 0.4f);
+  const std::vector<Vec3> x = points(500, lo, extent);
+  std::vector<Vec3> v(x.size());
+  std::vector<Real> p(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    v[i] = Vec3(Real(i) * 0.01f, 0, 0);  // 0 to 5 m/s: past the 2 m/s scale from i = 200
+    p[i] = Real(i) * 4 - 500;            // negative pressures draw as 0
+  }
+  ViewerRecorder r(settings());
+  r.addFrame(0, 0.0, x, v, p, {});
+  const auto frames = r.frames();
+  ASSERT_EQ(frames.size(), 1u);
+  const ViewerFrame& f = *frames[0];
+  ASSERT_EQ(f.particles, x.size());
+  ASSERT_EQ(f.data.size(), x.size() * kViewerBytesPerParticle);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const double flo = f.lo[std::size_t(k)], fhi = f.hi[std::size_t(k)];
+      EXPECT_LE(flo, x[i][k]);
+      EXPECT_GE(fhi, x[i][k]);
+      const double decoded = flo + (fhi - flo) * u16(f.data, 6 * i + 2 * std::size_t(k)) / 65535.0;
+      EXPECT_NEAR(decoded, double(x[i][k]), kHalfStep * (fhi - flo) + kFloatSlack) << i << " " << k;
+    }
+    const double speed = std::min(1.0, double(v[i].norm()) / 2);
+    EXPECT_NEAR(f.data[6 * x.size() + i] / 255.0, speed, 0.5 / 255) << i;
+    const double pressure = std::clamp(double(p[i]) / 1000, 0.0, 1.0);
+    EXPECT_NEAR(f.data[7 * x.size() + i] / 255.0, pressure, 0.5 / 255) << i;
+  }
+}
+
+TEST(ViewerRecorder, KeepsEveryStrideThFrameAndTheLastWithinItsCap) {
+  const std::vector<Vec3> x = points(100, Vec3::Zero(), Vec3::Ones());
+  const std::size_t frameBytes = x.size() * kViewerBytesPerParticle;
+  constexpr std::size_t kCapFrames = 10;
+  for (const std::uint64_t count : {1u, 5u, 10u, 11u, 37u, 64u, 65u, 300u}) {
+    ViewerRecorder r(settings(kCapFrames * frameBytes));
+    for (std::uint64_t k = 0; k < count; ++k) {
+      r.addFrame(k, double(k) / 50, x, {}, {}, {});
+      // Bounded: the cap, plus the latest frame held outside it.
+      ASSERT_LE(r.heldBytes(), (kCapFrames + 1) * frameBytes) << count << " frame " << k;
+    }
+    const auto frames = r.frames();
+    const std::uint64_t stride = r.stride();
+    ASSERT_FALSE(frames.empty());
+    EXPECT_EQ(frames.front()->index, 0u);
+    EXPECT_EQ(frames.back()->index, count - 1) << "the last frame is always kept";
+    for (std::size_t i = 1; i + 1 < frames.size(); ++i)
+      EXPECT_EQ(frames[i]->index, frames[i - 1]->index + stride) << count;
+    // Not thinned more than the cap needs: half the stride would not fit.
+    const std::uint64_t multiples = (count - 1) / stride + 1;
+    EXPECT_LE(multiples, kCapFrames) << count;
+    if (stride > 1) {
+      EXPECT_GT((count - 1) / (stride / 2) + 1, kCapFrames) << count;
+    }
+    EXPECT_EQ(r.recorded(), count);
+  }
+}
+
+TEST(Base64, EncodesTheVectorsOfRfc4648) {
+  const std::pair<const char*, const char*> vectors[] = {{"", ""},
+                                                         {"f", "Zg=="},
+                                                         {"fo", "Zm8="},
+                                                         {"foo", "Zm9v"},
+                                                         {"foob", "Zm9vYg=="},
+                                                         {"fooba", "Zm9vYmE="},
+                                                         {"foobar", "Zm9vYmFy"}};
+  for (const auto& [in, expected] : vectors) {
+    std::string out;
+    const std::string s(in);
+    appendBase64({reinterpret_cast<const std::uint8_t*>(s.data()), s.size()}, out);
+    EXPECT_EQ(out, expected) << in;
+  }
+}
+
+class HtmlRun : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    m_dir = fs::temp_directory_path() /
+            (std::string("flotsam_test_html_") + info->name() + "_" + std::to_string(::getpid()));
+    fs::remove_all(m_dir);
+    fs::create_directories(m_dir);
+    std::ofstream(m_dir / "pool.json") << kPoolScene;
+  }
+  void TearDown() override { fs::remove_all(m_dir); }
+
+  ChildOutcome run(const std::vector<std::string>& args,
+                   const std::map<std::string, std::string>& env = {}) const {
+    Child child(FLOTSAM_EXE, args, m_dir, env);
+    return child.wait(kRunTimeout);
+  }
+
+  fs::path m_dir;
+};
+
+// The FRAMES entries of a page, one a line.
+std::vector<nlohmann::json> pageFrames(const fs::path& page) {
+  std::vector<nlohmann::json> frames;
+  std::stringstream ss(readText(page));
+  for (std::string line; std::getline(ss, line);) {
+    if (line.rfind("{\"k\":", 0) != 0) continue;
+    if (!line.empty() && line.back() == ',') line.pop_back();
+    frames.push_back(nlohmann::json::parse(line, nullptr, false));
+  }
+  return frames;
+}
+
+// The page holds one frame per fluid.csv row, at its time, with its particle count.
+void expectFramesOfTheRows(const fs::path& dir) {
+  const std::vector<nlohmann::json> frames = pageFrames(dir / "view.html");
+  std::vector<std::vector<std::string>> rows;
+  std::stringstream ss(readText(dir / "fluid.csv"));
+  std::string line;
+  std::getline(ss, line);
+  while (std::getline(ss, line)) {
+    std::vector<std::string> cells;
+    std::stringstream cs(line);
+    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+    rows.push_back(cells);
+  }
+  ASSERT_FALSE(rows.empty());
+  ASSERT_EQ(frames.size(), rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    ASSERT_FALSE(frames[k].is_discarded()) << k;
+    EXPECT_EQ(frames[k]["k"].get<std::uint64_t>(), k);
+    EXPECT_DOUBLE_EQ(frames[k]["t"].get<double>(), std::stod(rows[k][0])) << k;
+    EXPECT_EQ(frames[k]["n"].get<std::uint64_t>(), std::stoull(rows[k][3])) << k;
+    EXPECT_EQ(frames[k]["b"].size(), 1u) << "one pose per body";
+  }
+}
+
+TEST_F(HtmlRun, WritesAFrameOfThePagePerRowOfFluidCsv) {
+  const ChildOutcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--html"});
+  ASSERT_EQ(o.code, 0) << o.err;
+  expectFramesOfTheRows(m_dir / "o");
+  const std::string page = readText(m_dir / "o" / "view.html");
+  EXPECT_NE(page.find("\"name\":\"pool\""), std::string::npos);
+  EXPECT_NE(page.find("\"type\":\"box\""), std::string::npos);
+  EXPECT_FALSE(fs::exists(m_dir / "o" / "view.html.tmp"));
+}
+
+TEST_F(HtmlRun, RefusesAMissingThreeJsWithExitTwoBeforeWritingAnything) {
+  const ChildOutcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--html"},
+                             {{"FLOTSAM_THREE_JS", "/nonexistent/three.min.js"}});
+  EXPECT_EQ(o.code, 2) << o.err;
+  EXPECT_EQ(o.err,
+            "error: pool.json: --html: three.js /nonexistent/three.min.js: not found: install the "
+            "Debian package libjs-three\n");
+  EXPECT_FALSE(fs::exists(m_dir / "o")) << "nothing is written";
+}
+
+TEST_F(HtmlRun, WritesThePageOfARunThatDiverged) {
+  // The fault tests' thrown body: 1 kg/m³ under water, coupled weakly, is
+  // thrown faster than the scene allows within a few frames.
+  const ChildOutcome o =
+      run({"run", "pool.json", "--out", "o", "--quiet", "--html", "--set", "simulation.duration=1",
+           "--set", "bodies.0.density=1", "--set", "bodies.0.position=[0.2,0.15,0.1]", "--set",
+           "simulation.coupling=weak"});
+  ASSERT_EQ(o.code, 3) << o.err;
+  expectFramesOfTheRows(m_dir / "o");
+}
+
+TEST_F(HtmlRun, WritesThePageOfAnInterruptedRun) {
+  for (const int sig : {SIGINT, SIGTERM}) {
+    const fs::path out = m_dir / ("o" + std::to_string(sig));
+    Child child(FLOTSAM_EXE,
+                {"run", "pool.json", "--out", out.string(), "--quiet", "--html", "--set",
+                 "simulation.duration=60"},
+                m_dir);
+    // Three rows written: the run is under way.
+    const auto deadline = std::chrono::steady_clock::now() + kRunTimeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      const std::string text = readText(out / "fluid.csv");
+      if (std::count(text.begin(), text.end(), '\n') >= 4) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    child.signal(sig);
+    const ChildOutcome o = child.wait(kRunTimeout);
+    ASSERT_EQ(o.code, 128 + sig) << o.err;
+    expectFramesOfTheRows(out);
+  }
+}
+
+TEST(ViewerPage, KeepsEveryScriptElementWholeWhateverTheNameAndThreeJsHold) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("flotsam_test_page_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  ViewerSettings s = settings();
+  s.name = "</script><script>alert(1)</script>";
+  ViewerRecorder r(s);
+  const std::vector<Vec3> x = points(10, Vec3::Zero(), Vec3::Ones());
+  r.addFrame(0, 0, x, {}, {}, {});
+  std::string error;
+  ASSERT_TRUE(r.write(dir / "view.html", "var THREE = {}; var s = '</script>';", error)) << error;
+  const std::string page = readText(dir / "view.html");
+  fs::remove_all(dir);
+  // Four elements: three.js, the data, the player; each closes once.
+  std::size_t opened = 0, closed = 0;
+  for (std::size_t at = page.find("<script>"); at != std::string::npos;
+       at = page.find("<script>", at + 1))
+    ++opened;
+  for (std::size_t at = page.find("</script>"); at != std::string::npos;
+       at = page.find("</script>", at + 1))
+    ++closed;
+  EXPECT_EQ(opened, 3u);
+  EXPECT_EQ(closed, 3u);
+}
+
+}  // namespace
