@@ -89,6 +89,7 @@ sun.position.set(0.4, 1, 0.7);
 scene.add(sun);
 const fov = 35;
 const camera = new THREE.PerspectiveCamera(fov, 1, size * 0.01, size * 100);
+camera.aspect = 4 / 3;
 
 if (META.container) {
   const box = new THREE.BoxBufferGeometry(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
@@ -159,9 +160,13 @@ const points = new THREE.Points(geometry, material);
 points.frustumCulled = false;
 scene.add(points);
 
-let azimuth = 0, elevation = 0.3;
-let distance = 0.62 * size / Math.tan(fov * Math.PI / 360);
+let azimuth = 0, elevation = 0.3, zoom = 1;
+// The region's bounding sphere fits the narrower of the two fields of view;
+// 0.85 of that, as the sphere is larger than the box it holds.
+const radius = 0.5 * Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
 function placeCamera() {
+  const half = Math.min(fov * Math.PI / 360, Math.atan(Math.tan(fov * Math.PI / 360) * camera.aspect));
+  const distance = 0.85 * zoom * radius / Math.sin(half);
   const ce = Math.cos(elevation);
   camera.position.set(centre[0] + distance * ce * Math.sin(azimuth),
     centre[1] + distance * Math.sin(elevation), centre[2] + distance * ce * Math.cos(azimuth));
@@ -282,7 +287,7 @@ window.addEventListener('pointermove', function (e) {
 });
 $('view').addEventListener('wheel', function (e) {
   e.preventDefault();
-  distance *= Math.exp(e.deltaY * 0.001);
+  zoom *= Math.exp(e.deltaY * 0.001);
   draw();
 }, { passive: false });
 window.addEventListener('resize', resize);

@@ -63,3 +63,9 @@ flotsam_add_test(test_html_viewer unit flotsam::scene test_html_viewer.cpp)
 target_compile_definitions(test_html_viewer PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
 target_link_libraries(test_html_viewer PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_html_viewer flotsam)
+# view.html in headless Chromium (seconds: the browser starts three times);
+# skipped, with the reason, where Chromium cannot start.
+flotsam_add_test(test_viewer_browser physics flotsam::scene test_viewer_browser.cpp)
+target_compile_definitions(test_viewer_browser PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
+target_link_libraries(test_viewer_browser PRIVATE ZLIB::ZLIB)
+add_dependencies(test_viewer_browser flotsam)
