@@ -2,6 +2,7 @@
 # by the `flotsam` program, the demos, the tests and the benchmarks.
 add_library(flotsam_scene STATIC
   archimedes.cpp
+  bitmap_font.cpp
   body_reader.cpp
   html_viewer.cpp
   json_reader.cpp

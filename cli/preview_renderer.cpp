@@ -1,9 +1,13 @@
 #include <flotsam/cli/preview_renderer.h>
 
+#include "bitmap_font.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <string>
 
 namespace flotsam::cli {
 
@@ -15,6 +19,18 @@ constexpr std::array<std::uint8_t, 3> kTimeBar = {90, 150, 220};
 // Each boundary sample lets this fraction of what is behind it show through.
 constexpr double kWallTransmission = 0.93;
 constexpr int kMarginPixels = 12;
+constexpr std::array<std::uint8_t, 3> kText = {235, 236, 240};
+// Captions: their distance from the image's edges and between lines, in
+// font pixels; the text box darkens what is behind it to this fraction.
+constexpr int kCaptionInset = 2;
+constexpr int kLineAdvance = kGlyphHeight + 3;
+constexpr double kTextBoxShade = 0.45;
+// The legend's bar, font pixels, and the longest time caption, characters.
+constexpr int kLegendBarWidth = 7;
+constexpr int kLegendBarHeight = 60;
+constexpr int kTimeChars = 16;
+// Width kept free for the legend and its labels at the right, characters.
+constexpr int kLegendChars = 10;
 
 // Speed colour map, slow to fast: deep blue, cyan, yellow, red.
 constexpr std::array<std::array<double, 3>, 4> kSpeedStops = {
@@ -161,6 +177,109 @@ void PreviewRenderer::drawTimeBar(double fraction) {
       std::copy(kTimeBar.begin(), kTimeBar.end(),
                 m_rgb.begin() +
                     std::ptrdiff_t(3 * (std::size_t(y) * std::size_t(m_width) + std::size_t(x))));
+}
+
+}  // namespace flotsam::cli
+
+namespace flotsam::cli {
+
+int PreviewRenderer::textScale() const {
+  return std::max(1, std::min(m_width / 320, m_height / 240));
+}
+
+void PreviewRenderer::drawText(int x, int y, std::string_view text,
+                               const std::array<std::uint8_t, 3>& rgb, int scale) {
+  scale = std::max(1, scale);
+  const int advance = (kGlyphWidth + 1) * scale;
+  // The darkened box, one font pixel around the text.
+  const int x0 = std::max(0, x - scale), y0 = std::max(0, y - scale);
+  const int x1 = std::min(m_width, x + int(text.size()) * advance + scale);
+  const int y1 = std::min(m_height, y + (kGlyphHeight + 1) * scale);
+  for (int py = y0; py < y1; ++py)
+    for (int px = x0; px < x1; ++px)
+      for (int k = 0; k < 3; ++k) {
+        std::uint8_t& ch =
+            m_rgb[3 * (std::size_t(py) * std::size_t(m_width) + std::size_t(px)) + std::size_t(k)];
+        ch = std::uint8_t(std::lround(ch * kTextBoxShade));
+      }
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const std::uint8_t* rows = glyphRows(text[i]);
+    const int gx = x + int(i) * advance;
+    for (int row = 0; row < kGlyphHeight; ++row)
+      for (int col = 0; col < kGlyphWidth; ++col) {
+        if (!(rows[row] & (0x10 >> col))) continue;
+        for (int sy = 0; sy < scale; ++sy)
+          for (int sx = 0; sx < scale; ++sx) {
+            const int px = gx + col * scale + sx, py = y + row * scale + sy;
+            if (px < 0 || py < 0 || px >= m_width || py >= m_height) continue;
+            std::copy(rgb.begin(), rgb.end(),
+                      m_rgb.begin() + std::ptrdiff_t(3 * (std::size_t(py) * std::size_t(m_width) +
+                                                          std::size_t(px))));
+          }
+      }
+  }
+}
+
+// A caption's box is its text and one font pixel around it (drawText's
+// darkened box).
+PixelRect PreviewRenderer::nameRect() const {
+  const int s = textScale();
+  const int chars =
+      std::max(1, m_width / ((kGlyphWidth + 1) * s) - 2 * kCaptionInset - kLegendChars);
+  return {kCaptionInset * s, kCaptionInset * s, chars * (kGlyphWidth + 1) * s + 2 * s,
+          (kGlyphHeight + 2) * s};
+}
+
+PixelRect PreviewRenderer::timeRect() const {
+  const int s = textScale();
+  return {kCaptionInset * s, (kCaptionInset + kLineAdvance) * s,
+          kTimeChars * (kGlyphWidth + 1) * s + 2 * s, (kGlyphHeight + 2) * s};
+}
+
+PixelRect PreviewRenderer::legendRect() const {
+  const int s = textScale();
+  const int height = std::min(kLegendBarHeight * s, std::max(1, m_height / 2));
+  return {m_width - (kCaptionInset + kLegendBarWidth) * s, (kCaptionInset + kLineAdvance) * s,
+          kLegendBarWidth * s, height};
+}
+
+void PreviewRenderer::drawCaptions(std::string_view name, double time) {
+  const int s = textScale();
+  const int advance = (kGlyphWidth + 1) * s;
+  const PixelRect nr = nameRect();
+  const std::size_t fit = std::size_t((nr.width - 2 * s) / advance);
+  std::string shown(name.substr(0, fit));
+  if (name.size() > fit && fit > 3) shown = std::string(name.substr(0, fit - 3)) + "...";
+  if (!shown.empty()) drawText(nr.x + s, nr.y + s, shown, kText, s);
+
+  char buf[64];
+  if (std::isfinite(time)) {
+    std::snprintf(buf, sizeof buf, "t = %.3f s", time);
+    const PixelRect tr = timeRect();
+    drawText(tr.x + s, tr.y + s, std::string_view(buf).substr(0, kTimeChars), kText, s);
+  }
+
+  // The legend: its bar, slow (bottom) to fast (top), and its two values.
+  const PixelRect lr = legendRect();
+  const std::string title = "speed m/s";
+  drawText(m_width - kCaptionInset * s - int(title.size()) * advance, (kCaptionInset + 1) * s,
+           title, kText, s);
+  for (int y = 0; y < lr.height; ++y) {
+    const double t = lr.height > 1 ? double(lr.height - 1 - y) / double(lr.height - 1) : 0;
+    const auto c = speedColour(t);
+    for (int x = 0; x < lr.width; ++x) {
+      const int px = lr.x + x, py = lr.y + y;
+      if (px < 0 || py < 0 || px >= m_width || py >= m_height) continue;
+      for (int k = 0; k < 3; ++k)
+        m_rgb[3 * (std::size_t(py) * std::size_t(m_width) + std::size_t(px)) + std::size_t(k)] =
+            std::uint8_t(std::lround(c[std::size_t(k)]));
+    }
+  }
+  std::snprintf(buf, sizeof buf, "%.3g", double(m_speedScale));
+  const std::string top = buf;
+  const int labelRight = lr.x - 2 * s;
+  drawText(labelRight - int(top.size()) * advance, lr.y, top, kText, s);
+  drawText(labelRight - advance, lr.y + lr.height - kGlyphHeight * s, "0", kText, s);
 }
 
 }  // namespace flotsam::cli

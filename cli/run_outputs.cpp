@@ -391,6 +391,7 @@ bool RunOutputs::writePngFrame(std::uint64_t index, double time, std::string& er
   }
   r.drawFluid(world.positions(), world.velocities());
   r.drawTimeBar(time / m_scene.simulation.duration);
+  r.drawCaptions(m_scene.name, time);
   return writePng(m_frames / frameName("frame", index, "png"), r.width(), r.height(), r.rgb(),
                   error);
 }

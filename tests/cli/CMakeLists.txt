@@ -69,3 +69,8 @@ flotsam_add_test(test_viewer_browser physics flotsam::scene test_viewer_browser.
 target_compile_definitions(test_viewer_browser PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
 target_link_libraries(test_viewer_browser PRIVATE ZLIB::ZLIB)
 add_dependencies(test_viewer_browser flotsam)
+# The preview frames' captions: time, name, legend.
+flotsam_add_test(test_preview_captions unit flotsam::scene test_preview_captions.cpp)
+target_compile_definitions(test_preview_captions PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
+target_link_libraries(test_preview_captions PRIVATE ZLIB::ZLIB)
+add_dependencies(test_preview_captions flotsam)

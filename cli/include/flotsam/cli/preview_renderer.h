@@ -6,16 +6,26 @@
 /// lie behind one another (so it reads as a glass tank: its side walls and
 /// floor as lines, its front and back walls as a light tint), and bodies'
 /// samples as opaque tiles that hide fluid behind them and are hidden by
-/// fluid in front.
+/// fluid in front. Captions (the scene's name, the simulated time and a
+/// colour legend) are drawn in a built-in 5 × 7 bitmap font.
 
 #include <flotsam/real.h>
 
 #include <array>
 #include <cstdint>
 #include <span>
+#include <string_view>
 #include <vector>
 
 namespace flotsam::cli {
+
+/// A rectangle of image pixels: its top-left corner and its size.
+struct PixelRect {
+  int x = 0;
+  int y = 0;
+  int width = 0;
+  int height = 0;
+};
 
 /// Renders particle frames into an RGB image.
 class PreviewRenderer {
@@ -37,6 +47,24 @@ class PreviewRenderer {
   void drawFluid(std::span<const Vec3> positions, std::span<const Vec3> velocities);
   /// Draws a thin bar along the bottom edge, `fraction` (0…1) of the width long.
   void drawTimeBar(double fraction);
+
+  /// Draws `text` in the built-in font, `scale` (≥ 1) image pixels per font
+  /// pixel, its top-left corner at (x, y), over a darkened box; clipped to
+  /// the image. Characters outside printable ASCII are drawn as '?'.
+  void drawText(int x, int y, std::string_view text, const std::array<std::uint8_t, 3>& rgb,
+                int scale);
+  /// Draws the captions: the scene's `name` at the top left (cut to what
+  /// fits, with "..."), the simulated `time` (s) under it as "t = 0.400 s",
+  /// and at the top right the legend, a bar of the speed colours from 0
+  /// (bottom) to the speed scale (top) with those two values in m/s.
+  void drawCaptions(std::string_view name, double time);
+  /// Where drawCaptions puts the name, the time and the legend's bar.
+  [[nodiscard]] PixelRect nameRect() const;
+  [[nodiscard]] PixelRect timeRect() const;
+  [[nodiscard]] PixelRect legendRect() const;
+  /// Image pixels per font pixel of the captions: 1 up to 320 × 240, 2 at
+  /// 640 × 480.
+  [[nodiscard]] int textScale() const;
 
   /// The image, 3 bytes per pixel, rows top to bottom.
   [[nodiscard]] const std::vector<std::uint8_t>& rgb() const { return m_rgb; }
