@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -123,6 +124,16 @@ nlohmann::ordered_json shapeJson(const ViewerShape& s) {
   if (s.type == "bounds") j["centre"] = s.centre;
   if (s.type == "sphere" || s.type == "capsule" || s.type == "cylinder") j["radius"] = s.radius;
   if (s.type == "capsule" || s.type == "cylinder") j["height"] = s.height;
+  if (s.type == "mesh") {
+    // float32, little-endian as the page's Float32Array reads it on the usual hosts.
+    static_assert(std::endian::native == std::endian::little,
+                  "the page reads little-endian floats");
+    std::string b64;
+    appendBase64({reinterpret_cast<const std::uint8_t*>(s.triangles.data()),
+                  s.triangles.size() * sizeof(float)},
+                 b64);
+    j["triangles"] = b64;
+  }
   return j;
 }
 

@@ -5,6 +5,8 @@
 
 #include <flotsam/cli/png_writer.h>
 
+#include <BulletCollision/CollisionShapes/btTriangleCallback.h>
+#include <LinearMath/btConvexHullComputer.h>
 #include <nlohmann/json.hpp>
 
 #include <fcntl.h>
@@ -17,6 +19,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 
 namespace flotsam::cli {
 
@@ -421,6 +424,51 @@ double viewerPressureScale(const Scene& scene, double speedScale) {
   return hydrostatic > 0 ? hydrostatic : 0.5 * rho0 * speedScale * speedScale;
 }
 
+// The triangles of a mesh shape, or the faces of a convex hull's, in the
+// body frame (9 numbers a triangle); empty past `cap` triangles or for
+// another shape.
+std::vector<float> shapeTriangles(const btCollisionShape& shape, std::size_t cap) {
+  std::vector<float> out;
+  const auto add = [&](const btVector3& a, const btVector3& b, const btVector3& c) {
+    for (const btVector3* p : {&a, &b, &c})
+      for (int k = 0; k < 3; ++k) out.push_back(float((*p)[k]));
+  };
+  if (shape.isConcave()) {
+    struct Collect : btTriangleCallback {
+      std::function<void(const btVector3*)> f;
+      void processTriangle(btVector3* t, int, int) override { f(t); }
+    } collect;
+    bool over = false;
+    collect.f = [&](const btVector3* t) {
+      if (out.size() / 9 >= cap) over = true;
+      if (!over) add(t[0], t[1], t[2]);
+    };
+    const btScalar big = btScalar(BT_LARGE_FLOAT);
+    static_cast<const btConcaveShape&>(shape).processAllTriangles(
+        &collect, btVector3(-big, -big, -big), btVector3(big, big, big));
+    if (over) out.clear();
+  } else if (shape.getShapeType() == CONVEX_HULL_SHAPE_PROXYTYPE) {
+    const auto& hull = static_cast<const btConvexHullShape&>(shape);
+    std::vector<btVector3> points;
+    for (int i = 0; i < hull.getNumPoints(); ++i) points.push_back(hull.getScaledPoint(i));
+    if (points.size() < 4) return out;
+    btConvexHullComputer ch;
+    ch.compute(&points[0].x(), int(sizeof(btVector3)), int(points.size()), 0, 0);
+    for (int f = 0; f < ch.faces.size(); ++f) {
+      // Each face is a loop of edges: a fan of triangles from its first corner.
+      const btConvexHullComputer::Edge* start = &ch.edges[ch.faces[f]];
+      const btConvexHullComputer::Edge* e = start->getNextEdgeOfFace();
+      const btVector3& a = ch.vertices[start->getSourceVertex()];
+      while (e->getNextEdgeOfFace() != start) {
+        if (out.size() / 9 >= cap) return {};
+        add(a, ch.vertices[e->getSourceVertex()], ch.vertices[e->getTargetVertex()]);
+        e = e->getNextEdgeOfFace();
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 bool RunOutputs::openViewer(std::string& error) {
@@ -473,6 +521,11 @@ bool RunOutputs::openViewer(std::string& error) {
           break;
         case ShapeType::Convex:
         case ShapeType::Mesh: {
+          v.triangles = shapeTriangles(*bodies.body(i).getCollisionShape(), kViewerMaxTriangles);
+          if (!v.triangles.empty()) {
+            v.type = "mesh";
+            break;
+          }
           // Bullet's box of the shape in the body frame.
           btVector3 lo, hi;
           bodies.body(i).getCollisionShape()->getAabb(btTransform::getIdentity(), lo, hi);

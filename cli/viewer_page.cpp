@@ -104,6 +104,8 @@ if (META.container) {
 }
 
 const solid = new THREE.MeshLambertMaterial({ color: 0xc88c50 });
+// A mesh may be open (a static hull) or wound either way: both sides drawn.
+const solidBothSides = new THREE.MeshLambertMaterial({ color: 0xc88c50, side: THREE.DoubleSide });
 const outline = new THREE.LineBasicMaterial({ color: 0xc88c50 });
 const bodies = META.bodies.map(function (s) {
   const g = new THREE.Group();
@@ -121,6 +123,15 @@ const bodies = META.bodies.map(function (s) {
       cap.position.y = y;
       g.add(cap);
     });
+  } else if (s.type === 'mesh') {
+    const b = atob(s.triangles);
+    const bytes = new Uint8Array(b.length);
+    for (let i = 0; i < b.length; ++i) bytes[i] = b.charCodeAt(i);
+    const mesh = new THREE.BufferGeometry();
+    const corners = new THREE.BufferAttribute(new Float32Array(bytes.buffer), 3);
+    (mesh.setAttribute || mesh.addAttribute).call(mesh, 'position', corners);
+    mesh.computeVertexNormals();
+    g.add(new THREE.Mesh(mesh, solidBothSides));
   } else {
     const h = s.half_extents;
     const m = new THREE.LineSegments(new THREE.EdgesGeometry(

@@ -7,15 +7,21 @@
 #include "run_child.h"
 
 #include <gtest/gtest.h>
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #ifndef FLOTSAM_EXE
@@ -261,6 +267,86 @@ TEST_F(HtmlRun, WritesThePageOfAnInterruptedRun) {
     const ChildOutcome o = child.wait(kRunTimeout);
     ASSERT_EQ(o.code, 128 + sig) << o.err;
     expectFramesOfTheRows(out);
+  }
+}
+
+// The page's META object.
+nlohmann::json pageMeta(const fs::path& page) {
+  std::stringstream ss(readText(page));
+  constexpr std::string_view kPrefix = "const META = ";
+  for (std::string line; std::getline(ss, line);) {
+    if (line.rfind(kPrefix, 0) != 0) continue;
+    line = line.substr(kPrefix.size());
+    if (!line.empty() && line.back() == ';') line.pop_back();
+    return nlohmann::json::parse(line, nullptr, false);
+  }
+  return nlohmann::json();
+}
+
+std::vector<float> floatsOfBase64(const std::string& text) {
+  std::vector<std::uint8_t> bytes;
+  std::uint32_t acc = 0;
+  int bits = 0;
+  for (char c : text) {
+    const char* alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    const char* at = std::strchr(alphabet, c);
+    if (c == '=' || !at) break;
+    acc = acc << 6 | std::uint32_t(at - alphabet);
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      bytes.push_back(std::uint8_t(acc >> bits));
+    }
+  }
+  std::vector<float> out(bytes.size() / sizeof(float));
+  std::memcpy(out.data(), bytes.data(), out.size() * sizeof(float));
+  return out;
+}
+
+TEST_F(HtmlRun, DrawsMeshAndConvexBodiesAsTheirTrianglesInTheBodyFrame) {
+  // A 0.12 x 0.1 x 0.08 m box as an OBJ with its origin at a corner; in the
+  // body frame (centre of mass, principal axes) it is centred on the origin.
+  constexpr double kA = 0.12, kB = 0.1, kC = 0.08;
+  // Float corners of a 0.1 m box: sums of a dozen triangles to 1e-6.
+  constexpr double kFloatTolerance = 1e-6;
+  std::ofstream(m_dir / "box.obj") << "v 0 0 0\nv 0.12 0 0\nv 0.12 0.1 0\nv 0 0.1 0\n"
+                                      "v 0 0 0.08\nv 0.12 0 0.08\nv 0.12 0.1 0.08\nv 0 0.1 0.08\n"
+                                      "f 1 4 3\nf 1 3 2\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
+                                      "f 4 8 7\nf 4 7 3\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6\n";
+  for (const std::string type : {"mesh", "convex"}) {
+    const std::string out = "o_" + type;
+    const ChildOutcome o = run({"run", "pool.json", "--out", out, "--quiet", "--html", "--set",
+                                "simulation.duration=0.04", "--set",
+                                "bodies.0.shape={\"type\":\"" + type + "\",\"file\":\"box.obj\"}",
+                                "--set", "bodies.0.position=[0.14,0.25,0.06]"});
+    ASSERT_EQ(o.code, 0) << o.err;
+    const nlohmann::json meta = pageMeta(m_dir / out / "view.html");
+    ASSERT_TRUE(meta.is_object()) << type;
+    ASSERT_EQ(meta["bodies"].size(), 1u);
+    const nlohmann::json& body = meta["bodies"][0];
+    ASSERT_EQ(body["type"], "mesh") << type;
+    const std::vector<float> t = floatsOfBase64(body["triangles"].get<std::string>());
+    ASSERT_EQ(t.size() % 9, 0u);
+    ASSERT_GE(t.size() / 9, 12u) << type;
+    double area = 0, volume = 0;
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+    for (std::size_t i = 0; i < t.size(); i += 9) {
+      const Eigen::Vector3d a(t[i], t[i + 1], t[i + 2]), b(t[i + 3], t[i + 4], t[i + 5]),
+          c(t[i + 6], t[i + 7], t[i + 8]);
+      area += 0.5 * (b - a).cross(c - a).norm();
+      volume += a.dot(b.cross(c)) / 6;  // the divergence theorem, over a closed surface
+      for (const auto* p : {&a, &b, &c}) lo = lo.cwiseMin(*p), hi = hi.cwiseMax(*p);
+    }
+    EXPECT_NEAR(area, 2 * (kA * kB + kB * kC + kC * kA), kFloatTolerance) << type;
+    EXPECT_NEAR(std::abs(volume), kA * kB * kC, kFloatTolerance) << type;
+    // The principal axes of a box are its edges, up to their order and sign.
+    std::array<double, 3> extent{hi.x() - lo.x(), hi.y() - lo.y(), hi.z() - lo.z()};
+    std::sort(extent.begin(), extent.end());
+    EXPECT_NEAR(extent[0], kC, kFloatTolerance) << type;
+    EXPECT_NEAR(extent[1], kB, kFloatTolerance) << type;
+    EXPECT_NEAR(extent[2], kA, kFloatTolerance) << type;
+    EXPECT_NEAR((lo + hi).norm(), 0, kFloatTolerance)
+        << type << ": not centred on the centre of mass";
   }
 }
 

@@ -37,14 +37,19 @@ inline constexpr const char* kDefaultThreeJsPath = "/usr/share/javascript/three/
 /// and a page of that size still opens in a browser within seconds).
 inline constexpr std::size_t kViewerMaxFrameBytes = std::size_t(64) << 20;
 
+/// A mesh body with more triangles than this is drawn as its box: the page
+/// stays small (36 bytes a triangle, before base64) and quick to draw.
+inline constexpr std::size_t kViewerMaxTriangles = 20000;
+
 /// Bytes per particle and frame: three uint16 coordinates, a uint8 speed and
 /// a uint8 pressure.
 inline constexpr std::size_t kViewerBytesPerParticle = 8;
 
 /// How a body is drawn.
 struct ViewerShape {
-  /// "box", "sphere", "capsule", "cylinder", or "bounds" (a mesh or convex
-  /// body drawn as its box in the body frame).
+  /// "box", "sphere", "capsule", "cylinder", "mesh" (a mesh body as its
+  /// triangles, a convex one as its hull), or "bounds" (a mesh of more than
+  /// kViewerMaxTriangles drawn as its box in the body frame).
   std::string type = "box";
   std::string name;  ///< the body's name
   /// Box and bounds: half extents, m; bounds: the box's centre in the body
@@ -55,6 +60,8 @@ struct ViewerShape {
   /// Capsule: the length of its cylinder between the caps' centres; cylinder:
   /// its whole length; both along the local y axis, m.
   double height = 0;
+  /// Mesh: 9 numbers per triangle, its corners in the body frame, m.
+  std::vector<float> triangles;
 };
 
 /// What a page shows besides the frames.
