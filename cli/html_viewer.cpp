@@ -198,8 +198,15 @@ void ViewerRecorder::addFrame(std::uint64_t index, double time, std::span<const 
   for (std::size_t i = 0; i < n; ++i)
     if (positions[i].allFinite()) lo = lo.cwiseMin(positions[i]), hi = hi.cwiseMax(positions[i]);
   if (!(lo.array() <= hi.array()).all()) lo = hi = Vec3::Zero();
-  for (int k = 0; k < 3; ++k)
-    f.lo[std::size_t(k)] = float(lo[k]), f.hi[std::size_t(k)] = float(hi[k]);
+  // The bounds in float, rounded outwards: they hold every particle in a
+  // double build too.
+  for (int k = 0; k < 3; ++k) {
+    float flo = float(lo[k]), fhi = float(hi[k]);
+    if (double(flo) > double(lo[k])) flo = std::nextafter(flo, -std::numeric_limits<float>::max());
+    if (double(fhi) < double(hi[k])) fhi = std::nextafter(fhi, std::numeric_limits<float>::max());
+    f.lo[std::size_t(k)] = flo;
+    f.hi[std::size_t(k)] = fhi;
+  }
   f.data.assign(n * kViewerBytesPerParticle, 0);
   for (std::size_t i = 0; i < n; ++i)
     for (int k = 0; k < 3; ++k) {
