@@ -2,7 +2,9 @@
 # by the `flotsam` program, the demos, the tests and the benchmarks.
 add_library(flotsam_scene STATIC
   archimedes.cpp
+  bitmap_font.cpp
   body_reader.cpp
+  html_viewer.cpp
   json_reader.cpp
   number_format.cpp
   output_files.cpp
@@ -17,6 +19,7 @@ add_library(flotsam_scene STATIC
   scene_meshes.cpp
   scene_overrides.cpp
   scene_reader.cpp
+  viewer_page.cpp
   vtk_writer.cpp
   world_builder.cpp)
 add_library(flotsam::scene ALIAS flotsam_scene)

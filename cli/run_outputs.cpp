@@ -5,6 +5,8 @@
 
 #include <flotsam/cli/png_writer.h>
 
+#include <BulletCollision/CollisionShapes/btTriangleCallback.h>
+#include <LinearMath/btConvexHullComputer.h>
 #include <nlohmann/json.hpp>
 
 #include <fcntl.h>
@@ -17,6 +19,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 
 namespace flotsam::cli {
 
@@ -216,6 +219,7 @@ bool RunOutputs::open(std::string& error) {
     }
   }
   if (!removeStaleFrames(error)) return false;
+  if (m_options.html && !openViewer(error)) return false;
   if (!m_fluidCsv.open(dir / "fluid.csv", kFluidCsvHeader, error)) return false;
   if (!m_bodiesCsv.open(dir / "bodies.csv", kBodiesCsvHeader, error)) return false;
   if (m_options.vtk) {
@@ -239,6 +243,7 @@ bool RunOutputs::writeFrame(std::uint64_t index, const FluidRow& row, std::strin
                        (!m_world.bodies || writeBodyRows(row.time, error)) &&
                        (!m_options.vtk || writeVtkFrame(index, row.time, error)) &&
                        (!m_options.png || writePngFrame(index, row.time, error));
+  if (written && m_viewer) recordViewerFrame(index, row.time);
   if (!written) {
     const bool fluidBack = m_fluidCsv.size() == fluidSize || m_fluidCsv.cutBack(fluidSize);
     const bool bodiesBack = m_bodiesCsv.size() == bodiesSize || m_bodiesCsv.cutBack(bodiesSize);
@@ -313,10 +318,11 @@ std::string RunOutputs::findNonFinite(const FluidRow& row) const {
   }
   const FluidWorld& world = *m_world.world;
   std::string bad = firstNonFinite("the position", flat(world.positions()), 3);
-  if (bad.empty() && (m_options.vtk || m_options.png))
+  if (bad.empty() && (m_options.vtk || m_options.png || m_options.html))
     bad = firstNonFinite("the velocity", flat(world.velocities()), 3);
   if (bad.empty() && m_options.vtk) bad = firstNonFinite("the density", world.densities(), 1);
-  if (bad.empty() && m_options.vtk) bad = firstNonFinite("the pressure", world.pressures(), 1);
+  if (bad.empty() && (m_options.vtk || m_options.html))
+    bad = firstNonFinite("the pressure", world.pressures(), 1);
   if (!bad.empty()) return "fluid: " + bad;
   if (m_options.vtk || m_options.png)
     for (std::size_t s = 0; s < m_world.boundaries.size(); ++s) {
@@ -388,8 +394,175 @@ bool RunOutputs::writePngFrame(std::uint64_t index, double time, std::string& er
   }
   r.drawFluid(world.positions(), world.velocities());
   r.drawTimeBar(time / m_scene.simulation.duration);
+  r.drawCaptions(m_scene.name, time);
   return writePng(m_frames / frameName("frame", index, "png"), r.width(), r.height(), r.rgb(),
                   error);
+}
+
+namespace {
+
+// The pressure drawn in the hottest colour, Pa: the hydrostatic pressure
+// under the fluid blocks' height, ρ0 g h, or without gravity the dynamic
+// pressure ½ ρ0 v² of the speed scale.
+double viewerPressureScale(const Scene& scene, double speedScale) {
+  const Eigen::Vector3d& gravity = scene.simulation.gravity;
+  const double g = gravity.norm();
+  double lo = std::numeric_limits<double>::max(), hi = std::numeric_limits<double>::lowest();
+  if (g > 0)
+    for (const FluidBlock& b : scene.fluid.blocks) {
+      const Eigen::Vector3d up = -gravity / g;
+      for (int corner = 0; corner < 8; ++corner) {
+        const Eigen::Vector3d p((corner & 1) ? b.max.x() : b.min.x(),
+                                (corner & 2) ? b.max.y() : b.min.y(),
+                                (corner & 4) ? b.max.z() : b.min.z());
+        lo = std::min(lo, p.dot(up));
+        hi = std::max(hi, p.dot(up));
+      }
+    }
+  const double rho0 = scene.fluid.restDensity;
+  const double hydrostatic = hi > lo ? rho0 * g * (hi - lo) : 0;
+  return hydrostatic > 0 ? hydrostatic : 0.5 * rho0 * speedScale * speedScale;
+}
+
+// The triangles of a mesh shape, or the faces of a convex hull's, in the
+// body frame (9 numbers a triangle); empty past `cap` triangles or for
+// another shape.
+std::vector<float> shapeTriangles(const btCollisionShape& shape, std::size_t cap) {
+  std::vector<float> out;
+  const auto add = [&](const btVector3& a, const btVector3& b, const btVector3& c) {
+    for (const btVector3* p : {&a, &b, &c})
+      for (int k = 0; k < 3; ++k) out.push_back(float((*p)[k]));
+  };
+  if (shape.isConcave()) {
+    struct Collect : btTriangleCallback {
+      std::function<void(const btVector3*)> f;
+      void processTriangle(btVector3* t, int, int) override { f(t); }
+    } collect;
+    bool over = false;
+    collect.f = [&](const btVector3* t) {
+      if (out.size() / 9 >= cap) over = true;
+      if (!over) add(t[0], t[1], t[2]);
+    };
+    const btScalar big = btScalar(BT_LARGE_FLOAT);
+    static_cast<const btConcaveShape&>(shape).processAllTriangles(
+        &collect, btVector3(-big, -big, -big), btVector3(big, big, big));
+    if (over) out.clear();
+  } else if (shape.getShapeType() == CONVEX_HULL_SHAPE_PROXYTYPE) {
+    const auto& hull = static_cast<const btConvexHullShape&>(shape);
+    std::vector<btVector3> points;
+    for (int i = 0; i < hull.getNumPoints(); ++i) points.push_back(hull.getScaledPoint(i));
+    if (points.size() < 4) return out;
+    btConvexHullComputer ch;
+    ch.compute(&points[0].x(), int(sizeof(btVector3)), int(points.size()), 0, 0);
+    for (int f = 0; f < ch.faces.size(); ++f) {
+      // Each face is a loop of edges: a fan of triangles from its first corner.
+      const btConvexHullComputer::Edge* start = &ch.edges[ch.faces[f]];
+      const btConvexHullComputer::Edge* e = start->getNextEdgeOfFace();
+      const btVector3& a = ch.vertices[start->getSourceVertex()];
+      while (e->getNextEdgeOfFace() != start) {
+        if (out.size() / 9 >= cap) return {};
+        add(a, ch.vertices[e->getSourceVertex()], ch.vertices[e->getTargetVertex()]);
+        e = e->getNextEdgeOfFace();
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+bool RunOutputs::openViewer(std::string& error) {
+  std::string problem;
+  if (!readThreeJs(m_options.threeJs, m_threeJs, problem)) {
+    error = "--html: three.js " + m_options.threeJs.string() + ": " + problem;
+    return false;
+  }
+  std::error_code ec;
+  for (const char* name : {"view.html", "view.html.tmp"}) {
+    fs::remove(m_options.outDir / name, ec);
+    if (ec) {
+      error = "cannot replace " + (m_options.outDir / name).string() + ": " + ec.message();
+      return false;
+    }
+  }
+  ViewerSettings s;
+  s.name = m_scene.name;
+  s.particleRadius = m_scene.simulation.particleRadius;
+  s.duration = m_scene.simulation.duration;
+  s.outputFps = m_scene.simulation.outputFps;
+  if (m_scene.container) {
+    const ContainerSettings& c = *m_scene.container;
+    s.container =
+        std::array<double, 6>{c.min.x(), c.min.y(), c.min.z(), c.max.x(), c.max.y(), c.max.z()};
+  }
+  s.speedScale = double(previewSpeedScale(m_scene, previewRegion(m_scene)));
+  s.pressureScale = viewerPressureScale(m_scene, s.speedScale);
+  if (m_world.bodies) {
+    const SceneBodies& bodies = *m_world.bodies;
+    for (std::size_t i = 0; i < bodies.size() && i < m_scene.bodies.size(); ++i) {
+      const ShapeSettings& shape = m_scene.bodies[i].shape;
+      ViewerShape v;
+      v.name = bodies.name(i);
+      v.radius = shape.radius;
+      v.height = shape.height;
+      switch (shape.type) {
+        case ShapeType::Box:
+          v.type = "box";
+          v.halfExtents = {shape.halfExtents.x(), shape.halfExtents.y(), shape.halfExtents.z()};
+          break;
+        case ShapeType::Sphere:
+          v.type = "sphere";
+          break;
+        case ShapeType::Capsule:
+          v.type = "capsule";
+          break;
+        case ShapeType::Cylinder:
+          v.type = "cylinder";
+          break;
+        case ShapeType::Convex:
+        case ShapeType::Mesh: {
+          v.triangles = shapeTriangles(*bodies.body(i).getCollisionShape(), kViewerMaxTriangles);
+          if (!v.triangles.empty()) {
+            v.type = "mesh";
+            break;
+          }
+          // Bullet's box of the shape in the body frame.
+          btVector3 lo, hi;
+          bodies.body(i).getCollisionShape()->getAabb(btTransform::getIdentity(), lo, hi);
+          v.type = "bounds";
+          for (int k = 0; k < 3; ++k) {
+            v.halfExtents[std::size_t(k)] = 0.5 * double(hi[k] - lo[k]);
+            v.centre[std::size_t(k)] = 0.5 * double(hi[k] + lo[k]);
+          }
+          break;
+        }
+      }
+      s.bodies.push_back(std::move(v));
+    }
+  }
+  m_viewer = std::make_unique<ViewerRecorder>(std::move(s));
+  return true;
+}
+
+void RunOutputs::recordViewerFrame(std::uint64_t index, double time) {
+  const FluidWorld& world = *m_world.world;
+  std::vector<ViewerPose> poses;
+  if (m_world.bodies) {
+    const SceneBodies& bodies = *m_world.bodies;
+    for (std::size_t i = 0; i < bodies.size(); ++i) {
+      // The body frame (centre of mass, principal axes), which the shapes are given in.
+      const btTransform& pose = bodies.body(i).getCenterOfMassTransform();
+      const btQuaternion q = pose.getRotation();
+      poses.push_back({float(pose.getOrigin().x()), float(pose.getOrigin().y()),
+                       float(pose.getOrigin().z()), float(q.x()), float(q.y()), float(q.z()),
+                       float(q.w())});
+    }
+  }
+  m_viewer->addFrame(index, time, world.positions(), world.velocities(), world.pressures(), poses);
+}
+
+bool RunOutputs::writeViewer(std::string& error) {
+  return !m_viewer || m_viewer->write(m_options.outDir / "view.html", m_threeJs, error);
 }
 
 bool RunOutputs::writeSummary(const RunResult& result, const std::optional<DivergedAt>& stopped,

@@ -56,3 +56,21 @@ flotsam_add_test(test_hostile_scenes physics flotsam::scene test_hostile_scenes.
 target_compile_definitions(test_hostile_scenes PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>"
   FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 add_dependencies(test_hostile_scenes flotsam)
+
+# --html: the recorder, the page, and view.html after runs that finished,
+# diverged or were interrupted.
+flotsam_add_test(test_html_viewer unit flotsam::scene test_html_viewer.cpp)
+target_compile_definitions(test_html_viewer PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
+target_link_libraries(test_html_viewer PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(test_html_viewer flotsam)
+# view.html in headless Chromium (seconds: the browser starts three times);
+# skipped, with the reason, where Chromium cannot start.
+flotsam_add_test(test_viewer_browser physics flotsam::scene test_viewer_browser.cpp)
+target_compile_definitions(test_viewer_browser PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
+target_link_libraries(test_viewer_browser PRIVATE ZLIB::ZLIB)
+add_dependencies(test_viewer_browser flotsam)
+# The preview frames' captions: time, name, legend.
+flotsam_add_test(test_preview_captions unit flotsam::scene test_preview_captions.cpp)
+target_compile_definitions(test_preview_captions PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
+target_link_libraries(test_preview_captions PRIVATE ZLIB::ZLIB)
+add_dependencies(test_preview_captions flotsam)
