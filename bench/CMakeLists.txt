@@ -13,6 +13,12 @@ add_executable(bench_dam_break bench_dam_break.cpp)
 target_link_libraries(bench_dam_break PRIVATE flotsam::fluid OpenMP::OpenMP_CXX)
 flotsam_set_warnings(bench_dam_break)
 
+# Real time in a game loop: a tank with five floating crates at 60 Hz, the
+# distribution of wall time per frame, and the largest count that holds it.
+add_executable(bench_realtime bench_realtime.cpp)
+target_link_libraries(bench_realtime PRIVATE flotsam::coupling)
+flotsam_set_warnings(bench_realtime)
+
 # Start-up cost of a mesh body on ~100k-triangle meshes built in memory:
 # edge census, mass properties, query hierarchy, boundary sampling.
 add_executable(bench_mesh_sampling bench_mesh_sampling.cpp)

@@ -191,6 +191,9 @@ std::string refusal(const btDynamicsWorld& world, const FluidWorld& fluid, const
     return "CouplingDef::tickBudgetSeconds must be finite and >= 0";
   if (!(def.budgetCfl > 0) || !std::isfinite(def.budgetCfl))
     return "CouplingDef::budgetCfl must be finite and > 0";
+  if (def.budgetMaxIterations < 0)
+    return "CouplingDef::budgetMaxIterations must be >= 0, got " +
+           std::to_string(def.budgetMaxIterations);
   return {};
 }
 }  // namespace
@@ -411,6 +414,7 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       if (cap > 0 && m_tick.stepsWanted > cap) {
         m_tick.budgetBound = true;
         ctx.stretchCfl = m_def.budgetCfl;
+        ctx.maxIterations = m_def.budgetMaxIterations;
       }
     }
     const double budgetDt = cap > 0 ? tick / cap : 0;

@@ -135,12 +135,13 @@ class Dfsph final : public PressureSolver {
  public:
   void initialize(FluidWorld&, WorldState&) override {}
 
-  int solve(FluidWorld& world, WorldState& s, double dt, const Parallel& par) override {
+  int solve(FluidWorld& world, WorldState& s, double dt, int maxIterations,
+            const Parallel& par) override {
     m_converged = true;
     m_divergenceIterations = 0;
     if (s.x.empty() || !(dt > 0)) return 0;
     return visitKernel(world.def().kernel, world.supportRadius(),
-                       [&](const auto& K) { return solveWith(K, world, s, Real(dt), par); });
+                       [&](const auto& K) { return solveWith(K, world, s, Real(dt), maxIterations, par); });
   }
 
   // No acoustic bound: the world's CFL, viscous and dt_max bounds apply.
@@ -174,7 +175,8 @@ class Dfsph final : public PressureSolver {
   };
 
   template <class Kernel>
-  int solveWith(const Kernel& K, FluidWorld& world, WorldState& s, Real dt, const Parallel& par) {
+  int solveWith(const Kernel& K, FluidWorld& world, WorldState& s, Real dt, int maxIterations,
+                const Parallel& par) {
     const FluidDef& def = world.def();
     const std::size_t n = s.x.size();
     const Context c{s, world.particleMass(), def.restDensity, dt, def.gravity, par};
@@ -198,7 +200,7 @@ class Dfsph final : public PressureSolver {
       if (count < kMinDivergenceNeighbors || s.rho[i] + dt * m_source[i] <= c.rho0) m_source[i] = 0;
     };
     const int divergenceIterations =
-        iterate(c, divergence, def.maxIterations, m_pv, m_aDiv, divergenceSource);
+        iterate(c, divergence, maxIterations, m_pv, m_aDiv, divergenceSource);
     const bool divergenceConverged = m_lastConverged;
     m_divergenceIterations = divergenceIterations;
     // The bodies enter the density solve with the divergence solve's
@@ -239,7 +241,7 @@ class Dfsph final : public PressureSolver {
       m_source[i] = error + dt * m_source[i];
     };
     const int densityIterations =
-        iterate(c, density, def.maxIterations, s.scratch0, m_aDens, densitySource);
+        iterate(c, density, maxIterations, s.scratch0, m_aDens, densitySource);
     m_converged = divergenceConverged && m_lastConverged;
 
     // The pressure reported (WorldState::p) is what acted over the step: both

@@ -20,7 +20,8 @@ class PressureSolver {
   /// Called once before the first step with the world fully populated.
   virtual void initialize(FluidWorld& world, WorldState& s) = 0;
   /// Adds pressure accelerations for a step of `dt`; returns iterations taken.
-  virtual int solve(FluidWorld& world, WorldState& s, double dt, const Parallel& par) = 0;
+  virtual int solve(FluidWorld& world, WorldState& s, double dt, int maxIterations,
+                    const Parallel& par) = 0;
   /// Upper bound on dt from the solver (e.g. the speed of sound), s.
   [[nodiscard]] virtual double maxTimeStep(const FluidWorld& world) const = 0;
   /// Whether the last solve reached its tolerance.

@@ -34,7 +34,7 @@ class Wcsph final : public PressureSolver {
  public:
   void initialize(FluidWorld&, WorldState&) override {}
 
-  int solve(FluidWorld& world, WorldState& s, double, const Parallel& par) override {
+  int solve(FluidWorld& world, WorldState& s, double, int, const Parallel& par) override {
     const FluidDef& def = world.def();
     const Real kappa = world.stiffness();
     const Real rho0 = def.restDensity;

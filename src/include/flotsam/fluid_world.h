@@ -174,6 +174,10 @@ struct StepContext {
   /// dt_max is lifted (to 10 dt_max); the viscous and the pressure solver's
   /// own bounds (WCSPH's speed of sound) still hold. 0: the fluid's own step.
   double stretchCfl = 0;
+  /// When > 0, this step's iteration cap (the lesser of it and
+  /// FluidDef::maxIterations), e.g. for a frame budget; a step that hits it
+  /// raises kStepSolverNotConverged as usual.
+  int maxIterations = 0;
   /// Threads of the world's own pool when `tasks` is null, the calling
   /// thread included; ≤ 0: defaultThreadCount(). The pool is made at the
   /// first step and again only when this changes.

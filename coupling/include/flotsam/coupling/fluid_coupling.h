@@ -102,6 +102,13 @@ struct CouplingDef {
   /// spacing a step); the default leaves a margin, and the scene's own cfl
   /// (0.4) is the accurate choice.
   double budgetCfl = 0.8;
+  /// Iteration cap of each of the pressure solver's solves in a tick whose
+  /// steps the budget stretched, ≥ 0; 0: FluidDef::maxIterations. A longer
+  /// step needs more iterations for the same compression (about dt²), so
+  /// stretching alone may cost more than it saves: the cap bounds the cost,
+  /// and the compression it leaves shows in the density error and in
+  /// kStepSolverNotConverged.
+  int budgetMaxIterations = 0;
   /// Abort with a message when the coupling finds itself misused (its tick
   /// callback replaced); false: only report it (TickStats::missedTicks,
   /// callbacksReplaced()).

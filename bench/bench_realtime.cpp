@@ -1,0 +1,219 @@
+// Real time inside a game loop: a tank of water with five floating crates
+// in an ordinary Bullet world, stepped at 60 Hz (one stepSimulation of 1/60 s
+// a frame, one tick), with the fluid advancing inside Bullet's ticks under
+// DFSPH. Prints the distribution of wall time per frame (median, 95th and
+// 99th percentile, max) after a warm-up, for a particle count or, with
+// --find-max, for growing counts until the 99th percentile passes the frame
+// (16.7 ms). See bench/README.md.
+#include <flotsam/coupling/fluid_coupling.h>
+#include <flotsam/coupling/tank.h>
+
+#include <btBulletDynamicsCommon.h>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace {
+
+using flotsam::Aabb;
+using flotsam::Real;
+using flotsam::Vec3;
+
+constexpr double kFrame = 1.0 / 60;  // s: one Bullet tick per frame
+constexpr double kFrameMs = 1000 * kFrame;
+constexpr Real kDepth = Real(0.3);   // m of water
+constexpr Real kCrate = Real(0.06);  // m, half extent of a crate
+constexpr const char* kHeader =
+    "particles,radius,threads,max_steps_per_tick,frames,median_ms,p95_ms,p99_ms,max_ms,"
+    "mean_fluid_steps,mean_iterations,budget_bound_fraction,avg_density_error";
+
+struct Options {
+  double radius = 0.018;  ///< m
+  int particles = 10000;  ///< target count
+  int threads = 2;
+  int frames = 600;   ///< measured frames (10 s)
+  int warmup = 60;    ///< frames before measuring (crates settling)
+  int maxSteps = 0;   ///< CouplingDef::maxStepsPerTick
+  int maxIterations = 0;  ///< CouplingDef::budgetMaxIterations
+  bool findMax = false;
+};
+
+struct Result {
+  int particles = 0;
+  double median = 0, p95 = 0, p99 = 0, max = 0;  // ms
+  double meanSteps = 0, boundFraction = 0, densityError = 0, iterations = 0;
+};
+
+double percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const std::size_t k = std::min(v.size() - 1, std::size_t(std::ceil(q * double(v.size())) - 1));
+  return v[k];
+}
+
+Result run(const Options& o, int target) {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher(&config);
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &config);
+  world.setGravity(btVector3(0, btScalar(-9.81), 0));
+
+  // A square tank whose water holds `target` particles at spacing 2r.
+  const double d = 2 * o.radius;
+  const double layers = std::floor(double(kDepth) / d);
+  const double side = std::max(0.3, std::round(std::sqrt(double(target) / layers)) * d);
+  const Aabb box{Vec3::Zero(), Vec3(Real(side), Real(2 * kDepth), Real(side))};
+
+  btBoxShape crateShape(btVector3(kCrate, kCrate, kCrate));
+  std::vector<std::unique_ptr<btRigidBody>> crates;
+  const double density[] = {300, 450, 600, 750, 900};
+  for (int i = 0; i < 5; ++i) {
+    const btScalar mass = btScalar(density[i] * 8 * double(kCrate * kCrate * kCrate));
+    btVector3 inertia;
+    crateShape.calculateLocalInertia(mass, inertia);
+    btRigidBody::btRigidBodyConstructionInfo info(mass, nullptr, &crateShape, inertia);
+    const double x = side * (0.2 + 0.15 * i), z = side * (i % 2 ? 0.35 : 0.65);
+    info.m_startWorldTransform.setOrigin(btVector3(btScalar(x), kDepth + kCrate, btScalar(z)));
+    crates.push_back(std::make_unique<btRigidBody>(info));
+    world.addRigidBody(crates.back().get());
+  }
+
+  flotsam::FluidDef def;
+  def.particleRadius = Real(o.radius);
+  std::string error;
+  auto fluid = flotsam::FluidWorld::create(def, &error);
+  flotsam::coupling::CouplingDef cdef;
+  cdef.threads = o.threads;
+  cdef.maxStepsPerTick = o.maxSteps;
+  cdef.budgetMaxIterations = o.maxIterations;
+  auto coupling = fluid ? flotsam::coupling::FluidCoupling::create(world, *fluid, cdef, &error)
+                        : nullptr;
+  Result r;
+  if (!coupling) {
+    std::fprintf(stderr, "bench_realtime: %s\n", error.c_str());
+    return r;
+  }
+  for (auto& crate : crates) (void)coupling->addBody(*crate);
+  flotsam::coupling::TankDef tank;
+  tank.box = box;
+  tank.fillDepth = kDepth;
+  tank.wallThickness = Real(0.2);
+  const auto made = flotsam::coupling::makeTank(*coupling, tank, &error);
+  if (!made) {
+    std::fprintf(stderr, "bench_realtime: %s\n", error.c_str());
+    return r;
+  }
+  r.particles = int(made->particles);
+
+  std::vector<double> ms;
+  ms.reserve(std::size_t(o.frames));
+  double steps = 0, bound = 0, err = 0, iters = 0;
+  for (int f = 0; f < o.warmup + o.frames && !coupling->diverged(); ++f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    world.stepSimulation(btScalar(kFrame), 1, btScalar(kFrame));
+    const double wall =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (f < o.warmup) continue;
+    ms.push_back(wall);
+    const flotsam::coupling::TickStats& t = coupling->lastTick();
+    steps += t.fluidSteps;
+    iters += t.solverIterations;
+    bound += t.budgetBound ? 1 : 0;
+    err += coupling->takeReport().last.avgDensityError;
+  }
+  if (coupling->diverged()) std::fprintf(stderr, "bench_realtime: the fluid diverged\n");
+  for (auto& crate : crates) world.removeRigidBody(crate.get());
+  if (ms.empty()) return r;
+  const double n = double(ms.size());
+  r.median = percentile(ms, 0.5);
+  r.p95 = percentile(ms, 0.95);
+  r.p99 = percentile(ms, 0.99);
+  r.max = *std::max_element(ms.begin(), ms.end());
+  r.meanSteps = steps / n;
+  r.iterations = iters / n;
+  r.boundFraction = bound / n;
+  r.densityError = err / n;
+  return r;
+}
+
+void print(const Options& o, const Result& r) {
+  std::printf("%d,%g,%d,%d,%d,%.2f,%.2f,%.2f,%.2f,%.2f,%.1f,%.2f,%.5f\n", r.particles, o.radius,
+              o.threads, o.maxSteps, o.frames, r.median, r.p95, r.p99, r.max, r.meanSteps,
+              r.iterations, r.boundFraction, r.densityError);
+  std::fflush(stdout);
+}
+
+template <class T>
+bool parse(std::string_view text, T& out) {
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), out);
+  return ec == std::errc() && ptr == text.data() + text.size();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    const bool hasValue = i + 1 < argc;
+    bool ok = true;
+    if (a == "--find-max") {
+      o.findMax = true;
+    } else if (a == "--radius" && hasValue) {
+      ok = parse(argv[++i], o.radius) && o.radius > 0.004 && o.radius < 0.1;
+    } else if (a == "--particles" && hasValue) {
+      ok = parse(argv[++i], o.particles) && o.particles >= 100 && o.particles <= 2000000;
+    } else if (a == "--threads" && hasValue) {
+      ok = parse(argv[++i], o.threads) && o.threads >= 1 && o.threads <= 256;
+    } else if (a == "--frames" && hasValue) {
+      ok = parse(argv[++i], o.frames) && o.frames >= 1 && o.frames <= 1000000;
+    } else if (a == "--warmup" && hasValue) {
+      ok = parse(argv[++i], o.warmup) && o.warmup >= 0 && o.warmup <= 1000000;
+    } else if (a == "--max-iterations" && hasValue) {
+      ok = parse(argv[++i], o.maxIterations) && o.maxIterations >= 0 && o.maxIterations <= 1000;
+    } else if (a == "--max-steps" && hasValue) {
+      ok = parse(argv[++i], o.maxSteps) && o.maxSteps >= 0 && o.maxSteps <= 1000;
+    } else {
+      ok = false;
+    }
+    if (!ok) {
+      std::fprintf(stderr,
+                   "usage: bench_realtime [--particles N] [--radius R] [--threads T] [--frames F]"
+                   " [--warmup W] [--max-steps S] [--max-iterations I] [--find-max]\n"
+                   "  --particles N  water particles, 100..2e6 (default 10000)\n"
+                   "  --radius R     particle radius, m, 0.004..0.1 (default 0.018)\n"
+                   "  --threads T    threads of the fluid's pool (default 2)\n"
+                   "  --frames F     measured 60 Hz frames (default 600)\n"
+                   "  --warmup W     frames before measuring (default 60)\n"
+                   "  --max-steps S  CouplingDef::maxStepsPerTick, 0: no budget (default 0)\n"
+                   "  --max-iterations I  CouplingDef::budgetMaxIterations (default 0)\n"
+                   "  --find-max     from N up by 25%% until the 99th percentile passes 16.7 ms\n");
+      return 2;
+    }
+  }
+  std::printf("%s\n", kHeader);
+  if (!o.findMax) {
+    const Result r = run(o, o.particles);
+    if (r.particles == 0) return 1;
+    print(o, r);
+    return 0;
+  }
+  int largest = 0;
+  for (int target = o.particles; target <= 2000000; target = target * 5 / 4) {
+    const Result r = run(o, target);
+    if (r.particles == 0) return 1;
+    print(o, r);
+    if (r.p99 > kFrameMs) break;
+    largest = r.particles;
+  }
+  std::printf("# largest particle count with p99 <= %.1f ms at %d threads: %d\n", kFrameMs,
+              o.threads, largest);
+  return 0;
+}
