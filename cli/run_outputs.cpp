@@ -220,7 +220,7 @@ bool RunOutputs::open(std::string& error) {
   if (!m_bodiesCsv.open(dir / "bodies.csv", kBodiesCsvHeader, error)) return false;
   if (m_options.vtk) {
     if (!m_fluidPvd.open(m_frames / "fluid.pvd", error)) return false;
-    if (!m_bodiesPvd.open(m_frames / "bodies.pvd", error)) return false;
+    if (countSamples(false) > 0 && !m_bodiesPvd.open(m_frames / "bodies.pvd", error)) return false;
   }
   if (m_options.png) {
     const Aabb region = previewRegion(m_scene);
@@ -349,28 +349,64 @@ bool RunOutputs::writeBodyRows(double time, std::string& error) {
   return true;
 }
 
+bool RunOutputs::isStaticSet(std::size_t set) const {
+  if (m_world.boundaries[set] == m_world.container) return true;
+  const std::size_t body = set - (m_world.container.isNull() ? 0 : 1);
+  return body < m_scene.bodies.size() && !m_scene.bodies[body].dynamic;
+}
+
+std::size_t RunOutputs::countSamples(bool statics) const {
+  std::size_t samples = 0;
+  for (std::size_t s = 0; s < m_world.boundaries.size(); ++s)
+    if (isStaticSet(s) == statics)
+      samples += m_world.world->boundaryPositions(m_world.boundaries[s]).size();
+  return samples;
+}
+
+bool RunOutputs::writeBoundarySets(const std::filesystem::path& path, bool statics,
+                                   std::string& error) const {
+  const FluidWorld& world = *m_world.world;
+  // The sets in one file, with the scene's index of the body each sample
+  // belongs to (-1: the container's walls).
+  std::vector<Vec3> points;
+  std::vector<Real> body;
+  const std::size_t firstBody = m_world.container.isNull() ? 0 : 1;
+  for (std::size_t s = 0; s < m_world.boundaries.size(); ++s) {
+    if (isStaticSet(s) != statics) continue;
+    const auto p = world.boundaryPositions(m_world.boundaries[s]);
+    points.insert(points.end(), p.begin(), p.end());
+    body.insert(body.end(), p.size(), s < firstBody ? Real(-1) : Real(s - firstBody));
+  }
+  const VtkPointData data[] = {{"body", 1, std::span<const Real>(body)}};
+  return writeVtuPoints(path, points, data, error);
+}
+
 bool RunOutputs::writeVtkFrame(std::uint64_t index, double time, std::string& error) {
   const FluidWorld& world = *m_world.world;
+  // Static samples never move: written once, with the first frame. A file
+  // with no points is left out (meshio cannot read one): no boundary.vtu
+  // without walls or static bodies, no bodies_NNNNN.vtu without moving bodies.
+  if (!m_boundaryWritten) {
+    if (countSamples(true) > 0 && !writeBoundarySets(m_frames / "boundary.vtu", true, error))
+      return false;
+    m_boundaryWritten = true;
+  }
   const VtkPointData fluidData[] = {
+      {"id", 1, world.ids()},
       {"velocity", 3, flat(world.velocities())},
       {"density", 1, world.densities()},
       {"pressure", 1, world.pressures()},
   };
+  const VtkFieldValue fields[] = {{"time", time},
+                                  {"particle_radius", m_scene.simulation.particleRadius}};
   const std::string fluidFile = frameName("fluid", index, "vtu");
-  if (!writeVtuPoints(m_frames / fluidFile, world.positions(), fluidData, error)) return false;
+  if (!writeVtuPoints(m_frames / fluidFile, world.positions(), fluidData, error, fields))
+    return false;
   if (!m_fluidPvd.add(time, fluidFile, error)) return false;
 
-  // All boundary sets in one file, with the set's index as a scalar.
-  std::vector<Vec3> points;
-  std::vector<Real> set;
-  for (std::size_t s = 0; s < m_world.boundaries.size(); ++s) {
-    const auto p = world.boundaryPositions(m_world.boundaries[s]);
-    points.insert(points.end(), p.begin(), p.end());
-    set.insert(set.end(), p.size(), Real(s));
-  }
-  const VtkPointData bodyData[] = {{"set", 1, set}};
+  if (countSamples(false) == 0) return true;
   const std::string bodiesFile = frameName("bodies", index, "vtu");
-  if (!writeVtuPoints(m_frames / bodiesFile, points, bodyData, error)) return false;
+  if (!writeBoundarySets(m_frames / bodiesFile, false, error)) return false;
   return m_bodiesPvd.add(time, bodiesFile, error);
 }
 

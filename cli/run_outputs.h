@@ -65,6 +65,13 @@ class RunOutputs {
   [[nodiscard]] bool lockFolder(std::string& error);
   [[nodiscard]] bool removeStaleFrames(std::string& error);
   [[nodiscard]] bool writeBodyRows(double time, std::string& error);
+  // Whether boundary set `set` (an index into m_world.boundaries) never moves.
+  [[nodiscard]] bool isStaticSet(std::size_t set) const;
+  // Boundary samples in the static sets, or in the moving ones.
+  [[nodiscard]] std::size_t countSamples(bool statics) const;
+  // The static sets (boundary.vtu) or the moving ones (bodies_NNNNN.vtu) into `path`.
+  [[nodiscard]] bool writeBoundarySets(const std::filesystem::path& path, bool statics,
+                                       std::string& error) const;
   [[nodiscard]] bool writeVtkFrame(std::uint64_t index, double time, std::string& error);
   [[nodiscard]] bool writePngFrame(std::uint64_t index, double time, std::string& error);
 
@@ -77,6 +84,7 @@ class RunOutputs {
   CsvFile m_bodiesCsv;
   PvdCollection m_fluidPvd;
   PvdCollection m_bodiesPvd;
+  bool m_boundaryWritten = false;  // boundary.vtu, with the first VTK frame
   std::unique_ptr<PreviewRenderer> m_renderer;
 };
 

@@ -1,6 +1,10 @@
 // VTK XML file format, "VTK File Formats" (Kitware), UnstructuredGrid and
-// Collection. Inline binary data is base64 of [UInt64 byte count][bytes],
-// encoded as one stream (header_type="UInt64" needs version 1.0).
+// Collection. Arrays go to the appended section, raw: each is a UInt64 byte
+// count and the bytes, one after another, and an array's `offset` is where
+// its count starts, counted from the byte after the section's leading '_'
+// (header_type="UInt64" needs version 1.0). Inline base64 would cost a third
+// more bytes and an encoding pass; zlib gains little on particle positions
+// and velocities, whose low bits are noise.
 
 #include <flotsam/cli/vtk_writer.h>
 
@@ -14,6 +18,7 @@
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 
 namespace flotsam::cli {
 
@@ -23,46 +28,6 @@ constexpr const char* kRealType = sizeof(Real) == 4 ? "Float32" : "Float64";
 constexpr const char* kByteOrder =
     std::endian::native == std::endian::little ? "LittleEndian" : "BigEndian";
 static_assert(sizeof(Vec3) == 3 * sizeof(Real), "Vec3 must be three packed Reals");
-
-constexpr char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
-// Base64 of the byte count followed by the bytes, as one stream.
-void appendBinaryArray(std::string& out, const void* data, std::size_t bytes) {
-  const std::uint64_t header = bytes;
-  std::vector<unsigned char> buf(sizeof header + bytes);
-  std::memcpy(buf.data(), &header, sizeof header);
-  if (bytes > 0) std::memcpy(buf.data() + sizeof header, data, bytes);
-  out.reserve(out.size() + (buf.size() + 2) / 3 * 4 + 1);
-  std::size_t i = 0;
-  for (; i + 3 <= buf.size(); i += 3) {
-    const std::uint32_t v =
-        (std::uint32_t(buf[i]) << 16) | (std::uint32_t(buf[i + 1]) << 8) | buf[i + 2];
-    out += kBase64[(v >> 18) & 63];
-    out += kBase64[(v >> 12) & 63];
-    out += kBase64[(v >> 6) & 63];
-    out += kBase64[v & 63];
-  }
-  if (const std::size_t rest = buf.size() - i; rest > 0) {
-    std::uint32_t v = std::uint32_t(buf[i]) << 16;
-    if (rest == 2) v |= std::uint32_t(buf[i + 1]) << 8;
-    out += kBase64[(v >> 18) & 63];
-    out += kBase64[(v >> 12) & 63];
-    out += rest == 2 ? kBase64[(v >> 6) & 63] : '=';
-    out += '=';
-  }
-}
-
-void appendDataArray(std::string& out, const char* type, const std::string& name, int components,
-                     const void* data, std::size_t bytes) {
-  out += "        <DataArray type=\"";
-  out += type;
-  out += "\"";
-  if (!name.empty()) out += " Name=\"" + name + "\"";
-  if (components > 1) out += " NumberOfComponents=\"" + std::to_string(components) + "\"";
-  out += " format=\"binary\">\n          ";
-  appendBinaryArray(out, data, bytes);
-  out += "\n        </DataArray>\n";
-}
 
 // Names come from our code, but keep the XML valid whatever they hold.
 std::string xmlEscape(std::string_view text) {
@@ -88,29 +53,79 @@ std::string xmlEscape(std::string_view text) {
   return out;
 }
 
+// The XML part of a file and its appended section, built side by side.
+class AppendedFile {
+ public:
+  // A DataArray tag in the XML whose bytes go to the appended section.
+  void addArray(const char* type, std::string_view name, int components, std::size_t tuples,
+                const void* data, std::size_t bytes, const char* indent = "        ") {
+    xml += indent;
+    xml += "<DataArray type=\"";
+    xml += type;
+    xml += "\"";
+    if (!name.empty()) xml += " Name=\"" + xmlEscape(name) + "\"";
+    if (components > 1) xml += " NumberOfComponents=\"" + std::to_string(components) + "\"";
+    if (tuples > 0) xml += " NumberOfTuples=\"" + std::to_string(tuples) + "\"";
+    xml += " format=\"appended\" offset=\"" + std::to_string(m_data.size()) + "\"/>\n";
+    const std::uint64_t header = bytes;
+    const auto* b = static_cast<const char*>(data);
+    m_data.append(reinterpret_cast<const char*>(&header), sizeof header);
+    if (bytes > 0) m_data.append(b, bytes);
+  }
+
+  // The whole file: the XML, then the section, then the closing tags.
+  [[nodiscard]] std::string finish() {
+    xml += "  <AppendedData encoding=\"raw\">\n   _";
+    xml += m_data;
+    xml += "\n  </AppendedData>\n</VTKFile>\n";
+    return std::move(xml);
+  }
+
+  std::string xml;
+
+ private:
+  std::string m_data;
+};
+
 }  // namespace
 
 bool writeVtuPoints(const std::filesystem::path& path, std::span<const Vec3> points,
-                    std::span<const VtkPointData> data, std::string& error) {
+                    std::span<const VtkPointData> data, std::string& error,
+                    std::span<const VtkFieldValue> fields) {
   const std::size_t n = points.size();
-  for (const VtkPointData& d : data)
-    if (d.components < 1 || d.values.size() != n * std::size_t(d.components)) {
-      error = "point data \"" + d.name + "\" has " + std::to_string(d.values.size()) +
-              " values for " + std::to_string(n) + " points";
+  for (const VtkPointData& d : data) {
+    const std::size_t count =
+        std::visit([](const auto& values) { return values.size(); }, d.values);
+    if (d.components < 1 || count != n * std::size_t(d.components)) {
+      error = "point data \"" + d.name + "\" has " + std::to_string(count) + " values for " +
+              std::to_string(n) + " points";
       return false;
     }
+  }
+  if (n > std::size_t(std::numeric_limits<std::int32_t>::max())) {
+    error = "cannot write " + path.string() + ": " + std::to_string(n) +
+            " points, more than a .vtu file's Int32 cell indices reach";
+    return false;
+  }
 
-  std::string xml;
+  AppendedFile f;
+  std::string& xml = f.xml;
   xml += "<?xml version=\"1.0\"?>\n";
   xml += "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"";
   xml += kByteOrder;
   xml += "\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n";
+  if (!fields.empty()) {
+    xml += "    <FieldData>\n";
+    for (const VtkFieldValue& v : fields)
+      f.addArray("Float64", v.name, 1, 1, &v.value, sizeof v.value, "      ");
+    xml += "    </FieldData>\n";
+  }
   xml += "    <Piece NumberOfPoints=\"" + std::to_string(n) + "\" NumberOfCells=\"" +
          std::to_string(n) + "\">\n";
 
   xml += "      <PointData";
   for (const VtkPointData& d : data)
-    if (d.components == 1) {
+    if (d.components == 1 && std::holds_alternative<std::span<const Real>>(d.values)) {
       xml += " Scalars=\"" + xmlEscape(d.name) + "\"";
       break;
     }
@@ -120,28 +135,32 @@ bool writeVtuPoints(const std::filesystem::path& path, std::span<const Vec3> poi
       break;
     }
   xml += ">\n";
-  for (const VtkPointData& d : data)
-    appendDataArray(xml, kRealType, xmlEscape(d.name), d.components, d.values.data(),
-                    d.values.size() * sizeof(Real));
+  for (const VtkPointData& d : data) {
+    if (const auto* reals = std::get_if<std::span<const Real>>(&d.values))
+      f.addArray(kRealType, d.name, d.components, 0, reals->data(), reals->size_bytes());
+    else if (const auto* ints = std::get_if<std::span<const std::uint32_t>>(&d.values))
+      f.addArray("UInt32", d.name, d.components, 0, ints->data(), ints->size_bytes());
+  }
   xml += "      </PointData>\n";
 
   xml += "      <Points>\n";
-  appendDataArray(xml, kRealType, "", 3, points.data(), n * sizeof(Vec3));
+  f.addArray(kRealType, "", 3, 0, points.data(), n * sizeof(Vec3));
   xml += "      </Points>\n";
 
-  // One vertex cell (VTK_VERTEX = 1) per point.
-  std::vector<std::int64_t> ids(n);
-  for (std::size_t i = 0; i < n; ++i) ids[i] = std::int64_t(i);
+  // One vertex cell (VTK_VERTEX = 1) per point; Int32 indices, half the
+  // bytes of Int64 for the same files.
+  std::vector<std::int32_t> ids(n);
+  for (std::size_t i = 0; i < n; ++i) ids[i] = std::int32_t(i);
   xml += "      <Cells>\n";
-  appendDataArray(xml, "Int64", "connectivity", 1, ids.data(), n * sizeof(std::int64_t));
-  for (std::size_t i = 0; i < n; ++i) ids[i] = std::int64_t(i + 1);
-  appendDataArray(xml, "Int64", "offsets", 1, ids.data(), n * sizeof(std::int64_t));
+  f.addArray("Int32", "connectivity", 1, 0, ids.data(), n * sizeof(std::int32_t));
+  for (std::size_t i = 0; i < n; ++i) ids[i] = std::int32_t(i + 1);
+  f.addArray("Int32", "offsets", 1, 0, ids.data(), n * sizeof(std::int32_t));
   const std::vector<std::uint8_t> types(n, 1);
-  appendDataArray(xml, "UInt8", "types", 1, types.data(), n);
+  f.addArray("UInt8", "types", 1, 0, types.data(), n);
   xml += "      </Cells>\n";
 
-  xml += "    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n";
-  return writeFileAtomically(path, xml, error);
+  xml += "    </Piece>\n  </UnstructuredGrid>\n";
+  return writeFileAtomically(path, f.finish(), error);
 }
 
 namespace {

@@ -423,7 +423,7 @@ TEST_F(RunFaults, RemovesTheFramesAnEarlierRunLeftAndOnlyThose) {
   const Outcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--vtk", "--png", "--set",
                          "simulation.duration=0.08"});
   ASSERT_EQ(o.code, 0) << o.err;
-  std::set<std::string> expected = {"notes.txt", "fluid.pvd", "bodies.pvd"};
+  std::set<std::string> expected = {"notes.txt", "fluid.pvd", "bodies.pvd", "boundary.vtu"};
   for (const char* k : {"0", "1", "2"})
     for (const auto& [stem, extension] :
          {std::pair{"fluid", "vtu"}, {"bodies", "vtu"}, {"frame", "png"}})

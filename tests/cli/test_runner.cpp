@@ -204,10 +204,13 @@ TEST(Runner, WritesVtkAndPngFramesWhenAsked) {
   ASSERT_EQ(result.status, RunStatus::Ok) << result.message;
   const fs::path frames = options.outDir / "frames";
   for (const char* name :
-       {"fluid_00000.vtu", "fluid_00002.vtu", "bodies_00000.vtu", "bodies_00002.vtu",
-        "frame_00000.png", "frame_00002.png", "fluid.pvd", "bodies.pvd"})
+       {"fluid_00000.vtu", "fluid_00002.vtu", "boundary.vtu", "frame_00000.png", "frame_00002.png",
+        "fluid.pvd"})
     EXPECT_TRUE(fs::exists(frames / name)) << name;
   EXPECT_FALSE(fs::exists(frames / "fluid_00003.vtu"));
+  // The walls are written once; a scene without moving bodies has no bodies frames.
+  for (const char* name : {"bodies_00000.vtu", "bodies.pvd"})
+    EXPECT_FALSE(fs::exists(frames / name)) << name;
   const auto pvd = readLines(frames / "fluid.pvd");
   EXPECT_EQ(
       std::count_if(pvd.begin(), pvd.end(),

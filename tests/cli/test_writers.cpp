@@ -150,26 +150,59 @@ TEST(PreviewRenderer, DrawsFluidOverWallsAndStaysInsideTheImage) {
   EXPECT_FALSE(encodePng(r.width(), r.height(), r.rgb()).empty());
 }
 
-TEST(VtkWriter, WritesPointsVertexCellsAndPointData) {
+// The bytes of the appended array whose DataArray tag holds `tag`: its
+// offset, counted from the byte after the section's '_', points at a UInt64
+// byte count and the bytes (VTK XML "appended raw").
+std::string appendedArray(const std::string& file, const std::string& tag) {
+  const std::size_t at = file.find(tag);
+  if (at == std::string::npos) return "no tag " + tag;
+  const std::size_t offsetAt = file.find("offset=\"", at) + 8;
+  const std::size_t offset = std::stoull(file.substr(offsetAt));
+  const std::size_t data = file.find("<AppendedData encoding=\"raw\">");
+  const std::size_t start = file.find('_', data) + 1 + offset;
+  std::uint64_t bytes = 0;
+  std::memcpy(&bytes, file.data() + start, sizeof bytes);
+  return file.substr(start + sizeof bytes, bytes);
+}
+
+template <class T>
+std::string bytesOf(const std::vector<T>& v) {
+  return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+}
+
+TEST(VtkWriter, WritesPointsVertexCellsPointAndFieldDataAppendedRaw) {
   const auto dir = tempDir("flotsam_test_vtk");
   const std::vector<Vec3> points = {Vec3(0, 0, 0), Vec3(1, 2, 3)};
   const std::vector<Real> density = {1000, 1001};
   const std::vector<Real> velocity = {0, 0, 0, 1, 1, 1};
-  const VtkPointData data[] = {{"velocity", 3, velocity}, {"density", 1, density}};
+  const std::vector<std::uint32_t> id = {7, 3};
+  const VtkPointData data[] = {{"id", 1, std::span<const std::uint32_t>(id)},
+                               {"velocity", 3, std::span<const Real>(velocity)},
+                               {"density", 1, std::span<const Real>(density)}};
+  const VtkFieldValue fields[] = {{"time", 0.25}, {"particle_radius", 0.0125}};
   std::string error;
-  ASSERT_TRUE(writeVtuPoints(dir / "f.vtu", points, data, error)) << error;
-  const std::string xml = readText(dir / "f.vtu");
-  EXPECT_EQ(xml.rfind("<?xml version=\"1.0\"?>", 0), 0u);
-  EXPECT_NE(xml.find("type=\"UnstructuredGrid\""), std::string::npos);
-  EXPECT_NE(xml.find("header_type=\"UInt64\""), std::string::npos);
-  EXPECT_NE(xml.find("NumberOfPoints=\"2\" NumberOfCells=\"2\""), std::string::npos);
-  EXPECT_NE(xml.find("Name=\"velocity\" NumberOfComponents=\"3\" format=\"binary\""),
-            std::string::npos);
-  EXPECT_NE(xml.find("Name=\"density\""), std::string::npos);
-  EXPECT_NE(xml.find("Name=\"types\""), std::string::npos);
-  EXPECT_NE(xml.find("</VTKFile>"), std::string::npos);
-  // The types array: base64 of the 8-byte count 2 and two bytes of VTK_VERTEX (1).
-  EXPECT_NE(xml.find("AgAAAAAAAAABAQ=="), std::string::npos);
+  ASSERT_TRUE(writeVtuPoints(dir / "f.vtu", points, data, error, fields)) << error;
+  const std::string file = readText(dir / "f.vtu");
+  EXPECT_EQ(file.rfind("<?xml version=\"1.0\"?>", 0), 0u);
+  EXPECT_NE(file.find("type=\"UnstructuredGrid\""), std::string::npos);
+  EXPECT_NE(file.find("header_type=\"UInt64\""), std::string::npos);
+  EXPECT_NE(file.find("NumberOfPoints=\"2\" NumberOfCells=\"2\""), std::string::npos);
+  EXPECT_EQ(file.find("format=\"binary\""), std::string::npos) << "no inline base64";
+  EXPECT_TRUE(file.ends_with("\n  </AppendedData>\n</VTKFile>\n"));
+  // Every array reads back as the bytes handed in.
+  EXPECT_EQ(appendedArray(file, "Name=\"id\""), bytesOf(id));
+  EXPECT_NE(file.find("type=\"UInt32\" Name=\"id\""), std::string::npos);
+  EXPECT_EQ(appendedArray(file, "Name=\"velocity\" NumberOfComponents=\"3\""), bytesOf(velocity));
+  EXPECT_EQ(appendedArray(file, "Name=\"density\""), bytesOf(density));
+  EXPECT_EQ(appendedArray(file, "<Points>"), bytesOf(points));
+  EXPECT_EQ(appendedArray(file, "Name=\"time\" NumberOfTuples=\"1\""),
+            bytesOf(std::vector<double>{0.25}));
+  EXPECT_EQ(appendedArray(file, "Name=\"particle_radius\""),
+            bytesOf(std::vector<double>{0.0125}));
+  EXPECT_EQ(appendedArray(file, "Name=\"connectivity\""),
+            bytesOf(std::vector<std::int32_t>{0, 1}));
+  EXPECT_EQ(appendedArray(file, "Name=\"offsets\""), bytesOf(std::vector<std::int32_t>{1, 2}));
+  EXPECT_EQ(appendedArray(file, "Name=\"types\""), std::string("\x01\x01"));  // VTK_VERTEX
   EXPECT_FALSE(std::filesystem::exists(dir / "f.vtu.tmp"));
 
   const VtkPointData wrong[] = {{"density", 1, std::span<const Real>(density).first(1)}};

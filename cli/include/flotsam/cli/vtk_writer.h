@@ -3,16 +3,20 @@
 /// Particle frames for ParaView: VTK XML UnstructuredGrid files (.vtu) with
 /// one vertex cell per point, so that ParaView shows the points without a
 /// Glyph filter, and a .pvd collection that gives each frame its time.
-/// Arrays are stored inline as base64 of the raw little- or big-endian
-/// values (as the machine has them) behind a UInt64 byte count.
+/// Arrays are stored once, raw, in the file's appended section: each the
+/// machine's little- or big-endian values behind a UInt64 byte count (VTK
+/// XML "appended raw", which ParaView and meshio read; a third the size of
+/// inline base64 and written at the speed of a copy).
 
 #include <flotsam/real.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <span>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 namespace flotsam::cli {
@@ -23,15 +27,25 @@ struct VtkPointData {
   std::string name;
   /// Values per point: 1 (a scalar) or 3 (a vector).
   int components = 1;
-  /// components × point count values, point by point.
-  std::span<const Real> values;
+  /// components × point count values, point by point: Reals (Float32, or
+  /// Float64 in the double build) or unsigned integers (UInt32, e.g. ids).
+  std::variant<std::span<const Real>, std::span<const std::uint32_t>> values;
 };
 
-/// Writes `points` (m) and `data` to `path` as a .vtu file (through a
-/// temporary and a rename). False and a message in `error` when a size
-/// disagrees or the file cannot be written.
+/// One value of a .vtu file's field data (a Float64 array of one tuple,
+/// e.g. the frame's "time" in s or the "particle_radius" in m).
+struct VtkFieldValue {
+  std::string name;
+  double value = 0;
+};
+
+/// Writes `points` (m), `data` and `fields` to `path` as a .vtu file with one
+/// vertex cell per point (through a temporary and a rename). False and a
+/// message in `error` when a size disagrees, there are 2^31 points or more
+/// (the cells' Int32 indices), or the file cannot be written.
 [[nodiscard]] bool writeVtuPoints(const std::filesystem::path& path, std::span<const Vec3> points,
-                                  std::span<const VtkPointData> data, std::string& error);
+                                  std::span<const VtkPointData> data, std::string& error,
+                                  std::span<const VtkFieldValue> fields = {});
 
 /// A .pvd collection: the list of frames with their times. The file is valid
 /// after every add(): each entry is written over the closing tags, which are
