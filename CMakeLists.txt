@@ -9,6 +9,7 @@ option(FLOTSAM_BUILD_CLI "Build the flotsam program and its scene reader" ON)
 option(FLOTSAM_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(FLOTSAM_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies the sanitizers)" OFF)
 option(FLOTSAM_WARNINGS_AS_ERRORS "Make the project's warnings errors (CI builds with it, GCC and clang)" OFF)
+option(FLOTSAM_SURFACE "Build --surface (water surface meshes) with OpenVDB when it is found" ON)
 option(FLOTSAM_VALIDATE "Check the libraries' invariants (FLOTSAM_ASSERT) in Release builds too; on with the sanitizers" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
@@ -19,6 +20,12 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(FlotsamBullet REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(ZLIB REQUIRED)  # preview PNGs
+# --surface only, and optional: without it the build works and --surface is
+# refused. Debian's libopenvdb-dev ships a find module, not a package config.
+if(FLOTSAM_SURFACE AND FLOTSAM_BUILD_CLI)
+  list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+  find_package(OpenVDB)
+endif()
 
 add_subdirectory(src)
 add_subdirectory(coupling)

@@ -2,10 +2,13 @@
 # by the `flotsam` program, the demos, the tests and the benchmarks.
 add_library(flotsam_scene STATIC
   archimedes.cpp
+  body_meshes.cpp
   body_reader.cpp
   json_reader.cpp
   number_format.cpp
+  obj_writer.cpp
   output_files.cpp
+  ply_writer.cpp
   png_writer.cpp
   preview_renderer.cpp
   progress.cpp
@@ -30,6 +33,20 @@ target_link_libraries(flotsam_scene
   PRIVATE flotsam::coupling
   PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB OpenMP::OpenMP_CXX)
 flotsam_set_warnings(flotsam_scene)
+
+# The surface reconstruction on its own, so that only its file sees OpenVDB
+# (its headers take a minute to compile) and a build without it still links.
+if(OpenVDB_FOUND)
+  add_library(flotsam_surface STATIC surface_mesh.cpp)
+  target_link_libraries(flotsam_surface PRIVATE OpenVDB::openvdb)
+else()
+  add_library(flotsam_surface STATIC surface_mesh_unavailable.cpp)
+endif()
+target_include_directories(flotsam_surface PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(flotsam_surface PUBLIC flotsam::fluid)
+target_compile_features(flotsam_surface PUBLIC cxx_std_20)
+flotsam_set_warnings(flotsam_surface)
+target_link_libraries(flotsam_scene PUBLIC flotsam_surface)
 
 add_executable(flotsam main.cpp command_line.cpp omp_wait_policy.cpp signals.cpp)
 target_include_directories(flotsam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,5 +1,7 @@
 #include "command_line.h"
 
+#include <flotsam/cli/surface_mesh.h>
+
 #include <charconv>
 #include <string_view>
 #include <thread>
@@ -31,8 +33,8 @@ std::string shown(std::string_view text) {
 
 const char* usageText() {
   return "usage:\n"
-         "  flotsam run SCENE.json [--out DIR] [--set KEY=VALUE]... [--threads N] [--vtk] [--png] "
-         "[--quiet] [--profile]\n"
+         "  flotsam run SCENE.json [--out DIR] [--set KEY=VALUE]... [--threads N] [--vtk] [--ply] "
+         "[--surface] [--png] [--quiet] [--profile]\n"
          "  flotsam check SCENE.json [--set KEY=VALUE]...\n"
          "  flotsam --help | --version\n"
          "\n"
@@ -46,6 +48,9 @@ const char* usageText() {
          "  --threads N        OpenMP threads (N >= 1; default: all)\n"
          "  --vtk              write frames/fluid_NNNNN.vtu, bodies_NNNNN.vtu and .pvd "
          "collections\n"
+         "  --ply              write frames/fluid_NNNNN.ply point clouds (binary PLY)\n"
+         "  --surface          write frames/surface_NNNNN.obj: the water surface and the bodies\n"
+         "                     as triangle meshes\n"
          "  --png              write frames/frame_NNNNN.png previews\n"
          "  --quiet            no progress bar and no report on stdout\n"
          "  --profile          print where the wall time went, phase by phase\n"
@@ -156,6 +161,16 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
     } else if (name == "--png") {
       if (!run) return onlyRun();
       cl.png = true;
+    } else if (name == "--ply") {
+      if (!run) return onlyRun();
+      cl.ply = true;
+    } else if (name == "--surface") {
+      if (!run) return onlyRun();
+      if (!surfaceReconstructionAvailable())
+        return fail(
+            "--surface: this build of flotsam has no OpenVDB, which reconstructs the "
+            "surface (install libopenvdb-dev and build again)");
+      cl.surface = true;
     } else if (name == "--profile") {
       if (!run) return onlyRun();
       cl.profile = true;

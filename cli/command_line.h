@@ -22,6 +22,8 @@ struct CommandLine {
   int threads = 0;
   bool vtk = false;      ///< --vtk
   bool png = false;      ///< --png
+  bool ply = false;      ///< --ply
+  bool surface = false;  ///< --surface
   bool quiet = false;    ///< --quiet
   bool profile = false;  ///< --profile
 };

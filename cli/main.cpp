@@ -169,6 +169,8 @@ int runSceneCommand(const CommandLine& cl) {
   }
   options.vtk = cl.vtk;
   options.png = cl.png;
+  options.ply = cl.ply;
+  options.surface = cl.surface;
   options.progress = !cl.quiet;
   options.stopSignal = &installStopSignals();
 

@@ -1,8 +1,10 @@
 #include "run_outputs.h"
 
+#include "body_meshes.h"
 #include "number_format.h"
 #include "scene_bodies.h"
 
+#include <flotsam/cli/ply_writer.h>
 #include <flotsam/cli/png_writer.h>
 
 #include <nlohmann/json.hpp>
@@ -173,7 +175,9 @@ bool RunOutputs::removeStaleFrames(std::string& error) {
          isFileOrTemporary(name, "boundary.vtu") || isFileOrTemporary(name, "fluid.pvd") ||
          isFileOrTemporary(name, "bodies.pvd"));
     const bool png = m_options.png && isFrameFile(name, "frame", "png");
-    if (vtk || png) stale.push_back(e.path());
+    const bool ply = m_options.ply && isFrameFile(name, "fluid", "ply");
+    const bool surface = m_options.surface && isFrameFile(name, "surface", "obj");
+    if (vtk || png || ply || surface) stale.push_back(e.path());
   }
   if (ec) {
     error = "cannot list " + m_frames.string() + ": " + ec.message();
@@ -200,7 +204,7 @@ bool RunOutputs::open(std::string& error) {
   }
   // Before any file of the folder is touched: a second run must leave the first's alone.
   if (!lockFolder(error)) return false;
-  if (m_options.vtk || m_options.png) {
+  if (m_options.vtk || m_options.png || m_options.ply || m_options.surface) {
     fs::create_directories(m_frames, ec);
     if (ec || !fs::is_directory(m_frames)) {
       error = "cannot create the frames folder " + m_frames.string() + ": " +
@@ -238,6 +242,8 @@ bool RunOutputs::writeFrame(std::uint64_t index, const FluidRow& row, std::strin
   const bool written = m_fluidCsv.writeLine(formatFluidRow(row), error) &&
                        (!m_world.bodies || writeBodyRows(row.time, error)) &&
                        (!m_options.vtk || writeVtkFrame(index, row.time, error)) &&
+                       (!m_options.ply || writePlyFrame(index, row.time, error)) &&
+                       (!m_options.surface || writeSurfaceFrame(index, error)) &&
                        (!m_options.png || writePngFrame(index, row.time, error));
   if (!written) {
     const bool fluidBack = m_fluidCsv.size() == fluidSize || m_fluidCsv.cutBack(fluidSize);
@@ -313,10 +319,11 @@ std::string RunOutputs::findNonFinite(const FluidRow& row) const {
   }
   const FluidWorld& world = *m_world.world;
   std::string bad = firstNonFinite("the position", flat(world.positions()), 3);
-  if (bad.empty() && (m_options.vtk || m_options.png))
+  const bool pointData = m_options.vtk || m_options.ply;
+  if (bad.empty() && (pointData || m_options.png))
     bad = firstNonFinite("the velocity", flat(world.velocities()), 3);
-  if (bad.empty() && m_options.vtk) bad = firstNonFinite("the density", world.densities(), 1);
-  if (bad.empty() && m_options.vtk) bad = firstNonFinite("the pressure", world.pressures(), 1);
+  if (bad.empty() && pointData) bad = firstNonFinite("the density", world.densities(), 1);
+  if (bad.empty() && pointData) bad = firstNonFinite("the pressure", world.pressures(), 1);
   if (!bad.empty()) return "fluid: " + bad;
   if (m_options.vtk || m_options.png)
     for (std::size_t s = 0; s < m_world.boundaries.size(); ++s) {
@@ -408,6 +415,38 @@ bool RunOutputs::writeVtkFrame(std::uint64_t index, double time, std::string& er
   const std::string bodiesFile = frameName("bodies", index, "vtu");
   if (!writeBoundarySets(m_frames / bodiesFile, false, error)) return false;
   return m_bodiesPvd.add(time, bodiesFile, error);
+}
+
+bool RunOutputs::writePlyFrame(std::uint64_t index, double time, std::string& error) {
+  const FluidWorld& world = *m_world.world;
+  const VtkPointData data[] = {
+      {"id", 1, world.ids()},
+      {"velocity", 3, flat(world.velocities())},
+      {"density", 1, world.densities()},
+      {"pressure", 1, world.pressures()},
+  };
+  const VtkFieldValue fields[] = {{"time", time},
+                                  {"particle_radius", m_scene.simulation.particleRadius}};
+  return writePlyPoints(m_frames / frameName("fluid", index, "ply"), world.positions(), data,
+                        fields, error);
+}
+
+bool RunOutputs::writeSurfaceFrame(std::uint64_t index, std::string& error) {
+  const FluidWorld& world = *m_world.world;
+  if (!reconstructSurface(world.positions(), m_scene.simulation.particleRadius,
+                          m_options.surfaceSettings, m_water, error))
+    return false;
+  std::vector<TriangleMesh> bodies;
+  std::vector<NamedMesh> meshes = {{"water", &m_water}};
+  if (m_world.bodies) {
+    const SceneBodies& b = *m_world.bodies;
+    bodies.reserve(b.size());
+    for (std::size_t i = 0; i < b.size(); ++i)
+      bodies.push_back(
+          bodySurfaceMesh(*b.body(i).getCollisionShape(), b.body(i).getCenterOfMassTransform()));
+    for (std::size_t i = 0; i < b.size(); ++i) meshes.push_back({b.name(i), &bodies[i]});
+  }
+  return writeObj(m_frames / frameName("surface", index, "obj"), meshes, error);
 }
 
 bool RunOutputs::writePngFrame(std::uint64_t index, double time, std::string& error) {

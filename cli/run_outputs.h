@@ -73,6 +73,8 @@ class RunOutputs {
   [[nodiscard]] bool writeBoundarySets(const std::filesystem::path& path, bool statics,
                                        std::string& error) const;
   [[nodiscard]] bool writeVtkFrame(std::uint64_t index, double time, std::string& error);
+  [[nodiscard]] bool writePlyFrame(std::uint64_t index, double time, std::string& error);
+  [[nodiscard]] bool writeSurfaceFrame(std::uint64_t index, std::string& error);
   [[nodiscard]] bool writePngFrame(std::uint64_t index, double time, std::string& error);
 
   const Scene& m_scene;
@@ -85,6 +87,7 @@ class RunOutputs {
   PvdCollection m_fluidPvd;
   PvdCollection m_bodiesPvd;
   bool m_boundaryWritten = false;  // boundary.vtu, with the first VTK frame
+  TriangleMesh m_water;            // the last surface, its storage kept between frames
   std::unique_ptr<PreviewRenderer> m_renderer;
 };
 

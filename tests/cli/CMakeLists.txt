@@ -56,3 +56,7 @@ flotsam_add_test(test_hostile_scenes physics flotsam::scene test_hostile_scenes.
 target_compile_definitions(test_hostile_scenes PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>"
   FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 add_dependencies(test_hostile_scenes flotsam)
+
+# --surface: a settled tank's reconstructed surface against its geometry
+# (skipped in a build without OpenVDB).
+flotsam_add_test(test_surface physics flotsam::scene test_surface.cpp)

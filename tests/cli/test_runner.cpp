@@ -203,9 +203,8 @@ TEST(Runner, WritesVtkAndPngFramesWhenAsked) {
   const RunResult result = runScene(tinyScene({"simulation.output_fps=40"}), options);
   ASSERT_EQ(result.status, RunStatus::Ok) << result.message;
   const fs::path frames = options.outDir / "frames";
-  for (const char* name :
-       {"fluid_00000.vtu", "fluid_00002.vtu", "boundary.vtu", "frame_00000.png", "frame_00002.png",
-        "fluid.pvd"})
+  for (const char* name : {"fluid_00000.vtu", "fluid_00002.vtu", "boundary.vtu", "frame_00000.png",
+                           "frame_00002.png", "fluid.pvd"})
     EXPECT_TRUE(fs::exists(frames / name)) << name;
   EXPECT_FALSE(fs::exists(frames / "fluid_00003.vtu"));
   // The walls are written once; a scene without moving bodies has no bodies frames.

@@ -1,5 +1,6 @@
 // The output writers: the PNG encoder (decoded here with zlib),
 // the preview renderer, the VTK files and the .pvd collection.
+#include <flotsam/cli/ply_writer.h>
 #include <flotsam/cli/png_writer.h>
 #include <flotsam/cli/preview_renderer.h>
 #include <flotsam/cli/vtk_writer.h>
@@ -197,10 +198,8 @@ TEST(VtkWriter, WritesPointsVertexCellsPointAndFieldDataAppendedRaw) {
   EXPECT_EQ(appendedArray(file, "<Points>"), bytesOf(points));
   EXPECT_EQ(appendedArray(file, "Name=\"time\" NumberOfTuples=\"1\""),
             bytesOf(std::vector<double>{0.25}));
-  EXPECT_EQ(appendedArray(file, "Name=\"particle_radius\""),
-            bytesOf(std::vector<double>{0.0125}));
-  EXPECT_EQ(appendedArray(file, "Name=\"connectivity\""),
-            bytesOf(std::vector<std::int32_t>{0, 1}));
+  EXPECT_EQ(appendedArray(file, "Name=\"particle_radius\""), bytesOf(std::vector<double>{0.0125}));
+  EXPECT_EQ(appendedArray(file, "Name=\"connectivity\""), bytesOf(std::vector<std::int32_t>{0, 1}));
   EXPECT_EQ(appendedArray(file, "Name=\"offsets\""), bytesOf(std::vector<std::int32_t>{1, 2}));
   EXPECT_EQ(appendedArray(file, "Name=\"types\""), std::string("\x01\x01"));  // VTK_VERTEX
   EXPECT_FALSE(std::filesystem::exists(dir / "f.vtu.tmp"));
@@ -210,6 +209,50 @@ TEST(VtkWriter, WritesPointsVertexCellsPointAndFieldDataAppendedRaw) {
   EXPECT_NE(error.find("density"), std::string::npos);
   // No points at all is still a valid file (a scene without walls).
   EXPECT_TRUE(writeVtuPoints(dir / "empty.vtu", {}, {}, error)) << error;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(PlyWriter, WritesALittleEndianPointCloudWithEveryArrayAsVertexProperties) {
+  const auto dir = tempDir("flotsam_test_ply");
+  const std::vector<Vec3> points = {Vec3(0, 0.5f, 0), Vec3(1, 2, 3)};
+  const std::vector<std::uint32_t> id = {1, 0};
+  const std::vector<Real> velocity = {0, -1, 0, 1, 1, 1};
+  const std::vector<Real> density = {1000, 1001};
+  const VtkPointData data[] = {{"id", 1, std::span<const std::uint32_t>(id)},
+                               {"velocity", 3, std::span<const Real>(velocity)},
+                               {"density", 1, std::span<const Real>(density)}};
+  const VtkFieldValue fields[] = {{"time", 0.5}};
+  std::string error;
+  ASSERT_TRUE(writePlyPoints(dir / "f.ply", points, data, fields, error)) << error;
+  const std::string file = readText(dir / "f.ply");
+  const std::string real = sizeof(Real) == 4 ? "float" : "double";
+  const std::string header =
+      "ply\nformat binary_little_endian 1.0\ncomment flotsam\n"
+      "comment time 0.5\nelement vertex 2\n"
+      "property " +
+      real + " x\nproperty " + real + " y\nproperty " + real + " z\nproperty uint id\nproperty " +
+      real + " velocity_x\nproperty " + real + " velocity_y\nproperty " + real +
+      " velocity_z\nproperty " + real + " density\nend_header\n";
+  ASSERT_EQ(file.substr(0, header.size()), header);
+  const std::size_t vertex = 7 * sizeof(Real) + 4;
+  ASSERT_EQ(file.size(), header.size() + 2 * vertex);
+  // The second vertex, field by field (this machine is little-endian, as PLY here).
+  const char* v = file.data() + header.size() + vertex;
+  Real x[3];
+  std::uint32_t i = 0;
+  Real vel[3], rho = 0;
+  std::memcpy(x, v, sizeof x);
+  std::memcpy(&i, v + sizeof x, 4);
+  std::memcpy(vel, v + sizeof x + 4, sizeof vel);
+  std::memcpy(&rho, v + sizeof x + 4 + sizeof vel, sizeof rho);
+  EXPECT_EQ(x[0], 1);
+  EXPECT_EQ(x[2], 3);
+  EXPECT_EQ(i, 0u);
+  EXPECT_EQ(vel[1], 1);
+  EXPECT_EQ(rho, 1001);
+  const VtkPointData wrong[] = {{"density", 1, std::span<const Real>(density).first(1)}};
+  EXPECT_FALSE(writePlyPoints(dir / "g.ply", points, wrong, {}, error));
+  EXPECT_NE(error.find("density"), std::string::npos);
   std::filesystem::remove_all(dir);
 }
 

@@ -11,7 +11,9 @@
 #include <flotsam/cli/scene.h>
 #include <flotsam/cli/world_builder.h>
 
+#include <flotsam/cli/surface_mesh.h>
 #include <atomic>
+
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -30,6 +32,14 @@ struct RunOptions {
   bool vtk = false;
   /// Write frames/frame_NNNNN.png previews.
   bool png = false;
+  /// Write frames/fluid_NNNNN.ply point clouds (binary PLY).
+  bool ply = false;
+  /// Write frames/surface_NNNNN.obj: the water surface (reconstructed with
+  /// `surfaceSettings`) and the bodies as meshes in their poses. Needs a
+  /// build with OpenVDB (surfaceReconstructionAvailable()).
+  bool surface = false;
+  /// How --surface reconstructs the water (voxel size and smoothing, in r).
+  SurfaceSettings surfaceSettings;
   /// Draw a progress bar on stderr (only when stderr is a terminal).
   bool progress = false;
   /// When not null: a flag a signal handler sets to the signal's number
