@@ -60,3 +60,13 @@ add_dependencies(test_hostile_scenes flotsam)
 # --surface: a settled tank's reconstructed surface against its geometry
 # (skipped in a build without OpenVDB).
 flotsam_add_test(test_surface physics flotsam::scene test_surface.cpp)
+
+# The VTK frames read by another program: meshio (Debian's python3-meshio,
+# for Debian's own python3, which is looked for first), checked against
+# fluid.csv; skipped with a message where meshio is missing.
+find_program(FLOTSAM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(FLOTSAM_PYTHON3 NAMES python3)
+flotsam_add_test(test_frames_meshio physics GTest::gtest test_frames_meshio.cpp)
+target_compile_definitions(test_frames_meshio PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>"
+  FLOTSAM_PYTHON3="${FLOTSAM_PYTHON3}" FLOTSAM_CHECK_FRAMES="${CMAKE_CURRENT_SOURCE_DIR}/check_frames.py")
+add_dependencies(test_frames_meshio flotsam)
