@@ -34,18 +34,37 @@ target_link_libraries(flotsam_scene
   PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB OpenMP::OpenMP_CXX)
 flotsam_set_warnings(flotsam_scene)
 
-# The surface reconstruction on its own, so that only its file sees OpenVDB
-# (its headers take a minute to compile) and a build without it still links.
-if(OpenVDB_FOUND)
-  add_library(flotsam_surface STATIC surface_mesh.cpp)
-  target_link_libraries(flotsam_surface PRIVATE OpenVDB::openvdb)
-else()
-  add_library(flotsam_surface STATIC surface_mesh_unavailable.cpp)
-endif()
+# The surface reconstruction: OpenVDB only in a module of its own that
+# surface_loader.cpp opens on the first --surface frame (linked into the
+# program, OpenVDB and its libraries cost every run 0.2 s of start-up and
+# 29 MB). Without OpenVDB there is no module and --surface is refused.
+add_library(flotsam_surface STATIC surface_loader.cpp)
 target_include_directories(flotsam_surface PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(flotsam_surface PUBLIC flotsam::fluid)
+target_link_libraries(flotsam_surface PUBLIC flotsam::fluid PRIVATE ${CMAKE_DL_LIBS})
 target_compile_features(flotsam_surface PUBLIC cxx_std_20)
 flotsam_set_warnings(flotsam_surface)
+if(OpenVDB_FOUND)
+  add_library(flotsam_surface_vdb MODULE surface_mesh.cpp)
+  # The core's headers and settings (Real, Vec3), not its library.
+  target_include_directories(flotsam_surface_vdb PRIVATE
+    ${CMAKE_CURRENT_SOURCE_DIR}/include $<TARGET_PROPERTY:flotsam_fluid,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_compile_definitions(flotsam_surface_vdb PRIVATE
+    $<TARGET_PROPERTY:flotsam_fluid,INTERFACE_COMPILE_DEFINITIONS>)
+  target_link_libraries(flotsam_surface_vdb PRIVATE OpenVDB::openvdb Eigen3::Eigen)
+  target_compile_features(flotsam_surface_vdb PRIVATE cxx_std_20)
+  set_target_properties(flotsam_surface_vdb PROPERTIES
+    PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  flotsam_set_warnings(flotsam_surface_vdb)
+  include(GNUInstallDirs)
+  file(RELATIVE_PATH surface_module_installed ${CMAKE_INSTALL_FULL_BINDIR}
+       ${CMAKE_INSTALL_FULL_LIBDIR}/flotsam)
+  target_compile_definitions(flotsam_surface PRIVATE
+    FLOTSAM_SURFACE_MODULE="$<TARGET_FILE_NAME:flotsam_surface_vdb>"
+    FLOTSAM_SURFACE_MODULE_INSTALLED="${surface_module_installed}"
+    FLOTSAM_SURFACE_MODULE_BUILT="$<TARGET_FILE:flotsam_surface_vdb>")
+  add_dependencies(flotsam_surface flotsam_surface_vdb)
+  install(TARGETS flotsam_surface_vdb LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/flotsam)
+endif()
 target_link_libraries(flotsam_scene PUBLIC flotsam_surface)
 
 add_executable(flotsam main.cpp command_line.cpp omp_wait_policy.cpp signals.cpp)

@@ -166,10 +166,7 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
       cl.ply = true;
     } else if (name == "--surface") {
       if (!run) return onlyRun();
-      if (!surfaceReconstructionAvailable())
-        return fail(
-            "--surface: this build of flotsam has no OpenVDB, which reconstructs the "
-            "surface (install libopenvdb-dev and build again)");
+      if (!surfaceReconstructionAvailable()) return fail("--" + surfaceReconstructionProblem());
       cl.surface = true;
     } else if (name == "--profile") {
       if (!run) return onlyRun();

@@ -1,6 +1,8 @@
 // The water surface through OpenVDB: the colour field on a sparse grid,
-// meshed by volumeToMesh (see surface_mesh.h for the field).
-#include <flotsam/cli/surface_mesh.h>
+// meshed by volumeToMesh (see surface_mesh.h for the field). Built as a
+// module that surface_loader.cpp opens on the first --surface frame, so that
+// a run asking for no surface never loads OpenVDB and its libraries.
+#include "surface_module.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Dense.h>
@@ -38,11 +40,11 @@ bool inRange(double v, double lo, double hi) { return v >= lo && v <= hi; }
 
 }  // namespace
 
-bool surfaceReconstructionAvailable() { return true; }
+namespace {
 
-bool reconstructSurface(std::span<const Vec3> positions, double particleRadius,
-                        const SurfaceSettings& settings, TriangleMesh& mesh, std::string& error,
-                        std::uint64_t maxVoxels) {
+bool reconstruct(std::span<const Vec3> positions, double particleRadius,
+                 const SurfaceSettings& settings, TriangleMesh& mesh, std::string& error,
+                 std::uint64_t maxVoxels) {
   mesh = {};
   if (!(particleRadius > 0) || !std::isfinite(particleRadius)) {
     error = "surface: the particle radius must be > 0 m, got " + std::to_string(particleRadius);
@@ -148,4 +150,15 @@ bool reconstructSurface(std::span<const Vec3> positions, double particleRadius,
   return true;
 }
 
+}  // namespace
+
 }  // namespace flotsam::cli
+
+extern "C" bool flotsam_surface_reconstruct_v1(const flotsam::cli::SurfaceCall* call) {
+  if (call->realSize != sizeof(flotsam::Real)) {
+    *call->error = "surface: the module was built with another precision than the program";
+    return false;
+  }
+  return flotsam::cli::reconstruct(call->positions, call->particleRadius, *call->settings,
+                                   *call->mesh, *call->error, call->maxVoxels);
+}

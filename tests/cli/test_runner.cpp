@@ -218,6 +218,23 @@ TEST(Runner, WritesVtkAndPngFramesWhenAsked) {
   fs::remove_all(options.outDir);
 }
 
+// Every kind of frame is opt-in: a run asking for none makes no frames
+// folder and never loads the surface module (OpenVDB and its libraries).
+// No test of this program asks for surfaces, so nothing else loads it.
+TEST(Runner, WritesNoFramesAndLoadsNoOpenVdbWhenNoFramesAreAsked) {
+  RunOptions options;
+  options.outDir = tempDir("no_frames");
+  options.threads = 1;
+  const RunResult result = runScene(tinyScene(), options);
+  ASSERT_EQ(result.status, RunStatus::Ok) << result.message;
+  EXPECT_TRUE(fs::exists(options.outDir / "fluid.csv"));
+  EXPECT_FALSE(fs::exists(options.outDir / "frames"));
+  const std::string maps = readText("/proc/self/maps");
+  EXPECT_EQ(maps.find("openvdb"), std::string::npos);
+  EXPECT_EQ(maps.find("flotsam_surface_vdb"), std::string::npos);
+  fs::remove_all(options.outDir);
+}
+
 TEST(Runner, FailsWithAMessageWhenTheFolderCannotBeMade) {
   const fs::path dir = tempDir("blocked");
   fs::create_directories(dir);

@@ -49,8 +49,12 @@ struct TriangleMesh {
   std::vector<std::array<std::uint32_t, 3>> triangles;
 };
 
-/// Whether this build can reconstruct surfaces (it was built with OpenVDB).
+/// Whether surfaces can be reconstructed: this build has OpenVDB and its
+/// module (loaded here, on the first call of this or reconstructSurface)
+/// could be opened.
 [[nodiscard]] bool surfaceReconstructionAvailable();
+/// Why not, when surfaceReconstructionAvailable() is false (empty otherwise).
+[[nodiscard]] std::string surfaceReconstructionProblem();
 
 /// Reconstructs the surface of the fluid particles at `positions` (m) of
 /// radius `particleRadius` (m, > 0) into `mesh` (replaced). Normals are the
