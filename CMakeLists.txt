@@ -22,7 +22,8 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(ZLIB REQUIRED)  # preview PNGs
 # --surface only, and optional: without it the build works and --surface is
 # refused. Debian's libopenvdb-dev ships a find module, not a package config.
-if(FLOTSAM_SURFACE AND FLOTSAM_BUILD_CLI)
+# The fuzz targets do not reach it.
+if(FLOTSAM_SURFACE AND FLOTSAM_BUILD_CLI AND NOT FLOTSAM_FUZZ)
   list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
   find_package(OpenVDB)
 endif()

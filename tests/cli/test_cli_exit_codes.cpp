@@ -1,6 +1,8 @@
 // The `flotsam` program as scripts see it: exit codes 0/1/2/3, errors on
 // stderr starting with "error: ", the exact CSV headers, rows at
 // k / output_fps, and a bad scene that leaves an existing output folder alone.
+#include <flotsam/cli/surface_mesh.h>
+
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -167,6 +169,20 @@ std::string meshScene(const std::string& shape, const std::string& extra) {
   "container": { "min": [0, 0, 0], "max": [0.6, 0.4, 0.3] },
   "bodies": [ { "name": "m", "shape": )" +
          shape + R"(, "position": [0.4, 0.1, 0.15])" + extra + " } ]\n}";
+}
+
+// A build without OpenVDB refuses --surface before it reads the scene:
+// exit 2, one line saying what to install, nothing written.
+TEST_F(FlotsamProgram, ExitsWith2OnSurfaceWhenTheBuildHasNoOpenVdb) {
+  if (flotsam::cli::surfaceReconstructionAvailable())
+    GTEST_SKIP() << "this build has OpenVDB: --surface runs (tests/cli/test_surface.cpp)";
+  write("tiny.json", kTinyScene);
+  const Outcome o = flotsam({"run", "tiny.json", "--out", "o", "--surface"});
+  EXPECT_EQ(o.code, 2);
+  expectErrorLines(o);
+  EXPECT_NE(o.err.find("--surface: this build of flotsam has no OpenVDB"), std::string::npos)
+      << o.err;
+  EXPECT_FALSE(fs::exists(m_dir / "o"));
 }
 
 TEST_F(FlotsamProgram, PrintsWhereTheTimeWentWithProfile) {
