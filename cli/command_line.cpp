@@ -3,6 +3,7 @@
 #include <flotsam/cli/surface_mesh.h>
 
 #include <charconv>
+#include <cstdio>
 #include <string_view>
 #include <thread>
 
@@ -20,6 +21,20 @@ std::optional<int> parseThreads(std::string_view text) {
       n > kMaxThreads)
     return std::nullopt;
   return n;
+}
+
+std::optional<double> parseNumber(std::string_view text) {
+  double x = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), x);
+  if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size())
+    return std::nullopt;
+  return x;
+}
+
+std::string formatRange(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", x);
+  return buf;
 }
 
 std::string shown(std::string_view text) {
@@ -51,6 +66,9 @@ const char* usageText() {
          "  --ply              write frames/fluid_NNNNN.ply point clouds (binary PLY)\n"
          "  --surface          write frames/surface_NNNNN.obj: the water surface and the bodies\n"
          "                     as triangle meshes\n"
+         "  --surface-voxel R  the surface's voxel edge, in particle radii (default 0.5)\n"
+         "  --surface-smoothing R\n"
+         "                     the surface's kernel support, in particle radii (default 4)\n"
          "  --png              write frames/frame_NNNNN.png previews\n"
          "  --quiet            no progress bar and no report on stdout\n"
          "  --profile          print where the wall time went, phase by phase\n"
@@ -99,6 +117,7 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
   }
   const bool run = cl.command == Command::Run;
 
+  std::string surfaceOption;  // the last --surface-* setting given
   bool optionsEnded = false;
   std::vector<std::string_view> positional;
   for (std::size_t i = 1; i < args.size(); ++i) {
@@ -119,7 +138,8 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
       inlineValue = a.substr(eq + 1);
       hasInline = true;
     }
-    const bool takesValue = name == "--out" || name == "--set" || name == "--threads";
+    const bool takesValue = name == "--out" || name == "--set" || name == "--threads" ||
+                            name == "--surface-voxel" || name == "--surface-smoothing";
     std::string_view value;
     if (takesValue) {
       if (hasInline) {
@@ -168,6 +188,17 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
       if (!run) return onlyRun();
       if (!surfaceReconstructionAvailable()) return fail("--" + surfaceReconstructionProblem());
       cl.surface = true;
+    } else if (name == "--surface-voxel" || name == "--surface-smoothing") {
+      if (!run) return onlyRun();
+      const bool voxel = name == "--surface-voxel";
+      const double lo = voxel ? kMinSurfaceVoxel : kMinSurfaceSmoothing;
+      const double hi = voxel ? kMaxSurfaceVoxel : kMaxSurfaceSmoothing;
+      const auto x = parseNumber(value);
+      if (!x || *x < lo || *x > hi)
+        return fail(std::string(name) + ": expected a number of particle radii from " +
+                    formatRange(lo) + " to " + formatRange(hi) + ", got " + shown(value));
+      (voxel ? cl.surfaceSettings.voxelSize : cl.surfaceSettings.smoothing) = *x;
+      surfaceOption = std::string(name);
     } else if (name == "--profile") {
       if (!run) return onlyRun();
       cl.profile = true;
@@ -177,6 +208,7 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
       return fail("unknown option " + shown(a));
     }
   }
+  if (!surfaceOption.empty() && !cl.surface) return fail(surfaceOption + " needs --surface");
   if (positional.empty()) return fail("missing the scene file");
   if (positional.size() > 1)
     return fail("unexpected argument " + shown(positional[1]) + " (one scene file at a time)");

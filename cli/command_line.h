@@ -1,6 +1,8 @@
 #pragma once
 // The `flotsam` program's command line (shared/scene-format.md, "Command line").
 
+#include <flotsam/cli/surface_mesh.h>
+
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +26,8 @@ struct CommandLine {
   bool png = false;      ///< --png
   bool ply = false;      ///< --ply
   bool surface = false;  ///< --surface
+  /// --surface-voxel and --surface-smoothing (in particle radii), defaults otherwise.
+  SurfaceSettings surfaceSettings;
   bool quiet = false;    ///< --quiet
   bool profile = false;  ///< --profile
 };

@@ -171,6 +171,7 @@ int runSceneCommand(const CommandLine& cl) {
   options.png = cl.png;
   options.ply = cl.ply;
   options.surface = cl.surface;
+  options.surfaceSettings = cl.surfaceSettings;
   options.progress = !cl.quiet;
   options.stopSignal = &installStopSignals();
 

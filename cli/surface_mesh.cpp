@@ -50,7 +50,8 @@ bool reconstruct(std::span<const Vec3> positions, double particleRadius,
     error = "surface: the particle radius must be > 0 m, got " + std::to_string(particleRadius);
     return false;
   }
-  if (!inRange(settings.voxelSize, 0.1, 4) || !inRange(settings.smoothing, 2, 8) ||
+  if (!inRange(settings.voxelSize, kMinSurfaceVoxel, kMaxSurfaceVoxel) ||
+      !inRange(settings.smoothing, kMinSurfaceSmoothing, kMaxSurfaceSmoothing) ||
       !(settings.isoValue > 0 && settings.isoValue < 1)) {
     error =
         "surface: settings out of range (voxel size in [0.1, 4] r, smoothing in [2, 8] r, "

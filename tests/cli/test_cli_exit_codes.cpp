@@ -120,16 +120,22 @@ TEST_F(FlotsamProgram, PrintsHelpAndVersion) {
 }
 
 TEST_F(FlotsamProgram, ExitsWith2OnABadCommandLine) {
-  for (const std::vector<std::string>& args : {std::vector<std::string>{},
-                                               {"frobnicate"},
-                                               {"run"},
-                                               {"run", "a.json", "b.json"},
-                                               {"run", "x.json", "--frobnicate"},
-                                               {"run", "x.json", "--threads", "0"},
-                                               {"run", "x.json", "--threads", "two"},
-                                               {"run", "x.json", "--threads"},
-                                               {"check", "x.json", "--vtk"},
-                                               {"run", "x.json", "--vtk=yes"}}) {
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{},
+        {"frobnicate"},
+        {"run"},
+        {"run", "a.json", "b.json"},
+        {"run", "x.json", "--frobnicate"},
+        {"run", "x.json", "--threads", "0"},
+        {"run", "x.json", "--threads", "two"},
+        {"run", "x.json", "--threads"},
+        {"check", "x.json", "--vtk"},
+        {"run", "x.json", "--vtk=yes"},
+        {"check", "x.json", "--ply"},
+        {"run", "x.json", "--surface-voxel", "0.5"},
+        {"run", "x.json", "--surface", "--surface-voxel", "0"},
+        {"run", "x.json", "--surface", "--surface-voxel", "fine"},
+        {"run", "x.json", "--surface", "--surface-smoothing", "9"}}) {
     const Outcome o = flotsam(args);
     EXPECT_EQ(o.code, 2) << "args: " << ::testing::PrintToString(args) << "\n" << o.err;
     expectErrorLines(o);

@@ -26,6 +26,12 @@
 
 namespace flotsam::cli {
 
+/// Ranges of SurfaceSettings' voxel size and smoothing, in particle radii.
+inline constexpr double kMinSurfaceVoxel = 0.1;
+inline constexpr double kMaxSurfaceVoxel = 4;
+inline constexpr double kMinSurfaceSmoothing = 2;
+inline constexpr double kMaxSurfaceSmoothing = 8;
+
 /// Settings of the reconstruction; every field has a tested default.
 struct SurfaceSettings {
   /// Voxel edge, in particle radii r, in [0.1, 4]. Default 0.5. The cost
