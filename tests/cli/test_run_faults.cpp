@@ -413,20 +413,20 @@ std::set<std::string> filesIn(const fs::path& dir) {
 }
 
 TEST_F(RunFaults, RemovesTheFramesAnEarlierRunLeftAndOnlyThose) {
-  ASSERT_EQ(run({"run", "pool.json", "--out", "o", "--quiet", "--vtk", "--png", "--set",
+  ASSERT_EQ(run({"run", "pool.json", "--out", "o", "--quiet", "--vtk", "--png", "--ply", "--set",
                  "simulation.duration=0.2"})
                 .code,
             0);
   write("o/frames/notes.txt", "the user's own\n");
   write("o/frames/frame_00099.png.tmp", "left by a run that was killed");
   // A shorter rerun: frames 0..2 at 25 frames/s.
-  const Outcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--vtk", "--png", "--set",
-                         "simulation.duration=0.08"});
+  const Outcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--vtk", "--png", "--ply",
+                         "--set", "simulation.duration=0.08"});
   ASSERT_EQ(o.code, 0) << o.err;
   std::set<std::string> expected = {"notes.txt", "fluid.pvd", "bodies.pvd", "boundary.vtu"};
   for (const char* k : {"0", "1", "2"})
     for (const auto& [stem, extension] :
-         {std::pair{"fluid", "vtu"}, {"bodies", "vtu"}, {"frame", "png"}})
+         {std::pair{"fluid", "vtu"}, {"bodies", "vtu"}, {"frame", "png"}, {"fluid", "ply"}})
       expected.insert(std::string(stem) + "_0000" + k + "." + extension);
   EXPECT_EQ(filesIn(m_dir / "o" / "frames"), expected);
   const std::string pvd = readText(m_dir / "o" / "frames" / "fluid.pvd");
