@@ -1,5 +1,5 @@
-// The water surface through OpenVDB: the colour field on a sparse grid,
-// meshed by volumeToMesh (see surface_mesh.h for the field). Built as a
+// The water surface through OpenVDB: the colour field on a grid, meshed by
+// volumeToMesh (see surface_mesh.h for the field). Built as a
 // module that surface_loader.cpp opens on the first --surface frame, so that
 // a run asking for no surface never loads OpenVDB and its libraries.
 #include "surface_module.h"
@@ -9,6 +9,7 @@
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 
 namespace flotsam::cli {
@@ -38,6 +39,12 @@ double latticeSum(double r, double support) {
 
 bool inRange(double v, double lo, double hi) { return v >= lo && v <= hi; }
 
+std::string shortNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 }  // namespace
 
 namespace {
@@ -47,7 +54,7 @@ bool reconstruct(std::span<const Vec3> positions, double particleRadius,
                  std::uint64_t maxVoxels) {
   mesh = {};
   if (!(particleRadius > 0) || !std::isfinite(particleRadius)) {
-    error = "surface: the particle radius must be > 0 m, got " + std::to_string(particleRadius);
+    error = "surface: the particle radius must be > 0 m, got " + shortNumber(particleRadius);
     return false;
   }
   if (!inRange(settings.voxelSize, kMinSurfaceVoxel, kMaxSurfaceVoxel) ||
@@ -75,8 +82,8 @@ bool reconstruct(std::span<const Vec3> positions, double particleRadius,
   const Eigen::Vector3d extent = ((hi - lo).array() + 2 * support) / h + 3;
   if (extent.prod() > double(maxVoxels)) {
     error = "surface: the particles' box needs " + std::to_string(std::uint64_t(extent.prod())) +
-            " voxels of " + std::to_string(settings.voxelSize) + " r, more than " +
-            std::to_string(maxVoxels) + "; raise the voxel size";
+            " voxels of " + shortNumber(settings.voxelSize) + " r, more than " +
+            std::to_string(maxVoxels) + "; raise --surface-voxel";
     return false;
   }
 

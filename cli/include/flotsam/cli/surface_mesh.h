@@ -9,8 +9,8 @@
 /// at rest (the sum over the rest lattice of spacing 2r, so c = 1 in the
 /// bulk and 1/2 on a flat free surface, a lattice spacing's half beyond the
 /// outermost centres, where the fluid's volume N (2r)³ ends). The field is
-/// sampled on a sparse OpenVDB grid and meshed with openvdb::tools::
-/// volumeToMesh. The kernel's support smooths the particles' lattice out of
+/// sampled on a dense block of voxels over the particles, handed to OpenVDB
+/// as a sparse grid and meshed with openvdb::tools::volumeToMesh. The kernel's support smooths the particles' lattice out of
 /// the surface, where a union of spheres (OpenVDB's ParticlesToLevelSet)
 /// keeps a bump per particle unless it is eroded and filtered at many times
 /// the cost.
