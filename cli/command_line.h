@@ -1,6 +1,8 @@
 #pragma once
 // The `flotsam` program's command line (shared/scene-format.md, "Command line").
 
+#include <flotsam/cli/surface_mesh.h>
+
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +25,10 @@ struct CommandLine {
   bool vtk = false;      ///< --vtk
   bool png = false;      ///< --png
   bool html = false;     ///< --html
+  bool ply = false;      ///< --ply
+  bool surface = false;  ///< --surface
+  /// --surface-voxel and --surface-smoothing (in particle radii), defaults otherwise.
+  SurfaceSettings surfaceSettings;
   bool quiet = false;    ///< --quiet
   bool profile = false;  ///< --profile
 };

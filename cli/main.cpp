@@ -173,6 +173,9 @@ int runSceneCommand(const CommandLine& cl) {
   // Where three.js is, when not where libjs-three puts it.
   if (const char* threeJs = std::getenv("FLOTSAM_THREE_JS"); threeJs && *threeJs)
     options.threeJs = threeJs;
+  options.ply = cl.ply;
+  options.surface = cl.surface;
+  options.surfaceSettings = cl.surfaceSettings;
   options.progress = !cl.quiet;
   options.stopSignal = &installStopSignals();
 

@@ -1,8 +1,10 @@
 #include "run_outputs.h"
 
+#include "body_meshes.h"
 #include "number_format.h"
 #include "scene_bodies.h"
 
+#include <flotsam/cli/ply_writer.h>
 #include <flotsam/cli/png_writer.h>
 
 #include <BulletCollision/CollisionShapes/btTriangleCallback.h>
@@ -176,7 +178,9 @@ bool RunOutputs::removeStaleFrames(std::string& error) {
          isFileOrTemporary(name, "boundary.vtu") || isFileOrTemporary(name, "fluid.pvd") ||
          isFileOrTemporary(name, "bodies.pvd"));
     const bool png = m_options.png && isFrameFile(name, "frame", "png");
-    if (vtk || png) stale.push_back(e.path());
+    const bool ply = m_options.ply && isFrameFile(name, "fluid", "ply");
+    const bool surface = m_options.surface && isFrameFile(name, "surface", "obj");
+    if (vtk || png || ply || surface) stale.push_back(e.path());
   }
   if (ec) {
     error = "cannot list " + m_frames.string() + ": " + ec.message();
@@ -203,7 +207,7 @@ bool RunOutputs::open(std::string& error) {
   }
   // Before any file of the folder is touched: a second run must leave the first's alone.
   if (!lockFolder(error)) return false;
-  if (m_options.vtk || m_options.png) {
+  if (m_options.vtk || m_options.png || m_options.ply || m_options.surface) {
     fs::create_directories(m_frames, ec);
     if (ec || !fs::is_directory(m_frames)) {
       error = "cannot create the frames folder " + m_frames.string() + ": " +
@@ -224,7 +228,7 @@ bool RunOutputs::open(std::string& error) {
   if (!m_bodiesCsv.open(dir / "bodies.csv", kBodiesCsvHeader, error)) return false;
   if (m_options.vtk) {
     if (!m_fluidPvd.open(m_frames / "fluid.pvd", error)) return false;
-    if (!m_bodiesPvd.open(m_frames / "bodies.pvd", error)) return false;
+    if (countSamples(false) > 0 && !m_bodiesPvd.open(m_frames / "bodies.pvd", error)) return false;
   }
   if (m_options.png) {
     const Aabb region = previewRegion(m_scene);
@@ -242,6 +246,8 @@ bool RunOutputs::writeFrame(std::uint64_t index, const FluidRow& row, std::strin
   const bool written = m_fluidCsv.writeLine(formatFluidRow(row), error) &&
                        (!m_world.bodies || writeBodyRows(row.time, error)) &&
                        (!m_options.vtk || writeVtkFrame(index, row.time, error)) &&
+                       (!m_options.ply || writePlyFrame(index, row.time, error)) &&
+                       (!m_options.surface || writeSurfaceFrame(index, error)) &&
                        (!m_options.png || writePngFrame(index, row.time, error));
   if (written && m_viewer) recordViewerFrame(index, row.time);
   if (!written) {
@@ -318,10 +324,11 @@ std::string RunOutputs::findNonFinite(const FluidRow& row) const {
   }
   const FluidWorld& world = *m_world.world;
   std::string bad = firstNonFinite("the position", flat(world.positions()), 3);
-  if (bad.empty() && (m_options.vtk || m_options.png || m_options.html))
+  const bool pointData = m_options.vtk || m_options.ply;
+  if (bad.empty() && (pointData || m_options.png || m_options.html))
     bad = firstNonFinite("the velocity", flat(world.velocities()), 3);
-  if (bad.empty() && m_options.vtk) bad = firstNonFinite("the density", world.densities(), 1);
-  if (bad.empty() && (m_options.vtk || m_options.html))
+  if (bad.empty() && pointData) bad = firstNonFinite("the density", world.densities(), 1);
+  if (bad.empty() && (pointData || m_options.html))
     bad = firstNonFinite("the pressure", world.pressures(), 1);
   if (!bad.empty()) return "fluid: " + bad;
   if (m_options.vtk || m_options.png)
@@ -355,29 +362,97 @@ bool RunOutputs::writeBodyRows(double time, std::string& error) {
   return true;
 }
 
+bool RunOutputs::isStaticSet(std::size_t set) const {
+  if (m_world.boundaries[set] == m_world.container) return true;
+  const std::size_t body = set - (m_world.container.isNull() ? 0 : 1);
+  return body < m_scene.bodies.size() && !m_scene.bodies[body].dynamic;
+}
+
+std::size_t RunOutputs::countSamples(bool statics) const {
+  std::size_t samples = 0;
+  for (std::size_t s = 0; s < m_world.boundaries.size(); ++s)
+    if (isStaticSet(s) == statics)
+      samples += m_world.world->boundaryPositions(m_world.boundaries[s]).size();
+  return samples;
+}
+
+bool RunOutputs::writeBoundarySets(const std::filesystem::path& path, bool statics,
+                                   std::string& error) const {
+  const FluidWorld& world = *m_world.world;
+  // The sets in one file, with the scene's index of the body each sample
+  // belongs to (-1: the container's walls).
+  std::vector<Vec3> points;
+  std::vector<Real> body;
+  const std::size_t firstBody = m_world.container.isNull() ? 0 : 1;
+  for (std::size_t s = 0; s < m_world.boundaries.size(); ++s) {
+    if (isStaticSet(s) != statics) continue;
+    const auto p = world.boundaryPositions(m_world.boundaries[s]);
+    points.insert(points.end(), p.begin(), p.end());
+    body.insert(body.end(), p.size(), s < firstBody ? Real(-1) : Real(s - firstBody));
+  }
+  const VtkPointData data[] = {{"body", 1, std::span<const Real>(body)}};
+  return writeVtuPoints(path, points, data, error);
+}
+
 bool RunOutputs::writeVtkFrame(std::uint64_t index, double time, std::string& error) {
   const FluidWorld& world = *m_world.world;
+  // Static samples never move: written once, with the first frame. A file
+  // with no points is left out (meshio cannot read one): no boundary.vtu
+  // without walls or static bodies, no bodies_NNNNN.vtu without moving bodies.
+  if (!m_boundaryWritten) {
+    if (countSamples(true) > 0 && !writeBoundarySets(m_frames / "boundary.vtu", true, error))
+      return false;
+    m_boundaryWritten = true;
+  }
   const VtkPointData fluidData[] = {
+      {"id", 1, world.ids()},
       {"velocity", 3, flat(world.velocities())},
       {"density", 1, world.densities()},
       {"pressure", 1, world.pressures()},
   };
+  const VtkFieldValue fields[] = {{"time", time},
+                                  {"particle_radius", m_scene.simulation.particleRadius}};
   const std::string fluidFile = frameName("fluid", index, "vtu");
-  if (!writeVtuPoints(m_frames / fluidFile, world.positions(), fluidData, error)) return false;
+  if (!writeVtuPoints(m_frames / fluidFile, world.positions(), fluidData, error, fields))
+    return false;
   if (!m_fluidPvd.add(time, fluidFile, error)) return false;
 
-  // All boundary sets in one file, with the set's index as a scalar.
-  std::vector<Vec3> points;
-  std::vector<Real> set;
-  for (std::size_t s = 0; s < m_world.boundaries.size(); ++s) {
-    const auto p = world.boundaryPositions(m_world.boundaries[s]);
-    points.insert(points.end(), p.begin(), p.end());
-    set.insert(set.end(), p.size(), Real(s));
-  }
-  const VtkPointData bodyData[] = {{"set", 1, set}};
+  if (countSamples(false) == 0) return true;
   const std::string bodiesFile = frameName("bodies", index, "vtu");
-  if (!writeVtuPoints(m_frames / bodiesFile, points, bodyData, error)) return false;
+  if (!writeBoundarySets(m_frames / bodiesFile, false, error)) return false;
   return m_bodiesPvd.add(time, bodiesFile, error);
+}
+
+bool RunOutputs::writePlyFrame(std::uint64_t index, double time, std::string& error) {
+  const FluidWorld& world = *m_world.world;
+  const VtkPointData data[] = {
+      {"id", 1, world.ids()},
+      {"velocity", 3, flat(world.velocities())},
+      {"density", 1, world.densities()},
+      {"pressure", 1, world.pressures()},
+  };
+  const VtkFieldValue fields[] = {{"time", time},
+                                  {"particle_radius", m_scene.simulation.particleRadius}};
+  return writePlyPoints(m_frames / frameName("fluid", index, "ply"), world.positions(), data,
+                        fields, error);
+}
+
+bool RunOutputs::writeSurfaceFrame(std::uint64_t index, std::string& error) {
+  const FluidWorld& world = *m_world.world;
+  if (!reconstructSurface(world.positions(), m_scene.simulation.particleRadius,
+                          m_options.surfaceSettings, m_water, error))
+    return false;
+  std::vector<TriangleMesh> bodies;
+  std::vector<NamedMesh> meshes = {{"water", &m_water}};
+  if (m_world.bodies) {
+    const SceneBodies& b = *m_world.bodies;
+    bodies.reserve(b.size());
+    for (std::size_t i = 0; i < b.size(); ++i)
+      bodies.push_back(
+          bodySurfaceMesh(*b.body(i).getCollisionShape(), b.body(i).getCenterOfMassTransform()));
+    for (std::size_t i = 0; i < b.size(); ++i) meshes.push_back({b.name(i), &bodies[i]});
+  }
+  return writeObj(m_frames / frameName("surface", index, "obj"), meshes, error);
 }
 
 bool RunOutputs::writePngFrame(std::uint64_t index, double time, std::string& error) {

@@ -70,7 +70,16 @@ class RunOutputs {
   [[nodiscard]] bool lockFolder(std::string& error);
   [[nodiscard]] bool removeStaleFrames(std::string& error);
   [[nodiscard]] bool writeBodyRows(double time, std::string& error);
+  // Whether boundary set `set` (an index into m_world.boundaries) never moves.
+  [[nodiscard]] bool isStaticSet(std::size_t set) const;
+  // Boundary samples in the static sets, or in the moving ones.
+  [[nodiscard]] std::size_t countSamples(bool statics) const;
+  // The static sets (boundary.vtu) or the moving ones (bodies_NNNNN.vtu) into `path`.
+  [[nodiscard]] bool writeBoundarySets(const std::filesystem::path& path, bool statics,
+                                       std::string& error) const;
   [[nodiscard]] bool writeVtkFrame(std::uint64_t index, double time, std::string& error);
+  [[nodiscard]] bool writePlyFrame(std::uint64_t index, double time, std::string& error);
+  [[nodiscard]] bool writeSurfaceFrame(std::uint64_t index, std::string& error);
   [[nodiscard]] bool writePngFrame(std::uint64_t index, double time, std::string& error);
   [[nodiscard]] bool openViewer(std::string& error);
   void recordViewerFrame(std::uint64_t index, double time);
@@ -84,6 +93,8 @@ class RunOutputs {
   CsvFile m_bodiesCsv;
   PvdCollection m_fluidPvd;
   PvdCollection m_bodiesPvd;
+  bool m_boundaryWritten = false;  // boundary.vtu, with the first VTK frame
+  TriangleMesh m_water;            // the last surface, its storage kept between frames
   std::unique_ptr<PreviewRenderer> m_renderer;
   std::unique_ptr<ViewerRecorder> m_viewer;
   std::string m_threeJs;  // read when the folder is opened: a run never ends without it

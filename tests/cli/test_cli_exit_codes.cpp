@@ -1,6 +1,8 @@
 // The `flotsam` program as scripts see it: exit codes 0/1/2/3, errors on
 // stderr starting with "error: ", the exact CSV headers, rows at
 // k / output_fps, and a bad scene that leaves an existing output folder alone.
+#include <flotsam/cli/surface_mesh.h>
+
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -118,16 +120,22 @@ TEST_F(FlotsamProgram, PrintsHelpAndVersion) {
 }
 
 TEST_F(FlotsamProgram, ExitsWith2OnABadCommandLine) {
-  for (const std::vector<std::string>& args : {std::vector<std::string>{},
-                                               {"frobnicate"},
-                                               {"run"},
-                                               {"run", "a.json", "b.json"},
-                                               {"run", "x.json", "--frobnicate"},
-                                               {"run", "x.json", "--threads", "0"},
-                                               {"run", "x.json", "--threads", "two"},
-                                               {"run", "x.json", "--threads"},
-                                               {"check", "x.json", "--vtk"},
-                                               {"run", "x.json", "--vtk=yes"}}) {
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{},
+        {"frobnicate"},
+        {"run"},
+        {"run", "a.json", "b.json"},
+        {"run", "x.json", "--frobnicate"},
+        {"run", "x.json", "--threads", "0"},
+        {"run", "x.json", "--threads", "two"},
+        {"run", "x.json", "--threads"},
+        {"check", "x.json", "--vtk"},
+        {"run", "x.json", "--vtk=yes"},
+        {"check", "x.json", "--ply"},
+        {"run", "x.json", "--surface-voxel", "0.5"},
+        {"run", "x.json", "--surface", "--surface-voxel", "0"},
+        {"run", "x.json", "--surface", "--surface-voxel", "fine"},
+        {"run", "x.json", "--surface", "--surface-smoothing", "9"}}) {
     const Outcome o = flotsam(args);
     EXPECT_EQ(o.code, 2) << "args: " << ::testing::PrintToString(args) << "\n" << o.err;
     expectErrorLines(o);
@@ -167,6 +175,20 @@ std::string meshScene(const std::string& shape, const std::string& extra) {
   "container": { "min": [0, 0, 0], "max": [0.6, 0.4, 0.3] },
   "bodies": [ { "name": "m", "shape": )" +
          shape + R"(, "position": [0.4, 0.1, 0.15])" + extra + " } ]\n}";
+}
+
+// A build without OpenVDB refuses --surface before it reads the scene:
+// exit 2, one line saying what to install, nothing written.
+TEST_F(FlotsamProgram, ExitsWith2OnSurfaceWhenTheBuildHasNoOpenVdb) {
+  if (flotsam::cli::surfaceReconstructionAvailable())
+    GTEST_SKIP() << "this build has OpenVDB: --surface runs (tests/cli/test_surface.cpp)";
+  write("tiny.json", kTinyScene);
+  const Outcome o = flotsam({"run", "tiny.json", "--out", "o", "--surface"});
+  EXPECT_EQ(o.code, 2);
+  expectErrorLines(o);
+  EXPECT_NE(o.err.find("--surface: this build of flotsam has no OpenVDB"), std::string::npos)
+      << o.err;
+  EXPECT_FALSE(fs::exists(m_dir / "o"));
 }
 
 TEST_F(FlotsamProgram, PrintsWhereTheTimeWentWithProfile) {

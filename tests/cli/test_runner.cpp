@@ -203,16 +203,35 @@ TEST(Runner, WritesVtkAndPngFramesWhenAsked) {
   const RunResult result = runScene(tinyScene({"simulation.output_fps=40"}), options);
   ASSERT_EQ(result.status, RunStatus::Ok) << result.message;
   const fs::path frames = options.outDir / "frames";
-  for (const char* name :
-       {"fluid_00000.vtu", "fluid_00002.vtu", "bodies_00000.vtu", "bodies_00002.vtu",
-        "frame_00000.png", "frame_00002.png", "fluid.pvd", "bodies.pvd"})
+  for (const char* name : {"fluid_00000.vtu", "fluid_00002.vtu", "boundary.vtu", "frame_00000.png",
+                           "frame_00002.png", "fluid.pvd"})
     EXPECT_TRUE(fs::exists(frames / name)) << name;
   EXPECT_FALSE(fs::exists(frames / "fluid_00003.vtu"));
+  // The walls are written once; a scene without moving bodies has no bodies frames.
+  for (const char* name : {"bodies_00000.vtu", "bodies.pvd"})
+    EXPECT_FALSE(fs::exists(frames / name)) << name;
   const auto pvd = readLines(frames / "fluid.pvd");
   EXPECT_EQ(
       std::count_if(pvd.begin(), pvd.end(),
                     [](const std::string& l) { return l.find("<DataSet") != std::string::npos; }),
       3);
+  fs::remove_all(options.outDir);
+}
+
+// Every kind of frame is opt-in: a run asking for none makes no frames
+// folder and never loads the surface module (OpenVDB and its libraries).
+// No test of this program asks for surfaces, so nothing else loads it.
+TEST(Runner, WritesNoFramesAndLoadsNoOpenVdbWhenNoFramesAreAsked) {
+  RunOptions options;
+  options.outDir = tempDir("no_frames");
+  options.threads = 1;
+  const RunResult result = runScene(tinyScene(), options);
+  ASSERT_EQ(result.status, RunStatus::Ok) << result.message;
+  EXPECT_TRUE(fs::exists(options.outDir / "fluid.csv"));
+  EXPECT_FALSE(fs::exists(options.outDir / "frames"));
+  const std::string maps = readText("/proc/self/maps");
+  EXPECT_EQ(maps.find("openvdb"), std::string::npos);
+  EXPECT_EQ(maps.find("flotsam_surface_vdb"), std::string::npos);
   fs::remove_all(options.outDir);
 }
 

@@ -12,7 +12,9 @@
 #include <flotsam/cli/scene.h>
 #include <flotsam/cli/world_builder.h>
 
+#include <flotsam/cli/surface_mesh.h>
 #include <atomic>
+
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -37,6 +39,14 @@ struct RunOptions {
   /// three.js, inlined into view.html; a run with `html` whose file cannot
   /// be read is refused as RunStatus::BadInput before anything is written.
   std::filesystem::path threeJs = kDefaultThreeJsPath;
+  /// Write frames/fluid_NNNNN.ply point clouds (binary PLY).
+  bool ply = false;
+  /// Write frames/surface_NNNNN.obj: the water surface (reconstructed with
+  /// `surfaceSettings`) and the bodies as meshes in their poses. Needs a
+  /// build with OpenVDB (surfaceReconstructionAvailable()).
+  bool surface = false;
+  /// How --surface reconstructs the water (voxel size and smoothing, in r).
+  SurfaceSettings surfaceSettings;
   /// Draw a progress bar on stderr (only when stderr is a terminal).
   bool progress = false;
   /// When not null: a flag a signal handler sets to the signal's number
