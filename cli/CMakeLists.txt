@@ -31,9 +31,10 @@ target_link_libraries(flotsam_scene
   PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB OpenMP::OpenMP_CXX)
 flotsam_set_warnings(flotsam_scene)
 
-add_executable(flotsam main.cpp command_line.cpp omp_wait_policy.cpp signals.cpp)
+add_executable(flotsam main.cpp command_line.cpp omp_wait_policy.cpp signals.cpp sweep.cpp
+  sweep_collect.cpp sweep_process.cpp)
 target_include_directories(flotsam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(flotsam PRIVATE flotsam::scene)
+target_link_libraries(flotsam PRIVATE flotsam::scene nlohmann_json::nlohmann_json)
 target_compile_definitions(flotsam PRIVATE FLOTSAM_VERSION="${PROJECT_VERSION}")
 set_target_properties(flotsam PROPERTIES
   OUTPUT_NAME flotsam

@@ -34,10 +34,23 @@ const char* usageText() {
          "  flotsam run SCENE.json [--out DIR] [--set KEY=VALUE]... [--threads N] [--vtk] [--png] "
          "[--quiet] [--profile]\n"
          "  flotsam check SCENE.json [--set KEY=VALUE]...\n"
+         "  flotsam sweep SCENE.json --vary KEY=V1,V2,... [--vary ...] --out DIR [--jobs N]\n"
+         "        [--threads N] [--expect NAME.COLUMN=VALUE]... [--within TOL]\n"
+         "        [--emit-jobs FILE] [--emit-slurm FILE] [--quiet]\n"
+         "  flotsam sweep --collect DIR [--expect NAME.COLUMN=VALUE]... [--within TOL]\n"
          "  flotsam --help | --version\n"
          "\n"
          "run     simulates the scene and writes fluid.csv, bodies.csv and summary.json\n"
          "check   validates the scene and prints what it holds; simulates nothing\n"
+         "sweep   runs the scene once per combination of the --vary values (each a run\n"
+         "        into DIR/<configuration>), then collects DIR/sweep.csv, sweep.png and\n"
+         "        sweep.txt: cost, and the difference from each solver/kernel family's\n"
+         "        finest run; run again, it resumes. --jobs N runs N at a time;\n"
+         "        --emit-jobs FILE writes one command per run for GNU parallel and\n"
+         "        --emit-slurm FILE a Slurm array script instead of running; --collect DIR\n"
+         "        gathers what has finished; --within TOL names the cheapest run whose\n"
+         "        bodies stay within TOL m of the reference; --expect boat.y=0.17 adds\n"
+         "        the difference of a last-frame value from a known answer\n"
          "\n"
          "  --out DIR          output folder (default out/<scene name>); created if missing\n"
          "  --set KEY=VALUE    override a scene value by its dotted path, e.g.\n"
@@ -75,20 +88,24 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
     result.value.reset();
     return result;
   };
-  if (args.empty()) return fail("no command given: expected run or check");
+  if (args.empty()) return fail("no command given: expected run, check or sweep");
 
   CommandLine cl;
   if (args[0] == "run")
     cl.command = Command::Run;
   else if (args[0] == "check")
     cl.command = Command::Check;
+  else if (args[0] == "sweep")
+    cl.command = Command::Sweep;
   else if (args[0] == "help")
     cl.command = Command::Help;
   else if (!args[0].empty() && args[0][0] == '-')
-    return fail("unknown option " + shown(args[0]) + ": expected the command run or check first");
+    return fail("unknown option " + shown(args[0]) +
+                ": expected the command run, check or sweep first");
   else
-    return fail("unknown command " + shown(args[0]) + " (expected run or check)");
-  if (cl.command == Command::Help) {
+    return fail("unknown command " + shown(args[0]) + " (expected run, check or sweep)");
+  if (cl.command == Command::Sweep) cl.sweepArgs.assign(args.begin() + 1, args.end());
+  if (cl.command == Command::Help || cl.command == Command::Sweep) {
     result.value = cl;
     return result;
   }

@@ -8,11 +8,13 @@
 namespace flotsam::cli {
 
 /// What the user asked for.
-enum class Command { Run, Check, Help, Version };
+enum class Command { Run, Check, Sweep, Help, Version };
 
 /// A parsed command line.
 struct CommandLine {
   Command command = Command::Help;
+  /// For Sweep: the arguments after `sweep`, parsed by sweep.h.
+  std::vector<std::string> sweepArgs;
   std::string scene;                   ///< the scene file, as given
   std::optional<std::string> outDir;   ///< --out
   std::vector<std::string> overrides;  ///< --set, in order

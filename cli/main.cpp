@@ -10,6 +10,7 @@
 #include "command_line.h"
 #include "omp_wait_policy.h"
 #include "signals.h"
+#include "sweep.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -233,6 +234,11 @@ int flotsamMain(int argc, const char* const* argv) {
       return checkScene(cl);
     case Command::Run:
       return runSceneCommand(cl);
+    case Command::Sweep: {
+      std::vector<const char*> args;
+      for (const std::string& a : cl.sweepArgs) args.push_back(a.c_str());
+      return sweepCommand(args);
+    }
   }
   return kExitFailure;
 }

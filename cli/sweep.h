@@ -1,0 +1,87 @@
+#pragma once
+// Private to the flotsam program: `flotsam sweep`, the Cartesian product of
+// scene variations, each configuration one ordinary `flotsam run` into its
+// own folder, then one collected table (README, "Sweeps").
+//
+// The sweep's folder holds sweep.json, the manifest: the scene, the
+// variations and every configuration with its --set strings, so that
+// `--collect DIR`, `--run-one DIR K` and the emitted job files work without
+// the command line that made it.
+
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace flotsam::cli {
+
+/// One `--vary KEY=V1,V2,...`: a scene key (the --set path) and its values,
+/// each as typed (JSON, or a bare string), in order.
+struct SweepVariation {
+  std::string key;
+  std::vector<std::string> values;
+};
+
+/// One configuration of a sweep: one run.
+struct SweepConfiguration {
+  /// Folder under the sweep's folder, e.g. `002_particle_radius-0.02_solver-dfsph`.
+  std::string dir;
+  /// The varied values, one per variation, as typed.
+  std::vector<std::string> values;
+  /// The `--set KEY=VALUE` strings of this run, one per variation.
+  std::vector<std::string> overrides;
+  /// Solver and kernel as the run uses them, e.g. `dfsph/cubic`: the runs of
+  /// one family are compared with that family's finest run.
+  std::string family;
+  /// How coarse the run is, compared lexicographically (smaller is finer):
+  /// particle radius (m), max density error, max divergence error, CFL,
+  /// dt_max (s), fixed_dt (s, 0 when adaptive).
+  std::vector<double> coarseness;
+};
+
+/// A sweep as sweep.json records it.
+struct SweepManifest {
+  std::filesystem::path scene;  ///< absolute path of the scene file
+  std::vector<SweepVariation> variations;
+  std::vector<SweepConfiguration> configurations;
+  /// OpenMP threads per run, ≥ 1.
+  int threads = 1;
+  /// Names of the scene's dynamic bodies (the ones compared over time).
+  std::vector<std::string> dynamicBodies;
+  /// Known answers, `BODY.COLUMN=VALUE` or `fluid.COLUMN=VALUE` (the last
+  /// frame's value of a bodies.csv / fluid.csv column).
+  std::vector<std::string> expect;
+  /// --within: the largest body position difference from the reference, m,
+  /// that the summary accepts; nullopt: no choice is named.
+  std::optional<double> within;
+};
+
+/// Splits `V1,V2,...` at the commas outside brackets and quotes, so that a
+/// value may be a JSON array (`[0,-9.81,0],[0,-1.62,0]`). Empty values are kept.
+[[nodiscard]] std::vector<std::string> splitSweepValues(const std::string& text);
+
+/// The configurations of `variations`, the last variation changing fastest.
+/// Family and coarseness are left empty (they need the scene read).
+[[nodiscard]] std::vector<SweepConfiguration> sweepProduct(
+    std::span<const SweepVariation> variations);
+
+/// sweep.json's text for `manifest`.
+[[nodiscard]] std::string manifestText(const SweepManifest& manifest);
+/// Reads `dir`/sweep.json; nullopt and a message in `error` when it is
+/// missing or malformed.
+[[nodiscard]] std::optional<SweepManifest> readManifest(const std::filesystem::path& dir,
+                                                        std::string& error);
+
+/// `flotsam sweep ...` with argv[2..argc) as its arguments; returns the exit code.
+[[nodiscard]] int sweepCommand(std::span<const char* const> args);
+
+/// --collect: writes sweep.csv, sweep.png (when gnuplot is there) and
+/// sweep.txt into `dir` from whatever runs have finished, and prints the
+/// summary unless `quiet`. `expect` and `within`, when given, replace the
+/// manifest's. Returns the exit code (0; 1 when nothing could be written).
+[[nodiscard]] int collectSweep(const std::filesystem::path& dir,
+                               const std::vector<std::string>& expect, std::optional<double> within,
+                               bool quiet);
+
+}  // namespace flotsam::cli
