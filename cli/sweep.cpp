@@ -12,10 +12,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -249,6 +255,28 @@ bool checkConfigurations(SweepManifest& manifest, const std::string& sceneArg) {
   return lines.empty();
 }
 
+// Holds DIR/.sweep.lock for the rest of the process (closed at exit), so
+// that two sweeps never run into one folder; the runs lock their own.
+bool lockSweepFolder(const std::filesystem::path& dir) {
+  const std::filesystem::path path = dir / ".sweep.lock";
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  if (fd < 0) {
+    std::fprintf(stderr, "error: cannot create %s: %s\n", path.string().c_str(),
+                 std::strerror(errno));
+    return false;
+  }
+  while (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    if (errno == EINTR) continue;
+    std::fprintf(stderr,
+                 "error: the sweep folder %s is in use by another sweep: wait for it to end or "
+                 "give this one another --out\n",
+                 dir.string().c_str());
+    ::close(fd);
+    return false;
+  }
+  return true;
+}
+
 bool writeText(const std::filesystem::path& path, const std::string& text) {
   std::string error;
   if (writeFileAtomically(path, text, error)) return true;
@@ -341,6 +369,7 @@ int sweepCreate(const SweepArgs& a) {
                  ec.message().c_str());
     return kExitFailure;
   }
+  if (!lockSweepFolder(dir)) return kExitFailure;
   if (std::filesystem::exists(dir / "sweep.json")) {
     std::string error;
     const std::optional<SweepManifest> old = readManifest(dir, error);

@@ -56,3 +56,16 @@ flotsam_add_test(test_hostile_scenes physics flotsam::scene test_hostile_scenes.
 target_compile_definitions(test_hostile_scenes PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>"
   FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 add_dependencies(test_hostile_scenes flotsam)
+
+# flotsam sweep: the collected table on a hand-written sweep folder whose
+# differences are known exactly.
+flotsam_add_test(test_sweep_collect unit flotsam::scene test_sweep_collect.cpp)
+target_compile_definitions(test_sweep_collect PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
+add_dependencies(test_sweep_collect flotsam)
+# flotsam sweep end to end: the same table locally, through GNU parallel and
+# as a Slurm array on a single-node cluster the test starts (as root); a
+# stopped sweep resumed; bad --vary values. Seconds each (Slurm's ~10 s).
+flotsam_add_test(test_sweep regression flotsam::scene test_sweep.cpp)
+target_compile_definitions(test_sweep PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>"
+  FLOTSAM_SLURM_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/single_node_slurm.sh")
+add_dependencies(test_sweep flotsam)

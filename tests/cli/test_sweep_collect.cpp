@@ -1,0 +1,217 @@
+// `flotsam sweep --collect` on a sweep folder written by hand, whose
+// differences from the reference are known exactly: a body offset by a
+// 3-4-5 triangle, turned by 10°, pushed by a 3-4-5 load; a fluid with more
+// kinetic energy and a higher surface; a run at other frame times whose
+// samples lie on the reference's path; a finer run that diverged (not the
+// reference) and one that never ran.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#ifndef FLOTSAM_EXE
+#error "FLOTSAM_EXE must name the flotsam binary"
+#endif
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// The table prints 9 significant digits; values of order 1 agree to this.
+constexpr double kPrinted = 1e-8;
+
+struct Frame {
+  double t;
+  double x, y, z;
+  double angleDeg;  // about z
+  double fx, fy, fz;
+  double ke, maxY;
+};
+
+std::string readText(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream ss(line);
+  for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+  if (!line.empty() && line.back() == ',') cells.emplace_back();
+  return cells;
+}
+
+// sweep.csv as dir → column → text.
+std::map<std::string, std::map<std::string, std::string>> readTable(const fs::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = split(line);
+  std::map<std::string, std::map<std::string, std::string>> table;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = split(line);
+    EXPECT_EQ(cells.size(), header.size()) << line;
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
+    table[row["dir"]] = row;
+  }
+  return table;
+}
+
+class SweepCollect : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    m_dir =
+        fs::temp_directory_path() / ("flotsam_test_sweep_collect_" + std::to_string(::getpid()));
+    fs::remove_all(m_dir);
+    fs::create_directories(m_dir);
+  }
+  void TearDown() override { fs::remove_all(m_dir); }
+
+  void writeRun(const std::string& name, const std::string& status, double wall,
+                const std::vector<Frame>& frames) const {
+    const fs::path d = m_dir / name;
+    fs::create_directories(d);
+    std::ofstream(d / "summary.json")
+        << "{\"status\": \"" << status << "\", \"wall_seconds\": " << wall
+        << ", \"simulated_seconds\": 0.04, \"steps\": 10, \"avg_solver_iterations\": 3,"
+           " \"avg_density_error\": 0.001, \"max_density_error\": 0.01, \"fluid_particles\": "
+           "100}\n";
+    std::ofstream(d / "resources.json") << "{\"exit_code\": 0, \"peak_rss_kb\": 2048}\n";
+    std::ofstream bodies(d / "bodies.csv");
+    bodies << "time,name,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz,fx,fy,fz,tx,ty,tz\n";
+    std::ofstream fluid(d / "fluid.csv");
+    fluid << "time,step,dt,fluid_particles,boundary_particles,avg_density_error,max_density_error,"
+             "solver_iterations,max_speed,kinetic_energy,min_x,min_y,min_z,max_x,max_y,max_z\n";
+    bodies.precision(17);
+    fluid.precision(17);
+    for (const Frame& f : frames) {
+      const double half = f.angleDeg * std::numbers::pi / 360;
+      bodies << f.t << ",box," << f.x << "," << f.y << "," << f.z << ",0,0," << std::sin(half)
+             << "," << std::cos(half) << ",0,0,0,0,0,0," << f.fx << "," << f.fy << "," << f.fz
+             << ",0,0,0\n";
+      fluid << f.t << ",1,0.001,100,50,0.001,0.01,3,0.1," << f.ke << ",0,0,0,1," << f.maxY
+            << ",0.5\n";
+    }
+  }
+
+  fs::path m_dir;
+};
+
+TEST_F(SweepCollect, MeasuresKnownDifferencesFromTheFinestRunThatFinishedOk) {
+  // Configurations: e finest but diverged; a the reference; b offset; c at
+  // other frame times on a's path; d never ran.
+  std::ofstream(m_dir / "sweep.json") << R"({
+  "flotsam_sweep": 1, "scene": "/nowhere/scene.json", "threads": 1,
+  "variations": [ { "key": "simulation.particle_radius", "values": ["0.005", "0.01", "0.02", "0.03", "0.04"] } ],
+  "dynamic_bodies": ["box"], "expect": [], "within": null,
+  "configurations": [
+    { "dir": "e", "values": ["0.005"], "set": ["simulation.particle_radius=0.005"], "family": "dfsph/cubic", "coarseness": [0.005, 0.001, 0.001, 0.4, 0.005, 0] },
+    { "dir": "a", "values": ["0.01"], "set": ["simulation.particle_radius=0.01"], "family": "dfsph/cubic", "coarseness": [0.01, 0.001, 0.001, 0.4, 0.005, 0] },
+    { "dir": "b", "values": ["0.02"], "set": ["simulation.particle_radius=0.02"], "family": "dfsph/cubic", "coarseness": [0.02, 0.001, 0.001, 0.4, 0.005, 0] },
+    { "dir": "c", "values": ["0.03"], "set": ["simulation.particle_radius=0.03"], "family": "dfsph/cubic", "coarseness": [0.03, 0.001, 0.001, 0.4, 0.005, 0] },
+    { "dir": "d", "values": ["0.04"], "set": ["simulation.particle_radius=0.04"], "family": "dfsph/cubic", "coarseness": [0.04, 0.001, 0.001, 0.4, 0.005, 0] }
+  ]
+})";
+  // The reference: moving along x at 1 m/s and turning at 100 °/s.
+  const auto path = [](double t) {
+    return Frame{t, 0.1 + t, 0.2, 0.3, 100 * t, 0, 5, 0, 1.0, 0.2};
+  };
+  std::vector<Frame> ref, offset, between, wild;
+  for (double t : {0.0, 0.02, 0.04}) ref.push_back(path(t));
+  offset = ref;
+  for (std::size_t i = 1; i < offset.size(); ++i) {
+    offset[i].x += 0.003;
+    offset[i].y += 0.004;
+    offset[i].fx += 3;
+    offset[i].fy += 4;
+  }
+  offset[2].angleDeg += 10;
+  for (Frame& f : offset) {
+    f.ke += 0.5;
+    f.maxY += 0.01;
+  }
+  for (double t : {0.01, 0.03}) between.push_back(path(t));
+  wild = ref;
+  for (Frame& f : wild) f.x += 1;
+  writeRun("e", "diverged", 40, wild);
+  writeRun("a", "ok", 0.4, ref);      // 10 wall s per simulated s
+  writeRun("b", "ok", 0.04, offset);  // 1
+  writeRun("c", "ok", 0.2, between);  // 5
+
+  // Without gnuplot on the PATH: the table and the summary still come, and say why no plot.
+  const std::string noPlot = "PATH=/nonexistent ";
+  const std::string cmd = noPlot + FLOTSAM_EXE + " sweep --collect " + m_dir.string() +
+                          " --within 0.006 --expect box.y=0.2 > " + (m_dir / "out.txt").string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  auto table = readTable(m_dir / "sweep.csv");
+  ASSERT_EQ(table.size(), 5u);
+  const auto value = [&](const std::string& dir, const std::string& column) {
+    return std::strtod(table[dir][column].c_str(), nullptr);
+  };
+  for (const char* dir : {"a", "b", "c", "e"}) EXPECT_EQ(table[dir]["reference"], "a") << dir;
+  EXPECT_EQ(table["e"]["status"], "diverged");
+  EXPECT_EQ(table["d"]["status"], "missing");
+  EXPECT_EQ(table["d"]["pos_max_m"], "");
+
+  // a against itself: nothing.
+  for (const char* c :
+       {"pos_max_m", "rot_max_deg", "force_rms_n", "bounds_max_m", "kinetic_energy_rms_j"})
+    EXPECT_EQ(value("a", c), 0) << c;
+  // b: 5 mm at two frames of three, 10° at one, 5 N at two, +0.5 J, +1 cm.
+  EXPECT_NEAR(value("b", "pos_max_m"), 0.005, kPrinted);
+  EXPECT_NEAR(value("b", "pos_rms_m"), 0.005 * std::sqrt(2.0 / 3), kPrinted);
+  EXPECT_NEAR(value("b", "rot_max_deg"), 10, kPrinted);
+  EXPECT_NEAR(value("b", "rot_rms_deg"), 10 / std::sqrt(3.0), kPrinted);
+  EXPECT_NEAR(value("b", "force_rms_n"), 5 * std::sqrt(2.0 / 3), kPrinted);
+  EXPECT_NEAR(value("b", "kinetic_energy_rms_j"), 0.5, kPrinted);
+  EXPECT_NEAR(value("b", "bounds_max_m"), 0.01, kPrinted);
+  EXPECT_NEAR(value("b", "box.pos_max_m"), 0.005, kPrinted);
+  // c: between a's frames, on a's path (position linear, and the
+  // normalised mean of two quaternions is the rotation halfway).
+  EXPECT_NEAR(value("c", "pos_max_m"), 0, kPrinted);
+  EXPECT_NEAR(value("c", "rot_max_deg"), 0, 1e-6);
+  // Cost: wall s per simulated s.
+  EXPECT_NEAR(value("b", "wall_s_per_sim_s"), 1, kPrinted);
+  EXPECT_NEAR(value("b", "peak_rss_mb"), 2, kPrinted);
+  // The known answer: the last frame's y.
+  EXPECT_NEAR(value("b", "expect.box.y_err"), 0.004, kPrinted);
+  EXPECT_NEAR(value("c", "expect.box.y_err"), 0, kPrinted);
+
+  // Within 6 mm the cheapest is b (1 wall s per simulated s); within 4 mm, c (5).
+  EXPECT_NE(readText(m_dir / "sweep.txt")
+                .find("cheapest within 0.006 m of its reference (pos_max_m): b,"),
+            std::string::npos)
+      << readText(m_dir / "sweep.txt");
+  EXPECT_NE(readText(m_dir / "sweep.txt").find("gnuplot not found"), std::string::npos);
+  EXPECT_FALSE(fs::exists(m_dir / "sweep.png"));
+  ASSERT_EQ(std::system(
+                (noPlot + FLOTSAM_EXE + " sweep --collect " + m_dir.string() + " --within 0.004 -q")
+                    .c_str()),
+            0);
+  EXPECT_NE(readText(m_dir / "sweep.txt").find("(pos_max_m): c,"), std::string::npos)
+      << readText(m_dir / "sweep.txt");
+}
+
+TEST_F(SweepCollect, RefusesAFolderThatHoldsNoSweep) {
+  const std::string cmd = std::string(FLOTSAM_EXE) + " sweep --collect " + m_dir.string() + " 2> " +
+                          (m_dir / "err").string();
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_NE(readText(m_dir / "err").find("sweep.json"), std::string::npos);
+}
+
+}  // namespace
