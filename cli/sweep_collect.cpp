@@ -279,6 +279,14 @@ std::string num(std::optional<double> v) {
   return buf;
 }
 
+// Three significant digits, for the summary's reader.
+std::string shortNum(std::optional<double> v) {
+  if (!v || !std::isfinite(*v)) return "?";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", *v);
+  return buf;
+}
+
 bool isFinished(const std::string& status) { return status == "ok" || status == "diverged"; }
 
 // One row of the table, as numbers where the plot and the summary need them.
@@ -563,9 +571,10 @@ int collectSweep(const std::filesystem::path& dir, const std::vector<std::string
   for (const std::string& fam : families) {
     const auto ref = reference.find(fam);
     text << "  reference of " << fam << ": "
-         << (ref == reference.end() ? std::string("none (no run of it finished ok)")
-                                    : m.configurations[ref->second].dir + ", cost " +
-                                          num(rows[ref->second].cost) + " wall s per simulated s")
+         << (ref == reference.end()
+                 ? std::string("none (no run of it finished ok)")
+                 : m.configurations[ref->second].dir + ", cost " +
+                       shortNum(rows[ref->second].cost) + " wall s per simulated s")
          << "\n";
   }
   const std::string measure = hasBodies ? "pos_max_m" : "bounds_max_m";
@@ -579,8 +588,8 @@ int collectSweep(const std::filesystem::path& dir, const std::vector<std::string
     }
     if (best)
       text << "  cheapest within " << num(*within) << " m of its reference (" << measure
-           << "): " << m.configurations[best->index].dir << ", cost " << num(best->cost)
-           << " wall s per simulated s, " << measure << " " << num(best->error.at(measure))
+           << "): " << m.configurations[best->index].dir << ", cost " << shortNum(best->cost)
+           << " wall s per simulated s, " << measure << " " << shortNum(best->error.at(measure))
            << (best->isReference ? " (a family's reference)" : "") << "\n";
     else
       text << "  no finished run is within " << num(*within) << " m (" << measure << ")\n";
