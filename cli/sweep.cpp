@@ -37,6 +37,7 @@ using OrderedJson = nlohmann::ordered_json;
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitBadInput = 2;
+constexpr int kExitDiverged = 3;
 // More runs than this in one sweep is a typo in a --vary, not a study.
 constexpr std::size_t kMaxConfigurations = 100000;
 // As `flotsam run --threads`: more is a typo, not a machine.
@@ -327,7 +328,9 @@ int sweepRunOne(const SweepArgs& a) {
   const std::size_t index[] = {a.runOneIndex};
   const SweepRunReport report = runSweepConfigurations(*m, dir, index, 1, a.quiet);
   if (report.signal != 0) return 128 + report.signal;
-  return report.lastExitCode;
+  // A diverged run is a finished result of the sweep (its row says so), not
+  // a failed job for parallel or Slurm to retry or report.
+  return report.lastExitCode == kExitDiverged ? kExitOk : report.lastExitCode;
 }
 
 int sweepCreate(const SweepArgs& a) {

@@ -62,11 +62,17 @@ std::string readText(const fs::path& path) {
   return ss.str();
 }
 
+// CSV cells, a quoted cell (a JSON array's commas) kept whole, quotes and all.
 std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> cells;
-  std::stringstream ss(line);
-  for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
-  if (!line.empty() && line.back() == ',') cells.emplace_back();
+  std::vector<std::string> cells(1);
+  bool quoted = false;
+  for (char c : line) {
+    if (c == '"') quoted = !quoted;
+    if (c == ',' && !quoted)
+      cells.emplace_back();
+    else
+      cells.back() += c;
+  }
   return cells;
 }
 
@@ -327,6 +333,38 @@ TEST_F(Sweep, RefusesABadVaryWithExitTwoAndTheLinesSetGivesBeforeRunningAny) {
     EXPECT_EQ(o.err.find("error: "), 0u) << o.err;
     EXPECT_FALSE(fs::exists(m_dir / "bad"));
   }
+}
+
+}  // namespace
+
+namespace {
+
+TEST_F(Sweep, CountsADivergedRunAsAFinishedResultAndItsRowSaysSo) {
+  // A 1 kg/m³ box under water, coupled weakly, is thrown out of the scene
+  // (as in RunFaults): exit 3 for `flotsam run`, a row for the sweep.
+  const std::vector<std::string> vary = {
+      "--vary", "bodies.0.density=500,1",   "--vary",    "bodies.0.position=[0.15,0.08,0.1]",
+      "--vary", "simulation.coupling=weak", "--threads", "1",
+      "--quiet"};
+  std::vector<std::string> local = {"sweep", "tiny.json", "--out", "local"};
+  local.insert(local.end(), vary.begin(), vary.end());
+  const Outcome o = flotsam(local, "local");
+  EXPECT_EQ(o.code, 0) << o.err;
+  const auto table = resultsOf(m_dir / "local" / "sweep.csv");
+  ASSERT_EQ(table.size(), 3u);
+  EXPECT_EQ(column(table, 1, "status"), "ok");
+  EXPECT_EQ(column(table, 2, "status"), "diverged");
+  EXPECT_EQ(column(table, 2, "bodies.0.position"), "\"[0.15,0.08,0.1]\"");
+  // The emitted job for it ends 0 too: parallel and Slurm see a finished job.
+  std::vector<std::string> emitted = {"sweep", "tiny.json",   "--out",
+                                      "jobs",  "--emit-jobs", "j.txt"};
+  emitted.insert(emitted.end(), vary.begin(), vary.end());
+  ASSERT_EQ(flotsam(emitted, "emit").code, 0);
+  EXPECT_EQ(flotsam({"sweep", "--run-one", "jobs", "1", "--quiet"}, "one").code, 0);
+  EXPECT_NE(readText(m_dir / "jobs" / "001_density-1_position-_0.15_0.08_0.1__coupling-weak" /
+                     "summary.json")
+                .find("\"diverged\""),
+            std::string::npos);
 }
 
 }  // namespace
