@@ -39,7 +39,7 @@ constexpr int kExitFailure = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitDiverged = 3;
 // More runs than this in one sweep is a typo in a --vary, not a study.
-constexpr std::size_t kMaxConfigurations = 100000;
+constexpr std::size_t kMaxConfigurations = 10000;
 // As `flotsam run --threads`: more is a typo, not a machine.
 constexpr int kMaxThreads = 4096;
 // Version of sweep.json's layout.
