@@ -270,11 +270,16 @@ TEST_F(Sweep, GivesTheSameTableAsASlurmArrayAsLocally) {
 }
 
 TEST_F(Sweep, RunsOnlyTheMissingConfigurationsWhenResumedAfterBeingStopped) {
-  std::vector<std::string> args = sweepArgs("resumed");
-  args.insert(args.end(), {"--jobs", "1"});
+  // The second run simulates 40 times longer than the first (about half a
+  // second), so the stop lands in it with room to spare on a loaded machine.
+  const std::vector<std::string> args = {"sweep",     "tiny.json",
+                                         "--out",     "resumed",
+                                         "--vary",    "simulation.solver=dfsph,wcsph",
+                                         "--vary",    "simulation.duration=0.05,2",
+                                         "--threads", "1",
+                                         "--jobs",    "1"};
   const pid_t pid = start(args, "first");
   // Stop it as soon as one run has finished: the next is under way.
-  std::vector<fs::path> runs;
   const auto finishedNow = [&] {
     std::map<fs::path, std::string> done;
     std::error_code ec;
