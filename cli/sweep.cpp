@@ -96,6 +96,7 @@ struct SweepArgs {
   int threads = 0;  // 0: not given
   std::optional<double> within;
   std::vector<std::string> expect;
+  std::vector<std::string> expectCurves;
   std::optional<std::string> emitJobs;
   std::optional<std::string> emitSlurm;
   std::optional<std::string> collectDir;
@@ -107,9 +108,10 @@ struct SweepArgs {
 const char* sweepUsage() {
   return "usage:\n"
          "  flotsam sweep SCENE.json --vary KEY=V1,V2,... [--vary ...] --out DIR [--jobs N]\n"
-         "        [--threads N] [--expect NAME.COLUMN=VALUE]... [--within TOL] [--quiet]\n"
+         "        [--threads N] [--expect NAME.COLUMN[@T0:T1]=VALUE]...\n"
+         "        [--expect-curve NAME.COLUMN=FILE]... [--within TOL] [--quiet]\n"
          "        [--emit-jobs FILE] [--emit-slurm FILE]\n"
-         "  flotsam sweep --collect DIR [--expect NAME.COLUMN=VALUE]... [--within TOL]\n";
+         "  flotsam sweep --collect DIR [--expect ...]... [--expect-curve ...]... [--within TOL]\n";
 }
 
 // Parses the arguments after `sweep`; an error message (no "error: ") or empty.
@@ -175,6 +177,12 @@ std::string parseSweepArgs(std::span<const char* const> argv, SweepArgs& out) {
       out.within = tol;
     } else if (name == "--expect") {
       out.expect.push_back(v);
+    } else if (name == "--expect-curve") {
+      // The file as an absolute path: the manifest is read from elsewhere.
+      const std::size_t eq = v.find('=');
+      out.expectCurves.push_back(eq == std::string::npos || eq + 1 == v.size()
+                                     ? v
+                                     : v.substr(0, eq + 1) + absolute(v.substr(eq + 1)).string());
     } else if (name == "--emit-jobs") {
       out.emitJobs = v;
     } else if (name == "--emit-slurm") {
@@ -195,19 +203,8 @@ std::string parseSweepArgs(std::span<const char* const> argv, SweepArgs& out) {
   return {};
 }
 
-// The `NAME.COLUMN=VALUE` of an --expect, or its problem.
-std::string checkExpect(const std::string& text, const Scene& scene) {
-  const std::size_t eq = text.find('=');
-  const std::size_t dot = text.rfind('.', eq);
-  if (eq == std::string::npos || dot == std::string::npos || dot == 0)
-    return "expected NAME.COLUMN=VALUE (a body's name or fluid, a CSV column, a number)";
-  const std::string who = text.substr(0, dot), column = text.substr(dot + 1, eq - dot - 1);
-  const std::string valueText = text.substr(eq + 1);
-  double value = 0;
-  const auto r = std::from_chars(valueText.data(), valueText.data() + valueText.size(), value);
-  if (valueText.empty() || r.ec != std::errc() || r.ptr != valueText.data() + valueText.size() ||
-      !std::isfinite(value))
-    return "expected a number after '=', got \"" + valueText + "\"";
+// Whether NAME.COLUMN names a column of the scene's outputs; its problem otherwise.
+std::string checkSeries(const std::string& who, const std::string& column, const Scene& scene) {
   const bool fluid = who == "fluid";
   const std::string_view header = fluid ? kFluidCsvHeader : kBodiesCsvHeader;
   bool known = false;
@@ -222,6 +219,29 @@ std::string checkExpect(const std::string& text, const Scene& scene) {
                              [&](const BodySettings& b) { return b.name == who; }))
     return "no body named \"" + who + "\" in the scene (or \"fluid\" for fluid.csv)";
   return {};
+}
+
+// The problem of an --expect, or empty.
+std::string checkExpect(const std::string& text, const Scene& scene) {
+  std::string problem;
+  const std::optional<SweepExpect> e = parseSweepExpect(text, problem);
+  return e ? checkSeries(e->name, e->column, scene) : problem;
+}
+
+// The problem of an --expect-curve (its file read), or empty.
+std::string checkCurve(const std::string& text, const Scene& scene) {
+  std::string problem;
+  const std::optional<SweepCurve> c = parseSweepCurve(text, problem);
+  return c ? checkSeries(c->name, c->column, scene) : problem;
+}
+
+std::optional<double> parseReal(std::string_view text) {
+  double value = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size() ||
+      !std::isfinite(value))
+    return std::nullopt;
+  return value;
 }
 
 // Reads every configuration's scene and fills in its family and coarseness.
@@ -246,10 +266,14 @@ bool checkConfigurations(SweepManifest& manifest, const std::string& sceneArg) {
                     sim.dtMax,          sim.fixedDt.value_or(0.0)};
     for (const BodySettings& b : scene.bodies)
       if (b.dynamic && dynamic.insert(b.name).second) manifest.dynamicBodies.push_back(b.name);
-    if (first)
+    if (first) {
       for (const std::string& e : manifest.expect)
         if (const std::string problem = checkExpect(e, scene); !problem.empty())
           add("error: --expect " + e + ": " + problem);
+      for (const std::string& e : manifest.expectCurves)
+        if (const std::string problem = checkCurve(e, scene); !problem.empty())
+          add("error: --expect-curve " + e + ": " + problem);
+    }
     first = false;
   }
   for (const std::string& line : lines) std::fprintf(stderr, "%s\n", line.c_str());
@@ -358,6 +382,7 @@ int sweepCreate(const SweepArgs& a) {
   m.variations = a.variations;
   m.configurations = sweepProduct(m.variations);
   m.expect = a.expect;
+  m.expectCurves = a.expectCurves;
   m.within = a.within;
   const int hardware = std::max(1, int(std::thread::hardware_concurrency()));
   m.threads = a.threads > 0 ? a.threads : std::max(1, hardware / a.jobs);
@@ -431,12 +456,108 @@ int sweepCreate(const SweepArgs& a) {
   if (!a.quiet)
     std::fprintf(stderr, "sweep: %zu run, %zu finished earlier and skipped, %zu failed\n",
                  report.ran, report.skipped, report.failed);
-  const int collected = collectSweep(dir, {}, std::nullopt, a.quiet);
+  const int collected = collectSweep(dir, {}, {}, std::nullopt, a.quiet);
   if (report.failed > 0) return kExitFailure;
   return collected;
 }
 
 }  // namespace
+
+std::optional<SweepExpect> parseSweepExpect(const std::string& text, std::string& problem) {
+  const std::size_t eq = text.find('=');
+  if (eq == std::string::npos) {
+    problem = "expected NAME.COLUMN=VALUE or NAME.COLUMN@T0:T1=VALUE (a body's name or fluid, a "
+              "CSV column, a window in s, a number)";
+    return std::nullopt;
+  }
+  SweepExpect e;
+  e.label = text.substr(0, eq);
+  const std::size_t at = e.label.find('@');
+  const std::string series = e.label.substr(0, at);
+  const std::size_t dot = series.rfind('.');
+  if (dot == std::string::npos || dot == 0 || dot + 1 == series.size()) {
+    problem = "expected NAME.COLUMN before '=' (a body's name or fluid, a CSV column), got \"" +
+              series + "\"";
+    return std::nullopt;
+  }
+  e.name = series.substr(0, dot);
+  e.column = series.substr(dot + 1);
+  if (at != std::string::npos) {
+    const std::string window = e.label.substr(at + 1);
+    const std::size_t colon = window.find(':');
+    const std::optional<double> t0 =
+        colon == std::string::npos ? std::nullopt : parseReal(window.substr(0, colon));
+    const std::optional<double> t1 =
+        colon == std::string::npos ? std::nullopt : parseReal(window.substr(colon + 1));
+    if (!t0 || !t1 || *t0 > *t1) {
+      problem = "expected a window T0:T1 in s with T0 <= T1 after '@', got \"" + window + "\"";
+      return std::nullopt;
+    }
+    e.window = std::make_pair(*t0, *t1);
+  }
+  const std::optional<double> value = parseReal(std::string_view(text).substr(eq + 1));
+  if (!value) {
+    problem = "expected a number after '=', got \"" + text.substr(eq + 1) + "\"";
+    return std::nullopt;
+  }
+  e.value = *value;
+  return e;
+}
+
+std::optional<SweepCurve> parseSweepCurve(const std::string& text, std::string& problem) {
+  const std::size_t eq = text.find('=');
+  const std::string series = text.substr(0, eq);
+  const std::size_t dot = series.rfind('.');
+  if (eq == std::string::npos || eq + 1 == text.size() || dot == std::string::npos || dot == 0 ||
+      dot + 1 == series.size()) {
+    problem = "expected NAME.COLUMN=FILE (a body's name or fluid, a CSV column, a CSV file of "
+              "time,value rows)";
+    return std::nullopt;
+  }
+  SweepCurve c;
+  c.name = series.substr(0, dot);
+  c.column = series.substr(dot + 1);
+  c.label = series;
+  c.file = text.substr(eq + 1);
+  std::ifstream in(c.file);
+  if (!in) {
+    problem = c.file.string() + ": cannot read it";
+    return std::nullopt;
+  }
+  // A curve longer than this is not a measured reference but a mistake.
+  constexpr std::size_t kMaxCurvePoints = 1000000;
+  std::string line;
+  std::getline(in, line);  // the header
+  for (std::size_t number = 2; std::getline(in, line); ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    const std::size_t comma = line.find(',');
+    const std::optional<double> t =
+        comma == std::string::npos ? std::nullopt : parseReal(line.substr(0, comma));
+    const std::optional<double> v =
+        comma == std::string::npos ? std::nullopt : parseReal(line.substr(comma + 1));
+    const auto where = [&] { return c.file.string() + ": line " + std::to_string(number) + ": "; };
+    if (!t || !v) {
+      problem = where() + "expected time,value (two numbers), got \"" + line + "\"";
+      return std::nullopt;
+    }
+    if (!c.time.empty() && *t <= c.time.back()) {
+      problem = where() + "times must increase, got " + line.substr(0, comma) + " after a later one";
+      return std::nullopt;
+    }
+    if (c.time.size() >= kMaxCurvePoints) {
+      problem = where() + "more than " + std::to_string(kMaxCurvePoints) + " points";
+      return std::nullopt;
+    }
+    c.time.push_back(*t);
+    c.value.push_back(*v);
+  }
+  if (c.time.empty()) {
+    problem = c.file.string() + ": no time,value rows after the header";
+    return std::nullopt;
+  }
+  return c;
+}
 
 std::vector<std::string> splitSweepValues(const std::string& text) {
   std::vector<std::string> out;
@@ -507,6 +628,7 @@ std::string manifestText(const SweepManifest& m) {
   j["variations"] = std::move(variations);
   j["dynamic_bodies"] = m.dynamicBodies;
   j["expect"] = m.expect;
+  j["expect_curves"] = m.expectCurves;
   j["within"] = m.within ? OrderedJson(*m.within) : OrderedJson(nullptr);
   OrderedJson configurations = OrderedJson::array();
   for (const SweepConfiguration& c : m.configurations)
@@ -539,6 +661,9 @@ std::optional<SweepManifest> readManifest(const std::filesystem::path& dir, std:
           {v.at("key").get<std::string>(), v.at("values").get<std::vector<std::string>>()});
     m.dynamicBodies = j.at("dynamic_bodies").get<std::vector<std::string>>();
     m.expect = j.at("expect").get<std::vector<std::string>>();
+    // Optional: manifests written before known curves have none.
+    if (j.contains("expect_curves"))
+      m.expectCurves = j.at("expect_curves").get<std::vector<std::string>>();
     if (const OrderedJson& w = j.at("within"); w.is_number()) m.within = w.get<double>();
     for (const OrderedJson& c : j.at("configurations")) {
       SweepConfiguration cfg;
@@ -573,7 +698,7 @@ int sweepCommand(std::span<const char* const> args) {
       std::fprintf(stderr, "error: sweep: --collect DIR takes no scene and no --vary\n");
       return kExitBadInput;
     }
-    return collectSweep(absolute(*a.collectDir), a.expect, a.within, a.quiet);
+    return collectSweep(absolute(*a.collectDir), a.expect, a.expectCurves, a.within, a.quiet);
   }
   return sweepCreate(a);
 }

@@ -49,13 +49,51 @@ struct SweepManifest {
   int threads = 1;
   /// Names of the scene's dynamic bodies (the ones compared over time).
   std::vector<std::string> dynamicBodies;
-  /// Known answers, `BODY.COLUMN=VALUE` or `fluid.COLUMN=VALUE` (the last
-  /// frame's value of a bodies.csv / fluid.csv column).
+  /// Known answers as typed, `NAME.COLUMN[@T0:T1]=VALUE` (SweepExpect).
   std::vector<std::string> expect;
+  /// Known curves, `NAME.COLUMN=FILE` with FILE absolute (SweepCurve).
+  std::vector<std::string> expectCurves;
   /// --within: the largest body position difference from the reference, m,
   /// that the summary accepts; nullopt: no choice is named.
   std::optional<double> within;
 };
+
+/// One known answer, `--expect NAME.COLUMN=VALUE` or
+/// `--expect NAME.COLUMN@T0:T1=VALUE`: NAME is a body's name (a bodies.csv
+/// column) or `fluid` (a fluid.csv column). Without a window the run's
+/// last-frame value is compared with VALUE; with one, the mean of its
+/// frames with T0 ≤ time ≤ T1 (s), e.g. a floating body's height once it
+/// has settled.
+struct SweepExpect {
+  std::string name;    ///< a body's name, or "fluid"
+  std::string column;  ///< a column of bodies.csv or fluid.csv
+  /// [T0, T1] in s, T0 ≤ T1; nullopt: the last frame.
+  std::optional<std::pair<double, double>> window;
+  double value = 0;   ///< the known answer, in the column's unit
+  std::string label;  ///< the text before '=', e.g. "brick.y@1:1.5"
+};
+
+/// Parses an --expect; nullopt and the problem in `problem` when malformed.
+/// Does not check that the name and column exist.
+[[nodiscard]] std::optional<SweepExpect> parseSweepExpect(const std::string& text,
+                                                          std::string& problem);
+
+/// A known curve, `--expect-curve NAME.COLUMN=FILE`: FILE is a CSV with a
+/// header line, then `time,value` rows (s, the column's unit) with times
+/// increasing. Each run's column, interpolated linearly between its frames,
+/// is compared at the curve's times inside the run's time range.
+struct SweepCurve {
+  std::string name;    ///< a body's name, or "fluid"
+  std::string column;  ///< a column of bodies.csv or fluid.csv
+  std::filesystem::path file;
+  std::vector<double> time, value;  ///< the curve's points, ≥ 1
+  std::string label;                ///< "NAME.COLUMN"
+};
+
+/// Parses an --expect-curve and reads its file; nullopt and the problem in
+/// `problem` (naming the file and line) when either is malformed.
+[[nodiscard]] std::optional<SweepCurve> parseSweepCurve(const std::string& text,
+                                                        std::string& problem);
 
 /// Splits `V1,V2,...` at the commas outside brackets and quotes, so that a
 /// value may be a JSON array (`[0,-9.81,0],[0,-1.62,0]`). Empty values are kept.
@@ -78,10 +116,12 @@ struct SweepManifest {
 
 /// --collect: writes sweep.csv, sweep.png (when gnuplot is there) and
 /// sweep.txt into `dir` from whatever runs have finished, and prints the
-/// summary unless `quiet`. `expect` and `within`, when given, replace the
-/// manifest's. Returns the exit code (0; 1 when nothing could be written).
+/// summary unless `quiet`. `expect`, `expectCurves` and `within`, when
+/// given, replace the manifest's. Returns the exit code (0; 1 when nothing
+/// could be written; 2 for a malformed known answer or curve).
 [[nodiscard]] int collectSweep(const std::filesystem::path& dir,
-                               const std::vector<std::string>& expect, std::optional<double> within,
-                               bool quiet);
+                               const std::vector<std::string>& expect,
+                               const std::vector<std::string>& expectCurves,
+                               std::optional<double> within, bool quiet);
 
 }  // namespace flotsam::cli

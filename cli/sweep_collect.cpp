@@ -51,6 +51,11 @@ struct FluidTrack {
   std::vector<Eigen::Matrix<double, 6, 1>> bounds;
 };
 
+// One column of one body (or the fluid) over time.
+struct Series {
+  std::vector<double> t, v;
+};
+
 // What one configuration's folder holds.
 struct RunData {
   std::string status = "missing";
@@ -58,8 +63,9 @@ struct RunData {
       maxDensityError, fluidParticles, peakRssKb;
   std::map<std::string, BodyTrack> bodies;
   FluidTrack fluid;
-  // Last-frame values of every column, for --expect: "NAME.COLUMN".
-  std::map<std::string, double> last;
+  // Every numeric column over time, for --expect and --expect-curve:
+  // "NAME.COLUMN" → frame times and values.
+  std::map<std::string, Series> series;
 };
 
 // Differences from the reference.
@@ -172,7 +178,11 @@ RunData readRun(const std::filesystem::path& runDir) {
       b.force.push_back(vec(row, "fx", "fy", "fz"));
       b.torque.push_back(vec(row, "tx", "ty", "tz"));
       for (std::size_t i = 0; i < header.size() && i < row.size(); ++i)
-        if (const auto v = toNumber(row[i])) run.last[name + "." + header[i]] = *v;
+        if (const auto v = toNumber(row[i])) {
+          Series& s = run.series[name + "." + header[i]];
+          s.t.push_back(*t);
+          s.v.push_back(*v);
+        }
     }
   }
   header.clear();
@@ -192,8 +202,15 @@ RunData readRun(const std::filesystem::path& runDir) {
       b << at(row, "min_x"), at(row, "min_y"), at(row, "min_z"), at(row, "max_x"), at(row, "max_y"),
           at(row, "max_z");
       run.fluid.bounds.push_back(b);
-      for (std::size_t i = 0; i < header.size() && i < row.size(); ++i)
-        if (const auto v = toNumber(row[i])) run.last["fluid." + header[i]] = *v;
+      const std::optional<double> t =
+          col.contains("time") && col["time"] < row.size() ? toNumber(row[col["time"]])
+                                                           : std::nullopt;
+      for (std::size_t i = 0; t && i < header.size() && i < row.size(); ++i)
+        if (const auto v = toNumber(row[i])) {
+          Series& s = run.series["fluid." + header[i]];
+          s.t.push_back(*t);
+          s.v.push_back(*v);
+        }
     }
   }
   return run;
@@ -263,6 +280,46 @@ std::pair<double, double> compareFluid(const FluidTrack& run, const FluidTrack& 
     ++n;
   }
   return {maxBounds, n ? std::sqrt(sumKe2 / n) : 0.0};
+}
+
+// The value an --expect compares: the last frame's, or the mean over the
+// frames in its window; nullopt when the run has no such frame.
+std::optional<double> expectedMeasure(const Series& s, const SweepExpect& e) {
+  if (s.v.empty()) return std::nullopt;
+  if (!e.window) return s.v.back();
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < s.t.size(); ++k)
+    if (s.t[k] >= e.window->first - kTimeSlack && s.t[k] <= e.window->second + kTimeSlack) {
+      sum += s.v[k];
+      ++n;
+    }
+  return n ? std::optional<double>(sum / double(n)) : std::nullopt;
+}
+
+// Against a known curve: the mean and largest |run − curve| over the
+// curve's points inside the run's time range, the run interpolated
+// linearly between its frames, and how many points that was.
+struct CurveDiff {
+  double mean = 0, max = 0;
+  std::size_t points = 0;
+};
+
+CurveDiff compareCurve(const Series& s, const SweepCurve& c) {
+  CurveDiff d;
+  double sum = 0;
+  for (std::size_t i = 0; i < c.time.size(); ++i) {
+    const auto where = locate(s.t, c.time[i]);
+    if (!where) continue;
+    const auto [k, w] = *where;
+    const std::size_t j = std::min(k + 1, s.t.size() - 1);
+    const double diff = std::abs((1 - w) * s.v[k] + w * s.v[j] - c.value[i]);
+    sum += diff;
+    d.max = std::max(d.max, diff);
+    ++d.points;
+  }
+  d.mean = d.points ? sum / double(d.points) : 0;
+  return d;
 }
 
 std::string csvCell(const std::string& text) {
@@ -418,7 +475,8 @@ bool plot(const std::filesystem::path& dir, const std::vector<Panel>& panels,
 }  // namespace
 
 int collectSweep(const std::filesystem::path& dir, const std::vector<std::string>& expectArg,
-                 std::optional<double> withinArg, bool quiet) {
+                 const std::vector<std::string>& curvesArg, std::optional<double> withinArg,
+                 bool quiet) {
   std::string error;
   const std::optional<SweepManifest> read = readManifest(dir, error);
   if (!read) {
@@ -427,6 +485,7 @@ int collectSweep(const std::filesystem::path& dir, const std::vector<std::string
   }
   const SweepManifest& m = *read;
   const std::vector<std::string>& expect = expectArg.empty() ? m.expect : expectArg;
+  const std::vector<std::string>& curveTexts = curvesArg.empty() ? m.expectCurves : curvesArg;
   const std::optional<double> within = withinArg ? withinArg : m.within;
   const std::size_t n = m.configurations.size();
 
@@ -459,18 +518,30 @@ int collectSweep(const std::filesystem::path& dir, const std::vector<std::string
     csv << "," << csvCell(b + ".pos_rms_m") << "," << csvCell(b + ".pos_max_m") << ","
         << csvCell(b + ".rot_rms_deg") << "," << csvCell(b + ".rot_max_deg") << ","
         << csvCell(b + ".force_rms_n");
-  std::vector<std::pair<std::string, double>> expected;  // NAME.COLUMN, value
+  std::vector<SweepExpect> expected;
   for (const std::string& e : expect) {
-    const std::size_t eq = e.find('=');
-    const std::optional<double> v =
-        eq == std::string::npos ? std::nullopt : toNumber(e.substr(eq + 1));
-    if (!v) {
-      std::fprintf(stderr, "error: --expect %s: expected NAME.COLUMN=VALUE\n", e.c_str());
+    std::string problem;
+    std::optional<SweepExpect> parsed = parseSweepExpect(e, problem);
+    if (!parsed) {
+      std::fprintf(stderr, "error: --expect %s: %s\n", e.c_str(), problem.c_str());
       return 2;
     }
-    expected.emplace_back(e.substr(0, eq), *v);
-    csv << "," << csvCell("expect." + e.substr(0, eq)) << ","
-        << csvCell("expect." + e.substr(0, eq) + "_err");
+    expected.push_back(std::move(*parsed));
+    csv << "," << csvCell("expect." + expected.back().label) << ","
+        << csvCell("expect." + expected.back().label + "_err");
+  }
+  std::vector<SweepCurve> curves;
+  for (const std::string& e : curveTexts) {
+    std::string problem;
+    std::optional<SweepCurve> parsed = parseSweepCurve(e, problem);
+    if (!parsed) {
+      std::fprintf(stderr, "error: --expect-curve %s: %s\n", e.c_str(), problem.c_str());
+      return 2;
+    }
+    curves.push_back(std::move(*parsed));
+    const std::string& label = curves.back().label;
+    csv << "," << csvCell("curve." + label + "_err") << "," << csvCell("curve." + label + "_max")
+        << "," << csvCell("curve." + label + "_points");
   }
   csv << "\n";
 
@@ -534,12 +605,23 @@ int collectSweep(const std::filesystem::path& dir, const std::vector<std::string
       csv << ",,,,,,,,";
       for (std::size_t b = 0; b < m.dynamicBodies.size(); ++b) csv << ",,,,,";
     }
-    for (const auto& [what, value] : expected) {
-      const auto it = run.last.find(what);
-      const bool have = done && it != run.last.end();
-      csv << "," << (have ? num(it->second) : "") << ","
-          << (have ? num(std::abs(it->second - value)) : "");
-      if (have) row.error["expect." + what + "_err"] = std::abs(it->second - value);
+    for (const SweepExpect& e : expected) {
+      const auto it = run.series.find(e.name + "." + e.column);
+      const std::optional<double> v =
+          done && it != run.series.end() ? expectedMeasure(it->second, e) : std::nullopt;
+      const std::optional<double> err = v ? std::optional<double>(std::abs(*v - e.value)) : v;
+      csv << "," << num(v) << "," << num(err);
+      if (err) row.error["expect." + e.label + "_err"] = *err;
+    }
+    for (const SweepCurve& c : curves) {
+      const auto it = run.series.find(c.label);
+      const CurveDiff d =
+          done && it != run.series.end() ? compareCurve(it->second, c) : CurveDiff{};
+      const bool have = d.points > 0;
+      csv << "," << num(have ? std::optional<double>(d.mean) : std::nullopt) << ","
+          << num(have ? std::optional<double>(d.max) : std::nullopt) << ","
+          << (done ? std::to_string(d.points) : "");
+      if (have) row.error["curve." + c.label + "_err"] = d.mean;
     }
     csv << "\n";
     rows.push_back(std::move(row));
@@ -558,8 +640,12 @@ int collectSweep(const std::filesystem::path& dir, const std::vector<std::string
   panels.push_back({"bounds_max_m", "fluid bounds, largest difference (m)"});
   panels.push_back({"kinetic_energy_rms_j", "fluid kinetic energy, RMS difference (J)"});
   panels.push_back({"avg_density_error", "average density error (fraction of rho0)"});
-  for (const auto& [what, value] : expected)
-    panels.push_back({"expect." + what + "_err", "|" + what + " - " + num(value) + "|"});
+  for (const SweepExpect& e : expected)
+    panels.push_back({"expect." + e.label + "_err",
+                      "|" + e.label + (e.window ? " (mean)" : "") + " - " + num(e.value) + "|"});
+  for (const SweepCurve& c : curves)
+    panels.push_back({"curve." + c.label + "_err",
+                      c.label + ": mean |run - " + c.file.filename().string() + "|"});
   std::string note;
   const bool plotted = plot(dir, panels, rows, families, m, note);
 

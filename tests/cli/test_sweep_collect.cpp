@@ -205,6 +205,95 @@ TEST_F(SweepCollect, MeasuresKnownDifferencesFromTheFinestRunThatFinishedOk) {
       << readText(m_dir / "sweep.txt");
 }
 
+// A known answer as a mean over a window of frames, and a known curve: on
+// the reference path of the test above (x = 0.1 + t, y = 0.2), with b 4 mm
+// higher at its last two frames and c sampled between a's frames.
+TEST_F(SweepCollect, ScoresAWindowMeanAndACurveAgainstKnownAnswers) {
+  std::ofstream(m_dir / "sweep.json") << R"({
+  "flotsam_sweep": 1, "scene": "/nowhere/scene.json", "threads": 1,
+  "variations": [ { "key": "simulation.particle_radius", "values": ["0.01", "0.02", "0.03"] } ],
+  "dynamic_bodies": ["box"], "expect": [], "within": null,
+  "configurations": [
+    { "dir": "a", "values": ["0.01"], "set": ["simulation.particle_radius=0.01"], "family": "dfsph/cubic", "coarseness": [0.01, 0.001, 0.001, 0.4, 0.005, 0] },
+    { "dir": "b", "values": ["0.02"], "set": ["simulation.particle_radius=0.02"], "family": "dfsph/cubic", "coarseness": [0.02, 0.001, 0.001, 0.4, 0.005, 0] },
+    { "dir": "c", "values": ["0.03"], "set": ["simulation.particle_radius=0.03"], "family": "dfsph/cubic", "coarseness": [0.03, 0.001, 0.001, 0.4, 0.005, 0] }
+  ]
+})";
+  const auto path = [](double t) { return Frame{t, 0.1 + t, 0.2, 0.3, 0, 0, 5, 0, 1.0, 0.2}; };
+  std::vector<Frame> ref, high, between;
+  for (double t : {0.0, 0.02, 0.04}) ref.push_back(path(t));
+  high = ref;
+  high[1].y += 0.004;
+  high[2].y += 0.004;
+  for (double t : {0.01, 0.03}) between.push_back(path(t));
+  writeRun("a", "ok", 0.4, ref);
+  writeRun("b", "ok", 0.04, high);
+  writeRun("c", "ok", 0.2, between);
+  // The curve: on a's path at t = 0.01, 2 mm off it at 0.03, and a point
+  // at 0.05, after every run's last frame, that no run is compared at.
+  std::ofstream(m_dir / "curve.csv") << "time,x\n0.01,0.11\n0.03,0.132\n0.05,0.15\n";
+
+  const std::string cmd = std::string("PATH=/nonexistent ") + FLOTSAM_EXE + " sweep --collect " +
+                          m_dir.string() +
+                          " -q --expect box.y@0.01:0.04=0.2 --expect box.y@0:1=0.2"
+                          " --expect box.y@0.05:1=0.2 --expect-curve box.x=" +
+                          (m_dir / "curve.csv").string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  auto table = readTable(m_dir / "sweep.csv");
+  ASSERT_EQ(table.size(), 3u);
+  const auto value = [&](const std::string& dir, const std::string& column) {
+    EXPECT_TRUE(table[dir].contains(column)) << column;
+    return std::strtod(table[dir][column].c_str(), nullptr);
+  };
+  // b over 0.01–0.04 s: its frames at 0.02 and 0.04, both 4 mm high; over
+  // all three frames, 8 mm / 3.
+  EXPECT_NEAR(value("b", "expect.box.y@0.01:0.04"), 0.204, kPrinted);
+  EXPECT_NEAR(value("b", "expect.box.y@0.01:0.04_err"), 0.004, kPrinted);
+  EXPECT_NEAR(value("b", "expect.box.y@0:1_err"), 0.008 / 3, kPrinted);
+  EXPECT_NEAR(value("a", "expect.box.y@0:1_err"), 0, kPrinted);
+  // A window with no frame in it: no value, not zero.
+  EXPECT_EQ(table["b"]["expect.box.y@0.05:1_err"], "");
+  // The curve: 0 and 2 mm at its two points inside [0, 0.04] s, for a at
+  // its own frames' interpolation and for c, whose frames are those times.
+  for (const char* dir : {"a", "c"}) {
+    EXPECT_NEAR(value(dir, "curve.box.x_err"), 0.001, kPrinted) << dir;
+    EXPECT_NEAR(value(dir, "curve.box.x_max"), 0.002, kPrinted) << dir;
+    EXPECT_EQ(table[dir]["curve.box.x_points"], "2") << dir;
+  }
+}
+
+// A malformed window or curve is exit 2 naming it, and writes no table.
+TEST_F(SweepCollect, RefusesAMalformedWindowOrCurve) {
+  std::ofstream(m_dir / "sweep.json") << R"({
+  "flotsam_sweep": 1, "scene": "/nowhere/scene.json", "threads": 1,
+  "variations": [ { "key": "simulation.particle_radius", "values": ["0.01"] } ],
+  "dynamic_bodies": [], "expect": [], "within": null,
+  "configurations": [
+    { "dir": "a", "values": ["0.01"], "set": ["simulation.particle_radius=0.01"], "family": "dfsph/cubic", "coarseness": [0.01, 0.001, 0.001, 0.4, 0.005, 0] }
+  ]
+})";
+  std::ofstream(m_dir / "backwards.csv") << "time,x\n0.02,1\n0.01,2\n";
+  std::ofstream(m_dir / "words.csv") << "time,x\n0.01,one\n";
+  const std::pair<std::string, std::string> cases[] = {
+      {"--expect fluid.max_x@0.2:0.1=1", "T0 <= T1"},
+      {"--expect fluid.max_x@0.1=1", "window"},
+      {"--expect-curve fluid.max_x=" + (m_dir / "missing.csv").string(), "cannot read"},
+      {"--expect-curve fluid.max_x=" + (m_dir / "backwards.csv").string(), "line 3"},
+      {"--expect-curve fluid.max_x=" + (m_dir / "words.csv").string(), "line 2"},
+  };
+  for (const auto& [args, says] : cases) {
+    const std::string cmd = std::string(FLOTSAM_EXE) + " sweep --collect " + m_dir.string() + " " +
+                            args + " 2> " + (m_dir / "err").string();
+    const int status = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(status)) << args;
+    EXPECT_EQ(WEXITSTATUS(status), 2) << args;
+    const std::string err = readText(m_dir / "err");
+    EXPECT_NE(err.find("error: --expect"), std::string::npos) << args << ": " << err;
+    EXPECT_NE(err.find(says), std::string::npos) << args << ": " << err;
+    EXPECT_FALSE(fs::exists(m_dir / "sweep.csv")) << args;
+  }
+}
+
 TEST_F(SweepCollect, RefusesAFolderThatHoldsNoSweep) {
   const std::string cmd = std::string(FLOTSAM_EXE) + " sweep --collect " + m_dir.string() + " 2> " +
                           (m_dir / "err").string();
