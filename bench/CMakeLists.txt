@@ -19,13 +19,6 @@ add_executable(bench_mesh_sampling bench_mesh_sampling.cpp)
 target_link_libraries(bench_mesh_sampling PRIVATE flotsam::coupling)
 flotsam_set_warnings(bench_mesh_sampling)
 
-# The speed–accuracy trade: hydrostatic tank, dam break (Martin & Moyce) and a
-# floating brick over solver × radius × tolerance × CFL × kernel, as
-# `flotsam run` runs them; bench/tradeoff.sh runs it and plots the CSV.
-add_executable(bench_tradeoff bench_tradeoff.cpp)
-target_link_libraries(bench_tradeoff PRIVATE flotsam::scene)
-flotsam_set_warnings(bench_tradeoff)
-
 # Performance: the reference dam break against SPlisHSPlasH's published
 # figures, cost and memory per particle from 10k to 1M particles and 1 against
 # N threads, and the coupling's share with 20 floating bricks; every case in a
