@@ -148,6 +148,10 @@ if ! command -v gnuplot > /dev/null; then
   echo "tradeoff.sh: gnuplot not found (apt-get install -y gnuplot-nox): no plot" >&2
   exit 0
 fi
+if [[ "$(head -1 "$csv" | cut -d, -f19,20)" != "error,pareto" ]]; then
+  echo "tradeoff.sh: $csv: not the columns this script writes (one from the former bench_tradeoff?): no plot" >&2
+  exit 1
+fi
 # One panel per scene: x = wall seconds per simulated second, y = the
 # scene's known-answer error; points by solver, the Pareto front as a line.
 scenes=""
