@@ -466,8 +466,9 @@ int sweepCreate(const SweepArgs& a) {
 std::optional<SweepExpect> parseSweepExpect(const std::string& text, std::string& problem) {
   const std::size_t eq = text.find('=');
   if (eq == std::string::npos) {
-    problem = "expected NAME.COLUMN=VALUE or NAME.COLUMN@T0:T1=VALUE (a body's name or fluid, a "
-              "CSV column, a window in s, a number)";
+    problem =
+        "expected NAME.COLUMN=VALUE or NAME.COLUMN@T0:T1=VALUE (a body's name or fluid, a "
+        "CSV column, a window in s, a number)";
     return std::nullopt;
   }
   SweepExpect e;
@@ -510,8 +511,9 @@ std::optional<SweepCurve> parseSweepCurve(const std::string& text, std::string& 
   const std::size_t dot = series.rfind('.');
   if (eq == std::string::npos || eq + 1 == text.size() || dot == std::string::npos || dot == 0 ||
       dot + 1 == series.size()) {
-    problem = "expected NAME.COLUMN=FILE (a body's name or fluid, a CSV column, a CSV file of "
-              "time,value rows)";
+    problem =
+        "expected NAME.COLUMN=FILE (a body's name or fluid, a CSV column, a CSV file of "
+        "time,value rows)";
     return std::nullopt;
   }
   SweepCurve c;
@@ -542,7 +544,8 @@ std::optional<SweepCurve> parseSweepCurve(const std::string& text, std::string& 
       return std::nullopt;
     }
     if (!c.time.empty() && *t <= c.time.back()) {
-      problem = where() + "times must increase, got " + line.substr(0, comma) + " after a later one";
+      problem =
+          where() + "times must increase, got " + line.substr(0, comma) + " after a later one";
       return std::nullopt;
     }
     if (c.time.size() >= kMaxCurvePoints) {

@@ -202,9 +202,9 @@ RunData readRun(const std::filesystem::path& runDir) {
       b << at(row, "min_x"), at(row, "min_y"), at(row, "min_z"), at(row, "max_x"), at(row, "max_y"),
           at(row, "max_z");
       run.fluid.bounds.push_back(b);
-      const std::optional<double> t =
-          col.contains("time") && col["time"] < row.size() ? toNumber(row[col["time"]])
-                                                           : std::nullopt;
+      const std::optional<double> t = col.contains("time") && col["time"] < row.size()
+                                          ? toNumber(row[col["time"]])
+                                          : std::nullopt;
       for (std::size_t i = 0; t && i < header.size() && i < row.size(); ++i)
         if (const auto v = toNumber(row[i])) {
           Series& s = run.series["fluid." + header[i]];

@@ -20,6 +20,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #ifndef FLOTSAM_EXE
@@ -337,6 +338,29 @@ TEST_F(Sweep, RefusesABadVaryWithExitTwoAndTheLinesSetGivesBeforeRunningAny) {
     EXPECT_NE(o.err.find(key), std::string::npos) << o.err;
     EXPECT_EQ(o.err.find("error: "), 0u) << o.err;
     EXPECT_FALSE(fs::exists(m_dir / "bad"));
+  }
+}
+
+// A known answer or curve that cannot be scored is refused when the sweep
+// is made, before any runs: a window backwards, a column no output has, a
+// curve file that is not there or not time,value rows.
+TEST_F(Sweep, RefusesABadKnownAnswerOrCurveBeforeRunningAny) {
+  std::ofstream(m_dir / "words.csv") << "time,max_x\n0.01,one\n";
+  std::ofstream(m_dir / "good.csv") << "time,x\n0.01,0.1\n";
+  for (const auto& [flag, value, says] :
+       std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"--expect", "fluid.max_x@0.2:0.1=1", "T0 <= T1"},
+           {"--expect", "fluid.depth@0:1=1", "not a column of fluid.csv"},
+           {"--expect-curve", "fluid.max_x=missing.csv", "cannot read"},
+           {"--expect-curve", "fluid.max_x=words.csv", "line 2"},
+           {"--expect-curve", "raft.x=good.csv", "no body named \"raft\""}}) {
+    const Outcome o = flotsam({"sweep", "tiny.json", "--out", "bad", "--vary",
+                               "simulation.particle_radius=0.02", flag, value});
+    EXPECT_EQ(o.code, 2) << value;
+    EXPECT_EQ(o.err.find("error: " + flag + " " + value.substr(0, value.find('=') + 1)), 0u)
+        << o.err;
+    EXPECT_NE(o.err.find(says), std::string::npos) << o.err;
+    EXPECT_FALSE(fs::exists(m_dir / "bad")) << value;
   }
 }
 
