@@ -14,6 +14,7 @@ option(FLOTSAM_VALIDATE "Check the libraries' invariants (FLOTSAM_ASSERT) in Rel
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(FlotsamWarnings)
+include(GNUInstallDirs)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)

@@ -26,14 +26,14 @@ add_library(flotsam_scene STATIC
   vtk_writer.cpp
   world_builder.cpp)
 add_library(flotsam::scene ALIAS flotsam_scene)
+set_target_properties(flotsam_scene PROPERTIES EXPORT_NAME scene)
 target_include_directories(flotsam_scene
-  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_features(flotsam_scene PUBLIC cxx_std_20)
 # The JSON library stays private: the public headers speak in Scene structs.
 target_link_libraries(flotsam_scene
-  PUBLIC flotsam::fluid
-  PRIVATE flotsam::coupling
+  PUBLIC flotsam::fluid flotsam::coupling
   PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB OpenMP::OpenMP_CXX)
 flotsam_set_warnings(flotsam_scene)
 
@@ -42,7 +42,9 @@ flotsam_set_warnings(flotsam_scene)
 # program, OpenVDB and its libraries cost every run 0.2 s of start-up and
 # 29 MB). Without OpenVDB there is no module and --surface is refused.
 add_library(flotsam_surface STATIC surface_loader.cpp)
-target_include_directories(flotsam_surface PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_include_directories(flotsam_surface PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(flotsam_surface PROPERTIES EXPORT_NAME surface)
 target_link_libraries(flotsam_surface PUBLIC flotsam::fluid PRIVATE ${CMAKE_DL_LIBS})
 target_compile_features(flotsam_surface PUBLIC cxx_std_20)
 flotsam_set_warnings(flotsam_surface)

@@ -228,7 +228,7 @@ bool RunOutputs::open(std::string& error) {
   if (!m_bodiesCsv.open(dir / "bodies.csv", kBodiesCsvHeader, error)) return false;
   if (m_options.vtk) {
     if (!m_fluidPvd.open(m_frames / "fluid.pvd", error)) return false;
-    if (countSamples(false) > 0 && !m_bodiesPvd.open(m_frames / "bodies.pvd", error)) return false;
+    if (!m_bodiesPvd.open(m_frames / "bodies.pvd", error)) return false;
   }
   if (m_options.png) {
     const Aabb region = previewRegion(m_scene);
@@ -396,12 +396,12 @@ bool RunOutputs::writeBoundarySets(const std::filesystem::path& path, bool stati
 
 bool RunOutputs::writeVtkFrame(std::uint64_t index, double time, std::string& error) {
   const FluidWorld& world = *m_world.world;
-  // Static samples never move: written once, with the first frame. A file
-  // with no points is left out (meshio cannot read one): no boundary.vtu
-  // without walls or static bodies, no bodies_NNNNN.vtu without moving bodies.
+  // Static samples never move: written once, with the first frame. The
+  // contract names boundary.vtu and a bodies_NNNNN.vtu per frame, so they
+  // are written even with no points (a valid VTU that ParaView opens; meshio
+  // 5 cannot read a file with no points, tests/cli/check_frames.py skips it).
   if (!m_boundaryWritten) {
-    if (countSamples(true) > 0 && !writeBoundarySets(m_frames / "boundary.vtu", true, error))
-      return false;
+    if (!writeBoundarySets(m_frames / "boundary.vtu", true, error)) return false;
     m_boundaryWritten = true;
   }
   const VtkPointData fluidData[] = {
@@ -417,7 +417,6 @@ bool RunOutputs::writeVtkFrame(std::uint64_t index, double time, std::string& er
     return false;
   if (!m_fluidPvd.add(time, fluidFile, error)) return false;
 
-  if (countSamples(false) == 0) return true;
   const std::string bodiesFile = frameName("bodies", index, "vtu");
   if (!writeBoundarySets(m_frames / bodiesFile, false, error)) return false;
   return m_bodiesPvd.add(time, bodiesFile, error);

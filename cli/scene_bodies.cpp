@@ -65,18 +65,26 @@ double shapeVolume(const ShapeSettings& s) {
   return 0;
 }
 
-std::unique_ptr<SceneBodies> SceneBodies::create(const Scene& scene, std::string& error) {
+std::unique_ptr<SceneBodies> SceneBodies::create(const Scene& scene, std::string& error,
+                                                 btDiscreteDynamicsWorld* external) {
   std::unique_ptr<SceneBodies> sb(new SceneBodies);
-  sb->m_config = std::make_unique<btDefaultCollisionConfiguration>();
-  sb->m_dispatcher = std::make_unique<btCollisionDispatcher>(sb->m_config.get());
-  // Dynamic concave meshes are btGImpactMeshShape, which needs its algorithm.
-  btGImpactCollisionAlgorithm::registerAlgorithm(sb->m_dispatcher.get());
-  sb->m_broadphase = std::make_unique<btDbvtBroadphase>();
-  sb->m_solver = std::make_unique<btSequentialImpulseConstraintSolver>();
-  sb->m_world = std::make_unique<btDiscreteDynamicsWorld>(
-      sb->m_dispatcher.get(), sb->m_broadphase.get(), sb->m_solver.get(), sb->m_config.get());
   const Vec3 g = toReal(scene.simulation.gravity);
-  sb->m_world->setGravity(toBullet(g));
+  if (external) {
+    sb->m_world = external;
+    // Dynamic concave meshes are btGImpactMeshShape, which needs its algorithm.
+    if (auto* d = dynamic_cast<btCollisionDispatcher*>(external->getDispatcher()))
+      btGImpactCollisionAlgorithm::registerAlgorithm(d);
+  } else {
+    sb->m_config = std::make_unique<btDefaultCollisionConfiguration>();
+    sb->m_dispatcher = std::make_unique<btCollisionDispatcher>(sb->m_config.get());
+    btGImpactCollisionAlgorithm::registerAlgorithm(sb->m_dispatcher.get());
+    sb->m_broadphase = std::make_unique<btDbvtBroadphase>();
+    sb->m_solver = std::make_unique<btSequentialImpulseConstraintSolver>();
+    sb->m_ownWorld = std::make_unique<btDiscreteDynamicsWorld>(
+        sb->m_dispatcher.get(), sb->m_broadphase.get(), sb->m_solver.get(), sb->m_config.get());
+    sb->m_world = sb->m_ownWorld.get();
+    sb->m_world->setGravity(toBullet(g));
+  }
   if (scene.container) {
     std::uint32_t faces = kAllFaces;
     if (scene.container->openTop) faces &= ~std::uint32_t(topFace(g));
@@ -148,12 +156,15 @@ std::unique_ptr<SceneBodies> SceneBodies::create(const Scene& scene, std::string
 SceneBodies::~SceneBodies() {
   m_coupling.reset();
   // Removing a body makes Bullet search every overlapping pair for it: with
-  // thousands of bodies that is quadratic. The pairs go first, in one pass.
-  btOverlappingPairCache* pairs = m_world->getPairCache();
-  btBroadphasePairArray& all = pairs->getOverlappingPairArray();
-  while (all.size() > 0) {
-    const btBroadphasePair& last = all[all.size() - 1];
-    pairs->removeOverlappingPair(last.m_pProxy0, last.m_pProxy1, m_dispatcher.get());
+  // thousands of bodies that is quadratic. The pairs go first, in one pass
+  // (in our own world only: a user's keeps its pairs).
+  if (m_ownWorld) {
+    btOverlappingPairCache* pairs = m_world->getPairCache();
+    btBroadphasePairArray& all = pairs->getOverlappingPairArray();
+    while (all.size() > 0) {
+      const btBroadphasePair& last = all[all.size() - 1];
+      pairs->removeOverlappingPair(last.m_pProxy0, last.m_pProxy1, m_dispatcher.get());
+    }
   }
   for (auto& body : m_bodies) m_world->removeRigidBody(body.get());
   m_walls.reset();
@@ -253,7 +264,8 @@ std::size_t SceneBodies::blockingBody(const Vec3& p, Real clearance) const {
 }
 
 bool SceneBodies::couple(FluidWorld& fluid, const coupling::CouplingDef& def, std::string& error) {
-  m_coupling = std::make_unique<coupling::FluidCoupling>(*m_world, fluid, def);
+  m_coupling = coupling::FluidCoupling::create(*m_world, fluid, def, &error);
+  if (!m_coupling) return false;
   for (std::size_t i = 0; i < m_bodies.size(); ++i) {
     std::string why;
     const coupling::BodyHandle h = m_coupling->addBody(*m_bodies[i], &why);

@@ -27,8 +27,11 @@ class SceneBodies {
  public:
   /// Creates the world (gravity from the scene), the container's walls and
   /// the bodies' shapes and rigid bodies. Returns null and a message naming
-  /// the body when a body cannot be made.
-  [[nodiscard]] static std::unique_ptr<SceneBodies> create(const Scene& scene, std::string& error);
+  /// the body when a body cannot be made. With `external`, the walls and
+  /// bodies go into that world instead (borrowed; its gravity is left as it
+  /// is) and leave it when this is destroyed.
+  [[nodiscard]] static std::unique_ptr<SceneBodies> create(
+      const Scene& scene, std::string& error, btDiscreteDynamicsWorld* external = nullptr);
   ~SceneBodies();
   SceneBodies(const SceneBodies&) = delete;
   SceneBodies& operator=(const SceneBodies&) = delete;
@@ -70,7 +73,8 @@ class SceneBodies {
   std::unique_ptr<btCollisionDispatcher> m_dispatcher;
   std::unique_ptr<btDbvtBroadphase> m_broadphase;
   std::unique_ptr<btSequentialImpulseConstraintSolver> m_solver;
-  std::unique_ptr<btDiscreteDynamicsWorld> m_world;
+  std::unique_ptr<btDiscreteDynamicsWorld> m_ownWorld;  // null in a user's world
+  btDiscreteDynamicsWorld* m_world = nullptr;
   std::unique_ptr<coupling::StaticWalls> m_walls;
   std::vector<std::unique_ptr<btTriangleMesh>> m_meshTriangles;  // outlive the shapes that use them
   std::vector<std::unique_ptr<btCollisionShape>> m_shapes;

@@ -257,13 +257,15 @@ std::string noFluidError(const Scene& scene, const SceneWorld& built) {
 
 }  // namespace
 
-SceneWorldResult buildSceneWorld(const Scene& scene, int threads,
-                                 std::function<void(const StepStats&)> onFluidStep) {
+namespace {
+
+SceneWorldResult build(const Scene& scene, btDiscreteDynamicsWorld* external,
+                       coupling::CouplingDef couplingDef) {
   SceneWorldResult result;
   std::string error;
   SceneWorld built;
-  if (!scene.bodies.empty()) {
-    built.bodies = SceneBodies::create(scene, error);
+  if (!scene.bodies.empty() || external) {
+    built.bodies = SceneBodies::create(scene, error, external);
     if (!built.bodies) {
       result.error = error;
       return result;
@@ -294,9 +296,7 @@ SceneWorldResult buildSceneWorld(const Scene& scene, int threads,
     return result;
   }
   if (built.bodies) {
-    coupling::CouplingDef def;
-    def.threads = threads;
-    def.onFluidStep = std::move(onFluidStep);
+    coupling::CouplingDef def = std::move(couplingDef);
     def.strongCoupling = scene.simulation.strongCoupling;
     if (!built.bodies->couple(*built.world, def, error)) {
       result.error = error;
@@ -309,6 +309,29 @@ SceneWorldResult buildSceneWorld(const Scene& scene, int threads,
   }
   result.value = std::move(built);
   return result;
+}
+
+}  // namespace
+
+SceneWorldResult buildSceneWorld(const Scene& scene, int threads,
+                                 std::function<void(const StepStats&)> onFluidStep) {
+  coupling::CouplingDef def;
+  def.threads = threads;
+  def.onFluidStep = std::move(onFluidStep);
+  return build(scene, nullptr, std::move(def));
+}
+
+SceneWorldResult buildSceneWorld(const Scene& scene, btDiscreteDynamicsWorld& world,
+                                 const coupling::CouplingDef& def) {
+  return build(scene, &world, def);
+}
+
+coupling::FluidCoupling* SceneWorld::coupling() const {
+  return bodies ? &bodies->coupling() : nullptr;
+}
+
+btRigidBody* SceneWorld::body(std::size_t i) const {
+  return bodies && i < bodies->size() ? const_cast<btRigidBody*>(&bodies->body(i)) : nullptr;
 }
 
 }  // namespace flotsam::cli

@@ -15,3 +15,5 @@ flotsam_add_demo(dam_break flotsam::scene)
 flotsam_add_demo(tank flotsam::coupling)
 # The README's embedding example, verbatim; run as a test.
 flotsam_add_demo(embed flotsam::coupling)
+# The fluid's loops on a game engine's own job system (flotsam::TaskSystem).
+flotsam_add_demo(embed_tasks flotsam::coupling)

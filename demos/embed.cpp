@@ -1,8 +1,8 @@
 // Adding Flotsam to an existing Bullet world: the world, its bodies and its
 // stepSimulation call stay as they were.
 #include <flotsam/coupling/fluid_coupling.h>
-#include <flotsam/coupling/static_walls.h>
-#include <flotsam/sampling.h>
+#include <flotsam/coupling/tank.h>
+#include <flotsam/fluid_query.h>
 
 #include <btBulletDynamicsCommon.h>
 
@@ -38,41 +38,49 @@ int main() {
     world.addRigidBody(crates.back().get());
   }
 
-  // Flotsam: a tank standing on the ground (its walls are static Bullet
-  // bodies for the crates and boundary particles for the fluid) ...
-  const flotsam::Aabb tank{flotsam::Vec3(0, 0, 0), flotsam::Vec3(0.6f, 0.4f, 0.3f)};
-  const std::uint32_t sides = flotsam::kAllFaces & ~flotsam::kFaceYMax;  // open top
-  flotsam::coupling::StaticWalls walls(world, tank, sides, btScalar(0.1));
-
-  // ... water 0.24 m deep, particles of radius 1.5 cm ...
+  // Flotsam: particles of radius 1.5 cm (DFSPH), coupled with the world;
+  // from now on every Bullet tick also advances the fluid. Each crate is
+  // sampled into boundary particles.
   flotsam::FluidDef def;
   def.particleRadius = 0.015f;
   std::string error;
   auto fluid = flotsam::FluidWorld::create(def, &error);
   if (!fluid) return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
-  fluid->addBoundary({.localPoints = flotsam::sampleContainerWalls(tank, def.particleRadius, sides),
-                      .reportLoad = false});
-  fluid->addBlock(tank.lo, flotsam::Vec3(0.6f, 0.24f, 0.3f));
-
-  // ... and the coupling: each crate is sampled into boundary particles, and
-  // from now on every Bullet tick also advances the fluid.
-  flotsam::coupling::FluidCoupling coupling(world, *fluid);
+  auto coupling = flotsam::coupling::FluidCoupling::create(world, *fluid, {}, &error);
+  if (!coupling) return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
   std::vector<flotsam::coupling::BodyHandle> handles;
   for (auto& crate : crates) {
-    handles.push_back(coupling.addBody(*crate, &error));
+    handles.push_back(coupling->addBody(*crate, &error));
     if (handles.back().isNull()) return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
   }
 
+  // A tank standing on the ground, 0.24 m of water in it: its walls are
+  // static Bullet bodies for the crates and boundary particles for the fluid.
+  flotsam::coupling::TankDef tank;
+  tank.box = {flotsam::Vec3(0, 0, 0), flotsam::Vec3(0.6f, 0.4f, 0.3f)};
+  tank.fillDepth = 0.24f;
+  tank.wallThickness = 0.1f;
+  const auto made = flotsam::coupling::makeTank(*coupling, tank, &error);
+  if (!made) return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
+
+  double worstTick = 0;
   for (int frame = 1; frame <= 150; ++frame) {
-    if (frame == 120) coupling.resetAverages();                        // average the last 0.5 s
+    if (frame == 120) coupling->resetAverages();                       // average the last 0.5 s
     world.stepSimulation(btScalar(1.0 / 60), 4, btScalar(1.0 / 240));  // as before Flotsam
+    worstTick = std::max(worstTick, coupling->lastTick().wallSeconds);
   }
   for (int i = 0; i < 4; ++i)
     std::printf("crate %d (%4.0f kg/m3): y = %.3f m, fluid force %6.2f N, weight %5.2f N\n", i,
                 double(density[i]), double(crates[i]->getCenterOfMassPosition().y()),
-                double(coupling.averageLoad(handles[i])->force.y()),
+                double(coupling->averageLoad(handles[i])->force.y()),
                 9.81 / crates[i]->getInvMass());
+  // Game logic: the water level beside the crates, the slowest tick.
+  const flotsam::FluidQuery water(*fluid);
+  if (const auto level = water.surfaceHeight(flotsam::Vec3(0.55f, 0, 0.05f)))
+    std::printf("water level %.3f m; slowest tick %.1f ms\n", double(*level), 1e3 * worstTick);
+  const bool misused = coupling->callbacksReplaced() || coupling->lastTick().missedTicks > 0;
+  coupling.reset();  // before the bodies it borrows leave the world
   for (auto& crate : crates) world.removeRigidBody(crate.get());
   world.removeRigidBody(&ground);
-  return coupling.diverged() ? 3 : 0;
+  return misused ? 1 : 0;
 }

@@ -48,3 +48,15 @@ if(FLOTSAM_BUILD_CLI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
   add_subdirectory(cli)
 endif()
 add_subdirectory(demos)
+
+# A separate project that only calls find_package(Flotsam), built against a
+# temporary install of this build: the README's example, the task-system
+# example and a scene loaded into a game's world (about a minute: it compiles
+# three programs).
+add_test(NAME Install.FindPackageBuildsTheExamplesFromATemporaryInstall
+         COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${PROJECT_SOURCE_DIR}
+                 -DWORK=${PROJECT_BINARY_DIR}/install_test
+                 -DSCENE=${PROJECT_SOURCE_DIR}/assets/scenes/embed.json
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.cmake)
+set_tests_properties(Install.FindPackageBuildsTheExamplesFromATemporaryInstall PROPERTIES
+                     LABELS regression TIMEOUT 600)

@@ -9,6 +9,10 @@ if(TARGET embed)
   set_tests_properties(Demo.EmbedRunsToTheEnd PROPERTIES LABELS physics
                        ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endif()
+if(TARGET embed_tasks)
+  add_test(NAME Demo.EmbedTasksRunsToTheEnd COMMAND embed_tasks)
+  set_tests_properties(Demo.EmbedTasksRunsToTheEnd PROPERTIES LABELS physics)
+endif()
 if(TARGET tank)
   add_test(NAME Demo.TankRunsToTheEnd COMMAND tank)
   set_tests_properties(Demo.TankRunsToTheEnd PROPERTIES LABELS physics

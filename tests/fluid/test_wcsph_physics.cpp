@@ -69,6 +69,7 @@ TEST_P(HydrostaticTank, SettlesToHydrostaticPressureWhenLeftAtRest) {
   const double H = 0.3;
   const Aabb inner{Vec3::Zero(), Vec3(Real(0.2), Real(0.4), Real(0.2))};
   FluidDef def;
+  def.solver = "wcsph";  // this file tests the weakly compressible solver
   def.particleRadius = r;
   def.cfl = tc.cfl;
   def.domain = inner.inflated(2 * r);
@@ -181,6 +182,7 @@ const DamResult& simulateDamBreak(const DamCase& dc) {
   const Real r = dc.radius;
   const Aabb inner{Vec3::Zero(), Vec3(Real(0.4), Real(0.3), dc.slab)};
   FluidDef def;
+  def.solver = "wcsph";  // this file tests the weakly compressible solver
   def.particleRadius = r;
   def.boundaryViscosity = 0;
   def.domain = inner.inflated(2 * r);

@@ -14,6 +14,14 @@
 #include <string>
 #include <vector>
 
+class btDiscreteDynamicsWorld;
+class btRigidBody;
+
+namespace flotsam::coupling {
+struct CouplingDef;
+class FluidCoupling;
+}  // namespace flotsam::coupling
+
 namespace flotsam::cli {
 
 /// How far beyond the container's box (in particle radii) a fluid particle
@@ -49,6 +57,12 @@ struct SceneWorld {
   /// a scene without bodies (it then runs on the fluid alone). Declared after
   /// `world`, so it is destroyed first: the coupling borrows the fluid.
   std::unique_ptr<SceneBodies> bodies;
+
+  /// The coupling of `world` with the Bullet world; null without one (a
+  /// scene without bodies built with the first buildSceneWorld).
+  [[nodiscard]] coupling::FluidCoupling* coupling() const;
+  /// The scene's body i (scene order) as a Bullet body, null past the end.
+  [[nodiscard]] btRigidBody* body(std::size_t i) const;
 };
 
 /// A built world, or why it could not be built.
@@ -91,5 +105,16 @@ struct BodyPose {
 /// `threads` and `onFluidStep` go to the coupling (coupling::CouplingDef).
 [[nodiscard]] SceneWorldResult buildSceneWorld(
     const Scene& scene, int threads = 0, std::function<void(const StepStats&)> onFluidStep = {});
+
+/// Builds the scene into a game's own Bullet world: the container's walls and
+/// the bodies are added to `world` (borrowed, as the bodies and walls are
+/// the SceneWorld's and leave `world` when it is destroyed: destroy it
+/// first), its gravity is left as it is (the fluid takes the scene's), and
+/// the fluid is coupled to it with `def` (coupling::CouplingDef: task
+/// system, frame budget) even when the scene has no bodies, so that every
+/// stepSimulation of the game advances the fluid. SceneWorld::coupling()
+/// and SceneWorld::body() reach what was made.
+[[nodiscard]] SceneWorldResult buildSceneWorld(const Scene& scene, btDiscreteDynamicsWorld& world,
+                                               const coupling::CouplingDef& def);
 
 }  // namespace flotsam::cli
