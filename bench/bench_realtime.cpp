@@ -38,9 +38,9 @@ struct Options {
   double radius = 0.018;  ///< m
   int particles = 10000;  ///< target count
   int threads = 2;
-  int frames = 600;   ///< measured frames (10 s)
-  int warmup = 60;    ///< frames before measuring (crates settling)
-  int maxSteps = 0;   ///< CouplingDef::maxStepsPerTick
+  int frames = 600;       ///< measured frames (10 s)
+  int warmup = 60;        ///< frames before measuring (crates settling)
+  int maxSteps = 0;       ///< CouplingDef::maxStepsPerTick
   int maxIterations = 0;  ///< CouplingDef::budgetMaxIterations
   bool findMax = false;
 };
@@ -93,8 +93,8 @@ Result run(const Options& o, int target) {
   cdef.threads = o.threads;
   cdef.maxStepsPerTick = o.maxSteps;
   cdef.budgetMaxIterations = o.maxIterations;
-  auto coupling = fluid ? flotsam::coupling::FluidCoupling::create(world, *fluid, cdef, &error)
-                        : nullptr;
+  auto coupling =
+      fluid ? flotsam::coupling::FluidCoupling::create(world, *fluid, cdef, &error) : nullptr;
   Result r;
   if (!coupling) {
     std::fprintf(stderr, "bench_realtime: %s\n", error.c_str());
