@@ -49,7 +49,7 @@ void printUsage(std::FILE* to) {
                " [--csv FILE]\n"
                "  --radius R    particle radius, m, > 0 (default 0.02)\n"
                "  --duration T  simulated time per repeat, s, > 0 (default 0.5)\n"
-               "  --threads N   OpenMP threads, >= 1 (default 2)\n"
+               "  --threads N   threads, >= 1 (default 2)\n"
                "  --repeats K   runs from a fresh world, >= 1 (default 3)\n"
                "  --csv FILE    also append the row to FILE (header written if it is new)\n");
 }

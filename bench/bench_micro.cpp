@@ -4,7 +4,7 @@
 //   BM_WcsphStep      — one FluidWorld::step of such a block in a walled,
 //                       open-topped container, after a short warm-up.
 // Both run at ~10k and ~100k particles and 1 and 2 threads. Times are wall
-// clock (UseRealTime): the OpenMP workers' time is not in the main thread's
+// clock (UseRealTime): the pool workers' time is not in the main thread's
 // CPU time. See bench/README.md for how to run and where results go.
 #include <flotsam/fluid_world.h>
 #include <flotsam/sampling.h>

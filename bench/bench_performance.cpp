@@ -57,7 +57,7 @@ void printUsage(std::FILE* to) {
       "  --coupling          20 floating bricks: coupling and Bullet share (coupling.csv)\n"
       "                      (none of the three: all of them)\n"
       "  --out DIR           folder of the CSVs (default bench/results/2core-x86_64)\n"
-      "  --threads N         OpenMP threads, >= 1 (default 2)\n"
+      "  --threads N         threads, >= 1 (default 2)\n"
       "  --duration-scale F  multiplies every simulated duration, > 0 (default 1; 0.02 for a quick "
       "check)\n"
       "  --runs LIST         reference runs, comma-separated, of dfsph-0.025, dfsph-0.0125,\n"

@@ -76,7 +76,7 @@ const char* usageText() {
          "  --set KEY=VALUE    override a scene value by its dotted path, e.g.\n"
          "                     --set simulation.particle_radius=0.03 --set bodies.0.density=800\n"
          "                     (VALUE is JSON, or a string when it is not JSON); repeatable\n"
-         "  --threads N        OpenMP threads (N >= 1; default: all)\n"
+         "  --threads N        threads of the fluid (N >= 1; default: all)\n"
          "  --vtk              write frames/fluid_NNNNN.vtu, bodies_NNNNN.vtu and .pvd "
          "collections\n"
          "  --ply              write frames/fluid_NNNNN.ply point clouds (binary PLY)\n"

@@ -45,7 +45,7 @@ struct SweepManifest {
   std::filesystem::path scene;  ///< absolute path of the scene file
   std::vector<SweepVariation> variations;
   std::vector<SweepConfiguration> configurations;
-  /// OpenMP threads per run, ≥ 1.
+  /// Threads per run (flotsam run --threads), ≥ 1.
   int threads = 1;
   /// Names of the scene's dynamic bodies (the ones compared over time).
   std::vector<std::string> dynamicBodies;

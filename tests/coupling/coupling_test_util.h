@@ -129,7 +129,7 @@ struct TankDef {
   /// Report a fluid particle that leaves the tank (grown by 2r, open top
   /// reaching far up) as escaped, so that a blow-up raises diverged().
   bool domainCheck = true;
-  /// OpenMP threads of the fluid steps.
+  /// Threads of the fluid steps.
   int threads = 2;
   /// Pressure solver by name.
   std::string solver = "wcsph";

@@ -27,7 +27,8 @@ namespace flotsam::cli {
 struct RunOptions {
   /// Folder for the outputs; created (with its parents) when missing.
   std::filesystem::path outDir;
-  /// OpenMP threads per step, ≥ 1; 0 uses OpenMP's default (omp_get_max_threads()).
+  /// Threads of the fluid per step, ≥ 1; 0 uses the default
+  /// (omp_get_max_threads(), which honours OMP_NUM_THREADS).
   int threads = 0;
   /// Write frames/fluid_NNNNN.vtu, frames/bodies_NNNNN.vtu and their .pvd collections.
   bool vtk = false;
@@ -86,7 +87,7 @@ struct RunSummary {
   double avgDensityError =
       0;  ///< time average (weighted by dt) of the per-step average density error
   double maxDensityError = 0;          ///< largest per-step maximum density error
-  int threads = 0;                     ///< OpenMP threads used
+  int threads = 0;                     ///< threads of the fluid used
   std::uint64_t frames = 0;            ///< output frames (fluid.csv rows) written
   std::uint64_t unconvergedSteps = 0;  ///< steps whose iterative solver stopped at max_iterations
   /// Where the wall time went, s: fluid steps, the coupling's own work in
