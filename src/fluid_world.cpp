@@ -245,7 +245,7 @@ StepStats FluidWorld::step(const StepContext& ctx) {
   stats.times.nonPressure = secondsBetween(t, next);
   t = next;
   const int iterationCap = ctx.maxIterations > 0 ? std::min(ctx.maxIterations, m_def.maxIterations)
-                                                  : m_def.maxIterations;
+                                                 : m_def.maxIterations;
   stats.solverIterations = m_solver->solve(*this, *m_s, dt, iterationCap, par);
   stats.divergenceIterations = m_solver->divergenceIterations();
   if (!m_solver->converged()) stats.flags |= kStepSolverNotConverged;

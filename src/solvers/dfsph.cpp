@@ -140,8 +140,9 @@ class Dfsph final : public PressureSolver {
     m_converged = true;
     m_divergenceIterations = 0;
     if (s.x.empty() || !(dt > 0)) return 0;
-    return visitKernel(world.def().kernel, world.supportRadius(),
-                       [&](const auto& K) { return solveWith(K, world, s, Real(dt), maxIterations, par); });
+    return visitKernel(world.def().kernel, world.supportRadius(), [&](const auto& K) {
+      return solveWith(K, world, s, Real(dt), maxIterations, par);
+    });
   }
 
   // No acoustic bound: the world's CFL, viscous and dt_max bounds apply.
