@@ -17,6 +17,9 @@ add_custom_target(unit_tests)
 function(flotsam_add_test name label library)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE ${library} GTest::gtest_main OpenMP::OpenMP_CXX)
+  # C++20 whatever the test links (a test of the program alone links no
+  # library of ours, and clang 14 defaults to C++14).
+  target_compile_features(${name} PRIVATE cxx_std_20)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   flotsam_set_warnings(${name})
   if(label STREQUAL "unit")
