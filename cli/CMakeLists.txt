@@ -34,7 +34,7 @@ target_compile_features(flotsam_scene PUBLIC cxx_std_20)
 # The JSON library stays private: the public headers speak in Scene structs.
 target_link_libraries(flotsam_scene
   PUBLIC flotsam::fluid flotsam::coupling
-  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB OpenMP::OpenMP_CXX)
+  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
 flotsam_set_warnings(flotsam_scene)
 
 # The surface reconstruction: OpenVDB only in a module of its own that
@@ -72,7 +72,7 @@ if(OpenVDB_FOUND)
 endif()
 target_link_libraries(flotsam_scene PUBLIC flotsam_surface)
 
-add_executable(flotsam main.cpp command_line.cpp omp_wait_policy.cpp signals.cpp sweep.cpp
+add_executable(flotsam main.cpp command_line.cpp signals.cpp sweep.cpp
   sweep_collect.cpp sweep_process.cpp)
 target_include_directories(flotsam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(flotsam PRIVATE flotsam::scene nlohmann_json::nlohmann_json)

@@ -8,7 +8,6 @@
 #include <flotsam/real.h>
 
 #include "command_line.h"
-#include "omp_wait_policy.h"
 #include "signals.h"
 #include "sweep.h"
 
@@ -155,7 +154,7 @@ int runSceneCommand(const CommandLine& cl) {
       cl.outDir ? std::filesystem::path(*cl.outDir) : std::filesystem::path("out") / scene.name;
   options.threads = cl.threads;
   if (options.threads == 0) {
-    // Without --threads OpenMP's default applies, OMP_NUM_THREADS included:
+    // Without --threads the default applies, OMP_NUM_THREADS included:
     // more than the machine's hardware threads only oversubscribes it (and
     // hundreds fail in libgomp), so it is lowered as --threads would be.
     const unsigned hardware = std::thread::hardware_concurrency();
@@ -253,7 +252,6 @@ int flotsamMain(int argc, const char* const* argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  flotsam::cli::preferPassiveOpenMpWaiting(argv);
   try {
     return flotsamMain(argc, argv);
   } catch (const std::bad_alloc&) {

@@ -11,8 +11,6 @@
 
 #include <flotsam/coupling/body_watch.h>
 
-#include <omp.h>
-
 #include <csignal>
 
 #include <algorithm>
@@ -266,7 +264,7 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   RunResult result;
   RunSummary& summary = result.summary;
 
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const int threads = options.threads > 0 ? options.threads : defaultThreadCount();
   // Fluid steps taken inside Bullet's ticks report here (coupled scenes).
   StepTotals totals;
   std::uint64_t rescuedSinceRow = 0;  // confinement rescues since the last fluid.csv row

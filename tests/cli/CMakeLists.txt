@@ -15,7 +15,7 @@ flotsam_add_test(test_cli_exit_codes unit flotsam::scene test_cli_exit_codes.cpp
 target_compile_definitions(test_cli_exit_codes PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
 add_dependencies(test_cli_exit_codes flotsam)
 # The program under faults: bodies thrown out, a full disk (a file-size
-# limit), two runs into one folder, signals, stale frames, OpenMP waiting.
+# limit), two runs into one folder, signals, stale frames.
 flotsam_add_test(test_run_faults unit flotsam::scene test_run_faults.cpp)
 target_compile_definitions(test_run_faults PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
 target_link_libraries(test_run_faults PRIVATE nlohmann_json::nlohmann_json)

@@ -4,8 +4,8 @@
 // full disk leaves whole rows and no truncated frame, exit 1; a second run
 // into a busy folder is refused, exit 1, and the first's files are left
 // alone; SIGINT and SIGTERM end a run with a summary, exit 130 and 143; a
-// rerun removes the frames an earlier run left; OpenMP waits passively
-// unless the user says otherwise.
+// rerun removes the frames an earlier run left. (That the fluid's threads
+// sleep rather than spin is tests/fluid/test_task_system.cpp's.)
 #include <gtest/gtest.h>
 
 #include <cctype>
@@ -368,7 +368,10 @@ TEST_F(RunFaults, RefusesASecondRunIntoAFolderInUseAndLeavesTheFirstsFilesAlone)
 
 TEST_F(RunFaults, EndsWithASummaryAndTheShellsCodeOnSigintAndSigterm) {
   for (const int sig : {SIGINT, SIGTERM}) {
-    const std::string out = "o" + std::to_string(sig);
+    // Appended rather than "o" + to_string(sig): GCC 12 at -O3 reports a
+    // false -Wrestrict in the inlined operator+ (its bug 105329).
+    std::string out = "o";
+    out += std::to_string(sig);
     const pid_t pid = start(
         {"run", "pool.json", "--out", out, "--quiet", "--set", "simulation.duration=60"}, out);
     ASSERT_TRUE(waitForLines(m_dir / out / "bodies.csv", 3)) << "the run did not start";
@@ -444,57 +447,6 @@ TEST_F(RunFaults, RemovesTheFramesAnEarlierRunLeftAndOnlyThose) {
   EXPECT_TRUE(after.count("fluid_00002.vtu") && after.count("fluid.pvd") &&
               after.count("notes.txt"));
   EXPECT_TRUE(after.count("frame_00001.png") && !after.count("frame_00002.png"));
-}
-
-// ---- class: OpenMP spin-waiting ------------------------------------------
-
-// GOMP_SPINCOUNT as libgomp reports it (OMP_DISPLAY_ENV=verbose) in the
-// last process image that printed it; "" when none did.
-std::string reportedSpinCount(const std::string& err) {
-  const std::string key = "GOMP_SPINCOUNT = '";
-  const std::size_t at = err.rfind(key);
-  if (at == std::string::npos) return "";
-  const std::size_t from = at + key.size();
-  return err.substr(from, err.find('\'', from) - from);
-}
-
-// The wait policy the OpenMP runtime reports with OMP_DISPLAY_ENV=verbose:
-// libgomp (GCC) as its spin count (0 passive, 30000000000 active), libomp
-// (clang) by name. "passive", "active", or what else it said.
-std::string reportedWaitPolicy(const std::string& err) {
-  const std::string spins = reportedSpinCount(err);
-  if (spins == "0") return "passive";
-  if (spins == "30000000000") return "active";
-  if (!spins.empty()) return "spin count " + spins;
-  const std::string key = "OMP_WAIT_POLICY='";
-  const std::size_t at = err.rfind(key);
-  if (at == std::string::npos) return "";
-  const std::size_t from = at + key.size();
-  std::string policy = err.substr(from, err.find('\'', from) - from);
-  for (char& c : policy) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return policy;
-}
-
-TEST_F(RunFaults, WaitsPassivelyUnlessTheUserChoseAPolicy) {
-  // libgomp's own report of how long a waiting thread spins: 0 is passive,
-  // 300000 its default (the spinning that made 2 threads 8–19x slower on a
-  // busy machine), 30000000000 ACTIVE.
-  ChildSetup unset;
-  unset.unsetEnv = {"OMP_WAIT_POLICY", "GOMP_SPINCOUNT"};
-  unset.setEnv = {{"OMP_DISPLAY_ENV", "verbose"}};
-  const Outcome passive = run({"run", "pool.json", "--out", "o", "--quiet", "--threads", "2",
-                               "--set", "simulation.duration=0.04"},
-                              unset);
-  ASSERT_EQ(passive.code, 0) << passive.err;
-  EXPECT_EQ(reportedWaitPolicy(passive.err), "passive") << passive.err;
-
-  ChildSetup active = unset;
-  active.setEnv["OMP_WAIT_POLICY"] = "ACTIVE";
-  const Outcome chosen = run({"run", "pool.json", "--out", "o", "--quiet", "--threads", "2",
-                              "--set", "simulation.duration=0.04"},
-                             active);
-  ASSERT_EQ(chosen.code, 0) << chosen.err;
-  EXPECT_EQ(reportedWaitPolicy(chosen.err), "active") << chosen.err;
 }
 
 }  // namespace

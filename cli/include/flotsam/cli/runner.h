@@ -27,8 +27,8 @@ namespace flotsam::cli {
 struct RunOptions {
   /// Folder for the outputs; created (with its parents) when missing.
   std::filesystem::path outDir;
-  /// Threads of the fluid per step, ≥ 1; 0 uses the default
-  /// (omp_get_max_threads(), which honours OMP_NUM_THREADS).
+  /// Threads of the fluid per step, ≥ 1; 0 uses defaultThreadCount()
+  /// (task_system.h: OMP_NUM_THREADS when set, else the hardware threads).
   int threads = 0;
   /// Write frames/fluid_NNNNN.vtu, frames/bodies_NNNNN.vtu and their .pvd collections.
   bool vtk = false;
