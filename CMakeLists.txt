@@ -10,6 +10,7 @@ option(FLOTSAM_SANITIZE "Build with address and undefined-behaviour sanitizers" 
 option(FLOTSAM_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies the sanitizers)" OFF)
 option(FLOTSAM_WARNINGS_AS_ERRORS "Make the project's warnings errors (CI builds with it, GCC and clang)" OFF)
 option(FLOTSAM_SURFACE "Build --surface (water surface meshes) with OpenVDB when it is found" ON)
+option(FLOTSAM_NATIVE "Compile for this machine's instruction set (-march=native): faster here, may not run on another CPU" OFF)
 option(FLOTSAM_VALIDATE "Check the libraries' invariants (FLOTSAM_ASSERT) in Release builds too; on with the sanitizers" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")

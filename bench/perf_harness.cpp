@@ -43,6 +43,9 @@ constexpr Field kFields[] = {
     {"bullet_s", &Measured::bullet},
     {"search_s", &Measured::search},
     {"pressure_s", &Measured::pressure},
+    {"density_s", &Measured::density},
+    {"non_pressure_s", &Measured::nonPressure},
+    {"integrate_s", &Measured::integrate},
     {"avg_iterations", &Measured::iterations},
     {"avg_divergence_iterations", &Measured::divergenceIterations},
     {"avg_density_error", &Measured::avgDensityError},
@@ -129,6 +132,9 @@ void stepDirectly(const Scene& scene, int threads, int warmup, int steps, Measur
     const flotsam::StepStats s = world.step(context);
     m.search += s.times.search;
     m.pressure += s.times.pressure;
+    m.density += s.times.density;
+    m.nonPressure += s.times.nonPressure;
+    m.integrate += s.times.integrate;
     m.iterations += s.solverIterations;
     m.divergenceIterations += s.divergenceIterations;
     errorTimesDt += s.avgDensityError * s.dt;
@@ -173,6 +179,9 @@ void runThroughRunner(const Scene& scene, int threads, const fs::path& work, Mea
   m.loop = s.fluidSeconds + s.couplingSeconds + s.bulletSeconds;
   m.search = s.fluidPhases.search;
   m.pressure = s.fluidPhases.pressure;
+  m.density = s.fluidPhases.density;
+  m.nonPressure = s.fluidPhases.nonPressure;
+  m.integrate = s.fluidPhases.integrate;
   m.iterations = s.avgSolverIterations;
   m.divergenceIterations = s.avgDivergenceIterations;
   m.avgDensityError = s.avgDensityError;

@@ -7,6 +7,12 @@ function(flotsam_set_warnings target)
   # Fused multiply-add changes rounding depending on what the compiler fuses;
   # keeping it off keeps results bit-identical across builds and thread counts.
   target_compile_options(${target} PRIVATE -ffp-contract=off)
+  if(FLOTSAM_NATIVE)
+    # The instruction set of the building machine (AVX2, AVX-512 where it
+    # has them); with -ffp-contract=off above no multiply-add is fused, so
+    # the results stay those of the portable build (bench/README.md).
+    target_compile_options(${target} PRIVATE -march=native)
+  endif()
   if(FLOTSAM_FUZZ)
     # Coverage for libFuzzer in every target, the fuzzers' main from
     # tests/fuzz; UBSan's findings are fatal so that the fuzzer sees them.

@@ -5,6 +5,8 @@
 #include "kernels/sph_kernels.h"
 #include "world_state.h"
 
+#include <cmath>
+
 namespace flotsam {
 
 void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support, Real mass,
@@ -17,10 +19,11 @@ void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support
   visitKernel(kernel, support, [&](const auto& K) {
     const Real w0 = K.W0();
     par.forEach(n, [&](std::size_t i) {
-      const Vec3 xi = s.x[i];
       Real fluid = w0;
+      // The squared distances the search kept (NeighborLists::keepDistances):
+      // a contiguous read instead of a gather of the neighbours' positions.
       for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
-        const Real r = (xi - s.x[s.fluidNbrs.indices[k]]).norm();
+        const Real r = std::sqrt(s.fluidNbrs.distances2[k]);
         fluid += K.W(r);
         s.fluidGradScale[k] = K.dWdrOverR(r);
       }
@@ -28,7 +31,7 @@ void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support
       Real solid = 0;
       for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
         const std::uint32_t b = s.boundaryNbrs.indices[k];
-        const Real r = (xi - s.bx[b]).norm();
+        const Real r = std::sqrt(s.boundaryNbrs.distances2[k]);
         solid += s.bpsi[b] * K.W(r);
         s.boundaryGradScale[k] = K.dWdrOverR(r);
       }

@@ -171,11 +171,12 @@ void FluidWorld::prepareStep(const TaskSystem& tasks, StepTimes* times) {
   const Aabb bounds = finiteBounds(s.x);
   s.fluidBounds = bounds;
   const Aabb reach = bounds.inflated(support);
-  gatherBoundarySamples(s, m_def.restDensity, reach, par);
-
   constexpr std::size_t kMaxCells = std::size_t(1) << 24;
   s.fluidGrid.build(s.x, support, bounds, false, kMaxCells, par);
+  s.fluidGrid.markNeighborhoods(s.nearFluid);
+  gatherBoundarySamples(s, m_def.restDensity, reach, s.nearFluid, par);
   s.boundaryGrid.build(s.bx, support, reach, true, kMaxCells, par);
+  s.fluidNbrs.keepDistances = s.boundaryNbrs.keepDistances = true;  // for the densities
   buildNeighborLists(s.fluidGrid, s.x, s.x, support, true, s.fluidNbrs, par);
   buildNeighborLists(s.boundaryGrid, s.bx, s.x, support, false, s.boundaryNbrs, par);
   const auto densityStart = Clock::now();

@@ -32,6 +32,9 @@ struct WorldState {
   std::vector<Real> bpsi;
   std::vector<std::uint32_t> bset;  ///< slot of the sample's set
   bool anyLoadReported = false;
+  /// Scratch of gatherBoundarySamples: per fluid-grid cell, whether fluid
+  /// lies within a cell of it; per sample of a set, whether it is kept.
+  std::vector<std::uint8_t> nearFluid, sampleKept;
 
   UniformGrid fluidGrid, boundaryGrid;
   NeighborLists fluidNbrs, boundaryNbrs;

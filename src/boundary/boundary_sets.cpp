@@ -95,7 +95,7 @@ bool overlaps(const Aabb& a, const Aabb& b) {
 }
 
 void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach,
-                           const Parallel& par) {
+                           const std::vector<std::uint8_t>& nearFluid, const Parallel& par) {
   s.bx.clear();
   s.bv.clear();
   s.bpsi.clear();
@@ -111,25 +111,27 @@ void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach,
     FLOTSAM_ASSERT(set.volume.size() == set.local.size(), "a boundary set's volumes are stale");
     set.active = true;
     s.anyLoadReported = s.anyLoadReported || set.reportLoad;
-    const std::size_t first = s.bx.size();
     const std::size_t count = set.local.size();
-    s.bx.resize(first + count);
-    s.bv.resize(first + count);
-    if (set.motion == BoundaryMotion::Rigid) {
-      const RigidState st = set.state;
-      par.forEach(count, [&](std::size_t k) {
-        const Vec3 w = R * set.local[k] + st.translation;
-        set.world[k] = w;
-        s.bx[first + k] = w;
-        s.bv[first + k] = st.linearVelocity + st.angularVelocity.cross(w - st.translation);
-      });
-    } else {
-      std::copy(set.world.begin(), set.world.end(), s.bx.begin() + std::ptrdiff_t(first));
-      std::fill(s.bv.begin() + std::ptrdiff_t(first), s.bv.end(), Vec3::Zero());
+    const bool rigid = set.motion == BoundaryMotion::Rigid;
+    const RigidState st = set.state;
+    // Moved (a rigid set's samples are all moved: boundaryPositions reports
+    // them) and tested in parallel, kept in index order.
+    s.sampleKept.resize(count);
+    par.forEach(count, [&](std::size_t k) {
+      if (rigid) set.world[k] = R * set.local[k] + st.translation;
+      s.sampleKept[k] =
+          reach.contains(set.world[k]) && s.fluidGrid.mayHaveNeighbors(nearFluid, set.world[k]);
+    });
+    for (std::size_t k = 0; k < count; ++k) {
+      if (!s.sampleKept[k]) continue;
+      const Vec3& w = set.world[k];
+      s.bx.push_back(w);
+      s.bv.push_back(rigid ? Vec3(st.linearVelocity + st.angularVelocity.cross(w - st.translation))
+                           : Vec3::Zero());
+      // Ψ_b = ρ0 V_b, the mass of the fluid a sample stands for (Akinci et al. 2012).
+      s.bpsi.push_back(restDensity * set.volume[k]);
+      s.bset.push_back(std::uint32_t(slot));
     }
-    // Ψ_b = ρ0 V_b, the mass of the fluid a sample stands for (Akinci et al. 2012).
-    for (std::size_t k = 0; k < count; ++k) s.bpsi.push_back(restDensity * set.volume[k]);
-    s.bset.insert(s.bset.end(), count, std::uint32_t(slot));
   }
 }
 

@@ -51,7 +51,13 @@ void updateStaticVolumes(WorldState& s, KernelType kernel, Real support, const P
 /// (Ψ_b = ρ0 V_b, the mass of fluid a sample stands for: Akinci et al.
 /// 2012, with V_b of eq. 4) and s.bset; marks those sets
 /// active and clears every set's load. A set farther away is left out
-/// entirely: its samples are neither moved nor searched.
-void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach, const Parallel& par);
+/// entirely: its samples are neither moved nor searched. Of an active set,
+/// only the samples that a fluid particle may reach are gathered: those
+/// within `reach` in a cell of s.fluidGrid (built for this step) marked in `nearFluid`
+/// (UniformGrid::markNeighborhoods). The others could be no particle's
+/// neighbour: leaving them out changes no neighbour list, and a container's
+/// samples far from the water cost nothing.
+void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach,
+                           const std::vector<std::uint8_t>& nearFluid, const Parallel& par);
 
 }  // namespace flotsam

@@ -80,6 +80,29 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
     }
 }
 
+void UniformGrid::markNeighborhoods(std::vector<std::uint8_t>& near) const {
+  const std::size_t cells = std::size_t(m_dims[0]) * m_dims[1] * m_dims[2];
+  near.resize(cells);
+  for (std::size_t c = 0; c < cells; ++c) near[c] = m_cellStart[c + 1] > m_cellStart[c];
+  // Grown by one cell along each axis in turn (a 3×3×3 box is separable).
+  std::vector<std::uint8_t> line;
+  const std::size_t stride[3] = {1, std::size_t(m_dims[0]), std::size_t(m_dims[0]) * m_dims[1]};
+  for (int a = 0; a < 3; ++a) {
+    const std::size_t len = std::size_t(m_dims[a]);
+    if (len < 2) continue;
+    line.resize(len);
+    for (std::size_t c = 0; c < cells; ++c) {
+      if ((c / stride[a]) % len != 0) continue;  // c starts a line along axis a
+      for (std::size_t k = 0; k < len; ++k) line[k] = near[c + k * stride[a]];
+      for (std::size_t k = 0; k < len; ++k) {
+        const std::uint8_t grown = line[k] | (k > 0 ? line[k - 1] : 0) |
+                                   (k + 1 < len ? line[k + 1] : 0);
+        near[c + k * stride[a]] = grown;
+      }
+    }
+  }
+}
+
 void UniformGrid::cellOf(const Vec3& x, int c[3]) const {
   for (int a = 0; a < 3; ++a) {
     const double f = (double(x[a]) - m_origin[a]) * m_invCell[a];
@@ -120,6 +143,9 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
     std::atomic<std::size_t> nextBlock{0};
     std::atomic<bool> overflow{false};
     std::atomic<std::size_t> needed{0};
+    const bool keepDistances = out.keepDistances;
+    if (keepDistances && out.distances2.size() != capacity)
+      resizeWithoutCopy(out.distances2, capacity);
     for (NeighborLists::ThreadScratch& scratch : out.threadScratch) {
       scratch.at = scratch.limit = 0;
       scratch.spilled = false;
@@ -190,10 +216,32 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
         std::uint32_t* dst = spilled ? scratch.spill.data() : out.indices.data() + at;
         const std::uint32_t* candidate = scratch.candidate.data();
         std::size_t kept = 0;
+        if (keepDistances && !spilled) {
+          // Which candidates are kept, into the worker's scratch (in L1),
+          // then the kept ones' indices and distances into the lists.
+          if (scratch.keptAt.size() < candidates) scratch.keptAt.resize(2 * candidates);
+          std::uint32_t* keptAt = scratch.keptAt.data();
 #pragma GCC unroll 4
-        for (std::size_t k = 0; k < candidates; ++k) {
-          dst[kept] = candidate[k];
-          kept += d2[k] < r2;
+          for (std::size_t k = 0; k < candidates; ++k) {
+            keptAt[kept] = std::uint32_t(k);
+            kept += d2[k] < r2;
+          }
+          // The distance is summed as Eigen's squaredNorm() sums it,
+          // x² + (y² + z²): the densities from these equal those from
+          // (x_i − x_j).norm() to the bit.
+          Real* dstD2 = out.distances2.data() + at;
+          for (std::size_t e = 0; e < kept; ++e) {
+            const std::uint32_t k = keptAt[e];
+            const Real dx = cx[k] - qx, dy = cy[k] - qy, dz = cz[k] - qz;
+            dst[e] = candidate[k];
+            dstD2[e] = dx * dx + (dy * dy + dz * dz);
+          }
+        } else {
+#pragma GCC unroll 4
+          for (std::size_t k = 0; k < candidates; ++k) {
+            dst[kept] = candidate[k];
+            kept += d2[k] < r2;
+          }
         }
         out.begin[i] = std::uint32_t(at);
         out.end[i] = std::uint32_t(at + kept);

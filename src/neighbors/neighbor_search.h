@@ -69,6 +69,20 @@ class UniformGrid {
       }
   }
 
+  /// Marks, per cell, whether any point lies in the 3×3×3 block of cells
+  /// around it (one byte per cell, in cellKey order): a query whose cell
+  /// (cellOf) is unmarked has no point within the radius. Clamping keeps this
+  /// exact for queries outside the grid: it moves a cell index no farther
+  /// than the unclamped indices differ.
+  void markNeighborhoods(std::vector<std::uint8_t>& near) const;
+  /// Whether a query at x may have points within the radius, given `near`
+  /// from markNeighborhoods.
+  [[nodiscard]] bool mayHaveNeighbors(const std::vector<std::uint8_t>& near, const Vec3& x) const {
+    int c[3];
+    cellOf(x, c);
+    return near[cellKey(c)] != 0;
+  }
+
   /// The point in sorted slot s, and its index in the points given to build().
   [[nodiscard]] const Vec3& sortedPoint(std::uint32_t s) const { return m_sortedPoints[s]; }
   [[nodiscard]] std::uint32_t sortedIndex(std::uint32_t s) const { return m_sorted[s]; }
@@ -116,6 +130,12 @@ class UniformGrid {
 struct NeighborLists {
   std::vector<std::uint32_t> begin, end;
   std::vector<std::uint32_t> indices;
+  /// Set before a build to have it keep each entry's squared distance
+  /// |x_j − x_i|² (m², to the bit what Eigen's squaredNorm() gives) in
+  /// distances2, sized and indexed as `indices`: the density pass then reads
+  /// a contiguous array instead of gathering the neighbours' positions.
+  bool keepDistances = false;
+  std::vector<Real> distances2;
 
   [[nodiscard]] std::span<const std::uint32_t> of(std::size_t i) const {
     return {indices.data() + begin[i], indices.data() + end[i]};
@@ -133,6 +153,7 @@ struct NeighborLists {
     std::vector<Real> cx, cy, cz, d2;      ///< their coordinates and distances²
     std::vector<Run> runs;                 ///< where the candidates came from
     std::vector<std::uint32_t> spill;      ///< a list with no room in `indices`
+    std::vector<std::uint32_t> keptAt;     ///< candidates within the radius (keepDistances)
     std::size_t at = 0, limit = 0;         ///< the worker's block of `indices` in a build
     bool spilled = false;                  ///< the worker found `indices` full in a build
   };

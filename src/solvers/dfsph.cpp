@@ -82,7 +82,10 @@
 // increments): the wall term is not linear in p (the max of the
 // extrapolation), and the final velocity change is then a single symmetric
 // sum, whose total momentum is zero to the rounding of one pass. Errors are
-// summed serially in index order (deterministic whatever the thread count).
+// summed in fixed point (deterministic whatever the thread count; see
+// errorUnits), in the same pass that takes the next Jacobi update, so that an
+// iteration is two parallel loops: the accelerations, and the density rates
+// with the update.
 #include "dfsph_rigid_coupling.h"
 #include "pressure_solver.h"
 
@@ -90,7 +93,9 @@
 #include "../world_state.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -181,7 +186,7 @@ class Dfsph final : public PressureSolver {
     const FluidDef& def = world.def();
     const std::size_t n = s.x.size();
     const Context c{s, world.particleMass(), def.restDensity, dt, def.gravity, par};
-    for (auto* v : {&m_alpha, &m_pr2, &m_source, &m_error, &m_pv, &m_wallVelocity, &m_wallReach})
+    for (auto* v : {&m_alpha, &m_pr2, &m_source, &m_pv, &m_wallVelocity, &m_wallReach})
       v->resize(n);
     for (auto* v : {&m_u, &m_base, &m_aDiv, &m_aDens, &m_wallGrad, &m_wallHead}) v->resize(n);
     m_rigid.gatherBodies(s);
@@ -386,33 +391,79 @@ class Dfsph final : public PressureSolver {
     });
   }
 
+  // Sums of per-particle errors over the particles, the same whatever the
+  // task system: each error is rounded to a multiple of 2^-32 and the
+  // multiples are added as integers, whose sum does not depend on the order
+  // (the chunks of a parallel loop finish in any order). An error is capped
+  // at kMaxSummedError first, so that 2^23 particles cannot overflow; an
+  // average that large (a compression of 2^8 ρ0) is far beyond any
+  // tolerance, and the solve goes on iterating exactly as it would with the
+  // true figure.
+  static constexpr double kErrorUnit = 4294967296.0;  // 2^32
+  static constexpr double kMaxSummedError = 256;
+  static std::int64_t errorUnits(Real error) {
+    return std::int64_t(std::min(double(error), kMaxSummedError) * kErrorUnit + 0.5);
+  }
+  struct ErrorSums {
+    std::atomic<std::int64_t> all{0}, contact{0};
+    std::atomic<std::size_t> contacts{0};
+  };
+
   // m_source[i] = Σ_j m (u_i − u_j)·∇W_ij + Σ_b Ψ_b (u_i − v_b)·∇W_ib, the
   // rate Dρ_i/Dt for the velocities u in m_u, turned into the solve's source
-  // by toSource(i); m_error[i] from it.
+  // by toSource(i); its error summed into `sums`. With `next`,
+  // the pass also takes the Jacobi update the source asks for into
+  // next = P + α max(0, source) stepScale and m_pr2Next (used when the solve
+  // goes on: one pass and one wait less per iteration than a separate
+  // update; without free bodies only, whose correction needs every source).
   template <class ToSource>
-  void densityRate(const Context& c, const Solve& solve, ToSource& toSource) {
+  void densityRate(const Context& c, const Solve& solve, ToSource& toSource, ErrorSums& sums,
+                   const std::vector<Real>* P, std::vector<Real>* next) {
     WorldState& s = c.s;
     const std::size_t n = s.x.size();
-    c.par.forEach(n, [&](std::size_t i) {
-      const Vec3 xi = s.x[i];
-      const Vec3 ui = m_u[i];
-      Real fluid = 0;
-      for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
-        const std::uint32_t j = s.fluidNbrs.indices[k];
-        const Vec3 xij = xi - s.x[j];
-        fluid += (ui - m_u[j]).dot(xij * s.fluidGradScale[k]);
-      }
-      // Σ_b Ψ_b (u_i − v_b)·∇W_ib from the step's wall sums; the samples of
-      // a coupled body move with the body's velocity of this iterate.
-      Real solid = ui.dot(m_wallGrad[i]) - m_wallVelocity[i];
-      if (!m_rigid.empty())
-        for (std::uint32_t e = m_rigid.contactBegin[i]; e < m_rigid.contactBegin[i + 1]; ++e) {
-          const DfsphRigidCoupling::CoupledBody& body = m_rigid.bodies[m_rigid.contactBody[e]];
-          solid -= body.v.dot(m_rigid.contactG[e]) + body.w.dot(m_rigid.contactT[e]);
+    const bool rigid = !m_rigid.empty();
+    c.par.forRange(n, [&](std::size_t i0, std::size_t i1, std::uint32_t) {
+      std::int64_t all = 0, contact = 0;
+      std::size_t contacts = 0;
+      for (std::size_t i = i0; i < i1; ++i) {
+        const Vec3 xi = s.x[i];
+        const Vec3 ui = m_u[i];
+        Real fluid = 0;
+        for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
+          const std::uint32_t j = s.fluidNbrs.indices[k];
+          const Vec3 xij = xi - s.x[j];
+          fluid += (ui - m_u[j]).dot(xij * s.fluidGradScale[k]);
         }
-      m_source[i] = c.m * fluid + solid;
-      toSource(i);
-      m_error[i] = std::max(Real(0), m_source[i]) * solve.errorScale;
+        // Σ_b Ψ_b (u_i − v_b)·∇W_ib from the step's wall sums; the samples of
+        // a coupled body move with the body's velocity of this iterate.
+        Real solid = ui.dot(m_wallGrad[i]) - m_wallVelocity[i];
+        bool touches = false;
+        if (rigid)
+          for (std::uint32_t e = m_rigid.contactBegin[i]; e < m_rigid.contactBegin[i + 1]; ++e) {
+            const DfsphRigidCoupling::CoupledBody& body = m_rigid.bodies[m_rigid.contactBody[e]];
+            solid -= body.v.dot(m_rigid.contactG[e]) + body.w.dot(m_rigid.contactT[e]);
+            touches = true;
+          }
+        m_source[i] = c.m * fluid + solid;
+        toSource(i);
+        const Real error = std::max(Real(0), m_source[i]) * solve.errorScale;
+        const std::int64_t units = errorUnits(error);
+        all += units;
+        if (touches) {
+          contact += units;
+          ++contacts;
+        }
+        if (next) {
+          const Real p = (*P)[i] + m_alpha[i] * std::max(Real(0), m_source[i]) * solve.stepScale;
+          (*next)[i] = p;
+          m_pr2Next[i] = p / (s.rho[i] * s.rho[i]);
+        }
+      }
+      sums.all.fetch_add(all, std::memory_order_relaxed);
+      if (contacts) {
+        sums.contact.fetch_add(contact, std::memory_order_relaxed);
+        sums.contacts.fetch_add(contacts, std::memory_order_relaxed);
+      }
     });
   }
 
@@ -432,33 +483,33 @@ class Dfsph final : public PressureSolver {
       P[i] = solve.warmStart * std::max(Real(0), P[i]);
       m_pr2[i] = P[i] / (rho[i] * rho[i]);
     });
+    const bool fused = m_rigid.empty();
+    if (fused) {
+      m_next.resize(n);
+      m_pr2Next.resize(n);
+    }
     auto averageError = [&] {
       accelerations(c, P, solve.mirror, a);
-      densityRate(c, solve, toSource);
-      double sum = 0;  // in index order: the same whatever the thread count
-      for (std::size_t i = 0; i < n; ++i) sum += double(m_error[i]);
-      if (m_rigid.empty()) return sum / double(n);
+      ErrorSums sums;
+      densityRate(c, solve, toSource, sums, fused ? &P : nullptr, fused ? &m_next : nullptr);
+      const double average = double(sums.all.load()) / kErrorUnit / double(n);
+      if (m_rigid.empty()) return average;
       // The particles touching a coupled body meet the tolerance on their
       // own too: a body's load comes from them alone, and the few squeezed
       // under a heavy body landing on the floor hardly move the average
       // (a 100 ρ0 cube met it in two iterations and overran the last layer).
-      double contactSum = 0;
-      std::size_t contacts = 0;
-      for (std::size_t i = 0; i < n; ++i)
-        if (m_rigid.contactBegin[i] < m_rigid.contactBegin[i + 1]) {
-          contactSum += double(m_error[i]);
-          ++contacts;
-        }
-      return std::max(sum / double(n), contacts ? contactSum / double(contacts) : 0.0);
+      const std::size_t contacts = sums.contacts.load();
+      const double contact =
+          contacts ? double(sums.contact.load()) / kErrorUnit / double(contacts) : 0.0;
+      return std::max(average, contact);
     };
     double err = averageError();
     int it = 0;
     while ((err > double(solve.tolerance) || it < solve.minIterations) && it < maxIterations) {
-      if (m_rigid.empty()) {
-        c.par.forEach(n, [&](std::size_t i) {
-          P[i] += m_alpha[i] * std::max(Real(0), m_source[i]) * solve.stepScale;
-          m_pr2[i] = P[i] / (rho[i] * rho[i]);
-        });
+      if (fused) {
+        // The update densityRate took with the sources of this iterate.
+        P.swap(m_next);
+        m_pr2.swap(m_pr2Next);
       } else {
         m_rigid.bodyCorrections(c.s, m_source, m_alpha);
         c.par.forEach(n, [&](std::size_t i) {
@@ -480,7 +531,9 @@ class Dfsph final : public PressureSolver {
   // what must survive a step lives in State, permuted with the particles: the
   // density pressure in scratch0, Pa, the divergence impulse p^v dt in
   // scratch1, Pa·s).
-  std::vector<Real> m_alpha, m_pr2, m_source, m_error, m_pv;
+  std::vector<Real> m_alpha, m_pr2, m_source, m_pv;
+  // The fused update's next pressures and their P/ρ² (densityRate).
+  std::vector<Real> m_next, m_pr2Next;
   std::vector<Vec3> m_u, m_base, m_aDiv, m_aDens;
   // Per particle, the step's sums over its wall samples b, which the
   // iterations use instead of visiting the samples (the samples' positions,

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -309,6 +310,70 @@ TEST(ZOrder, VisitsTheFourQuadrantsOfASquareInMortonOrder) {
   UniformGrid grid;
   grid.build(points, Real(1), boundsOf(points), false);
   EXPECT_EQ(grid.zOrder(points), (std::vector<std::uint32_t>{3, 2, 1, 0}));
+}
+
+TEST(NeighborSearch, KeepsEachEntrysSquaredDistanceAsSquaredNormComputesIt) {
+  // The densities take r from these: they must be (x_i − x_j).squaredNorm()
+  // to the bit, or a step's numbers change with the search.
+  for (const SearchCase& c : searchCases()) {
+    UniformGrid grid;
+    grid.build(c.points, c.radius, c.region, false, c.maxCells);
+    NeighborLists lists;
+    lists.keepDistances = true;
+    ThreadPool pool(2);
+    buildNeighborLists(grid, c.points, c.points, c.radius, true, lists, Parallel(&pool.taskSystem()));
+    EXPECT_EQ(sortedLists(lists), bruteForce(c.points, c.points, c.radius, true)) << c.name;
+    std::size_t entries = 0;
+    for (std::size_t i = 0; i < lists.queryCount(); ++i)
+      for (std::uint32_t k = lists.begin[i]; k < lists.end[i]; ++k, ++entries) {
+        const Real expected = (c.points[i] - c.points[lists.indices[k]]).squaredNorm();
+        ASSERT_EQ(lists.distances2[k], expected) << c.name << ", query " << i;
+      }
+    EXPECT_GT(entries, 0u) << c.name;
+  }
+}
+
+TEST(NeighborhoodMarks, KeepEveryQueryWithANeighbourHoweverFarOutsideTheGrid) {
+  // The marks decide which boundary samples a step searches: a query with
+  // a point within the radius (brute force) must never be dropped.
+  for (const SearchCase& c : searchCases()) {
+    UniformGrid grid;
+    grid.build(c.points, c.radius, c.region, false, c.maxCells);
+    std::vector<std::uint8_t> near;
+    grid.markNeighborhoods(near);
+    const Aabb wide{c.region.lo - Vec3::Constant(1), c.region.hi + Vec3::Constant(1)};
+    const auto queries = uniformPoints(4000, wide, 11);
+    const auto truth = bruteForce(c.points, queries, c.radius, false);
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      if (truth[i].empty()) continue;
+      ASSERT_TRUE(grid.mayHaveNeighbors(near, queries[i]))
+          << c.name << ": query " << i << " has " << truth[i].size()
+          << " neighbours but was dropped";
+    }
+  }
+}
+
+TEST(NeighborhoodMarks, DropQueriesInTheEmptyCellsBetweenClusters) {
+  // Between Gaussian blobs most cells are empty: a query there farther than
+  // two cells from every point is dropped (else the marks save nothing).
+  const SearchCase c = searchCases()[1];
+  ASSERT_STREQ(c.name, "clustered");
+  UniformGrid grid;
+  grid.build(c.points, c.radius, c.region, false, c.maxCells);
+  std::vector<std::uint8_t> near;
+  grid.markNeighborhoods(near);
+  const auto queries = uniformPoints(4000, c.region, 12);
+  std::size_t far = 0, dropped = 0;
+  const Real twoCells = 2 * c.radius * Real(std::sqrt(3.0));
+  for (const Vec3& q : queries) {
+    Real nearest = std::numeric_limits<Real>::infinity();
+    for (const Vec3& p : c.points) nearest = std::min(nearest, (p - q).norm());
+    if (nearest <= twoCells) continue;
+    ++far;
+    dropped += !grid.mayHaveNeighbors(near, q);
+  }
+  ASSERT_GT(far, 100u) << "the clusters leave too little empty space to test";
+  EXPECT_EQ(dropped, far);
 }
 
 }  // namespace
