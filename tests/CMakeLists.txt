@@ -7,16 +7,12 @@ add_custom_target(unit_tests)
 # flotsam_add_test(name label library sources...): one GoogleTest executable
 # linked with `library`, its tests registered with ctest under `label`
 # (unit: milliseconds each; physics: seconds, analytic and conservation
-# checks; regression: determinism, pinned hashes).
-#
-# OMP_WAIT_POLICY=PASSIVE: OpenMP's default spin-waiting at barriers assumes
-# a core per thread. On a 2-core CI runner shared with other processes a
-# spinning thread starves the one it waits for: the tank test took 3–6×
-# longer that way. Passive waiting costs a little on an idle machine and
-# changes no result (the core's sums do not depend on timing).
+# checks; regression: determinism, pinned hashes). The core runs on its own
+# thread pool, whose idle workers sleep after 50 µs, so the tests run two at
+# a time on two cores without starving each other.
 function(flotsam_add_test name label library)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE ${library} GTest::gtest_main OpenMP::OpenMP_CXX)
+  target_link_libraries(${name} PRIVATE ${library} GTest::gtest_main)
   # C++20 whatever the test links (a test of the program alone links no
   # library of ours, and clang 14 defaults to C++14).
   target_compile_features(${name} PRIVATE cxx_std_20)
@@ -27,12 +23,12 @@ function(flotsam_add_test name label library)
   endif()
   if(DEFINED FLOTSAM_KNOWN_DEFECTS)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${FLOTSAM_KNOWN_DEFECTS}"
-      PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+      PROPERTIES LABELS ${label})
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${FLOTSAM_KNOWN_DEFECTS}"
-      PROPERTIES LABELS known-defect ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+      PROPERTIES LABELS known-defect)
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-      PROPERTIES LABELS ${label} ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+      PROPERTIES LABELS ${label})
   endif()
 endfunction()
 # As flotsam_add_test, but the tests whose gtest names match `known_defects`
