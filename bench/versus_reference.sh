@@ -190,7 +190,7 @@ EOF
 # ---------------------------------------------------------------------------
 # One run of each program; each appends one CSV row.
 csv="$results/versus_reference.csv"
-echo "program,case,solver,radius,wait_policy,repeat,particles,steps,loop_seconds,ms_per_step,particle_steps_per_s,iterations,avg_density_error,density_iterations,divergence_iterations,frame_density_error,simulated_seconds,wall_seconds,threads,threading" > "$csv.part"
+echo "program,case,solver,radius,wait_policy,repeat,particles,steps,loop_seconds,ms_per_step,particle_steps_per_s,iterations,avg_density_error,density_iterations,divergence_iterations,frame_density_error,boundary_particles,simulated_seconds,wall_seconds,threads,threading" > "$csv.part"
 
 # env_args: the environment of a wait policy, for both programs alike.
 # "default" leaves OMP_WAIT_POLICY unset (libgomp then spins a while at a
@@ -231,7 +231,7 @@ print(",".join(str(v) for v in [
     "flotsam", name, solver, radius, policy, repeat, n, steps, f"{loop:.6g}",
     f"{1e3 * loop / steps:.6g}", f"{n * steps / loop:.6g}", f"{it:.4g}",
     f"{s['avg_density_error']:.6g}", f"{dens_it:.4g}", f"{div_it:.4g}", f"{frame_err:.6g}",
-    f"{s['simulated_seconds']:.6g}", f"{s['wall_seconds']:.6g}", threads, "thread_pool"]))
+    s["boundary_particles"], f"{s['simulated_seconds']:.6g}", f"{s['wall_seconds']:.6g}", threads, "thread_pool"]))
 EOF
 }
 
@@ -264,6 +264,9 @@ num = r"([-+0-9.eE]+)"
 avg_ms = last(r"Average time: SimStep: " + num + " ms")
 sum_ms = last(r"Time sum: SimStep: " + num + " ms")
 n = last(r"Number of fluid particles: " + num)
+# Printed only for particle-sampled walls; volume maps (the stock scene's) have none.
+nb = last(r"Number of boundary particles: " + num)
+nb = 0 if nb != nb else nb
 steps = round(sum_ms / avg_ms) if avg_ms > 0 else math.nan
 loop = sum_ms / 1e3
 if solver == "dfsph":
@@ -283,7 +286,7 @@ sim_t = last(r"Total number: Time step size: " + num)
 print(",".join(str(v) for v in [
     "splishsplash", name, solver, radius, policy, repeat, int(n) if n == n else "nan", steps,
     f"{loop:.6g}", f"{avg_ms:.6g}", f"{n * steps / loop:.6g}", f"{it:.4g}", f"{frame_err:.6g}",
-    f"{dens_it:.4g}", f"{div_it:.4g}", f"{frame_err:.6g}", f"{sim_t:.6g}", wall, threads,
+    f"{dens_it:.4g}", f"{div_it:.4g}", f"{frame_err:.6g}", int(nb), f"{sim_t:.6g}", wall, threads,
     "openmp"]))
 EOF
 }
@@ -437,9 +440,9 @@ for case, policy in order:
         fmt(med([f(r, "ms_per_step") for r in s]), ".3g"),
         fmt(po / 1e3, ".0f") + "k", fmt(ps / 1e3, ".0f") + "k",
         fmt(po / ps, ".2f"), rng, its(o), its(s),
-        fmt(100 * med([f(r, "avg_density_error") for r in o]), ".3f"),
-        fmt(100 * med([f(r, "frame_density_error") for r in o]), ".3f"),
-        fmt(100 * med([f(r, "frame_density_error") for r in s]), ".3f")))
+        fmt(100 * med([f(r, "avg_density_error") for r in o]), ".3g"),
+        fmt(100 * med([f(r, "frame_density_error") for r in o]), ".3g"),
+        fmt(100 * med([f(r, "frame_density_error") for r in s]), ".3g")))
 text = "\n".join(lines) + "\n"
 open(dest, "w").write(text)
 sys.stdout.write(text)
