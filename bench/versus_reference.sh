@@ -190,7 +190,7 @@ EOF
 # ---------------------------------------------------------------------------
 # One run of each program; each appends one CSV row.
 csv="$results/versus_reference.csv"
-echo "program,case,solver,radius,wait_policy,repeat,particles,steps,loop_seconds,ms_per_step,particle_steps_per_s,iterations,avg_density_error,density_iterations,divergence_iterations,frame_density_error,boundary_particles,simulated_seconds,wall_seconds,threads,threading" > "$csv.part"
+echo "program,case,solver,radius,wait_policy,repeat,particles,steps,loop_seconds,ms_per_step,particle_steps_per_s,iterations,avg_density_error,density_iterations,divergence_iterations,frame_density_error,boundary_particles,simulated_seconds,wall_seconds,threads,threading,load_before" > "$csv.part"
 
 # env_args: the environment of a wait policy, for both programs alike.
 # "default" leaves OMP_WAIT_POLICY unset (libgomp then spins a while at a
@@ -208,15 +208,17 @@ run_ours() {  # case-name solver radius policy repeat
   rm -rf "$out"
   local -a env_args
   policy_env "$4"
+  local load
+  load="$(cut -d' ' -f1 /proc/loadavg 2> /dev/null || echo nan)"
   if ! "${env_args[@]}" "$ours_bin" run "$work/$1/ours.json" --out "$out" --threads "$threads" --quiet \
     > "$out.log" 2>&1; then
     echo "versus_reference.sh: ours, $1 ($4, repeat $5) failed; its log:" >&2
     cat "$out.log" >&2
     return 1
   fi
-  python3 - "$out" "$@" "$threads" >> "$csv.part" << 'EOF'
+  python3 - "$out" "$@" "$threads" "$load" >> "$csv.part" << 'EOF'
 import csv, json, math, sys
-out, name, solver, radius, policy, repeat, threads = sys.argv[1:]
+out, name, solver, radius, policy, repeat, threads, load = sys.argv[1:]
 s = json.load(open(out + "/summary.json"))
 t = s["time_seconds"]
 # The loop: stepping only (fluid + coupling + Bullet), no set-up, no output.
@@ -231,7 +233,8 @@ print(",".join(str(v) for v in [
     "flotsam", name, solver, radius, policy, repeat, n, steps, f"{loop:.6g}",
     f"{1e3 * loop / steps:.6g}", f"{n * steps / loop:.6g}", f"{it:.4g}",
     f"{s['avg_density_error']:.6g}", f"{dens_it:.4g}", f"{div_it:.4g}", f"{frame_err:.6g}",
-    s["boundary_particles"], f"{s['simulated_seconds']:.6g}", f"{s['wall_seconds']:.6g}", threads, "thread_pool"]))
+    s["boundary_particles"], f"{s['simulated_seconds']:.6g}", f"{s['wall_seconds']:.6g}", threads, "thread_pool",
+    load]))
 EOF
 }
 
@@ -241,7 +244,8 @@ run_ref() {  # case-name solver radius policy repeat
   mkdir -p "$out"
   local -a env_args
   policy_env "$4"
-  local t0 t1
+  local t0 t1 load
+  load="$(cut -d' ' -f1 /proc/loadavg 2> /dev/null || echo nan)"
   t0=$(date +%s.%N)
   if ! "${env_args[@]}" "$ref_bin" --no-gui --no-initial-pause --output-dir "$out" \
     "$work/$1/reference.json" > "$out.log" 2>&1; then
@@ -251,9 +255,9 @@ run_ref() {  # case-name solver radius policy repeat
   fi
   t1=$(date +%s.%N)
   python3 - "$out.log" "$work/$1/ref-density.txt" "$(python3 -c 'import sys; print("%.6g" % (float(sys.argv[2]) - float(sys.argv[1])))' "$t0" "$t1")" \
-    "$@" "$threads" >> "$csv.part" << 'EOF'
+    "$@" "$threads" "$load" >> "$csv.part" << 'EOF'
 import math, re, sys
-log, density_file, wall, name, solver, radius, policy, repeat, threads = sys.argv[1:]
+log, density_file, wall, name, solver, radius, policy, repeat, threads, load = sys.argv[1:]
 text = open(log, errors="replace").read()
 def last(pattern):
     m = re.findall(pattern, text)
@@ -287,7 +291,7 @@ print(",".join(str(v) for v in [
     "splishsplash", name, solver, radius, policy, repeat, int(n) if n == n else "nan", steps,
     f"{loop:.6g}", f"{avg_ms:.6g}", f"{n * steps / loop:.6g}", f"{it:.4g}", f"{frame_err:.6g}",
     f"{dens_it:.4g}", f"{div_it:.4g}", f"{frame_err:.6g}", int(nb), f"{sim_t:.6g}", wall, threads,
-    "openmp"]))
+    "openmp", load]))
 EOF
 }
 
@@ -297,6 +301,15 @@ EOF
 # case, untimed, before the timed runs.
 ref_density_pass() {  # case-name
   local out="$work/$1/ref-density"
+  # Kept from an earlier run into the same WORK_DIR when the scene and the
+  # program are the same.
+  local stamp
+  stamp="$(cat "$work/$1/reference_density.json"; stat -c '%n %s %Y' "$ref_bin")"
+  if [[ -f "$work/$1/ref-density.txt" && "$(cat "$out.stamp" 2> /dev/null)" == "$stamp" ]]; then
+    echo "    (kept from an earlier run in $work)" >&2
+    return 0
+  fi
+  rm -f "$work/$1/ref-density.txt" "$out.stamp"
   rm -rf "$out"
   mkdir -p "$out"
   local -a env_args
@@ -325,9 +338,14 @@ for path in files[1:]:  # frames after t = 0, as ours
 with open(dest, "w") as f:
     f.write("%.6g %d\n" % (sum(errs) / len(errs) if errs else math.nan, len(errs)))
 EOF
+  echo "$stamp" > "$out.stamp"
 }
 
 start_all=$(date +%s)
+load_now="$(cut -d' ' -f1 /proc/loadavg 2> /dev/null || echo 0)"
+if python3 -c 'import os, sys; sys.exit(0 if float(sys.argv[1]) > 0.5 * os.cpu_count() else 1)' "$load_now"; then
+  echo "versus_reference.sh: warning: load average $load_now on $(nproc) cores before the runs: timings will be noisy (the CSV's load_before column has each run's)" >&2
+fi
 echo "versus_reference.sh: ${#cases[@]} cases x ${#policies[@]} wait policies x $repeats repeats, $threads threads; work in $work" >&2
 if [[ "${REF_DENSITY:-1}" != 0 ]]; then
   for c in "${cases[@]}"; do
@@ -403,14 +421,14 @@ lines.append("alternating pairs (repeat k of ours against repeat k of the refere
 lines.append("density error: mean compression max(0, rho - rho0)/rho0; 'frames' = the mean over")
 lines.append("the 25-a-second frames after t = 0 (the reference's from a separate untimed run")
 lines.append("exporting its densities; it prints none), 'steps' = ours over every step (dt-weighted).")
+lines.append("load max = the largest 1-minute load average seen as a run of the row started.")
 lines.append("")
-head = ("%-13s %-8s %9s %6s %10s %10s %10s %10s %6s %11s %7s %7s %9s %9s %9s" %
-        ("case", "policy", "particles", "steps", "ours ms/st", "ref ms/st", "ours p-s/s",
-         "ref p-s/s", "ratio", "pair range", "it ours", "it ref", "err ours", "err ours", "err ref"))
-lines.append(head)
-lines.append("%-13s %-8s %9s %6s %10s %10s %10s %10s %6s %11s %7s %7s %9s %9s %9s" %
-             ("", "", "ours/ref", "o/r", "", "", "", "", "", "", "dens+div", "dens+div",
-              "steps %", "frames %", "frames %"))
+row = "%-13s %-8s %11s %9s %10s %10s %10s %10s %6s %11s %8s %8s %9s %9s %9s %5s"
+lines.append(row % ("case", "policy", "particles", "steps", "ours ms/st", "ref ms/st",
+                    "ours p-s/s", "ref p-s/s", "ratio", "pair range", "it ours", "it ref",
+                    "err ours", "err ours", "err ref", "load"))
+lines.append(row % ("", "", "ours/ref", "ours/ref", "", "", "", "", "", "", "dens+div",
+                    "dens+div", "steps %", "frames %", "frames %", "max"))
 order = []
 for r in rows:
     key = (r["case"], r["wait_policy"])
@@ -430,7 +448,7 @@ for case, policy in order:
         d = med([f(r, "density_iterations") for r in rs])
         v = med([f(r, "divergence_iterations") for r in rs])
         return "%.1f+%.1f" % (d, v) if d == d else "1"
-    lines.append("%-13s %-8s %9s %6s %10s %10s %10s %10s %6s %11s %7s %7s %9s %9s %9s" % (
+    lines.append(row % (
         case, policy,
         "%s/%s" % (fmt(med([f(r, "particles") for r in o]), ".0f"),
                    fmt(med([f(r, "particles") for r in s]), ".0f")),
@@ -442,7 +460,8 @@ for case, policy in order:
         fmt(po / ps, ".2f"), rng, its(o), its(s),
         fmt(100 * med([f(r, "avg_density_error") for r in o]), ".3g"),
         fmt(100 * med([f(r, "frame_density_error") for r in o]), ".3g"),
-        fmt(100 * med([f(r, "frame_density_error") for r in s]), ".3g")))
+        fmt(100 * med([f(r, "frame_density_error") for r in s]), ".3g"),
+        fmt(max([f(r, "load_before") for r in o + s] or [math.nan]), ".1f")))
 text = "\n".join(lines) + "\n"
 open(dest, "w").write(text)
 sys.stdout.write(text)
