@@ -421,14 +421,17 @@ lines.append("alternating pairs (repeat k of ours against repeat k of the refere
 lines.append("density error: mean compression max(0, rho - rho0)/rho0; 'frames' = the mean over")
 lines.append("the 25-a-second frames after t = 0 (the reference's from a separate untimed run")
 lines.append("exporting its densities; it prints none), 'steps' = ours over every step (dt-weighted).")
-lines.append("load max = the largest 1-minute load average seen as a run of the row started.")
+lines.append("sim/s ratio = ours / the reference's median simulated seconds per loop second (the")
+lines.append("programs take different steps; more particles on our side weigh against us here).")
+lines.append("load max = the largest 1-minute load average as a run of the row started (about")
+lines.append("the thread count is the benchmark itself; more is another program's load).")
 lines.append("")
-row = "%-13s %-8s %11s %9s %10s %10s %10s %10s %6s %11s %8s %8s %9s %9s %9s %5s"
+row = "%-13s %-8s %11s %9s %10s %10s %10s %10s %6s %11s %6s %8s %8s %9s %9s %9s %5s"
 lines.append(row % ("case", "policy", "particles", "steps", "ours ms/st", "ref ms/st",
-                    "ours p-s/s", "ref p-s/s", "ratio", "pair range", "it ours", "it ref",
-                    "err ours", "err ours", "err ref", "load"))
-lines.append(row % ("", "", "ours/ref", "ours/ref", "", "", "", "", "", "", "dens+div",
-                    "dens+div", "steps %", "frames %", "frames %", "max"))
+                    "ours p-s/s", "ref p-s/s", "ratio", "pair range", "sim/s", "it ours",
+                    "it ref", "err ours", "err ours", "err ref", "load"))
+lines.append(row % ("", "", "ours/ref", "ours/ref", "", "", "", "", "", "", "ratio",
+                    "dens+div", "dens+div", "steps %", "frames %", "frames %", "max"))
 order = []
 for r in rows:
     key = (r["case"], r["wait_policy"])
@@ -444,6 +447,8 @@ for case, policy in order:
              for a in o for b in s if a["repeat"] == b["repeat"]]
     pairs = [p for p in pairs if p == p]
     rng = "%.2f-%.2f" % (min(pairs), max(pairs)) if pairs else "nan"
+    def rate(rs):  # median simulated seconds per loop second
+        return med([f(r, "simulated_seconds") / f(r, "loop_seconds") for r in rs])
     def its(rs):
         d = med([f(r, "density_iterations") for r in rs])
         v = med([f(r, "divergence_iterations") for r in rs])
@@ -457,7 +462,7 @@ for case, policy in order:
         fmt(med([f(r, "ms_per_step") for r in o]), ".3g"),
         fmt(med([f(r, "ms_per_step") for r in s]), ".3g"),
         fmt(po / 1e3, ".0f") + "k", fmt(ps / 1e3, ".0f") + "k",
-        fmt(po / ps, ".2f"), rng, its(o), its(s),
+        fmt(po / ps, ".2f"), rng, fmt(rate(o) / rate(s), ".2f"), its(o), its(s),
         fmt(100 * med([f(r, "avg_density_error") for r in o]), ".3g"),
         fmt(100 * med([f(r, "frame_density_error") for r in o]), ".3g"),
         fmt(100 * med([f(r, "frame_density_error") for r in s]), ".3g"),
