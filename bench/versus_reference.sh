@@ -69,16 +69,19 @@ all_cases=(
   "wcsph-0.0125 wcsph 0.0125 $d_wcsph_0125 0.00025"
 )
 cases=()
+names=" "
 for c in "${all_cases[@]}"; do
   read -r name _ _ dur _ <<< "$c"
+  names+="$name "
   python3 -c 'import sys; d = float(sys.argv[1]); sys.exit(0 if d > 0 and d < 1e4 else 1)' "$dur" 2> /dev/null ||
     die2 "the duration of $name ($dur): must be a number of seconds > 0"
   if [[ -z "${CASES:-}" || " $CASES " == *" $name "* ]]; then cases+=("$c"); fi
 done
 for n in ${CASES:-}; do
-  [[ " ${all_cases[*]} " == *" $n "* ]] || die2 "CASES: unknown case $n (dfsph-0.025 dfsph-0.0125 wcsph-0.025 wcsph-0.0125)"
+  [[ "$names" == *" $n "* ]] || die2 "CASES: unknown case $n (dfsph-0.025 dfsph-0.0125 wcsph-0.025 wcsph-0.0125)"
 done
-policies=(${POLICIES:-default passive})
+[[ ${#cases[@]} -gt 0 ]] || die2 "CASES=\"${CASES:-}\" selects no case"
+read -r -a policies <<< "${POLICIES:-default passive}"
 for p in "${policies[@]}"; do
   [[ "$p" == default || "$p" == passive ]] || die2 "POLICIES: unknown wait policy $p (default, passive)"
 done

@@ -99,3 +99,9 @@ flotsam_add_test(test_sweep regression flotsam::scene test_sweep.cpp)
 target_compile_definitions(test_sweep PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>"
   FLOTSAM_SLURM_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/single_node_slurm.sh")
 add_dependencies(test_sweep flotsam)
+# bench/versus_reference.sh against a stand-in reference whose timings are
+# known, and its exit 2 without one. Seconds (two short runs of ours).
+flotsam_add_test(test_versus_reference regression GTest::gtest test_versus_reference.cpp)
+target_compile_definitions(test_versus_reference PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>"
+  FLOTSAM_VERSUS_SCRIPT="${PROJECT_SOURCE_DIR}/bench/versus_reference.sh")
+add_dependencies(test_versus_reference flotsam)
