@@ -46,9 +46,9 @@ struct Measured {
   double wall = 0;                  ///< s, the whole case with set-up and output
   double loop = 0;                  ///< s, stepping only: fluid + coupling + Bullet
   double fluid = 0, coupling = 0, bullet = 0;
-  double search = 0, pressure = 0;  ///< s of `fluid` in these phases
+  double search = 0, pressure = 0;                     ///< s of `fluid` in these phases
   double density = 0, nonPressure = 0, integrate = 0;  ///< s of `fluid` in these phases
-  double iterations = 0;            ///< mean pressure-solver iterations per step
+  double iterations = 0;                               ///< mean pressure-solver iterations per step
   double divergenceIterations = 0;  ///< of `iterations`, DFSPH's divergence solve's
   double avgDensityError = 0, maxDensityError = 0;
   double rssStart = kNaN, rssPeak = kNaN;  ///< bytes: before reading the scene, and the peak

@@ -95,8 +95,8 @@ void UniformGrid::markNeighborhoods(std::vector<std::uint8_t>& near) const {
       if ((c / stride[a]) % len != 0) continue;  // c starts a line along axis a
       for (std::size_t k = 0; k < len; ++k) line[k] = near[c + k * stride[a]];
       for (std::size_t k = 0; k < len; ++k) {
-        const std::uint8_t grown = line[k] | (k > 0 ? line[k - 1] : 0) |
-                                   (k + 1 < len ? line[k + 1] : 0);
+        const std::uint8_t grown =
+            line[k] | (k > 0 ? line[k - 1] : 0) | (k + 1 < len ? line[k + 1] : 0);
         near[c + k * stride[a]] = grown;
       }
     }

@@ -321,7 +321,8 @@ TEST(NeighborSearch, KeepsEachEntrysSquaredDistanceAsSquaredNormComputesIt) {
     NeighborLists lists;
     lists.keepDistances = true;
     ThreadPool pool(2);
-    buildNeighborLists(grid, c.points, c.points, c.radius, true, lists, Parallel(&pool.taskSystem()));
+    buildNeighborLists(grid, c.points, c.points, c.radius, true, lists,
+                       Parallel(&pool.taskSystem()));
     EXPECT_EQ(sortedLists(lists), bruteForce(c.points, c.points, c.radius, true)) << c.name;
     std::size_t entries = 0;
     for (std::size_t i = 0; i < lists.queryCount(); ++i)
