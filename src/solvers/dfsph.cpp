@@ -402,7 +402,9 @@ class Dfsph final : public PressureSolver {
   static constexpr double kErrorUnit = 4294967296.0;  // 2^32
   static constexpr double kMaxSummedError = 256;
   static std::int64_t errorUnits(Real error) {
-    return std::int64_t(std::min(double(error), kMaxSummedError) * kErrorUnit + 0.5);
+    // A NaN or infinite error counts as the cap (a NaN never converts).
+    const double e = double(error) < kMaxSummedError ? double(error) : kMaxSummedError;
+    return std::int64_t(e * kErrorUnit + 0.5);
   }
   struct ErrorSums {
     std::atomic<std::int64_t> all{0}, contact{0};
