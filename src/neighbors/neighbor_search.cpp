@@ -226,15 +226,14 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
             keptAt[kept] = std::uint32_t(k);
             kept += d2[k] < r2;
           }
-          // The distance is summed as Eigen's squaredNorm() sums it,
-          // x² + (y² + z²): the densities from these equal those from
-          // (x_i − x_j).norm() to the bit.
+          // The distance by Eigen's squaredNorm(), whose order of summation
+          // depends on the scalar type and the vector unit: the densities
+          // from these equal those from (x_i − x_j).norm() to the bit.
           Real* dstD2 = out.distances2.data() + at;
           for (std::size_t e = 0; e < kept; ++e) {
             const std::uint32_t k = keptAt[e];
-            const Real dx = cx[k] - qx, dy = cy[k] - qy, dz = cz[k] - qz;
             dst[e] = candidate[k];
-            dstD2[e] = dx * dx + (dy * dy + dz * dz);
+            dstD2[e] = (Vec3(cx[k], cy[k], cz[k]) - xi).squaredNorm();
           }
         } else {
 #pragma GCC unroll 4
