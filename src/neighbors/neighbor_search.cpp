@@ -81,25 +81,41 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
 }
 
 void UniformGrid::markNeighborhoods(std::vector<std::uint8_t>& near) const {
-  const std::size_t cells = std::size_t(m_dims[0]) * m_dims[1] * m_dims[2];
+  const std::size_t nx = std::size_t(m_dims[0]), ny = std::size_t(m_dims[1]),
+                    nz = std::size_t(m_dims[2]);
+  const std::size_t cells = nx * ny * nz;
   near.resize(cells);
-  for (std::size_t c = 0; c < cells; ++c) near[c] = m_cellStart[c + 1] > m_cellStart[c];
-  // Grown by one cell along each axis in turn (a 3×3×3 box is separable).
-  std::vector<std::uint8_t> line;
-  const std::size_t stride[3] = {1, std::size_t(m_dims[0]), std::size_t(m_dims[0]) * m_dims[1]};
-  for (int a = 0; a < 3; ++a) {
-    const std::size_t len = std::size_t(m_dims[a]);
-    if (len < 2) continue;
-    line.resize(len);
-    for (std::size_t c = 0; c < cells; ++c) {
-      if ((c / stride[a]) % len != 0) continue;  // c starts a line along axis a
-      for (std::size_t k = 0; k < len; ++k) line[k] = near[c + k * stride[a]];
-      for (std::size_t k = 0; k < len; ++k) {
-        const std::uint8_t grown =
-            line[k] | (k > 0 ? line[k - 1] : 0) | (k + 1 < len ? line[k + 1] : 0);
-        near[c + k * stride[a]] = grown;
-      }
+  std::vector<std::uint8_t> scratch(cells);
+  std::uint8_t* const a = scratch.data();
+  std::uint8_t* const b = near.data();
+  // Occupied cells into a, then grown by one cell along x (a to b), y (b to
+  // a) and z (a to b, which is `near`): a 3×3×3 box is separable. Rows along x and whole
+  // rows of cells along y and z are combined with their neighbours in
+  // straight loops the compiler vectorises.
+  for (std::size_t c = 0; c < cells; ++c) a[c] = m_cellStart[c + 1] > m_cellStart[c];
+  for (std::size_t row = 0; row < ny * nz; ++row) {
+    const std::uint8_t* in = a + row * nx;
+    std::uint8_t* out = b + row * nx;
+    for (std::size_t x = 0; x < nx; ++x)
+      out[x] = in[x] | (x > 0 ? in[x - 1] : 0) | (x + 1 < nx ? in[x + 1] : 0);
+  }
+  // Along y: row y takes rows y − 1 and y + 1 of its slab.
+  for (std::size_t z = 0; z < nz; ++z)
+    for (std::size_t y = 0; y < ny; ++y) {
+      const std::uint8_t* in = b + (z * ny + y) * nx;
+      const std::uint8_t* below = y > 0 ? in - nx : in;
+      const std::uint8_t* above = y + 1 < ny ? in + nx : in;
+      std::uint8_t* out = a + (z * ny + y) * nx;
+      for (std::size_t x = 0; x < nx; ++x) out[x] = in[x] | below[x] | above[x];
     }
+  // Along z: slab z takes slabs z − 1 and z + 1.
+  const std::size_t slab = nx * ny;
+  for (std::size_t z = 0; z < nz; ++z) {
+    const std::uint8_t* in = a + z * slab;
+    const std::uint8_t* below = z > 0 ? in - slab : in;
+    const std::uint8_t* above = z + 1 < nz ? in + slab : in;
+    std::uint8_t* out = b + z * slab;
+    for (std::size_t k = 0; k < slab; ++k) out[k] = in[k] | below[k] | above[k];
   }
 }
 

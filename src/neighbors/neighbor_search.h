@@ -147,8 +147,11 @@ struct NeighborLists {
     std::uint32_t begin, end, at;
   };
   /// Per-thread buffers of the last build, kept so that a build allocates
-  /// nothing once they have reached their size.
-  struct ThreadScratch {
+  /// nothing once they have reached their size. Each on cache lines of its
+  /// own: a worker writes its block position as it goes, and another
+  /// worker's buffers on the same line would be fetched back and forth
+  /// between the cores at every query.
+  struct alignas(64) ThreadScratch {
     std::vector<std::uint32_t> candidate;  ///< the current cell's candidates
     std::vector<Real> cx, cy, cz, d2;      ///< their coordinates and distances²
     std::vector<Run> runs;                 ///< where the candidates came from
