@@ -1,11 +1,20 @@
 #include "neighbor_search.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
 #include <new>
 #include <numeric>
+
+#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__)) && \
+    !defined(FLOTSAM_DOUBLE)
+#define FLOTSAM_SEARCH_AVX2 1
+#include <immintrin.h>
+#else
+#define FLOTSAM_SEARCH_AVX2 0
+#endif
 
 namespace flotsam {
 
@@ -17,6 +26,119 @@ namespace {
 // (bench/results/2core-x86_64/NOTES.md).
 // Entries per block of list storage a thread claims (64 KiB).
 constexpr std::size_t kListBlock = std::size_t(1) << 14;
+
+// Candidates of a query, coordinate by coordinate (NeighborLists::ThreadScratch),
+// readable kSelectPad entries past `count`.
+struct Candidates {
+  const Real *x, *y, *z;
+  std::size_t count;
+};
+constexpr std::size_t kSelectPad = 8;
+constexpr std::size_t kNoSelf = ~std::size_t(0);
+
+// Writes to keptAt the positions k of the candidates with
+// (x_k − q_x)² + (y_k − q_y)² + (z_k − q_z)² < r2, summed in that order,
+// in increasing order, leaving out position `self`, and to keptD2 their
+// squared distances as Eigen's squaredNorm() gives them; returns how many.
+// keptAt and keptD2 have room for kSelectPad entries more than the
+// candidates, and d2 for the candidates' distances (used by the portable
+// version).
+using SelectFn = std::size_t (*)(const Candidates&, const Vec3& q, Real r2, std::size_t self,
+                                 Real* d2, std::uint32_t* keptAt, Real* keptD2);
+
+std::size_t selectPortable(const Candidates& c, const Vec3& q, Real r2, std::size_t self,
+                           Real* __restrict d2, std::uint32_t* __restrict keptAt,
+                           Real* __restrict keptD2) {
+  const Real qx = q[0], qy = q[1], qz = q[2];
+  const Real* __restrict cx = c.x;
+  const Real* __restrict cy = c.y;
+  const Real* __restrict cz = c.z;
+  for (std::size_t k = 0; k < c.count; ++k) {
+    const Real dx = cx[k] - qx, dy = cy[k] - qy, dz = cz[k] - qz;
+    d2[k] = dx * dx + dy * dy + dz * dz;
+  }
+  // The query is moved out of reach rather than tested for below.
+  if (self < c.count) d2[self] = std::numeric_limits<Real>::infinity();
+  // Branch-free: the position is written and kept only within the radius
+  // (about one candidate in five is a neighbour; a branch is a coin toss).
+  std::size_t kept = 0;
+#pragma GCC unroll 4
+  for (std::size_t k = 0; k < c.count; ++k) {
+    keptAt[kept] = std::uint32_t(k);
+    kept += d2[k] < r2;
+  }
+  // Eigen sums the squares in an order of its own, which depends on the
+  // scalar type and the vector unit.
+  for (std::size_t e = 0; e < kept; ++e) {
+    const std::uint32_t k = keptAt[e];
+    keptD2[e] = (Vec3(cx[k], cy[k], cz[k]) - q).squaredNorm();
+  }
+  return kept;
+}
+
+#if FLOTSAM_SEARCH_AVX2
+// For each 8-bit mask, the positions of its set bits, lowest first, one per
+// 4-bit nibble (the table of a left-packing permutation).
+constexpr std::array<std::uint32_t, 256> makePackTable() {
+  std::array<std::uint32_t, 256> table{};
+  for (std::uint32_t m = 0; m < 256; ++m) {
+    std::uint32_t packed = 0, at = 0;
+    for (std::uint32_t bit = 0; bit < 8; ++bit)
+      if (m >> bit & 1) packed |= bit << (4 * at++);
+    table[m] = packed;
+  }
+  return table;
+}
+constexpr std::array<std::uint32_t, 256> kPackTable = makePackTable();
+
+// selectPortable eight candidates at a time: the same products and sums in
+// the same order (no multiply-add), so the same candidates pass; the
+// positions within the radius and their distances are packed left by a
+// permutation. The kept distance is summed as Eigen's squaredNorm() sums a
+// float 3-vector, x² + (y² + z²) (its unrolled reduction halves the range);
+// a test holds the two to the bit.
+__attribute__((target("avx2"))) std::size_t selectAvx2(const Candidates& c, const Vec3& q, Real r2,
+                                                       std::size_t self, Real*,
+                                                       std::uint32_t* keptAt, Real* keptD2) {
+  const __m256 qx = _mm256_set1_ps(q[0]), qy = _mm256_set1_ps(q[1]), qz = _mm256_set1_ps(q[2]);
+  const __m256 radius2 = _mm256_set1_ps(r2);
+  const __m256i shifts = _mm256_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28);
+  const __m256i nibble = _mm256_set1_epi32(15);
+  const __m256i eight = _mm256_set1_epi32(8);
+  __m256i position = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < c.count; k += 8) {
+    const __m256 dx = _mm256_sub_ps(_mm256_loadu_ps(c.x + k), qx);
+    const __m256 dy = _mm256_sub_ps(_mm256_loadu_ps(c.y + k), qy);
+    const __m256 dz = _mm256_sub_ps(_mm256_loadu_ps(c.z + k), qz);
+    const __m256 xx = _mm256_mul_ps(dx, dx), yy = _mm256_mul_ps(dy, dy), zz = _mm256_mul_ps(dz, dz);
+    const __m256 d2 = _mm256_add_ps(_mm256_add_ps(xx, yy), zz);
+    const __m256 norm2 = _mm256_add_ps(xx, _mm256_add_ps(yy, zz));
+    std::uint32_t mask = std::uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(d2, radius2, _CMP_LT_OQ)));
+    if (c.count - k < 8) mask &= (1u << (c.count - k)) - 1;  // past the candidates
+    if (self - k < 8) mask &= ~(1u << (self - k));           // the query itself
+    const __m256i pack = _mm256_and_si256(
+        _mm256_srlv_epi32(_mm256_set1_epi32(int(kPackTable[mask])), shifts), nibble);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(keptAt + kept),
+                        _mm256_permutevar8x32_epi32(position, pack));
+    _mm256_storeu_ps(keptD2 + kept, _mm256_permutevar8x32_ps(norm2, pack));
+    kept += std::size_t(__builtin_popcount(mask));
+    position = _mm256_add_epi32(position, eight);
+  }
+  return kept;
+}
+#endif
+
+// The AVX2 version where the processor has AVX2 (float builds on x86-64),
+// chosen once; the portable one elsewhere, or while a test asks for it.
+std::atomic<bool> g_portableSelect{false};
+SelectFn selectFunction() {
+#if FLOTSAM_SEARCH_AVX2
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2 && !g_portableSelect.load(std::memory_order_relaxed)) return &selectAvx2;
+#endif
+  return &selectPortable;
+}
 }  // namespace
 
 void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& region,
@@ -80,6 +202,16 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
     }
 }
 
+bool searchHasVectorPath() {
+#if FLOTSAM_SEARCH_AVX2
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+void usePortableSearch(bool portable) { g_portableSelect.store(portable); }
+
 void UniformGrid::markNeighborhoods(std::vector<std::uint8_t>& near) const {
   const std::size_t nx = std::size_t(m_dims[0]), ny = std::size_t(m_dims[1]),
                     nz = std::size_t(m_dims[2]);
@@ -134,6 +266,7 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
   (void)points;  // the grid holds its own copy, in cell order
   const std::size_t n = queries.size();
   const Real r2 = radius * radius;
+  const SelectFn select = selectFunction();
   out.begin.resize(n);
   out.end.resize(n);
   const std::size_t workers = par.workers();
@@ -187,10 +320,10 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
           scratch.runs.clear();
           grid.forEachRunAround(c, [&](std::uint32_t begin, std::uint32_t end) {
             const std::size_t need = candidates + (end - begin);
-            if (scratch.candidate.size() < need) {
+            if (scratch.candidate.size() < need + kSelectPad) {
               for (auto* v : {&scratch.cx, &scratch.cy, &scratch.cz, &scratch.d2})
-                v->resize(2 * need);
-              scratch.candidate.resize(2 * need);
+                v->resize(2 * need + kSelectPad);
+              scratch.candidate.resize(2 * need + kSelectPad);
             }
             scratch.runs.push_back({begin, end, std::uint32_t(candidates)});
             for (std::uint32_t s = begin; s < end; ++s, ++candidates) {
@@ -202,61 +335,41 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
             }
           });
         }
-        const Real qx = xi[0], qy = xi[1], qz = xi[2];
-        Real* __restrict d2 = scratch.d2.data();
-        const Real* __restrict cx = scratch.cx.data();
-        const Real* __restrict cy = scratch.cy.data();
-        const Real* __restrict cz = scratch.cz.data();
-        for (std::size_t k = 0; k < candidates; ++k) {
-          const Real dx = cx[k] - qx, dy = cy[k] - qy, dz = cz[k] - qz;
-          d2[k] = dx * dx + dy * dy + dz * dz;
-        }
+        // The query's own slot among its candidates, left out (excludeSelf).
+        std::size_t self = kNoSelf;
         if (excludeSelf) {
-          // The query is one of its own candidates, in exactly one run: it
-          // is moved out of reach rather than tested for in the loop below.
           const std::uint32_t slot = grid.slotOf(std::uint32_t(i));
           for (const NeighborLists::Run& run : scratch.runs)
             if (slot >= run.begin && slot < run.end) {
-              d2[run.at + (slot - run.begin)] = std::numeric_limits<Real>::infinity();
+              self = run.at + (slot - run.begin);
               break;
             }
         }
-        if (!spilled && at + candidates > limit) {
-          const std::size_t blocks =
-              (std::max(candidates, kListBlock) + kListBlock - 1) / kListBlock;
+        // Which candidates are within the radius, into the worker's scratch
+        // (in L1); then their indices and distances into the lists.
+        if (scratch.keptAt.size() < candidates + kSelectPad) {
+          scratch.keptAt.resize(2 * candidates + kSelectPad);
+          scratch.keptD2.resize(2 * candidates + kSelectPad);
+        }
+        const Candidates cand{scratch.cx.data(), scratch.cy.data(), scratch.cz.data(), candidates};
+        const std::uint32_t* keptAt = scratch.keptAt.data();
+        const std::size_t kept = select(cand, xi, r2, self, scratch.d2.data(),
+                                        scratch.keptAt.data(), scratch.keptD2.data());
+        if (!spilled && at + kept > limit) {
+          const std::size_t blocks = (std::max(kept, kListBlock) + kListBlock - 1) / kListBlock;
           at = nextBlock.fetch_add(blocks) * kListBlock;
           limit = at + blocks * kListBlock;
           spilled = limit > capacity;
         }
-        if (spilled && scratch.spill.size() < candidates) scratch.spill.resize(candidates);
-        std::uint32_t* dst = spilled ? scratch.spill.data() : out.indices.data() + at;
-        const std::uint32_t* candidate = scratch.candidate.data();
-        std::size_t kept = 0;
-        if (keepDistances && !spilled) {
-          // Which candidates are kept, into the worker's scratch (in L1),
-          // then the kept ones' indices and distances into the lists.
-          if (scratch.keptAt.size() < candidates) scratch.keptAt.resize(2 * candidates);
-          std::uint32_t* keptAt = scratch.keptAt.data();
-#pragma GCC unroll 4
-          for (std::size_t k = 0; k < candidates; ++k) {
-            keptAt[kept] = std::uint32_t(k);
-            kept += d2[k] < r2;
-          }
-          // The distance by Eigen's squaredNorm(), whose order of summation
-          // depends on the scalar type and the vector unit: the densities
-          // from these equal those from (x_i − x_j).norm() to the bit.
-          Real* dstD2 = out.distances2.data() + at;
-          for (std::size_t e = 0; e < kept; ++e) {
-            const std::uint32_t k = keptAt[e];
-            dst[e] = candidate[k];
-            dstD2[e] = (Vec3(cx[k], cy[k], cz[k]) - xi).squaredNorm();
-          }
-        } else {
-#pragma GCC unroll 4
-          for (std::size_t k = 0; k < candidates; ++k) {
-            dst[kept] = candidate[k];
-            kept += d2[k] < r2;
-          }
+        if (!spilled) {
+          std::uint32_t* dst = out.indices.data() + at;
+          const std::uint32_t* candidate = scratch.candidate.data();
+          for (std::size_t e = 0; e < kept; ++e) dst[e] = candidate[keptAt[e]];
+          // Eigen's squaredNorm(): the densities from these equal those from
+          // (x_i − x_j).norm() to the bit.
+          if (keepDistances)
+            std::copy(scratch.keptD2.data(), scratch.keptD2.data() + kept,
+                      out.distances2.data() + at);
         }
         out.begin[i] = std::uint32_t(at);
         out.end[i] = std::uint32_t(at + kept);

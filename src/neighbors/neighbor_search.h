@@ -155,8 +155,8 @@ struct NeighborLists {
     std::vector<std::uint32_t> candidate;  ///< the current cell's candidates
     std::vector<Real> cx, cy, cz, d2;      ///< their coordinates and distances²
     std::vector<Run> runs;                 ///< where the candidates came from
-    std::vector<std::uint32_t> spill;      ///< a list with no room in `indices`
-    std::vector<std::uint32_t> keptAt;     ///< candidates within the radius (keepDistances)
+    std::vector<std::uint32_t> keptAt;     ///< positions of the candidates within the radius
+    std::vector<Real> keptD2;              ///< and their squared distances
     std::size_t at = 0, limit = 0;         ///< the worker's block of `indices` in a build
     bool spilled = false;                  ///< the worker found `indices` full in a build
   };
@@ -175,6 +175,15 @@ void resizeWithoutCopy(std::vector<T>& v, std::size_t size) {
   }
   v.resize(size);
 }
+
+/// Whether buildNeighborLists picks its candidates eight at a time (AVX2,
+/// chosen at run time on x86-64 in float builds). The lists are the same
+/// either way, entry for entry.
+[[nodiscard]] bool searchHasVectorPath();
+/// Makes buildNeighborLists use its portable path from now on (true), or
+/// the vector path where there is one (false, the default); for tests that
+/// compare the two.
+void usePortableSearch(bool portable);
 
 /// Bounds of the finite points; an empty box at the origin when there are none.
 [[nodiscard]] Aabb finiteBounds(std::span<const Vec3> points);

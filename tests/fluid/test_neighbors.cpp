@@ -334,6 +334,50 @@ TEST(NeighborSearch, KeepsEachEntrysSquaredDistanceAsSquaredNormComputesIt) {
   }
 }
 
+TEST(NeighborSearch, GivesTheSameListsAndDistancesOnItsVectorAndPortablePaths) {
+  // The vector path picks candidates eight at a time: the same lists in the
+  // same order, and the same distances to the bit, whatever the candidates
+  // count, including pairs at exactly the radius (not neighbours), queries
+  // that are their own candidates, duplicates, and points at infinity or NaN.
+  if (!searchHasVectorPath()) GTEST_SKIP() << "no vector path on this processor or build";
+  std::vector<SearchCase> cases = searchCases();
+  std::vector<Vec3> lattice;  // spacing = radius: neighbours at exactly the radius
+  for (int x = 0; x < 9; ++x)
+    for (int y = 0; y < 9; ++y)
+      for (int z = 0; z < 9; ++z) lattice.push_back(Real(0.05) * Vec3(Real(x), Real(y), Real(z)));
+  lattice.insert(lattice.end(), lattice.begin(), lattice.begin() + 40);  // duplicates
+  const Real inf = std::numeric_limits<Real>::infinity();
+  lattice.push_back(Vec3(inf, 0, 0));
+  lattice.push_back(Vec3(std::numeric_limits<Real>::quiet_NaN(), Real(0.1), Real(0.1)));
+  lattice.push_back(Vec3(Real(0.1), -inf, Real(0.1)));
+  cases.push_back({"lattice", lattice, Aabb{Vec3::Zero(), Vec3::Constant(Real(0.4))}, Real(0.05)});
+  for (const SearchCase& c : cases)
+    for (bool excludeSelf : {true, false}) {
+      UniformGrid grid;
+      grid.build(c.points, c.radius, c.region, false, c.maxCells);
+      NeighborLists lists[2];
+      for (int portable = 0; portable < 2; ++portable) {
+        usePortableSearch(portable == 1);
+        lists[portable].keepDistances = true;
+        ThreadPool pool(2);
+        buildNeighborLists(grid, c.points, c.points, c.radius, excludeSelf, lists[portable],
+                           Parallel(&pool.taskSystem()));
+      }
+      usePortableSearch(false);
+      const NeighborLists &vec = lists[0], &port = lists[1];
+      std::size_t entries = 0;
+      for (std::size_t i = 0; i < c.points.size(); ++i) {
+        const auto a = vec.of(i), b = port.of(i);
+        ASSERT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end()))
+            << c.name << ", query " << i;
+        for (std::size_t e = 0; e < a.size(); ++e, ++entries)
+          ASSERT_EQ(vec.distances2[vec.begin[i] + e], port.distances2[port.begin[i] + e])
+              << c.name << ", query " << i;
+      }
+      EXPECT_GT(entries, 0u) << c.name;
+    }
+}
+
 TEST(NeighborhoodMarks, KeepEveryQueryWithANeighbourHoweverFarOutsideTheGrid) {
   // The marks decide which boundary samples a step searches: a query with
   // a point within the radius (brute force) must never be dropped.
