@@ -9,11 +9,15 @@
 #include <flotsam/sampling.h>
 
 #include "boundary/akinci2012.h"  // the core's own, from src/
+#include "density.h"
 #include "kernels/sph_kernels.h"
+#include "world_state.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <vector>
@@ -247,6 +251,81 @@ TEST(AkinciVolumes, GiveTheFluidTheSameWallWhenSamplingIsRefined) {
           << "s=" << spacing << " d=" << d << ": wall adds " << wall << ", plane integral says "
           << expected;
     }
+}
+
+TEST(Density, GivesTheSameBitsOnItsVectorAndPortablePaths) {
+  // The vector path takes the cubic spline's W and dW/dr / r eight pairs at
+  // a time; each value, and so every density and gradient scale, must be
+  // the scalar kernel's to the bit. Hand-made lists of squared distances:
+  // random ones across the support, the branch points q = 1 and q = 2 and
+  // the floats around them, r = 0, subnormal, beyond the support, infinite
+  // and NaN, in lists of every length modulo 8.
+  if (!densityHasVectorPath(KernelType::CubicSpline))
+    GTEST_SKIP() << "no vector path on this processor or build";
+  const Real support = 4 * kRadius, h = support / 2;
+  std::vector<Real> d2;
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<Real> u(0, Real(1.1) * support);
+  for (int k = 0; k < 3000; ++k) {
+    const Real r = u(rng);
+    d2.push_back(r * r);
+  }
+  for (Real r : {h, 2 * h}) {
+    Real below = r, above = r;
+    for (int k = 0; k < 8; ++k) {
+      d2.push_back(below * below);
+      d2.push_back(above * above);
+      below = std::nextafter(below, Real(0));
+      above = std::nextafter(above, Real(1));
+    }
+  }
+  const Real inf = std::numeric_limits<Real>::infinity();
+  for (Real v : {Real(0), std::numeric_limits<Real>::denorm_min(), Real(1e-30), inf,
+                 std::numeric_limits<Real>::quiet_NaN(), support * support})
+    d2.push_back(v);
+  // Queries with 0, 1, ..., 67 entries, then one with the rest.
+  WorldState s;
+  std::size_t at = 0;
+  for (std::size_t len = 0; at < d2.size(); ++len) {
+    const std::size_t take = len < 68 ? std::min(len, d2.size() - at) : d2.size() - at;
+    for (NeighborLists* lists : {&s.fluidNbrs, &s.boundaryNbrs}) {
+      lists->begin.push_back(std::uint32_t(at));
+      lists->end.push_back(std::uint32_t(at + take));
+    }
+    at += take;
+  }
+  const std::size_t n = s.fluidNbrs.begin.size();
+  s.x.assign(n, Vec3::Zero());
+  s.rho.assign(n, 0);
+  for (NeighborLists* lists : {&s.fluidNbrs, &s.boundaryNbrs}) {
+    lists->distances2 = d2;
+    lists->indices.resize(d2.size());
+    for (std::size_t k = 0; k < d2.size(); ++k) lists->indices[k] = std::uint32_t(k % 7);
+  }
+  s.bpsi = {Real(0.3), Real(0.5), Real(0.7), Real(1.1), Real(1.3), Real(1.7), Real(1.9)};
+  auto bitsOf = [](const std::vector<Real>& v) {
+    std::vector<unsigned char> bits(v.size() * sizeof(Real));
+    std::memcpy(bits.data(), v.data(), bits.size());
+    return bits;
+  };
+  std::vector<unsigned char> rho[2], fluidScale[2], wallScale[2];
+  for (int portable = 0; portable < 2; ++portable) {
+    usePortableDensity(portable == 1);
+    computeDensitiesAndGradients(s, KernelType::CubicSpline, support, Real(0.064), Parallel());
+    rho[portable] = bitsOf(s.rho);
+    fluidScale[portable] = bitsOf(s.fluidGradScale);
+    wallScale[portable] = bitsOf(s.boundaryGradScale);
+  }
+  usePortableDensity(false);
+  EXPECT_EQ(rho[0], rho[1]);
+  EXPECT_EQ(fluidScale[0], fluidScale[1]);
+  EXPECT_EQ(wallScale[0], wallScale[1]);
+  // The portable path is the kernel itself.
+  const CubicSplineKernel K(support);
+  for (std::size_t k = 0; k < d2.size(); ++k) {
+    const Real expected = K.dWdrOverR(std::sqrt(d2[k]));
+    ASSERT_EQ(std::memcmp(&s.fluidGradScale[k], &expected, sizeof(Real)), 0) << "entry " << k;
+  }
 }
 
 }  // namespace
