@@ -159,6 +159,14 @@ std::span<const Vec3> FluidWorld::boundaryPositions(BoundaryId id) const {
   return set->world;
 }
 
+namespace {
+// The step's loops over particles, cut by the particles' costs
+// (WorldState::workCosts, set by prepareStep).
+Parallel balancedOn(const TaskSystem& tasks, const WorldState& s) {
+  return Parallel(&tasks, s.workCosts);
+}
+}  // namespace
+
 void FluidWorld::prepareStep(const TaskSystem& tasks, StepTimes* times) {
   const Parallel par(&tasks);
   const auto searchStart = Clock::now();
@@ -179,18 +187,27 @@ void FluidWorld::prepareStep(const TaskSystem& tasks, StepTimes* times) {
   s.fluidNbrs.keepDistances = s.boundaryNbrs.keepDistances = true;  // for the densities
   buildNeighborLists(s.fluidGrid, s.x, s.x, support, true, s.fluidNbrs, par);
   buildNeighborLists(s.boundaryGrid, s.bx, s.x, support, false, s.boundaryNbrs, par);
+  // Each particle's share of the neighbour loops: its fluid neighbours
+  // (the pressure solve's iterations visit those alone) and a fixed part.
+  constexpr std::uint64_t kParticleCost = 8;
+  const std::size_t n = s.x.size();
+  s.workCosts.resize(n + 1);
+  s.workCosts[0] = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    s.workCosts[i + 1] =
+        s.workCosts[i] + kParticleCost + (s.fluidNbrs.end[i] - s.fluidNbrs.begin[i]);
   const auto densityStart = Clock::now();
   if (times) times->search = secondsBetween(searchStart, densityStart);
 
-  computeDensitiesAndGradients(s, m_def.kernel, support, m_mass, par);
+  computeDensitiesAndGradients(s, m_def.kernel, support, m_mass, balancedOn(tasks, s));
   if (times) times->density = secondsBetween(densityStart, Clock::now());
 }
 
 void FluidWorld::computeDensities(int threads) { prepareStep(taskSystem({.threads = threads})); }
 
 void FluidWorld::computeNonPressure(double dt, const TaskSystem& tasks) {
-  const Parallel par(&tasks);
   WorldState& s = *m_s;
+  const Parallel par = balancedOn(tasks, s);
   NonPressureParams params;
   params.gravity = m_def.gravity;
   params.restDensity = m_def.restDensity;
@@ -232,8 +249,8 @@ StepStats FluidWorld::step(const StepContext& ctx) {
     m_solver->initialize(*this, *m_s);
   }
   const TaskSystem& tasks = taskSystem(ctx);
-  const Parallel par(&tasks);
   prepareStep(tasks, &stats.times);
+  const Parallel par = balancedOn(tasks, *m_s);
   double dt = nextTimeStep();
   if (m_def.fixedDt <= 0 && dt < kCollapsedDtFraction * healthyTimeStep(m_def, m_stiffness))
     stats.flags |= kStepDtCollapsed;

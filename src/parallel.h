@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <exception>
+#include <span>
 
 namespace flotsam {
 
@@ -24,6 +25,15 @@ class Parallel {
   Parallel() = default;
   /// On `tasks` (null: serial); `tasks` outlives this.
   explicit Parallel(const TaskSystem* tasks) : m_tasks(tasks) {}
+  /// On `tasks`, a loop over exactly costs.size() − 1 items cut into one
+  /// range per worker of about equal cost instead of equal length:
+  /// costs[i] is the running sum of the costs of the items before item i
+  /// (non-decreasing, costs[0] = 0). Other loops are cut as usual. No
+  /// loop's results depend on how it is cut; the particle loops are cut by
+  /// neighbour counts, so that the threads finish together where some
+  /// particles have twice the neighbours of others. `costs` outlives this.
+  Parallel(const TaskSystem* tasks, std::span<const std::uint64_t> costs)
+      : m_tasks(tasks), m_costs(costs) {}
 
   /// Worker indices the loop bodies may see, ≥ 1 (size of per-worker scratch).
   [[nodiscard]] std::uint32_t workers() const {
@@ -39,10 +49,26 @@ class Parallel {
       body(std::size_t(0), n, std::uint32_t(0));
       return;
     }
-    Job<Body> job{&body, nullptr, false};
-    void* task = m_tasks->enqueueTask(&Job<Body>::run, n, minRange, &job, m_tasks->userContext);
-    if (task && m_tasks->finishTask) m_tasks->finishTask(task, m_tasks->userContext);
-    if (job.error) std::rethrow_exception(job.error);
+    if (m_costs.size() != n + 1 || m_costs.back() == 0) {
+      run(n, body, minRange);
+      return;
+    }
+    // One range per worker, cut where the running cost passes each share.
+    const std::size_t parts = std::min<std::size_t>(workers(), n / minRange);
+    const std::uint64_t total = m_costs.back();
+    auto cut = [&](std::size_t k) -> std::size_t {
+      if (k >= parts) return n;
+      const std::uint64_t share = total / parts * k + total % parts * k / parts;
+      const auto at = std::lower_bound(m_costs.begin(), m_costs.end(), share);
+      return std::min(n, std::size_t(at - m_costs.begin()));
+    };
+    auto ranges = [&](std::size_t k0, std::size_t k1, std::uint32_t worker) {
+      for (std::size_t k = k0; k < k1; ++k) {
+        const std::size_t begin = cut(k), end = cut(k + 1);
+        if (begin < end) body(begin, end, worker);
+      }
+    };
+    run(parts, ranges, 1);
   }
 
   /// Calls body(i) for every i in [0, n).
@@ -73,7 +99,16 @@ class Parallel {
     }
   };
 
+  template <class Body>
+  void run(std::size_t n, Body& body, std::size_t minRange) const {
+    Job<Body> job{&body, nullptr, false};
+    void* task = m_tasks->enqueueTask(&Job<Body>::run, n, minRange, &job, m_tasks->userContext);
+    if (task && m_tasks->finishTask) m_tasks->finishTask(task, m_tasks->userContext);
+    if (job.error) std::rethrow_exception(job.error);
+  }
+
   const TaskSystem* m_tasks = nullptr;
+  std::span<const std::uint64_t> m_costs;
 };
 
 }  // namespace flotsam

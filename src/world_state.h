@@ -38,6 +38,10 @@ struct WorldState {
 
   UniformGrid fluidGrid, boundaryGrid;
   NeighborLists fluidNbrs, boundaryNbrs;
+  /// Running sum of the particles' shares of a neighbour loop (a fixed part
+  /// and the fluid neighbours), n + 1 entries from 0: the step's particle
+  /// loops are cut into ranges of equal cost (Parallel).
+  std::vector<std::uint64_t> workCosts;
   /// dW/dr / r of each entry of fluidNbrs and of boundaryNbrs, 1/m⁵, so that
   /// ∇W_ij = x_ij · fluidGradScale[k]. Computed once per step with the
   /// densities; the solvers' iterations and the non-pressure forces read it

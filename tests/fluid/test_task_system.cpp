@@ -9,8 +9,11 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
+#include <mutex>
 #include <new>
 #include <thread>
 #include <vector>
@@ -41,6 +44,52 @@ TEST(ThreadPool, RunsEveryItemExactlyOnceForAnyCountAndRange) {
               << "item " << i << " of " << n << ", " << threads << " threads, range " << range;
       }
   }
+}
+
+TEST(Parallel, CutsALoopIntoRangesOfEqualCostThatCoverEveryItemOnce) {
+  // Items whose costs differ a hundredfold along the range (a dense block
+  // next to spray): each worker's range must hold its share of the total
+  // cost to within one item's, and every item must run exactly once; with
+  // costs of another length, or all zero, the loop is cut as usual.
+  for (int threads : {2, 3, 8})
+    for (std::size_t n : {std::size_t(257), std::size_t(1000), std::size_t(10007)}) {
+      ThreadPool pool(threads);
+      std::vector<std::uint64_t> costs(n + 1, 0);
+      std::uint64_t largest = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint64_t cost = i < n / 3 ? 100 : 1 + i % 3;
+        largest = std::max(largest, cost);
+        costs[i + 1] = costs[i] + cost;
+      }
+      const Parallel par(&pool.taskSystem(), costs);
+      std::vector<std::atomic<int>> hits(n);
+      std::atomic<int> ranges{0};
+      par.forRange(n, [&](std::size_t begin, std::size_t end, std::uint32_t) {
+        ranges.fetch_add(1);
+        for (std::size_t i = begin; i < end; ++i) hits[i].fetch_add(1);
+      });
+      for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(hits[i].load(), 1) << "item " << i;
+      const std::size_t parts = std::min<std::size_t>(std::size_t(threads), n / kMinRange);
+      EXPECT_LE(ranges.load(), int(parts));
+      // The costs of one range: a worker may run two ranges (the pool hands
+      // out parts to whichever thread is free), so compare the ranges' own.
+      std::vector<std::uint64_t> rangeCosts;
+      std::mutex lock;
+      par.forRange(n, [&](std::size_t begin, std::size_t end, std::uint32_t) {
+        std::lock_guard guard(lock);
+        rangeCosts.push_back(costs[end] - costs[begin]);
+      });
+      const double share = double(costs[n]) / double(parts);
+      for (std::uint64_t c : rangeCosts)
+        EXPECT_NEAR(double(c), share, double(largest)) << threads << " threads, " << n << " items";
+      for (const std::vector<std::uint64_t>& other :
+           {std::vector<std::uint64_t>(n, 0), std::vector<std::uint64_t>(n + 1, 0)}) {
+        const Parallel usual(&pool.taskSystem(), other);
+        std::vector<std::atomic<int>> again(n);
+        usual.forEach(n, [&](std::size_t i) { again[i].fetch_add(1); });
+        for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(again[i].load(), 1) << "item " << i;
+      }
+    }
 }
 
 TEST(ThreadPool, NeverRunsTwoChunksOnOneWorkerAtOnce) {
