@@ -85,7 +85,7 @@ void BM_NeighborSearch(benchmark::State& state) {
   if (state.range(2) != 0) {
     flotsam::UniformGrid order;
     order.build(points, kSupport, boundsOf(points), false);
-    const std::vector<std::uint32_t> perm = order.zOrder(points);
+    const std::vector<std::uint32_t> perm = order.zOrder();
     std::vector<Vec3> sorted(points.size());
     for (std::size_t k = 0; k < perm.size(); ++k) sorted[k] = points[perm[k]];
     points.swap(sorted);

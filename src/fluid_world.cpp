@@ -173,7 +173,7 @@ void FluidWorld::prepareStep(const TaskSystem& tasks, StepTimes* times) {
   WorldState& s = *m_s;
   const Real support = supportRadius();
   if (m_def.reorderInterval > 0 && m_steps % std::uint64_t(m_def.reorderInterval) == 0)
-    reorderParticles(s, support);
+    reorderParticles(s, support, par);
   if (s.staticVolumesDirty) updateStaticVolumes(s, m_def.kernel, support, par);
 
   const Aabb bounds = finiteBounds(s.x);

@@ -417,19 +417,33 @@ Aabb finiteBounds(std::span<const Vec3> x) {
   return bounds;
 }
 
-std::vector<std::uint32_t> UniformGrid::zOrder(std::span<const Vec3> points) const {
-  const std::size_t n = points.size();
-  std::vector<std::uint64_t> key(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    int c[3];
-    cellOf(points[i], c);
-    key[i] = spreadBits(std::uint64_t(c[0])) | spreadBits(std::uint64_t(c[1])) << 1 |
-             spreadBits(std::uint64_t(c[2])) << 2;
-  }
-  std::vector<std::uint32_t> perm(n);
-  std::iota(perm.begin(), perm.end(), 0u);
-  std::stable_sort(perm.begin(), perm.end(),
-                   [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
+std::vector<std::uint32_t> UniformGrid::zOrder() const {
+  // The occupied cells in Morton order (ties, possible only on axes longer
+  // than 2^21 cells, by cell index); a cell's points are consecutive in
+  // m_sorted and in index order already (the counting sort is stable).
+  struct Cell {
+    std::uint64_t key;
+    std::uint32_t index;
+  };
+  std::vector<Cell> cells;
+  for (int z = 0; z < m_dims[2]; ++z)
+    for (int y = 0; y < m_dims[1]; ++y)
+      for (int x = 0; x < m_dims[0]; ++x) {
+        const int c[3] = {x, y, z};
+        const std::size_t index = cellKey(c);
+        if (m_cellStart[index] == m_cellStart[index + 1]) continue;
+        cells.push_back({spreadBits(std::uint64_t(x)) | spreadBits(std::uint64_t(y)) << 1 |
+                             spreadBits(std::uint64_t(z)) << 2,
+                         std::uint32_t(index)});
+      }
+  std::sort(cells.begin(), cells.end(), [](const Cell& a, const Cell& b) {
+    return a.key != b.key ? a.key < b.key : a.index < b.index;
+  });
+  std::vector<std::uint32_t> perm;
+  perm.reserve(m_sorted.size());
+  for (const Cell& cell : cells)
+    perm.insert(perm.end(), m_sorted.begin() + m_cellStart[cell.index],
+                m_sorted.begin() + m_cellStart[cell.index + 1]);
   return perm;
 }
 

@@ -93,10 +93,12 @@ class UniformGrid {
   [[nodiscard]] std::size_t size() const { return m_sorted.size(); }
   /// Cell coordinates of x, clamped to the grid.
   void cellOf(const Vec3& x, int c[3]) const;
-  /// A permutation that orders `points` along a Z-order (Morton) curve of
-  /// this grid's cells: perm[k] is the old index of the point that goes to
-  /// k. Points of one cell keep their index order (deterministic).
-  [[nodiscard]] std::vector<std::uint32_t> zOrder(std::span<const Vec3> points) const;
+  /// A permutation that orders the points given to build() along a
+  /// Z-order (Morton) curve of this grid's cells: perm[k] is the old index
+  /// of the point that goes to k. Points of one cell keep their index order
+  /// (deterministic). Points that build() skipped are left out. O(cells +
+  /// points + occupied cells · log): the cells are sorted, not the points.
+  [[nodiscard]] std::vector<std::uint32_t> zOrder() const;
   /// One number per cell: points in cells of equal keys have the same candidates.
   [[nodiscard]] std::size_t cellKey(const int c[3]) const {
     return (std::size_t(c[2]) * m_dims[1] + c[1]) * m_dims[0] + c[0];

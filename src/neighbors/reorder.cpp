@@ -12,16 +12,16 @@
 
 namespace flotsam {
 
-void reorderParticles(WorldState& s, Real support) {
-  s.fluidGrid.build(s.x, support, finiteBounds(s.x), false);
-  const std::vector<std::uint32_t> perm = s.fluidGrid.zOrder(s.x);
-  applyPermutation(s.x, perm);
-  applyPermutation(s.v, perm);
-  applyPermutation(s.rho, perm);
-  applyPermutation(s.p, perm);
-  applyPermutation(s.id, perm);
-  applyPermutation(s.scratch0, perm);
-  applyPermutation(s.scratch1, perm);
+void reorderParticles(WorldState& s, Real support, const Parallel& par) {
+  s.fluidGrid.build(s.x, support, finiteBounds(s.x), false, std::size_t(1) << 24, par);
+  const std::vector<std::uint32_t> perm = s.fluidGrid.zOrder();
+  applyPermutation(s.x, perm, par);
+  applyPermutation(s.v, perm, par);
+  applyPermutation(s.rho, perm, par);
+  applyPermutation(s.p, perm, par);
+  applyPermutation(s.id, perm, par);
+  applyPermutation(s.scratch0, perm, par);
+  applyPermutation(s.scratch1, perm, par);
 }
 
 }  // namespace flotsam

@@ -2,6 +2,7 @@
 // Private to the fluid core: reordering the particles for locality.
 
 #include "../invariants.h"
+#include "../parallel.h"
 
 #include <flotsam/real.h>
 
@@ -14,17 +15,18 @@ struct WorldState;
 
 /// data[k] = old data[perm[k]]; `perm` is a permutation of data's indices.
 template <class T>
-void applyPermutation(std::vector<T>& data, const std::vector<std::uint32_t>& perm) {
+void applyPermutation(std::vector<T>& data, const std::vector<std::uint32_t>& perm,
+                      const Parallel& par = Parallel()) {
   FLOTSAM_ASSERT(data.size() == perm.size(),
                  "a particle array is out of step with the particle count");
   std::vector<T> out(data.size());
-  for (std::size_t k = 0; k < perm.size(); ++k) out[k] = data[perm[k]];
+  par.forEach(perm.size(), [&](std::size_t k) { out[k] = data[perm[k]]; });
   data.swap(out);
 }
 
 /// Sorts every per-particle array of `s` along a Z-curve of the cells of
 /// the grid the next search builds (the same points, bounds and cell size,
 /// `support`, m).
-void reorderParticles(WorldState& s, Real support);
+void reorderParticles(WorldState& s, Real support, const Parallel& par = Parallel());
 
 }  // namespace flotsam

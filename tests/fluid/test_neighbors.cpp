@@ -241,7 +241,7 @@ TEST(ZOrder, IsAPermutationWhenPointsAreClustered) {
   points.insert(points.end(), points.begin(), points.begin() + 100);
   UniformGrid grid;
   grid.build(points, Real(0.04), boundsOf(points), false);
-  const auto perm = grid.zOrder(points);
+  const auto perm = grid.zOrder();
   ASSERT_EQ(perm.size(), points.size());
   std::vector<std::uint32_t> sorted = perm;
   std::sort(sorted.begin(), sorted.end());
@@ -254,7 +254,7 @@ TEST(ZOrder, KeepsIndexOrderWhenPointsShareACell) {
   const std::vector<Vec3> points(10, Vec3(Real(0.01), Real(0.02), Real(0.03)));
   UniformGrid grid;
   grid.build(points, Real(1), boundsOf(points), false);
-  const auto perm = grid.zOrder(points);
+  const auto perm = grid.zOrder();
   std::vector<std::uint32_t> identity(points.size());
   std::iota(identity.begin(), identity.end(), 0u);
   EXPECT_EQ(perm, identity);
@@ -266,7 +266,7 @@ TEST(GridZOrder, PutsEachCellsPointsTogetherInIndexOrderWhenPointsAreClustered) 
   const auto points = clusteredPoints(5000, 12);
   UniformGrid grid;
   grid.build(points, Real(0.04), boundsOf(points), false);
-  const auto perm = grid.zOrder(points);
+  const auto perm = grid.zOrder();
   std::vector<std::uint32_t> sorted = perm;
   std::sort(sorted.begin(), sorted.end());
   std::vector<std::uint32_t> identity(points.size());
@@ -309,7 +309,7 @@ TEST(ZOrder, VisitsTheFourQuadrantsOfASquareInMortonOrder) {
                                     Vec3(1.5f, 0.5f, 0.5f), Vec3(0.5f, 0.5f, 0.5f)};
   UniformGrid grid;
   grid.build(points, Real(1), boundsOf(points), false);
-  EXPECT_EQ(grid.zOrder(points), (std::vector<std::uint32_t>{3, 2, 1, 0}));
+  EXPECT_EQ(grid.zOrder(), (std::vector<std::uint32_t>{3, 2, 1, 0}));
 }
 
 TEST(NeighborSearch, KeepsEachEntrysSquaredDistanceAsSquaredNormComputesIt) {
