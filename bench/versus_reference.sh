@@ -25,6 +25,9 @@
 #                 reference's, whose cflMethod 1 also lengthens its steps
 #                 while its solver converges fast. 0.8 brings our mean
 #                 density error to the reference's (bench/README.md)
+#   OURS_STIFFNESS  our WCSPH cases' stiffness, m²/s² (default 350, the
+#                 reference's speed of sound: c² = κγ/ρ0); a stiffer fluid
+#                 at the same fixed step compares at equal density error
 #   WORK_DIR      keep the runs' scenes and outputs there (default a
 #                 temporary folder, removed at the end)
 # Exit codes: 0 done; 2 a missing program, scene or bad setting (nothing run);
@@ -58,6 +61,9 @@ quick="${QUICK:-0}"
 ours_cfl="${OURS_CFL:-0.4}"
 python3 -c 'import sys; c = float(sys.argv[1]); sys.exit(0 if 0 < c <= 1 else 1)' "$ours_cfl" 2> /dev/null ||
   die2 "OURS_CFL=$ours_cfl: must be a number in (0, 1]"
+ours_stiffness="${OURS_STIFFNESS:-350}"
+python3 -c 'import sys, math; k = float(sys.argv[1]); sys.exit(0 if math.isfinite(k) and 0 < k <= 1e6 else 1)' \
+  "$ours_stiffness" 2> /dev/null || die2 "OURS_STIFFNESS=$ours_stiffness: must be a number in (0, 1e6]"
 results="${RESULTS_DIR:-$here/results/$(nproc)core-$(uname -m)}"
 if [[ "$quick" == 1 ]]; then
   [[ -n "${RESULTS_DIR:-}" ]] || results="$results/quick"
@@ -112,20 +118,21 @@ work="$(cd "$work" && pwd)"
 # WCSPH at a fixed step, c² = 350 m²/s² on both sides (the reference's Tait
 # equation, κ = 50000 Pa and γ = 7, has c² = κγ/ρ0 = 350; ours is linear,
 # p = k (ρ − ρ0), with c² = k). No exports on either side.
-python3 - "$ref_scene" "$work" "$ours_cfl" "${cases[@]}" << 'EOF'
+python3 - "$ref_scene" "$work" "$ours_cfl" "$ours_stiffness" "${cases[@]}" << 'EOF'
 import json, os, sys
 
 stock_path, work, ours_cfl = sys.argv[1], sys.argv[2], float(sys.argv[3])
+ours_stiffness = float(sys.argv[4])
 with open(stock_path) as f:
     stock = json.load(f)
 stock_dir = os.path.dirname(os.path.abspath(stock_path))
 
 REF_TAIT_STIFFNESS = 50000.0  # Pa; with γ = 7, c² = κγ/ρ0 = 350 m²/s²
 REF_TAIT_EXPONENT = 7.0
-OUR_STIFFNESS = 350.0  # m²/s², the same speed of sound
+OUR_STIFFNESS = ours_stiffness  # m²/s²; 350 is the same speed of sound
 OUR_OUTPUT_FPS = 25    # rows of fluid.csv per simulated second (the reference's export rate)
 
-for spec in sys.argv[4:]:
+for spec in sys.argv[5:]:
     name, solver, radius, duration, fixed_dt = spec.split()
     radius, duration, fixed_dt = float(radius), float(duration), float(fixed_dt)
     folder = os.path.join(work, name)
@@ -387,9 +394,9 @@ ours_dirty="$(git -C "$here" status --porcelain --untracked-files=no 2> /dev/nul
 ref_commit="$(git -C "$ref_dir" rev-parse HEAD 2> /dev/null || echo unknown)"
 ref_version="$(cat "$ref_dir/version.txt" 2> /dev/null || echo unknown)"
 python3 - "$csv" "$results/versus_reference.txt" "$elapsed" "$ours_commit" "$ref_commit" \
-  "$ref_version" "$repeats" "$threads" "$quick" "$ours_cfl" << 'EOF'
+  "$ref_version" "$repeats" "$threads" "$quick" "$ours_cfl" "$ours_stiffness" << 'EOF'
 import csv, math, platform, statistics, subprocess, sys, time
-path, dest, elapsed, ours_commit, ref_commit, ref_version, repeats, threads, quick, ours_cfl = sys.argv[1:]
+path, dest, elapsed, ours_commit, ref_commit, ref_version, repeats, threads, quick, ours_cfl, ours_stiffness = sys.argv[1:]
 rows = list(csv.DictReader(open(path)))
 
 def f(r, k):
@@ -419,8 +426,8 @@ lines.append("Flotsam against SPlisHSPlasH, side by side (bench/versus_reference
 lines.append("date: %s; machine: %s, %s cores; %s threads each" %
              (time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), cpu(),
               subprocess.run(["nproc"], capture_output=True, text=True).stdout.strip(), threads))
-lines.append("ours: flotsam at %s (DFSPH cfl %s); reference: SPlisHSPlasH %s at %s" %
-             (ours_commit, ours_cfl, ref_version, ref_commit))
+lines.append("ours: flotsam at %s (DFSPH cfl %s, WCSPH stiffness %s); reference: SPlisHSPlasH %s at %s" %
+             (ours_commit, ours_cfl, ours_stiffness, ref_version, ref_commit))
 lines.append("%s alternating repeats per case and wait policy; the whole run took %d s%s" %
              (repeats, int(elapsed), "; QUICK=1: short durations, a check, not a result" if quick == "1" else ""))
 lines.append("loop = stepping only (ours: summary.json's fluid + coupling + Bullet seconds;")

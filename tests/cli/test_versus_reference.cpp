@@ -13,6 +13,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "run_child.h"
@@ -152,6 +153,28 @@ TEST(VersusReference, ExitsTwoOnAnUnknownCase) {
     EXPECT_EQ(o.code, 2) << cases << ": " << o.err;
     EXPECT_NE(o.err.find("error: versus_reference.sh: CASES"), std::string::npos) << o.err;
     EXPECT_FALSE(fs::exists(dir / "results")) << cases;
+  }
+}
+
+// Our settings for comparing at equal error are checked before anything
+// runs, like the cases.
+TEST(VersusReference, ExitsTwoOnAnOwnCflOrStiffnessOutOfRange) {
+  const fs::path dir = freshDir("badsetting");
+  const fs::path ref = writeStandIn(dir);
+  for (const auto& [key, value] :
+       std::vector<std::pair<std::string, std::string>>{{"OURS_CFL", "0"},
+                                                        {"OURS_CFL", "1.5"},
+                                                        {"OURS_STIFFNESS", "abc"},
+                                                        {"OURS_STIFFNESS", "-350"},
+                                                        {"OURS_STIFFNESS", "inf"},
+                                                        {"OURS_STIFFNESS", "nan"}}) {
+    const ChildOutcome o = runScript(dir, {{"SPLISHSPLASH_DIR", ref.string()},
+                                           {"RESULTS_DIR", (dir / "results").string()},
+                                           {key, value}});
+    EXPECT_EQ(o.code, 2) << key << "=" << value << ": " << o.err;
+    EXPECT_NE(o.err.find("error: versus_reference.sh: " + key + "=" + value), std::string::npos)
+        << o.err;
+    EXPECT_FALSE(fs::exists(dir / "results")) << key << "=" << value;
   }
 }
 
