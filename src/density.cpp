@@ -2,6 +2,8 @@
 // Akinci et al. 2012, eq. 6 (each sample b counts as fluid of mass Ψ_b).
 #include "density.h"
 
+#include "invariants.h"
+
 #include "kernels/sph_kernels.h"
 #include "world_state.h"
 
@@ -26,7 +28,8 @@ namespace {
 // Pairs whose kernel values are taken together, into a buffer on the stack.
 constexpr std::size_t kValueBlock = 64;
 
-// W(r_k) into w[k] and dW/dr / r into gradScale[k], r_k = √d2[k], k < n.
+// W(r_k) into w[k] and dW/dr / r into gradScale[k], r_k = √d2[k], k < n;
+// gradScale may be d2 (each entry is read before it is written).
 template <class Kernel>
 void kernelValuesPortable(const Kernel& K, const Real* d2, std::size_t n, Real* w,
                           Real* gradScale) {
@@ -115,8 +118,16 @@ void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support
   const std::size_t n = s.x.size();
   const Real m = mass;
   s.volume.resize(n);
-  resizeWithoutCopy(s.fluidGradScale, s.fluidNbrs.indices.size());
-  resizeWithoutCopy(s.boundaryGradScale, s.boundaryNbrs.indices.size());
+  // The squared distances the search kept become the gradient scales in
+  // place: each entry's distance is read before its scale is written.
+  // With FluidWorld::prepareStep handing the old scales' storage to the
+  // search, a step holds one array per list instead of two (4 bytes a
+  // pair).
+  FLOTSAM_ASSERT(s.fluidNbrs.distances2.size() == s.fluidNbrs.indices.size() &&
+                     s.boundaryNbrs.distances2.size() == s.boundaryNbrs.indices.size(),
+                 "the densities need the search's distances (NeighborLists::keepDistances)");
+  s.fluidGradScale.swap(s.fluidNbrs.distances2);
+  s.boundaryGradScale.swap(s.boundaryNbrs.distances2);
   visitKernel(kernel, support, [&](const auto& K) {
     const Real w0 = K.W0();
     par.forEach(n, [&](std::size_t i) {
@@ -128,15 +139,14 @@ void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support
       Real fluid = w0;
       for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; k += kValueBlock) {
         const std::size_t count = std::min<std::size_t>(kValueBlock, s.fluidNbrs.end[i] - k);
-        kernelValues(K, s.fluidNbrs.distances2.data() + k, count, w, s.fluidGradScale.data() + k);
+        kernelValues(K, s.fluidGradScale.data() + k, count, w, s.fluidGradScale.data() + k);
         for (std::size_t e = 0; e < count; ++e) fluid += w[e];
       }
       // Akinci et al. 2012, eq. 6: Σ_b Ψ_b W_ib.
       Real solid = 0;
       for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; k += kValueBlock) {
         const std::size_t count = std::min<std::size_t>(kValueBlock, s.boundaryNbrs.end[i] - k);
-        kernelValues(K, s.boundaryNbrs.distances2.data() + k, count, w,
-                     s.boundaryGradScale.data() + k);
+        kernelValues(K, s.boundaryGradScale.data() + k, count, w, s.boundaryGradScale.data() + k);
         for (std::size_t e = 0; e < count; ++e)
           solid += s.bpsi[s.boundaryNbrs.indices[k + e]] * w[e];
       }

@@ -11,7 +11,10 @@ struct WorldState;
 
 /// ρ_i = m W(0) + Σ_j m W_ij + Σ_b Ψ_b W_ib (Akinci et al. 2012, eq. 6)
 /// into s.rho, m/ρ_i into s.volume, and each pair's dW/dr / r into
-/// s.fluidGradScale and s.boundaryGradScale, from one distance per pair.
+/// s.fluidGradScale and s.boundaryGradScale, from one distance per pair:
+/// the lists' distances2 (NeighborLists::keepDistances), which this turns
+/// into the gradient scales in place and swaps into the scale arrays (the
+/// lists' distances2 then hold what the scale arrays held).
 /// `mass` is a fluid particle's, kg; the loops run on `par`.
 void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support, Real mass,
                                   const Parallel& par);

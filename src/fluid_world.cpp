@@ -185,6 +185,11 @@ void FluidWorld::prepareStep(const TaskSystem& tasks, StepTimes* times) {
   gatherBoundarySamples(s, m_def.restDensity, reach, s.nearFluid, par);
   s.boundaryGrid.build(s.bx, support, reach, true, kMaxCells, par);
   s.fluidNbrs.keepDistances = s.boundaryNbrs.keepDistances = true;  // for the densities
+  // The last step's gradient scales give their storage to this step's
+  // distances, which the density pass turns into scales in place: one
+  // array per list, not two (computeDensitiesAndGradients).
+  s.fluidNbrs.distances2.swap(s.fluidGradScale);
+  s.boundaryNbrs.distances2.swap(s.boundaryGradScale);
   buildNeighborLists(s.fluidGrid, s.x, s.x, support, true, s.fluidNbrs, par);
   buildNeighborLists(s.boundaryGrid, s.bx, s.x, support, false, s.boundaryNbrs, par);
   // Each particle's share of the neighbour loops: its fluid neighbours

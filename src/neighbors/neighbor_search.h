@@ -135,7 +135,9 @@ struct NeighborLists {
   /// Set before a build to have it keep each entry's squared distance
   /// |x_j − x_i|² (m², to the bit what Eigen's squaredNorm() gives) in
   /// distances2, sized and indexed as `indices`: the density pass then reads
-  /// a contiguous array instead of gathering the neighbours' positions.
+  /// a contiguous array instead of gathering the neighbours' positions
+  /// (computeDensitiesAndGradients takes the array over for the kernel
+  /// gradients; the next build writes distances again).
   bool keepDistances = false;
   std::vector<Real> distances2;
 

@@ -311,6 +311,9 @@ TEST(Density, GivesTheSameBitsOnItsVectorAndPortablePaths) {
   std::vector<unsigned char> rho[2], fluidScale[2], wallScale[2];
   for (int portable = 0; portable < 2; ++portable) {
     usePortableDensity(portable == 1);
+    // The pass takes the distances over (they become the scales).
+    s.fluidNbrs.distances2 = d2;
+    s.boundaryNbrs.distances2 = d2;
     computeDensitiesAndGradients(s, KernelType::CubicSpline, support, Real(0.064), Parallel());
     rho[portable] = bitsOf(s.rho);
     fluidScale[portable] = bitsOf(s.fluidGradScale);
