@@ -2,6 +2,8 @@
 // Akinci et al. 2012, eq. 6 (each sample b counts as fluid of mass Ψ_b).
 #include "density.h"
 
+#include "cpu_features.h"
+
 #include "invariants.h"
 
 #include "kernels/sph_kernels.h"
@@ -12,14 +14,6 @@
 #include <cmath>
 #include <cstddef>
 #include <type_traits>
-
-#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__)) && \
-    !defined(FLOTSAM_DOUBLE)
-#define FLOTSAM_DENSITY_AVX2 1
-#include <immintrin.h>
-#else
-#define FLOTSAM_DENSITY_AVX2 0
-#endif
 
 namespace flotsam {
 
@@ -40,7 +34,7 @@ void kernelValuesPortable(const Kernel& K, const Real* d2, std::size_t n, Real* 
   }
 }
 
-#if FLOTSAM_DENSITY_AVX2
+#if FLOTSAM_X86_VECTOR
 // kernelValuesPortable for the cubic spline, eight pairs at a time: the
 // square root, the products, sums and quotients of CubicSplineKernel::W
 // and dWdrOverR in the same order and precision (no multiply-add), each
@@ -88,9 +82,9 @@ std::atomic<bool> g_portableKernelValues{false};
 
 template <class Kernel>
 void kernelValues(const Kernel& K, const Real* d2, std::size_t n, Real* w, Real* gradScale) {
-#if FLOTSAM_DENSITY_AVX2
+#if FLOTSAM_X86_VECTOR
   if constexpr (std::is_same_v<Kernel, CubicSplineKernel>) {
-    static const bool avx2 = __builtin_cpu_supports("avx2");
+    const bool avx2 = cpuHasAvx2();
     if (avx2 && !g_portableKernelValues.load(std::memory_order_relaxed)) {
       cubicValuesAvx2(K, d2, n, w, gradScale);
       return;
@@ -103,12 +97,7 @@ void kernelValues(const Kernel& K, const Real* d2, std::size_t n, Real* w, Real*
 }  // namespace
 
 bool densityHasVectorPath(KernelType kernel) {
-#if FLOTSAM_DENSITY_AVX2
-  return kernel == KernelType::CubicSpline && __builtin_cpu_supports("avx2");
-#else
-  (void)kernel;
-  return false;
-#endif
+  return kernel == KernelType::CubicSpline && cpuHasAvx2();
 }
 
 void usePortableDensity(bool portable) { g_portableKernelValues.store(portable); }

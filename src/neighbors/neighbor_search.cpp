@@ -1,5 +1,7 @@
 #include "neighbor_search.h"
 
+#include "../cpu_features.h"
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -7,14 +9,6 @@
 #include <limits>
 #include <new>
 #include <numeric>
-
-#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__)) && \
-    !defined(FLOTSAM_DOUBLE)
-#define FLOTSAM_SEARCH_AVX2 1
-#include <immintrin.h>
-#else
-#define FLOTSAM_SEARCH_AVX2 0
-#endif
 
 namespace flotsam {
 
@@ -76,7 +70,7 @@ std::size_t selectPortable(const Candidates& c, const Vec3& q, Real r2, std::siz
   return kept;
 }
 
-#if FLOTSAM_SEARCH_AVX2
+#if FLOTSAM_X86_VECTOR
 // For each 8-bit mask, the positions of its set bits, lowest first, one per
 // 4-bit nibble (the table of a left-packing permutation).
 constexpr std::array<std::uint32_t, 256> makePackTable() {
@@ -133,8 +127,8 @@ __attribute__((target("avx2"))) std::size_t selectAvx2(const Candidates& c, cons
 // chosen once; the portable one elsewhere, or while a test asks for it.
 std::atomic<bool> g_portableSelect{false};
 SelectFn selectFunction() {
-#if FLOTSAM_SEARCH_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2");
+#if FLOTSAM_X86_VECTOR
+  const bool avx2 = cpuHasAvx2();
   if (avx2 && !g_portableSelect.load(std::memory_order_relaxed)) return &selectAvx2;
 #endif
   return &selectPortable;
@@ -202,13 +196,7 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
     }
 }
 
-bool searchHasVectorPath() {
-#if FLOTSAM_SEARCH_AVX2
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
-}
+bool searchHasVectorPath() { return cpuHasAvx2(); }
 
 void usePortableSearch(bool portable) { g_portableSelect.store(portable); }
 
