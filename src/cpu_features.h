@@ -15,6 +15,8 @@
 #define FLOTSAM_X86_VECTOR 0
 #endif
 
+#include <atomic>
+
 namespace flotsam {
 
 /// Whether the processor has AVX2 (false where FLOTSAM_X86_VECTOR is 0).
@@ -31,5 +33,19 @@ namespace flotsam {
   return false;
 #endif
 }
+
+/// Set by tests that compare the two paths: while true, every loop with a
+/// vector version takes its portable one.
+inline std::atomic<bool> g_forcePortable{false};
+
+/// Whether the loops with an AVX2 version take it now: the processor has
+/// AVX2 and no test asked for the portable loops.
+[[nodiscard]] inline bool useVectorPaths() {
+  return cpuHasAvx2() && !g_forcePortable.load(std::memory_order_relaxed);
+}
+
+/// Makes every loop with a vector version take its portable one from now on
+/// (true), or the vector one where there is one (false, the default).
+inline void forcePortablePaths(bool portable) { g_forcePortable.store(portable); }
 
 }  // namespace flotsam

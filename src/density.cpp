@@ -78,14 +78,11 @@ __attribute__((target("avx2"))) void cubicValuesAvx2(const CubicSplineKernel& K,
 }
 #endif
 
-std::atomic<bool> g_portableKernelValues{false};
-
 template <class Kernel>
 void kernelValues(const Kernel& K, const Real* d2, std::size_t n, Real* w, Real* gradScale) {
 #if FLOTSAM_X86_VECTOR
   if constexpr (std::is_same_v<Kernel, CubicSplineKernel>) {
-    const bool avx2 = cpuHasAvx2();
-    if (avx2 && !g_portableKernelValues.load(std::memory_order_relaxed)) {
+    if (useVectorPaths()) {
       cubicValuesAvx2(K, d2, n, w, gradScale);
       return;
     }
@@ -99,8 +96,6 @@ void kernelValues(const Kernel& K, const Real* d2, std::size_t n, Real* w, Real*
 bool densityHasVectorPath(KernelType kernel) {
   return kernel == KernelType::CubicSpline && cpuHasAvx2();
 }
-
-void usePortableDensity(bool portable) { g_portableKernelValues.store(portable); }
 
 void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support, Real mass,
                                   const Parallel& par) {

@@ -21,12 +21,9 @@ void computeDensitiesAndGradients(WorldState& s, KernelType kernel, Real support
 
 /// Whether computeDensitiesAndGradients takes the kernel values of eight
 /// pairs at a time (AVX2, chosen at run time on x86-64 in float builds; the
-/// cubic spline only). The results are the same either way, to the bit.
+/// cubic spline only; forcePortablePaths in cpu_features.h turns it off).
+/// The results are the same either way, to the bit.
 [[nodiscard]] bool densityHasVectorPath(KernelType kernel);
-/// Makes computeDensitiesAndGradients use its portable path from now on
-/// (true), or the vector path where there is one (false, the default); for
-/// tests that compare the two.
-void usePortableDensity(bool portable);
 
 /// Σ_k W(x_k) over the rest lattice (spacing 2r) around a particle, itself
 /// included, 1/m³: the particle mass is ρ0 over it, so that a block at rest

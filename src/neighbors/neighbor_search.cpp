@@ -125,11 +125,9 @@ __attribute__((target("avx2"))) std::size_t selectAvx2(const Candidates& c, cons
 
 // The AVX2 version where the processor has AVX2 (float builds on x86-64),
 // chosen once; the portable one elsewhere, or while a test asks for it.
-std::atomic<bool> g_portableSelect{false};
 SelectFn selectFunction() {
 #if FLOTSAM_X86_VECTOR
-  const bool avx2 = cpuHasAvx2();
-  if (avx2 && !g_portableSelect.load(std::memory_order_relaxed)) return &selectAvx2;
+  if (useVectorPaths()) return &selectAvx2;
 #endif
   return &selectPortable;
 }
@@ -197,8 +195,6 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
 }
 
 bool searchHasVectorPath() { return cpuHasAvx2(); }
-
-void usePortableSearch(bool portable) { g_portableSelect.store(portable); }
 
 void UniformGrid::markNeighborhoods(std::vector<std::uint8_t>& near) const {
   const std::size_t nx = std::size_t(m_dims[0]), ny = std::size_t(m_dims[1]),

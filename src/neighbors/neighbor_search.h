@@ -181,13 +181,10 @@ void resizeWithoutCopy(std::vector<T>& v, std::size_t size) {
 }
 
 /// Whether buildNeighborLists picks its candidates eight at a time (AVX2,
-/// chosen at run time on x86-64 in float builds). The lists are the same
+/// chosen at run time on x86-64 in float builds; forcePortablePaths in
+/// cpu_features.h turns it off). The lists are the same
 /// either way, entry for entry.
 [[nodiscard]] bool searchHasVectorPath();
-/// Makes buildNeighborLists use its portable path from now on (true), or
-/// the vector path where there is one (false, the default); for tests that
-/// compare the two.
-void usePortableSearch(bool portable);
 
 /// Bounds of the finite points; an empty box at the origin when there are none.
 [[nodiscard]] Aabb finiteBounds(std::span<const Vec3> points);

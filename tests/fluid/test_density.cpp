@@ -9,6 +9,7 @@
 #include <flotsam/sampling.h>
 
 #include "boundary/akinci2012.h"  // the core's own, from src/
+#include "cpu_features.h"
 #include "density.h"
 #include "kernels/sph_kernels.h"
 #include "world_state.h"
@@ -310,7 +311,7 @@ TEST(Density, GivesTheSameBitsOnItsVectorAndPortablePaths) {
   };
   std::vector<unsigned char> rho[2], fluidScale[2], wallScale[2];
   for (int portable = 0; portable < 2; ++portable) {
-    usePortableDensity(portable == 1);
+    forcePortablePaths(portable == 1);
     // The pass takes the distances over (they become the scales).
     s.fluidNbrs.distances2 = d2;
     s.boundaryNbrs.distances2 = d2;
@@ -319,7 +320,7 @@ TEST(Density, GivesTheSameBitsOnItsVectorAndPortablePaths) {
     fluidScale[portable] = bitsOf(s.fluidGradScale);
     wallScale[portable] = bitsOf(s.boundaryGradScale);
   }
-  usePortableDensity(false);
+  forcePortablePaths(false);
   EXPECT_EQ(rho[0], rho[1]);
   EXPECT_EQ(fluidScale[0], fluidScale[1]);
   EXPECT_EQ(wallScale[0], wallScale[1]);

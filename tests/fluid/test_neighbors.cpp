@@ -1,5 +1,6 @@
 // The grid search against the definition of a neighbour list: every point
 // closer than the radius, found by brute force over all pairs.
+#include "cpu_features.h"
 #include "neighbors/neighbor_search.h"  // the core's own, from src/
 
 #include <gtest/gtest.h>
@@ -357,13 +358,13 @@ TEST(NeighborSearch, GivesTheSameListsAndDistancesOnItsVectorAndPortablePaths) {
       grid.build(c.points, c.radius, c.region, false, c.maxCells);
       NeighborLists lists[2];
       for (int portable = 0; portable < 2; ++portable) {
-        usePortableSearch(portable == 1);
+        forcePortablePaths(portable == 1);
         lists[portable].keepDistances = true;
         ThreadPool pool(2);
         buildNeighborLists(grid, c.points, c.points, c.radius, excludeSelf, lists[portable],
                            Parallel(&pool.taskSystem()));
       }
-      usePortableSearch(false);
+      forcePortablePaths(false);
       const NeighborLists &vec = lists[0], &port = lists[1];
       std::size_t entries = 0;
       for (std::size_t i = 0; i < c.points.size(); ++i) {
