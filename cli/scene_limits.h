@@ -42,8 +42,13 @@ inline constexpr double kTestedMaxRestDensity = 10000;   ///< kg/m³
 inline constexpr double kTestedMinBodySizeInRadii = 4;   ///< smallest full extent / r
 inline constexpr double kTestedMaxGravity = 20;          ///< m/s²
 inline constexpr double kTestedMaxCfl = 1;
+/// The core's explicit viscous bound, dt ≤ 0.1 h² / ν with h = 2r
+/// (src/time_step.cpp), and the step count beyond which a run is warned of:
+/// a million steps are hours on a laptop for any scene worth the name.
+inline constexpr double kViscousStepFactor = 0.1;
+inline constexpr double kWarnedSteps = 1e6;
 
-/// Bytes per fluid particle, neighbour lists included: 503 B at 1M
+/// Bytes per fluid particle, neighbour lists included: 521 B at 1M
 /// particles (bench/results/2core-x86_64/performance.txt, DFSPH, peak
 /// RSS), rounded up for the set-up's transient copies.
 inline constexpr double kBytesPerFluidParticle = 600;

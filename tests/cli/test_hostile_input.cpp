@@ -412,6 +412,26 @@ TEST_F(HostileProgram, RefusesATinyDynamicMesh) {
 
 // --- check: bodies and warnings ---------------------------------------------
 
+// A viscosity far above water's makes the explicit step 0.1 h²/ν tiny: at
+// r = 0.025 m and ν = 1e5 m²/s it is 2.5e-9 s, and the 0.02 s scene takes
+// 8 million steps. The run is warned of (it still runs: exit 0 for check);
+// at ν = 100 (8,000 steps) and with a fixed step it is not.
+TEST_F(HostileProgram, CheckWarnsWhenTheViscousStepMakesTheRunTakeMillionsOfSteps) {
+  write("v.json", sceneWith("", "", R"(, "viscosity": 100000)"));
+  const Outcome w = flotsam({"check", "v.json"});
+  ASSERT_EQ(w.code, 0) << w.err;
+  EXPECT_NE(w.err.find("warning: v.json: fluid.viscosity: 1e+05 m²/s limits the step to 2.5e-09 s "
+                       "(0.1 h²/ν): the 0.02 s run takes at least 8"),
+            std::string::npos)
+      << w.err;
+  write("mild.json", sceneWith("", "", R"(, "viscosity": 100)"));
+  const Outcome mild = flotsam({"check", "mild.json"});
+  EXPECT_EQ(mild.err.find("fluid.viscosity"), std::string::npos) << mild.err;
+  write("fixed.json", sceneWith("", R"(, "fixed_dt": 0.0001)", R"(, "viscosity": 100000)"));
+  const Outcome fixed = flotsam({"check", "fixed.json"});
+  EXPECT_EQ(fixed.err.find("limits the step"), std::string::npos) << fixed.err;
+}
+
 TEST_F(HostileProgram, CheckListsEachBodyAndWarnsOutsideTheTestedRanges) {
   write(
       "s.json",
