@@ -38,7 +38,7 @@ constexpr Real kCrate = Real(0.06);  // m, half extent of a crate
 constexpr const char* kHeader =
     "particles,radius,threads,max_steps_per_tick,frames,median_ms,p95_ms,p99_ms,max_ms,"
     "mean_fluid_steps,mean_iterations,budget_bound_fraction,avg_density_error,crates,"
-    "viscosity_solver";
+    "viscosity_solver,fluid_time_fraction";
 constexpr const char* kTeleportHeader =
     "scene,particles,radius,threads,max_steps_per_tick,budget_ms,frames,median_ms,p99_ms,max_ms,"
     "max_fluid_steps,slow_frames,fluid_behind_s,diverged,stopped";
@@ -72,8 +72,10 @@ struct Result {
   double meanSteps = 0, boundFraction = 0, densityError = 0, iterations = 0;
   double wallPerSim = 0;                             // s of wall time per simulated s
   double meanAwake = 0, finalAwake = 0, crateY = 0;  // lake: fractions, m
-  int maxSteps = 0, slowFrames = 0;                  // teleport
-  double behind = 0;                                 // s the fluid fell behind Bullet
+  double fluidFraction = 0;     // the fluid's time over Bullet's (1: real time, < 1: slow motion)
+  std::vector<double> crateYs;  // m, each crate's mean height
+  int maxSteps = 0, slowFrames = 0;  // teleport
+  double behind = 0;                 // s the fluid fell behind Bullet
   bool diverged = false, stopped = false;
 };
 
@@ -169,7 +171,8 @@ Result run(const Options& o, int target, bool sleep) {
 
   std::vector<double> ms;
   ms.reserve(std::size_t(o.frames));
-  double steps = 0, bound = 0, err = 0, iters = 0, awake = 0, crateY = 0;
+  double steps = 0, bound = 0, err = 0, iters = 0, awake = 0, crateY = 0, advanced = 0;
+  r.crateYs.assign(crates.size(), 0);
   const double particles = double(std::max<std::size_t>(1, made->particles));
   const auto runStart = std::chrono::steady_clock::now();
   for (int f = 0; f < o.warmup + o.frames && !coupling->diverged(); ++f) {
@@ -196,9 +199,12 @@ Result run(const Options& o, int target, bool sleep) {
     awake += awakeNow;
     r.finalAwake = awakeNow;
     crateY += double(crates[0]->getCenterOfMassPosition().y());
+    for (std::size_t c = 0; c < crates.size(); ++c)
+      r.crateYs[c] += double(crates[c]->getCenterOfMassPosition().y());
     ms.push_back(wall);
     const flotsam::coupling::TickStats& t = coupling->lastTick();
     steps += t.fluidSteps;
+    advanced += t.fluidAdvanced;
     r.maxSteps = std::max(r.maxSteps, t.fluidSteps);
     r.slowFrames += t.slowMotion ? 1 : 0;
     r.behind = t.fluidBehind;
@@ -225,14 +231,20 @@ Result run(const Options& o, int target, bool sleep) {
   r.wallPerSim = total / 1000 / (n * kFrame);
   r.meanAwake = awake / n;
   r.crateY = crateY / n;
+  r.fluidFraction = advanced / (n * kFrame);
+  for (double& y : r.crateYs) y /= n;
   return r;
 }
 
 void print(const Options& o, const Result& r) {
-  std::printf("%d,%g,%d,%d,%d,%.2f,%.2f,%.2f,%.2f,%.2f,%.1f,%.2f,%.5f,%d,%s\n", r.particles,
+  std::printf("%d,%g,%d,%d,%d,%.2f,%.2f,%.2f,%.2f,%.2f,%.1f,%.2f,%.5f,%d,%s,%.3f\n", r.particles,
               o.radius, o.threads, o.maxSteps, o.frames, r.median, r.p95, r.p99, r.max, r.meanSteps,
               r.iterations, r.boundFraction, r.densityError, o.crates > 0 ? o.crates : 5,
-              o.viscositySolver.c_str());
+              o.viscositySolver.c_str(), r.fluidFraction);
+  // Each crate's mean height, m, to compare runs (a comment line).
+  std::fprintf(stderr, "# crate_y_m");
+  for (double y : r.crateYs) std::fprintf(stderr, " %.4f", y);
+  std::fprintf(stderr, "\n");
   std::fflush(stdout);
 }
 

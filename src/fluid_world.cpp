@@ -328,7 +328,8 @@ void FluidWorld::prepareStep(const TaskSystem& tasks, StepTimes* times) {
 
 void FluidWorld::computeDensities(int threads) { prepareStep(taskSystem({.threads = threads})); }
 
-void FluidWorld::computeNonPressure(double dt, const TaskSystem& tasks, StepStats& stats) {
+void FluidWorld::computeNonPressure(double dt, int iterationCap, const TaskSystem& tasks,
+                                    StepStats& stats) {
   WorldState& s = *m_s;
   const Parallel par = awakeBalancedOn(tasks, s, m_def.sleep);
   NonPressureParams params;
@@ -344,9 +345,10 @@ void FluidWorld::computeNonPressure(double dt, const TaskSystem& tasks, StepStat
     inviscid.viscosity = inviscid.boundaryViscosity = 0;
     computeNonPressureAccelerations(m_def.kernel, supportRadius(), inviscid, s, par);
     if (!m_viscous) m_viscous = std::make_unique<ImplicitViscosityScratch>();
-    const ImplicitViscosityResult solve =
-        solveViscosityWeiler2018(params, Real(dt), m_def.viscosityMaxError,
-                                 m_def.viscosityMaxIterations, s, *m_viscous, par);
+    const int cap = iterationCap > 0 ? std::min(iterationCap, m_def.viscosityMaxIterations)
+                                     : m_def.viscosityMaxIterations;
+    const ImplicitViscosityResult solve = solveViscosityWeiler2018(
+        params, Real(dt), m_def.viscosityMaxError, cap, s, *m_viscous, par);
     stats.viscosityIterations = solve.iterations;
     if (!solve.converged) stats.flags |= kStepSolverNotConverged;
   } else {
@@ -404,7 +406,7 @@ StepStats FluidWorld::step(const StepContext& ctx) {
   m_s->naturalDt = dt;
   if (ctx.dtLimit > 0) dt = std::min(dt, ctx.dtLimit);
   auto t = Clock::now();
-  computeNonPressure(dt, tasks, stats);
+  computeNonPressure(dt, ctx.maxIterations, tasks, stats);
   auto next = Clock::now();
   stats.times.nonPressure = secondsBetween(t, next);
   t = next;

@@ -678,6 +678,20 @@ double FluidCoupling::blowUpSpeed(double bodySpeed) {
   return kBlowUpFactor * std::max(v, kMinExpectedSpeed);
 }
 
+void FluidCoupling::adaptBudgetStep(const StepStats& stats, bool budgeted) {
+  // The compression measured at the step's start is what the step before
+  // left: DFSPH's solves predict the density linearly in dt and call 2
+  // iterations converged on a step that leaves 1% (a 16.7 ms step of water
+  // at rest), so the measure, not the solver's verdict, sets the length.
+  const double allowed = kBudgetErrorFactor * double(m_fluid->def().maxDensityError);
+  if (budgeted && stats.avgDensityError > allowed) {
+    const double shorten = std::min(0.5, std::sqrt(allowed / stats.avgDensityError));
+    m_budgetStepScale = std::max(kMinBudgetStepScale, m_budgetStepScale * shorten);
+  } else if (stats.avgDensityError < allowed / 2) {
+    m_budgetStepScale = std::min(1.0, m_budgetStepScale * kBudgetStepRecovery);
+  }
+}
+
 void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
   if (!checkFluid() || !checkWorld()) {
     if (m_prevPre) m_prevPre(&world, btScalar(tick));
@@ -843,10 +857,18 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
         ctx.dtLimit = remaining / split;
       }
       StepContext run = ctx;
+      // A budget's cut solves left too much compression: a shorter step.
+      // Never shorter than the fluid's own step, which its solves hold.
+      if (m_budgetStepScale < 1) {
+        const double own = std::min(next, m_fluid->nextTimeStep());
+        run.dtLimit = std::min(run.dtLimit, std::max(own, m_budgetStepScale * next));
+      }
       if (wallLimit > 0 && m_secondsPerIteration > 0) {
         // One step within the wall budget too: its solves capped at the
-        // iterations the time left affords (two solves a DFSPH step).
-        const double afford = std::floor((wallLimit - used) / m_secondsPerIteration / 2);
+        // iterations the time left affords (two solves a DFSPH step, and the
+        // implicit viscosity's).
+        const double solves = m_fluid->def().viscositySolver == "implicit" ? 3 : 2;
+        const double afford = std::floor((wallLimit - used) / m_secondsPerIteration / solves);
         const int byWall = int(std::clamp(afford, double(kMinBudgetIterations), 1e6));
         if (byWall < m_fluid->def().maxIterations)
           run.maxIterations = run.maxIterations > 0 ? std::min(run.maxIterations, byWall) : byWall;
@@ -859,6 +881,7 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       ++m_tick.fluidSteps;
       m_tick.solverIterations += stats.solverIterations;
       m_tick.awakeParticles = stats.awakeParticles;
+      adaptBudgetStep(stats, m_tick.budgetBound || run.maxIterations > 0);
       m_report.flags |= stats.flags;
       if (!(stats.dt > 0)) m_report.flags |= kStepDtCollapsed;  // no progress: never loop forever
       if (blowUp > 0 && stats.maxSpeed > blowUp) {
@@ -916,7 +939,7 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       if (m_def.onFluidStep) m_def.onFluidStep(stats);
       lastStepSeconds = now() - stepStartBudget;
       stepSeconds += lastStepSeconds;
-      iterations += stats.solverIterations;
+      iterations += stats.solverIterations + stats.viscosityIterations;
     }
     m_window += elapsed;
     m_tick.fluidAdvanced = elapsed;
@@ -1174,6 +1197,7 @@ SnapshotBytes FluidCoupling::save(std::uint64_t fingerprint) const {
   put(m_preTickRan);
   w.put(m_secondsPerStep);
   w.put(m_secondsPerIteration);
+  w.put(m_budgetStepScale);
   put(m_diverged);
   w.put(m_window);
   // The blow-up check's memory.
@@ -1250,6 +1274,8 @@ bool FluidCoupling::restore(std::span<const std::byte> bytes, std::string* error
   double secondsPerIteration = 0;
   r.get(secondsPerStep, "budget");
   r.get(secondsPerIteration, "budget");
+  double budgetStepScale = 1;
+  r.get(budgetStepScale, "budget");
   getFlag(r, diverged, "diverged");
   r.get(window, "averaging window");
   double highest = 0, fluidStart = 0;
@@ -1258,6 +1284,9 @@ bool FluidCoupling::restore(std::span<const std::byte> bytes, std::string* error
   if (!r.ok()) return refuse(r.error());
   if (!r.atEnd()) return refuse("unread bytes at the end of the coupling's state");
   if (preTickRan) return refuse("saved inside a Bullet tick (save between stepSimulation calls)");
+  if (!(budgetStepScale >= kMinBudgetStepScale && budgetStepScale <= 1))
+    return refuse("budget step scale " + std::to_string(budgetStepScale) + " outside [" +
+                  std::to_string(kMinBudgetStepScale) + ", 1]");
   // The fluid last: it checks its own settings and sets, and changes
   // nothing when it refuses.
   if (!m_fluid->restore(fluid, &why, fingerprint)) return refuse(why);
@@ -1274,6 +1303,7 @@ bool FluidCoupling::restore(std::span<const std::byte> bytes, std::string* error
   m_preTickRan = preTickRan;
   m_secondsPerStep = secondsPerStep;
   m_secondsPerIteration = secondsPerIteration;
+  m_budgetStepScale = budgetStepScale;
   m_diverged = diverged;
   m_window = window;
   return true;

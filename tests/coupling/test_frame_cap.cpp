@@ -7,6 +7,7 @@
 #include <flotsam/coupling/bullet_state.h>
 #include <flotsam/coupling/fluid_coupling.h>
 #include <flotsam/coupling/static_walls.h>
+#include <flotsam/coupling/tank.h>
 
 #include <btBulletDynamicsCommon.h>
 #include <gtest/gtest.h>
@@ -14,8 +15,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace flotsam::coupling {
@@ -38,12 +41,14 @@ struct Teleport {
   std::unique_ptr<FluidCoupling> coupling;
   std::vector<MessageKind> messages;
 
-  explicit Teleport(CouplingDef def, bool withFloater = false) {
+  explicit Teleport(CouplingDef def, bool withFloater = false,
+                    std::string viscositySolver = "explicit") {
     const Real r = Real(0.02);
     inner = Aabb{Vec3::Zero(), withFloater ? Vec3(Real(0.48), Real(0.6), Real(0.28))
                                            : Vec3(Real(0.28), Real(0.36), Real(0.28))};
     FluidDef fdef;
     fdef.particleRadius = r;
+    fdef.viscositySolver = std::move(viscositySolver);
     std::string error;
     fluid = FluidWorld::create(fdef, &error);
     EXPECT_TRUE(fluid) << error;
@@ -273,6 +278,92 @@ TEST(FrameCap, AWallBudgetStopsTheStepsOfATickBeforeItRunsPastOneAndAHalfTimesIt
   EXPECT_GE(run.behindMessages, 1);
   for (std::size_t k = run.ticks.size() - 30; k < run.ticks.size(); ++k)
     EXPECT_FALSE(run.ticks[k].slowMotion) << "tick " << k << ": calm water keeps real time";
+}
+
+// What crates in a tank under a wall budget end as: the fastest crate, m/s,
+// and the mean compression of the water over the last ticks.
+struct BudgetRun {
+  bool diverged = false, finite = true;
+  double fastestCrate = 0, lateCompression = 0;
+  int wallBound = 0, ticks = 0;
+  double worstWall = 0;  // s, the longest tick on the budget's clock
+};
+
+// Three 12 cm crates (200, 900 and 2,000 kg/m³) dropped onto 0.3 m of water
+// (r = 12.5 mm, about 2,500 particles, the implicit viscosity: no viscous
+// step bound) in a 60 Hz loop under a 2 ms wall budget, on the test's
+// clock: 0.2 ms a step and 0.3 ms an iteration of any solve, so the budget
+// affords each solve its least, kMinBudgetIterations, on steps the budget
+// stretches to the whole tick.
+BudgetRun cratesUnderABudget(double budgetSeconds) {
+  test::BulletWorld bw;
+  FluidDef fdef;
+  fdef.particleRadius = Real(0.0125);
+  fdef.viscositySolver = "implicit";
+  std::string error;
+  auto fluid = FluidWorld::create(fdef, &error);
+  EXPECT_TRUE(fluid) << error;
+  double clock = 0;
+  CouplingDef def;
+  def.threads = 2;
+  def.tickBudgetSeconds = budgetSeconds;
+  def.clock = [&clock] { return clock; };
+  std::vector<double> compression;
+  def.onFluidStep = [&](const StepStats& s) {
+    clock += 0.2e-3 + 0.3e-3 * (s.solverIterations + s.viscosityIterations);
+    compression.push_back(s.avgDensityError);
+  };
+  FluidCoupling coupling(bw.world, *fluid, def);
+  const Vec3 half = Vec3::Constant(Real(0.06));
+  std::vector<std::unique_ptr<test::BoxBody>> crates;
+  const double densities[] = {200, 900, 2000};
+  for (int i = 0; i < 3; ++i) {
+    const Vec3 at(Real(0.1 + 0.13 * i), Real(0.36), Real(0.18 + 0.04 * (i % 2)));
+    crates.push_back(
+        std::make_unique<test::BoxBody>(&bw.world, half, Real(densities[i] * 8 * half.prod()), at));
+    EXPECT_FALSE(coupling.addBody(*crates.back()->body, &error).isNull()) << error;
+  }
+  TankDef tank;
+  tank.box = Aabb{Vec3::Zero(), Vec3(Real(0.46), Real(0.6), Real(0.36))};
+  tank.fillDepth = Real(0.3);
+  tank.wallThickness = Real(0.2);
+  const auto made = makeTank(coupling, tank, &error);
+  EXPECT_TRUE(made) << error;
+  BudgetRun run;
+  constexpr int kTicks = 90;
+  for (; run.ticks < kTicks && !coupling.diverged(); ++run.ticks) {
+    bw.world.stepSimulation(kTick, 1, kTick);
+    const TickStats& t = coupling.lastTick();
+    run.wallBound += t.wallBound;
+    run.worstWall = std::max(run.worstWall, t.wallSeconds);
+  }
+  run.diverged = coupling.diverged();
+  for (const auto& c : crates) {
+    const btVector3 v = c->body->getLinearVelocity();
+    run.finite = run.finite && std::isfinite(double(v.length()));
+    run.fastestCrate = std::max(run.fastestCrate, double(v.length()));
+  }
+  const std::size_t last = std::min<std::size_t>(30, compression.size());
+  for (std::size_t k = compression.size() - last; k < compression.size(); ++k)
+    run.lateCompression = std::max(run.lateCompression, compression[k]);
+  return run;
+}
+
+TEST(FrameCap, AWallBudgetThatCutsTheSolvesShortensTheStepsInsteadOfBlowingUp) {
+  const double budget = 0.002;
+  const BudgetRun run = cratesUnderABudget(budget);
+  std::printf(
+      "[ measured ] %d ticks, %d bound by the wall; fastest crate %.3f m/s; mean "
+      "compression in the last 30 steps up to %.4f; longest tick %.2f ms\n",
+      run.ticks, run.wallBound, run.fastestCrate, run.lateCompression, 1e3 * run.worstWall);
+  EXPECT_FALSE(run.diverged);
+  EXPECT_TRUE(run.finite);
+  EXPECT_GT(run.wallBound, 0) << "the budget never bound: the test proves nothing";
+  EXPECT_LE(run.worstWall, kTickBudgetSlack * budget + 1e-12);
+  // Truth: energy. Crates dropped from 6 cm above the water move no faster
+  // than their fall gives, √(2 g 0.06 m) ≈ 1.1 m/s, in water that carries
+  // them; a blow-up throws them at tens of m/s.
+  EXPECT_LT(run.fastestCrate, std::sqrt(2 * 9.81 * 0.06));
 }
 
 TEST(FrameCap, ADynamicBodyInTheFluidSlowsDownWithIt) {

@@ -253,9 +253,10 @@ struct StepContext {
   /// dt_max is lifted (to 10 dt_max); the viscous and the pressure solver's
   /// own bounds (WCSPH's speed of sound) still hold. 0: the fluid's own step.
   double stretchCfl = 0;
-  /// When > 0, this step's iteration cap (the lesser of it and
-  /// FluidDef::maxIterations), e.g. for a frame budget; a step that hits it
-  /// raises kStepSolverNotConverged as usual.
+  /// When > 0, this step's iteration cap for each of its solves (the lesser
+  /// of it and FluidDef::maxIterations for the pressure solver's, of it and
+  /// viscosityMaxIterations for the implicit viscosity's), e.g. for a frame
+  /// budget; a step that hits it raises kStepSolverNotConverged as usual.
   int maxIterations = 0;
   /// Threads of the world's own pool when `tasks` is null, the calling
   /// thread included; ≤ 0: defaultThreadCount(). The pool is made at the
@@ -455,7 +456,7 @@ class FluidWorld {
   void prepareStep(const TaskSystem& tasks, StepTimes* times = nullptr);
   /// Non-pressure accelerations into the state; the implicit viscosity's
   /// iterations into `stats`.
-  void computeNonPressure(double dt, const TaskSystem& tasks, StepStats& stats);
+  void computeNonPressure(double dt, int iterationCap, const TaskSystem& tasks, StepStats& stats);
   /// ctx.tasks, or the world's own pool sized for ctx.threads.
   const TaskSystem& taskSystem(const StepContext& ctx);
 

@@ -184,6 +184,22 @@ inline constexpr double kTickBudgetSlack = 1.5;
 /// sets for one solve of a step: what a DFSPH solve needs to do anything.
 inline constexpr int kMinBudgetIterations = 2;
 
+/// A step that a budget stretched or whose solves it cut short
+/// (CouplingDef::maxStepsPerTick, tickBudgetSeconds, budgetMaxIterations)
+/// may leave at most this many times FluidDef::maxDensityError as mean
+/// compression (StepStats::avgDensityError, measured, not the solver's
+/// prediction); past it, the budget's next steps are shortened (the
+/// compression a step leaves grows as dt², so by the square root of the
+/// excess, at least halving), and they lengthen again by kBudgetStepRecovery
+/// a step that leaves under half of it, up to the stretched step. A budget
+/// then trades time (slow motion) for a step the solver can hold, never
+/// stability: 2 iterations on 16.7 ms steps blew up a 9,408-particle tank
+/// with the implicit viscosity within 20 ticks.
+inline constexpr double kBudgetErrorFactor = 4;
+inline constexpr double kBudgetStepRecovery = 1.25;
+/// The shortest step the scale above gives, as a fraction of the stretched one.
+inline constexpr double kMinBudgetStepScale = 1.0 / 64;
+
 /// Settings of a coupling.
 struct CouplingDef {
   /// The task system the fluid steps run their parallel loops on, e.g. the
@@ -222,15 +238,18 @@ struct CouplingDef {
   /// spacing a step); the default leaves a margin, and the scene's own cfl
   /// (0.4) is the accurate choice.
   double budgetCfl = 0.8;
-  /// Iteration cap of each of the pressure solver's solves in a tick whose
-  /// steps the budget stretched, ≥ 0; 0: FluidDef::maxIterations. A longer
+  /// Iteration cap of each of the pressure solver's solves (and of the
+  /// implicit viscosity's, FluidDef::viscositySolver) in a tick whose steps
+  /// the budget stretched, ≥ 0; 0: FluidDef::maxIterations. A longer
   /// step needs more iterations for the same compression (about dt²), so
   /// stretching alone may cost more than it saves: the cap bounds the cost,
   /// and the compression it leaves shows in the density error and in
   /// kStepSolverNotConverged. With tickBudgetSeconds, every step's cap is
   /// also lowered to the iterations the wall time left in the tick affords
-  /// at the measured cost per iteration (half of it per solve, DFSPH having
-  /// two; at least kMinBudgetIterations), so that a single step stays
+  /// at the measured cost per iteration (shared by the solves, DFSPH having
+  /// two and the implicit viscosity one; at least kMinBudgetIterations; a
+  /// step its cut solves leave too compressed shortens the next ones,
+  /// kBudgetErrorFactor), so that a single step stays
   /// within the budget even where the solver would take FluidDef::
   /// maxIterations (a teleported body's compressed water).
   int budgetMaxIterations = 0;
@@ -477,6 +496,10 @@ class FluidCoupling {
   static void forEachBodyState(Fn&& fn, B&... b);
   // m/s above which a fluid without a domain has blown up (0: no check).
   double blowUpSpeed(double bodySpeed);
+  // Shortens or lengthens the budget's steps from a step's compression
+  // (kBudgetErrorFactor); `budgeted`: the budget stretched the step or cut
+  // its solves.
+  void adaptBudgetStep(const StepStats& stats, bool budgeted);
 
   btDiscreteDynamicsWorld* m_world;
   FluidWorld* m_fluid;  // null once detached
@@ -488,6 +511,7 @@ class FluidCoupling {
   bool m_preTickRan = false;         // since the last post-tick
   double m_secondsPerStep = 0;       // measured, for tickBudgetSeconds
   double m_secondsPerIteration = 0;  // measured: a step's wall time over its iterations
+  double m_budgetStepScale = 1;      // ≤ 1: kBudgetErrorFactor's shortening of the budget's steps
   bool m_diverged = false;
   double m_window = 0;
   // The callbacks and user info the world had before us, chained.
