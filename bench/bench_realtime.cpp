@@ -6,12 +6,16 @@
 // --find-max, for growing counts until the 99th percentile passes the frame
 // (16.7 ms). `--scene lake`: the same tank with one crate at rest and
 // sleeping (FluidDef::sleep) off and on side by side: wall time per
-// simulated second and the awake fraction over time. `--teleport`: a
+// simulated second and the awake fraction over time. `--scene boat`: the
+// lake with a boat towed across it at 0.5 m/s after the warm-up, sleeping
+// off and on: the same, with the boat's draft and the wave height at a
+// probe on its path. `--teleport`: a
 // kinematic crate set into the water in one frame, as a game teleports one,
 // run without a budget and with the one given, side by side: the frame
 // times around it and how far the fluid fell behind. See bench/README.md.
 #include <flotsam/coupling/fluid_coupling.h>
 #include <flotsam/coupling/tank.h>
+#include <flotsam/fluid_query.h>
 
 #include <btBulletDynamicsCommon.h>
 
@@ -21,6 +25,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -44,7 +49,12 @@ constexpr const char* kTeleportHeader =
     "max_fluid_steps,slow_frames,fluid_behind_s,diverged,stopped";
 constexpr const char* kLakeHeader =
     "scene,sleep,particles,radius,threads,warmup_frames,frames,wall_s_per_sim_s,median_ms,"
-    "p99_ms,mean_awake_fraction,final_awake_fraction,crate_y_mean_m,avg_density_error";
+    "p99_ms,mean_awake_fraction,final_awake_fraction,crate_y_mean_m,avg_density_error,"
+    "boat_draft_m,wave_height_m";
+// The boat: a 0.4 x 0.12 x 0.2 m box of 500 kg/m³ (a 6 cm draft), towed
+// along x at kBoatSpeed (its other velocities held at zero but the heave).
+constexpr Real kBoatHalfX = Real(0.2), kBoatHalfY = Real(0.06), kBoatHalfZ = Real(0.1);
+constexpr double kBoatSpeed = 0.5;  // m/s
 
 struct Options {
   double radius = 0.018;  ///< m
@@ -60,6 +70,7 @@ struct Options {
   int crates = 0;
   std::string viscositySolver = "explicit";  ///< FluidDef::viscositySolver
   bool lake = false;                         ///< --scene lake: one crate, sleeping off and on
+  bool boat = false;                         ///< --scene boat: the lake and a towed boat
   int sleep = -1;         ///< --sleep 0/1: that one only; -1: both (lake) or off (tank)
   double budgetMs = 0;    ///< CouplingDef::tickBudgetSeconds, ms
   bool teleport = false;  ///< --teleport: a kinematic crate set into the water
@@ -74,6 +85,8 @@ struct Result {
   double meanAwake = 0, finalAwake = 0, crateY = 0;  // lake: fractions, m
   double fluidFraction = 0;     // the fluid's time over Bullet's (1: real time, < 1: slow motion)
   std::vector<double> crateYs;  // m, each crate's mean height
+  double boatDraft = 0;         // m, mean over the towed frames
+  double waveHeight = 0;        // m, the probe's highest water over its level at rest
   int maxSteps = 0, slowFrames = 0;  // teleport
   double behind = 0;                 // s the fluid fell behind Bullet
   bool diverged = false, stopped = false;
@@ -138,6 +151,23 @@ Result run(const Options& o, int target, bool sleep) {
     world.addRigidBody(crates.back().get());
   }
 
+  // The boat: floating at its draft at a quarter of the lake's width, from
+  // a tenth of its length, towed after the warm-up.
+  btBoxShape boatShape(btVector3(kBoatHalfX, kBoatHalfY, kBoatHalfZ));
+  std::unique_ptr<btRigidBody> boat;
+  const double boatZ = side / 4, boatStartX = 0.1 * side + double(kBoatHalfX);
+  if (o.boat) {
+    const btScalar mass = btScalar(500 * 8 * double(kBoatHalfX * kBoatHalfY * kBoatHalfZ));
+    btVector3 inertia;
+    boatShape.calculateLocalInertia(mass, inertia);
+    btRigidBody::btRigidBodyConstructionInfo info(mass, nullptr, &boatShape, inertia);
+    info.m_startWorldTransform.setOrigin(
+        btVector3(btScalar(boatStartX), btScalar(kDepth), btScalar(boatZ)));
+    boat = std::make_unique<btRigidBody>(info);
+    boat->setActivationState(DISABLE_DEACTIVATION);
+    world.addRigidBody(boat.get());
+  }
+
   flotsam::FluidDef def;
   def.particleRadius = Real(o.radius);
   def.viscositySolver = o.viscositySolver;
@@ -158,6 +188,7 @@ Result run(const Options& o, int target, bool sleep) {
   }
   for (auto& crate : crates) (void)coupling->addBody(*crate);
   if (jumper) (void)coupling->addBody(*jumper);
+  if (boat) (void)coupling->addBody(*boat);
   flotsam::coupling::TankDef tank;
   tank.box = box;
   tank.fillDepth = kDepth;
@@ -174,8 +205,18 @@ Result run(const Options& o, int target, bool sleep) {
   double steps = 0, bound = 0, err = 0, iters = 0, awake = 0, crateY = 0, advanced = 0;
   r.crateYs.assign(crates.size(), 0);
   const double particles = double(std::max<std::size_t>(1, made->particles));
+  // The boat's probe: on its path, half way along it; the level at rest is
+  // the one at the end of the warm-up.
+  const Vec3 probe(Real(side / 2), 0, Real(boatZ));
+  double restLevel = 0, draft = 0;
+  int towed = 0;
   const auto runStart = std::chrono::steady_clock::now();
   for (int f = 0; f < o.warmup + o.frames && !coupling->diverged(); ++f) {
+    if (boat && f >= o.warmup) {
+      const btVector3 v = boat->getLinearVelocity();
+      boat->setLinearVelocity(btVector3(btScalar(kBoatSpeed), v.y(), 0));
+      boat->setAngularVelocity(btVector3(0, 0, 0));
+    }
     if (jumper && f == o.warmup) {
       btTransform into = jumper->getWorldTransform();
       into.setOrigin(btVector3(btScalar(side / 2), btScalar(1.2 * kCrate), btScalar(side / 2)));
@@ -195,6 +236,18 @@ Result run(const Options& o, int target, bool sleep) {
     if (o.lake && (f + 1) % 30 == 0)
       std::fprintf(stderr, "# sleep %d t %.1f s awake_fraction %.4f frame_ms %.1f\n", sleep ? 1 : 0,
                    double(f + 1) * kFrame, awakeNow, wall);
+    if (boat && (f + 1 == o.warmup || (f >= o.warmup && f % 6 == 0))) {
+      // The probe, outside the frame's timing: the water's top there.
+      const flotsam::FluidQuery query(*fluid);
+      const std::optional<Real> top = query.waterTop(probe);
+      if (f + 1 == o.warmup) restLevel = top ? double(*top) : 0;
+      if (f >= o.warmup && top) r.waveHeight = std::max(r.waveHeight, double(*top) - restLevel);
+    }
+    if (boat && f >= o.warmup) {
+      // The draft: how deep the boat's bottom lies under the level at rest.
+      draft += restLevel - (double(boat->getCenterOfMassPosition().y()) - double(kBoatHalfY));
+      ++towed;
+    }
     if (f < o.warmup) continue;
     awake += awakeNow;
     r.finalAwake = awakeNow;
@@ -216,6 +269,8 @@ Result run(const Options& o, int target, bool sleep) {
   if (r.diverged) std::fprintf(stderr, "bench_realtime: the fluid diverged\n");
   for (auto& crate : crates) world.removeRigidBody(crate.get());
   if (jumper) world.removeRigidBody(jumper.get());
+  if (boat) world.removeRigidBody(boat.get());
+  r.boatDraft = towed > 0 ? draft / towed : 0;
   if (ms.empty()) return r;
   const double n = double(ms.size());
   r.median = percentile(ms, 0.5);
@@ -256,9 +311,10 @@ void printTeleport(const Options& o, const Result& r) {
 }
 
 void printLake(const Options& o, bool sleep, const Result& r) {
-  std::printf("lake,%d,%d,%g,%d,%d,%d,%.4f,%.2f,%.2f,%.4f,%.4f,%.5f,%.5f\n", sleep ? 1 : 0,
-              r.particles, o.radius, o.threads, o.warmup, o.frames, r.wallPerSim, r.median, r.p99,
-              r.meanAwake, r.finalAwake, r.crateY, r.densityError);
+  std::printf("%s,%d,%d,%g,%d,%d,%d,%.4f,%.2f,%.2f,%.4f,%.4f,%.5f,%.5f,%.5f,%.5f\n",
+              o.boat ? "boat" : "lake", sleep ? 1 : 0, r.particles, o.radius, o.threads, o.warmup,
+              o.frames, r.wallPerSim, r.median, r.p99, r.meanAwake, r.finalAwake, r.crateY,
+              r.densityError, r.boatDraft, r.waveHeight);
   std::fflush(stdout);
 }
 
@@ -280,8 +336,9 @@ int main(int argc, char** argv) {
       o.findMax = true;
     } else if (a == "--scene" && hasValue) {
       const std::string_view scene = argv[++i];
-      ok = scene == "lake" || scene == "tank";
-      o.lake = scene == "lake";
+      ok = scene == "lake" || scene == "tank" || scene == "boat";
+      o.lake = scene == "lake" || scene == "boat";
+      o.boat = scene == "boat";
     } else if (a == "--sleep" && hasValue) {
       ok = parse(argv[++i], o.sleep) && (o.sleep == 0 || o.sleep == 1);
     } else if (a == "--radius" && hasValue) {
@@ -317,7 +374,8 @@ int main(int argc, char** argv) {
           stderr,
           "usage: bench_realtime [--particles N] [--radius R] [--threads T] [--frames F]"
           " [--warmup W] [--max-steps S] [--max-iterations I] [--crates N]"
-          " [--viscosity-solver explicit|implicit] [--find-max] [--scene tank|lake] [--sleep 0|1]"
+          " [--viscosity-solver explicit|implicit] [--find-max] [--scene tank|lake|boat] [--sleep "
+          "0|1]"
           " [--teleport] [--budget-ms B] [--stop-after S]\n"
           "  --particles N  water particles, 100..2e6 (default 10000)\n"
           "  --radius R     particle radius, m, 0.004..0.1 (default 0.018)\n"
@@ -329,8 +387,9 @@ int main(int argc, char** argv) {
           "  --crates N     N crates of 200..2000 kg/m³, 1..16 (default: five of 300..900)\n"
           "  --viscosity-solver V  explicit or implicit (default explicit)\n"
           "  --find-max     from N up by 25%% until the 99th percentile passes 16.7 ms\n"
-          "  --scene S      tank (crates, default) or lake (one crate at rest,\n"
-          "                 sleeping off and on side by side)\n"
+          "  --scene S      tank (crates, default), lake (one crate at rest,\n"
+          "                 sleeping off and on side by side) or boat (the lake\n"
+          "                 and a boat towed across it after the warm-up)\n"
           "  --sleep B      FluidDef::sleep, 0 or 1 (default: tank 0, lake both)\n"
           "  --budget-ms B  CouplingDef::tickBudgetSeconds, ms, 0: none (default 0)\n"
           "  --teleport     a kinematic crate set into the water at the first measured\n"
