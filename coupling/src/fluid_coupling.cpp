@@ -669,12 +669,22 @@ double FluidCoupling::blowUpSpeed(double bodySpeed) {
     for (const Vec3& v : m_fluid->velocities()) v0 = std::max(v0, double(v.norm()));
     m_fluidStart = v0;
   }
-  m_highest = std::max(m_highest, high);
+  // The highest point counts where the fluid started and where particles
+  // were added (emitters, the game's own), never where the fluid has since
+  // been thrown: a blow-up throws water up as fast as it speeds it up, and a
+  // bound that followed the highest water ever held (20 √(2 g h) for water
+  // at v reaching h = v²/2g: 20 v) never caught one once it had begun.
+  const std::size_t count = m_fluid->particleCount();
+  if (count > m_fluidCounted || m_highest < -1e299) m_highest = std::max(m_highest, high);
+  m_fluidCounted = count;
   if (!std::isfinite(low) || !std::isfinite(m_highest)) return 0;  // the step's own flags say so
-  // Energy: no particle gets faster than a fall from the highest point ever
-  // held to the lowest held now, its start speed or a body's speed give.
+  // Energy: no particle gets faster than a fall from the highest point the
+  // fluid started or was added at to the lowest held now, its start speed,
+  // an emitter's or a body's give.
   const double fall = 2 * double(g.norm()) * std::max(0.0, m_highest - low);
-  const double v = std::sqrt(fall + m_fluidStart * m_fluidStart + bodySpeed * bodySpeed);
+  double start = m_fluidStart;  // with the emitters' jets, which start fast
+  for (const EmitterDef& e : m_fluid->def().emitters) start = std::max(start, double(e.speed));
+  const double v = std::sqrt(fall + start * start + bodySpeed * bodySpeed);
   return kBlowUpFactor * std::max(v, kMinExpectedSpeed);
 }
 
@@ -1203,6 +1213,7 @@ SnapshotBytes FluidCoupling::save(std::uint64_t fingerprint) const {
   // The blow-up check's memory.
   w.put(m_highest);
   w.put(m_fluidStart);
+  w.put(std::uint64_t(m_fluidCounted));
   return w.seal(kCouplingKind, fingerprint);
 }
 
@@ -1281,6 +1292,8 @@ bool FluidCoupling::restore(std::span<const std::byte> bytes, std::string* error
   double highest = 0, fluidStart = 0;
   r.get(highest, "blow-up check");
   r.get(fluidStart, "blow-up check");
+  std::uint64_t fluidCounted = 0;
+  r.get(fluidCounted, "blow-up check");
   if (!r.ok()) return refuse(r.error());
   if (!r.atEnd()) return refuse("unread bytes at the end of the coupling's state");
   if (preTickRan) return refuse("saved inside a Bullet tick (save between stepSimulation calls)");
@@ -1297,6 +1310,7 @@ bool FluidCoupling::restore(std::span<const std::byte> bytes, std::string* error
   }
   m_highest = highest;
   m_fluidStart = fluidStart;
+  m_fluidCounted = std::size_t(fluidCounted);
   m_report = report;
   m_times = times;
   m_tick = tick;

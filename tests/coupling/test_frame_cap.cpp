@@ -431,6 +431,42 @@ TEST(FrameCap, ABlowUpUnderTheCapIsFlaggedDivergedNotSlowMotion) {
   EXPECT_FALSE(t.coupling->lastTick().slowMotion);
 }
 
+TEST(FrameCap, ABlowUpThatThrowsTheWaterUpIsFlaggedAsItSpeedsUp) {
+  // A fluid pumped up by 2 m/s every tick (a blow-up's growth, played by
+  // the test): the water rises as it speeds up. Truth: energy. Nothing in
+  // the tank gives more than √(2 g 0.24 m) ≈ 2.2 m/s, so it is flagged
+  // before it passes kBlowUpFactor times that (43 m/s). A bound that
+  // followed the highest water ever held grew with the speed: flagged after
+  // 40 ticks, at 78 m/s.
+  // An open tank, 0.24 m of water (r = 2 cm), no domain.
+  test::BulletWorld bw;
+  FluidDef fdef;
+  fdef.particleRadius = Real(0.02);
+  std::string error;
+  auto fluid = FluidWorld::create(fdef, &error);
+  ASSERT_TRUE(fluid) << error;
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.28), Real(0.36), Real(0.28))};
+  BoundaryDef walls;
+  walls.localPoints = sampleContainerWalls(inner, fdef.particleRadius, kAllFaces & ~kFaceYMax);
+  fluid->addBoundary(walls);
+  fluid->addBlock(Vec3::Zero(), Vec3(Real(0.28), Real(0.24), Real(0.28)));
+  CouplingDef def;
+  def.threads = 1;
+  def.maxStepsPerTick = 4;
+  def.abortOnMisuse = false;
+  FluidCoupling coupling(bw.world, *fluid, def);
+  for (int k = 0; k < 5; ++k) bw.world.stepSimulation(kTick, 1, kTick);
+  int ticks = 0;
+  for (; ticks < 60 && !coupling.diverged(); ++ticks) {
+    for (Vec3& v : fluid->correctableVelocities()) v.y() += 2;
+    bw.world.stepSimulation(kTick, 1, kTick);
+  }
+  EXPECT_TRUE(coupling.diverged());
+  EXPECT_TRUE(coupling.lastTick().blewUp);
+  EXPECT_LE(fastest(*fluid), kBlowUpFactor * std::sqrt(2 * 9.81 * 0.24));
+  std::printf("[ measured ] flagged after %d ticks, at up to %.1f m/s\n", ticks, fastest(*fluid));
+}
+
 TEST(FrameCap, ASnapshotInSlowMotionGoesOnAsTheRunDid) {
   // Saved in the middle of a run of slow ticks: the lag, the run's state
   // (no second FluidBehind) and the ticks after it come back bit for bit.

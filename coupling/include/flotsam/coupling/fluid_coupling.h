@@ -526,8 +526,9 @@ class FluidCoupling {
   std::vector<std::uint64_t> m_messages;  // by MessageKind
   int m_threads = 0;
   std::vector<std::pair<Aabb, BoundaryId>> m_tanks;  // made by makeTank(coupling, ...)
-  double m_highest = -1e300;  // m: the highest the fluid has been, along up (blowUpSpeed)
-  double m_fluidStart = -1;   // m/s: its fastest particle at the first tick
+  double m_highest = -1e300;       // m: the highest the fluid started or was added at, along up
+  std::size_t m_fluidCounted = 0;  // its particles at the last check (blowUpSpeed)
+  double m_fluidStart = -1;        // m/s: its fastest particle at the first tick
 };
 
 }  // namespace flotsam::coupling
