@@ -11,6 +11,7 @@
 #include "density.h"
 #include "diagnostics.h"
 #include "emission.h"
+#include "forces/air_drag_gissler2017.h"
 #include "forces/non_pressure.h"
 #include "forces/viscosity_weiler2018.h"
 #include "integration.h"
@@ -177,6 +178,15 @@ std::unique_ptr<FluidWorld> FluidWorld::create(const FluidDef& def, std::string*
   if (!positive(def.maxDivergenceError)) return fail("max_divergence_error: must be > 0");
   if (def.maxIterations < 1) return fail("max_iterations: must be >= 1");
   if (!def.gravity.allFinite()) return fail("gravity: must be finite");
+  if (def.airDrag) {
+    const AirDragDef& air = *def.airDrag;
+    if (!positive(air.airDensity)) return fail("air_drag.air_density: must be > 0 kg/m³");
+    if (!positive(air.airViscosity)) return fail("air_drag.air_viscosity: must be > 0 Pa·s");
+    if (!air.wind.allFinite()) return fail("air_drag.wind: must be finite");
+    if (!positive(air.liquidSurfaceTension))
+      return fail("air_drag.liquid_surface_tension: must be > 0 N/m");
+    if (!positive(air.liquidViscosity)) return fail("air_drag.liquid_viscosity: must be > 0 Pa·s");
+  }
   std::string sourceErrors;
   for (std::size_t i = 0; i < def.emitters.size(); ++i)
     for (const std::string& e :
@@ -355,6 +365,11 @@ void FluidWorld::computeNonPressure(double dt, int iterationCap, const TaskSyste
     computeNonPressureAccelerations(m_def.kernel, supportRadius(), params, s, par);
   }
   limitFreeBodyFriction(params, m_mass, Real(dt), s, par);
+  if (m_def.airDrag) {
+    const AirDragParams air{*m_def.airDrag, m_def.restDensity, m_mass, m_def.particleRadius,
+                            supportRadius()};
+    addAirDrag(air, Real(dt), s, par);
+  }
 }
 
 Real FluidWorld::stiffness() const {

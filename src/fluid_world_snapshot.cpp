@@ -87,6 +87,18 @@ void forEachSetting(const FluidDef& d, Fn&& fn) {
   box("confinement", d.confinement);
   field("escape_fraction", d.escapeFraction);
   field("reorder_interval", d.reorderInterval);
+  {
+    SnapshotWriter one;
+    one.put(std::uint8_t(d.airDrag ? 1 : 0));
+    if (d.airDrag) {
+      one.put(d.airDrag->airDensity);
+      one.put(d.airDrag->airViscosity);
+      one.put(d.airDrag->wind);
+      one.put(d.airDrag->liquidSurfaceTension);
+      one.put(d.airDrag->liquidViscosity);
+    }
+    fn("air_drag", one.payload());
+  }
 }
 
 void putBool(SnapshotWriter& w, bool b) { w.put(std::uint8_t(b ? 1 : 0)); }

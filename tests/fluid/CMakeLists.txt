@@ -30,3 +30,5 @@ foreach(target test_kernels test_task_system test_neighbors test_invariants test
 endforeach()
 # Particle sleeping: a settled tank asleep at hydrostatic pressure, waking.
 flotsam_add_test(test_sleep physics flotsam::fluid test_sleep.cpp)
+# Air drag (Gissler et al. 2017): terminal speeds against the drag law.
+flotsam_add_test(test_air_drag physics flotsam::fluid test_air_drag.cpp)

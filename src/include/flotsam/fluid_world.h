@@ -71,6 +71,34 @@ inline constexpr double kMinExpectedSpeed = 0.1;
 /// reference with sleep = false.
 inline constexpr bool kDefaultSleep = true;
 
+/// Air drag on the fluid (FluidDef::airDrag), after Gissler et al. 2017,
+/// "Approximate air-fluid interactions for SPH" (VRIPHYS): each particle
+/// feels ½ ρ_a C_D A |v_a − v| (v_a − v). A particle with no neighbours is a
+/// droplet of its own volume (radius L = ∛(3V/4π)), deformed by the air as
+/// the Taylor analogy's steady state puts it (deformation y ≤ 1, their
+/// eqs. 6–8), with the drag coefficient of a sphere at its Reynolds number
+/// (24/Re (1 + Re^⅔/6) up to Re = 1000, 0.424 above) raised by 1 + 2.632 y
+/// (Liu et al.'s, eq. 9) and the cross-section π (L (1 + y/2))². With
+/// neighbours, the coefficient and the cross-section blend towards 1 and
+/// (2r)² as the neighbour count (fluid and boundary) reaches two thirds of a
+/// full lattice neighbourhood (eqs. 10, 13), and a particle with a
+/// neighbour upstream is shadowed by 1 − max_j (v̂_rel · x̂_ij), clamped to
+/// [0, 1] (eqs. 14–15): water in bulk feels the air at its surface only,
+/// spray in full. The drag never turns a particle's velocity relative to
+/// the air round within one step (it is capped at |v_a − v| / dt). Sleeping
+/// particles (FluidDef::sleep) feel none, and a wind does not wake them: for
+/// a wind over water at rest, set sleep to false.
+struct AirDragDef {
+  Real airDensity = Real(1.2041);      ///< ρ_a, kg/m³, > 0 (air at 20 °C)
+  Real airViscosity = Real(1.845e-5);  ///< μ_a, dynamic, Pa·s, > 0
+  Vec3 wind = Vec3::Zero();            ///< v_a, m/s, finite: the air's velocity
+  /// The liquid's surface tension σ, N/m, > 0, and dynamic viscosity μ_l,
+  /// Pa·s, > 0, in the droplets' deformation only (water's by default; the
+  /// fluid's own viscosity is often a numerical one).
+  Real liquidSurfaceTension = Real(0.0724);
+  Real liquidViscosity = Real(1.02e-3);
+};
+
 /// Settings of a fluid world. Every field has a valid default but the radius.
 struct FluidDef {
   /// Particle radius r, m, > 0. Lattice spacing 2r, support 4r, mass
@@ -187,6 +215,8 @@ struct FluidDef {
   /// count. false: every particle is solved every step, bit for bit as
   /// before this setting existed. Default kDefaultSleep.
   bool sleep = kDefaultSleep;
+  /// Air drag (AirDragDef). Unset (the default): none, at no cost.
+  std::optional<AirDragDef> airDrag;
 };
 
 /// What went wrong in a step, each naming the setting to change.
