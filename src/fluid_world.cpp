@@ -300,7 +300,7 @@ void FluidWorld::prepareStep(const TaskSystem& tasks, StepTimes* times) {
   constexpr std::size_t kMaxCells = std::size_t(1) << 24;
   s.fluidGrid.build(s.x, support, bounds, false, kMaxCells, par);
   s.fluidGrid.markNeighborhoods(s.nearFluid);
-  gatherBoundarySamples(s, m_def.restDensity, reach, s.nearFluid, par);
+  gatherBoundarySamples(s, m_def.restDensity, m_def.particleRadius, reach, s.nearFluid, par);
   s.boundaryGrid.build(s.bx, support, reach, true, kMaxCells, par);
   s.fluidNbrs.keepDistances = s.boundaryNbrs.keepDistances = true;  // for the densities
   // The last step's gradient scales give their storage to this step's

@@ -86,6 +86,9 @@ struct WorldState {
 
   /// The boundary sets by slot (boundary/boundary_sets.h).
   SlotPool<BoundarySlot> sets;
+  /// The static sets' samples by cell (hideCoveredStaticSamples); derived
+  /// from the sets, stale when a static set comes or goes.
+  StaticSampleIndex staticIndex;
 
   // Boundary samples taking part in this step, gathered from the active sets.
   // Ψ_b = ρ0 V_b is stored so that the loops multiply once.

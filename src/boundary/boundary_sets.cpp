@@ -31,9 +31,10 @@ BoundaryId addBoundarySet(WorldState& s, const BoundaryDef& def, KernelType kern
       set.localBounds.hi = set.localBounds.hi.cwiseMax(p);
     }
   }
-  if (def.motion == BoundaryMotion::Static)
+  if (def.motion == BoundaryMotion::Static) {
     s.staticVolumesDirty = true;
-  else
+    s.staticIndex.stale = true;
+  } else
     // On the calling thread, outside any step: a body's own samples take
     // milliseconds, and thousands of small bodies each waking threads spent
     // their set-up doing so.
@@ -44,7 +45,10 @@ BoundaryId addBoundarySet(WorldState& s, const BoundaryDef& def, KernelType kern
 bool removeBoundarySet(WorldState& s, BoundaryId id) {
   BoundarySlot* set = s.sets.find(id);
   if (!set) return false;
-  if (set->motion == BoundaryMotion::Static) s.staticVolumesDirty = true;
+  if (set->motion == BoundaryMotion::Static) {
+    s.staticVolumesDirty = true;
+    s.staticIndex.stale = true;
+  }
   s.sets.release(id.index - 1);
   return true;
 }
@@ -94,8 +98,149 @@ bool overlaps(const Aabb& a, const Aabb& b) {
   return (a.lo.array() <= b.hi.array()).all() && (a.hi.array() >= b.lo.array()).all();
 }
 
-void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach,
+namespace {
+
+// Sorts every static sample into cells of `cell` (widened so that the grid
+// has at most 2^21 cells) over the static samples' bounds, in slot and
+// sample order within a cell.
+void buildStaticIndex(WorldState& s, Real cell) {
+  StaticSampleIndex& index = s.staticIndex;
+  index.entries.clear();
+  index.start.clear();
+  index.stale = false;
+  Aabb box{Vec3::Constant(std::numeric_limits<Real>::max()),
+           Vec3::Constant(std::numeric_limits<Real>::lowest())};
+  for (const BoundarySlot& set : s.sets)
+    if (set.alive && set.motion == BoundaryMotion::Static)
+      for (const Vec3& p : set.world) {
+        box.lo = box.lo.cwiseMin(p);
+        box.hi = box.hi.cwiseMax(p);
+      }
+  if (!(box.lo.array() <= box.hi.array()).all() || !(box.hi - box.lo).allFinite()) {
+    index.dims[0] = index.dims[1] = index.dims[2] = 0;
+    return;
+  }
+  const Vec3 extent = box.hi - box.lo;
+  constexpr double kMaxCells = double(1 << 21);
+  index.cell = cell;
+  const auto cellsAt = [&](Real size) {
+    double cells = 1;
+    for (int a = 0; a < 3; ++a) cells *= std::floor(double(extent[a] / size)) + 1;
+    return cells;
+  };
+  while (cellsAt(index.cell) > kMaxCells) index.cell *= 2;
+  index.origin = box.lo;
+  std::size_t count = 1;
+  for (int a = 0; a < 3; ++a) {
+    index.dims[a] = int(std::floor(extent[a] / index.cell)) + 1;
+    count *= std::size_t(index.dims[a]);
+  }
+  const auto key = [&](const Vec3& p) {
+    std::size_t k = 0;
+    for (int a = 2; a >= 0; --a) {
+      const int c =
+          std::clamp(int(std::floor((p[a] - index.origin[a]) / index.cell)), 0, index.dims[a] - 1);
+      k = k * std::size_t(index.dims[a]) + std::size_t(c);
+    }
+    return k;
+  };
+  index.start.assign(count + 1, 0);
+  for (std::uint32_t slot = 0; slot < s.sets.size(); ++slot) {
+    const BoundarySlot& set = s.sets[slot];
+    if (!set.alive || set.motion != BoundaryMotion::Static) continue;
+    for (const Vec3& p : set.world) ++index.start[key(p) + 1];
+  }
+  for (std::size_t c = 0; c < count; ++c) index.start[c + 1] += index.start[c];
+  index.entries.resize(index.start[count]);
+  std::vector<std::uint32_t> fill(index.start.begin(), index.start.end() - 1);
+  for (std::uint32_t slot = 0; slot < s.sets.size(); ++slot) {
+    const BoundarySlot& set = s.sets[slot];
+    if (!set.alive || set.motion != BoundaryMotion::Static) continue;
+    for (std::uint32_t k = 0; k < set.world.size(); ++k)
+      index.entries[fill[key(set.world[k])]++] = {slot, k};
+  }
+}
+
+}  // namespace
+
+void hideCoveredStaticSamples(WorldState& s, Real particleRadius, const Aabb& reach) {
+  StaticSampleIndex& index = s.staticIndex;
+  for (BoundarySlot& set : s.sets)
+    if (set.alive && set.motion == BoundaryMotion::Static) {
+      if (set.hidden.size() != set.local.size())
+        set.hidden.assign(set.local.size(), 0);
+      else if (index.marked)
+        std::fill(set.hidden.begin(), set.hidden.end(), std::uint8_t(0));
+    }
+  index.marked = false;
+  const Real contact = kContactDistanceRadii * particleRadius;
+  const Real contact2 = contact * contact;
+  const Real touch = kTouchDistanceRadii * particleRadius;
+  const Real touch2 = touch * touch;
+  for (BoundarySlot& body : s.sets) {
+    // Only a body held still: under a body that moves, fluid may still be
+    // squeezed out of the gap (a landing brick), and a wall that vanished
+    // under it would let it through.
+    const RigidState& st = body.state;
+    if (!body.alive || body.motion != BoundaryMotion::Rigid || body.local.empty() ||
+        st.linearVelocity != Vec3::Zero() || st.angularVelocity != Vec3::Zero() || st.responds())
+      continue;
+    const Aabb box = worldBounds(body).inflated(contact);
+    if (!overlaps(box, reach)) continue;
+    if (index.stale) buildStaticIndex(s, contact);
+    if (index.entries.empty()) return;
+    if (!body.localGridBuilt) {
+      body.localGrid.build(body.local, contact, body.localBounds, false);
+      body.localGridBuilt = true;
+    }
+    int lo[3], hi[3];
+    bool empty = false;
+    for (int a = 0; a < 3; ++a) {
+      // Clamped before the conversion: a body far from the walls has cell
+      // indices no int holds.
+      const double top = double(index.dims[a]);
+      lo[a] =
+          int(std::clamp(std::floor(double((box.lo[a] - index.origin[a]) / index.cell)), 0.0, top));
+      hi[a] = int(std::clamp(std::floor(double((box.hi[a] - index.origin[a]) / index.cell)), -1.0,
+                             top - 1));
+      empty = empty || lo[a] > hi[a];
+    }
+    if (empty) continue;
+    const Mat3 Rt = body.state.rotation.toRotationMatrix().transpose();
+    const Vec3 t = body.state.translation;
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y) {
+        const std::size_t row = (std::size_t(z) * std::size_t(index.dims[1]) + std::size_t(y)) *
+                                std::size_t(index.dims[0]);
+        for (std::uint32_t e = index.start[row + std::size_t(lo[0])];
+             e < index.start[row + std::size_t(hi[0]) + 1]; ++e) {
+          const auto [slot, k] = index.entries[e];
+          BoundarySlot& wall = s.sets[slot];
+          if (wall.hidden[k] || !box.contains(wall.world[k])) continue;
+          const Vec3 local = Rt * (wall.world[k] - t);
+          bool covered = false;
+          body.localGrid.forEachCandidate(local, [&](std::uint32_t j) {
+            covered = covered || (body.local[j] - local).squaredNorm() < contact2;
+          });
+          if (!covered) continue;
+          // A fluid particle that touches the wall here (trapped in a gap
+          // too thin for it) keeps the wall's sample: it would otherwise
+          // fall through.
+          bool touched = false;
+          const Vec3 x = wall.world[k];
+          s.fluidGrid.forEachCandidate(x, [&](std::uint32_t i) {
+            touched = touched || (s.x[i] - x).squaredNorm() < touch2;
+          });
+          wall.hidden[k] = touched ? 0 : 1;
+          index.marked = index.marked || !touched;
+        }
+      }
+  }
+}
+
+void gatherBoundarySamples(WorldState& s, Real restDensity, Real particleRadius, const Aabb& reach,
                            const std::vector<std::uint8_t>& nearFluid, const Parallel& par) {
+  hideCoveredStaticSamples(s, particleRadius, reach);
   s.bx.clear();
   s.bv.clear();
   s.bpsi.clear();
@@ -125,8 +270,9 @@ void gatherBoundarySamples(WorldState& s, Real restDensity, const Aabb& reach,
         moved = w != set.world[k] ? 2 : 0;
         set.world[k] = w;
       }
+      const bool hidden = !rigid && !set.hidden.empty() && set.hidden[k];
       s.sampleKept[k] =
-          std::uint8_t(moved | (reach.contains(set.world[k]) &&
+          std::uint8_t(moved | (!hidden && reach.contains(set.world[k]) &&
                                         s.fluidGrid.mayHaveNeighbors(nearFluid, set.world[k])
                                     ? 1
                                     : 0));
