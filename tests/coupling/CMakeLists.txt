@@ -43,5 +43,7 @@ flotsam_add_test(test_isolated_call unit flotsam::coupling test_isolated_call.cp
 target_include_directories(test_isolated_call PRIVATE ${PROJECT_SOURCE_DIR}/coupling/src)
 # Particle sleeping leaves a floating crate where the all-awake run floats it.
 flotsam_add_test(test_sleep_floating physics flotsam::coupling test_sleep_floating.cpp)
-# Loads on bodies that meet other boundaries (a box closing a tank's end).
-flotsam_add_test(test_boundary_contact physics flotsam::coupling test_boundary_contact.cpp)
+# Loads on bodies that meet other boundaries (a box closing a tank's end),
+# and dense crates landing on the floor (known defect: README).
+flotsam_add_test_with_known_defects(test_boundary_contact physics flotsam::coupling
+  "Densities/SinkingCrate.*" test_boundary_contact.cpp)

@@ -15,8 +15,10 @@
 #include <btBulletDynamicsCommon.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -25,6 +27,8 @@ namespace {
 
 using test::BoxBody;
 using test::BulletWorld;
+using test::Tank;
+using test::TankDef;
 
 constexpr double kRho0 = 1000;
 constexpr double kG = 9.81;
@@ -111,6 +115,74 @@ TEST_P(EndBox, FeelsTheHydrostaticLoadWhereItClosesATankOverItsFullWidth) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Solvers, EndBox, ::testing::Values("dfsph", "wcsph"));
+
+// ---------------------------------------------------------------------------
+// A body denser than water ends on the floor, with its buoyancy as its load.
+
+struct Landing {
+  double lowest = 0;    // the body's lowest point over the floor, m, mean over the last second
+  double load = 0;      // the fluid's vertical load, N, mean over the last second
+  double buoyancy = 0;  // ρ0 V g, N
+  bool diverged = false;
+};
+
+// A 0.118 m cube of `ratio` ρ0 released at rest in the middle of a 0.24 m
+// deep tank (r = 20 mm), under the default solver, for 4 s.
+Landing releaseCrate(double ratio) {
+  TankDef def = test::smallTank(Real(ratio * kRho0), Real(0.12));
+  def.solver = FluidDef{}.solver;
+  Tank tank(def);
+  Landing out;
+  if (!tank.fluid) return out;
+  tank.run(3.0);
+  tank.coupling->resetAverages();
+  const Vec3 e = def.halfExtents;
+  constexpr int kTicks = 60;
+  for (int k = 0; k < kTicks; ++k) {
+    tank.run(1.0 / 60);
+    const btTransform& pose = tank.box->body->getCenterOfMassTransform();
+    double low = std::numeric_limits<double>::max();
+    for (int c = 0; c < 8; ++c) {
+      const btVector3 corner((c & 1) ? e.x() : -e.x(), (c & 2) ? e.y() : -e.y(),
+                             (c & 4) ? e.z() : -e.z());
+      low = std::min(low, double((pose * corner).y()));
+    }
+    out.lowest += low / kTicks;
+  }
+  out.diverged = tank.coupling->diverged();
+  out.load = double(tank.coupling->averageLoad(tank.handle)->force.y());
+  out.buoyancy = kRho0 * kG * 8 * double(e.prod());
+  std::printf(
+      "[ measured ] %.2f rho0 crate: lowest point %.4f m over the floor (%.2f r), fluid load "
+      "%.3f N, rho0 V g %.3f N (ratio %.3f), weight %.3f N\n",
+      ratio, out.lowest, out.lowest / double(def.particleRadius), out.load, out.buoyancy,
+      out.load / out.buoyancy, ratio * out.buoyancy);
+  return out;
+}
+
+class SinkingCrate : public ::testing::TestWithParam<double> {};
+
+// Truth: a body denser than water sinks to the floor and, at rest there,
+// feels its buoyancy ρ0 V g from the fluid (the water under a real crate
+// is at the floor's pressure), the floor carrying the rest. Tolerances: the
+// issue's, a quarter radius of height and 5% of the load. Known defect:
+// 1.05 and 1.2 rho0 rest on a one-particle film 2.4 and 2.1 r up, carried
+// entirely by the fluid (load = weight); 2 rho0 reaches the floor but the
+// fluid pushes it down with about ρ0 V g (nothing under its bottom face:
+// the pressure on its top alone). With ν = 0.001 m²/s instead of the
+// default 0.01, 1.2 rho0 drains to the floor; free slip at the walls alone
+// does not (the film particles' viscosity with the fluid holds them).
+TEST_P(SinkingCrate, RestsOnTheFloorWithItsBuoyancyAsItsFluidLoad) {
+  const Landing m = releaseCrate(GetParam());
+  ASSERT_FALSE(m.diverged);
+  EXPECT_LT(m.lowest, 0.25 * 0.02) << "m over the floor";
+  EXPECT_NEAR(m.load / m.buoyancy, 1.0, 0.05);
+}
+
+INSTANTIATE_TEST_SUITE_P(Densities, SinkingCrate, ::testing::Values(1.05, 1.2, 2.0),
+                         [](const auto& info) {
+                           return "rho0_" + std::to_string(int(std::lround(info.param * 100)));
+                         });
 
 }  // namespace
 }  // namespace flotsam::coupling
