@@ -4,6 +4,8 @@ flotsam_add_test(test_task_system unit flotsam::fluid test_task_system.cpp)
 flotsam_add_test(test_neighbors unit flotsam::fluid test_neighbors.cpp)
 flotsam_add_test(test_density unit flotsam::fluid test_density.cpp)
 flotsam_add_test(test_world_api unit flotsam::fluid test_world_api.cpp)
+# A container's samples that a body held still covers leave the step.
+flotsam_add_test(test_boundary_cover unit flotsam::fluid test_boundary_cover.cpp)
 flotsam_add_test(test_fluid_query unit flotsam::fluid test_fluid_query.cpp)
 # The settled pressure misses the probes' 2% target (README, "Known defects").
 flotsam_add_test_with_known_defects(test_fluid_query_physics physics flotsam::fluid
