@@ -1,31 +1,39 @@
 # flotsam::scene — the scene-file reader, the run loop and its writers, shared
 # by the `flotsam` program, the demos, the tests and the benchmarks.
+# The rooms, each knowing only those below it: app/ (the program, below)
+# → run/ → world/ → scene/, and output/ below them all (points, meshes and
+# pixels; never a scene or a body). tests/cli/test_layering checks the arrows.
 add_library(flotsam_scene STATIC
-  archimedes.cpp
-  bitmap_font.cpp
-  body_meshes.cpp
-  body_reader.cpp
-  html_viewer.cpp
-  json_reader.cpp
-  number_format.cpp
-  obj_writer.cpp
-  output_files.cpp
-  ply_writer.cpp
-  png_writer.cpp
-  preview_renderer.cpp
-  progress.cpp
-  run_outputs.cpp
-  runner.cpp
-  checkpoint.cpp
-  scene.cpp
-  scene_bodies.cpp
-  scene_limits.cpp
-  scene_meshes.cpp
-  scene_overrides.cpp
-  scene_reader.cpp
-  viewer_page.cpp
-  vtk_writer.cpp
-  world_builder.cpp)
+  # scene/: a scene file → a validated Scene (the JSON stays here)
+  scene/body_reader.cpp
+  scene/json_reader.cpp
+  scene/load_scene.cpp
+  scene/scene_limits.cpp
+  scene/scene_meshes.cpp
+  scene/scene_overrides.cpp
+  scene/scene_reader.cpp
+  # world/: a Scene → the fluid world and the Bullet world
+  world/archimedes.cpp
+  world/body_meshes.cpp
+  world/bullet_bodies.cpp
+  world/world_builder.cpp
+  # run/: the run loop and what a run writes where
+  run/checkpoint.cpp
+  run/csv_rows.cpp
+  run/progress.cpp
+  run/run_outputs.cpp
+  run/runner.cpp
+  # output/: the formats
+  output/bitmap_font.cpp
+  output/html_viewer.cpp
+  output/number_format.cpp
+  output/obj_writer.cpp
+  output/output_files.cpp
+  output/ply_writer.cpp
+  output/png_writer.cpp
+  output/preview_renderer.cpp
+  output/viewer_page.cpp
+  output/vtk_writer.cpp)
 add_library(flotsam::scene ALIAS flotsam_scene)
 set_target_properties(flotsam_scene PROPERTIES EXPORT_NAME scene)
 target_include_directories(flotsam_scene
@@ -39,21 +47,21 @@ target_link_libraries(flotsam_scene
 flotsam_set_warnings(flotsam_scene)
 
 # The surface reconstruction: OpenVDB only in a module of its own that
-# surface_loader.cpp opens on the first --surface frame (linked into the
+# output/surface/surface_loader.cpp opens on the first --surface frame (linked into the
 # program, OpenVDB and its libraries cost every run 0.2 s of start-up and
 # 29 MB). Without OpenVDB there is no module and --surface is refused.
-add_library(flotsam_surface STATIC surface_loader.cpp)
+add_library(flotsam_surface STATIC output/surface/surface_loader.cpp)
 target_include_directories(flotsam_surface PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(flotsam_surface PROPERTIES EXPORT_NAME surface)
 target_link_libraries(flotsam_surface PUBLIC flotsam::fluid PRIVATE ${CMAKE_DL_LIBS})
 target_compile_features(flotsam_surface PUBLIC cxx_std_20)
 flotsam_set_warnings(flotsam_surface)
 if(OpenVDB_FOUND)
-  add_library(flotsam_surface_vdb MODULE surface_mesh.cpp)
+  add_library(flotsam_surface_vdb MODULE output/surface/surface_mesh.cpp)
   # The core's headers and settings (Real, Vec3), not its library.
   target_include_directories(flotsam_surface_vdb PRIVATE
-    ${CMAKE_CURRENT_SOURCE_DIR}/include $<TARGET_PROPERTY:flotsam_fluid,INTERFACE_INCLUDE_DIRECTORIES>)
+    ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/include $<TARGET_PROPERTY:flotsam_fluid,INTERFACE_INCLUDE_DIRECTORIES>)
   target_compile_definitions(flotsam_surface_vdb PRIVATE
     $<TARGET_PROPERTY:flotsam_fluid,INTERFACE_COMPILE_DEFINITIONS>)
   target_link_libraries(flotsam_surface_vdb PRIVATE OpenVDB::openvdb Eigen3::Eigen)
@@ -73,12 +81,13 @@ if(OpenVDB_FOUND)
 endif()
 target_link_libraries(flotsam_scene PUBLIC flotsam_surface)
 
-add_executable(flotsam main.cpp command_line.cpp signals.cpp sweep.cpp
-  sweep_collect.cpp sweep_process.cpp)
+# app/: the `flotsam` program: its options, signals and exit codes, and sweeps.
+add_executable(flotsam app/main.cpp app/command_line.cpp app/signals.cpp app/sweep/sweep.cpp
+  app/sweep/sweep_collect.cpp app/sweep/sweep_process.cpp)
 target_include_directories(flotsam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(flotsam PRIVATE flotsam::scene nlohmann_json::nlohmann_json)
 target_compile_definitions(flotsam PRIVATE FLOTSAM_VERSION="${PROJECT_VERSION}")
-# checkpoint.bin names the build that wrote it (checkpoint.cpp).
+# checkpoint.bin names the build that wrote it (run/checkpoint.cpp).
 target_compile_definitions(flotsam_scene PRIVATE FLOTSAM_VERSION="${PROJECT_VERSION}")
 set_target_properties(flotsam PROPERTIES
   OUTPUT_NAME flotsam

@@ -19,8 +19,12 @@ add_dependencies(test_scene_sources flotsam)
 # A channel with an inlet and a drain in steady state (mass balance), ~2 s.
 flotsam_add_test(test_river_scene physics flotsam::scene test_river_scene.cpp)
 target_compile_definitions(test_river_scene PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+# The writers and the page are private to flotsam::scene: these tests reach
+# them through the source tree (cli/output/).
+set(flotsam_cli_private ${PROJECT_SOURCE_DIR}/cli)
 flotsam_add_test(test_writers unit flotsam::scene test_writers.cpp)
 target_link_libraries(test_writers PRIVATE ZLIB::ZLIB)
+target_include_directories(test_writers PRIVATE ${flotsam_cli_private})
 flotsam_add_test(test_runner unit flotsam::scene test_runner.cpp)
 
 # Runs the built program on scenes written to a temporary folder.
@@ -73,6 +77,7 @@ add_dependencies(test_hostile_scenes flotsam)
 # --html: the recorder, the page, and view.html after runs that finished,
 # diverged or were interrupted.
 flotsam_add_test(test_html_viewer unit flotsam::scene test_html_viewer.cpp)
+target_include_directories(test_html_viewer PRIVATE ${flotsam_cli_private})
 target_compile_definitions(test_html_viewer PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
 target_link_libraries(test_html_viewer PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_html_viewer flotsam)
@@ -84,6 +89,7 @@ target_link_libraries(test_viewer_browser PRIVATE ZLIB::ZLIB)
 add_dependencies(test_viewer_browser flotsam)
 # The preview frames' captions: time, name, legend.
 flotsam_add_test(test_preview_captions unit flotsam::scene test_preview_captions.cpp)
+target_include_directories(test_preview_captions PRIVATE ${flotsam_cli_private})
 target_compile_definitions(test_preview_captions PRIVATE FLOTSAM_EXE="$<TARGET_FILE:flotsam>")
 target_link_libraries(test_preview_captions PRIVATE ZLIB::ZLIB)
 add_dependencies(test_preview_captions flotsam)
@@ -130,3 +136,9 @@ flotsam_add_test_with_known_defects(test_spheric_test2 physics flotsam::scene
   "SphericTest2.FrontArrivesWithinTheProbesReachOfTheExperiment" test_spheric_test2.cpp)
 target_compile_definitions(test_spheric_test2 PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets"
   FLOTSAM_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+
+# The rooms of cli/ include only downward (app → run → world → scene, output
+# below them all); milliseconds, no build needed.
+add_test(NAME Layout.CliRoomsIncludeOnlyDownward
+         COMMAND ${CMAKE_COMMAND} -DCLI=${PROJECT_SOURCE_DIR}/cli -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.cmake)
+set_tests_properties(Layout.CliRoomsIncludeOnlyDownward PROPERTIES LABELS unit)

@@ -1,7 +1,7 @@
 #pragma once
 // A PNG decoder for the tests (ISO/IEC 15948): 8-bit greyscale, RGB, grey
 // with alpha and RGBA, not interlaced — what the preview writer and
-// Chromium's screenshots write. Independent of cli/png_writer.cpp.
+// Chromium's screenshots write. Independent of cli/output/png_writer.cpp.
 
 #include <zlib.h>
 

@@ -2,7 +2,7 @@
 // html_viewer.h): what the recorder keeps of each frame and within its cap,
 // the page's escaping, and the program's view.html after a run that
 // finished, diverged or was interrupted, and without three.js.
-#include <flotsam/cli/html_viewer.h>
+#include "output/html_viewer.h"
 
 #include "run_child.h"
 

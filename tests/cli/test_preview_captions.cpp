@@ -3,7 +3,7 @@
 // the time's pixels change with the time and nothing else does, the
 // legend's colours run monotonically from slow to fast, and a run's PNG
 // frames carry them.
-#include <flotsam/cli/preview_renderer.h>
+#include "output/preview_renderer.h"
 
 #include "png_decode.h"
 #include "run_child.h"

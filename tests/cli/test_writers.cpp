@@ -1,9 +1,9 @@
 // The output writers: the PNG encoder (decoded here with zlib),
 // the preview renderer, the VTK files and the .pvd collection.
-#include <flotsam/cli/ply_writer.h>
-#include <flotsam/cli/png_writer.h>
-#include <flotsam/cli/preview_renderer.h>
-#include <flotsam/cli/vtk_writer.h>
+#include "output/ply_writer.h"
+#include "output/png_writer.h"
+#include "output/preview_renderer.h"
+#include "output/vtk_writer.h"
 
 #include <gtest/gtest.h>
 #include <zlib.h>

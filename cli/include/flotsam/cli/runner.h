@@ -8,13 +8,11 @@
 /// accumulated), the last at `duration`; the step before a frame is limited
 /// so that it ends there.
 
-#include <flotsam/cli/html_viewer.h>
 #include <flotsam/cli/scene.h>
+#include <flotsam/cli/surface_mesh.h>
 #include <flotsam/cli/world_builder.h>
 
-#include <flotsam/cli/surface_mesh.h>
 #include <atomic>
-
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -22,6 +20,10 @@
 #include <vector>
 
 namespace flotsam::cli {
+
+/// Where Debian's libjs-three puts the single-file build of three.js, the
+/// default of RunOptions::threeJs.
+inline constexpr const char* kDefaultThreeJsPath = "/usr/share/javascript/three/three.min.js";
 
 /// How to run a scene.
 struct RunOptions {
