@@ -1,8 +1,9 @@
 #include "app/command_line.h"
 
+#include "app/options.h"
+
 #include <flotsam/cli/surface_mesh.h>
 
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <string_view>
@@ -11,30 +12,6 @@
 namespace flotsam::cli {
 
 namespace {
-
-// More threads than this is a typo, not a machine.
-constexpr int kMaxThreads = 4096;
-
-std::optional<int> parseThreads(std::string_view text) {
-  int n = 0;
-  const auto r = std::from_chars(text.data(), text.data() + text.size(), n);
-  if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size() || n < 1 ||
-      n > kMaxThreads)
-    return std::nullopt;
-  return n;
-}
-
-// A finite number, the whole of `text`; nullopt otherwise. "nan" and "inf"
-// parse as numbers, and NaN passes every range check (each comparison is
-// false): no option takes them.
-std::optional<double> parseNumber(std::string_view text) {
-  double x = 0;
-  const auto r = std::from_chars(text.data(), text.data() + text.size(), x);
-  if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size() ||
-      !std::isfinite(x))
-    return std::nullopt;
-  return x;
-}
 
 std::string formatRange(double x) {
   char buf[32];
@@ -165,13 +142,9 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
       continue;
     }
     // --name=value or --name value
-    std::string_view name = a, inlineValue;
-    bool hasInline = false;
-    if (const std::size_t eq = a.find('='); eq != std::string_view::npos && a.starts_with("--")) {
-      name = a.substr(0, eq);
-      inlineValue = a.substr(eq + 1);
-      hasInline = true;
-    }
+    const OptionWord option = splitOption(a);
+    const std::string_view name = option.name, inlineValue = option.value;
+    const bool hasInline = option.hasValue;
     const bool takesValue = name == "--out" || name == "--set" || name == "--threads" ||
                             name == "--surface-voxel" || name == "--surface-smoothing" ||
                             name == "--checkpoint-every";
@@ -198,7 +171,7 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
       cl.outDir = std::string(value);
     } else if (name == "--threads") {
       if (!run) return onlyRun();
-      const auto n = parseThreads(value);
+      const auto n = parseWholeNumber(value, 1, kMaxThreads);
       if (!n)
         return fail("--threads: expected a whole number from 1 to " + std::to_string(kMaxThreads) +
                     ", got " + shown(value));
@@ -231,7 +204,7 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
       const bool voxel = name == "--surface-voxel";
       const double lo = voxel ? kMinSurfaceVoxel : kMinSurfaceSmoothing;
       const double hi = voxel ? kMaxSurfaceVoxel : kMaxSurfaceSmoothing;
-      const auto x = parseNumber(value);
+      const auto x = parseFiniteNumber(value);
       if (!x || *x < lo || *x > hi)
         return fail(std::string(name) + ": expected a number of particle radii from " +
                     formatRange(lo) + " to " + formatRange(hi) + ", got " + shown(value));
@@ -239,7 +212,7 @@ ParsedCommandLine parseCommandLine(int argc, const char* const* argv) {
       surfaceOption = std::string(name);
     } else if (name == "--checkpoint-every") {
       if (!run) return onlyRun();
-      const auto x = parseNumber(value);
+      const auto x = parseFiniteNumber(value);
       if (!x || !(*x > 0) || !std::isfinite(*x))
         return fail("--checkpoint-every: expected a number of simulated seconds > 0, got " +
                     shown(value));

@@ -10,6 +10,7 @@
 #include <flotsam/snapshot.h>
 
 #include "app/command_line.h"
+#include "app/exit_codes.h"
 #include "app/signals.h"
 #include "app/sweep/sweep.h"
 
@@ -34,11 +35,6 @@ namespace {
 
 using namespace flotsam;
 using namespace flotsam::cli;
-
-constexpr int kExitOk = 0;
-constexpr int kExitFailure = 1;
-constexpr int kExitBadInput = 2;
-constexpr int kExitDiverged = 3;
 
 void printErrors(const std::vector<std::string>& lines) {
   for (const std::string& line : lines) std::fprintf(stderr, "%s\n", line.c_str());
@@ -276,7 +272,7 @@ int runSceneCommand(const CommandLine& cl) {
       std::fprintf(stderr,
                    "flotsam: the outputs in %s are complete up to the last frame before that\n",
                    out.c_str());
-      return 128 + result.signal;  // the shells' code for a run ended by that signal
+      return exitCodeForSignal(result.signal);
     case RunStatus::BadCheckpoint:
       std::fprintf(stderr, "error: %s\n", result.message.c_str());
       return kExitBadInput;

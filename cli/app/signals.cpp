@@ -8,6 +8,7 @@ namespace {
 
 // Stored from a signal handler: only a lock-free atomic may be.
 std::atomic<int> g_stopSignal{0};
+std::atomic<int> g_signalCount{0};
 static_assert(std::atomic<int>::is_always_lock_free);
 
 extern "C" void onStopSignal(int signal) {
@@ -23,23 +24,40 @@ extern "C" void onStopSignal(int signal) {
   }
 }
 
-void install(int signal) {
-  struct sigaction previous {};
-  if (::sigaction(signal, nullptr, &previous) != 0 || previous.sa_handler == SIG_IGN) return;
-  struct sigaction action {};
-  action.sa_handler = onStopSignal;
-  sigemptyset(&action.sa_mask);
-  // Writes and reads go on after the handler; the run loop polls the flag.
-  action.sa_flags = SA_RESTART;
-  ::sigaction(signal, &action, nullptr);
+extern "C" void onCountedSignal(int signal) {
+  g_stopSignal.store(signal, std::memory_order_relaxed);
+  g_signalCount.fetch_add(1, std::memory_order_relaxed);
+}
+
+// SIGINT and SIGTERM to `handler`, unless ignored at start.
+void install(void (*handler)(int), int flags) {
+  for (const int signal : {SIGINT, SIGTERM}) {
+    struct sigaction previous {};
+    if (::sigaction(signal, nullptr, &previous) != 0 || previous.sa_handler == SIG_IGN) continue;
+    struct sigaction action {};
+    action.sa_handler = handler;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = flags;
+    ::sigaction(signal, &action, nullptr);
+  }
 }
 
 }  // namespace
 
 const std::atomic<int>& installStopSignals() {
-  install(SIGINT);
-  install(SIGTERM);
+  // Writes and reads go on after the handler; the run loop polls the flag.
+  install(onStopSignal, SA_RESTART);
   return g_stopSignal;
+}
+
+SignalTally installCountingSignals() {
+  install(onCountedSignal, 0);
+  return {g_stopSignal, g_signalCount};
+}
+
+void restoreDefaultStopSignals() {
+  ::signal(SIGINT, SIG_DFL);
+  ::signal(SIGTERM, SIG_DFL);
 }
 
 }  // namespace flotsam::cli

@@ -5,6 +5,9 @@
 
 #include "app/sweep/sweep.h"
 
+#include "app/exit_codes.h"
+#include "app/options.h"
+
 #include "app/sweep/sweep_process.h"
 #include "output/output_files.h"
 #include "run/csv_rows.h"
@@ -36,26 +39,12 @@ namespace {
 
 using OrderedJson = nlohmann::ordered_json;
 
-constexpr int kExitOk = 0;
-constexpr int kExitFailure = 1;
-constexpr int kExitBadInput = 2;
-constexpr int kExitDiverged = 3;
 // More runs than this in one sweep is a typo in a --vary, not a study.
 constexpr std::size_t kMaxConfigurations = 10000;
-// As `flotsam run --threads`: more is a typo, not a machine.
-constexpr int kMaxThreads = 4096;
 // Longest name of a configuration's folder, bytes.
 constexpr std::size_t kMaxFolderName = 120;
 // Version of sweep.json's layout.
 constexpr int kManifestVersion = 1;
-
-std::optional<int> parseCount(std::string_view text, int hi) {
-  int n = 0;
-  const auto r = std::from_chars(text.data(), text.data() + text.size(), n);
-  if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size() || n < 1 || n > hi)
-    return std::nullopt;
-  return n;
-}
 
 // A folder-name fragment: letters, digits, '.', '-' and '+' kept, the rest '_'.
 std::string safeName(std::string_view text) {
@@ -131,13 +120,10 @@ std::string parseSweepArgs(std::span<const char* const> argv, SweepArgs& out) {
       out.scene = std::string(a);
       continue;
     }
-    std::string_view name = a, value;
-    bool hasInline = false;
-    if (const std::size_t eq = a.find('='); eq != std::string_view::npos && a.starts_with("--")) {
-      name = a.substr(0, eq);
-      value = a.substr(eq + 1);
-      hasInline = true;
-    }
+    const OptionWord option = splitOption(a);
+    const std::string_view name = option.name;
+    std::string_view value = option.value;
+    const bool hasInline = option.hasValue;
     const bool flag = name == "--quiet" || name == "-q";
     if (flag) {
       if (hasInline) return "sweep: option " + echoedText(name) + " takes no value";
@@ -167,25 +153,23 @@ std::string parseSweepArgs(std::span<const char* const> argv, SweepArgs& out) {
       if (v.empty()) return "sweep: --out needs a folder";
       out.outDir = v;
     } else if (name == "--jobs") {
-      const auto n = parseCount(v, kMaxThreads);
+      const auto n = parseWholeNumber(v, 1, kMaxThreads);
       if (!n)
         return "sweep: --jobs: expected a whole number from 1 to " + std::to_string(kMaxThreads) +
                ", got " + echoedText(v);
       out.jobs = *n;
       out.jobsGiven = true;
     } else if (name == "--threads") {
-      const auto n = parseCount(v, kMaxThreads);
+      const auto n = parseWholeNumber(v, 1, kMaxThreads);
       if (!n)
         return "sweep: --threads: expected a whole number from 1 to " +
                std::to_string(kMaxThreads) + ", got " + echoedText(v);
       out.threads = *n;
     } else if (name == "--within") {
-      double tol = 0;
-      const auto r = std::from_chars(v.data(), v.data() + v.size(), tol);
-      if (v.empty() || r.ec != std::errc() || r.ptr != v.data() + v.size() || !std::isfinite(tol) ||
-          tol <= 0)
+      const std::optional<double> tol = parseFiniteNumber(v);
+      if (!tol || *tol <= 0)
         return "sweep: --within: expected a tolerance > 0 m, got " + echoedText(v);
-      out.within = tol;
+      out.within = *tol;
     } else if (name == "--expect") {
       out.expect.push_back(v);
     } else if (name == "--expect-curve") {
@@ -244,15 +228,6 @@ std::string checkCurve(const std::string& text, const Scene& scene) {
   std::string problem;
   const std::optional<SweepCurve> c = parseSweepCurve(text, problem);
   return c ? checkSeries(c->name, c->column, scene) : problem;
-}
-
-std::optional<double> parseReal(std::string_view text) {
-  double value = 0;
-  const auto r = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size() ||
-      !std::isfinite(value))
-    return std::nullopt;
-  return value;
 }
 
 // Reads every configuration's scene and fills in its family and coarseness.
@@ -374,7 +349,7 @@ int sweepRunOne(const SweepArgs& a) {
   }
   const std::size_t index[] = {a.runOneIndex};
   const SweepRunReport report = runSweepConfigurations(*m, dir, index, 1, a.quiet);
-  if (report.signal != 0) return 128 + report.signal;
+  if (report.signal != 0) return exitCodeForSignal(report.signal);
   // A diverged run is a finished result of the sweep (its row says so), not
   // a failed job for parallel or Slurm to retry or report.
   return report.lastExitCode == kExitDiverged ? kExitOk : report.lastExitCode;
@@ -505,7 +480,7 @@ int sweepCreate(const SweepArgs& a) {
                  "flotsam: sweep interrupted: %zu of %zu runs finished; the same command resumes "
                  "it\n",
                  report.finished + report.skipped, m.configurations.size());
-    return 128 + report.signal;
+    return exitCodeForSignal(report.signal);
   }
   if (!a.quiet)
     std::fprintf(stderr, "sweep: %zu run, %zu finished earlier and skipped, %zu failed\n",
@@ -541,9 +516,9 @@ std::optional<SweepExpect> parseSweepExpect(const std::string& text, std::string
     const std::string window = e.label.substr(at + 1);
     const std::size_t colon = window.find(':');
     const std::optional<double> t0 =
-        colon == std::string::npos ? std::nullopt : parseReal(window.substr(0, colon));
+        colon == std::string::npos ? std::nullopt : parseFiniteNumber(window.substr(0, colon));
     const std::optional<double> t1 =
-        colon == std::string::npos ? std::nullopt : parseReal(window.substr(colon + 1));
+        colon == std::string::npos ? std::nullopt : parseFiniteNumber(window.substr(colon + 1));
     if (!t0 || !t1 || *t0 > *t1) {
       problem = "expected a window T0:T1 in s with T0 <= T1 after '@', got \"" +
                 echoedText(window) + "\"";
@@ -551,7 +526,7 @@ std::optional<SweepExpect> parseSweepExpect(const std::string& text, std::string
     }
     e.window = std::make_pair(*t0, *t1);
   }
-  const std::optional<double> value = parseReal(std::string_view(text).substr(eq + 1));
+  const std::optional<double> value = parseFiniteNumber(std::string_view(text).substr(eq + 1));
   if (!value) {
     problem = "expected a number after '=', got \"" + echoedText(text.substr(eq + 1)) + "\"";
     return std::nullopt;
@@ -590,9 +565,9 @@ std::optional<SweepCurve> parseSweepCurve(const std::string& text, std::string& 
     if (line.empty()) continue;
     const std::size_t comma = line.find(',');
     const std::optional<double> t =
-        comma == std::string::npos ? std::nullopt : parseReal(line.substr(0, comma));
+        comma == std::string::npos ? std::nullopt : parseFiniteNumber(line.substr(0, comma));
     const std::optional<double> v =
-        comma == std::string::npos ? std::nullopt : parseReal(line.substr(comma + 1));
+        comma == std::string::npos ? std::nullopt : parseFiniteNumber(line.substr(comma + 1));
     const auto where = [&] { return c.file.string() + ": line " + std::to_string(number) + ": "; };
     if (!t || !v) {
       problem = where() + "expected time,value (two numbers), got \"" + echoedText(line) + "\"";

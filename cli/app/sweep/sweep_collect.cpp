@@ -10,6 +10,8 @@
 
 #include "app/sweep/sweep.h"
 
+#include "app/exit_codes.h"
+
 #include "app/sweep/sweep_process.h"
 #include "output/output_files.h"
 
@@ -34,8 +36,6 @@ namespace flotsam::cli {
 
 namespace {
 
-constexpr int kExitOk = 0;
-constexpr int kExitFailure = 1;
 // A run's frame time counts as inside the reference's time range up to this
 // much past its last frame (s): the CSV's times are printed rounded.
 constexpr double kTimeSlack = 1e-9;
@@ -143,7 +143,7 @@ RunData readRun(const std::filesystem::path& runDir) {
     if (j.is_object()) {
       run.peakRssKb = jsonNumber(j, "peak_rss_kb");
       const std::optional<double> code = jsonNumber(j, "exit_code");
-      if (code && *code != 0 && *code != 3) run.status = "failed";
+      if (code && !isFinishedExit(*code)) run.status = "failed";
     }
   }
   if (std::ifstream in(runDir / "summary.json"); in) {
@@ -500,7 +500,7 @@ int collectSweep(const std::filesystem::path& dir, const std::vector<std::string
   const std::optional<SweepManifest> read = readManifest(dir, error);
   if (!read) {
     std::fprintf(stderr, "error: %s\n", error.c_str());
-    return 2;
+    return kExitBadInput;
   }
   const SweepManifest& m = *read;
   const std::vector<std::string>& expect = expectArg.empty() ? m.expect : expectArg;
@@ -543,7 +543,7 @@ int collectSweep(const std::filesystem::path& dir, const std::vector<std::string
     std::optional<SweepExpect> parsed = parseSweepExpect(e, problem);
     if (!parsed) {
       std::fprintf(stderr, "error: --expect %s: %s\n", e.c_str(), problem.c_str());
-      return 2;
+      return kExitBadInput;
     }
     expected.push_back(std::move(*parsed));
     csv << "," << csvCell("expect." + expected.back().label) << ","
@@ -555,7 +555,7 @@ int collectSweep(const std::filesystem::path& dir, const std::vector<std::string
     std::optional<SweepCurve> parsed = parseSweepCurve(e, problem);
     if (!parsed) {
       std::fprintf(stderr, "error: --expect-curve %s: %s\n", e.c_str(), problem.c_str());
-      return 2;
+      return kExitBadInput;
     }
     curves.push_back(std::move(*parsed));
     const std::string& label = curves.back().label;

@@ -1,5 +1,8 @@
 #include "app/sweep/sweep_process.h"
 
+#include "app/exit_codes.h"
+#include "app/signals.h"
+
 #include "output/output_files.h"
 
 #include <nlohmann/json.hpp>
@@ -11,7 +14,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <csignal>
@@ -24,30 +26,6 @@ namespace flotsam::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// Set by the handlers below: the last signal and how many arrived.
-std::atomic<int> g_signal{0};
-std::atomic<int> g_signalCount{0};
-static_assert(std::atomic<int>::is_always_lock_free);
-
-extern "C" void onSweepSignal(int signal) {
-  g_signal.store(signal, std::memory_order_relaxed);
-  g_signalCount.fetch_add(1, std::memory_order_relaxed);
-}
-
-// Handlers without SA_RESTART, so that a signal wakes the wait for a child.
-// A signal ignored when the program started stays ignored.
-void installSweepSignals() {
-  for (int signal : {SIGINT, SIGTERM}) {
-    struct sigaction previous {};
-    if (::sigaction(signal, nullptr, &previous) != 0 || previous.sa_handler == SIG_IGN) continue;
-    struct sigaction action {};
-    action.sa_handler = onSweepSignal;
-    sigemptyset(&action.sa_mask);
-    action.sa_flags = 0;
-    ::sigaction(signal, &action, nullptr);
-  }
-}
 
 struct Running {
   pid_t pid = 0;
@@ -89,9 +67,8 @@ pid_t spawnRun(const std::string& program, const SweepManifest& m, const std::fi
     // a run at once). The run ends when the sweep dies before it.
     ::setpgid(0, 0);
     ::prctl(PR_SET_PDEATHSIG, SIGTERM);
-    if (::getppid() != parent) ::_exit(143);
-    ::signal(SIGINT, SIG_DFL);
-    ::signal(SIGTERM, SIG_DFL);
+    if (::getppid() != parent) ::_exit(exitCodeForSignal(SIGTERM));
+    restoreDefaultStopSignals();
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (fd >= 0) {
       ::dup2(fd, STDOUT_FILENO);
@@ -115,17 +92,9 @@ void writeResources(const std::filesystem::path& runDir, int exitCode, double wa
 }
 
 const char* outcome(int code) {
-  switch (code) {
-    case 0:
-      return "ok";
-    case 3:
-      return "diverged";
-    case 130:
-    case 143:
-      return "interrupted";
-    default:
-      return "failed";
-  }
+  if (code == kExitOk) return "ok";
+  if (code == kExitDiverged) return "diverged";
+  return isInterruptedExit(code) ? "interrupted" : "failed";
 }
 
 }  // namespace
@@ -148,7 +117,7 @@ bool sweepRunFinished(const std::filesystem::path& runDir) {
 SweepRunReport runSweepConfigurations(const SweepManifest& m, const std::filesystem::path& dir,
                                       std::span<const std::size_t> indices, int jobs, bool quiet) {
   SweepRunReport report;
-  installSweepSignals();
+  const SignalTally signals = installCountingSignals();
   const std::string program = selfExecutable();
   std::vector<std::size_t> pending;
   for (std::size_t k : indices) {
@@ -167,9 +136,9 @@ SweepRunReport runSweepConfigurations(const SweepManifest& m, const std::filesys
   const std::size_t total = pending.size();
   std::size_t done = 0;
   while (true) {
-    const int received = g_signalCount.load(std::memory_order_relaxed);
+    const int received = signals.count.load(std::memory_order_relaxed);
     if (received > forwarded) {
-      report.signal = g_signal.load(std::memory_order_relaxed);
+      report.signal = signals.last.load(std::memory_order_relaxed);
       for (const Running& r : running) ::kill(r.pid, report.signal);
       forwarded = received;
     }
@@ -199,21 +168,22 @@ SweepRunReport runSweepConfigurations(const SweepManifest& m, const std::filesys
     running.erase(it);
     const double wall = std::chrono::duration<double>(Clock::now() - r.start).count();
     const int code = WIFEXITED(status) ? WEXITSTATUS(status)
-                                       : (WIFSIGNALED(status) ? 128 + WTERMSIG(status) : 1);
+                                       : (WIFSIGNALED(status) ? exitCodeForSignal(WTERMSIG(status))
+                                                              : kExitFailure);
     const std::filesystem::path runDir = dir / m.configurations[r.index].dir;
     // ru_maxrss is in kilobytes on Linux.
     writeResources(runDir, code, wall, usage.ru_maxrss);
     report.lastExitCode = code;
     ++done;
-    if (code == 0 || code == 3)
+    const bool finished = isFinishedExit(code);
+    if (finished)
       ++report.finished;
-    else if (code != 130 && code != 143)
+    else if (!isInterruptedExit(code))
       ++report.failed;
-    if (!quiet || (code != 0 && code != 3 && report.signal == 0))
+    if (!quiet || (!finished && report.signal == 0))
       std::fprintf(stderr, "sweep: [%zu/%zu] %s: %s (exit %d, %.3g s)%s%s\n", done, total,
                    m.configurations[r.index].dir.c_str(), outcome(code), code, wall,
-                   code == 0 || code == 3 ? "" : "; see ",
-                   code == 0 || code == 3 ? "" : (runDir / "run.log").string().c_str());
+                   finished ? "" : "; see ", finished ? "" : (runDir / "run.log").string().c_str());
   }
   return report;
 }
