@@ -1,16 +1,13 @@
 #include "run/run_outputs.h"
 
+#include <flotsam/fluid_query.h>
+
 #include "output/number_format.h"
+#include "output/ply_writer.h"
+#include "output/png_writer.h"
 #include "world/body_meshes.h"
 #include "world/bullet_bodies.h"
 
-#include <flotsam/fluid_query.h>
-
-#include "output/ply_writer.h"
-#include "output/png_writer.h"
-
-#include <BulletCollision/CollisionShapes/btTriangleCallback.h>
-#include <LinearMath/btConvexHullComputer.h>
 #include <nlohmann/json.hpp>
 
 #include <fcntl.h>
@@ -75,6 +72,23 @@ Real previewSpeedScale(const Scene& scene, const Aabb& region) {
 
 std::span<const Real> flat(std::span<const Vec3> v) {
   return {reinterpret_cast<const Real*>(v.data()), v.size() * 3};
+}
+
+// What a fluid frame holds beside the positions, the same in a VTU and a
+// PLY frame (shared/scene-format.md, "Frames"): its point data and fields.
+struct FluidFrameData {
+  std::array<VtkPointData, 4> points;
+  std::array<VtkFieldValue, 2> fields;
+};
+
+FluidFrameData fluidFrameData(const FluidWorld& world, double time, double particleRadius) {
+  return {{{
+              {"id", 1, world.ids()},
+              {"velocity", 3, flat(world.velocities())},
+              {"density", 1, world.densities()},
+              {"pressure", 1, world.pressures()},
+          }},
+          {{{"time", time}, {"particle_radius", particleRadius}}}};
 }
 
 // The lock file of an output folder: it stays when the run ends (removing
@@ -530,16 +544,9 @@ bool RunOutputs::writeVtkFrame(std::uint64_t index, double time, std::string& er
       return false;
     m_boundaryWritten = true;
   }
-  const VtkPointData fluidData[] = {
-      {"id", 1, world.ids()},
-      {"velocity", 3, flat(world.velocities())},
-      {"density", 1, world.densities()},
-      {"pressure", 1, world.pressures()},
-  };
-  const VtkFieldValue fields[] = {{"time", time},
-                                  {"particle_radius", m_scene.simulation.particleRadius}};
+  const FluidFrameData frame = fluidFrameData(world, time, m_scene.simulation.particleRadius);
   const std::string fluidFile = frameName("fluid", index, "vtu");
-  if (!writeVtuPoints(m_frames / fluidFile, world.positions(), fluidData, error, fields))
+  if (!writeVtuPoints(m_frames / fluidFile, world.positions(), frame.points, error, frame.fields))
     return false;
   if (!m_fluidPvd.add(time, fluidFile, error)) return false;
 
@@ -551,16 +558,9 @@ bool RunOutputs::writeVtkFrame(std::uint64_t index, double time, std::string& er
 
 bool RunOutputs::writePlyFrame(std::uint64_t index, double time, std::string& error) {
   const FluidWorld& world = *m_world.world;
-  const VtkPointData data[] = {
-      {"id", 1, world.ids()},
-      {"velocity", 3, flat(world.velocities())},
-      {"density", 1, world.densities()},
-      {"pressure", 1, world.pressures()},
-  };
-  const VtkFieldValue fields[] = {{"time", time},
-                                  {"particle_radius", m_scene.simulation.particleRadius}};
-  return writePlyPoints(m_frames / frameName("fluid", index, "ply"), world.positions(), data,
-                        fields, error);
+  const FluidFrameData frame = fluidFrameData(world, time, m_scene.simulation.particleRadius);
+  return writePlyPoints(m_frames / frameName("fluid", index, "ply"), world.positions(),
+                        frame.points, frame.fields, error);
 }
 
 bool RunOutputs::writeSurfaceFrame(std::uint64_t index, double time, std::string& error) {
@@ -629,51 +629,6 @@ double viewerPressureScale(const Scene& scene, double speedScale) {
   const double rho0 = scene.fluid.restDensity;
   const double hydrostatic = hi > lo ? rho0 * g * (hi - lo) : 0;
   return hydrostatic > 0 ? hydrostatic : 0.5 * rho0 * speedScale * speedScale;
-}
-
-// The triangles of a mesh shape, or the faces of a convex hull's, in the
-// body frame (9 numbers a triangle); empty past `cap` triangles or for
-// another shape.
-std::vector<float> shapeTriangles(const btCollisionShape& shape, std::size_t cap) {
-  std::vector<float> out;
-  const auto add = [&](const btVector3& a, const btVector3& b, const btVector3& c) {
-    for (const btVector3* p : {&a, &b, &c})
-      for (int k = 0; k < 3; ++k) out.push_back(float((*p)[k]));
-  };
-  if (shape.isConcave()) {
-    struct Collect : btTriangleCallback {
-      std::function<void(const btVector3*)> f;
-      void processTriangle(btVector3* t, int, int) override { f(t); }
-    } collect;
-    bool over = false;
-    collect.f = [&](const btVector3* t) {
-      if (out.size() / 9 >= cap) over = true;
-      if (!over) add(t[0], t[1], t[2]);
-    };
-    const btScalar big = btScalar(BT_LARGE_FLOAT);
-    static_cast<const btConcaveShape&>(shape).processAllTriangles(
-        &collect, btVector3(-big, -big, -big), btVector3(big, big, big));
-    if (over) out.clear();
-  } else if (shape.getShapeType() == CONVEX_HULL_SHAPE_PROXYTYPE) {
-    const auto& hull = static_cast<const btConvexHullShape&>(shape);
-    std::vector<btVector3> points;
-    for (int i = 0; i < hull.getNumPoints(); ++i) points.push_back(hull.getScaledPoint(i));
-    if (points.size() < 4) return out;
-    btConvexHullComputer ch;
-    ch.compute(&points[0].x(), int(sizeof(btVector3)), int(points.size()), 0, 0);
-    for (int f = 0; f < ch.faces.size(); ++f) {
-      // Each face is a loop of edges: a fan of triangles from its first corner.
-      const btConvexHullComputer::Edge* start = &ch.edges[ch.faces[f]];
-      const btConvexHullComputer::Edge* e = start->getNextEdgeOfFace();
-      const btVector3& a = ch.vertices[start->getSourceVertex()];
-      while (e->getNextEdgeOfFace() != start) {
-        if (out.size() / 9 >= cap) return {};
-        add(a, ch.vertices[e->getSourceVertex()], ch.vertices[e->getTargetVertex()]);
-        e = e->getNextEdgeOfFace();
-      }
-    }
-  }
-  return out;
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "world/body_meshes.h"
 
 #include <BulletCollision/CollisionShapes/btShapeHull.h>
+#include <LinearMath/btConvexHullComputer.h>
 #include <btBulletCollisionCommon.h>
 
 #include <map>
@@ -54,13 +55,18 @@ class SharedCorners {
   std::map<std::array<Real, 3>, std::uint32_t> m_index;
 };
 
-struct Collect final : btTriangleCallback {
-  SharedCorners* mesh = nullptr;
-  const btTransform* pose = nullptr;
-  void processTriangle(btVector3* t, int, int) override {
-    mesh->add(*pose * t[0], *pose * t[1], *pose * t[2]);
-  }
-};
+// Calls f(corners) for every triangle of a concave shape (a triangle mesh),
+// in Bullet's order, in the shape's frame.
+template <class F>
+void forEachTriangle(const btConcaveShape& shape, F&& f) {
+  struct Collect final : btTriangleCallback {
+    F* f = nullptr;
+    void processTriangle(btVector3* t, int, int) override { (*f)(t); }
+  } collect;
+  collect.f = &f;
+  const btScalar big = btScalar(BT_LARGE_FLOAT);
+  shape.processAllTriangles(&collect, btVector3(-big, -big, -big), btVector3(big, big, big));
+}
 
 }  // namespace
 
@@ -77,12 +83,9 @@ TriangleMesh bodySurfaceMesh(const btCollisionShape& shape, const btTransform& p
     corners.finish();
   } else if (shape.isConcave()) {
     SharedCorners corners(mesh);
-    Collect collect;
-    collect.mesh = &corners;
-    collect.pose = &pose;
-    const btScalar big = BT_LARGE_FLOAT;
-    static_cast<const btConcaveShape&>(shape).processAllTriangles(
-        &collect, btVector3(-big, -big, -big), btVector3(big, big, big));
+    forEachTriangle(static_cast<const btConcaveShape&>(shape), [&](const btVector3* t) {
+      corners.add(pose * t[0], pose * t[1], pose * t[2]);
+    });
     corners.finish();
   } else if (shape.isCompound()) {
     // Each child is a closed surface of its own: its corners are shared
@@ -101,6 +104,41 @@ TriangleMesh bodySurfaceMesh(const btCollisionShape& shape, const btTransform& p
     }
   }
   return mesh;
+}
+
+std::vector<float> shapeTriangles(const btCollisionShape& shape, std::size_t cap) {
+  std::vector<float> out;
+  const auto add = [&](const btVector3& a, const btVector3& b, const btVector3& c) {
+    for (const btVector3* p : {&a, &b, &c})
+      for (int k = 0; k < 3; ++k) out.push_back(float((*p)[k]));
+  };
+  if (shape.isConcave()) {
+    bool over = false;
+    forEachTriangle(static_cast<const btConcaveShape&>(shape), [&](const btVector3* t) {
+      if (out.size() / 9 >= cap) over = true;
+      if (!over) add(t[0], t[1], t[2]);
+    });
+    if (over) out.clear();
+  } else if (shape.getShapeType() == CONVEX_HULL_SHAPE_PROXYTYPE) {
+    const auto& hull = static_cast<const btConvexHullShape&>(shape);
+    std::vector<btVector3> points;
+    for (int i = 0; i < hull.getNumPoints(); ++i) points.push_back(hull.getScaledPoint(i));
+    if (points.size() < 4) return out;
+    btConvexHullComputer ch;
+    ch.compute(&points[0].x(), int(sizeof(btVector3)), int(points.size()), 0, 0);
+    for (int f = 0; f < ch.faces.size(); ++f) {
+      // Each face is a loop of edges: a fan of triangles from its first corner.
+      const btConvexHullComputer::Edge* start = &ch.edges[ch.faces[f]];
+      const btConvexHullComputer::Edge* e = start->getNextEdgeOfFace();
+      const btVector3& a = ch.vertices[start->getSourceVertex()];
+      while (e->getNextEdgeOfFace() != start) {
+        if (out.size() / 9 >= cap) return {};
+        add(a, ch.vertices[e->getSourceVertex()], ch.vertices[e->getTargetVertex()]);
+        e = e->getNextEdgeOfFace();
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace flotsam::cli
