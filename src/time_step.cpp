@@ -27,6 +27,19 @@ double viscousBoundNu(const FluidDef& def) {
   if (def.viscositySolver == "implicit") return 0;
   return std::max(double(def.viscosity), double(def.boundaryViscosity));
 }
+// The CFL bound: a particle moving at `speed` crosses at most `cfl` of its
+// diameter 2r in a step. Infinite when nothing moves.
+double cflBound(double cfl, const FluidDef& def, double speed) {
+  return speed > 0 ? cfl * 2.0 * double(def.particleRadius) / speed
+                   : std::numeric_limits<double>::infinity();
+}
+// The explicit viscosity's bound, 0.1 h² / ν; infinite without one.
+double viscousBound(const FluidDef& def) {
+  const double nu = viscousBoundNu(def);
+  if (!(nu > 0)) return std::numeric_limits<double>::infinity();
+  const double h = 2.0 * double(def.particleRadius);
+  return kViscousDtFactor * h * h / nu;
+}
 }  // namespace
 
 double maxFluidSpeed(const WorldState& s) {
@@ -76,13 +89,8 @@ Real deriveStiffness(const FluidDef& def, const WorldState& s) {
 double healthyTimeStep(const FluidDef& def, Real stiffness) {
   double dt = def.dtMax;
   const double speed = std::sqrt(double(stiffness)) / double(kSoundSpeedFactor);
-  if (speed > 0) dt = std::min(dt, double(def.cfl) * 2.0 * double(def.particleRadius) / speed);
-  const double nu = viscousBoundNu(def);
-  if (nu > 0) {
-    const double h = 2.0 * double(def.particleRadius);
-    dt = std::min(dt, kViscousDtFactor * h * h / nu);
-  }
-  return dt;
+  dt = std::min(dt, cflBound(double(def.cfl), def, speed));
+  return std::min(dt, viscousBound(def));
 }
 
 double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBound,
@@ -94,7 +102,7 @@ double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBou
   // An emitter adds particles at its speed at the end of the step.
   const double v = std::max(
       maxFluidSpeed(s), double(maxEmitterSpeed(def, 0, std::numeric_limits<double>::infinity())));
-  if (v > 0) dt = std::min(dt, cfl * 2.0 * double(def.particleRadius) / v);
+  dt = std::min(dt, cflBound(cfl, def, v));
   // Solids near the fluid move its particles too: a fast body must not cross
   // more than the CFL fraction of a particle per step either.
   const Aabb reach = s.fluidBounds.inflated(4 * def.particleRadius);
@@ -106,13 +114,9 @@ double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBou
     solidSpeed = std::max(solidSpeed, double(set.state.linearVelocity.norm() +
                                              set.state.angularVelocity.norm() * arm));
   }
-  if (solidSpeed > 0) dt = std::min(dt, cfl * 2.0 * double(def.particleRadius) / solidSpeed);
+  dt = std::min(dt, cflBound(cfl, def, solidSpeed));
   dt = std::min(dt, solverBound);
-  const double nu = viscousBoundNu(def);
-  if (nu > 0) {
-    const double h = 2.0 * double(def.particleRadius);
-    dt = std::min(dt, kViscousDtFactor * h * h / nu);
-  }
+  dt = std::min(dt, viscousBound(def));
   // A fluid at rest stretched without bound would take one step of any
   // length: a stretched step stays within ten unstretched dt_max.
   constexpr double kStretchDtMaxFactor = 10;
