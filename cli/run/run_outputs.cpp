@@ -137,8 +137,13 @@ std::string firstNonFinite(std::string_view name, std::span<const T> values, int
 
 }  // namespace
 
-RunOutputs::RunOutputs(const Scene& scene, const RunOptions& options, const SceneWorld& world)
-    : m_scene(scene), m_options(options), m_world(world), m_frames(options.outDir / "frames") {}
+RunOutputs::RunOutputs(const Scene& scene, const RunOptions& options, const SceneWorld& world,
+                       std::string threeJs)
+    : m_scene(scene),
+      m_options(options),
+      m_world(world),
+      m_frames(options.outDir / "frames"),
+      m_threeJs(std::move(threeJs)) {}
 
 RunOutputs::~RunOutputs() {
   if (m_lock >= 0) ::close(m_lock);  // releases the flock
@@ -634,11 +639,6 @@ double viewerPressureScale(const Scene& scene, double speedScale) {
 }  // namespace
 
 bool RunOutputs::openViewer(std::string& error) {
-  std::string problem;
-  if (!readThreeJs(m_options.threeJs, m_threeJs, problem)) {
-    error = "--html: three.js " + m_options.threeJs.string() + ": " + problem;
-    return false;
-  }
   std::error_code ec;
   for (const char* name : {"view.html", "view.html.tmp"}) {
     fs::remove(m_options.outDir / name, ec);

@@ -31,7 +31,10 @@ struct DivergedAt {
 /// The output folder of one run.
 class RunOutputs {
  public:
-  RunOutputs(const Scene& scene, const RunOptions& options, const SceneWorld& world);
+  /// `threeJs`: the text of three.js for view.html, read once by the run
+  /// before the world was built (empty without RunOptions::html).
+  RunOutputs(const Scene& scene, const RunOptions& options, const SceneWorld& world,
+             std::string threeJs);
 
   RunOutputs(const RunOutputs&) = delete;
   RunOutputs& operator=(const RunOutputs&) = delete;
@@ -135,7 +138,7 @@ class RunOutputs {
   std::vector<SeriesFile> m_surfaceSeries;  // surface.obj.series: the OBJ frames and their times
   std::unique_ptr<PreviewRenderer> m_renderer;
   std::unique_ptr<ViewerRecorder> m_viewer;
-  std::string m_threeJs;  // read when the folder is opened: a run never ends without it
+  std::string m_threeJs;  // read before the run starts: a run never ends without it
 };
 
 }  // namespace flotsam::cli

@@ -336,10 +336,12 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
       rescuedSinceRow += s.rescuedParticles;
     }
   };
+  std::string threeJs;
   if (options.html) {
-    // Before the world is built: a run that cannot write its page does not start.
-    std::string text, problem;
-    if (!readThreeJs(options.threeJs, text, problem)) {
+    // Before the world is built, and once: a run that cannot write its page
+    // does not start.
+    std::string problem;
+    if (!readThreeJs(options.threeJs, threeJs, problem)) {
       result.status = RunStatus::BadInput;
       result.message = "--html: three.js " + options.threeJs.string() + ": " + problem;
       return result;
@@ -366,7 +368,7 @@ RunResult runScene(const Scene& scene, const RunOptions& options) {
   summary.fluidParticles = world.particleCount();
   summary.boundaryParticles = world.boundaryParticleCount();
 
-  RunOutputs outputs(scene, options, sceneWorld);
+  RunOutputs outputs(scene, options, sceneWorld, std::move(threeJs));
   std::string error;
   const auto fail = [&](std::string message) {
     result.status = RunStatus::Failed;

@@ -160,4 +160,42 @@ std::optional<MeshBody> makeMeshBody(const BodySettings& body, double particleRa
   return mb;
 }
 
+namespace {
+
+// What makeMeshBody reads of a body, compared.
+bool sameMeshInputs(const BodySettings& a, const BodySettings& b) {
+  return a.shape.type == b.shape.type && a.shape.file == b.shape.file &&
+         a.shape.scale == b.shape.scale && a.dynamic == b.dynamic && a.density == b.density &&
+         a.mass == b.mass;
+}
+
+}  // namespace
+
+void PreparedMeshes::keep(std::size_t index, const BodySettings& body, double particleRadius,
+                          MeshBody mesh) {
+  const std::lock_guard lock(m_mutex);
+  m_kept[index] = Kept{body, particleRadius, std::make_unique<MeshBody>(std::move(mesh))};
+}
+
+std::unique_ptr<MeshBody> PreparedMeshes::take(std::size_t index, const BodySettings& body,
+                                               double particleRadius) {
+  const std::lock_guard lock(m_mutex);
+  const auto it = m_kept.find(index);
+  if (it == m_kept.end() || !it->second.mesh || it->second.particleRadius != particleRadius ||
+      !sameMeshInputs(it->second.body, body))
+    return nullptr;
+  std::unique_ptr<MeshBody> mesh = std::move(it->second.mesh);
+  m_kept.erase(it);
+  return mesh;
+}
+
+std::optional<MeshBody> takeOrMakeMeshBody(PreparedMeshes* prepared, std::size_t index,
+                                           const BodySettings& body, double particleRadius,
+                                           MeshBodyError& error) {
+  if (prepared)
+    if (const auto mesh = prepared->take(index, body, particleRadius))
+      return std::optional<MeshBody>(std::move(*mesh));
+  return makeMeshBody(body, particleRadius, error);
+}
+
 }  // namespace flotsam::cli

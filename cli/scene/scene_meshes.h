@@ -8,7 +8,10 @@
 
 #include <btBulletDynamicsCommon.h>
 
+#include <cstddef>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -55,5 +58,36 @@ struct MeshBodyError {
 /// closed or whose volume is zero or negative (inside out).
 [[nodiscard]] std::optional<MeshBody> makeMeshBody(const BodySettings& body, double particleRadius,
                                                    MeshBodyError& error);
+
+/// The mesh bodies the reader built while checking a scene, by body index,
+/// each with the settings it was built from (Scene::preparedMeshes), so that
+/// a run loads each mesh file and builds its shape once. Thread-safe.
+class PreparedMeshes {
+ public:
+  /// Keeps `mesh`, made by makeMeshBody(body, particleRadius), for body `index`.
+  void keep(std::size_t index, const BodySettings& body, double particleRadius, MeshBody mesh);
+  /// The mesh body kept for `index`, taken (a second call finds none), when
+  /// it was made from the same shape, `dynamic`, density, mass and particle
+  /// radius as these; null otherwise.
+  [[nodiscard]] std::unique_ptr<MeshBody> take(std::size_t index, const BodySettings& body,
+                                               double particleRadius);
+
+ private:
+  struct Kept {
+    BodySettings body;
+    double particleRadius = 0;
+    std::unique_ptr<MeshBody> mesh;
+  };
+  std::mutex m_mutex;
+  std::map<std::size_t, Kept> m_kept;
+};
+
+/// The mesh body `prepared` kept for body `index` when it matches (see
+/// PreparedMeshes::take), else makeMeshBody's. `prepared` may be null.
+[[nodiscard]] std::optional<MeshBody> takeOrMakeMeshBody(PreparedMeshes* prepared,
+                                                         std::size_t index,
+                                                         const BodySettings& body,
+                                                         double particleRadius,
+                                                         MeshBodyError& error);
 
 }  // namespace flotsam::cli

@@ -427,12 +427,15 @@ void readScene(const Json& root, const SceneReadOptions& options, Diagnostics& d
       const ShapeType t = scene.bodies[i].shape.type;
       if (t != ShapeType::Convex && t != ShapeType::Mesh) continue;
       MeshBodyError why;
-      const auto mb =
-          makeMeshBody(scene.bodies[i], radiusOk ? scene.simulation.particleRadius : 0.01, why);
-      if (mb)
-        scene.bodies[i].geometry = mb->geometry;
-      else
+      const double radius = radiusOk ? scene.simulation.particleRadius : 0.01;
+      auto mb = makeMeshBody(scene.bodies[i], radius, why);
+      if (!mb) {
         diag.error("bodies[" + std::to_string(i) + "]." + why.key, why.message);
+        continue;
+      }
+      scene.bodies[i].geometry = mb->geometry;
+      if (!scene.preparedMeshes) scene.preparedMeshes = std::make_shared<PreparedMeshes>();
+      scene.preparedMeshes->keep(i, scene.bodies[i], radius, std::move(*mb));
     }
   }
 

@@ -106,7 +106,8 @@ std::unique_ptr<SceneBodies> SceneBodies::create(const Scene& scene, std::string
     btVector3 inertia(0, 0, 0);
     if (b.shape.type == ShapeType::Convex || b.shape.type == ShapeType::Mesh) {
       MeshBodyError why;
-      auto mb = makeMeshBody(b, scene.simulation.particleRadius, why);
+      auto mb = takeOrMakeMeshBody(scene.preparedMeshes.get(), i, b,
+                                   scene.simulation.particleRadius, why);
       if (!mb) {
         error = key + why.key + ": " + why.message;
         return nullptr;

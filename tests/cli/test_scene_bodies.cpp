@@ -4,6 +4,9 @@
 #include "scene_test_util.h"
 
 #include <flotsam/cli/scene.h>
+#include <flotsam/cli/world_builder.h>
+
+#include <btBulletDynamicsCommon.h>
 
 #include <gtest/gtest.h>
 
@@ -156,6 +159,54 @@ TEST(SceneBodies, OverridesReachIntoTheBodyList) {
                "bodies[0].density: must be > 0 kg/m³, got -1 (from --set)");
   EXPECT_ERROR(errorsOf(text, {"bodies.3.density=1"}, accept),
                "index 3 is out of range: bodies has 1 entry");
+}
+
+// A closed 0.12 × 0.08 × 0.12 m box as 12 outward-facing triangles.
+void writeBoxObj(const std::filesystem::path& file) {
+  std::ofstream(file) << "v 0 0 0\nv 0.12 0 0\nv 0.12 0.08 0\nv 0 0.08 0\n"
+                         "v 0 0 0.12\nv 0.12 0 0.12\nv 0.12 0.08 0.12\nv 0 0.08 0.12\n"
+                         "f 1 4 3\nf 1 3 2\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
+                         "f 4 8 7\nf 4 7 3\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6\n";
+}
+
+TEST(SceneBodies, BuildsTheWorldFromTheMeshTheReaderLoadedAndRebuildsItWhenTheBodyChanged) {
+  // The reader loads a mesh file to check it; the world builder takes that
+  // mesh instead of loading the file again (once per run). Truths: a world
+  // built after the file is gone still has the body, with the mass of its
+  // density times the box's volume; a second world from the same Scene
+  // loads the file itself (the first took the mesh) and so refuses the
+  // missing file; a body changed after reading gets the changed mass, not
+  // the kept mesh's.
+  const auto dir = tempDir("kept_mesh");
+  writeBoxObj(dir / "box.obj");
+  const std::string text = R"({
+    "simulation": { "particle_radius": 0.02, "duration": 0.1 },
+    "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.2, 0.1, 0.2] } ] },
+    "bodies": [ { "name": "b", "shape": { "type": "mesh", "file": "box.obj" }, "density": 500,
+                  "position": [0.5, 0.5, 0.5] } ] })";
+  constexpr double kVolume = 0.12 * 0.08 * 0.12;
+  // The mass from the mesh's own volume integral, in Real: a rounding away.
+  constexpr double kMassTolerance = 1e-6;
+  const auto massOf = [](const SceneWorld& w) { return 1.0 / double(w.body(0)->getInvMass()); };
+
+  SceneResult read = parseSceneText(text, (dir / "scene.json").string());
+  ASSERT_TRUE(read.ok()) << joined(read.errors);
+  std::filesystem::remove(dir / "box.obj");
+  const SceneWorldResult first = buildSceneWorld(*read.scene, 1);
+  ASSERT_TRUE(first.ok()) << first.error;
+  EXPECT_NEAR(massOf(*first.value), 500 * kVolume, kMassTolerance * 500 * kVolume);
+  const SceneWorldResult second = buildSceneWorld(*read.scene, 1);
+  ASSERT_FALSE(second.ok());
+  EXPECT_NE(second.error.find("box.obj"), std::string::npos) << second.error;
+
+  writeBoxObj(dir / "box.obj");
+  SceneResult changed = parseSceneText(text, (dir / "scene.json").string());
+  ASSERT_TRUE(changed.ok()) << joined(changed.errors);
+  changed.scene->bodies[0].density = 800;
+  const SceneWorldResult rebuilt = buildSceneWorld(*changed.scene, 1);
+  ASSERT_TRUE(rebuilt.ok()) << rebuilt.error;
+  EXPECT_NEAR(massOf(*rebuilt.value), 800 * kVolume, kMassTolerance * 800 * kVolume);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -26,6 +27,10 @@
 #include <vector>
 
 namespace flotsam::cli {
+
+/// The mesh bodies a reader built (private to flotsam::scene; see
+/// Scene::preparedMeshes).
+class PreparedMeshes;
 
 /// A vector as read from a scene file (double precision, SI units).
 using SceneVec = Eigen::Vector3d;
@@ -248,6 +253,13 @@ struct Scene {
   /// `warning: <file>: <key path>: <problem>` lines for values outside the
   /// ranges the tests cover (README, "Reliability"); the scene is still valid.
   std::vector<std::string> warnings;
+  /// What the reader built from the bodies' mesh files while checking them
+  /// (the file loaded, the Bullet shape made), kept so that a run loads and
+  /// builds each once: the first world built from this Scene (or a copy)
+  /// takes them; a later one, or a body whose shape, density, mass or
+  /// `dynamic`, or a particle radius changed since, builds its own. Null for
+  /// a Scene assembled in code.
+  std::shared_ptr<PreparedMeshes> preparedMeshes;
 };
 
 /// A scene or the problems that kept it from being read.
