@@ -20,9 +20,14 @@ add_library(flotsam_scene STATIC
   # run/: the run loop and what a run writes where
   run/checkpoint.cpp
   run/csv_rows.cpp
+  run/divergence.cpp
+  run/frame_outputs.cpp
+  run/output_folder.cpp
   run/progress.cpp
   run/run_outputs.cpp
   run/runner.cpp
+  run/step_totals.cpp
+  run/viewer_outputs.cpp
   # output/: the formats
   output/bitmap_font.cpp
   output/html_viewer.cpp
@@ -39,6 +44,9 @@ set_target_properties(flotsam_scene PROPERTIES EXPORT_NAME scene)
 target_include_directories(flotsam_scene
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The core's FLOTSAM_ASSERT (src/invariants.h), as the coupling shares it;
+# never the core's state or solvers.
+target_include_directories(flotsam_scene PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_features(flotsam_scene PUBLIC cxx_std_20)
 # The JSON library stays private: the public headers speak in Scene structs.
 target_link_libraries(flotsam_scene
