@@ -91,7 +91,7 @@ target_link_libraries(flotsam_scene PUBLIC flotsam_surface)
 
 # app/: the `flotsam` program: its options, signals and exit codes, and sweeps.
 add_executable(flotsam app/main.cpp app/command_line.cpp app/options.cpp app/signals.cpp app/sweep/sweep.cpp
-  app/sweep/sweep_collect.cpp app/sweep/sweep_process.cpp)
+  app/sweep/sweep_args.cpp app/sweep/sweep_collect.cpp app/sweep/sweep_manifest.cpp app/sweep/sweep_process.cpp)
 target_include_directories(flotsam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(flotsam PRIVATE flotsam::scene nlohmann_json::nlohmann_json)
 target_compile_definitions(flotsam PRIVATE FLOTSAM_VERSION="${PROJECT_VERSION}")
