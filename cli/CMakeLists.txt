@@ -91,8 +91,10 @@ target_link_libraries(flotsam_scene PUBLIC flotsam_surface)
 
 # app/: the `flotsam` program: its options, signals and exit codes, and sweeps.
 add_executable(flotsam app/main.cpp app/command_line.cpp app/options.cpp app/signals.cpp app/sweep/sweep.cpp
-  app/sweep/sweep_args.cpp app/sweep/sweep_collect.cpp app/sweep/sweep_manifest.cpp app/sweep/sweep_process.cpp)
-target_include_directories(flotsam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  app/sweep/sweep_args.cpp app/sweep/sweep_collect.cpp app/sweep/sweep_manifest.cpp app/sweep/sweep_plot.cpp app/sweep/sweep_process.cpp
+  app/sweep/sweep_runs.cpp)
+# The core's FLOTSAM_ASSERT (src/invariants.h) too.
+target_include_directories(flotsam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(flotsam PRIVATE flotsam::scene nlohmann_json::nlohmann_json)
 target_compile_definitions(flotsam PRIVATE FLOTSAM_VERSION="${PROJECT_VERSION}")
 # checkpoint.bin names the build that wrote it (run/checkpoint.cpp).
