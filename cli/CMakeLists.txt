@@ -37,8 +37,17 @@ add_library(flotsam_scene STATIC
   output/ply_writer.cpp
   output/png_writer.cpp
   output/preview_renderer.cpp
-  output/viewer_page.cpp
-  output/vtk_writer.cpp)
+  output/vtk_writer.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/viewer_page.cpp)
+# view.html's HTML, CSS and JS are files of their own (output/viewer/),
+# made into viewer_page.cpp's literals at build time.
+set(flotsam_viewer ${CMAKE_CURRENT_SOURCE_DIR}/output/viewer)
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/viewer_page.cpp
+  COMMAND ${CMAKE_COMMAND} -DVIEWER=${flotsam_viewer} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/viewer_page.cpp
+          -P ${flotsam_viewer}/embed_viewer.cmake
+  DEPENDS ${flotsam_viewer}/view_head.html ${flotsam_viewer}/view.css ${flotsam_viewer}/view.js
+          ${flotsam_viewer}/embed_viewer.cmake
+  COMMENT "Embedding view.html's page files")
 add_library(flotsam::scene ALIAS flotsam_scene)
 set_target_properties(flotsam_scene PROPERTIES EXPORT_NAME scene)
 target_include_directories(flotsam_scene

@@ -1,48 +1,4 @@
-// The fixed parts of view.html. The player draws with three.js r111 (the
-// version Debian 12's libjs-three ships) and only its classic global build:
-// the page must open from file://, where modules cannot be imported.
-
-#include "output/viewer_page.h"
-
-namespace flotsam::cli {
-
-const char* const kViewerPageHead = R"PAGE(<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<title>flotsam viewer</title>
-<style>
-html, body { margin: 0; height: 100%; background: #181a20; color: #e8e8ea;
-  font: 13px/1.4 sans-serif; overflow: hidden; }
-#view { position: absolute; left: 0; top: 0; width: 100%; height: 100%; display: block; }
-.panel { position: absolute; left: 0; right: 0; padding: 6px 10px; background: rgba(16, 17, 22, 0.8);
-  display: flex; flex-wrap: wrap; gap: 4px 16px; align-items: center; }
-#hud { top: 0; }
-#controls { bottom: 0; flex-wrap: nowrap; }
-#name { font-weight: bold; }
-#note { color: #f0c060; }
-#scrub { flex: 1; }
-#legend { position: absolute; right: 12px; top: 48px; width: 14px; height: 160px; border: 1px solid #888; }
-.label { position: absolute; right: 34px; font-size: 12px; white-space: nowrap; }
-#legend-title { top: 44px; right: 34px; }
-#legend-max { top: 62px; }
-#legend-min { top: 194px; }
-</style>
-</head>
-<body>
-<canvas id="view"></canvas>
-<div id="hud" class="panel"><span id="name"></span><span id="time">t = 0 s</span>
-<span>frame <span id="frame">-</span></span><span><span id="particles">0</span> particles</span>
-<span id="renderer"></span><span id="note"></span></div>
-<div id="legend"></div><div id="legend-title" class="label"></div>
-<div id="legend-max" class="label"></div><div id="legend-min" class="label">0</div>
-<div id="controls" class="panel"><button id="play" type="button">pause</button>
-<input id="scrub" type="range" min="0" max="0" value="0" step="1">
-<select id="colour"><option value="speed">colour: speed</option>
-<option value="pressure">colour: pressure</option></select></div>
-)PAGE";
-
-const char* const kViewerPageScript = R"PAGE((function () {
+(function () {
 'use strict';
 const $ = function (id) { return document.getElementById(id); };
 // The preview renderer's colour map (cli/preview_renderer.cpp), low to high.
@@ -324,6 +280,4 @@ setPlaying(playing);
 resize();
 if (count > 0) show(frameAt(simTime));
 requestAnimationFrame(tick);
-})();)PAGE";
-
-}  // namespace flotsam::cli
+})();
