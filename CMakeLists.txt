@@ -18,7 +18,6 @@ include(FlotsamWarnings)
 include(GNUInstallDirs)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
 find_package(FlotsamBullet REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -50,6 +49,9 @@ if(FLOTSAM_FUZZ)
 endif()
 if(FLOTSAM_BUILD_BENCH)
   find_package(benchmark REQUIRED)
+  # The libraries use no OpenMP (one parallel primitive, src/parallel.h);
+  # bench/CMakeLists.txt still links it.
+  find_package(OpenMP REQUIRED COMPONENTS CXX)
   add_subdirectory(bench)
 endif()
 

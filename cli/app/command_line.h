@@ -22,7 +22,7 @@ struct CommandLine {
   std::vector<std::string> overrides;  ///< --set, in order
   /// --threads (≥ 1), 0 when not given. More than the machine's hardware
   /// threads is lowered to them, with a warning: results do not depend on
-  /// the thread count, and OpenMP fails outright when it cannot create them.
+  /// the thread count, and threads past the hardware's only take turns.
   int threads = 0;
   bool vtk = false;      ///< --vtk
   bool png = false;      ///< --png
