@@ -99,12 +99,12 @@ bool parseOptions(int argc, char** argv, Options& o, bool& help, std::vector<std
 }
 
 // Margin of the escape-check domain around the container, in particle radii:
-// the value the flotsam program uses (cli/world_builder.h kDomainMarginInRadii).
+// the value the flotsam program uses (cli/include/flotsam/cli/world_builder.h kDomainMarginInRadii).
 constexpr Real kDomainMarginInRadii = 2;
 
 // The dam break of assets/scenes/dam_break.json: a 0.4 m cube of water in the
 // corner of a 1.6 × 0.8 × 0.4 m open-topped tank. Confinement and domain are
-// set as the flotsam program sets them for a container (cli/world_builder.cpp),
+// set as the flotsam program sets them for a container (cli/world/world_builder.cpp),
 // so that this benchmark does the same work as `flotsam run` of the scene.
 std::unique_ptr<flotsam::FluidWorld> buildDamBreak(Real radius, std::string* error) {
   const Aabb container{Vec3::Zero(), Vec3(Real(1.6), Real(0.8), Real(0.4))};

@@ -116,7 +116,7 @@ void BM_WcsphStep(benchmark::State& state) {
   flotsam::FluidDef def;
   def.particleRadius = kRadius;  // WCSPH, ν = 0.01, cfl 0.4, dt_max 0.005, default gravity
   // Confined to the container, open at the top, as the flotsam program sets
-  // up every container scene (cli/world_builder.cpp).
+  // up every container scene (cli/world/world_builder.cpp).
   Aabb confinement = container;
   confinement.hi.y() = std::numeric_limits<Real>::infinity();
   def.confinement = confinement;
