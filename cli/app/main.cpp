@@ -147,6 +147,8 @@ int checkScene(const CommandLine& cl) {
   std::printf("solver:             %s\n", sim.solver.c_str());
   std::printf("kernel:             %s\n", kernelName(sim.kernel));
   std::printf("sleep:              %s\n", sim.sleep ? "on" : "off");
+  if (const auto& air = scene.fluid.airDrag)
+    std::printf("air drag:           on, wind %s m/s\n", vecText(air->wind).c_str());
   std::printf("particle radius:    %g m\n", sim.particleRadius);
   std::printf("fluid particles:    %zu\n", world.particleCount());
   std::printf("boundary particles: %zu\n", world.boundaryParticleCount());

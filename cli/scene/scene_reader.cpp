@@ -152,6 +152,31 @@ bool readBox(const Json& object, const std::string& path, std::span<const std::s
 
 bool readSources(const ObjectReader& r, Diagnostics& diag, FluidSettings& fluid);
 
+// Reads `fluid.air_drag`: true, false or an object of the air's settings.
+void readAirDrag(const ObjectReader& fluidReader, Diagnostics& diag, FluidSettings& fluid) {
+  const Json* value = fluidReader.find("air_drag");
+  if (!value) return;
+  const std::string path = fluidReader.pathOf("air_drag");
+  if (value->is_boolean()) {
+    if (value->get<bool>()) fluid.airDrag = AirDragSettings{};
+    return;
+  }
+  if (!value->is_object()) {
+    diag.error(path,
+               "expected true, false or an object of the air's settings, got " + describe(*value));
+    return;
+  }
+  checkKnownKeys(*value, path, keys::kAirDrag, diag);
+  const ObjectReader r(*value, path, diag);
+  AirDragSettings air;
+  if (const auto v = r.positive("air_density", "kg/m³")) air.airDensity = *v;
+  if (const auto v = r.positive("air_viscosity", "Pa·s")) air.airViscosity = *v;
+  if (const auto v = r.vec3("wind")) air.wind = *v;
+  if (const auto v = r.positive("liquid_surface_tension", "N/m")) air.liquidSurfaceTension = *v;
+  if (const auto v = r.positive("liquid_viscosity", "Pa·s")) air.liquidViscosity = *v;
+  fluid.airDrag = air;
+}
+
 // Reads `fluid`; `blocksOk` tells whether every block was read.
 void readFluid(const Json& object, Diagnostics& diag, FluidSettings& fluid, bool& blocksOk,
                bool& sourcesOk) {
@@ -163,6 +188,7 @@ void readFluid(const Json& object, Diagnostics& diag, FluidSettings& fluid, bool
   if (const auto v = r.nonNegative("surface_tension", "")) fluid.surfaceTension = *v;
   readName(r, diag, "viscosity_solver", "viscosity solver", viscositySolverNames(),
            fluid.viscositySolver);
+  readAirDrag(r, diag, fluid);
   sourcesOk = readSources(r, diag, fluid);
   blocksOk = true;
   const Json* blocks = r.array("blocks");

@@ -46,6 +46,15 @@ FluidDef fluidDefFromScene(const Scene& scene) {
   def.restDensity = Real(scene.fluid.restDensity);
   def.viscosity = Real(scene.fluid.viscosity);
   def.viscositySolver = scene.fluid.viscositySolver;
+  if (const auto& air = scene.fluid.airDrag) {
+    AirDragDef drag;
+    drag.airDensity = Real(air->airDensity);
+    drag.airViscosity = Real(air->airViscosity);
+    drag.wind = air->wind.cast<Real>();
+    drag.liquidSurfaceTension = Real(air->liquidSurfaceTension);
+    drag.liquidViscosity = Real(air->liquidViscosity);
+    def.airDrag = drag;
+  }
   def.boundaryViscosity =
       scene.fluid.boundaryViscosity ? Real(*scene.fluid.boundaryViscosity) : Real(-1);
   def.surfaceTension = Real(scene.fluid.surfaceTension);

@@ -115,6 +115,42 @@ TEST(SceneParsing, ReadsEveryKey) {
   EXPECT_FALSE(s.container->openTop);
 }
 
+TEST(SceneParsing, ReadsAirDragAsTrueFalseOrTheAirsSettings) {
+  const auto withAir = [](const std::string& air) {
+    return parse(R"({ "simulation": { "particle_radius": 0.02, "duration": 0.1 },
+      "fluid": { "air_drag": )" +
+                 air + R"(, "blocks": [ { "min": [0,0,0], "max": [0.2,0.2,0.2] } ] } })");
+  };
+  SceneResult r = parse(kMinimal);
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  EXPECT_FALSE(r.scene->fluid.airDrag) << "off by default";
+  r = withAir("false");
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  EXPECT_FALSE(r.scene->fluid.airDrag);
+  r = withAir("true");
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  ASSERT_TRUE(r.scene->fluid.airDrag);
+  EXPECT_EQ(r.scene->fluid.airDrag->airDensity, 1.2041);
+  r = withAir(R"({ "wind": [3, 0, 1], "air_density": 1.0, "liquid_viscosity": 0.002 })");
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  ASSERT_TRUE(r.scene->fluid.airDrag);
+  EXPECT_EQ(r.scene->fluid.airDrag->wind, SceneVec(3, 0, 1));
+  EXPECT_EQ(r.scene->fluid.airDrag->airDensity, 1.0);
+  EXPECT_EQ(r.scene->fluid.airDrag->liquidViscosity, 0.002);
+  EXPECT_EQ(r.scene->fluid.airDrag->liquidSurfaceTension, 0.0724);
+  r = withAir(R"({ "air_density": -1, "gust": 2 })");
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(joined(r.errors).find("fluid.air_drag.air_density: must be > 0 kg/m³, got -1"),
+            std::string::npos)
+      << joined(r.errors);
+  EXPECT_NE(joined(r.errors).find("fluid.air_drag.gust"), std::string::npos) << joined(r.errors);
+  r = withAir("2");
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(joined(r.errors).find("fluid.air_drag: expected true, false or an object"),
+            std::string::npos)
+      << joined(r.errors);
+}
+
 TEST(SceneParsing, AcceptsNullForOptionalStiffnessAndFixedDt) {
   const SceneResult r = parse(withSimulation(R"("stiffness": null, "fixed_dt": null)"));
   ASSERT_TRUE(r.ok()) << joined(r.errors);

@@ -108,6 +108,17 @@ struct DrainSettings {
   SceneVec max = SceneVec::Zero();  ///< upper corner, m; > min on every axis
 };
 
+/// `fluid.air_drag` (an extra key; FluidDef::airDrag, AirDragDef, for the
+/// model): `true` for still air at 20 °C, or an object of these, each
+/// optional.
+struct AirDragSettings {
+  double airDensity = 1.2041;            ///< `air_density`, kg/m³, > 0
+  double airViscosity = 1.845e-5;        ///< `air_viscosity`, dynamic, Pa·s, > 0
+  SceneVec wind = SceneVec::Zero();      ///< `wind`, m/s: the air's velocity
+  double liquidSurfaceTension = 0.0724;  ///< `liquid_surface_tension`, N/m, > 0
+  double liquidViscosity = 1.02e-3;      ///< `liquid_viscosity`, dynamic, Pa·s, > 0
+};
+
 /// The `fluid` object.
 struct FluidSettings {
   /// Rest density ρ0, kg/m³, > 0. Default 1000.
@@ -123,6 +134,8 @@ struct FluidSettings {
   std::string viscositySolver = "explicit";
   /// Cohesion coefficient, ≥ 0 (0 disables the term). Default 0.
   double surfaceTension = 0;
+  /// Air drag; nullopt (the default, or `false`): none.
+  std::optional<AirDragSettings> airDrag;
   /// Boxes filled with fluid; overlapping blocks do not double particles.
   std::vector<FluidBlock> blocks;
   /// Sources and sinks of fluid. Default none.
