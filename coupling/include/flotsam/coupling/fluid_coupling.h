@@ -216,7 +216,8 @@ struct CouplingDef {
   /// maxStepsPerTick, past dt_max, up to the CFL bound at `budgetCfl`
   /// (StepContext::stretchCfl). A tick that would need more steps even then
   /// takes the cap's steps, each of the CFL-safe length at budgetCfl (the
-  /// fluid is never given a step it cannot survive), and the fluid falls
+  /// fluid is never given a step it cannot survive; steps that leave the
+  /// water too compressed are shortened further, kBudgetErrorFactor), and the fluid falls
   /// behind Bullet's time by what they do not cover (slow motion; the file
   /// comment; TickStats::overBudget, slowMotion, shortfall). Deterministic:
   /// the same scene takes the same steps on any machine.
