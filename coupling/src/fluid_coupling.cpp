@@ -658,6 +658,191 @@ void FluidCoupling::adaptBudgetStep(const StepStats& stats, bool budgeted) {
   }
 }
 
+// A registered body as one tick's fluid steps see it: read from Bullet at
+// the tick's start (gatherLiveBodies), sub-cycled at the fluid's steps
+// (applyFluidLoads), handed back to Bullet at its end (handBodiesToBullet).
+struct FluidCoupling::LiveBody {
+  Body* b;
+  bool dynamic;
+  Real invMass;
+  Vec3 linearFactor, angularFactor, invInertiaLocal;
+  Vec3 externalAccel, externalTorque;
+  Vec3 x, v, w;
+  Quat q;
+};
+
+std::vector<FluidCoupling::LiveBody> FluidCoupling::gatherLiveBodies(double tick,
+                                                                     double& bodySpeed) {
+  std::vector<LiveBody> live;
+  for (Body& b : *m_bodies) {
+    if (!b.alive || !b.seen) continue;
+    btRigidBody& rb = *b.body;
+    // The body's own transform, not the motion state's interpolated one.
+    const btTransform& pose = rb.getCenterOfMassTransform();
+    LiveBody l{};
+    l.b = &b;
+    l.dynamic = !rb.isStaticOrKinematicObject() && rb.getInvMass() > 0;
+    l.invMass = rb.getInvMass();
+    l.linearFactor = fromBullet(rb.getLinearFactor());
+    l.angularFactor = fromBullet(rb.getAngularFactor());
+    l.invInertiaLocal = fromBullet(rb.getInvInertiaDiagLocal());
+    // Bullet holds gravity and the user's forces for the whole
+    // stepSimulation; they act on the sub-cycled body as they would in Bullet.
+    l.externalAccel = fromBullet(rb.getTotalForce()) * l.invMass;
+    l.externalTorque = fromBullet(rb.getTotalTorque());
+    l.x = fromBullet(pose.getOrigin());
+    l.q = fromBullet(pose.getRotation());
+    l.v = fromBullet(rb.getLinearVelocity()) - b.jumpVelocity;
+    l.w = fromBullet(rb.getAngularVelocity());
+    b.jumpVelocity.setZero();
+    b.x0 = l.x;
+    b.q0 = l.q;
+    b.touched = false;
+    // A bounce reverses the velocity within the tick: 2 |v| Δt off the
+    // prediction without any jump.
+    b.expectSlack = b.reach + Real(2 * tick) * (l.v.norm() + l.w.norm() * b.reach);
+    bodySpeed = std::max(bodySpeed, double(l.v.norm() + l.w.norm() * b.reach));
+    live.push_back(l);
+  }
+  return live;
+}
+
+void FluidCoupling::poseBodiesForStep(const std::vector<LiveBody>& live) {
+  for (const LiveBody& l : live) {
+    RigidState state{l.q, l.x, l.v, l.w};
+    if (l.dynamic && m_def.strongCoupling) {
+      // How the body responds to the fluid within the pressure solve
+      // (boundary.h): the same mass properties and external loads as
+      // the sub-cycled integration below, so the solver's end velocity
+      // is the one that integration gives from the reported load.
+      const Mat3 R = l.q.toRotationMatrix();
+      const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
+      state.inverseMass = l.linearFactor * l.invMass;
+      state.inverseInertia = l.angularFactor.asDiagonal() * invI;
+      state.externalAcceleration = l.linearFactor.cwiseProduct(l.externalAccel);
+      state.externalAngularAcceleration = l.angularFactor.cwiseProduct(invI * l.externalTorque);
+    }
+    m_fluid->setRigidState(l.b->set, state);
+  }
+}
+
+void FluidCoupling::applyFluidLoads(std::vector<LiveBody>& live, Real h) {
+  // The fluid's force and torque over the step reach each body here: into
+  // its impulses, and, for a dynamic body, into its sub-cycled motion.
+  for (LiveBody& l : live) {
+    const std::optional<BoundaryLoad> setLoad = m_fluid->load(l.b->set);
+    FLOTSAM_ASSERT(setLoad.has_value(),
+                   "a registered body's boundary set was removed behind the coupling");
+    const BoundaryLoad load = setLoad.value_or(BoundaryLoad{});
+    l.b->impulse += (load.force * h).cast<double>();
+    l.b->angularImpulse += (load.torque * h).cast<double>();
+    l.b->tickImpulse += (load.force * h).cast<double>();
+    l.b->tickAngularImpulse += (load.torque * h).cast<double>();
+    if (load.contacts > 0) l.b->touched = true;
+    if (l.dynamic) {
+      // Symplectic Euler for the body, at the fluid's step.
+      const Mat3 R = l.q.toRotationMatrix();
+      const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
+      l.v += h * l.linearFactor.cwiseProduct(load.force * l.invMass + l.externalAccel);
+      l.w += h * l.angularFactor.cwiseProduct(invI * (load.torque + l.externalTorque));
+      l.x += h * l.v;
+      l.q = integrateRotation(l.q, l.w, h);
+      if (l.b->touched)
+        holdOffStaticContacts(*m_world, *l.b->body, l.invMass, l.linearFactor, l.angularFactor,
+                              invI, l.x, l.q, l.v, l.w);
+    } else {
+      // Static and kinematic bodies move as Bullet moves them.
+      l.x += h * l.v;
+      l.q = integrateRotation(l.q, l.w, h);
+    }
+  }
+}
+
+void FluidCoupling::guardLeaks(const std::vector<LiveBody>& live, StepStats& stats) {
+  // The leak guard, at the bodies' poses at the end of the step.
+  for (const LiveBody& l : live)
+    if (m_def.leakGuard && l.b->guard && l.b->touched)
+      stats.rescuedParticles += l.b->guard->apply(
+          l.q, l.x, l.v, l.w, m_fluid->correctablePositions(), m_fluid->correctableVelocities());
+}
+
+void FluidCoupling::fallBehind(std::vector<LiveBody>& live, double tick, double elapsed, int cap,
+                               bool wasSlow) {
+  // Slow motion (fluid_coupling.h): the fluid and the dynamic bodies it
+  // touched (sub-cycled over `elapsed` only) fall behind; the lost time
+  // is not made up. Bullet moves every other body over the whole tick.
+  m_tick.slowMotion = true;
+  m_tick.overBudget = !m_tick.wallBound;
+  m_tick.shortfall = tick - elapsed;
+  m_tick.fluidBehind += m_tick.shortfall;
+  const Real rest = Real(tick - elapsed);
+  for (LiveBody& l : live) {
+    if (l.dynamic && l.b->touched) continue;
+    l.x += rest * l.v;
+    l.q = integrateRotation(l.q, l.w, rest);
+  }
+  if (!wasSlow) {
+    const std::string by =
+        m_tick.wallBound
+            ? "the wall budget (" + std::to_string(1e3 * m_def.tickBudgetSeconds) +
+                  " ms, a step not started past " + std::to_string(kTickBudgetSlack) + " times it)"
+            : "the step cap (" + std::to_string(cap) + " steps, each at most the fluid's " +
+                  "CFL-safe step at budgetCfl " + std::to_string(m_def.budgetCfl) + ")";
+    message(MessageKind::FluidBehind,
+            "the fluid fell behind Bullet's time: " + std::to_string(m_tick.fluidSteps) +
+                " steps under " + by + " covered " + std::to_string(1e3 * elapsed) + " ms of the " +
+                std::to_string(1e3 * tick) +
+                " ms tick; it runs in slow motion until its steps cover a tick again, "
+                "the lost time not made up (TickStats::slowMotion, fluidBehind). Raise "
+                "CouplingDef::maxStepsPerTick or tickBudgetSeconds to keep real time");
+  }
+}
+
+void FluidCoupling::handBodiesToBullet(std::vector<LiveBody>& live, double tick) {
+  for (LiveBody& l : live) {
+    Body& b = *l.b;
+    // Where Bullet should leave the body (the sub-cycled pose, or its own
+    // motion over the tick): the next tick's watch compares.
+    b.expectX = l.x;
+    b.expectQ = l.q;
+    b.expectValid = true;
+    if (!b.touched) continue;
+    b.body->activate(true);
+    if (!l.dynamic) continue;
+    b.x1 = l.x;
+    b.q1 = l.q;
+    b.v1 = l.v;
+    b.w1 = l.w;
+    // The velocity over the tick that takes Bullet's integration from
+    // (x0, q0) to the sub-cycled pose, less what Bullet will add for
+    // gravity and user forces in integrateVelocities.
+    const Real T = Real(tick);
+    b.vTick = (b.x1 - b.x0) / T;
+    b.wTick = angularVelocityBetween(b.q0, b.q1, T);
+    const Mat3 R = b.q0.toRotationMatrix();
+    const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
+    const Vec3 vSet = b.vTick - T * l.linearFactor.cwiseProduct(l.externalAccel);
+    const Vec3 wSet = b.wTick - T * l.angularFactor.cwiseProduct(invI * l.externalTorque);
+    b.body->setLinearVelocity(toBullet(vSet));
+    b.body->setAngularVelocity(toBullet(wSet));
+  }
+}
+
+void FluidCoupling::measureStepCost(double stepSeconds, long long iterations) {
+  if (m_tick.fluidSteps == 0) return;
+  // The cost per step and per solver iteration (a step's whole cost over
+  // its iterations: an overestimate, on the safe side), smoothed over
+  // ticks (a quarter weight for the newest), on the budget's clock.
+  const double perStep = stepSeconds / m_tick.fluidSteps;
+  m_secondsPerStep = m_secondsPerStep > 0 ? 0.75 * m_secondsPerStep + 0.25 * perStep : perStep;
+  if (iterations > 0) {
+    const double perIteration = stepSeconds / double(iterations);
+    m_secondsPerIteration = m_secondsPerIteration > 0
+                                ? 0.75 * m_secondsPerIteration + 0.25 * perIteration
+                                : perIteration;
+  }
+}
+
 void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
   if (!checkFluid() || !checkWorld()) {
     if (m_prevPre) m_prevPre(&world, btScalar(tick));
@@ -701,47 +886,8 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
   double stepSeconds = 0;    // s on the budget clock, the tick's steps
   long long iterations = 0;  // solver iterations of the tick's steps
   if (!m_diverged && tick > 0) {
-    struct Live {
-      Body* b;
-      bool dynamic;
-      Real invMass;
-      Vec3 linearFactor, angularFactor, invInertiaLocal;
-      Vec3 externalAccel, externalTorque;
-      Vec3 x, v, w;
-      Quat q;
-    };
-    std::vector<Live> live;
     double bodySpeed = 0;  // m/s: the fastest point of any body
-    for (Body& b : *m_bodies) {
-      if (!b.alive || !b.seen) continue;
-      btRigidBody& rb = *b.body;
-      // The body's own transform, not the motion state's interpolated one.
-      const btTransform& pose = rb.getCenterOfMassTransform();
-      Live l{};
-      l.b = &b;
-      l.dynamic = !rb.isStaticOrKinematicObject() && rb.getInvMass() > 0;
-      l.invMass = rb.getInvMass();
-      l.linearFactor = fromBullet(rb.getLinearFactor());
-      l.angularFactor = fromBullet(rb.getAngularFactor());
-      l.invInertiaLocal = fromBullet(rb.getInvInertiaDiagLocal());
-      // Bullet holds gravity and the user's forces for the whole
-      // stepSimulation; they act on the sub-cycled body as they would in Bullet.
-      l.externalAccel = fromBullet(rb.getTotalForce()) * l.invMass;
-      l.externalTorque = fromBullet(rb.getTotalTorque());
-      l.x = fromBullet(pose.getOrigin());
-      l.q = fromBullet(pose.getRotation());
-      l.v = fromBullet(rb.getLinearVelocity()) - b.jumpVelocity;
-      l.w = fromBullet(rb.getAngularVelocity());
-      b.jumpVelocity.setZero();
-      b.x0 = l.x;
-      b.q0 = l.q;
-      b.touched = false;
-      // A bounce reverses the velocity within the tick: 2 |v| Δt off the
-      // prediction without any jump.
-      b.expectSlack = b.reach + Real(2 * tick) * (l.v.norm() + l.w.norm() * b.reach);
-      bodySpeed = std::max(bodySpeed, double(l.v.norm() + l.w.norm() * b.reach));
-      live.push_back(l);
-    }
+    std::vector<LiveBody> live = gatherLiveBodies(tick, bodySpeed);
 
     // The frame budget: a cap on this tick's steps, from maxStepsPerTick
     // and from the wall budget at the cost per step measured so far.
@@ -781,22 +927,7 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
         m_tick.wallBound = true;
         break;
       }
-      for (const Live& l : live) {
-        RigidState state{l.q, l.x, l.v, l.w};
-        if (l.dynamic && m_def.strongCoupling) {
-          // How the body responds to the fluid within the pressure solve
-          // (boundary.h): the same mass properties and external loads as
-          // the sub-cycled integration below, so the solver's end velocity
-          // is the one that integration gives from the reported load.
-          const Mat3 R = l.q.toRotationMatrix();
-          const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
-          state.inverseMass = l.linearFactor * l.invMass;
-          state.inverseInertia = l.angularFactor.asDiagonal() * invI;
-          state.externalAcceleration = l.linearFactor.cwiseProduct(l.externalAccel);
-          state.externalAngularAcceleration = l.angularFactor.cwiseProduct(invI * l.externalTorque);
-        }
-        m_fluid->setRigidState(l.b->set, state);
-      }
+      poseBodiesForStep(live);
       // Split what is left of the tick evenly rather than leaving a sliver.
       // Under the budget the steps are stretched to budgetDt at most.
       const double remaining = tick - elapsed;
@@ -867,40 +998,8 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
         if (m_report.failedAt < 0) m_report.failedAt = m_fluid->time();
         break;
       }
-      const Real h = Real(stats.dt);
-      for (Live& l : live) {
-        const std::optional<BoundaryLoad> setLoad = m_fluid->load(l.b->set);
-        FLOTSAM_ASSERT(setLoad.has_value(),
-                       "a registered body's boundary set was removed behind the coupling");
-        const BoundaryLoad load = setLoad.value_or(BoundaryLoad{});
-        l.b->impulse += (load.force * h).cast<double>();
-        l.b->angularImpulse += (load.torque * h).cast<double>();
-        l.b->tickImpulse += (load.force * h).cast<double>();
-        l.b->tickAngularImpulse += (load.torque * h).cast<double>();
-        if (load.contacts > 0) l.b->touched = true;
-        if (l.dynamic) {
-          // Symplectic Euler for the body, at the fluid's step.
-          const Mat3 R = l.q.toRotationMatrix();
-          const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
-          l.v += h * l.linearFactor.cwiseProduct(load.force * l.invMass + l.externalAccel);
-          l.w += h * l.angularFactor.cwiseProduct(invI * (load.torque + l.externalTorque));
-          l.x += h * l.v;
-          l.q = integrateRotation(l.q, l.w, h);
-          if (l.b->touched)
-            holdOffStaticContacts(*m_world, *l.b->body, l.invMass, l.linearFactor, l.angularFactor,
-                                  invI, l.x, l.q, l.v, l.w);
-        } else {
-          // Static and kinematic bodies move as Bullet moves them.
-          l.x += h * l.v;
-          l.q = integrateRotation(l.q, l.w, h);
-        }
-      }
-      // The leak guard, at the bodies' poses at the end of the step.
-      for (const Live& l : live)
-        if (m_def.leakGuard && l.b->guard && l.b->touched)
-          stats.rescuedParticles +=
-              l.b->guard->apply(l.q, l.x, l.v, l.w, m_fluid->correctablePositions(),
-                                m_fluid->correctableVelocities());
+      applyFluidLoads(live, Real(stats.dt));
+      guardLeaks(live, stats);
       m_report.last = stats;
       if (m_def.onFluidStep) m_def.onFluidStep(stats);
       lastStepSeconds = now() - stepStartBudget;
@@ -909,81 +1008,13 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
     }
     m_window += elapsed;
     m_tick.fluidAdvanced = elapsed;
-    if (!m_diverged && elapsed < tick * (1 - 1e-9)) {
-      // Slow motion (fluid_coupling.h): the fluid and the dynamic bodies it
-      // touched (sub-cycled over `elapsed` only) fall behind; the lost time
-      // is not made up. Bullet moves every other body over the whole tick.
-      m_tick.slowMotion = true;
-      m_tick.overBudget = !m_tick.wallBound;
-      m_tick.shortfall = tick - elapsed;
-      m_tick.fluidBehind += m_tick.shortfall;
-      const Real rest = Real(tick - elapsed);
-      for (Live& l : live) {
-        if (l.dynamic && l.b->touched) continue;
-        l.x += rest * l.v;
-        l.q = integrateRotation(l.q, l.w, rest);
-      }
-      if (!wasSlow) {
-        const std::string by =
-            m_tick.wallBound
-                ? "the wall budget (" + std::to_string(1e3 * m_def.tickBudgetSeconds) +
-                      " ms, a step not started past " + std::to_string(kTickBudgetSlack) +
-                      " times it)"
-                : "the step cap (" + std::to_string(cap) + " steps, each at most the fluid's " +
-                      "CFL-safe step at budgetCfl " + std::to_string(m_def.budgetCfl) + ")";
-        message(MessageKind::FluidBehind,
-                "the fluid fell behind Bullet's time: " + std::to_string(m_tick.fluidSteps) +
-                    " steps under " + by + " covered " + std::to_string(1e3 * elapsed) +
-                    " ms of the " + std::to_string(1e3 * tick) +
-                    " ms tick; it runs in slow motion until its steps cover a tick again, "
-                    "the lost time not made up (TickStats::slowMotion, fluidBehind). Raise "
-                    "CouplingDef::maxStepsPerTick or tickBudgetSeconds to keep real time");
-      }
-    }
+    if (!m_diverged && elapsed < tick * (1 - 1e-9)) fallBehind(live, tick, elapsed, cap, wasSlow);
 
-    for (Live& l : live) {
-      Body& b = *l.b;
-      // Where Bullet should leave the body (the sub-cycled pose, or its own
-      // motion over the tick): the next tick's watch compares.
-      b.expectX = l.x;
-      b.expectQ = l.q;
-      b.expectValid = true;
-      if (!b.touched) continue;
-      b.body->activate(true);
-      if (!l.dynamic) continue;
-      b.x1 = l.x;
-      b.q1 = l.q;
-      b.v1 = l.v;
-      b.w1 = l.w;
-      // The velocity over the tick that takes Bullet's integration from
-      // (x0, q0) to the sub-cycled pose, less what Bullet will add for
-      // gravity and user forces in integrateVelocities.
-      const Real T = Real(tick);
-      b.vTick = (b.x1 - b.x0) / T;
-      b.wTick = angularVelocityBetween(b.q0, b.q1, T);
-      const Mat3 R = b.q0.toRotationMatrix();
-      const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
-      const Vec3 vSet = b.vTick - T * l.linearFactor.cwiseProduct(l.externalAccel);
-      const Vec3 wSet = b.wTick - T * l.angularFactor.cwiseProduct(invI * l.externalTorque);
-      b.body->setLinearVelocity(toBullet(vSet));
-      b.body->setAngularVelocity(toBullet(wSet));
-    }
+    handBodiesToBullet(live, tick);
   }
   m_times.fluidSeconds += fluidSeconds;
   m_times.couplingSeconds += secondsSince(tickStart) - fluidSeconds;
-  if (m_tick.fluidSteps > 0) {
-    // The cost per step and per solver iteration (a step's whole cost over
-    // its iterations: an overestimate, on the safe side), smoothed over
-    // ticks (a quarter weight for the newest), on the budget's clock.
-    const double perStep = stepSeconds / m_tick.fluidSteps;
-    m_secondsPerStep = m_secondsPerStep > 0 ? 0.75 * m_secondsPerStep + 0.25 * perStep : perStep;
-    if (iterations > 0) {
-      const double perIteration = stepSeconds / double(iterations);
-      m_secondsPerIteration = m_secondsPerIteration > 0
-                                  ? 0.75 * m_secondsPerIteration + 0.25 * perIteration
-                                  : perIteration;
-    }
-  }
+  measureStepCost(stepSeconds, iterations);
   m_tick.wallSeconds = now() - budgetStart;
   hold.reset();
   if (m_prevPre) m_prevPre(&world, btScalar(tick));

@@ -501,6 +501,18 @@ class FluidCoupling {
   // (kBudgetErrorFactor); `budgeted`: the budget stretched the step or cut
   // its solves.
   void adaptBudgetStep(const StepStats& stats, bool budgeted);
+  // The phases of a pre-tick (fluid_coupling.cpp), in their order: the
+  // bodies read from Bullet; per fluid step, posed for it, the fluid's loads
+  // applied to them and the leak guard; slow motion when the steps fell
+  // short; the bodies handed back to Bullet; the steps' cost measured.
+  struct LiveBody;
+  std::vector<LiveBody> gatherLiveBodies(double tick, double& bodySpeed);
+  void poseBodiesForStep(const std::vector<LiveBody>& live);
+  void applyFluidLoads(std::vector<LiveBody>& live, Real h);
+  void guardLeaks(const std::vector<LiveBody>& live, StepStats& stats);
+  void fallBehind(std::vector<LiveBody>& live, double tick, double elapsed, int cap, bool wasSlow);
+  void handBodiesToBullet(std::vector<LiveBody>& live, double tick);
+  void measureStepCost(double stepSeconds, long long iterations);
 
   btDiscreteDynamicsWorld* m_world;
   FluidWorld* m_fluid;  // null once detached
