@@ -438,17 +438,12 @@ TEST(FrameCap, ABlowUpThatThrowsTheWaterUpIsFlaggedAsItSpeedsUp) {
   // before it passes kBlowUpFactor times that (43 m/s). A bound that
   // followed the highest water ever held grew with the speed: flagged after
   // 40 ticks, at 78 m/s.
-  // An open tank, 0.24 m of water (r = 2 cm), no domain.
+  // An open tank, 0.24 m of water (r = 2 cm, the default solver), no domain.
   test::BulletWorld bw;
-  FluidDef fdef;
-  fdef.particleRadius = Real(0.02);
-  std::string error;
-  auto fluid = FluidWorld::create(fdef, &error);
-  ASSERT_TRUE(fluid) << error;
   const Aabb inner{Vec3::Zero(), Vec3(Real(0.28), Real(0.36), Real(0.28))};
-  BoundaryDef walls;
-  walls.localPoints = sampleContainerWalls(inner, fdef.particleRadius, kAllFaces & ~kFaceYMax);
-  fluid->addBoundary(walls);
+  std::unique_ptr<StaticWalls> walls;
+  auto fluid = test::makeTankFluid(bw, inner, Real(0.02), /*domainCheck=*/false, walls, "dfsph");
+  ASSERT_TRUE(fluid);
   fluid->addBlock(Vec3::Zero(), Vec3(Real(0.28), Real(0.24), Real(0.28)));
   CouplingDef def;
   def.threads = 1;
