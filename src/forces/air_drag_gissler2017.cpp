@@ -32,8 +32,7 @@ double sphereDragCoefficient(double re) {
   return re <= 1000 ? 24 / re * (1 + std::pow(re, 2.0 / 3) / 6) : 0.424;
 }
 
-double dropletDeformation(const AirDragDef& air, double restDensity, double L,
-                          double relativeSpeed) {
+double deformationPerSpeedSquared(const AirDragDef& air, double restDensity, double L) {
   const double sigma = air.liquidSurfaceTension, mu = air.liquidViscosity;
   // Damping time and natural frequency of the droplet's oscillation (eq. 6).
   const double td = 2 * restDensity * L * L / (kCd * mu);
@@ -48,8 +47,9 @@ double dropletDeformation(const AirDragDef& air, double restDensity, double L,
     peak =
         1 - std::exp(-tmax / td) * (std::cos(omega * tmax) + std::sin(omega * tmax) / (omega * td));
   }
-  const double weber = double(air.airDensity) * relativeSpeed * relativeSpeed * L / sigma;
-  return std::clamp(kCF * weber * peak / (kCk * kCb), 0.0, 1.0);  // eq. 8
+  // eq. 8, with the Weber number ρ_a |v_a − v|² L / σ over its speed².
+  const double weberPerSpeed2 = double(air.airDensity) * L / sigma;
+  return kCF * weberPerSpeed2 * peak / (kCk * kCb);
 }
 
 double dropletRadius(Real mass, Real restDensity) {
@@ -75,13 +75,14 @@ void addAirDrag(const AirDragParams& p, Real dt, WorldState& s, const Parallel& 
   // The neighbour count at which a particle counts as in bulk (eq. 10).
   const double bulk = 2.0 / 3 * fullNeighborCount(p.radius, p.support);
   const double rho = p.restDensity, rhoAir = air.airDensity, muAir = air.airViscosity;
+  const double deformation = deformationPerSpeedSquared(air, rho, L);
   par.forEach(s.x.size(), [&](std::size_t i) {
     if (isAsleep(s.asleep, i)) return;
     const Vec3 rel = air.wind - s.v[i];
     const double speed = double(rel.norm());
     if (!(speed > 0)) return;
     const Vec3 dir = rel / Real(speed);
-    const double y = dropletDeformation(air, rho, L, speed);
+    const double y = std::min(1.0, deformation * speed * speed);
     const double re = 2 * rhoAir * speed * L / muAir;
     const double dropletDrag = sphereDragCoefficient(re) * (1 + kDeformedDrag * y);
     const double widened = L * (1 + kCb * y);

@@ -22,11 +22,12 @@ struct AirDragParams {
 /// model uses it: 24/Re (1 + Re^⅔/6) up to Re = 1000, 0.424 above.
 [[nodiscard]] double sphereDragCoefficient(double re);
 
-/// The steady deformation y ∈ [0, 1] of a droplet of radius L, m, in air
-/// meeting it at `relativeSpeed`, m/s (the Taylor analogy's, Gissler et al.
-/// 2017 eqs. 6–8).
-[[nodiscard]] double dropletDeformation(const AirDragDef& air, double restDensity, double L,
-                                        double relativeSpeed);
+/// The steady deformation of a droplet of radius L, m, over the square of
+/// the air's speed against it (the Taylor analogy's, Gissler et al. 2017
+/// eqs. 6–8), s²/m²: y = min(1, this × |v_a − v|²). Only the Weber number
+/// depends on the speed, so this is computed once a step, not per particle.
+[[nodiscard]] double deformationPerSpeedSquared(const AirDragDef& air, double restDensity,
+                                                double L);
 
 /// The particles' droplet radius L = ∛(3V/4π), V = m/ρ0, m.
 [[nodiscard]] double dropletRadius(Real mass, Real restDensity);
