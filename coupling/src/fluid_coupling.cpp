@@ -588,7 +588,9 @@ void FluidCoupling::watchBodies(double tick) {
                   " fluid particles pushed out of its new volume");
       continue;
     }
-    if (b.expectValid) {
+    // A diverged fluid has stopped and no longer moves the bodies: where the
+    // last tick left one says nothing of where Bullet has taken it since.
+    if (b.expectValid && !m_diverged) {
       // Moved further than its own size beyond where the last tick should
       // have left it (a teleport, a kinematic setWorldTransform): the fluid
       // it lands on is put out of it, as at registration, never left inside.

@@ -431,6 +431,26 @@ TEST(FrameCap, ABlowUpUnderTheCapIsFlaggedDivergedNotSlowMotion) {
   EXPECT_FALSE(t.coupling->lastTick().slowMotion);
 }
 
+TEST(FrameCap, ABodyBulletMovesAfterTheFluidDivergedIsNoJump) {
+  // Once the fluid has stopped, the coupling no longer moves the bodies in
+  // it: Bullet alone does, and where the last fluid tick left a body says
+  // nothing about where it is now. A floater falling freely for half a
+  // second was reported as jumping at every tick from the sixth on.
+  CouplingDef def;
+  def.maxStepsPerTick = 4;
+  Teleport t(def, /*withFloater=*/true);
+  for (int k = 0; k < 5; ++k) t.tick();
+  t.fluid->correctableVelocities()[0] = Vec3(0, 500, 0);
+  t.tick();
+  ASSERT_TRUE(t.coupling->diverged());
+  const btVector3 before = t.floater->body->getCenterOfMassPosition();
+  t.tick(30);
+  const btVector3 after = t.floater->body->getCenterOfMassPosition();
+  EXPECT_GT(double((after - before).length()), 0.1) << "Bullet moved the floater";
+  EXPECT_EQ(t.count(MessageKind::BodyJumped), 0);
+  EXPECT_EQ(t.count(MessageKind::FluidBlewUp), 1);
+}
+
 TEST(FrameCap, ABlowUpThatThrowsTheWaterUpIsFlaggedAsItSpeedsUp) {
   // A fluid pumped up by 2 m/s every tick (a blow-up's growth, played by
   // the test): the water rises as it speeds up. Truth: energy. Nothing in
