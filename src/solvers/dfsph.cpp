@@ -123,6 +123,13 @@ constexpr Real kDivergenceWarmStart = Real(0.5);
 // pressure noisy). Both measured in bench/results/2core-x86_64/NOTES.md.
 constexpr int kMinDensityIterations = 2;
 constexpr int kMinDivergenceIterations = 0;
+// A step cut to less than this share of its natural length (to land on a
+// frame, a tick or a dtLimit) is cut short (see solveWith): it removes less
+// of the density error the step starts with, and the next step's warm start
+// keeps less of its pressure. The coupling's ticks, split evenly into
+// steps, stay above it whenever a tick holds two steps or more, and so do
+// the budget's shortened steps.
+constexpr Real kCutShare = Real(0.5);
 
 // Push-out speed (see solveWith): that of a fall through one particle
 // diameter, √(2 |g| 2r), at least kMinPushOutSpeed without gravity.
@@ -199,13 +206,18 @@ class Dfsph final : public PressureSolver, private dfsph::Jacobi {
     c.par.forEach(n, [&](std::size_t i) { m_base[i] = s.v[i] + dt * (m_aDiv[i] + s.a[i]); });
     const Solve density{Mirror::Hydrostatic, kDensityWarmStart,   1 / (dt * dt),
                         1 / c.rho0,          def.maxDensityError, kMinDensityIterations};
-    // The density error the step starts with is removed at the rate of a
-    // full step: a step cut short (to land on a frame or a Bullet tick)
-    // removes its share dt/naturalDt of it. Removing all of it within the
-    // short step takes a pressure ∝ 1/dt² and a kick ∝ 1/dt: frames read
-    // the settled tank's pressure at 3.6 times hydrostatic, and a step cut
-    // to 0.2 ms sent a particle off at 45 m/s.
+    // A step cut short (to land on a frame, a Bullet tick or a game's
+    // dtLimit) removes its share dt/naturalDt of the density error the step
+    // starts with, at most with twice a full step's pressure: a full step
+    // removes the error within naturalDt, and under the same pressure the
+    // first dt of it removes share² of it; removing share of it takes
+    // 1/share times that pressure, and all of it 1/share² times. So a step
+    // cut below kCutShare of its length removes share² / kCutShare of the
+    // error. Without the cap a 10 µs step took hundreds of times a full
+    // step's pressure, which kicked the water and entered the next step's
+    // warm start (bench/results/2core-x86_64/NOTES.md, "A step cut short").
     const Real share = s.naturalDt > 0 ? Real(std::min(1.0, double(dt) / s.naturalDt)) : Real(1);
+    const Real errorShare = share >= kCutShare ? share : share * share / kCutShare;
     // Next to a coupled body the compression is removed no faster than the
     // push-out speed (as Box2D's contact push-out limit): a particle squeezed
     // between a heavy body and the floor is compressed by 10% and more, and
@@ -215,11 +227,15 @@ class Dfsph final : public PressureSolver, private dfsph::Jacobi {
     // limited, so the body is still stopped within the step.
     const Real pushOut = c.rho0 * pushOutSpeed(def) * dt / (2 * def.particleRadius);
     auto densitySource = [&](std::size_t i) {
-      Real error = share * (s.rho[i] - c.rho0);
+      Real error = errorShare * (s.rho[i] - c.rho0);
       if (!m_rigid.empty() && m_rigid.contactBegin[i] < m_rigid.contactBegin[i + 1])
         error = std::min(error, pushOut);
       m_source[i] = error + dt * m_source[i];
     };
+    if (share < kCutShare) {
+      m_fullStepPressure.resize(n);
+      c.par.forEach(n, [&](std::size_t i) { m_fullStepPressure[i] = s.scratch0[i]; });
+    }
     const int densityIterations =
         iterate(c, density, maxIterations, s.scratch0, m_aDens, densitySource);
     m_converged = divergenceConverged && m_lastConverged;
@@ -235,11 +251,25 @@ class Dfsph final : public PressureSolver, private dfsph::Jacobi {
       recordWallPairs(c, m_pv, Mirror::Plain);
       recordWallPairs(c, s.scratch0, Mirror::Hydrostatic);
     }
+    // The warm start after a step cut below kCutShare. Its pressure still
+    // holds an impulse (correcting the velocities' dt Dρ/Dt within dt takes
+    // a pressure ∝ 1/dt); the next full step would apply it over its whole
+    // dt, and a DFSPH update only adds pressure, so nothing would take it
+    // back. The next step starts from the pressure before the cut step plus
+    // share / kCutShare of the change the cut step made: a contact the cut
+    // step found still enters the warm start, an impulse hardly does.
+    if (share < kCutShare) {
+      const Real kept = share / kCutShare;
+      c.par.forEach(n, [&](std::size_t i) {
+        s.scratch0[i] = m_fullStepPressure[i] + kept * (s.scratch0[i] - m_fullStepPressure[i]);
+      });
+    }
     return divergenceIterations + densityIterations;
   }
 
   bool m_converged = true;
   int m_divergenceIterations = 0;
+  std::vector<Real> m_fullStepPressure;  // the density pressure before a step cut short
 };
 
 }  // namespace

@@ -33,11 +33,11 @@ foreach(target test_kernels test_task_system test_neighbors test_invariants test
 endforeach()
 # Particle sleeping: a settled tank asleep at hydrostatic pressure, waking.
 flotsam_add_test(test_sleep physics flotsam::fluid test_sleep.cpp)
-# Water left at rest gains no energy. Known defects (README, "Known defects"):
-# at water's viscosity without the artificial viscosity it boils and blows
-# up under both solvers; under DFSPH a step cut short throws it about.
+# Water left at rest gains no energy, also across a step cut short. Known
+# defect (README, "Known defects"): at water's viscosity without the
+# artificial viscosity it boils and blows up under both solvers.
 flotsam_add_test_with_known_defects(test_water_at_rest physics flotsam::fluid
-  "Solvers/WaterAtRest.GainsNoEnergy/dfsph_water:Solvers/WaterAtRest.GainsNoEnergy/wcsph_water:WaterAtRestCut.*"
+  "Solvers/WaterAtRest.GainsNoEnergy/dfsph_water:Solvers/WaterAtRest.GainsNoEnergy/wcsph_water"
   test_water_at_rest.cpp)
 # Air drag (Gissler et al. 2017): terminal speeds against the drag law.
 flotsam_add_test(test_air_drag physics flotsam::fluid test_air_drag.cpp)

@@ -88,10 +88,9 @@ TEST_P(WaterAtRest, GainsNoEnergy) {
 // of 10 µs in place of a 4–5 ms one, then 0.1 s of full steps; no energy is
 // gained and nothing moves faster than the settled jiggle allows (5% of the
 // speed of a fall through the tank's depth, the hydrostatic tests' rest
-// bound). Known defect (README, "Known defects"): the cut step needs
-// 1/share times a full step's pressure to remove its share of the density
-// error, the step after it warm-starts from that pressure, and a DFSPH
-// update only adds pressure: the water is thrown off at 23 m/s.
+// bound). Before the cut step's rule in src/solvers/dfsph.cpp (at most
+// twice a full step's pressure, and a warm start that keeps little of a
+// cut step's impulse) the water was thrown off at 23 m/s.
 TEST(WaterAtRestCut, AStepCutShortBetweenFullStepsLeavesItAtRest) {
   FluidDef def;
   def.particleRadius = kR;
