@@ -75,6 +75,7 @@ struct Options {
   double budgetMs = 0;    ///< CouplingDef::tickBudgetSeconds, ms
   bool teleport = false;  ///< --teleport: a kinematic crate set into the water
   double stopAfter = 60;  ///< s of wall time after which a run stops (a runaway)
+  double dtMax = 0;       ///< FluidDef::dtMax, s; 0: its default
 };
 
 struct Result {
@@ -172,6 +173,7 @@ Result run(const Options& o, int target, bool sleep) {
   def.particleRadius = Real(o.radius);
   def.viscositySolver = o.viscositySolver;
   def.sleep = sleep;
+  if (o.dtMax > 0) def.dtMax = Real(o.dtMax);
   std::string error;
   auto fluid = flotsam::FluidWorld::create(def, &error);
   flotsam::coupling::CouplingDef cdef;
@@ -364,6 +366,8 @@ int main(int argc, char** argv) {
       ok = parse(argv[++i], o.budgetMs) && o.budgetMs >= 0 && o.budgetMs <= 10000;
     } else if (a == "--stop-after" && hasValue) {
       ok = parse(argv[++i], o.stopAfter) && o.stopAfter > 0 && o.stopAfter <= 86400;
+    } else if (a == "--dt-max" && hasValue) {
+      ok = parse(argv[++i], o.dtMax) && o.dtMax > 0 && o.dtMax <= 1;
     } else if (a == "--max-steps" && hasValue) {
       ok = parse(argv[++i], o.maxSteps) && o.maxSteps >= 0 && o.maxSteps <= 1000;
     } else {
@@ -376,7 +380,7 @@ int main(int argc, char** argv) {
           " [--warmup W] [--max-steps S] [--max-iterations I] [--crates N]"
           " [--viscosity-solver explicit|implicit] [--find-max] [--scene tank|lake|boat] [--sleep "
           "0|1]"
-          " [--teleport] [--budget-ms B] [--stop-after S]\n"
+          " [--teleport] [--budget-ms B] [--stop-after S] [--dt-max S]\n"
           "  --particles N  water particles, 100..2e6 (default 10000)\n"
           "  --radius R     particle radius, m, 0.004..0.1 (default 0.018)\n"
           "  --threads T    threads of the fluid's pool (default 2)\n"
@@ -394,7 +398,9 @@ int main(int argc, char** argv) {
           "  --budget-ms B  CouplingDef::tickBudgetSeconds, ms, 0: none (default 0)\n"
           "  --teleport     a kinematic crate set into the water at the first measured\n"
           "                 frame; one row without a budget, one with the one given\n"
-          "  --stop-after S a run stops after S s of wall time (default 60)\n");
+          "  --stop-after S a run stops after S s of wall time (default 60)\n"
+          "  --dt-max S     FluidDef::dtMax, s, 0..1 (default the library's, 0.005):\n"
+          "                 1/60 lets a calm tank take one step a frame\n");
       return 2;
     }
   }
