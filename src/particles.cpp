@@ -22,6 +22,7 @@ std::size_t appendFluidParticles(WorldState& s, std::span<const Vec3> x, std::sp
   s.asleep.resize(first + n, 0);
   s.restTime.resize(first + n, 0);
   s.sleepDensity.resize(first + n, 0);
+  s.restPressure.resize(first + n, 0);
   s.restAnchor.insert(s.restAnchor.end(), x.begin(), x.end());
   s.awakeCount += n;
   for (std::size_t i = 0; i < n; ++i) s.id.push_back(s.nextId + std::uint32_t(i));
@@ -46,6 +47,7 @@ std::size_t removeFluidParticles(WorldState& s, std::span<const std::uint8_t> re
       s.asleep[kept] = s.asleep[i];
       s.restTime[kept] = s.restTime[i];
       s.sleepDensity[kept] = s.sleepDensity[i];
+      s.restPressure[kept] = s.restPressure[i];
       s.restAnchor[kept] = s.restAnchor[i];
       if (s.a.size() == n) s.a[kept] = s.a[i];
       if (s.volume.size() == n) s.volume[kept] = s.volume[i];
@@ -60,6 +62,7 @@ std::size_t removeFluidParticles(WorldState& s, std::span<const std::uint8_t> re
   s.asleep.resize(kept);
   s.restTime.resize(kept);
   s.sleepDensity.resize(kept);
+  s.restPressure.resize(kept);
   s.restAnchor.resize(kept);
   std::size_t awake = 0;
   for (std::uint8_t a : s.asleep) awake += a ? 0 : 1;

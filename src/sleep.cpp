@@ -28,8 +28,21 @@
 //     many steps), a wall added or removed next to it, a particle written
 //     into its neighbourhood. The frozen pressure belongs to that density;
 //   - a non-zero velocity written to it between steps.
-// A sleeper keeps the pressure it had when it fell asleep, so that awake
-// fluid on top of sleeping fluid is held up as before.
+// A sleeper keeps its pressure averaged over its last kPressureAverage s
+// awake, so that awake fluid on top of sleeping fluid is held up as before.
+// Not the pressure of its last step: DFSPH's pressure swings from step to
+// step, and a sleeper frozen with one step's swing pushes its awake
+// neighbours too hard or too little; they press into it or leave it, and
+// its density band wakes it (a settled 2,048-particle lake stayed 68% awake
+// after 12 s so; with the average 13%).
+//
+// A sleeper woken by something it meets falls asleep again after
+// kResleepWindow at rest, not a whole window: it has shown it was at rest,
+// and what woke it is tested again every step (a neighbour still fast, a
+// density still off, a body still near keep it awake; moving resets the
+// timer). With a whole window the edge of a sleeping region, whose
+// sleepers the jiggle of awake water next to them wakes now and then,
+// stayed awake for good.
 #include "sleep.h"
 
 #include "world_state.h"
@@ -63,19 +76,27 @@ constexpr Real kMinSleepAcceleration = 1;  // m/s², without gravity
 // Compression allowed to a particle at rest, in units of maxDensityError.
 constexpr Real kSleepCompressionFactor = 10;
 constexpr Real kSleepWindow = Real(0.5);  // s
+// The time over which the pressure a particle falls asleep with is
+// averaged (an exponential average, restarted with the rest timer), and
+// the time at rest after which a woken sleeper falls asleep again: each
+// about ten steps of 5 ms (see the file's head).
+constexpr Real kPressureAverage = Real(0.05);  // s
+constexpr Real kResleepWindow = Real(0.05);    // s
 // A sleeper wakes when an awake neighbour moves faster than this many
 // times the sleep speed (hysteresis, above the jiggle of water at rest), or
 // when its density leaves a band around its density when it fell asleep:
 // compressed by more than kWakeCompressionFactor maxDensityError ρ0 (it no
 // longer pushes back as hard as it should: awake fluid would sink into
 // it), or rarefied by more than kWakeRarefactionFactor of it (its frozen
-// pressure pushes on fluid that is leaving). The jiggle of its awake
-// neighbours moves a sleeper's density by up to ±0.2% in the settled tank,
-// mostly down: a band of ±0.1% (the solver's tolerance) woke the sleepers as
-// fast as they fell asleep; ±1% let the sleepers' compression grow to 1.2%,
-// three times the all-awake tank's.
+// pressure pushes on fluid that is leaving). The compression band is the
+// solver's own tolerance: a sleeper is never compressed by more than the
+// solve would leave on it. Three times the tolerance let the sleepers of a
+// settled tank hold 1.2–1.6 times the tolerance's compression on average
+// (the tank's mean then passed the tolerance); with frozen pressures of one
+// step, not averaged, a band of the tolerance woke the sleepers as fast as
+// they fell asleep (bench/results/2core-x86_64/NOTES.md).
 constexpr Real kWakeSpeedFactor = 2;
-constexpr Real kWakeCompressionFactor = 3;
+constexpr Real kWakeCompressionFactor = 1;
 constexpr Real kWakeRarefactionFactor = 10;
 }  // namespace
 
@@ -91,6 +112,8 @@ SleepRule sleepRule(const FluidDef& def) {
   rule.rarefactionDrift = kWakeRarefactionFactor * def.maxDensityError * def.restDensity;
   rule.wakeSpeed = kWakeSpeedFactor * rule.speed;
   rule.window = kSleepWindow;
+  rule.resleepWindow = kResleepWindow;
+  rule.pressureAverage = kPressureAverage;
   return rule;
 }
 
@@ -119,7 +142,7 @@ void updateSleep(WorldState& s, const SleepRule& rule, const Parallel& par) {
   par.forEach(n, [&](std::size_t i) {
     if (!s.sleepChange[i]) return;
     s.asleep[i] = 0;
-    s.restTime[i] = 0;
+    s.restTime[i] = rule.window - rule.resleepWindow;
     s.restAnchor[i] = s.x[i];
     s.sleepChange[i] = 0;
   });
@@ -139,9 +162,10 @@ void updateSleep(WorldState& s, const SleepRule& rule, const Parallel& par) {
     s.v[i] = Vec3::Zero();
     s.a[i] = Vec3::Zero();
     s.sleepDensity[i] = s.rho[i];
-    // The pressure that acted over its last step stays (DFSPH keeps its
-    // density pressure in scratch0 and its divergence impulse in scratch1).
-    s.scratch0[i] = s.p[i];
+    // Its averaged pressure stays (DFSPH keeps its density pressure in
+    // scratch0 and its divergence impulse in scratch1; WCSPH's follows its
+    // density).
+    s.scratch0[i] = s.restPressure[i];
     s.scratch1[i] = 0;
   });
   // The awake count and the cost of the solvers' loops (serial: a count).
@@ -164,8 +188,13 @@ void advanceRestTimers(WorldState& s, const SleepRule& rule, Real restDensity, d
   const Real accel2 = rule.acceleration * rule.acceleration;
   const Real maxDensity = restDensity * (1 + rule.compression);
   const Real drift2 = rule.drift * rule.drift;
+  const Real weight = Real(std::min(1.0, dt / double(rule.pressureAverage)));
   par.forEach(s.x.size(), [&](std::size_t i) {
     if (s.asleep[i]) return;
+    // The average restarts with the timer (a particle just woken keeps
+    // averaging from the pressure it slept with).
+    s.restPressure[i] =
+        s.restTime[i] > 0 ? s.restPressure[i] + weight * (s.p[i] - s.restPressure[i]) : s.p[i];
     const bool rest = s.v[i].squaredNorm() < speed2 && s.a[i].squaredNorm() < accel2 &&
                       s.rho[i] <= maxDensity && (s.x[i] - s.restAnchor[i]).squaredNorm() < drift2;
     if (rest) {

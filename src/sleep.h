@@ -24,6 +24,8 @@ struct SleepRule {
   Real rarefactionDrift = 0;  ///< kg/m³: a sleeper rarefied this much wakes
   Real wakeSpeed = 0;         ///< m/s: an awake neighbour faster than this wakes a sleeper
   Real window = 0;            ///< s: how long a particle must have been at rest
+  Real resleepWindow = 0;     ///< s: how long a woken sleeper must be at rest again
+  Real pressureAverage = 0;   ///< s: the time a sleeper's frozen pressure is averaged over
 };
 [[nodiscard]] SleepRule sleepRule(const FluidDef& def);
 
@@ -35,7 +37,8 @@ struct SleepRule {
 void updateSleep(WorldState& s, const SleepRule& rule, const Parallel& par);
 
 /// After the step: advances the rest timers of the awake particles by dt
-/// (or resets them), from their velocity and acceleration of the step.
+/// (or resets them), from their velocity and acceleration of the step, and
+/// the average of their pressure they would fall asleep with.
 void advanceRestTimers(WorldState& s, const SleepRule& rule, Real restDensity, double dt,
                        const Parallel& par);
 

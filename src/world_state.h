@@ -46,11 +46,12 @@ struct WorldState {
 
   /// Particle sleeping (FluidDef::sleep, sleep.h), state kept across steps
   /// and permuted with the particles: 1 where asleep; how long the particle
-  /// has been at rest, s; its density when it fell asleep, kg/m³. A sleeping
-  /// particle keeps its pressure in p and, for DFSPH, in scratch0 (its
-  /// divergence impulse in scratch1 is zero).
+  /// has been at rest, s; its density when it fell asleep, kg/m³; the average
+  /// of its pressure over its last moments awake, Pa (sleep.cpp). A sleeping
+  /// particle keeps its pressure in p and, for DFSPH, that average in
+  /// scratch0 (its divergence impulse in scratch1 is zero).
   std::vector<std::uint8_t> asleep;
-  std::vector<Real> restTime, sleepDensity;
+  std::vector<Real> restTime, sleepDensity, restPressure;
   /// Where the particle was when its rest timer started, m: it must stay
   /// near it for the whole window (sleep.cpp).
   std::vector<Vec3> restAnchor;
@@ -81,6 +82,7 @@ struct WorldState {
     fn("asleep", asleep);      // sleeping (sleep.h): its state and timers
     fn("rest_time", restTime);
     fn("sleep_density", sleepDensity);
+    fn("rest_pressure", restPressure);
     fn("rest_anchor", restAnchor);
   }
 

@@ -25,6 +25,7 @@ void reorderParticles(WorldState& s, Real support, const Parallel& par) {
   applyPermutation(s.asleep, perm, par);
   applyPermutation(s.restTime, perm, par);
   applyPermutation(s.sleepDensity, perm, par);
+  applyPermutation(s.restPressure, perm, par);
   applyPermutation(s.restAnchor, perm, par);
 }
 

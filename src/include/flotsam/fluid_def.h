@@ -201,12 +201,14 @@ struct FluidDef {
   /// strongly and not moved since the last step, is a wall here),
   /// falls asleep: its velocity is set to zero, it is neither solved nor
   /// integrated, and it stays in its neighbours' sums as frozen fluid with
-  /// the pressure it had. It wakes, before the solve of the step in which
-  /// it happens, when an awake neighbour moves faster than twice that
-  /// speed, a moving set's sample is within its support, its density
-  /// rises by 3 maxDensityError ρ0 or falls by 10 maxDensityError ρ0 from
-  /// its density when it fell asleep, or a velocity is written to it
-  /// (correctableVelocities()). StepStats::awakeParticles counts the
+  /// its pressure averaged over its last 0.05 s awake. It wakes, before the
+  /// solve of the step in which it happens, when an awake neighbour moves
+  /// faster than twice that speed, a moving set's sample is within its
+  /// support, its density rises by maxDensityError ρ0 or falls by 10
+  /// maxDensityError ρ0 from its density when it fell asleep, or a velocity
+  /// is written to it
+  /// (correctableVelocities()); woken, it falls asleep again after 0.05 s
+  /// at rest. StepStats::awakeParticles counts the
   /// particles solved. The results are the same bits whatever the thread
   /// count. false: every particle is solved every step, bit for bit as
   /// before this setting existed. Default kDefaultSleep.
