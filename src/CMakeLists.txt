@@ -10,6 +10,7 @@ add_library(flotsam_fluid
   forces/non_pressure.cpp
   forces/viscosity_weiler2018.cpp
   forces/air_drag_gissler2017.cpp
+  forces/vorticity_bender2017.cpp
   solvers/registry.cpp
   solvers/wcsph.cpp
   solvers/dfsph.cpp

@@ -65,6 +65,8 @@ std::uint64_t hashState(const WorldState& s) {
   std::uint64_t h = 0xcbf29ce484222325ULL;
   h = fnv1a(h, s.x.data(), s.x.size() * sizeof(Vec3));
   h = fnv1a(h, s.v.data(), s.v.size() * sizeof(Vec3));
+  // The vorticity model's ω, when on (empty, and so no bytes, when off).
+  h = fnv1a(h, s.omega.data(), s.omega.size() * sizeof(Vec3));
   return h;
 }
 

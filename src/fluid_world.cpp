@@ -14,6 +14,7 @@
 #include "forces/air_drag_gissler2017.h"
 #include "forces/non_pressure.h"
 #include "forces/viscosity_weiler2018.h"
+#include "forces/vorticity_bender2017.h"
 #include "integration.h"
 #include "neighbors/reorder.h"
 #include "sleep.h"
@@ -48,6 +49,7 @@ FluidWorld::FluidWorld(const FluidDef& def) : m_def(def), m_s(std::make_unique<W
                ? def.restDensity / latticeKernelSum(def.kernel, def.particleRadius)
                : def.restDensity * d * d * d;
   if (m_def.boundaryViscosity < 0) m_def.boundaryViscosity = m_def.viscosity;
+  m_s->spinning = def.vorticity.has_value();  // ω stored only with the model on
   if (def.particleRadius > 0) initEmitters(*m_s, m_def);
   for (std::size_t i = 0; i < m_def.emitters.size(); ++i)
     m_emitterIds.push_back(EmitterId{m_nextSourceSerial++, 1});
@@ -197,6 +199,13 @@ std::unique_ptr<FluidWorld> FluidWorld::create(const FluidDef& def, std::string*
       return fail("air_drag.liquid_surface_tension: must be > 0 N/m");
     if (!positive(air.liquidViscosity)) return fail("air_drag.liquid_viscosity: must be > 0 Pa·s");
   }
+  if (def.vorticity) {
+    const VorticityDef& vort = *def.vorticity;
+    if (!positive(vort.coefficient)) return fail("vorticity.coefficient: must be > 0 m²/s");
+    if (!positive(vort.inertia)) return fail("vorticity.inertia: must be > 0 m²");
+    if (!nonNegative(vort.angularViscosity))
+      return fail("vorticity.angular_viscosity: must be >= 0 m²/s");
+  }
   std::string sourceErrors;
   for (std::size_t i = 0; i < def.emitters.size(); ++i)
     for (const std::string& e :
@@ -229,6 +238,7 @@ std::span<const Real> FluidWorld::pressures() const { return m_s->p; }
 std::span<const std::uint32_t> FluidWorld::ids() const { return m_s->id; }
 std::span<const std::uint8_t> FluidWorld::asleep() const { return m_s->asleep; }
 std::size_t FluidWorld::awakeParticleCount() const { return m_s->awakeCount; }
+std::span<const Vec3> FluidWorld::angularVelocities() const { return m_s->omega; }
 
 std::size_t FluidWorld::boundaryParticleCount() const {
   std::size_t n = 0;
@@ -380,6 +390,10 @@ void FluidWorld::computeNonPressure(double dt, int iterationCap, const TaskSyste
     const AirDragParams air{*m_def.airDrag, m_def.restDensity, m_mass, m_def.particleRadius,
                             supportRadius()};
     addAirDrag(air, Real(dt), s, par);
+  }
+  if (m_def.vorticity) {
+    const MicropolarParams spin{*m_def.vorticity, m_def.restDensity, 2 * m_def.particleRadius};
+    stepMicropolar(spin, Real(dt), s, par);
   }
 }
 

@@ -100,6 +100,16 @@ void forEachSetting(const FluidDef& d, Fn&& fn) {
     }
     fn("air_drag", one.payload());
   }
+  {
+    SnapshotWriter one;
+    one.put(std::uint8_t(d.vorticity ? 1 : 0));
+    if (d.vorticity) {
+      one.put(d.vorticity->coefficient);
+      one.put(d.vorticity->inertia);
+      one.put(d.vorticity->angularViscosity);
+    }
+    fn("vorticity", one.payload());
+  }
 }
 
 void putBool(SnapshotWriter& w, bool b) { w.put(std::uint8_t(b ? 1 : 0)); }
@@ -280,6 +290,7 @@ bool FluidWorld::restore(std::span<const std::byte> bytes, std::string* error,
   Vec3 gravity = Vec3::Zero();
   r.get(gravity, "gravity");
   WorldState loaded;
+  loaded.spinning = m_s->spinning;  // the settings above agree on the vorticity model
   std::size_t count = 0;
   std::string ragged;
   loaded.forEachParticleArray([&](const char* name, auto& array) {

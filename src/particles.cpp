@@ -23,6 +23,7 @@ std::size_t appendFluidParticles(WorldState& s, std::span<const Vec3> x, std::sp
   s.restTime.resize(first + n, 0);
   s.sleepDensity.resize(first + n, 0);
   s.restAnchor.insert(s.restAnchor.end(), x.begin(), x.end());
+  if (s.spinning) s.omega.resize(first + n, Vec3::Zero());  // new fluid does not spin
   s.awakeCount += n;
   for (std::size_t i = 0; i < n; ++i) s.id.push_back(s.nextId + std::uint32_t(i));
   s.nextId += std::uint32_t(n);
@@ -47,6 +48,7 @@ std::size_t removeFluidParticles(WorldState& s, std::span<const std::uint8_t> re
       s.restTime[kept] = s.restTime[i];
       s.sleepDensity[kept] = s.sleepDensity[i];
       s.restAnchor[kept] = s.restAnchor[i];
+      if (s.spinning) s.omega[kept] = s.omega[i];
       if (s.a.size() == n) s.a[kept] = s.a[i];
       if (s.volume.size() == n) s.volume[kept] = s.volume[i];
     }
@@ -61,6 +63,7 @@ std::size_t removeFluidParticles(WorldState& s, std::span<const std::uint8_t> re
   s.restTime.resize(kept);
   s.sleepDensity.resize(kept);
   s.restAnchor.resize(kept);
+  if (s.spinning) s.omega.resize(kept);
   std::size_t awake = 0;
   for (std::uint8_t a : s.asleep) awake += a ? 0 : 1;
   s.awakeCount = awake;

@@ -24,10 +24,12 @@ constexpr Real kSoundSpeedFactor = 10;
 // The ν that bounds the step: the explicit term's largest; only the
 // artificial viscosity's when the viscosity is implicit (its solve is stable
 // for any step; the artificial viscosity is always explicit).
+// The vorticity model's angular viscosity ζ (explicit) bounds it too.
 double viscousBoundNu(const FluidDef& def) {
   const double artificial = artificialViscosityNu(def);
-  if (def.viscositySolver == "implicit") return artificial;
-  return std::max(double(def.viscosity) + artificial, double(def.boundaryViscosity));
+  const double angular = def.vorticity ? double(def.vorticity->angularViscosity) : 0.0;
+  if (def.viscositySolver == "implicit") return std::max(artificial, angular);
+  return std::max({double(def.viscosity) + artificial, double(def.boundaryViscosity), angular});
 }
 // The CFL bound: a particle moving at `speed` crosses at most `cfl` of its
 // diameter 2r in a step. Infinite when nothing moves.

@@ -62,6 +62,13 @@ struct WorldState {
   /// sum the solvers' and the integration's loops are cut by.
   std::vector<std::uint64_t> awakeCosts;
 
+  /// The vorticity model's angular velocity ω per particle, 1/s
+  /// (FluidDef::vorticity, forces/vorticity_bender2017.h), and its scratch
+  /// (the next step's ω): sized with the particles when `spinning`, empty
+  /// otherwise.
+  std::vector<Vec3> omega, omegaNext;
+  bool spinning = false;
+
   /// Every per-particle array above that carries state from one step to
   /// the next, by name, for FluidWorld::save and restore (fluid_world_snapshot.cpp):
   /// a new per-particle array is added here, one line, and saving, restoring
@@ -82,6 +89,7 @@ struct WorldState {
     fn("rest_time", restTime);
     fn("sleep_density", sleepDensity);
     fn("rest_anchor", restAnchor);
+    if (spinning) fn("omega", omega);  // the vorticity model's ω
   }
 
   /// The boundary sets by slot (boundary/boundary_sets.h).

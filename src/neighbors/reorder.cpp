@@ -26,6 +26,7 @@ void reorderParticles(WorldState& s, Real support, const Parallel& par) {
   applyPermutation(s.restTime, perm, par);
   applyPermutation(s.sleepDensity, perm, par);
   applyPermutation(s.restAnchor, perm, par);
+  if (s.spinning) applyPermutation(s.omega, perm, par);
 }
 
 }  // namespace flotsam

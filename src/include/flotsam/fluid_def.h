@@ -1,6 +1,7 @@
 #pragma once
 /// @file fluid_def.h
-/// A fluid's settings (FluidDef, with its air drag, AirDragDef), the
+/// A fluid's settings (FluidDef, with its air drag, AirDragDef, and its
+/// vorticity model, VorticityDef), the
 /// defaults the scene format shares with it, and the names of the solvers a
 /// FluidDef may ask for. Included by fluid_world.h.
 
@@ -78,6 +79,35 @@ struct AirDragDef {
   /// fluid's own viscosity is often a numerical one).
   Real liquidSurfaceTension = Real(0.0724);
   Real liquidViscosity = Real(1.02e-3);
+};
+
+/// The micropolar vorticity model (FluidDef::vorticity), after Bender,
+/// Koschier, Kugelstadt & Weiler, "Turbulent micropolar SPH fluids with
+/// foam" (IEEE TVCG 2019; SCA 2017): each particle carries an angular
+/// velocity ω, 1/s, coupled to the velocity's curl,
+///   Dv/Dt += ν_t ∇×ω,   Dω/Dt = (ν_t/Θ) (∇×v − 2ω) + ζ ∇²ω.
+/// Where ω has relaxed to half the curl (Θ/(2ν_t) short against the flow)
+/// the coupling is ν_t/2 ∇×∇×v = −(ν_t/2) ∇²v in a divergence-free flow: a
+/// negative viscosity of ν_t/2 that gives back part of what the
+/// discretisation dissipates, so that a coarse fluid keeps its eddies. The
+/// model is not dissipative: with ν_t/2 past the fluid's own (numerical and
+/// physical) viscosity its kinetic energy grows. Both curls are summed over
+/// fluid neighbours only (walls neither spin nor shear ω into the fluid: a
+/// wall behaves as free slip for ω). The −2ω relaxation is taken implicitly
+/// (stable for any Θ); the angular viscosity is explicit and joins the
+/// viscous step bound 0.1 h²/ζ. Sleeping particles have ω = 0. Costs one
+/// neighbour pass a step and one Vec3 per particle, both only when set.
+struct VorticityDef {
+  /// ν_t, the coupling's (vortex) viscosity, m²/s, > 0. Default 0.005,
+  /// half the default viscosity's 0.01: a coupling worth ν_t/2 = 0.0025
+  /// m²/s of negative viscosity.
+  Real coefficient = Real(0.005);
+  /// Θ, the particles' micro-inertia, m², > 0: ω relaxes to half the curl
+  /// in Θ/(2ν_t). Default 10⁻⁵ m² (1 ms at the default ν_t).
+  Real inertia = Real(1e-5);
+  /// ζ, the angular viscosity that smooths ω, m²/s, ≥ 0; 0 (the default)
+  /// skips the term.
+  Real angularViscosity = 0;
 };
 
 /// Settings of a fluid world. Every field has a valid default but the radius.
@@ -213,6 +243,9 @@ struct FluidDef {
   bool sleep = kDefaultSleep;
   /// Air drag (AirDragDef). Unset (the default): none, at no cost.
   std::optional<AirDragDef> airDrag;
+  /// The micropolar vorticity model (VorticityDef). Unset (the default):
+  /// none, at no cost (no ω is stored).
+  std::optional<VorticityDef> vorticity;
 };
 
 /// The kinematic viscosity FluidDef::artificialViscosity adds on approaching

@@ -231,6 +231,9 @@ class FluidWorld {
   [[nodiscard]] std::span<const std::uint8_t> asleep() const;
   /// Particles awake now (all of them unless FluidDef::sleep).
   [[nodiscard]] std::size_t awakeParticleCount() const;
+  /// Per particle, the vorticity model's angular velocity ω, 1/s (FluidDef::
+  /// vorticity), same order as positions(); empty when the model is off.
+  [[nodiscard]] std::span<const Vec3> angularVelocities() const;
   [[nodiscard]] std::size_t boundaryParticleCount() const;
 
   /// Writable positions (m) and velocities (m/s) of the fluid particles, for
