@@ -41,3 +41,5 @@ flotsam_add_test_with_known_defects(test_water_at_rest physics flotsam::fluid
   test_water_at_rest.cpp)
 # Air drag (Gissler et al. 2017): terminal speeds against the drag law.
 flotsam_add_test(test_air_drag physics flotsam::fluid test_air_drag.cpp)
+# The micropolar vorticity model: a Taylor–Green vortex's energy decay.
+flotsam_add_test(test_vorticity physics flotsam::fluid test_vorticity.cpp)
