@@ -149,6 +149,9 @@ int checkScene(const CommandLine& cl) {
   std::printf("sleep:              %s\n", sim.sleep ? "on" : "off");
   if (const auto& air = scene.fluid.airDrag)
     std::printf("air drag:           on, wind %s m/s\n", vecText(air->wind).c_str());
+  if (const auto& vort = scene.fluid.vorticity)
+    std::printf("vorticity:          micropolar, coefficient %g m²/s, inertia %g m²\n",
+                vort->coefficient, vort->inertia);
   std::printf("particle radius:    %g m\n", sim.particleRadius);
   std::printf("fluid particles:    %zu\n", world.particleCount());
   std::printf("boundary particles: %zu\n", world.boundaryParticleCount());

@@ -31,9 +31,11 @@ inline constexpr std::array kFluid = {"rest_density"sv,       "viscosity"sv,
                                       "boundary_viscosity"sv, "surface_tension"sv,
                                       "viscosity_solver"sv,   "blocks"sv,
                                       "emitters"sv,           "drains"sv,
-                                      "air_drag"sv,           "artificial_viscosity"sv};
+                                      "air_drag"sv,           "artificial_viscosity"sv,
+                                      "vorticity"sv};
 inline constexpr std::array kAirDrag = {"air_density"sv, "air_viscosity"sv, "wind"sv,
                                         "liquid_surface_tension"sv, "liquid_viscosity"sv};
+inline constexpr std::array kVorticity = {"coefficient"sv, "inertia"sv, "angular_viscosity"sv};
 inline constexpr std::array kEmitter = {"center"sv, "normal"sv, "radius"sv, "size"sv,
                                         "speed"sv,  "start"sv,  "stop"sv};
 inline constexpr std::array kDrain = {"min"sv, "max"sv};

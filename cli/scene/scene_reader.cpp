@@ -177,6 +177,29 @@ void readAirDrag(const ObjectReader& fluidReader, Diagnostics& diag, FluidSettin
   fluid.airDrag = air;
 }
 
+// Reads `fluid.vorticity`: true, false or an object of the model's settings.
+void readVorticity(const ObjectReader& fluidReader, Diagnostics& diag, FluidSettings& fluid) {
+  const Json* value = fluidReader.find("vorticity");
+  if (!value) return;
+  const std::string path = fluidReader.pathOf("vorticity");
+  if (value->is_boolean()) {
+    if (value->get<bool>()) fluid.vorticity = VorticitySettings{};
+    return;
+  }
+  if (!value->is_object()) {
+    diag.error(path, "expected true, false or an object of the vorticity model's settings, got " +
+                         describe(*value));
+    return;
+  }
+  checkKnownKeys(*value, path, keys::kVorticity, diag);
+  const ObjectReader r(*value, path, diag);
+  VorticitySettings vort;
+  if (const auto v = r.positive("coefficient", "m²/s")) vort.coefficient = *v;
+  if (const auto v = r.positive("inertia", "m²")) vort.inertia = *v;
+  if (const auto v = r.nonNegative("angular_viscosity", "m²/s")) vort.angularViscosity = *v;
+  fluid.vorticity = vort;
+}
+
 // Reads `fluid`; `blocksOk` tells whether every block was read.
 void readFluid(const Json& object, Diagnostics& diag, FluidSettings& fluid, bool& blocksOk,
                bool& sourcesOk) {
@@ -197,6 +220,7 @@ void readFluid(const Json& object, Diagnostics& diag, FluidSettings& fluid, bool
   readName(r, diag, "viscosity_solver", "viscosity solver", viscositySolverNames(),
            fluid.viscositySolver);
   readAirDrag(r, diag, fluid);
+  readVorticity(r, diag, fluid);
   sourcesOk = readSources(r, diag, fluid);
   blocksOk = true;
   const Json* blocks = r.array("blocks");

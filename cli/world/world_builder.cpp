@@ -55,6 +55,9 @@ FluidDef fluidDefFromScene(const Scene& scene) {
     drag.liquidViscosity = Real(air->liquidViscosity);
     def.airDrag = drag;
   }
+  if (const auto& vort = scene.fluid.vorticity)
+    def.vorticity =
+        VorticityDef{Real(vort->coefficient), Real(vort->inertia), Real(vort->angularViscosity)};
   def.boundaryViscosity =
       scene.fluid.boundaryViscosity ? Real(*scene.fluid.boundaryViscosity) : Real(-1);
   def.surfaceTension = Real(scene.fluid.surfaceTension);

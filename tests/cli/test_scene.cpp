@@ -3,6 +3,7 @@
 #include "scene_test_util.h"
 
 #include <flotsam/cli/scene.h>
+#include <flotsam/cli/world_builder.h>
 
 #include <gtest/gtest.h>
 
@@ -135,6 +136,44 @@ TEST(SceneParsing, ReadsTheArtificialViscosityAndRefusesItOutOfRange) {
   r = with("-0.1");
   EXPECT_FALSE(r.ok());
   EXPECT_NE(joined(r.errors).find("fluid.artificial_viscosity: must be >= 0"), std::string::npos)
+      << joined(r.errors);
+}
+
+TEST(SceneParsing, ReadsVorticityAsTrueFalseOrTheModelsSettings) {
+  const auto withModel = [](const std::string& model) {
+    return parse(R"({ "simulation": { "particle_radius": 0.02, "duration": 0.1 },
+      "fluid": { "vorticity": )" +
+                 model + R"(, "blocks": [ { "min": [0,0,0], "max": [0.2,0.2,0.2] } ] } })");
+  };
+  SceneResult r = parse(kMinimal);
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  EXPECT_FALSE(r.scene->fluid.vorticity) << "off by default";
+  EXPECT_FALSE(fluidDefFromScene(*r.scene).vorticity);
+  r = withModel("false");
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  EXPECT_FALSE(r.scene->fluid.vorticity);
+  r = withModel("true");
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  ASSERT_TRUE(r.scene->fluid.vorticity);
+  EXPECT_EQ(r.scene->fluid.vorticity->coefficient, double(VorticityDef{}.coefficient));
+  r = withModel(R"({ "coefficient": 0.002, "angular_viscosity": 0.001 })");
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  ASSERT_TRUE(r.scene->fluid.vorticity);
+  const FluidDef def = fluidDefFromScene(*r.scene);
+  ASSERT_TRUE(def.vorticity);
+  EXPECT_EQ(def.vorticity->coefficient, Real(0.002));
+  EXPECT_EQ(def.vorticity->inertia, VorticityDef{}.inertia);
+  EXPECT_EQ(def.vorticity->angularViscosity, Real(0.001));
+  r = withModel(R"({ "inertia": 0, "angular_viscosity": -1, "spin": 2 })");
+  EXPECT_FALSE(r.ok());
+  for (const char* problem :
+       {"fluid.vorticity.inertia: must be > 0 m²",
+        "fluid.vorticity.angular_viscosity: must be >= 0", "fluid.vorticity.spin"})
+    EXPECT_NE(joined(r.errors).find(problem), std::string::npos) << joined(r.errors);
+  r = withModel("0.01");
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(joined(r.errors).find("fluid.vorticity: expected true, false or an object"),
+            std::string::npos)
       << joined(r.errors);
 }
 

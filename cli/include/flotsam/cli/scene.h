@@ -119,6 +119,18 @@ struct AirDragSettings {
   double liquidViscosity = 1.02e-3;      ///< `liquid_viscosity`, dynamic, Pa·s, > 0
 };
 
+/// `fluid.vorticity` (an extra key; FluidDef::vorticity, VorticityDef, for
+/// the micropolar model): `true` for the defaults, or an object of these,
+/// each optional.
+struct VorticitySettings {
+  /// `coefficient`, ν_t, m²/s, > 0
+  double coefficient = double(VorticityDef{}.coefficient);
+  /// `inertia`, Θ, m², > 0
+  double inertia = double(VorticityDef{}.inertia);
+  /// `angular_viscosity`, ζ, m²/s, ≥ 0
+  double angularViscosity = double(VorticityDef{}.angularViscosity);
+};
+
 /// The `fluid` object.
 struct FluidSettings {
   /// Rest density ρ0, kg/m³, > 0. Default 1000.
@@ -140,6 +152,8 @@ struct FluidSettings {
   double artificialViscosity = 0;
   /// Air drag; nullopt (the default, or `false`): none.
   std::optional<AirDragSettings> airDrag;
+  /// The micropolar vorticity model; nullopt (the default, or `false`): none.
+  std::optional<VorticitySettings> vorticity;
   /// Boxes filled with fluid; overlapping blocks do not double particles.
   std::vector<FluidBlock> blocks;
   /// Sources and sinks of fluid. Default none.
