@@ -232,6 +232,25 @@ TEST(Vorticity, CheckpointResumesBitForBit) {
   }
 }
 
+// The angular viscosity is explicit: it joins the viscous bound 0.1 h²/ζ.
+TEST(Vorticity, AngularViscosityBoundsTheStep) {
+  FluidDef def;
+  def.particleRadius = Real(0.01);
+  def.viscosity = 0;
+  def.vorticity = VorticityDef{};
+  def.vorticity->angularViscosity = Real(1);  // m²/s
+  auto world = test::createWorld(def);
+  ASSERT_TRUE(world);
+  world->addBlock(Vec3::Zero(), Vec3::Constant(Real(0.1)), Vec3::Zero());
+  const double h = 0.02;
+  EXPECT_NEAR(world->nextTimeStep(), 0.1 * h * h / 1.0, 1e-6 * 0.1 * h * h);
+  def.vorticity->angularViscosity = 0;
+  auto free = test::createWorld(def);
+  ASSERT_TRUE(free);
+  free->addBlock(Vec3::Zero(), Vec3::Constant(Real(0.1)), Vec3::Zero());
+  EXPECT_EQ(free->nextTimeStep(), double(def.dtMax)) << "no bound without ζ";
+}
+
 TEST(Vorticity, RefusesBadSettingsByName) {
   const Real nan = std::numeric_limits<Real>::quiet_NaN();
   struct Case {
