@@ -391,6 +391,15 @@ std::vector<std::string> sceneWarnings(const Scene& scene,
     warn.error("simulation.gravity", "|gravity| = " + numberText(sim.gravity.norm()) +
                                          " m/s² is more than the tested " +
                                          numberText(kTestedMaxGravity) + " m/s²");
+  // The vorticity model is a negative viscosity of ν_t/2 once ω has relaxed
+  // (FluidDef::vorticity): past the fluid's own ν it feeds the flow energy.
+  if (const auto& vort = scene.fluid.vorticity;
+      vort && vort->coefficient > 2 * scene.fluid.viscosity)
+    warn.error("fluid.vorticity.coefficient",
+               numberText(vort->coefficient) + " m²/s is more than twice fluid.viscosity (" +
+                   numberText(scene.fluid.viscosity) +
+                   " m²/s): the model's negative viscosity of half of it outweighs the fluid's, "
+                   "and the flow may gain energy");
   if (sim.cfl > kTestedMaxCfl)
     warn.error("simulation.cfl", numberText(sim.cfl) + " is more than the tested " +
                                      numberText(kTestedMaxCfl) + ": expect the run to diverge");

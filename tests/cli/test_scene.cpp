@@ -164,6 +164,13 @@ TEST(SceneParsing, ReadsVorticityAsTrueFalseOrTheModelsSettings) {
   EXPECT_EQ(def.vorticity->coefficient, Real(0.002));
   EXPECT_EQ(def.vorticity->inertia, VorticityDef{}.inertia);
   EXPECT_EQ(def.vorticity->angularViscosity, Real(0.001));
+  EXPECT_TRUE(r.scene->warnings.empty()) << joined(r.scene->warnings);
+  r = withModel(R"({ "coefficient": 0.03 })");  // past twice the default viscosity, 0.01
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  EXPECT_NE(
+      joined(r.scene->warnings).find("fluid.vorticity.coefficient: 0.03 m²/s is more than twice"),
+      std::string::npos)
+      << joined(r.scene->warnings);
   r = withModel(R"({ "inertia": 0, "angular_viscosity": -1, "spin": 2 })");
   EXPECT_FALSE(r.ok());
   for (const char* problem :
