@@ -27,6 +27,7 @@ void reorderParticles(WorldState& s, Real support, const Parallel& par) {
   applyPermutation(s.sleepDensity, perm, par);
   applyPermutation(s.restPressure, perm, par);
   applyPermutation(s.restAnchor, perm, par);
+  if (s.spinning) applyPermutation(s.omega, perm, par);
 }
 
 }  // namespace flotsam
