@@ -8,6 +8,7 @@ add_library(flotsam_fluid
   boundary/boundary_loads.cpp
   density.cpp
   forces/non_pressure.cpp
+  forces/surface_tension_akinci2013.cpp
   forces/viscosity_weiler2018.cpp
   forces/air_drag_gissler2017.cpp
   solvers/registry.cpp

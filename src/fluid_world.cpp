@@ -13,6 +13,7 @@
 #include "emission.h"
 #include "forces/air_drag_gissler2017.h"
 #include "forces/non_pressure.h"
+#include "forces/surface_tension_akinci2013.h"
 #include "forces/viscosity_weiler2018.h"
 #include "integration.h"
 #include "neighbors/reorder.h"
@@ -30,6 +31,7 @@ namespace flotsam {
 
 namespace {
 constexpr std::string_view kViscositySolvers[] = {"explicit", "implicit"};
+constexpr std::string_view kSurfaceTensionModels[] = {kDefaultSurfaceTensionModel, "akinci2013"};
 using Clock = std::chrono::steady_clock;
 double secondsBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
@@ -136,11 +138,19 @@ bool FluidWorld::removeDrain(DrainId id) {
 FluidWorld::~FluidWorld() = default;
 
 std::span<const std::string_view> viscositySolverNames() { return kViscositySolvers; }
+std::span<const std::string_view> surfaceTensionModelNames() { return kSurfaceTensionModels; }
 
 double artificialViscosityNu(const FluidDef& def) {
   if (!(def.artificialViscosity > 0)) return 0;
   const double h = 2.0 * double(def.particleRadius);
   return double(def.artificialViscosity) * h * std::sqrt(double(def.gravity.norm()) * h);
+}
+
+double akinci2013SurfaceTension(const FluidDef& def) {
+  if (def.surfaceTensionModel != "akinci2013" || !(def.surfaceTension > 0)) return 0;
+  constexpr double kCohesion = 0.00298, kCurvature = 0.026;
+  const double h = 4.0 * double(def.particleRadius), rho0 = double(def.restDensity);
+  return double(def.surfaceTension) * (kCohesion * rho0 * rho0 * h * h + kCurvature * rho0 * h);
 }
 
 bool FluidWorld::setGravity(const Vec3& gravity) {
@@ -163,6 +173,10 @@ std::unique_ptr<FluidWorld> FluidWorld::create(const FluidDef& def, std::string*
     return fail("artificial_viscosity: must be in [0, " +
                 std::to_string(int(kMaxArtificialViscosity)) + "]");
   if (!nonNegative(def.surfaceTension)) return fail("surface_tension: must be >= 0");
+  if (std::find(std::begin(kSurfaceTensionModels), std::end(kSurfaceTensionModels),
+                def.surfaceTensionModel) == std::end(kSurfaceTensionModels))
+    return fail("surface_tension_model: unknown surface tension model \"" +
+                def.surfaceTensionModel + "\" (available: becker2007, akinci2013)");
   if (!std::isfinite(def.stiffness)) return fail("stiffness: must be finite");
   if (!positive(def.cfl)) return fail("cfl: must be > 0");
   if (!positive(def.dtMax)) return fail("dt_max: must be > 0 s");
@@ -273,11 +287,19 @@ std::size_t FluidWorld::addBlock(const Vec3& lo, const Vec3& hi, const Vec3& vel
 }
 
 BoundaryId FluidWorld::addBoundary(const BoundaryDef& def) {
+  if (!nonNegative(def.adhesion)) return {};
   return addBoundarySet(*m_s, def, m_def.kernel, supportRadius());
 }
 bool FluidWorld::removeBoundary(BoundaryId id) { return removeBoundarySet(*m_s, id); }
 bool FluidWorld::setRigidState(BoundaryId id, const RigidState& state) {
   return setBoundaryRigidState(*m_s, id, state);
+}
+
+bool FluidWorld::setAdhesion(BoundaryId id, Real adhesion) {
+  BoundarySlot* set = m_s->sets.find(id);
+  if (!set || !nonNegative(adhesion)) return false;
+  set->adhesion = adhesion;
+  return true;
 }
 
 std::optional<BoundaryLoad> FluidWorld::load(BoundaryId id) const {
@@ -357,7 +379,9 @@ void FluidWorld::computeNonPressure(double dt, int iterationCap, const TaskSyste
   params.restDensity = m_def.restDensity;
   params.viscosity = m_def.viscosity;
   params.boundaryViscosity = m_def.boundaryViscosity;
-  params.surfaceTension = m_def.surfaceTension;
+  // Akinci 2013's cohesion is its own pass (below), not the pair loop's.
+  const bool akinci = m_def.surfaceTensionModel != kDefaultSurfaceTensionModel;
+  params.surfaceTension = akinci ? 0 : m_def.surfaceTension;
   params.artificialViscosity = Real(artificialViscosityNu(m_def));
   params.smoothingLength = 2 * m_def.particleRadius;
   if (m_implicitViscosity) {
@@ -376,6 +400,14 @@ void FluidWorld::computeNonPressure(double dt, int iterationCap, const TaskSyste
     computeNonPressureAccelerations(m_def.kernel, supportRadius(), params, s, par);
   }
   limitFreeBodyFriction(params, m_mass, Real(dt), s, par);
+  // After the friction's limit, which scales the friction's pairs only.
+  const bool cohesive = akinci && m_def.surfaceTension > 0;
+  const bool adhesive = anyAdhesion(s);
+  if (cohesive || adhesive) {
+    const SurfaceTensionAkinci2013Params tension{cohesive ? m_def.surfaceTension : 0,
+                                                 m_def.restDensity, m_mass, supportRadius()};
+    addSurfaceTensionAkinci2013(tension, adhesive, s, m_surfaceNormals, par);
+  }
   if (m_def.airDrag) {
     const AirDragParams air{*m_def.airDrag, m_def.restDensity, m_mass, m_def.particleRadius,
                             supportRadius()};

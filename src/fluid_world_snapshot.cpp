@@ -76,6 +76,11 @@ void forEachSetting(const FluidDef& d, Fn&& fn) {
   field("boundary_viscosity", d.boundaryViscosity);
   if (d.artificialViscosity > 0) field("artificial_viscosity", d.artificialViscosity);
   field("surface_tension", d.surfaceTension);
+  if (d.surfaceTensionModel != kDefaultSurfaceTensionModel) {
+    SnapshotWriter one;
+    one.putString(d.surfaceTensionModel);
+    fn("surface_tension_model", one.payload());
+  }
   field("stiffness", d.stiffness);
   field("expected_speed", d.expectedSpeed);
   field("max_density_error", d.maxDensityError);
@@ -342,7 +347,10 @@ bool FluidWorld::restore(std::span<const std::byte> bytes, std::string* error,
   s.fluidBounds = loaded.fluidBounds;
   for (std::size_t i = 0; i < sets.size(); ++i) {
     BoundarySlot& mine = s.sets[i];
+    // The adhesion is the set's setting, as its samples are: this world's.
+    const Real adhesion = mine.adhesion;
     if (mine.alive) mine = std::move(sets[i]);
+    mine.adhesion = adhesion;
   }
   return true;
 }

@@ -17,6 +17,7 @@ BoundaryId addBoundarySet(WorldState& s, const BoundaryDef& def, KernelType kern
   BoundarySlot& set = s.sets[slot];
   set.motion = def.motion;
   set.reportLoad = def.reportLoad;
+  set.adhesion = def.adhesion;
   set.local = def.localPoints;
   set.state.rotation = def.rotation.normalized();
   set.state.translation = def.translation;

@@ -22,6 +22,7 @@ struct BoundarySlot {
   std::uint32_t generation = 0;
   BoundaryMotion motion = BoundaryMotion::Static;
   bool reportLoad = true;
+  Real adhesion = 0;         ///< BoundaryDef::adhesion
   std::vector<Vec3> local;   ///< samples in the set's frame
   std::vector<Real> volume;  ///< Akinci V_b, m³ (Akinci et al. 2012, eq. 4)
   std::vector<Vec3> world;   ///< samples in the world, as of the last update

@@ -41,3 +41,6 @@ flotsam_add_test_with_known_defects(test_water_at_rest physics flotsam::fluid
   test_water_at_rest.cpp)
 # Air drag (Gissler et al. 2017): terminal speeds against the drag law.
 flotsam_add_test(test_air_drag physics flotsam::fluid test_air_drag.cpp)
+# Surface tension and adhesion (Akinci et al. 2013): a droplet's oscillation
+# against Rayleigh's, a cube turning round, wetting growing with adhesion.
+flotsam_add_test(test_surface_tension physics flotsam::fluid test_surface_tension.cpp)

@@ -38,6 +38,16 @@ struct BoundaryDef {
   /// them). Off for container walls, whose load nobody reads: it costs a pass
   /// over the fluid–boundary pairs.
   bool reportLoad = true;
+  /// Adhesion β of the fluid to this set (Akinci et al. 2013, eq. 8: each
+  /// sample b pulls a fluid particle within the support h by
+  /// β Ψ_b A(|x_ib|), A their adhesion kernel, 1/m³), m⁴/(kg·s²), ≥ 0 and
+  /// finite; 0 (the default) skips the term. Wetting grows with β: 0 beads
+  /// (the fluid touches the set only through pressure and friction), a
+  /// β of the order of FluidDef::surfaceTension under "akinci2013" spreads.
+  /// The set feels the pull back in its load. Acts whatever
+  /// FluidDef::surfaceTensionModel says; FluidWorld::addBoundary refuses
+  /// a negative or non-finite β.
+  Real adhesion = 0;
 };
 
 /// Pose and velocity of a rigid set for the coming step, and, for a body

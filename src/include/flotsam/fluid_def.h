@@ -25,6 +25,13 @@ namespace flotsam {
 /// "implicit".
 [[nodiscard]] std::span<const std::string_view> viscositySolverNames();
 
+/// Names of the surface tension models (FluidDef::surfaceTensionModel):
+/// "becker2007", "akinci2013".
+[[nodiscard]] std::span<const std::string_view> surfaceTensionModelNames();
+/// FluidDef::surfaceTensionModel's default: the cohesion the scene format's
+/// `surface_tension` has always meant.
+inline constexpr std::string_view kDefaultSurfaceTensionModel = "becker2007";
+
 /// Defaults of the solver settings that FluidDef and the scene format share
 /// (the scene reader's SimulationSettings reads these): one place for each.
 inline constexpr double kDefaultCfl = 0.4;                   ///< CFL number
@@ -139,8 +146,25 @@ struct FluidDef {
   /// `viscosity`. Explicit whatever viscositySolver says; it joins the
   /// explicit viscous step bound 0.1 h²/ν.
   Real artificialViscosity = 0;
-  /// Cohesion coefficient (Becker & Teschner 2007), 1/s², ≥ 0; 0 skips the term.
+  /// Cohesion coefficient of surfaceTensionModel, ≥ 0; 0 (the default)
+  /// skips the term. "becker2007": α, 1/s². "akinci2013": γ, m⁴/(kg·s²)
+  /// (the cohesion kernel's unit; the curvature term takes it as m/s², as
+  /// the paper does), whose σ in N/m akinci2013SurfaceTension() gives. Its
+  /// explicit forces bound the step by half the capillary bound of
+  /// Brackbill et al. 1992, 0.5 √(ρ0 (2r)³ / (2π σ)): at the bound itself a
+  /// droplet's oscillation came out 30% slow.
   Real surfaceTension = 0;
+  /// Surface tension model, by name (surfaceTensionModelNames()):
+  /// "becker2007" (the default: Becker & Teschner 2007, "Weakly compressible
+  /// SPH for free surface flows", eq. 11, a pair cohesion a_i = −α Σ_j m_j/m_i
+  /// x_ij W_ij) or "akinci2013" (Akinci, Akinci & Teschner 2013, "Versatile
+  /// surface tension and adhesion for SPH fluids": cohesion with their C
+  /// kernel, a curvature term from surface normals and the symmetric
+  /// correction 2ρ0/(ρ_i + ρ_j); it holds a droplet round without the
+  /// clustering of a plain cohesion, and costs one more pass over the
+  /// neighbours). Adhesion to solids (BoundaryDef::adhesion) works with
+  /// either. Unknown names are refused by FluidWorld::create.
+  std::string surfaceTensionModel = std::string(kDefaultSurfaceTensionModel);
   /// WCSPH stiffness κ in p = κ (ρ − ρ0), m²/s² (κ = c², c the speed of sound).
   /// ≤ 0: derived from c = 10 × the expected maximum speed (see expectedSpeed).
   Real stiffness = 0;
@@ -214,6 +238,16 @@ struct FluidDef {
   /// Air drag (AirDragDef). Unset (the default): none, at no cost.
   std::optional<AirDragDef> airDrag;
 };
+
+/// The surface tension σ, N/m, that FluidDef::surfaceTension γ gives under
+/// "akinci2013" (0 under "becker2007" or when off): γ (a ρ0² h² + b ρ0 h),
+/// h = 4r the support. a = 0.00298 is the cohesion's, the surface energy of
+/// its pair potential −γ m² C(r) over fluid of uniform density,
+/// 4 ∫₀¹ C̃(u) u⁴ du with C̃ the C kernel in units of h; b = 0.026 is the
+/// curvature term's, measured: with a, it gives the Laplace pressure of
+/// resting droplets of 2.5 to 5 h in radius within 10% (README, "Surface
+/// tension"). For γ from a wanted σ: γ = σ / (a ρ0² h² + b ρ0 h).
+[[nodiscard]] double akinci2013SurfaceTension(const FluidDef& def);
 
 /// The kinematic viscosity FluidDef::artificialViscosity adds on approaching
 /// pairs, α h √(|g| h) with h = 2r, m²/s (0 when it is off).

@@ -145,12 +145,17 @@ class FluidWorld {
                        const std::function<bool(const Vec3&)>& keep = {});
 
   /// Adds a boundary set; its Akinci volumes are computed here (static sets
-  /// together with every other static set).
+  /// together with every other static set). Null when def.adhesion is
+  /// negative or not finite.
   BoundaryId addBoundary(const BoundaryDef& def);
   /// Removes a boundary set; the handle becomes stale. False if it was stale.
   bool removeBoundary(BoundaryId id);
   /// Sets a rigid set's pose and velocity for the next step. False if stale or static.
   bool setRigidState(BoundaryId id, const RigidState& state);
+  /// Sets a set's adhesion β (BoundaryDef::adhesion), m⁴/(kg·s²), from the
+  /// next step on. False, and nothing changed, if stale or β is negative or
+  /// not finite.
+  bool setAdhesion(BoundaryId id, Real adhesion);
   /// The fluid's force and torque on the set in the last step. nullopt if stale.
   [[nodiscard]] std::optional<BoundaryLoad> load(BoundaryId id) const;
   /// World positions of a set's samples (as of the last step). Empty if stale.
@@ -320,6 +325,7 @@ class FluidWorld {
   std::unique_ptr<PressureSolver> m_solver;
   bool m_implicitViscosity = false;                     // viscositySolver == "implicit"
   std::unique_ptr<ImplicitViscosityScratch> m_viscous;  // its scratch, made by the first step
+  std::vector<Vec3> m_surfaceNormals;  // "akinci2013"'s normals, sized by its first step
   std::unique_ptr<ThreadPool> m_pool;  // made by the first step without StepContext::tasks
   // Handles of def().emitters and def().drains, same order; their index is
   // a serial number never given twice, so a removed one's is stale.
