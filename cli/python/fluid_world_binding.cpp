@@ -145,7 +145,9 @@ void bindFluidWorld(py::module_& m) {
                      "viscosity + alpha h sqrt(|g| h), the stabilisation water at its own "
                      "viscosity (1e-6) needs under DFSPH; 0.3 holds it at rest.")
       .def_readwrite("surface_tension", &FluidDef::surfaceTension,
-                     "Cohesion coefficient, >= 0 (0).")
+                     "Cohesion coefficient of surface_tension_model, >= 0 (0).")
+      .def_readwrite("surface_tension_model", &FluidDef::surfaceTensionModel,
+                     "Surface tension model: \"becker2007\" (default) or \"akinci2013\".")
       .def_readwrite("stiffness", &FluidDef::stiffness, "WCSPH stiffness, m²/s²; 0 derives it (0).")
       .def_readwrite("max_density_error", &FluidDef::maxDensityError,
                      "Target average density error of iterative solvers, fraction of ρ0 (0.001).")

@@ -207,6 +207,7 @@ void readBodies(const Json& array, std::string_view path, const fs::path& baseDi
                      "a static body (no density or mass, or dynamic: false) does not move; its "
                      "velocity must be [0, 0, 0] (give it a density or mass to set it moving)");
     if (const auto v = r.nonNegative("friction", "")) body.friction = *v;
+    if (const auto v = r.nonNegative("adhesion", "m⁴/(kg·s²)")) body.adhesion = *v;
     if (const auto v = r.nonNegative("restitution", "")) {
       if (*v > 1)
         diag.error(r.pathOf("restitution"), "must be <= 1, got " + numberText(*v));

@@ -27,11 +27,17 @@ inline constexpr std::array kSimulation = {"particle_radius"sv,
                                            "output_fps"sv,
                                            "coupling"sv,
                                            "sleep"sv};
-inline constexpr std::array kFluid = {"rest_density"sv,       "viscosity"sv,
-                                      "boundary_viscosity"sv, "surface_tension"sv,
-                                      "viscosity_solver"sv,   "blocks"sv,
-                                      "emitters"sv,           "drains"sv,
-                                      "air_drag"sv,           "artificial_viscosity"sv};
+inline constexpr std::array kFluid = {"rest_density"sv,
+                                      "viscosity"sv,
+                                      "boundary_viscosity"sv,
+                                      "surface_tension"sv,
+                                      "viscosity_solver"sv,
+                                      "blocks"sv,
+                                      "emitters"sv,
+                                      "drains"sv,
+                                      "air_drag"sv,
+                                      "artificial_viscosity"sv,
+                                      "surface_tension_model"sv};
 inline constexpr std::array kAirDrag = {"air_density"sv, "air_viscosity"sv, "wind"sv,
                                         "liquid_surface_tension"sv, "liquid_viscosity"sv};
 inline constexpr std::array kEmitter = {"center"sv, "normal"sv, "radius"sv, "size"sv,
@@ -39,11 +45,11 @@ inline constexpr std::array kEmitter = {"center"sv, "normal"sv, "radius"sv, "siz
 inline constexpr std::array kDrain = {"min"sv, "max"sv};
 inline constexpr std::array kProbe = {"name"sv, "kind"sv, "at"sv};
 inline constexpr std::array kBlock = {"min"sv, "max"sv};
-inline constexpr std::array kContainer = {"min"sv, "max"sv, "open_top"sv};
+inline constexpr std::array kContainer = {"min"sv, "max"sv, "open_top"sv, "adhesion"sv};
 inline constexpr std::array kBody = {
-    "name"sv,       "shape"sv,    "dynamic"sv,         "density"sv,          "mass"sv,
-    "position"sv,   "rotation"sv, "linear_velocity"sv, "angular_velocity"sv, "friction"sv,
-    "restitution"sv};
+    "name"sv,        "shape"sv,    "dynamic"sv,         "density"sv,          "mass"sv,
+    "position"sv,    "rotation"sv, "linear_velocity"sv, "angular_velocity"sv, "friction"sv,
+    "restitution"sv, "adhesion"sv};
 inline constexpr std::array kShape = {"type"sv,   "half_extents"sv, "radius"sv,
                                       "height"sv, "file"sv,         "scale"sv};
 inline constexpr std::array kRotation = {"axis"sv, "angle_deg"sv};

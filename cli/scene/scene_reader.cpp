@@ -196,6 +196,8 @@ void readFluid(const Json& object, Diagnostics& diag, FluidSettings& fluid, bool
   }
   readName(r, diag, "viscosity_solver", "viscosity solver", viscositySolverNames(),
            fluid.viscositySolver);
+  readName(r, diag, "surface_tension_model", "surface tension model", surfaceTensionModelNames(),
+           fluid.surfaceTensionModel);
   readAirDrag(r, diag, fluid);
   sourcesOk = readSources(r, diag, fluid);
   blocksOk = true;
@@ -368,6 +370,7 @@ std::optional<ContainerSettings> readContainer(const Json& object, Diagnostics& 
   const ObjectReader r(object, "container", diag);
   const bool boxOk = readBox(object, "container", keys::kContainer, diag, c.min, c.max);
   if (const auto v = r.boolean("open_top")) c.openTop = *v;
+  if (const auto v = r.nonNegative("adhesion", "m⁴/(kg·s²)")) c.adhesion = *v;
   if (!boxOk) return std::nullopt;
   return c;
 }

@@ -153,6 +153,7 @@ Result<std::unique_ptr<SceneBodies>> SceneBodies::create(const Scene& scene,
     sb->m_motions.push_back(std::move(motion));
     sb->m_bodies.push_back(std::move(body));
     sb->m_names.push_back(b.name);
+    sb->m_adhesion.push_back(Real(b.adhesion));
   }
   sb->buildBoxGrid(Real(scene.simulation.particleRadius));
   return sb;
@@ -275,6 +276,8 @@ Result<void> SceneBodies::couple(FluidWorld& fluid, const coupling::CouplingDef&
   for (std::size_t i = 0; i < m_bodies.size(); ++i) {
     const coupling::BodyHandle h = m_coupling->addBody(*m_bodies[i], &why);
     if (h.isNull()) return fail("bodies[" + std::to_string(i) + "].shape: " + why);
+    if (m_adhesion[i] > 0 && !m_coupling->setAdhesion(h, m_adhesion[i], &why))
+      return fail("bodies[" + std::to_string(i) + "]." + why);
     m_handles.push_back(h);
   }
   return {};

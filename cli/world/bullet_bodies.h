@@ -84,6 +84,7 @@ class SceneBodies {
   std::vector<std::unique_ptr<btDefaultMotionState>> m_motions;
   std::vector<std::unique_ptr<btRigidBody>> m_bodies;
   std::vector<std::string> m_names;
+  std::vector<Real> m_adhesion;  // per body: BodySettings::adhesion
   // The bodies' boxes (grown by the clearance) in a hash grid of cells of
   // m_cell: per cell, the bodies whose box meets it, in scene order; bodies
   // that would fill too many cells are in m_everywhere instead.

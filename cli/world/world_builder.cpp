@@ -58,6 +58,7 @@ FluidDef fluidDefFromScene(const Scene& scene) {
   def.boundaryViscosity =
       scene.fluid.boundaryViscosity ? Real(*scene.fluid.boundaryViscosity) : Real(-1);
   def.surfaceTension = Real(scene.fluid.surfaceTension);
+  def.surfaceTensionModel = scene.fluid.surfaceTensionModel;
   def.artificialViscosity = Real(scene.fluid.artificialViscosity);
   def.stiffness = sim.stiffness ? Real(*sim.stiffness) : Real(0);
   def.maxDensityError = Real(sim.maxDensityError);
@@ -318,6 +319,7 @@ SceneWorldResult build(const Scene& scene, btDiscreteDynamicsWorld* external,
     walls.localPoints = containerWallSamples(scene);
     walls.motion = BoundaryMotion::Static;
     walls.reportLoad = false;  // nobody reads the load on the walls
+    walls.adhesion = Real(scene.container->adhesion);
     built.container = built.world->addBoundary(walls);
     built.boundaries.push_back(built.container);
   }

@@ -303,6 +303,21 @@ std::size_t FluidCoupling::sampleCount(BodyHandle h) const {
   return b ? b->samples : 0;
 }
 
+bool FluidCoupling::setAdhesion(BodyHandle h, Real adhesion, std::string* error) {
+  Body* b = m_bodies->find(h);
+  if (!b) {
+    if (error) *error = "adhesion: stale body handle";
+    return false;
+  }
+  if (!(std::isfinite(adhesion) && adhesion >= 0)) {
+    if (error) *error = "adhesion = " + std::to_string(adhesion) + ": must be >= 0 m⁴/(kg·s²)";
+    return false;
+  }
+  b->adhesion = adhesion;
+  if (!b->set.isNull() && checkFluid()) m_fluid->setAdhesion(b->set, adhesion);
+  return true;
+}
+
 BoundaryId FluidCoupling::boundaryOf(BodyHandle h) const {
   const Body* b = m_bodies->find(h);
   return b ? b->set : BoundaryId{};

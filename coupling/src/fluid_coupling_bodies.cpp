@@ -51,6 +51,7 @@ void FluidCoupling::activate(Body& b, std::vector<Vec3> samples) {
   def.rotation = fromBullet(pose.getRotation());
   def.translation = fromBullet(pose.getOrigin());
   def.reportLoad = true;
+  def.adhesion = b.adhesion;
   b.samples = def.localPoints.size();
   b.set = m_fluid->addBoundary(def);
   FLOTSAM_ASSERT(!b.set.isNull(), "the fluid takes every boundary set");

@@ -25,6 +25,7 @@ struct FluidCoupling::Body {
   btRigidBody* body = nullptr;
   BoundaryId set;  // null while the body is held back (not yet seen in the world)
   std::size_t samples = 0;
+  Real adhesion = 0;  // BoundaryDef::adhesion of its set (setAdhesion)
   // For push-out always; for the leak guard after each step with leakGuard.
   // Null: nothing to guard (an open mesh, a plane).
   std::shared_ptr<const BodyGuard> guard;

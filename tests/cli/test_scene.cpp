@@ -138,6 +138,38 @@ TEST(SceneParsing, ReadsTheArtificialViscosityAndRefusesItOutOfRange) {
       << joined(r.errors);
 }
 
+TEST(SceneParsing, ReadsTheSurfaceTensionModelAndTheAdhesionOfWallsAndBodies) {
+  const auto with =
+      [](const std::string& fluid, const std::string& container, const std::string& body) {
+        return parse(R"({ "simulation": { "particle_radius": 0.02, "duration": 0.1 },
+      "fluid": { )" + fluid +
+                     R"( "blocks": [ { "min": [0,0,0], "max": [0.2,0.2,0.2] } ] },
+      "container": { "min": [0,0,0], "max": [1,1,1] )" +
+                     container + R"( },
+      "bodies": [ { "name": "b", "shape": { "type": "sphere", "radius": 0.05 },
+                    "position": [0.5, 0.6, 0.5] )" +
+                     body + R"( } ] })");
+      };
+  SceneResult r = with("", "", "");
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  EXPECT_EQ(r.scene->fluid.surfaceTensionModel, "becker2007") << "the contract's cohesion";
+  EXPECT_EQ(r.scene->container->adhesion, 0.0) << "no adhesion by default";
+  EXPECT_EQ(r.scene->bodies[0].adhesion, 0.0);
+  r = with(R"("surface_tension_model": "akinci2013", "surface_tension": 2,)", R"(, "adhesion": 5)",
+           R"(, "adhesion": 7)");
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  EXPECT_EQ(r.scene->fluid.surfaceTensionModel, "akinci2013");
+  EXPECT_EQ(r.scene->container->adhesion, 5.0);
+  EXPECT_EQ(r.scene->bodies[0].adhesion, 7.0);
+  r = with(R"("surface_tension_model": "akinci",)", R"(, "adhesion": -1)", R"(, "adhesion": -2)");
+  EXPECT_FALSE(r.ok());
+  for (const char* message :
+       {"fluid.surface_tension_model: unknown surface tension model \"akinci\" (available: "
+        "becker2007 or akinci2013)",
+        "container.adhesion: must be >= 0", "bodies[0].adhesion: must be >= 0"})
+    EXPECT_NE(joined(r.errors).find(message), std::string::npos) << joined(r.errors);
+}
+
 TEST(SceneParsing, ReadsAirDragAsTrueFalseOrTheAirsSettings) {
   const auto withAir = [](const std::string& air) {
     return parse(R"({ "simulation": { "particle_radius": 0.02, "duration": 0.1 },

@@ -132,8 +132,12 @@ struct FluidSettings {
   /// How viscosity enters a step: "explicit" or "implicit" (an extra key,
   /// `viscosity_solver`; see FluidDef::viscositySolver). Default "explicit".
   std::string viscositySolver = "explicit";
-  /// Cohesion coefficient, ≥ 0 (0 disables the term). Default 0.
+  /// Cohesion coefficient of surfaceTensionModel, ≥ 0 (0 disables the
+  /// term). Default 0.
   double surfaceTension = 0;
+  /// `surface_tension_model` (an extra key; FluidDef::surfaceTensionModel):
+  /// "becker2007" (the default) or "akinci2013".
+  std::string surfaceTensionModel = std::string(kDefaultSurfaceTensionModel);
   /// Artificial viscosity α, 0 to 10 (an extra key, `artificial_viscosity`;
   /// see FluidDef::artificialViscosity): the stabilisation water at its own
   /// viscosity needs under DFSPH. Default 0 (off).
@@ -164,6 +168,9 @@ struct ContainerSettings {
   SceneVec max = SceneVec::Zero();  ///< upper corner, m; > min on every axis
   /// Leave out the lid (the face against gravity). Default true.
   bool openTop = true;
+  /// The fluid's adhesion to the walls (an extra key, `adhesion`;
+  /// BoundaryDef::adhesion), m⁴/(kg·s²), ≥ 0. Default 0: none.
+  double adhesion = 0;
 };
 
 /// `bodies[i].shape.type`.
@@ -226,6 +233,9 @@ struct BodySettings {
   double friction = 0.5;
   /// Body–body restitution in Bullet, in [0, 1]. Default 0.
   double restitution = 0;
+  /// The fluid's adhesion to the body (an extra key, `adhesion`;
+  /// BoundaryDef::adhesion), m⁴/(kg·s²), ≥ 0. Default 0: the fluid beads.
+  double adhesion = 0;
   /// Filled by the reader from the shape; not a scene key.
   BodyGeometry geometry;
 };

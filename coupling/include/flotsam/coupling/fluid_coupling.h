@@ -204,6 +204,11 @@ class FluidCoupling {
   /// owns the set: read it, never remove it. A resampled body (a new shape
   /// or scaling) gets a new set.
   [[nodiscard]] BoundaryId boundaryOf(BodyHandle handle) const;
+  /// The fluid's adhesion to the body (BoundaryDef::adhesion: β,
+  /// m⁴/(kg·s²), ≥ 0 and finite; 0, the default, beads), kept across
+  /// resampling and for a body held back. False and a message in `error`
+  /// when the handle is stale or β out of range.
+  bool setAdhesion(BodyHandle handle, Real adhesion, std::string* error = nullptr);
 
   /// Figures of the fluid steps since the last call; clears them. With
   /// abortOnMisuse, aborts with a message when callbacksReplaced().
