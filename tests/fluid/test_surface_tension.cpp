@@ -86,7 +86,9 @@ double corePressure(const FluidWorld& w, double radius) {
 }
 
 // σ from the Laplace pressure 2σ/R of a droplet of radius R left to rest
-// (a high viscosity damps its settling), N/m.
+// (a high viscosity damps its settling: the l = 2 mode as exp(−5νt/R²),
+// to 1e-4 of its start by t = 0.35 s at R = 14 mm; at half this ν, still
+// settling, the two radii gave 0.175 and 0.111 N/m), N/m.
 double laplaceSigma(double gamma, double R) {
   FluidDef def = zeroGravity(gamma, 1e-3);
   def.maxDensityError = Real(1e-4);  // the core's pressure to 0.01% of ρ0 c²-free units
@@ -97,7 +99,7 @@ double laplaceSigma(double gamma, double R) {
   int samples = 0;
   while (w->time() < 0.5) {
     (void)w->step({.threads = 2});
-    if (w->time() > 0.35) {
+    if (w->time() > 0.35 && w->steps() % 4 == 0) {
       sum += corePressure(*w, R / 2);
       ++samples;
     }
