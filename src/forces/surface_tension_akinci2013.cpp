@@ -21,19 +21,30 @@
 
 namespace flotsam {
 
-Real cohesionKernelAkinci2013(Real r, Real h) {
-  if (!(r > 0) || r > h) return 0;
-  const Real h3 = h * h * h, h6 = h3 * h3;
-  const Real k = Real(32 / std::numbers::pi) / (h6 * h3);
-  const Real d = (h - r) * (h - r) * (h - r) * r * r * r;
-  return 2 * r > h ? k * d : k * (2 * d - h6 / 64);
-}
-
-Real adhesionKernelAkinci2013(Real r, Real h) {
-  if (!(2 * r > h) || r > h) return 0;
-  const Real q = -4 * r * r / h + 6 * r - 2 * h;
-  return q > 0 ? Real(0.007) / std::pow(h, Real(3.25)) * std::pow(q, Real(0.25)) : 0;
-}
+namespace {
+// The model's kernels of the support radius h, 1/m³, with their constants
+// taken out of the pair loops: C, the cohesion's (eq. 2), attracting from
+// h/2 to h and repelling below; A, the adhesion's (eq. 7), attracting from
+// h/2 to h only.
+struct Kernels {
+  Real h, h6over64, cohesionScale, adhesionScale;
+  explicit Kernels(Real support)
+      : h(support),
+        h6over64(std::pow(support, Real(6)) / 64),
+        cohesionScale(Real(32 / std::numbers::pi) / std::pow(support, Real(9))),
+        adhesionScale(Real(0.007) / std::pow(support, Real(3.25))) {}
+  [[nodiscard]] Real C(Real r) const {
+    if (!(r > 0) || r > h) return 0;
+    const Real d = (h - r) * (h - r) * (h - r) * r * r * r;
+    return cohesionScale * (2 * r > h ? d : 2 * d - h6over64);
+  }
+  [[nodiscard]] Real A(Real r) const {
+    if (!(2 * r > h) || r > h) return 0;
+    const Real q = -4 * r * r / h + 6 * r - 2 * h;
+    return q > 0 ? adhesionScale * std::sqrt(std::sqrt(q)) : 0;  // q^¼
+  }
+};
+}  // namespace
 
 bool anyAdhesion(const WorldState& s) {
   for (const BoundarySlot& set : s.sets)
@@ -45,6 +56,7 @@ void addSurfaceTensionAkinci2013(const SurfaceTensionAkinci2013Params& p, bool a
                                  WorldState& s, std::vector<Vec3>& normals, const Parallel& par) {
   const std::size_t n = s.x.size();
   const Real h = p.support;
+  const Kernels kernels(h);
   const bool cohesive = p.cohesion > 0;
   if (cohesive) {
     normals.resize(n);
@@ -73,7 +85,7 @@ void addSurfaceTensionAkinci2013(const SurfaceTensionAkinci2013Params& p, bool a
         const Real r = xij.norm();
         const Real Kij = 2 * p.restDensity / (rhoi + s.rho[j]);
         Vec3 pair = ni - normals[j];
-        if (r > 0) pair += (p.mass * cohesionKernelAkinci2013(r, h) / r) * xij;
+        if (r > 0) pair += (p.mass * kernels.C(r) / r) * xij;
         a -= Kij * pair;
       }
       a *= p.cohesion;
@@ -86,7 +98,7 @@ void addSurfaceTensionAkinci2013(const SurfaceTensionAkinci2013Params& p, bool a
         const Vec3 xib = xi - s.bx[b];
         const Real r = xib.norm();
         if (!(r > 0)) continue;
-        const Vec3 ab = (-beta * s.bpsi[b] * adhesionKernelAkinci2013(r, h) / r) * xib;
+        const Vec3 ab = (-beta * s.bpsi[b] * kernels.A(r) / r) * xib;
         a += ab;
         if (recordPairs) s.boundaryPairAccel[k] += ab;
       }

@@ -10,12 +10,6 @@
 
 namespace flotsam {
 
-/// The model's two kernels of the support radius h, 1/m³ (Akinci et al.
-/// 2013, eqs. 2 and 7): C, the cohesion's, attracting from h/2 to h and
-/// repelling below; A, the adhesion's, attracting from h/2 to h only.
-[[nodiscard]] Real cohesionKernelAkinci2013(Real r, Real h);
-[[nodiscard]] Real adhesionKernelAkinci2013(Real r, Real h);
-
 /// What the model needs of a world besides the particles.
 struct SurfaceTensionAkinci2013Params {
   Real cohesion = 0;     ///< γ (FluidDef::surfaceTension); 0 skips cohesion and curvature

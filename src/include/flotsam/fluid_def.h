@@ -152,7 +152,7 @@ struct FluidDef {
   /// the paper does), whose σ in N/m akinci2013SurfaceTension() gives. Its
   /// explicit forces bound the step by half the capillary bound of
   /// Brackbill et al. 1992, 0.5 √(ρ0 (2r)³ / (2π σ)): at the bound itself a
-  /// droplet's oscillation came out 30% slow.
+  /// droplet's oscillation came out 22% slow.
   Real surfaceTension = 0;
   /// Surface tension model, by name (surfaceTensionModelNames()):
   /// "becker2007" (the default: Becker & Teschner 2007, "Weakly compressible
