@@ -198,6 +198,24 @@ TEST(EmbeddingContract, MakesTheHandleStaleAndTakesTheSamplesOutWhenBodyIsRemove
   EXPECT_FALSE(coupling.removeBody(h));
 }
 
+TEST(EmbeddingContract, SetsABodysAdhesionAndRefusesANegativeOneOrAStaleHandle) {
+  Tank tank(smallTank(500, kSmallDepth));
+  ASSERT_TRUE(tank.fluid);
+  FluidCoupling& coupling = *tank.coupling;
+  tick(tank.bw.world, 2);
+  const BodyHandle h = tank.handle;
+  std::string error;
+  EXPECT_FALSE(coupling.setAdhesion(h, -1, &error));
+  EXPECT_NE(error.find("adhesion = -1"), std::string::npos) << error;
+  EXPECT_NE(error.find("must be >= 0"), std::string::npos) << error;
+  EXPECT_TRUE(coupling.setAdhesion(h, 5, &error)) << error;
+  EXPECT_FALSE(tank.fluid->setAdhesion(coupling.boundaryOf(h), -1)) << "the core refuses it too";
+  tick(tank.bw.world, 2);
+  EXPECT_TRUE(coupling.removeBody(h));
+  EXPECT_FALSE(coupling.setAdhesion(h, 1, &error));
+  EXPECT_NE(error.find("stale"), std::string::npos) << error;
+}
+
 TEST(EmbeddingContract, WakesASleepingBodyWhenFluidTouchesIt) {
   // Truth: Bullet leaves a sleeping body asleep; the coupling must wake one
   // that the fluid touches (sleeping bodies ignore forces).
