@@ -74,11 +74,10 @@ std::string scriptSafeCode(std::string_view code) {
   return out;
 }
 
-// A file written through a temporary and a rename.
+// A file written through a temporary and a rename; error() says why a call failed.
 class PageFile {
  public:
-  PageFile(const fs::path& path, std::string& error)
-      : m_path(path), m_tmp(path.string() + ".tmp"), m_error(error) {
+  explicit PageFile(const fs::path& path) : m_path(path), m_tmp(path.string() + ".tmp") {
     m_file = std::fopen(m_tmp.c_str(), "wb");
     if (!m_file) m_error = "cannot create " + m_tmp.string() + ": " + std::strerror(errno);
   }
@@ -123,9 +122,11 @@ class PageFile {
     return true;
   }
 
+  const std::string& error() const { return m_error; }
+
  private:
   fs::path m_path, m_tmp;
-  std::string& m_error;
+  std::string m_error;
   std::FILE* m_file = nullptr;
 };
 
@@ -176,21 +177,15 @@ void appendBase64(std::span<const std::uint8_t> bytes, std::string& out) {
   }
 }
 
-bool readThreeJs(const fs::path& path, std::string& text, std::string& problem) {
+Result<std::string> readThreeJs(const fs::path& path) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) {
-    problem = "not found: install the Debian package libjs-three";
-    return false;
-  }
+  if (!fs::is_regular_file(path, ec))
+    return fail("not found: install the Debian package libjs-three");
   std::ifstream in(path, std::ios::binary);
   std::ostringstream ss;
   ss << in.rdbuf();
-  if (!in || ss.str().empty()) {
-    problem = std::string("cannot be read: ") + std::strerror(errno);
-    return false;
-  }
-  text = std::move(ss).str();
-  return true;
+  if (!in || ss.str().empty()) return fail(std::string("cannot be read: ") + std::strerror(errno));
+  return std::move(ss).str();
 }
 
 ViewerRecorder::ViewerRecorder(ViewerSettings settings) : m_settings(std::move(settings)) {
@@ -289,8 +284,7 @@ std::size_t ViewerRecorder::heldBytes() const {
   return m_bytes + (m_last ? m_last->data.size() : 0);
 }
 
-bool ViewerRecorder::write(const fs::path& path, std::string_view threeJs,
-                           std::string& error) const {
+Result<void> ViewerRecorder::write(const fs::path& path, std::string_view threeJs) const {
   const std::vector<const ViewerFrame*> shown = frames();
   nlohmann::ordered_json meta;
   meta["name"] = m_settings.name;
@@ -321,11 +315,11 @@ bool ViewerRecorder::write(const fs::path& path, std::string_view threeJs,
     return scriptSafe(j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
   };
 
-  PageFile file(path, error);
+  PageFile file(path);
   if (!file.put(kViewerPageHead) || !file.put("<script>\n") || !file.put(scriptSafeCode(threeJs)) ||
       !file.put("\n</script>\n<script>\nconst META = ") || !file.put(dump(meta)) ||
       !file.put(";\nconst FRAMES = [\n"))
-    return false;
+    return fail(file.error());
   std::string line;
   for (const ViewerFrame* f : shown) {
     nlohmann::ordered_json j;
@@ -342,12 +336,12 @@ bool ViewerRecorder::write(const fs::path& path, std::string_view threeJs,
     line += ",\"d\":\"";
     appendBase64(f->data, line);
     line += "\"},\n";
-    if (!file.put(line)) return false;
+    if (!file.put(line)) return fail(file.error());
   }
   if (!file.put("];\n</script>\n<script>\n") || !file.put(kViewerPageScript) ||
-      !file.put("\n</script>\n</body>\n</html>\n"))
-    return false;
-  return file.finish();
+      !file.put("\n</script>\n</body>\n</html>\n") || !file.finish())
+    return fail(file.error());
+  return {};
 }
 
 }  // namespace flotsam::cli

@@ -16,6 +16,7 @@
 /// page says so; the last frame recorded is always kept.
 
 #include <flotsam/real.h>
+#include <flotsam/result.h>
 
 #include <array>
 #include <cstddef>
@@ -130,9 +131,9 @@ class ViewerRecorder {
   [[nodiscard]] std::size_t heldBytes() const;
 
   /// Writes the page to `path` (through `path.tmp` and a rename), with
-  /// `threeJs`, the text of three.js, inlined. False and `error` on failure.
-  [[nodiscard]] bool write(const std::filesystem::path& path, std::string_view threeJs,
-                           std::string& error) const;
+  /// `threeJs`, the text of three.js, inlined; the error says why not.
+  [[nodiscard]] Result<void> write(const std::filesystem::path& path,
+                                   std::string_view threeJs) const;
 
  private:
   ViewerSettings m_settings;
@@ -144,11 +145,9 @@ class ViewerRecorder {
   std::uint64_t m_recorded = 0;
 };
 
-/// Reads three.js from `path` into `text`. False and `problem` ("not
-/// found: install the Debian package libjs-three", or the system's reason)
-/// when it cannot.
-[[nodiscard]] bool readThreeJs(const std::filesystem::path& path, std::string& text,
-                               std::string& problem);
+/// The text of three.js, read from `path`; when it cannot, an error ("not
+/// found: install the Debian package libjs-three", or the system's reason).
+[[nodiscard]] Result<std::string> readThreeJs(const std::filesystem::path& path);
 
 /// The standard base64 (RFC 4648, with padding) of `bytes`, appended to `out`.
 void appendBase64(std::span<const std::uint8_t> bytes, std::string& out);

@@ -10,8 +10,7 @@
 
 namespace flotsam::cli {
 
-bool writeObj(const std::filesystem::path& path, std::span<const NamedMesh> meshes,
-              std::string& error) {
+Result<void> writeObj(const std::filesystem::path& path, std::span<const NamedMesh> meshes) {
   std::string text = "# flotsam\n";
   std::uint64_t first = 1, firstNormal = 1;  // vertex and normal indices count apart
   // Six significant digits: a micrometre on a metre-sized scene, a
@@ -48,11 +47,10 @@ bool writeObj(const std::filesystem::path& path, std::span<const NamedMesh> mesh
     first += mesh.vertices.size();
     firstNormal += flat ? mesh.faceNormals.size() : mesh.normals.size();
   }
-  return writeFileAtomically(path, text, error);
+  return writeFileAtomically(path, text);
 }
 
-bool writeFileSeries(const std::filesystem::path& path, std::span<const SeriesFile> files,
-                     std::string& error) {
+Result<void> writeFileSeries(const std::filesystem::path& path, std::span<const SeriesFile> files) {
   std::string text = "{\n  \"file-series-version\": \"1.0\",\n  \"files\": [";
   for (std::size_t i = 0; i < files.size(); ++i) {
     text += i == 0 ? "\n    {\"name\": \"" : ",\n    {\"name\": \"";
@@ -65,7 +63,7 @@ bool writeFileSeries(const std::filesystem::path& path, std::span<const SeriesFi
     text += '}';
   }
   text += files.empty() ? "]\n}\n" : "\n  ]\n}\n";
-  return writeFileAtomically(path, text, error);
+  return writeFileAtomically(path, text);
 }
 
 }  // namespace flotsam::cli

@@ -5,6 +5,8 @@
 // temporary and a rename (summary.json, frames). What the rows hold is the
 // run's (run/csv_rows.h).
 
+#include <flotsam/result.h>
+
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -24,28 +26,26 @@ class CsvFile {
   CsvFile(const CsvFile&) = delete;
   CsvFile& operator=(const CsvFile&) = delete;
 
-  /// Creates (or truncates) `path` and writes `header`. False and `error` on failure.
-  [[nodiscard]] bool open(const std::filesystem::path& path, std::string_view header,
-                          std::string& error);
+  /// Creates (or truncates) `path` and writes `header`; the error says why not.
+  [[nodiscard]] Result<void> open(const std::filesystem::path& path, std::string_view header);
   /// Opens the existing `path` to continue it (a resumed run): cut back to
-  /// its first `size` bytes, the rows after them taken back. False and
-  /// `error` (naming the file) when it is missing or shorter than `size`.
-  [[nodiscard]] bool openToContinue(const std::filesystem::path& path, std::uint64_t size,
-                                    std::string& error);
-  /// Writes one line (a newline is added). False and `error` on failure.
-  [[nodiscard]] bool writeLine(std::string_view line, std::string& error);
+  /// its first `size` bytes, the rows after them taken back. An error
+  /// (naming the file) when it is missing or shorter than `size`.
+  [[nodiscard]] Result<void> openToContinue(const std::filesystem::path& path, std::uint64_t size);
+  /// Writes one line (a newline is added); the error says why not.
+  [[nodiscard]] Result<void> writeLine(std::string_view line);
   /// Writes `rows`, lines each ending in a newline, all of them or none:
-  /// on failure the file is cut back to its length before the call. False
-  /// and `error` (naming the file and the system's reason) on failure.
-  [[nodiscard]] bool writeRows(std::string_view rows, std::string& error);
+  /// on failure the file is cut back to its length before the call, and
+  /// the error names the file and the system's reason.
+  [[nodiscard]] Result<void> writeRows(std::string_view rows);
   /// Bytes in the file: the header and the whole rows written.
   [[nodiscard]] std::uint64_t size() const { return m_size; }
   /// Cuts the file back to `size` bytes (≤ size(), the value size() had
   /// after some earlier write), taking back the rows written since.
   /// False when the system refuses.
   bool cutBack(std::uint64_t size);
-  /// Closes the file; false and `error` when it could not be closed cleanly.
-  [[nodiscard]] bool close(std::string& error);
+  /// Closes the file; an error when it could not be closed cleanly.
+  [[nodiscard]] Result<void> close();
 
  private:
   int m_fd = -1;
@@ -55,8 +55,8 @@ class CsvFile {
 
 /// Writes `text` to `path` through `path.tmp` and a rename, so that readers
 /// see the old file or the new one, never half of one; on failure the
-/// temporary is removed and `path` is left as it was.
-[[nodiscard]] bool writeFileAtomically(const std::filesystem::path& path, std::string_view text,
-                                       std::string& error);
+/// temporary is removed, `path` is left as it was and the error says why.
+[[nodiscard]] Result<void> writeFileAtomically(const std::filesystem::path& path,
+                                               std::string_view text);
 
 }  // namespace flotsam::cli

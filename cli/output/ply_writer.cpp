@@ -35,19 +35,17 @@ std::string word(std::string_view name) {
 
 }  // namespace
 
-bool writePlyPoints(const std::filesystem::path& path, std::span<const Vec3> points,
-                    std::span<const VtkPointData> data, std::span<const VtkFieldValue> fields,
-                    std::string& error) {
+Result<void> writePlyPoints(const std::filesystem::path& path, std::span<const Vec3> points,
+                            std::span<const VtkPointData> data,
+                            std::span<const VtkFieldValue> fields) {
   const std::size_t n = points.size();
   std::size_t vertexBytes = sizeof(Vec3);
   for (const VtkPointData& d : data) {
     const std::size_t count =
         std::visit([](const auto& values) { return values.size(); }, d.values);
-    if ((d.components != 1 && d.components != 3) || count != n * std::size_t(d.components)) {
-      error = "point data \"" + d.name + "\" has " + std::to_string(count) + " values for " +
-              std::to_string(n) + " points";
-      return false;
-    }
+    if ((d.components != 1 && d.components != 3) || count != n * std::size_t(d.components))
+      return fail("point data \"" + d.name + "\" has " + std::to_string(count) + " values for " +
+                  std::to_string(n) + " points");
     vertexBytes += std::visit([](const auto& v) { return v.size_bytes(); }, d.values) /
                    std::max<std::size_t>(n, 1);
   }
@@ -83,7 +81,7 @@ bool writePlyPoints(const std::filesystem::path& path, std::span<const Vec3> poi
       }
     }
   }
-  return writeFileAtomically(path, out, error);
+  return writeFileAtomically(path, out);
 }
 
 }  // namespace flotsam::cli

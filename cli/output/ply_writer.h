@@ -13,10 +13,11 @@ namespace flotsam::cli {
 /// becomes the property of its name, a vector array three (NAME_x, NAME_y,
 /// NAME_z); Reals as float (double in the double build), ids as uint.
 /// `fields` go into the header as `comment NAME VALUE` lines (PLY has no
-/// other place for them). False and `error` when a size disagrees or the
-/// file cannot be written.
-[[nodiscard]] bool writePlyPoints(const std::filesystem::path& path, std::span<const Vec3> points,
-                                  std::span<const VtkPointData> data,
-                                  std::span<const VtkFieldValue> fields, std::string& error);
+/// other place for them). An error when a size disagrees or the file
+/// cannot be written.
+[[nodiscard]] Result<void> writePlyPoints(const std::filesystem::path& path,
+                                          std::span<const Vec3> points,
+                                          std::span<const VtkPointData> data,
+                                          std::span<const VtkFieldValue> fields);
 
 }  // namespace flotsam::cli

@@ -129,16 +129,14 @@ std::vector<std::uint8_t> encodePng(int width, int height, std::span<const std::
   return png;
 }
 
-bool writePng(const std::filesystem::path& path, int width, int height,
-              std::span<const std::uint8_t> rgb, std::string& error) {
+Result<void> writePng(const std::filesystem::path& path, int width, int height,
+                      std::span<const std::uint8_t> rgb) {
   const std::vector<std::uint8_t> png = encodePng(width, height, rgb);
-  if (png.empty()) {
-    error = "cannot encode a " + std::to_string(width) + "x" + std::to_string(height) + " PNG";
-    return false;
-  }
+  if (png.empty())
+    return fail("cannot encode a " + std::to_string(width) + "x" + std::to_string(height) + " PNG");
   // Through a temporary and a rename: never a truncated frame under its name.
   return writeFileAtomically(
-      path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()), error);
+      path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 
 }  // namespace flotsam::cli

@@ -4,6 +4,8 @@
 /// PNG filter that makes it smallest (the usual minimum-sum-of-absolute-
 /// differences heuristic), the filtered rows deflated by zlib.
 
+#include <flotsam/result.h>
+
 #include <cstdint>
 #include <filesystem>
 #include <span>
@@ -19,8 +21,8 @@ namespace flotsam::cli {
                                                   std::span<const std::uint8_t> rgb);
 
 /// Encodes and writes a PNG to `path` (through `path.tmp` and a rename, so no
-/// truncated file is ever left under `path`). False and a message in `error` on failure.
-[[nodiscard]] bool writePng(const std::filesystem::path& path, int width, int height,
-                            std::span<const std::uint8_t> rgb, std::string& error);
+/// truncated file is ever left under `path`); the error says why not.
+[[nodiscard]] Result<void> writePng(const std::filesystem::path& path, int width, int height,
+                                    std::span<const std::uint8_t> rgb);
 
 }  // namespace flotsam::cli

@@ -89,24 +89,20 @@ class AppendedFile {
 
 }  // namespace
 
-bool writeVtuPoints(const std::filesystem::path& path, std::span<const Vec3> points,
-                    std::span<const VtkPointData> data, std::string& error,
-                    std::span<const VtkFieldValue> fields) {
+Result<void> writeVtuPoints(const std::filesystem::path& path, std::span<const Vec3> points,
+                            std::span<const VtkPointData> data,
+                            std::span<const VtkFieldValue> fields) {
   const std::size_t n = points.size();
   for (const VtkPointData& d : data) {
     const std::size_t count =
         std::visit([](const auto& values) { return values.size(); }, d.values);
-    if (d.components < 1 || count != n * std::size_t(d.components)) {
-      error = "point data \"" + d.name + "\" has " + std::to_string(count) + " values for " +
-              std::to_string(n) + " points";
-      return false;
-    }
+    if (d.components < 1 || count != n * std::size_t(d.components))
+      return fail("point data \"" + d.name + "\" has " + std::to_string(count) + " values for " +
+                  std::to_string(n) + " points");
   }
-  if (n > std::size_t(std::numeric_limits<std::int32_t>::max())) {
-    error = "cannot write " + path.string() + ": " + std::to_string(n) +
-            " points, more than a .vtu file's Int32 cell indices reach";
-    return false;
-  }
+  if (n > std::size_t(std::numeric_limits<std::int32_t>::max()))
+    return fail("cannot write " + path.string() + ": " + std::to_string(n) +
+                " points, more than a .vtu file's Int32 cell indices reach");
 
   AppendedFile f;
   std::string& xml = f.xml;
@@ -160,7 +156,7 @@ bool writeVtuPoints(const std::filesystem::path& path, std::span<const Vec3> poi
   xml += "      </Cells>\n";
 
   xml += "    </Piece>\n  </UnstructuredGrid>\n";
-  return writeFileAtomically(path, f.finish(), error);
+  return writeFileAtomically(path, f.finish());
 }
 
 namespace {
@@ -195,51 +191,43 @@ bool writeAllAt(int fd, std::string_view text, std::uint64_t offset) {
 
 }  // namespace
 
-bool PvdCollection::open(const std::filesystem::path& path, std::string& error) {
+Result<void> PvdCollection::open(const std::filesystem::path& path) {
   close();
   m_path = path;
   m_size = 0;
   errno = 0;
   m_fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-  if (m_fd < 0) {
-    error = "cannot create " + path.string() + ": " + std::strerror(errno);
-    return false;
-  }
+  if (m_fd < 0) return fail("cannot create " + path.string() + ": " + std::strerror(errno));
   std::string xml =
       "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"";
   xml += kByteOrder;
   xml += "\">\n  <Collection>\n";
   xml += kPvdTrailer;
-  if (!writeAllAt(m_fd, xml, 0)) {
-    error = "cannot write " + path.string() + ": " + std::strerror(errno);
-    return false;
-  }
+  if (!writeAllAt(m_fd, xml, 0))
+    return fail("cannot write " + path.string() + ": " + std::strerror(errno));
   m_size = xml.size();
-  return true;
+  return {};
 }
 
-bool PvdCollection::add(double time, std::string_view file, std::string& error) {
+Result<void> PvdCollection::add(double time, std::string_view file) {
   std::string xml = "    <DataSet timestep=\"";
   appendNumber(xml, time);
   xml += "\" group=\"\" part=\"0\" file=\"" + xmlEscape(file) + "\"/>\n";
   xml += kPvdTrailer;
-  if (m_fd < 0) {
-    error = "cannot write " + m_path.string() + ": the file is not open";
-    return false;
-  }
+  if (m_fd < 0) return fail("cannot write " + m_path.string() + ": the file is not open");
   // The new entry and the trailer replace the old trailer.
   const std::uint64_t at = m_size - kPvdTrailer.size();
   errno = 0;
   if (!writeAllAt(m_fd, xml, at)) {
-    error = "cannot write " + m_path.string() + ": " + std::strerror(errno);
+    std::string error = "cannot write " + m_path.string() + ": " + std::strerror(errno);
     // The old trailer's bytes were the file's before, so they can be written
     // again on a full disk; then the part of the entry past them goes.
     if (!writeAllAt(m_fd, kPvdTrailer, at) || ::ftruncate(m_fd, off_t(m_size)) != 0)
       error += " (and it could not be put back as it was)";
-    return false;
+    return fail(std::move(error));
   }
   m_size = at + xml.size();
-  return true;
+  return {};
 }
 
 }  // namespace flotsam::cli

@@ -9,6 +9,7 @@
 /// inline base64 and written at the speed of a copy).
 
 #include <flotsam/real.h>
+#include <flotsam/result.h>
 
 #include <cstdint>
 #include <cstdio>
@@ -40,12 +41,13 @@ struct VtkFieldValue {
 };
 
 /// Writes `points` (m), `data` and `fields` to `path` as a .vtu file with one
-/// vertex cell per point (through a temporary and a rename). False and a
-/// message in `error` when a size disagrees, there are 2^31 points or more
-/// (the cells' Int32 indices), or the file cannot be written.
-[[nodiscard]] bool writeVtuPoints(const std::filesystem::path& path, std::span<const Vec3> points,
-                                  std::span<const VtkPointData> data, std::string& error,
-                                  std::span<const VtkFieldValue> fields = {});
+/// vertex cell per point (through a temporary and a rename). An error when
+/// a size disagrees, there are 2^31 points or more (the cells' Int32
+/// indices), or the file cannot be written.
+[[nodiscard]] Result<void> writeVtuPoints(const std::filesystem::path& path,
+                                          std::span<const Vec3> points,
+                                          std::span<const VtkPointData> data,
+                                          std::span<const VtkFieldValue> fields = {});
 
 /// A .pvd collection: the list of frames with their times. The file is valid
 /// after every add(): each entry is written over the closing tags, which are
@@ -60,12 +62,12 @@ class PvdCollection {
   PvdCollection(const PvdCollection&) = delete;
   PvdCollection& operator=(const PvdCollection&) = delete;
 
-  /// Creates (or truncates) the collection at `path`, empty. False and `error` on failure.
-  [[nodiscard]] bool open(const std::filesystem::path& path, std::string& error);
+  /// Creates (or truncates) the collection at `path`, empty; the error says why not.
+  [[nodiscard]] Result<void> open(const std::filesystem::path& path);
   /// Adds a frame: `file` relative to the collection's folder, at `time` s.
-  /// False and `error` on failure, and the collection is put back as it was
-  /// (the frames added before, closed by its trailer).
-  [[nodiscard]] bool add(double time, std::string_view file, std::string& error);
+  /// On failure, an error, and the collection is put back as it was (the
+  /// frames added before, closed by its trailer).
+  [[nodiscard]] Result<void> add(double time, std::string_view file);
   /// Closes the file.
   void close();
 

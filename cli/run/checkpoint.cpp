@@ -19,8 +19,8 @@ std::string buildId() {
 }
 }  // namespace
 
-bool writeCheckpoint(const std::filesystem::path& dir, std::uint64_t sceneFingerprint,
-                     const CheckpointPlace& place, const SceneWorld& world, std::string& error) {
+Result<void> writeCheckpoint(const std::filesystem::path& dir, std::uint64_t sceneFingerprint,
+                             const CheckpointPlace& place, const SceneWorld& world) {
   SnapshotWriter w;
   w.putString(buildId());
   w.put(sceneFingerprint);
@@ -41,20 +41,16 @@ bool writeCheckpoint(const std::filesystem::path& dir, std::uint64_t sceneFinger
     w.putBlob(world.world->save());
   }
   std::string why;
-  if (!writeSnapshotFile(dir / kCheckpointFile, w.seal(kCheckpointKind, 0), &why)) {
-    error = "cannot write the checkpoint: " + why;
-    return false;
-  }
-  return true;
+  if (!writeSnapshotFile(dir / kCheckpointFile, w.seal(kCheckpointKind, 0), &why))
+    return fail("cannot write the checkpoint: " + why);
+  return {};
 }
 
-std::optional<CheckpointPlace> resumeCheckpoint(const std::filesystem::path& dir,
-                                                std::uint64_t sceneFingerprint, SceneWorld& world,
-                                                std::string& error) {
+Result<CheckpointPlace> resumeCheckpoint(const std::filesystem::path& dir,
+                                         std::uint64_t sceneFingerprint, SceneWorld& world) {
   const std::filesystem::path path = dir / kCheckpointFile;
-  const auto refuse = [&](const std::string& why) -> std::optional<CheckpointPlace> {
-    error = path.string() + ": " + why;
-    return std::nullopt;
+  const auto refuse = [&](const std::string& why) -> Result<CheckpointPlace> {
+    return fail(path.string() + ": " + why);
   };
   std::error_code ec;
   if (!std::filesystem::exists(path, ec))

@@ -6,6 +6,7 @@
 // FluidWorld::save, and saveBulletState with the contact cache).
 
 #include <flotsam/cli/world_builder.h>
+#include <flotsam/result.h>
 #include <flotsam/snapshot.h>
 
 #include "run/run_outputs.h"
@@ -31,18 +32,17 @@ struct CheckpointPlace {
 };
 
 /// Writes `dir`/checkpoint.bin (through a temporary and a rename) for the
-/// run of `sceneFingerprint` at `place`, with the state of `world`. False
-/// and `error` when it cannot be written.
-[[nodiscard]] bool writeCheckpoint(const std::filesystem::path& dir, std::uint64_t sceneFingerprint,
-                                   const CheckpointPlace& place, const SceneWorld& world,
-                                   std::string& error);
+/// run of `sceneFingerprint` at `place`, with the state of `world`. An
+/// error when it cannot be written.
+[[nodiscard]] Result<void> writeCheckpoint(const std::filesystem::path& dir,
+                                           std::uint64_t sceneFingerprint,
+                                           const CheckpointPlace& place, const SceneWorld& world);
 
 /// Reads `dir`/checkpoint.bin and restores `world` from it; the place it was
-/// written at, or nullopt and `error` (naming the file and the reason: none
-/// there, another build, scene or precision, corrupt, another world).
-[[nodiscard]] std::optional<CheckpointPlace> resumeCheckpoint(const std::filesystem::path& dir,
-                                                              std::uint64_t sceneFingerprint,
-                                                              SceneWorld& world,
-                                                              std::string& error);
+/// written at, or an error naming the file and the reason (none there,
+/// another build, scene or precision, corrupt, another world).
+[[nodiscard]] Result<CheckpointPlace> resumeCheckpoint(const std::filesystem::path& dir,
+                                                       std::uint64_t sceneFingerprint,
+                                                       SceneWorld& world);
 
 }  // namespace flotsam::cli

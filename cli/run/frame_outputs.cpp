@@ -105,8 +105,7 @@ std::size_t RunOutputs::countSamples(bool statics) const {
   return samples;
 }
 
-bool RunOutputs::writeBoundarySets(const std::filesystem::path& path, bool statics,
-                                   std::string& error) const {
+Result<void> RunOutputs::writeBoundarySets(const std::filesystem::path& path, bool statics) const {
   const FluidWorld& world = *m_world.world;
   // The sets in one file, with the scene's index of the body each sample
   // belongs to (-1: the container's walls).
@@ -120,46 +119,47 @@ bool RunOutputs::writeBoundarySets(const std::filesystem::path& path, bool stati
     body.insert(body.end(), p.size(), s < firstBody ? Real(-1) : Real(s - firstBody));
   }
   const VtkPointData data[] = {{"body", 1, std::span<const Real>(body)}};
-  return writeVtuPoints(path, points, data, error);
+  return writeVtuPoints(path, points, data);
 }
 
-bool RunOutputs::writeVtkFrame(std::uint64_t index, double time, std::string& error) {
+Result<void> RunOutputs::writeVtkFrame(std::uint64_t index, double time) {
   const FluidWorld& world = *m_world.world;
   // Static samples never move: written once, with the first frame. Neither
   // boundary.vtu nor bodies_NNNNN.vtu is written when it would hold no
   // points (no walls, no moving bodies): there is nothing to show, and
   // meshio 5 cannot read a VTU of no points (README, "Frames").
   if (!m_boundaryWritten) {
-    if (countSamples(true) > 0 && !writeBoundarySets(m_frames / "boundary.vtu", true, error))
-      return false;
+    if (countSamples(true) > 0)
+      if (auto r = writeBoundarySets(m_frames / "boundary.vtu", true); !r) return r;
     m_boundaryWritten = true;
   }
   const FluidFrameData frame = fluidFrameData(world, time, m_scene.simulation.particleRadius);
   const std::string fluidFile = frameName("fluid", index, "vtu");
-  if (!writeVtuPoints(m_frames / fluidFile, world.positions(), frame.points, error, frame.fields))
-    return false;
-  if (!m_fluidPvd.add(time, fluidFile, error)) return false;
+  if (auto r = writeVtuPoints(m_frames / fluidFile, world.positions(), frame.points, frame.fields);
+      !r)
+    return r;
+  if (auto r = m_fluidPvd.add(time, fluidFile); !r) return r;
 
-  if (countSamples(false) == 0) return true;  // bodies.pvd stays an empty collection
+  if (countSamples(false) == 0) return {};  // bodies.pvd stays an empty collection
   const std::string bodiesFile = frameName("bodies", index, "vtu");
-  if (!writeBoundarySets(m_frames / bodiesFile, false, error)) return false;
-  return m_bodiesPvd.add(time, bodiesFile, error);
+  if (auto r = writeBoundarySets(m_frames / bodiesFile, false); !r) return r;
+  return m_bodiesPvd.add(time, bodiesFile);
 }
 
-bool RunOutputs::writePlyFrame(std::uint64_t index, double time, std::string& error) {
+Result<void> RunOutputs::writePlyFrame(std::uint64_t index, double time) {
   const FluidWorld& world = *m_world.world;
   const FluidFrameData frame = fluidFrameData(world, time, m_scene.simulation.particleRadius);
   return writePlyPoints(m_frames / frameName("fluid", index, "ply"), world.positions(),
-                        frame.points, frame.fields, error);
+                        frame.points, frame.fields);
 }
 
-bool RunOutputs::writeSurfaceFrame(std::uint64_t index, double time, std::string& error) {
+Result<void> RunOutputs::writeSurfaceFrame(std::uint64_t index, double time) {
   const FluidWorld& world = *m_world.world;
-  if (!reconstructSurface(world.positions(), m_scene.simulation.particleRadius,
-                          m_options.surfaceSettings, m_water, error))
-    return false;
+  const Result<TriangleMesh> water = reconstructSurface(
+      world.positions(), m_scene.simulation.particleRadius, m_options.surfaceSettings);
+  if (!water) return fail(water.error());
   std::vector<TriangleMesh> bodies;
-  std::vector<NamedMesh> meshes = {{"water", &m_water}};
+  std::vector<NamedMesh> meshes = {{"water", &*water}};
   if (m_world.bodies) {
     const SceneBodies& b = *m_world.bodies;
     bodies.reserve(b.size());
@@ -169,15 +169,15 @@ bool RunOutputs::writeSurfaceFrame(std::uint64_t index, double time, std::string
     for (std::size_t i = 0; i < b.size(); ++i) meshes.push_back({b.name(i), &bodies[i]});
   }
   const std::string name = frameName("surface", index, "obj");
-  if (!writeObj(m_frames / name, meshes, error)) return false;
+  if (auto r = writeObj(m_frames / name, meshes); !r) return r;
   // The series lists the frame once it is whole; a failed write leaves it as it was.
   m_surfaceSeries.push_back({name, time});
-  if (writeFileSeries(m_frames / "surface.obj.series", m_surfaceSeries, error)) return true;
-  m_surfaceSeries.pop_back();
-  return false;
+  Result<void> series = writeFileSeries(m_frames / "surface.obj.series", m_surfaceSeries);
+  if (!series) m_surfaceSeries.pop_back();
+  return series;
 }
 
-bool RunOutputs::writePngFrame(std::uint64_t index, double time, std::string& error) {
+Result<void> RunOutputs::writePngFrame(std::uint64_t index, double time) {
   const FluidWorld& world = *m_world.world;
   PreviewRenderer& r = *m_renderer;
   r.clear();
@@ -192,8 +192,7 @@ bool RunOutputs::writePngFrame(std::uint64_t index, double time, std::string& er
   r.drawFluid(world.positions(), world.velocities());
   r.drawTimeBar(time / m_scene.simulation.duration);
   r.drawCaptions(m_scene.name, time);
-  return writePng(m_frames / frameName("frame", index, "png"), r.width(), r.height(), r.rgb(),
-                  error);
+  return writePng(m_frames / frameName("frame", index, "png"), r.width(), r.height(), r.rgb());
 }
 
 }  // namespace flotsam::cli

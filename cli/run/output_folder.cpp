@@ -45,33 +45,28 @@ bool isFileOrTemporary(std::string_view name, std::string_view file) {
 
 }  // namespace
 
-bool RunOutputs::lockFolder(std::string& error) {
+Result<void> RunOutputs::lockFolder() {
   const fs::path path = m_options.outDir / kLockFile;
   errno = 0;
   m_lock = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
-  if (m_lock < 0) {
-    error = "cannot create the lock file " + path.string() + ": " + std::strerror(errno);
-    return false;
-  }
+  if (m_lock < 0)
+    return fail("cannot create the lock file " + path.string() + ": " + std::strerror(errno));
   while (::flock(m_lock, LOCK_EX | LOCK_NB) != 0) {
     if (errno == EINTR) continue;
-    if (errno != EWOULDBLOCK) {
-      error = "cannot lock the output folder " + m_options.outDir.string() + ": " +
-              std::strerror(errno);
-      return false;
-    }
+    if (errno != EWOULDBLOCK)
+      return fail("cannot lock the output folder " + m_options.outDir.string() + ": " +
+                  std::strerror(errno));
     // Who holds it, when the holder wrote its process id.
     char buf[32] = {};
     const ssize_t n = ::pread(m_lock, buf, sizeof buf - 1, 0);
     const std::string pid = n > 0 ? std::string(buf, std::size_t(n)) : std::string();
-    error = "the output folder " + m_options.outDir.string() + " is in use by another run" +
-            (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos
-                 ? std::string()
-                 : " (process " + pid + ")") +
-            ": wait for it to end or give this run another --out";
     ::close(m_lock);
     m_lock = -1;
-    return false;
+    return fail("the output folder " + m_options.outDir.string() + " is in use by another run" +
+                (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos
+                     ? std::string()
+                     : " (process " + pid + ")") +
+                ": wait for it to end or give this run another --out");
   }
   // The holder's process id, for the message of a run that is refused
   // (failing to record it costs only that).
@@ -79,12 +74,12 @@ bool RunOutputs::lockFolder(std::string& error) {
   const bool recorded = ::ftruncate(m_lock, 0) == 0 &&
                         ::pwrite(m_lock, pid.data(), pid.size(), 0) == ssize_t(pid.size());
   static_cast<void>(recorded);
-  return true;
+  return {};
 }
 
-bool RunOutputs::removeStaleFrames(std::string& error, std::optional<std::uint64_t> keepUpTo) {
+Result<void> RunOutputs::removeStaleFrames(std::optional<std::uint64_t> keepUpTo) {
   std::error_code ec;
-  if (!fs::is_directory(m_frames, ec)) return true;
+  if (!fs::is_directory(m_frames, ec)) return {};
   // A frame file's index: the digits between the stem's '_' and the '.'.
   const auto index = [](const std::string& name) {
     const std::size_t a = name.find('_'), b = name.find('.');
@@ -112,47 +107,34 @@ bool RunOutputs::removeStaleFrames(std::string& error, std::optional<std::uint64
                          (frame("surface", "obj") || isFileOrTemporary(name, "surface.obj.series"));
     if (vtk || png || ply || surface) stale.push_back(e.path());
   }
-  if (ec) {
-    error = "cannot list " + m_frames.string() + ": " + ec.message();
-    return false;
-  }
+  if (ec) return fail("cannot list " + m_frames.string() + ": " + ec.message());
   for (const fs::path& p : stale) {
     fs::remove(p, ec);
-    if (ec) {
-      error = "cannot remove the earlier run's " + p.string() + ": " + ec.message();
-      return false;
-    }
+    if (ec) return fail("cannot remove the earlier run's " + p.string() + ": " + ec.message());
   }
-  return true;
+  return {};
 }
 
-bool RunOutputs::prepareFolder(std::string& error) {
+Result<void> RunOutputs::prepareFolder() {
   const fs::path& dir = m_options.outDir;
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir)) {
-    error = "cannot create the output folder " + dir.string() + ": " +
-            (ec ? ec.message() : std::string("a file of that name is in the way"));
-    return false;
-  }
+  if (ec || !fs::is_directory(dir))
+    return fail("cannot create the output folder " + dir.string() + ": " +
+                (ec ? ec.message() : std::string("a file of that name is in the way")));
   // Before any file of the folder is touched: a second run must leave the first's alone.
-  if (!lockFolder(error)) return false;
+  if (auto r = lockFolder(); !r) return r;
   if (m_options.vtk || m_options.png || m_options.ply || m_options.surface) {
     fs::create_directories(m_frames, ec);
-    if (ec || !fs::is_directory(m_frames)) {
-      error = "cannot create the frames folder " + m_frames.string() + ": " +
-              (ec ? ec.message() : std::string("a file of that name is in the way"));
-      return false;
-    }
+    if (ec || !fs::is_directory(m_frames))
+      return fail("cannot create the frames folder " + m_frames.string() + ": " +
+                  (ec ? ec.message() : std::string("a file of that name is in the way")));
   }
   for (const char* name : {"summary.json", "summary.json.tmp"}) {
     fs::remove(dir / name, ec);
-    if (ec) {
-      error = "cannot replace " + (dir / name).string() + ": " + ec.message();
-      return false;
-    }
+    if (ec) return fail("cannot replace " + (dir / name).string() + ": " + ec.message());
   }
-  return true;
+  return {};
 }
 
 }  // namespace flotsam::cli

@@ -57,22 +57,23 @@ RunOutputs::~RunOutputs() {
   if (m_lock >= 0) ::close(m_lock);  // releases the flock
 }
 
-bool RunOutputs::open(std::string& error) {
+Result<void> RunOutputs::open() {
   const fs::path& dir = m_options.outDir;
-  if (!prepareFolder(error)) return false;
-  if (!removeStaleFrames(error)) return false;
-  if (m_options.html && !openViewer(error)) return false;
-  if (!m_fluidCsv.open(dir / "fluid.csv", kFluidCsvHeader, error)) return false;
-  if (!m_bodiesCsv.open(dir / "bodies.csv", kBodiesCsvHeader, error)) return false;
-  if (!m_scene.probes.empty() &&
-      !m_probesCsv.open(dir / "probes.csv", probesCsvHeader(m_scene.probes), error))
-    return false;
+  if (auto r = prepareFolder(); !r) return r;
+  if (auto r = removeStaleFrames(); !r) return r;
+  if (m_options.html)
+    if (auto r = openViewer(); !r) return r;
+  if (auto r = m_fluidCsv.open(dir / "fluid.csv", kFluidCsvHeader); !r) return r;
+  if (auto r = m_bodiesCsv.open(dir / "bodies.csv", kBodiesCsvHeader); !r) return r;
+  if (!m_scene.probes.empty())
+    if (auto r = m_probesCsv.open(dir / "probes.csv", probesCsvHeader(m_scene.probes)); !r)
+      return r;
   if (m_options.vtk) {
-    if (!m_fluidPvd.open(m_frames / "fluid.pvd", error)) return false;
-    if (!m_bodiesPvd.open(m_frames / "bodies.pvd", error)) return false;
+    if (auto r = m_fluidPvd.open(m_frames / "fluid.pvd"); !r) return r;
+    if (auto r = m_bodiesPvd.open(m_frames / "bodies.pvd"); !r) return r;
   }
   openRenderer();
-  return true;
+  return {};
 }
 
 std::vector<RunOutputs::CsvSize> RunOutputs::csvSizes() const {
@@ -82,8 +83,8 @@ std::vector<RunOutputs::CsvSize> RunOutputs::csvSizes() const {
   return sizes;
 }
 
-bool RunOutputs::resume(const std::vector<CsvSize>& sizes, std::uint64_t lastFrame,
-                        const std::function<double(std::uint64_t)>& frameTime, std::string& error) {
+Result<void> RunOutputs::resume(const std::vector<CsvSize>& sizes, std::uint64_t lastFrame,
+                                const std::function<double(std::uint64_t)>& frameTime) {
   const fs::path& dir = m_options.outDir;
   const auto sizeOf = [&](const std::string& name) -> std::optional<std::uint64_t> {
     for (const CsvSize& c : sizes)
@@ -91,32 +92,29 @@ bool RunOutputs::resume(const std::vector<CsvSize>& sizes, std::uint64_t lastFra
     return std::nullopt;
   };
   const auto fluidSize = sizeOf("fluid.csv"), bodiesSize = sizeOf("bodies.csv");
-  if (!fluidSize || !bodiesSize) {
-    error = (dir / "checkpoint.bin").string() + ": holds no size for fluid.csv or bodies.csv";
-    return false;
-  }
-  if (!prepareFolder(error)) return false;
-  if (!m_fluidCsv.openToContinue(dir / "fluid.csv", *fluidSize, error)) return false;
-  if (!m_bodiesCsv.openToContinue(dir / "bodies.csv", *bodiesSize, error)) return false;
+  if (!fluidSize || !bodiesSize)
+    return fail((dir / "checkpoint.bin").string() + ": holds no size for fluid.csv or bodies.csv");
+  if (auto r = prepareFolder(); !r) return r;
+  if (auto r = m_fluidCsv.openToContinue(dir / "fluid.csv", *fluidSize); !r) return r;
+  if (auto r = m_bodiesCsv.openToContinue(dir / "bodies.csv", *bodiesSize); !r) return r;
   if (!m_scene.probes.empty()) {
     const auto probesSize = sizeOf("probes.csv");
-    if (!probesSize) {
-      error = (dir / "checkpoint.bin").string() + ": holds no size for probes.csv";
-      return false;
-    }
-    if (!m_probesCsv.openToContinue(dir / "probes.csv", *probesSize, error)) return false;
+    if (!probesSize)
+      return fail((dir / "checkpoint.bin").string() + ": holds no size for probes.csv");
+    if (auto r = m_probesCsv.openToContinue(dir / "probes.csv", *probesSize); !r) return r;
   }
-  if (!removeStaleFrames(error, lastFrame)) return false;
+  if (auto r = removeStaleFrames(lastFrame); !r) return r;
   if (m_options.vtk) {
-    if (!m_fluidPvd.open(m_frames / "fluid.pvd", error)) return false;
-    if (!m_bodiesPvd.open(m_frames / "bodies.pvd", error)) return false;
+    if (auto r = m_fluidPvd.open(m_frames / "fluid.pvd"); !r) return r;
+    if (auto r = m_bodiesPvd.open(m_frames / "bodies.pvd"); !r) return r;
     std::error_code ec;
     m_boundaryWritten = fs::exists(m_frames / "boundary.vtu", ec);
     for (std::uint64_t k = 0; k <= lastFrame; ++k)
       for (auto [stem, pvd] :
            {std::pair{"fluid", &m_fluidPvd}, std::pair{"bodies", &m_bodiesPvd}}) {
         const std::string file = frameName(stem, k, "vtu");
-        if (fs::exists(m_frames / file, ec) && !pvd->add(frameTime(k), file, error)) return false;
+        if (fs::exists(m_frames / file, ec))
+          if (auto r = pvd->add(frameTime(k), file); !r) return r;
       }
   }
   if (m_options.surface) {
@@ -124,36 +122,46 @@ bool RunOutputs::resume(const std::vector<CsvSize>& sizes, std::uint64_t lastFra
     for (std::uint64_t k = 0; k <= lastFrame; ++k)
       if (const std::string file = frameName("surface", k, "obj"); fs::exists(m_frames / file, ec))
         m_surfaceSeries.push_back({file, frameTime(k)});
-    if (!writeFileSeries(m_frames / "surface.obj.series", m_surfaceSeries, error)) return false;
+    if (auto r = writeFileSeries(m_frames / "surface.obj.series", m_surfaceSeries); !r) return r;
   }
   openRenderer();
-  return true;
+  return {};
 }
 
-bool RunOutputs::writeFrame(std::uint64_t index, const FluidRow& row, std::string& error) {
+Result<void> RunOutputs::writeFrame(std::uint64_t index, const FluidRow& row) {
   // A frame that fails part-way is taken back from both CSV files, so that
   // they end at the same frame.
   const std::uint64_t fluidSize = m_fluidCsv.size(), bodiesSize = m_bodiesCsv.size(),
                       probesSize = m_probesCsv.size();
-  const bool written =
-      m_fluidCsv.writeLine(formatFluidRow(row), error) &&
-      (!m_world.bodies || writeBodyRows(row.time, error)) &&
-      (m_scene.probes.empty() ||
-       m_probesCsv.writeLine(formatProbesRow(row.time, probeValues(row.time)), error)) &&
-      (!m_options.vtk || writeVtkFrame(index, row.time, error)) &&
-      (!m_options.ply || writePlyFrame(index, row.time, error)) &&
-      (!m_options.surface || writeSurfaceFrame(index, row.time, error)) &&
-      (!m_options.png || writePngFrame(index, row.time, error));
+  const Result<void> written = [&]() -> Result<void> {
+    if (auto r = m_fluidCsv.writeLine(formatFluidRow(row)); !r) return r;
+    if (m_world.bodies)
+      if (auto r = writeBodyRows(row.time); !r) return r;
+    if (!m_scene.probes.empty())
+      if (auto r = m_probesCsv.writeLine(formatProbesRow(row.time, probeValues(row.time))); !r)
+        return r;
+    if (m_options.vtk)
+      if (auto r = writeVtkFrame(index, row.time); !r) return r;
+    if (m_options.ply)
+      if (auto r = writePlyFrame(index, row.time); !r) return r;
+    if (m_options.surface)
+      if (auto r = writeSurfaceFrame(index, row.time); !r) return r;
+    if (m_options.png)
+      if (auto r = writePngFrame(index, row.time); !r) return r;
+    return {};
+  }();
   if (written && m_viewer) recordViewerFrame(index, row.time);
   if (!written) {
+    std::string error = written.error();
     const bool fluidBack = m_fluidCsv.size() == fluidSize || m_fluidCsv.cutBack(fluidSize);
     const bool bodiesBack = m_bodiesCsv.size() == bodiesSize || m_bodiesCsv.cutBack(bodiesSize);
     const bool probesBack = m_scene.probes.empty() || m_probesCsv.size() == probesSize ||
                             m_probesCsv.cutBack(probesSize);
     if (!fluidBack || !bodiesBack || !probesBack)
       error += " (and frame " + std::to_string(index) + "'s rows could not be taken back)";
+    return fail(std::move(error));
   }
-  return written;
+  return {};
 }
 
 void RunOutputs::bodyRowValues(std::size_t i, double (&values)[19]) const {
@@ -272,7 +280,7 @@ const std::vector<double>& RunOutputs::probeValues(double time) const {
   return m_probeValues;
 }
 
-bool RunOutputs::writeBodyRows(double time, std::string& error) {
+Result<void> RunOutputs::writeBodyRows(double time) {
   SceneBodies& bodies = *m_world.bodies;
   // All rows of the frame in one write: a run killed between frames leaves
   // whole frames, and a failed write takes back all of the frame's rows.
@@ -289,14 +297,14 @@ bool RunOutputs::writeBodyRows(double time, std::string& error) {
     }
     rows += '\n';
   }
-  if (!m_bodiesCsv.writeRows(rows, error)) return false;
+  if (auto r = m_bodiesCsv.writeRows(rows); !r) return r;
   // Forces and torques are averages over the interval that ends at this frame.
   bodies.coupling().resetAverages();
-  return true;
+  return {};
 }
 
-bool RunOutputs::writeSummary(const RunResult& result, const std::optional<DivergedAt>& stopped,
-                              std::string& error) {
+Result<void> RunOutputs::writeSummary(const RunResult& result,
+                                      const std::optional<DivergedAt>& stopped) {
   const RunSummary& s = result.summary;
   const SimulationSettings& sim = m_scene.simulation;
   nlohmann::ordered_json j;
@@ -350,22 +358,21 @@ bool RunOutputs::writeSummary(const RunResult& result, const std::optional<Diver
   // No NaN or inf in summary.json either: JSON has none, and the library
   // would write null where a script expects a number.
   for (const auto& [key, value] : j.items())
-    if (value.is_number_float() && !std::isfinite(value.get<double>())) {
-      error =
-          "summary.json's " + key + " is " + formatNumber(value.get<double>()) + ": not written";
-      return false;
-    }
+    if (value.is_number_float() && !std::isfinite(value.get<double>()))
+      return fail("summary.json's " + key + " is " + formatNumber(value.get<double>()) +
+                  ": not written");
   // The dump must not throw on a name with bytes that are not UTF-8.
   const std::string text = j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
-  return writeFileAtomically(m_options.outDir / "summary.json", text, error);
+  return writeFileAtomically(m_options.outDir / "summary.json", text);
 }
 
-bool RunOutputs::close(std::string& error) {
+Result<void> RunOutputs::close() {
   m_fluidPvd.close();
   m_bodiesPvd.close();
-  const bool fluidOk = m_fluidCsv.close(error);
-  const bool bodiesOk = m_bodiesCsv.close(error);
-  return fluidOk && bodiesOk;
+  const Result<void> fluid = m_fluidCsv.close();
+  Result<void> bodies = m_bodiesCsv.close();
+  // Both are closed; the later failure is the one told, as it always was.
+  return !bodies ? bodies : fluid;
 }
 
 }  // namespace flotsam::cli

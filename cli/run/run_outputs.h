@@ -45,9 +45,9 @@ class RunOutputs {
   /// its files is touched). Then removes what an earlier run left of the
   /// outputs this run writes — summary.json (so a run that dies leaves none
   /// that looks current) and, under frames/, the kinds of frame asked for —
-  /// and starts fluid.csv, bodies.csv and the .pvd collections. False and
-  /// `error` when any of it fails.
-  [[nodiscard]] bool open(std::string& error);
+  /// and starts fluid.csv, bodies.csv and the .pvd collections. An error
+  /// when any of it fails.
+  [[nodiscard]] Result<void> open();
 
   /// A CSV file's name in the folder and its size in bytes.
   struct CsvSize {
@@ -62,11 +62,10 @@ class RunOutputs {
   /// the CSV files are cut back to `sizes` and continued; frames up to
   /// `lastFrame` stay, later ones of the kinds asked for are removed, and
   /// the .pvd collections list the frames up to it that are there, at
-  /// `frameTime(k)`. False and `error` (naming the file) when a CSV file
-  /// is missing or shorter than `sizes` says.
-  [[nodiscard]] bool resume(const std::vector<CsvSize>& sizes, std::uint64_t lastFrame,
-                            const std::function<double(std::uint64_t)>& frameTime,
-                            std::string& error);
+  /// `frameTime(k)`. An error (naming the file) when a CSV file is missing
+  /// or shorter than `sizes` says.
+  [[nodiscard]] Result<void> resume(const std::vector<CsvSize>& sizes, std::uint64_t lastFrame,
+                                    const std::function<double(std::uint64_t)>& frameTime);
 
   /// The first value of frame `row` (its fluid.csv row, its bodies.csv rows
   /// and, when asked for, its VTK point data) that is NaN or infinite,
@@ -75,35 +74,35 @@ class RunOutputs {
   [[nodiscard]] std::string findNonFinite(const FluidRow& row) const;
 
   /// Writes frame `index` at `row.time`: its fluid.csv row, and the VTK and
-  /// PNG frames when asked for. False and `error` on failure.
-  [[nodiscard]] bool writeFrame(std::uint64_t index, const FluidRow& row, std::string& error);
+  /// PNG frames when asked for; the error says why not.
+  [[nodiscard]] Result<void> writeFrame(std::uint64_t index, const FluidRow& row);
 
-  /// Writes view.html when asked for (--html): the frames recorded so far.
-  /// False and `error` on failure.
-  [[nodiscard]] bool writeViewer(std::string& error);
+  /// Writes view.html when asked for (--html): the frames recorded so far;
+  /// the error says why not.
+  [[nodiscard]] Result<void> writeViewer();
 
   /// Writes summary.json (through a temporary and a rename); `stopped` says
   /// where a diverged or interrupted run stopped.
-  [[nodiscard]] bool writeSummary(const RunResult& result, const std::optional<DivergedAt>& stopped,
-                                  std::string& error);
+  [[nodiscard]] Result<void> writeSummary(const RunResult& result,
+                                          const std::optional<DivergedAt>& stopped);
 
-  /// Closes the files; false and `error` when the last bytes could not be written.
-  [[nodiscard]] bool close(std::string& error);
+  /// Closes the files; an error when the last bytes could not be written.
+  [[nodiscard]] Result<void> close();
 
  private:
   // The 19 numbers of body i's bodies.csv row after its time and name.
   void bodyRowValues(std::size_t i, double (&values)[19]) const;
-  [[nodiscard]] bool lockFolder(std::string& error);
+  [[nodiscard]] Result<void> lockFolder();
   // Frames of the kinds asked for (and, with VTK, boundary.vtu and the
   // collections) left by an earlier run; with `keepUpTo`, frames up to that
   // index stay (a resumed run's own), and boundary.vtu too.
-  [[nodiscard]] bool removeStaleFrames(std::string& error,
-                                       std::optional<std::uint64_t> keepUpTo = std::nullopt);
+  [[nodiscard]] Result<void> removeStaleFrames(
+      std::optional<std::uint64_t> keepUpTo = std::nullopt);
   // Creates the output folders and takes the lock; removes summary.json.
-  [[nodiscard]] bool prepareFolder(std::string& error);
+  [[nodiscard]] Result<void> prepareFolder();
   // The PNG renderer, with --png.
   void openRenderer();
-  [[nodiscard]] bool writeBodyRows(double time, std::string& error);
+  [[nodiscard]] Result<void> writeBodyRows(double time);
   // The values of probes.csv's row now, after its time (probes' order, a
   // velocity probe's three), cached for the frame at `time`.
   [[nodiscard]] const std::vector<double>& probeValues(double time) const;
@@ -112,13 +111,13 @@ class RunOutputs {
   // Boundary samples in the static sets, or in the moving ones.
   [[nodiscard]] std::size_t countSamples(bool statics) const;
   // The static sets (boundary.vtu) or the moving ones (bodies_NNNNN.vtu) into `path`.
-  [[nodiscard]] bool writeBoundarySets(const std::filesystem::path& path, bool statics,
-                                       std::string& error) const;
-  [[nodiscard]] bool writeVtkFrame(std::uint64_t index, double time, std::string& error);
-  [[nodiscard]] bool writePlyFrame(std::uint64_t index, double time, std::string& error);
-  [[nodiscard]] bool writeSurfaceFrame(std::uint64_t index, double time, std::string& error);
-  [[nodiscard]] bool writePngFrame(std::uint64_t index, double time, std::string& error);
-  [[nodiscard]] bool openViewer(std::string& error);
+  [[nodiscard]] Result<void> writeBoundarySets(const std::filesystem::path& path,
+                                               bool statics) const;
+  [[nodiscard]] Result<void> writeVtkFrame(std::uint64_t index, double time);
+  [[nodiscard]] Result<void> writePlyFrame(std::uint64_t index, double time);
+  [[nodiscard]] Result<void> writeSurfaceFrame(std::uint64_t index, double time);
+  [[nodiscard]] Result<void> writePngFrame(std::uint64_t index, double time);
+  [[nodiscard]] Result<void> openViewer();
   void recordViewerFrame(std::uint64_t index, double time);
 
   const Scene& m_scene;
@@ -134,7 +133,6 @@ class RunOutputs {
   PvdCollection m_fluidPvd;
   PvdCollection m_bodiesPvd;
   bool m_boundaryWritten = false;           // boundary.vtu, with the first VTK frame
-  TriangleMesh m_water;                     // the last surface, its storage kept between frames
   std::vector<SeriesFile> m_surfaceSeries;  // surface.obj.series: the OBJ frames and their times
   std::unique_ptr<PreviewRenderer> m_renderer;
   std::unique_ptr<ViewerRecorder> m_viewer;

@@ -98,7 +98,6 @@ class SceneRun {
   FluidWorld* m_fluid = nullptr;
   std::uint64_t m_fingerprint = 0;
   std::optional<RunOutputs> m_outputs;
-  std::string m_error;
   FluidRow m_row;
   // The watch's bounds come from the scene's start, also in a resumed run.
   std::optional<BodyWatch> m_watch;
@@ -160,10 +159,11 @@ bool SceneRun::frameIsFinite(std::uint64_t k) {
 // start, and it is read once), the world, and the refusals that need it.
 bool SceneRun::buildWorld() {
   if (m_options.html) {
-    std::string problem;
-    if (!readThreeJs(m_options.threeJs, m_threeJs, problem))
+    Result<std::string> threeJs = readThreeJs(m_options.threeJs);
+    if (!threeJs)
       return refuse(RunStatus::BadInput,
-                    "--html: three.js " + m_options.threeJs.string() + ": " + problem);
+                    "--html: three.js " + m_options.threeJs.string() + ": " + threeJs.error());
+    m_threeJs = std::move(*threeJs);
   }
   SceneWorldResult built =
       buildSceneWorld(m_scene, m_threads, [this](const StepStats& s) { onFluidStep(s); });
@@ -189,8 +189,8 @@ bool SceneRun::openOutputs() {
   if (m_world->bodies) m_watch = watchBodies(m_scene, *m_world->bodies);
   if (m_options.resume) {
     if (!resumeFromCheckpoint()) return false;
-  } else if (!m_outputs->open(m_error)) {
-    return fail(m_error);
+  } else if (const Result<void> opened = m_outputs->open(); !opened) {
+    return fail(opened.error());
   }
   m_checkpointSlot = m_resumed ? m_resumed->slot : 0;
   return true;
@@ -199,25 +199,27 @@ bool SceneRun::openOutputs() {
 // The checkpoint's world and figures, and the CSV files cut back to it.
 bool SceneRun::resumeFromCheckpoint() {
   const std::filesystem::path& dir = m_options.outDir;
-  m_resumed = resumeCheckpoint(dir, m_fingerprint, *m_world, m_error);
-  if (m_resumed && !restoreFigures(m_resumed->figures, m_totals, m_summary, m_tickSeconds, m_stats))
-    m_error = (dir / kCheckpointFile).string() + ": corrupt: the run's figures";
+  Result<CheckpointPlace> place = resumeCheckpoint(dir, m_fingerprint, *m_world);
+  if (!place) return refuse(RunStatus::BadCheckpoint, place.error());
+  if (!restoreFigures(place->figures, m_totals, m_summary, m_tickSeconds, m_stats))
+    return refuse(RunStatus::BadCheckpoint,
+                  (dir / kCheckpointFile).string() + ": corrupt: the run's figures");
   // The CSV files must still hold what they held at the checkpoint.
-  for (std::size_t i = 0; m_resumed && m_error.empty() && i < m_resumed->csv.size(); ++i) {
-    const RunOutputs::CsvSize& c = m_resumed->csv[i];
+  for (const RunOutputs::CsvSize& c : place->csv) {
     std::error_code ec;
     const std::uintmax_t have = std::filesystem::file_size(dir / c.name, ec);
     if (ec || have < c.bytes)
-      m_error = (dir / c.name).string() + ": " +
-                (ec ? std::string("missing") : std::to_string(have) + " bytes") +
-                ", shorter than the " + std::to_string(c.bytes) + " bytes it had at " +
-                kCheckpointFile + ": not the run the checkpoint belongs to";
+      return refuse(RunStatus::BadCheckpoint,
+                    (dir / c.name).string() + ": " +
+                        (ec ? std::string("missing") : std::to_string(have) + " bytes") +
+                        ", shorter than the " + std::to_string(c.bytes) + " bytes it had at " +
+                        kCheckpointFile + ": not the run the checkpoint belongs to");
   }
-  if (!m_resumed || !m_error.empty()) return refuse(RunStatus::BadCheckpoint, m_error);
-  if (!m_outputs->resume(
-          m_resumed->csv, m_resumed->frame, [&](std::uint64_t k) { return m_schedule.time(k); },
-          m_error))
-    return fail(m_error);
+  m_resumed = std::move(place).take();
+  if (const Result<void> resumed = m_outputs->resume(
+          m_resumed->csv, m_resumed->frame, [&](std::uint64_t k) { return m_schedule.time(k); });
+      !resumed)
+    return fail(resumed.error());
   m_summary.frames = m_resumed->frame + 1;
   return true;
 }
@@ -237,7 +239,8 @@ bool SceneRun::writeFirstFrame() {
       m_diverged = DivergedAt{m_fluid->time(), m_fluid->steps(), *trouble};
   }
   if (!m_diverged && frameIsFinite(0)) {
-    if (!m_outputs->writeFrame(0, m_row, m_error)) return fail(m_error);
+    if (const Result<void> written = m_outputs->writeFrame(0, m_row); !written)
+      return fail(written.error());
     m_summary.frames = 1;
   }
   m_summary.outputSeconds += secondsSince(outputStart);
@@ -342,7 +345,8 @@ bool SceneRun::takeFrameRow(std::uint64_t k, double target) {
 
 bool SceneRun::writeFrameFiles(std::uint64_t k, double target) {
   const auto outputStart = Clock::now();
-  if (!m_outputs->writeFrame(k, m_row, m_error)) return fail(m_error);
+  if (const Result<void> written = m_outputs->writeFrame(k, m_row); !written)
+    return fail(written.error());
   m_summary.outputSeconds += secondsSince(outputStart);
   m_summary.frames = k + 1;
   if (m_options.onFrame) m_options.onFrame(*m_world, target);
@@ -361,8 +365,10 @@ bool SceneRun::checkpointAfter(std::uint64_t k, double target) {
   const CheckpointPlace place{k, target, slot, m_outputs->csvSizes(),
                               saveFigures(m_totals, m_summary, m_tickSeconds, m_stats)};
   const auto outputStart = Clock::now();
-  if (!writeCheckpoint(m_options.outDir, m_fingerprint, place, *m_world, m_error))
-    return fail(m_error);
+  if (const Result<void> written =
+          writeCheckpoint(m_options.outDir, m_fingerprint, place, *m_world);
+      !written)
+    return fail(written.error());
   m_summary.outputSeconds += secondsSince(outputStart);
   return true;
 }
@@ -427,9 +433,10 @@ void SceneRun::finishSummary() {
 
 bool SceneRun::writeEndFiles() {
   const std::optional<DivergedAt>& stopped = m_diverged ? m_diverged : m_interrupted;
-  if (!m_outputs->writeViewer(m_error) || !m_outputs->writeSummary(m_result, stopped, m_error) ||
-      !m_outputs->close(m_error))
-    return fail(m_error);
+  if (const Result<void> viewer = m_outputs->writeViewer(); !viewer) return fail(viewer.error());
+  if (const Result<void> summary = m_outputs->writeSummary(m_result, stopped); !summary)
+    return fail(summary.error());
+  if (const Result<void> closed = m_outputs->close(); !closed) return fail(closed.error());
   return true;
 }
 

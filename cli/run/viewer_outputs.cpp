@@ -42,14 +42,12 @@ double viewerPressureScale(const Scene& scene, double speedScale) {
 
 }  // namespace
 
-bool RunOutputs::openViewer(std::string& error) {
+Result<void> RunOutputs::openViewer() {
   std::error_code ec;
   for (const char* name : {"view.html", "view.html.tmp"}) {
     fs::remove(m_options.outDir / name, ec);
-    if (ec) {
-      error = "cannot replace " + (m_options.outDir / name).string() + ": " + ec.message();
-      return false;
-    }
+    if (ec)
+      return fail("cannot replace " + (m_options.outDir / name).string() + ": " + ec.message());
   }
   ViewerSettings s;
   s.name = m_scene.name;
@@ -107,7 +105,7 @@ bool RunOutputs::openViewer(std::string& error) {
     }
   }
   m_viewer = std::make_unique<ViewerRecorder>(std::move(s));
-  return true;
+  return {};
 }
 
 void RunOutputs::recordViewerFrame(std::uint64_t index, double time) {
@@ -127,8 +125,9 @@ void RunOutputs::recordViewerFrame(std::uint64_t index, double time) {
   m_viewer->addFrame(index, time, world.positions(), world.velocities(), world.pressures(), poses);
 }
 
-bool RunOutputs::writeViewer(std::string& error) {
-  return !m_viewer || m_viewer->write(m_options.outDir / "view.html", m_threeJs, error);
+Result<void> RunOutputs::writeViewer() {
+  if (!m_viewer) return {};
+  return m_viewer->write(m_options.outDir / "view.html", m_threeJs);
 }
 
 }  // namespace flotsam::cli

@@ -235,8 +235,8 @@ std::string pageOf(const ViewerRecorder& r, const std::string& tag) {
   const fs::path dir =
       fs::temp_directory_path() / ("flotsam_test_page_" + tag + "_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  std::string error;
-  EXPECT_TRUE(r.write(dir / "view.html", "var THREE = {};", error)) << error;
+  const flotsam::Result<void> written = r.write(dir / "view.html", "var THREE = {};");
+  EXPECT_TRUE(written) << written.error();
   const std::string page = readText(dir / "view.html");
   fs::remove_all(dir);
   return page;
@@ -449,8 +449,9 @@ TEST(ViewerPage, KeepsEveryScriptElementWholeWhateverTheNameAndThreeJsHold) {
   ViewerRecorder r(s);
   const std::vector<Vec3> x = points(10, Vec3::Zero(), Vec3::Ones());
   r.addFrame(0, 0, x, {}, {}, {});
-  std::string error;
-  ASSERT_TRUE(r.write(dir / "view.html", "var THREE = {}; var s = '</script>';", error)) << error;
+  const flotsam::Result<void> written =
+      r.write(dir / "view.html", "var THREE = {}; var s = '</script>';");
+  ASSERT_TRUE(written) << written.error();
   const std::string page = readText(dir / "view.html");
   fs::remove_all(dir);
   // Four elements: three.js, the data, the player; each closes once.

@@ -181,8 +181,8 @@ TEST(VtkWriter, WritesPointsVertexCellsPointAndFieldDataAppendedRaw) {
                                {"velocity", 3, std::span<const Real>(velocity)},
                                {"density", 1, std::span<const Real>(density)}};
   const VtkFieldValue fields[] = {{"time", 0.25}, {"particle_radius", 0.0125}};
-  std::string error;
-  ASSERT_TRUE(writeVtuPoints(dir / "f.vtu", points, data, error, fields)) << error;
+  const Result<void> written = writeVtuPoints(dir / "f.vtu", points, data, fields);
+  ASSERT_TRUE(written) << written.error();
   const std::string file = readText(dir / "f.vtu");
   EXPECT_EQ(file.rfind("<?xml version=\"1.0\"?>", 0), 0u);
   EXPECT_NE(file.find("type=\"UnstructuredGrid\""), std::string::npos);
@@ -205,10 +205,12 @@ TEST(VtkWriter, WritesPointsVertexCellsPointAndFieldDataAppendedRaw) {
   EXPECT_FALSE(std::filesystem::exists(dir / "f.vtu.tmp"));
 
   const VtkPointData wrong[] = {{"density", 1, std::span<const Real>(density).first(1)}};
-  EXPECT_FALSE(writeVtuPoints(dir / "g.vtu", points, wrong, error));
-  EXPECT_NE(error.find("density"), std::string::npos);
+  const Result<void> refused = writeVtuPoints(dir / "g.vtu", points, wrong);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().find("density"), std::string::npos);
   // No points at all is still a valid file (a scene without walls).
-  EXPECT_TRUE(writeVtuPoints(dir / "empty.vtu", {}, {}, error)) << error;
+  const Result<void> empty = writeVtuPoints(dir / "empty.vtu", {}, {});
+  EXPECT_TRUE(empty) << empty.error();
   std::filesystem::remove_all(dir);
 }
 
@@ -222,8 +224,8 @@ TEST(PlyWriter, WritesALittleEndianPointCloudWithEveryArrayAsVertexProperties) {
                                {"velocity", 3, std::span<const Real>(velocity)},
                                {"density", 1, std::span<const Real>(density)}};
   const VtkFieldValue fields[] = {{"time", 0.5}};
-  std::string error;
-  ASSERT_TRUE(writePlyPoints(dir / "f.ply", points, data, fields, error)) << error;
+  const Result<void> written = writePlyPoints(dir / "f.ply", points, data, fields);
+  ASSERT_TRUE(written) << written.error();
   const std::string file = readText(dir / "f.ply");
   const std::string real = sizeof(Real) == 4 ? "float" : "double";
   const std::string header =
@@ -251,21 +253,24 @@ TEST(PlyWriter, WritesALittleEndianPointCloudWithEveryArrayAsVertexProperties) {
   EXPECT_EQ(vel[1], 1);
   EXPECT_EQ(rho, 1001);
   const VtkPointData wrong[] = {{"density", 1, std::span<const Real>(density).first(1)}};
-  EXPECT_FALSE(writePlyPoints(dir / "g.ply", points, wrong, {}, error));
-  EXPECT_NE(error.find("density"), std::string::npos);
+  const Result<void> refused = writePlyPoints(dir / "g.ply", points, wrong, {});
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().find("density"), std::string::npos);
   std::filesystem::remove_all(dir);
 }
 
 TEST(VtkWriter, KeepsTheCollectionValidAfterEveryFrame) {
   const auto dir = tempDir("flotsam_test_pvd");
   PvdCollection pvd;
-  std::string error;
-  ASSERT_TRUE(pvd.open(dir / "fluid.pvd", error)) << error;
+  const Result<void> opened = pvd.open(dir / "fluid.pvd");
+  ASSERT_TRUE(opened) << opened.error();
   const std::string trailer = "  </Collection>\n</VTKFile>\n";
   std::string text = readText(dir / "fluid.pvd");
   EXPECT_TRUE(text.ends_with(trailer)) << text;
-  ASSERT_TRUE(pvd.add(0, "fluid_00000.vtu", error)) << error;
-  ASSERT_TRUE(pvd.add(0.02, "fluid_00001.vtu", error)) << error;
+  for (const auto& [time, file] : {std::pair{0.0, "fluid_00000.vtu"}, {0.02, "fluid_00001.vtu"}}) {
+    const Result<void> added = pvd.add(time, file);
+    ASSERT_TRUE(added) << added.error();
+  }
   text = readText(dir / "fluid.pvd");
   EXPECT_TRUE(text.ends_with(trailer)) << text;
   EXPECT_NE(text.find("<DataSet timestep=\"0\" group=\"\" part=\"0\" file=\"fluid_00000.vtu\"/>"),

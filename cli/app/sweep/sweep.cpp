@@ -74,16 +74,14 @@ std::string checkSeries(const std::string& who, const std::string& column, const
 
 // The problem of an --expect, or empty.
 std::string checkExpect(const std::string& text, const Scene& scene) {
-  std::string problem;
-  const std::optional<SweepExpect> e = parseSweepExpect(text, problem);
-  return e ? checkSeries(e->name, e->column, scene) : problem;
+  const Result<SweepExpect> e = parseSweepExpect(text);
+  return e ? checkSeries(e->name, e->column, scene) : e.error();
 }
 
 // The problem of an --expect-curve (its file read), or empty.
 std::string checkCurve(const std::string& text, const Scene& scene) {
-  std::string problem;
-  const std::optional<SweepCurve> c = parseSweepCurve(text, problem);
-  return c ? checkSeries(c->name, c->column, scene) : problem;
+  const Result<SweepCurve> c = parseSweepCurve(text);
+  return c ? checkSeries(c->name, c->column, scene) : c.error();
 }
 
 // Reads every configuration's scene and fills in its family and coarseness.
@@ -145,10 +143,9 @@ bool lockSweepFolder(const std::filesystem::path& dir) {
 }
 
 bool writeText(const std::filesystem::path& path, const std::string& text) {
-  std::string error;
-  if (writeFileAtomically(path, text, error)) return true;
-  std::fprintf(stderr, "error: %s\n", error.c_str());
-  return false;
+  const Result<void> written = writeFileAtomically(path, text);
+  if (!written) std::fprintf(stderr, "error: %s\n", written.error().c_str());
+  return written.ok();
 }
 
 bool writeJobFile(const std::filesystem::path& file, const SweepManifest& m,

@@ -79,10 +79,9 @@ struct SweepExpect {
   std::string label;  ///< the text before '=', e.g. "brick.y@1:1.5"
 };
 
-/// Parses an --expect; nullopt and the problem in `problem` when malformed.
-/// Does not check that the name and column exist.
-[[nodiscard]] std::optional<SweepExpect> parseSweepExpect(const std::string& text,
-                                                          std::string& problem);
+/// Parses an --expect; the problem when malformed. Does not check that the
+/// name and column exist.
+[[nodiscard]] Result<SweepExpect> parseSweepExpect(const std::string& text);
 
 /// A known curve, `--expect-curve NAME.COLUMN=FILE`: FILE is a CSV with a
 /// header line, then `time,value` rows (s, the column's unit) with times
@@ -96,10 +95,9 @@ struct SweepCurve {
   std::string label;                ///< "NAME.COLUMN"
 };
 
-/// Parses an --expect-curve and reads its file; nullopt and the problem in
-/// `problem` (naming the file and line) when either is malformed.
-[[nodiscard]] std::optional<SweepCurve> parseSweepCurve(const std::string& text,
-                                                        std::string& problem);
+/// Parses an --expect-curve and reads its file; the problem (naming the
+/// file and line) when either is malformed.
+[[nodiscard]] Result<SweepCurve> parseSweepCurve(const std::string& text);
 
 /// Splits `V1,V2,...` at the commas outside brackets and quotes, so that a
 /// value may be a JSON array (`[0,-9.81,0],[0,-1.62,0]`). Empty values are kept.

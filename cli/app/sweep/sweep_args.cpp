@@ -116,24 +116,20 @@ std::string parseSweepArgs(std::span<const char* const> argv, SweepArgs& out) {
   return {};
 }
 
-std::optional<SweepExpect> parseSweepExpect(const std::string& text, std::string& problem) {
+Result<SweepExpect> parseSweepExpect(const std::string& text) {
   const std::size_t eq = text.find('=');
-  if (eq == std::string::npos) {
-    problem =
+  if (eq == std::string::npos)
+    return fail(
         "expected NAME.COLUMN=VALUE or NAME.COLUMN@T0:T1=VALUE (a body's name or fluid, a "
-        "CSV column, a window in s, a number)";
-    return std::nullopt;
-  }
+        "CSV column, a window in s, a number)");
   SweepExpect e;
   e.label = text.substr(0, eq);
   const std::size_t at = e.label.find('@');
   const std::string series = e.label.substr(0, at);
   const std::size_t dot = series.rfind('.');
-  if (dot == std::string::npos || dot == 0 || dot + 1 == series.size()) {
-    problem = "expected NAME.COLUMN before '=' (a body's name or fluid, a CSV column), got \"" +
-              echoedText(series) + "\"";
-    return std::nullopt;
-  }
+  if (dot == std::string::npos || dot == 0 || dot + 1 == series.size())
+    return fail("expected NAME.COLUMN before '=' (a body's name or fluid, a CSV column), got \"" +
+                echoedText(series) + "\"");
   e.name = series.substr(0, dot);
   e.column = series.substr(dot + 1);
   if (at != std::string::npos) {
@@ -143,43 +139,34 @@ std::optional<SweepExpect> parseSweepExpect(const std::string& text, std::string
         colon == std::string::npos ? std::nullopt : parseFiniteNumber(window.substr(0, colon));
     const std::optional<double> t1 =
         colon == std::string::npos ? std::nullopt : parseFiniteNumber(window.substr(colon + 1));
-    if (!t0 || !t1 || *t0 > *t1) {
-      problem = "expected a window T0:T1 in s with T0 <= T1 after '@', got \"" +
-                echoedText(window) + "\"";
-      return std::nullopt;
-    }
+    if (!t0 || !t1 || *t0 > *t1)
+      return fail("expected a window T0:T1 in s with T0 <= T1 after '@', got \"" +
+                  echoedText(window) + "\"");
     e.window = std::make_pair(*t0, *t1);
   }
   const std::optional<double> value = parseFiniteNumber(std::string_view(text).substr(eq + 1));
-  if (!value) {
-    problem = "expected a number after '=', got \"" + echoedText(text.substr(eq + 1)) + "\"";
-    return std::nullopt;
-  }
+  if (!value)
+    return fail("expected a number after '=', got \"" + echoedText(text.substr(eq + 1)) + "\"");
   e.value = *value;
   return e;
 }
 
-std::optional<SweepCurve> parseSweepCurve(const std::string& text, std::string& problem) {
+Result<SweepCurve> parseSweepCurve(const std::string& text) {
   const std::size_t eq = text.find('=');
   const std::string series = text.substr(0, eq);
   const std::size_t dot = series.rfind('.');
   if (eq == std::string::npos || eq + 1 == text.size() || dot == std::string::npos || dot == 0 ||
-      dot + 1 == series.size()) {
-    problem =
+      dot + 1 == series.size())
+    return fail(
         "expected NAME.COLUMN=FILE (a body's name or fluid, a CSV column, a CSV file of "
-        "time,value rows)";
-    return std::nullopt;
-  }
+        "time,value rows)");
   SweepCurve c;
   c.name = series.substr(0, dot);
   c.column = series.substr(dot + 1);
   c.label = series;
   c.file = text.substr(eq + 1);
   std::ifstream in(c.file);
-  if (!in) {
-    problem = c.file.string() + ": cannot read it";
-    return std::nullopt;
-  }
+  if (!in) return fail(c.file.string() + ": cannot read it");
   // A curve longer than this is not a measured reference but a mistake.
   constexpr std::size_t kMaxCurvePoints = 1000000;
   std::string line;
@@ -193,26 +180,17 @@ std::optional<SweepCurve> parseSweepCurve(const std::string& text, std::string& 
     const std::optional<double> v =
         comma == std::string::npos ? std::nullopt : parseFiniteNumber(line.substr(comma + 1));
     const auto where = [&] { return c.file.string() + ": line " + std::to_string(number) + ": "; };
-    if (!t || !v) {
-      problem = where() + "expected time,value (two numbers), got \"" + echoedText(line) + "\"";
-      return std::nullopt;
-    }
-    if (!c.time.empty() && *t <= c.time.back()) {
-      problem =
-          where() + "times must increase, got " + line.substr(0, comma) + " after a later one";
-      return std::nullopt;
-    }
-    if (c.time.size() >= kMaxCurvePoints) {
-      problem = where() + "more than " + std::to_string(kMaxCurvePoints) + " points";
-      return std::nullopt;
-    }
+    if (!t || !v)
+      return fail(where() + "expected time,value (two numbers), got \"" + echoedText(line) + "\"");
+    if (!c.time.empty() && *t <= c.time.back())
+      return fail(where() + "times must increase, got " + line.substr(0, comma) +
+                  " after a later one");
+    if (c.time.size() >= kMaxCurvePoints)
+      return fail(where() + "more than " + std::to_string(kMaxCurvePoints) + " points");
     c.time.push_back(*t);
     c.value.push_back(*v);
   }
-  if (c.time.empty()) {
-    problem = c.file.string() + ": no time,value rows after the header";
-    return std::nullopt;
-  }
+  if (c.time.empty()) return fail(c.file.string() + ": no time,value rows after the header");
   return c;
 }
 

@@ -88,19 +88,17 @@ void findReferences(Collection& c) {
 bool parseAnswers(const std::vector<std::string>& expect, const std::vector<std::string>& curves,
                   Collection& c) {
   for (const std::string& e : expect) {
-    std::string problem;
-    std::optional<SweepExpect> parsed = parseSweepExpect(e, problem);
+    Result<SweepExpect> parsed = parseSweepExpect(e);
     if (!parsed) {
-      std::fprintf(stderr, "error: --expect %s: %s\n", e.c_str(), problem.c_str());
+      std::fprintf(stderr, "error: --expect %s: %s\n", e.c_str(), parsed.error().c_str());
       return false;
     }
     c.expected.push_back(std::move(*parsed));
   }
   for (const std::string& e : curves) {
-    std::string problem;
-    std::optional<SweepCurve> parsed = parseSweepCurve(e, problem);
+    Result<SweepCurve> parsed = parseSweepCurve(e);
     if (!parsed) {
-      std::fprintf(stderr, "error: --expect-curve %s: %s\n", e.c_str(), problem.c_str());
+      std::fprintf(stderr, "error: --expect-curve %s: %s\n", e.c_str(), parsed.error().c_str());
       return false;
     }
     c.curves.push_back(std::move(*parsed));
@@ -315,17 +313,16 @@ int collectSweep(const std::filesystem::path& dir, const std::vector<std::string
   for (std::size_t k = 0; k < c.m.configurations.size(); ++k)
     rows.push_back(tableRow(c, k, csv, tally));
   FLOTSAM_ASSERT(rows.size() == c.runs.size(), "one row per configuration");
-  std::string error;
-  if (!writeFileAtomically(dir / "sweep.csv", csv.str(), error)) {
-    std::fprintf(stderr, "error: %s\n", error.c_str());
+  if (const Result<void> written = writeFileAtomically(dir / "sweep.csv", csv.str()); !written) {
+    std::fprintf(stderr, "error: %s\n", written.error().c_str());
     return kExitFailure;
   }
 
   std::string note;
   const bool plotted = plot(dir, plotPanels(c), rows, c.families, c.m, note);
   const std::string text = summaryText(c, rows, tally, plotted, note, dir);
-  if (!writeFileAtomically(dir / "sweep.txt", text, error)) {
-    std::fprintf(stderr, "error: %s\n", error.c_str());
+  if (const Result<void> written = writeFileAtomically(dir / "sweep.txt", text); !written) {
+    std::fprintf(stderr, "error: %s\n", written.error().c_str());
     return kExitFailure;
   }
   if (!quiet) std::fputs(text.c_str(), stdout);

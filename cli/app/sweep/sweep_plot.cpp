@@ -75,9 +75,9 @@ bool plot(const std::filesystem::path& dir, const std::vector<Panel>& panels,
     note = "no finished run besides the references: no sweep.png";
     return false;
   }
-  std::string error;
-  if (!writeFileAtomically(dir / "sweep_plot.dat", data.str(), error)) {
-    note = error;
+  if (const Result<void> written = writeFileAtomically(dir / "sweep_plot.dat", data.str());
+      !written) {
+    note = written.error();
     return false;
   }
   const std::size_t cols = std::min<std::size_t>(3, shown.size());
@@ -102,8 +102,8 @@ bool plot(const std::filesystem::path& dir, const std::vector<Panel>& panels,
        << " using 1:2 with linespoints lw 2 pt 6 ps 2 lc rgb \"black\" title \"Pareto front\"\n";
   }
   gp << "unset multiplot\n";
-  if (!writeFileAtomically(dir / "sweep.gp", gp.str(), error)) {
-    note = error;
+  if (const Result<void> written = writeFileAtomically(dir / "sweep.gp", gp.str()); !written) {
+    note = written.error();
     return false;
   }
   const std::string script = (dir / "sweep.gp").string(), log = (dir / "gnuplot.log").string();

@@ -86,9 +86,9 @@ void writeResources(const std::filesystem::path& runDir, int exitCode, double wa
   j["exit_code"] = exitCode;
   j["wall_seconds"] = wallSeconds;
   j["peak_rss_kb"] = peakRssKb;
-  std::string error;
-  if (!writeFileAtomically(runDir / "resources.json", j.dump(2) + "\n", error))
-    std::fprintf(stderr, "error: %s\n", error.c_str());
+  if (const Result<void> written = writeFileAtomically(runDir / "resources.json", j.dump(2) + "\n");
+      !written)
+    std::fprintf(stderr, "error: %s\n", written.error().c_str());
 }
 
 const char* outcome(int code) {

@@ -69,15 +69,12 @@ std::string surfaceReconstructionProblem() {
   return module().entry ? std::string() : module().error;
 }
 
-bool reconstructSurface(std::span<const Vec3> positions, double particleRadius,
-                        const SurfaceSettings& settings, TriangleMesh& mesh, std::string& error,
-                        std::uint64_t maxVoxels) {
-  mesh = {};
+Result<TriangleMesh> reconstructSurface(std::span<const Vec3> positions, double particleRadius,
+                                        const SurfaceSettings& settings, std::uint64_t maxVoxels) {
   const Module& m = module();
-  if (!m.entry) {
-    error = m.error;
-    return false;
-  }
+  if (!m.entry) return fail(m.error);
+  TriangleMesh mesh;
+  std::string error;
   SurfaceCall call;
   call.positions = positions;
   call.particleRadius = particleRadius;
@@ -85,7 +82,8 @@ bool reconstructSurface(std::span<const Vec3> positions, double particleRadius,
   call.mesh = &mesh;
   call.error = &error;
   call.maxVoxels = maxVoxels;
-  return m.entry(&call);
+  if (!m.entry(&call)) return fail(std::move(error));
+  return mesh;
 }
 
 }  // namespace flotsam::cli

@@ -49,43 +49,34 @@ std::string shortNumber(double v) {
 
 namespace {
 
-bool reconstruct(std::span<const Vec3> positions, double particleRadius,
-                 const SurfaceSettings& settings, TriangleMesh& mesh, std::string& error,
-                 std::uint64_t maxVoxels) {
-  mesh = {};
-  if (!(particleRadius > 0) || !std::isfinite(particleRadius)) {
-    error = "surface: the particle radius must be > 0 m, got " + shortNumber(particleRadius);
-    return false;
-  }
+Result<TriangleMesh> reconstruct(std::span<const Vec3> positions, double particleRadius,
+                                 const SurfaceSettings& settings, std::uint64_t maxVoxels) {
+  if (!(particleRadius > 0) || !std::isfinite(particleRadius))
+    return fail("surface: the particle radius must be > 0 m, got " + shortNumber(particleRadius));
   if (!inRange(settings.voxelSize, kMinSurfaceVoxel, kMaxSurfaceVoxel) ||
       !inRange(settings.smoothing, kMinSurfaceSmoothing, kMaxSurfaceSmoothing) ||
-      !(settings.isoValue > 0 && settings.isoValue < 1)) {
-    error =
+      !(settings.isoValue > 0 && settings.isoValue < 1))
+    return fail(
         "surface: settings out of range (voxel size in [0.1, 4] r, smoothing in [2, 8] r, "
-        "iso value in (0, 1))";
-    return false;
-  }
-  if (positions.empty()) return true;
+        "iso value in (0, 1))");
+  TriangleMesh mesh;
+  if (positions.empty()) return mesh;
   const double r = particleRadius;
   const double h = settings.voxelSize * r;
   const double support = settings.smoothing * r;
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(HUGE_VAL), hi = -lo;
   for (const Vec3& p : positions) {
     const Eigen::Vector3d x = p.cast<double>();
-    if (!x.allFinite()) {
-      error = "surface: a particle position is not finite";
-      return false;
-    }
+    if (!x.allFinite()) return fail("surface: a particle position is not finite");
     lo = lo.cwiseMin(x);
     hi = hi.cwiseMax(x);
   }
   const Eigen::Vector3d extent = ((hi - lo).array() + 2 * support) / h + 3;
-  if (extent.prod() > double(maxVoxels)) {
-    error = "surface: the particles' box needs " + std::to_string(std::uint64_t(extent.prod())) +
-            " voxels of " + shortNumber(settings.voxelSize) + " r, more than " +
-            std::to_string(maxVoxels) + "; raise --surface-voxel";
-    return false;
-  }
+  if (extent.prod() > double(maxVoxels))
+    return fail("surface: the particles' box needs " +
+                std::to_string(std::uint64_t(extent.prod())) + " voxels of " +
+                shortNumber(settings.voxelSize) + " r, more than " + std::to_string(maxVoxels) +
+                "; raise --surface-voxel");
 
   static std::once_flag initialised;
   std::call_once(initialised, [] { openvdb::initialize(); });
@@ -155,7 +146,7 @@ bool reconstruct(std::span<const Vec3> positions, double particleRadius,
     const double len = n.norm();
     mesh.normals.push_back(len > 0 ? Vec3((n / len).cast<Real>()) : Vec3(Vec3::UnitY()));
   }
-  return true;
+  return mesh;
 }
 
 }  // namespace
@@ -167,6 +158,12 @@ extern "C" bool flotsam_surface_reconstruct_v1(const flotsam::cli::SurfaceCall* 
     *call->error = "surface: the module was built with another precision than the program";
     return false;
   }
-  return flotsam::cli::reconstruct(call->positions, call->particleRadius, *call->settings,
-                                   *call->mesh, *call->error, call->maxVoxels);
+  flotsam::Result<flotsam::cli::TriangleMesh> mesh = flotsam::cli::reconstruct(
+      call->positions, call->particleRadius, *call->settings, call->maxVoxels);
+  if (!mesh) {
+    *call->error = mesh.error();
+    return false;
+  }
+  *call->mesh = std::move(*mesh);
+  return true;
 }

@@ -1,7 +1,9 @@
 #pragma once
 // Private to flotsam::scene: the one entry point of the OpenVDB surface
 // module (surface_mesh.cpp), which surface_loader.cpp finds with dlsym.
-// Both sides are built together by this project, so C++ types cross it.
+// Both sides are built together by this project, so C++ types cross it;
+// the entry point fills `*mesh`, or says why not in `*error` and returns
+// false (reconstructSurface makes that a Result).
 
 #include <flotsam/cli/surface_mesh.h>
 

@@ -16,6 +16,7 @@
 /// the cost.
 
 #include <flotsam/real.h>
+#include <flotsam/result.h>
 
 #include <array>
 #include <cstdint>
@@ -66,17 +67,18 @@ struct TriangleMesh {
 /// Why not, when surfaceReconstructionAvailable() is false (empty otherwise).
 [[nodiscard]] std::string surfaceReconstructionProblem();
 
-/// Reconstructs the surface of the fluid particles at `positions` (m) of
-/// radius `particleRadius` (m, > 0) into `mesh` (replaced). Normals are the
-/// area-weighted average of the triangles' around each vertex. False and
-/// `error` when the build has no OpenVDB, a setting is out of its range, a
-/// position is not finite, or the particles' box would need more than
-/// `maxVoxels` voxels (default 2^27, 512 MiB of field: a splash spread over
-/// a large domain at a fine voxel size). No particles give an empty mesh.
-[[nodiscard]] bool reconstructSurface(std::span<const Vec3> positions, double particleRadius,
-                                      const SurfaceSettings& settings, TriangleMesh& mesh,
-                                      std::string& error,
-                                      std::uint64_t maxVoxels = std::uint64_t(1) << 27);
+/// The surface of the fluid particles at `positions` (m) of radius
+/// `particleRadius` (m, > 0). Normals are the area-weighted average of the
+/// triangles' around each vertex. An error when the build has no OpenVDB, a
+/// setting is out of its range, a position is not finite, or the particles'
+/// box would need more than `maxVoxels` voxels (default 2^27, 512 MiB of
+/// field: a splash spread over a large domain at a fine voxel size). No
+/// particles give an empty mesh.
+[[nodiscard]] Result<TriangleMesh> reconstructSurface(std::span<const Vec3> positions,
+                                                      double particleRadius,
+                                                      const SurfaceSettings& settings,
+                                                      std::uint64_t maxVoxels = std::uint64_t(1)
+                                                                                << 27);
 
 /// One named mesh of an OBJ file (an object, e.g. "water" or a body's name).
 struct NamedMesh {
@@ -89,9 +91,9 @@ struct NamedMesh {
 /// `f a//n b//n c//n` with one normal per face when the mesh has
 /// `faceNormals`; corners are shared as the mesh shares them (Blender,
 /// Houdini and MeshLab import each object on its own), through a temporary
-/// and a rename. False and `error` when it cannot be written.
-[[nodiscard]] bool writeObj(const std::filesystem::path& path, std::span<const NamedMesh> meshes,
-                            std::string& error);
+/// and a rename. An error when it cannot be written.
+[[nodiscard]] Result<void> writeObj(const std::filesystem::path& path,
+                                    std::span<const NamedMesh> meshes);
 
 /// One file of a series: its name, relative to the series file's folder,
 /// and its time, s.
@@ -104,9 +106,9 @@ struct SeriesFile {
 /// (`{"file-series-version": "1.0", "files": [{"name": …, "time": …}, …]}`;
 /// the name is the series' file name followed by `.series`, e.g.
 /// `surface.obj.series`, so ParaView opens the numbered OBJ files as one
-/// time series), through a temporary and a rename. False and `error` when
-/// it cannot be written.
-[[nodiscard]] bool writeFileSeries(const std::filesystem::path& path,
-                                   std::span<const SeriesFile> files, std::string& error);
+/// time series), through a temporary and a rename. An error when it cannot
+/// be written.
+[[nodiscard]] Result<void> writeFileSeries(const std::filesystem::path& path,
+                                           std::span<const SeriesFile> files);
 
 }  // namespace flotsam::cli
