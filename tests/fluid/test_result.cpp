@@ -80,6 +80,20 @@ TEST(Result, MovesAValueThatCannotBeCopied) {
   EXPECT_FALSE(make(-3).take().has_value());
 }
 
+TEST(Result, MovesAValueThatCannotBeCopiedOutOrGivesTheFallback) {
+  const auto make = [](int v) -> Result<std::unique_ptr<int>> {
+    if (v < 0) return fail("negative");
+    return std::make_unique<int>(v);
+  };
+  Result<std::unique_ptr<int>> r = make(5);
+  const std::unique_ptr<int> p = std::move(r).valueOr(nullptr);
+  ASSERT_NE(p, nullptr);
+  EXPECT_EQ(*p, 5);
+  EXPECT_EQ(*r, nullptr) << "the value was moved out, not copied";
+  EXPECT_EQ(make(-1).valueOr(nullptr), nullptr);
+  EXPECT_EQ(*make(-1).valueOr(std::make_unique<int>(9)), 9);
+}
+
 TEST(Result, ReachesTheValueThroughTheArrow) {
   Result<std::vector<int>> r = std::vector<int>{1, 2, 3};
   ASSERT_TRUE(r);

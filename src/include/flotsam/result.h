@@ -69,6 +69,11 @@ class [[nodiscard]] Result {
   [[nodiscard]] T valueOr(U&& fallback) const& {
     return ok() ? value() : T(std::forward<U>(fallback));
   }
+  /// As above, moving the value out (a move-only T: `std::move(r).valueOr(nullptr)`).
+  template <class U>
+  [[nodiscard]] T valueOr(U&& fallback) && {
+    return ok() ? T(std::get<0>(std::move(m_state))) : T(std::forward<U>(fallback));
+  }
 
   /// Why the call failed; throws std::bad_variant_access when ok().
   [[nodiscard]] const std::string& error() const { return std::get<1>(m_state).message; }
