@@ -38,10 +38,8 @@ Mat4d fromAssimp(const aiMatrix4x4& m) {
 constexpr std::size_t kMaxNodeDepth = 1024;
 
 // Appends the triangles of every mesh the node tree references, each with
-// its node's accumulated transform. Returns false (and a message) on a
-// malformed tree.
-bool collect(const aiScene& scene, const Eigen::Vector3d& scale, TriangleMesh& out,
-             std::string& problem) {
+// its node's accumulated transform. An error on a malformed tree.
+Result<void> collect(const aiScene& scene, const Eigen::Vector3d& scale, TriangleMesh& out) {
   struct Item {
     const aiNode* node;
     Mat4d transform;
@@ -53,10 +51,7 @@ bool collect(const aiScene& scene, const Eigen::Vector3d& scale, TriangleMesh& o
   while (!stack.empty()) {
     const Item item = stack.back();
     stack.pop_back();
-    if (item.depth > kMaxNodeDepth) {
-      problem = "the node hierarchy is deeper than 1024 levels";
-      return false;
-    }
+    if (item.depth > kMaxNodeDepth) return fail("the node hierarchy is deeper than 1024 levels");
     const Eigen::Matrix3d linear = item.transform.topLeftCorner<3, 3>();
     // A mirroring transform turns counter-clockwise into clockwise.
     const bool flip = linear.determinant() * scaleSign < 0;
@@ -92,7 +87,7 @@ bool collect(const aiScene& scene, const Eigen::Vector3d& scale, TriangleMesh& o
             {child, item.transform * fromAssimp(child->mTransformation), item.depth + 1});
     }
   }
-  return true;
+  return {};
 }
 
 // Sets each mesh's primitive types to those of its faces; false for a face
@@ -188,9 +183,8 @@ std::string readWithAssimp(const std::string& path, const Vec3& scale, TriangleM
                                        aiProcess_SortByPType);
   if (!scene) return assimpFailed();
   if (!scene->mRootNode) return "the file has no node hierarchy (no geometry)";
-  std::string problem;
-  if (!collect(*scene, scale.cast<double>(), mesh, problem)) return problem;
-  return {};
+  const Result<void> collected = collect(*scene, scale.cast<double>(), mesh);
+  return collected ? std::string() : collected.error();
 }
 
 // The child's answer: vertex and triangle counts, then both arrays.
