@@ -106,7 +106,7 @@ constexpr Real kDomainMarginInRadii = 2;
 // corner of a 1.6 × 0.8 × 0.4 m open-topped tank. Confinement and domain are
 // set as the flotsam program sets them for a container (cli/world/world_builder.cpp),
 // so that this benchmark does the same work as `flotsam run` of the scene.
-std::unique_ptr<flotsam::FluidWorld> buildDamBreak(Real radius, std::string* error) {
+flotsam::Result<std::unique_ptr<flotsam::FluidWorld>> buildDamBreak(Real radius) {
   const Aabb container{Vec3::Zero(), Vec3(Real(1.6), Real(0.8), Real(0.4))};
   flotsam::FluidDef def;
   def.particleRadius = radius;
@@ -121,8 +121,9 @@ std::unique_ptr<flotsam::FluidWorld> buildDamBreak(Real radius, std::string* err
   Aabb domain = container.inflated(kDomainMarginInRadii * radius);
   domain.hi.y() += container.hi.y() - container.lo.y();
   def.domain = domain;
-  auto world = flotsam::FluidWorld::create(def, error);
-  if (!world) return nullptr;
+  auto made = flotsam::FluidWorld::create(def);
+  if (!made) return made;
+  std::unique_ptr<flotsam::FluidWorld> world = std::move(*made);
   world->addBlock(Vec3::Zero(), Vec3(Real(0.4), Real(0.4), Real(0.4)));
   flotsam::BoundaryDef walls;
   walls.localPoints = flotsam::sampleContainerWalls(
@@ -143,9 +144,11 @@ struct RunResult {
   std::size_t particles = 0, boundaryParticles = 0;
 };
 
-bool runOnce(const Options& o, RunResult& out, std::string* error) {
-  auto world = buildDamBreak(Real(o.radius), error);
-  if (!world) return false;
+flotsam::Result<RunResult> runOnce(const Options& o) {
+  auto made = buildDamBreak(Real(o.radius));
+  if (!made) return flotsam::fail(made.error());
+  const std::unique_ptr<flotsam::FluidWorld> world = std::move(*made);
+  RunResult out;
   const flotsam::StepContext ctx{.threads = o.threads};
   double errorSum = 0;
   // Only the stepping loop is timed: building the world (lattice fill,
@@ -166,7 +169,7 @@ bool runOnce(const Options& o, RunResult& out, std::string* error) {
   out.hash = world->stateHash();
   out.particles = world->particleCount();
   out.boundaryParticles = world->boundaryParticleCount();
-  return true;
+  return out;
 }
 
 double median(std::vector<double> v) {
@@ -194,12 +197,12 @@ int main(int argc, char** argv) {
 
   std::vector<RunResult> runs;
   for (int k = 0; k < o.repeats; ++k) {
-    RunResult run;
-    std::string error;
-    if (!runOnce(o, run, &error)) {
-      std::fprintf(stderr, "bench_dam_break: %s\n", error.c_str());
+    const flotsam::Result<RunResult> ran = runOnce(o);
+    if (!ran) {
+      std::fprintf(stderr, "bench_dam_break: %s\n", ran.error().c_str());
       return 1;
     }
+    const RunResult& run = *ran;
     std::fprintf(stderr, "repeat %d/%d: %llu steps in %.3f s wall, %llu confinement rescues\n",
                  k + 1, o.repeats, static_cast<unsigned long long>(run.steps), run.wallSeconds,
                  static_cast<unsigned long long>(run.rescued));

@@ -120,12 +120,12 @@ void BM_WcsphStep(benchmark::State& state) {
   Aabb confinement = container;
   confinement.hi.y() = std::numeric_limits<Real>::infinity();
   def.confinement = confinement;
-  std::string error;
-  auto world = flotsam::FluidWorld::create(def, &error);
-  if (!world) {
-    state.SkipWithError(error.c_str());
+  auto made = flotsam::FluidWorld::create(def);
+  if (!made) {
+    state.SkipWithError(made.error().c_str());
     return;
   }
+  const std::unique_ptr<flotsam::FluidWorld> world = std::move(*made);
   world->addBlock(Vec3::Zero(), hi);
   flotsam::BoundaryDef walls;
   walls.localPoints =

@@ -172,20 +172,24 @@ Result run(const Options& o, int target, bool sleep) {
   def.particleRadius = Real(o.radius);
   def.viscositySolver = o.viscositySolver;
   def.sleep = sleep;
-  std::string error;
-  auto fluid = flotsam::FluidWorld::create(def, &error);
+  auto madeFluid = flotsam::FluidWorld::create(def);
   flotsam::coupling::CouplingDef cdef;
   cdef.threads = o.threads;
   cdef.maxStepsPerTick = o.maxSteps;
   cdef.budgetMaxIterations = o.maxIterations;
   cdef.tickBudgetSeconds = o.budgetMs / 1000;
-  auto coupling =
-      fluid ? flotsam::coupling::FluidCoupling::create(world, *fluid, cdef, &error) : nullptr;
   Result r;
-  if (!coupling) {
-    std::fprintf(stderr, "bench_realtime: %s\n", error.c_str());
+  if (!madeFluid) {
+    std::fprintf(stderr, "bench_realtime: %s\n", madeFluid.error().c_str());
     return r;
   }
+  const std::unique_ptr<flotsam::FluidWorld> fluid = std::move(*madeFluid);
+  auto madeCoupling = flotsam::coupling::FluidCoupling::create(world, *fluid, cdef);
+  if (!madeCoupling) {
+    std::fprintf(stderr, "bench_realtime: %s\n", madeCoupling.error().c_str());
+    return r;
+  }
+  const std::unique_ptr<flotsam::coupling::FluidCoupling> coupling = std::move(*madeCoupling);
   for (auto& crate : crates) (void)coupling->addBody(*crate);
   if (jumper) (void)coupling->addBody(*jumper);
   if (boat) (void)coupling->addBody(*boat);
@@ -193,9 +197,9 @@ Result run(const Options& o, int target, bool sleep) {
   tank.box = box;
   tank.fillDepth = kDepth;
   tank.wallThickness = Real(0.2);
-  const auto made = flotsam::coupling::makeTank(*coupling, tank, &error);
+  const auto made = flotsam::coupling::makeTank(*coupling, tank);
   if (!made) {
-    std::fprintf(stderr, "bench_realtime: %s\n", error.c_str());
+    std::fprintf(stderr, "bench_realtime: %s\n", made.error().c_str());
     return r;
   }
   r.particles = int(made->particles);

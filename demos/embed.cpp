@@ -43,15 +43,18 @@ int main() {
   // sampled into boundary particles.
   flotsam::FluidDef def;
   def.particleRadius = 0.015f;
-  std::string error;
-  auto fluid = flotsam::FluidWorld::create(def, &error);
-  if (!fluid) return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
-  auto coupling = flotsam::coupling::FluidCoupling::create(world, *fluid, {}, &error);
-  if (!coupling) return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
+  // A call that may fail returns a flotsam::Result: its value, or error().
+  auto madeFluid = flotsam::FluidWorld::create(def);
+  if (!madeFluid) return std::fprintf(stderr, "error: %s\n", madeFluid.error().c_str()), 1;
+  std::unique_ptr<flotsam::FluidWorld> fluid = std::move(*madeFluid);
+  auto madeCoupling = flotsam::coupling::FluidCoupling::create(world, *fluid);
+  if (!madeCoupling) return std::fprintf(stderr, "error: %s\n", madeCoupling.error().c_str()), 1;
+  std::unique_ptr<flotsam::coupling::FluidCoupling> coupling = std::move(*madeCoupling);
   std::vector<flotsam::coupling::BodyHandle> handles;
   for (auto& crate : crates) {
-    handles.push_back(coupling->addBody(*crate, &error));
-    if (handles.back().isNull()) return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
+    const auto handle = coupling->addBody(*crate);
+    if (!handle) return std::fprintf(stderr, "error: %s\n", handle.error().c_str()), 1;
+    handles.push_back(*handle);
   }
 
   // A tank standing on the ground, 0.24 m of water in it: its walls are
@@ -60,8 +63,8 @@ int main() {
   tank.box = {flotsam::Vec3(0, 0, 0), flotsam::Vec3(0.6f, 0.4f, 0.3f)};
   tank.fillDepth = 0.24f;
   tank.wallThickness = 0.1f;
-  const auto made = flotsam::coupling::makeTank(*coupling, tank, &error);
-  if (!made) return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
+  const auto made = flotsam::coupling::makeTank(*coupling, tank);
+  if (!made) return std::fprintf(stderr, "error: %s\n", made.error().c_str()), 1;
 
   double worstTick = 0;
   for (int frame = 1; frame <= 150; ++frame) {

@@ -112,20 +112,21 @@ int main() {
 
   flotsam::FluidDef def;
   def.particleRadius = 0.015f;
-  std::string error;
-  auto fluid = flotsam::FluidWorld::create(def, &error);
-  if (!fluid) return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
+  auto madeFluid = flotsam::FluidWorld::create(def);
+  if (!madeFluid) return std::fprintf(stderr, "error: %s\n", madeFluid.error().c_str()), 1;
+  std::unique_ptr<flotsam::FluidWorld> fluid = std::move(*madeFluid);
   flotsam::coupling::CouplingDef cdef;
   cdef.tasks = &tasks;           // the fluid's loops run on the engine's threads
   cdef.maxStepsPerTick = 2;      // and a frame takes at most two fluid steps
   cdef.budgetMaxIterations = 8;  // of at most 8 iterations per solve
-  auto coupling = flotsam::coupling::FluidCoupling::create(world, *fluid, cdef, &error);
-  if (!coupling) return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
+  auto madeCoupling = flotsam::coupling::FluidCoupling::create(world, *fluid, cdef);
+  if (!madeCoupling) return std::fprintf(stderr, "error: %s\n", madeCoupling.error().c_str()), 1;
+  std::unique_ptr<flotsam::coupling::FluidCoupling> coupling = std::move(*madeCoupling);
   flotsam::coupling::TankDef tank;
   tank.box = {flotsam::Vec3(0, 0, 0), flotsam::Vec3(0.6f, 0.4f, 0.3f)};
   tank.fillDepth = 0.24f;
-  if (!flotsam::coupling::makeTank(*coupling, tank, &error))
-    return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
+  if (const auto made = flotsam::coupling::makeTank(*coupling, tank); !made)
+    return std::fprintf(stderr, "error: %s\n", made.error().c_str()), 1;
 
   int bound = 0, steps = 0;
   for (int frame = 0; frame < 60; ++frame) {

@@ -38,9 +38,9 @@ int main() {
   flotsam::FluidDef def;
   def.particleRadius = 0.015f;
   def.solver = "dfsph";
-  std::string error;
-  auto fluid = flotsam::FluidWorld::create(def, &error);
-  if (!fluid) return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
+  auto madeFluid = flotsam::FluidWorld::create(def);
+  if (!madeFluid) return std::fprintf(stderr, "error: %s\n", madeFluid.error().c_str()), 1;
+  std::unique_ptr<flotsam::FluidWorld> fluid = std::move(*madeFluid);
 
   // The tank: walls in Bullet and in the fluid, water 0.21 m deep, none of it
   // inside the log or the crate.
@@ -48,13 +48,13 @@ int main() {
   tankDef.box = {flotsam::Vec3(0, 0, 0), flotsam::Vec3(0.6f, 0.4f, 0.3f)};
   tankDef.fillDepth = 0.21f;
   tankDef.excludeBodies = {log.get(), crate.get()};
-  auto tank = flotsam::coupling::makeTank(world, *fluid, tankDef, &error);
-  if (!tank) return std::fprintf(stderr, "error: %s\n", error.c_str()), 2;
+  auto tank = flotsam::coupling::makeTank(world, *fluid, tankDef);
+  if (!tank) return std::fprintf(stderr, "error: %s\n", tank.error().c_str()), 2;
 
   flotsam::coupling::FluidCoupling coupling(world, *fluid);
   for (btRigidBody* body : {log.get(), crate.get()})
-    if (coupling.addBody(*body, &error).isNull())
-      return std::fprintf(stderr, "error: %s\n", error.c_str()), 1;
+    if (const auto handle = coupling.addBody(*body); !handle)
+      return std::fprintf(stderr, "error: %s\n", handle.error().c_str()), 1;
   std::printf("%zu particles, %zu lattice points left empty for the bodies\n", tank->particles,
               tank->excluded);
 

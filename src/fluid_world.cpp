@@ -149,11 +149,7 @@ bool FluidWorld::setGravity(const Vec3& gravity) {
   return true;
 }
 
-std::unique_ptr<FluidWorld> FluidWorld::create(const FluidDef& def, std::string* error) {
-  auto fail = [&](const std::string& message) -> std::unique_ptr<FluidWorld> {
-    if (error) *error = message;
-    return nullptr;
-  };
+Result<std::unique_ptr<FluidWorld>> FluidWorld::create(const FluidDef& def) {
   if (!positive(def.particleRadius)) return fail("particle_radius: must be > 0 m");
   if (!positive(def.restDensity)) return fail("rest_density: must be > 0 kg/m³");
   if (!nonNegative(def.viscosity)) return fail("viscosity: must be >= 0 m²/s");

@@ -173,12 +173,11 @@ void bindFluidWorld(py::module_& m) {
       "One thread at a time: another thread must not read a view or call the world while it "
       "steps (the GIL is released then).")
       .def(py::init([](const FluidDef& def, int threads) {
-             std::string error;
-             std::unique_ptr<FluidWorld> world = FluidWorld::create(def, &error);
-             if (!world) raiseError("InputError", {"error: FluidDef: " + error}, 2);
+             Result<std::unique_ptr<FluidWorld>> world = FluidWorld::create(def);
+             if (!world) raiseError("InputError", {"error: FluidDef: " + world.error()}, 2);
              PyFluidWorld w;
-             w.world = world.get();
-             w.owned = std::move(world);
+             w.world = world->get();
+             w.owned = std::move(*world);
              w.threads = threads;
              return w;
            }),

@@ -269,13 +269,14 @@ std::size_t SceneBodies::blockingBody(const Vec3& p, Real clearance) const {
 }
 
 Result<void> SceneBodies::couple(FluidWorld& fluid, const coupling::CouplingDef& def) {
-  std::string why;
-  m_coupling = coupling::FluidCoupling::create(*m_world, fluid, def, &why);
-  if (!m_coupling) return fail(why);
+  Result<std::unique_ptr<coupling::FluidCoupling>> coupling =
+      coupling::FluidCoupling::create(*m_world, fluid, def);
+  if (!coupling) return fail(coupling.error());
+  m_coupling = std::move(*coupling);
   for (std::size_t i = 0; i < m_bodies.size(); ++i) {
-    const coupling::BodyHandle h = m_coupling->addBody(*m_bodies[i], &why);
-    if (h.isNull()) return fail("bodies[" + std::to_string(i) + "].shape: " + why);
-    m_handles.push_back(h);
+    const Result<coupling::BodyHandle> h = m_coupling->addBody(*m_bodies[i]);
+    if (!h) return fail("bodies[" + std::to_string(i) + "].shape: " + h.error());
+    m_handles.push_back(*h);
   }
   return {};
 }

@@ -308,11 +308,11 @@ SceneWorldResult build(const Scene& scene, btDiscreteDynamicsWorld* external,
   FluidDef def = fluidDefFromScene(scene);
   if (built.bodies && !(def.stiffness > 0))
     def.expectedSpeed = expectedSpeedWithoutFarBodies(scene, *built.bodies);
-  std::string error;
-  built.world = FluidWorld::create(def, &error);
-  if (!built.world)
+  Result<std::unique_ptr<FluidWorld>> world = FluidWorld::create(def);
+  if (!world)
     return fail("the fluid core refused the scene's settings: " +
-                (error.empty() ? std::string("no reason given") : error));
+                (world.error().empty() ? std::string("no reason given") : world.error()));
+  built.world = std::move(*world);
   if (scene.container) {
     BoundaryDef walls;
     walls.localPoints = containerWallSamples(scene);

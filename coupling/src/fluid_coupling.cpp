@@ -110,31 +110,25 @@ std::string FluidCoupling::refusal(const btDynamicsWorld& world, const FluidWorl
   return {};
 }
 
-std::unique_ptr<FluidCoupling> FluidCoupling::create(btDiscreteDynamicsWorld& world,
-                                                     FluidWorld& fluid, const CouplingDef& def,
-                                                     std::string* error) {
+Result<std::unique_ptr<FluidCoupling>> FluidCoupling::create(btDiscreteDynamicsWorld& world,
+                                                             FluidWorld& fluid,
+                                                             const CouplingDef& def) {
   {
     std::lock_guard lock(registryMutex());
-    const std::string why = refusal(world, fluid, def);
-    if (!why.empty()) {
-      if (error) *error = why;
-      return nullptr;
-    }
+    std::string why = refusal(world, fluid, def);
+    if (!why.empty()) return fail(std::move(why));
   }
   return std::make_unique<FluidCoupling>(world, fluid, def);
 }
 
-std::unique_ptr<FluidCoupling> FluidCoupling::create(std::shared_ptr<btDiscreteDynamicsWorld> world,
-                                                     std::shared_ptr<FluidWorld> fluid,
-                                                     const CouplingDef& def, std::string* error) {
-  if (!world || !fluid) {
-    if (error) *error = world ? "the FluidWorld is null" : "the Bullet world is null";
-    return nullptr;
-  }
-  auto coupling = create(*world, *fluid, def, error);
+Result<std::unique_ptr<FluidCoupling>> FluidCoupling::create(
+    std::shared_ptr<btDiscreteDynamicsWorld> world, std::shared_ptr<FluidWorld> fluid,
+    const CouplingDef& def) {
+  if (!world || !fluid) return fail(world ? "the FluidWorld is null" : "the Bullet world is null");
+  Result<std::unique_ptr<FluidCoupling>> coupling = create(*world, *fluid, def);
   if (coupling) {
-    coupling->m_sharedWorld = std::move(world);
-    coupling->m_sharedFluid = std::move(fluid);
+    (*coupling)->m_sharedWorld = std::move(world);
+    (*coupling)->m_sharedFluid = std::move(fluid);
   }
   return coupling;
 }

@@ -87,25 +87,13 @@ void FluidCoupling::drop(std::uint32_t slot, const std::string& why) {
                                           "handle stale");
 }
 
-BodyHandle FluidCoupling::addBody(btRigidBody& body, std::string* error) {
-  if (!checkFluid()) {
-    if (error) *error = "the coupling is detached: its FluidWorld was destroyed";
-    return {};
-  }
-  if (!checkWorld()) {
-    if (error) *error = "the coupling is detached: its Bullet world was destroyed";
-    return {};
-  }
+Result<BodyHandle> FluidCoupling::addBody(btRigidBody& body) {
+  if (!checkFluid()) return fail("the coupling is detached: its FluidWorld was destroyed");
+  if (!checkWorld()) return fail("the coupling is detached: its Bullet world was destroyed");
   const btCollisionShape* shape = body.getCollisionShape();
-  if (!shape) {
-    if (error) *error = "body has no collision shape";
-    return {};
-  }
+  if (!shape) return fail("body has no collision shape");
   Result<std::vector<Vec3>> samples = sampleShape(*shape, m_fluid->def().particleRadius);
-  if (!samples) {
-    if (error) *error = samples.error();
-    return {};
-  }
+  if (!samples) return fail(samples.error());
   const std::uint32_t slot = m_bodies->acquire();
   Body& b = (*m_bodies)[slot];
   b.body = &body;

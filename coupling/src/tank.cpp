@@ -53,8 +53,7 @@ bool isBox(const Aabb& b) {
 
 }  // namespace
 
-std::optional<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid, const TankDef& def,
-                             std::string* error) {
+Result<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid, const TankDef& def) {
   std::vector<std::string> problems;
   if (!isBox(def.box))
     problems.push_back("TankDef.box: lo " + vecText(def.box.lo) + " must be < hi " +
@@ -81,11 +80,9 @@ std::optional<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid, 
       problems.push_back("TankDef.excludeBodies[" + std::to_string(i) +
                          "]: must be a body with a collision shape, got null");
   if (!problems.empty()) {
-    if (error) {
-      error->clear();
-      for (std::size_t i = 0; i < problems.size(); ++i) *error += (i ? "\n" : "") + problems[i];
-    }
-    return std::nullopt;
+    std::string error;
+    for (std::size_t i = 0; i < problems.size(); ++i) error += (i ? "\n" : "") + problems[i];
+    return fail(std::move(error));
   }
 
   const Real r = fluid.def().particleRadius;
@@ -93,10 +90,8 @@ std::optional<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid, 
   // the world's own walls say which boxes have tanks (the coupling's
   // overload also knows those whose Bullet walls the game removed).
   for (const Aabb& box : StaticWalls::boxesIn(world))
-    if (const std::string why = coincidence(def.box, box, r, "this Bullet world"); !why.empty()) {
-      if (error) *error = why;
-      return std::nullopt;
-    }
+    if (std::string why = coincidence(def.box, box, r, "this Bullet world"); !why.empty())
+      return fail(std::move(why));
   const Real clearance = def.clearance < 0 ? r : def.clearance;
   const BoxFace top = topFace(fluid.def().gravity);
   Tank tank;
@@ -157,24 +152,20 @@ std::optional<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid, 
   return tank;
 }
 
-std::optional<Tank> makeTank(FluidCoupling& coupling, const TankDef& def, std::string* error) {
-  if (!coupling.attached()) {
-    if (error) *error = "makeTank: the coupling is detached: one of its worlds was destroyed";
-    return std::nullopt;
-  }
+Result<Tank> makeTank(FluidCoupling& coupling, const TankDef& def) {
+  if (!coupling.attached())
+    return fail("makeTank: the coupling is detached: one of its worlds was destroyed");
   FluidWorld& fluid = coupling.fluid();
   // A second tank on the same box would double its walls without a word.
   const Real r = fluid.def().particleRadius;
   for (const auto& [box, walls] : tanksOf(coupling)) {
     if (fluid.boundaryPositions(walls).empty()) continue;  // its walls were removed
-    if (const std::string why = coincidence(def.box, box, r, "this coupling"); !why.empty()) {
-      if (error) *error = why;
-      return std::nullopt;
-    }
+    if (std::string why = coincidence(def.box, box, r, "this coupling"); !why.empty())
+      return fail(std::move(why));
   }
   TankDef withBodies = def;
   for (const btRigidBody* body : coupling.bodies()) withBodies.excludeBodies.push_back(body);
-  auto tank = makeTank(coupling.world(), fluid, withBodies, error);
+  Result<Tank> tank = makeTank(coupling.world(), fluid, withBodies);
   if (tank) tanksOf(coupling).emplace_back(def.box, tank->boundary);
   return tank;
 }

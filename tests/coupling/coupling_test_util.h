@@ -21,6 +21,30 @@
 
 namespace flotsam::coupling::test {
 
+/// A Result as a GoogleTest assertion: success, or a failure with its error,
+/// e.g. `ASSERT_TRUE(test::succeeded(coupling.addBody(body)))`.
+template <class T>
+::testing::AssertionResult succeeded(const Result<T>& result) {
+  if (result) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << result.error();
+}
+
+/// The error of a call that must fail; empty, and the test failed, when it
+/// succeeded.
+template <class T>
+std::string errorOf(const Result<T>& result) {
+  EXPECT_FALSE(result) << "succeeded where it must fail";
+  return result ? std::string() : result.error();
+}
+
+/// FluidWorld::create(def); null, and the test failed with the reason, when
+/// it refuses `def`.
+inline std::unique_ptr<FluidWorld> createFluid(const FluidDef& def) {
+  Result<std::unique_ptr<FluidWorld>> created = FluidWorld::create(def);
+  EXPECT_TRUE(succeeded(created)) << "FluidWorld::create refused the test's settings";
+  return std::move(created).valueOr(nullptr);
+}
+
 /// Bullet's default pipeline; gravity −9.81 m/s² along y unless told.
 struct BulletWorld {
   btDefaultCollisionConfiguration config;
@@ -101,12 +125,8 @@ inline std::unique_ptr<FluidWorld> makeTankFluid(BulletWorld& bw, const Aabb& in
     domain.hi.y() += 10;
     def.domain = domain;
   }
-  std::string error;
-  auto fluid = FluidWorld::create(def, &error);
-  if (!fluid) {
-    ADD_FAILURE() << "FluidWorld::create refused the test's settings: " << error;
-    return nullptr;
-  }
+  std::unique_ptr<FluidWorld> fluid = createFluid(def);
+  if (!fluid) return nullptr;
   const std::uint32_t faces = kAllFaces & ~kFaceYMax;
   BoundaryDef wallDef;
   wallDef.localPoints = sampleContainerWalls(inner, radius, faces);
@@ -163,9 +183,9 @@ struct Tank {
     cdef.threads = d.threads;
     cdef.strongCoupling = d.strongCoupling;
     coupling = std::make_unique<FluidCoupling>(bw.world, *fluid, cdef);
-    std::string error;
-    handle = coupling->addBody(*box->body, &error);
-    EXPECT_FALSE(handle.isNull()) << error;
+    const Result<BodyHandle> added = coupling->addBody(*box->body);
+    EXPECT_TRUE(added) << added.error();
+    handle = added.valueOr(BodyHandle{});
   }
   ~Tank() {
     coupling.reset();  // before the body and the fluid it borrows

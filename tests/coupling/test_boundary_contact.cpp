@@ -61,9 +61,9 @@ EndBoxLoad endBoxLoad(const std::string& solver, Real r = Real(0.02)) {
   CouplingDef cdef;
   cdef.threads = 2;
   FluidCoupling coupling(bw.world, *fluid, cdef);
-  std::string error;
-  const BodyHandle handle = coupling.addBody(*box.body, &error);
-  EXPECT_FALSE(handle.isNull()) << error;
+  const Result<BodyHandle> added = coupling.addBody(*box.body);
+  EXPECT_TRUE(test::succeeded(added));
+  const BodyHandle handle = added.valueOr(BodyHandle{});
   const auto run = [&](double seconds) {
     for (int i = 0; i < int(std::lround(seconds * 60)) && !coupling.diverged(); ++i)
       bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60));

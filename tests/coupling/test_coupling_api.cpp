@@ -62,13 +62,13 @@ TEST(EmbeddingContract, LeavesABodyBitIdenticalToPlainBulletWhenNoFluidTouchesIt
   FluidDef def;
   def.particleRadius = Real(0.02);
   def.gravity = Vec3::Zero();
-  std::string error;
-  auto fluid = FluidWorld::create(def, &error);
-  ASSERT_TRUE(fluid) << error;
+  auto fluid = test::createFluid(def);
+  ASSERT_TRUE(fluid);
   fluid->addBlock(Vec3(5, 0, 0), Vec3(Real(5.2), Real(0.2), Real(0.2)));  // 5 m away
   FluidCoupling coupling(coupled.bw.world, *fluid);
-  const BodyHandle h = coupling.addBody(*coupled.box.body, &error);
-  ASSERT_FALSE(h.isNull()) << error;
+  const Result<BodyHandle> added = coupling.addBody(*coupled.box.body);
+  ASSERT_TRUE(test::succeeded(added));
+  const BodyHandle h = added.valueOr(BodyHandle{});
 
   constexpr int kFrames = 90;  // 1.5 s: falls, lands (t ≈ 0.3 s), slides and turns
   for (int f = 0; f < kFrames; ++f) {
@@ -127,7 +127,7 @@ TEST(EmbeddingContract, ChainsTheUsersTickCallbacksWhenInstalledBeforeTheCouplin
   world.setInternalTickCallback(logPostTick, &log, false);
   world.setInternalTickCallback(logPreTick, &log, true);
   auto coupling = std::make_unique<FluidCoupling>(world, *tank.fluid);
-  ASSERT_FALSE(coupling->addBody(*tank.box->body).isNull());
+  ASSERT_TRUE(test::succeeded(coupling->addBody(*tank.box->body)));
   EXPECT_EQ(world.getWorldUserInfo(), &log);
 
   constexpr int kTicks = 3;
@@ -189,7 +189,7 @@ TEST(EmbeddingContract, MakesTheHandleStaleAndTakesTheSamplesOutWhenBodyIsRemove
   EXPECT_NEAR(tank.box->body->getLinearVelocity().y() - v0, -kG * kTicks * kTick, kFreeFallTol);
 
   // Registered again, it gets a new handle; the old one stays stale.
-  const BodyHandle again = coupling.addBody(*tank.box->body);
+  const BodyHandle again = coupling.addBody(*tank.box->body).valueOr(BodyHandle{});
   ASSERT_FALSE(again.isNull());
   EXPECT_NE(again, h);
   EXPECT_EQ(coupling.sampleCount(again), samples);

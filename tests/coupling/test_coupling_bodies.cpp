@@ -105,9 +105,9 @@ struct Pool {
     cdef.threads = d.threads;
     coupling = std::make_unique<FluidCoupling>(bw.world, *fluid, cdef);
     if (box) {
-      std::string error;
-      handle = coupling->addBody(*box->body, &error);
-      EXPECT_FALSE(handle.isNull()) << error;
+      const Result<BodyHandle> added = coupling->addBody(*box->body);
+      EXPECT_TRUE(test::succeeded(added));
+      handle = added.valueOr(BodyHandle{});
     }
   }
   ~Pool() {

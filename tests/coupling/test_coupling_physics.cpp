@@ -318,9 +318,8 @@ TEST_P(NewtonsThirdLaw, ConservesMomentumBetweenFluidAndBodyWhenBodyPushesFluid)
   const auto [solver, strong, iterations] = GetParam();
   def.solver = solver;
   def.maxIterations = iterations;
-  std::string error;
-  auto fluid = FluidWorld::create(def, &error);
-  ASSERT_TRUE(fluid) << error;
+  auto fluid = test::createFluid(def);
+  ASSERT_TRUE(fluid);
   const Real he = Real(0.06);
   const double mass = 500 * 8 * double(he * he * he);
   BoxBody box(&bw.world, Vec3::Constant(he), Real(mass), Vec3(Real(0.17), Real(0.2), Real(0.21)),
@@ -335,8 +334,9 @@ TEST_P(NewtonsThirdLaw, ConservesMomentumBetweenFluidAndBodyWhenBodyPushesFluid)
   CouplingDef couplingDef;
   couplingDef.strongCoupling = strong;
   FluidCoupling coupling(bw.world, *fluid, couplingDef);
-  const BodyHandle h = coupling.addBody(*box.body, &error);
-  ASSERT_FALSE(h.isNull()) << error;
+  const Result<BodyHandle> added = coupling.addBody(*box.body);
+  ASSERT_TRUE(test::succeeded(added));
+  const BodyHandle h = added.valueOr(BodyHandle{});
 
   struct Momenta {
     Eigen::Vector3d P = Eigen::Vector3d::Zero(), L = Eigen::Vector3d::Zero();

@@ -43,30 +43,33 @@ void tick(btDiscreteDynamicsWorld& w, int ticks = 1) {
 TEST(Embedding, RefusesASecondCouplingOnOneWorldOrOneFluid) {
   Tank tank(smallTank());
   ASSERT_TRUE(tank.coupling);
-  std::string error;
-  EXPECT_EQ(FluidCoupling::create(tank.bw.world, *tank.fluid, {}, &error), nullptr);
-  EXPECT_NE(error.find("already has a FluidCoupling"), std::string::npos) << error;
+  const auto sameWorld = FluidCoupling::create(tank.bw.world, *tank.fluid);
+  ASSERT_FALSE(sameWorld);
+  EXPECT_NE(sameWorld.error().find("already has a FluidCoupling"), std::string::npos)
+      << sameWorld.error();
   EXPECT_THROW(FluidCoupling(tank.bw.world, *tank.fluid), std::logic_error);
   // The same fluid in another world.
   test::BulletWorld other;
-  error.clear();
-  EXPECT_EQ(FluidCoupling::create(other.world, *tank.fluid, {}, &error), nullptr);
-  EXPECT_NE(error.find("already coupled"), std::string::npos) << error;
+  const auto sameFluid = FluidCoupling::create(other.world, *tank.fluid);
+  ASSERT_FALSE(sameFluid);
+  EXPECT_NE(sameFluid.error().find("already coupled"), std::string::npos) << sameFluid.error();
   // A fresh fluid in the other world is fine, and the first coupling still runs.
   FluidDef def;
   def.particleRadius = Real(0.02);
-  auto fluid2 = FluidWorld::create(def, &error);
+  auto fluid2 = test::createFluid(def);
   ASSERT_TRUE(fluid2);
-  EXPECT_NE(FluidCoupling::create(other.world, *fluid2, {}, &error), nullptr) << error;
+  EXPECT_TRUE(test::succeeded(FluidCoupling::create(other.world, *fluid2)));
   tick(tank.bw.world);
   EXPECT_GT(tank.fluid->steps(), 0u);
   // Settings out of range are refused with the field named.
   test::BulletWorld third;
-  auto fluid3 = FluidWorld::create(def, &error);
+  auto fluid3 = test::createFluid(def);
+  ASSERT_TRUE(fluid3);
   CouplingDef bad;
   bad.maxStepsPerTick = -1;
-  EXPECT_EQ(FluidCoupling::create(third.world, *fluid3, bad, &error), nullptr);
-  EXPECT_NE(error.find("maxStepsPerTick"), std::string::npos) << error;
+  const auto refused = FluidCoupling::create(third.world, *fluid3, bad);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().find("maxStepsPerTick"), std::string::npos) << refused.error();
 }
 
 void userPreTick(btDynamicsWorld*, btScalar) {}
@@ -90,7 +93,7 @@ TEST(Embedding, NoticesAPreTickCallbackInstalledAfterTheCouplingAndChainsIt) {
   std::vector<MessageKind> kinds;
   quiet.onMessage = [&](MessageKind k, std::string_view) { kinds.push_back(k); };
   tank.coupling = std::make_unique<FluidCoupling>(tank.bw.world, *tank.fluid, quiet);
-  tank.handle = tank.coupling->addBody(*tank.box->body);
+  tank.handle = tank.coupling->addBody(*tank.box->body).valueOr(BodyHandle{});
   userPreTicks = 0;
   tank.bw.world.setInternalTickCallback(countingPreTick, nullptr, true);
   tick(tank.bw.world);
@@ -164,7 +167,7 @@ BudgetRun runWithBudget(int cap, int ticks) {
     speedBefore = s.maxSpeed;
   };
   tank.coupling = std::make_unique<FluidCoupling>(tank.bw.world, *tank.fluid, def);
-  tank.handle = tank.coupling->addBody(*tank.box->body);
+  tank.handle = tank.coupling->addBody(*tank.box->body).valueOr(BodyHandle{});
   for (int k = 0; k < ticks; ++k) {
     tick(tank.bw.world);
     const TickStats& t = tank.coupling->lastTick();
@@ -219,18 +222,17 @@ TEST(Embedding, MakesATankWhoseFluidAvoidsTheRegisteredBodies) {
   test::BulletWorld bw;
   FluidDef def;
   def.particleRadius = Real(0.02);
-  std::string error;
-  auto fluid = FluidWorld::create(def, &error);
-  ASSERT_TRUE(fluid) << error;
+  auto fluid = test::createFluid(def);
+  ASSERT_TRUE(fluid);
   const Vec3 centre(Real(0.2), Real(0.1), Real(0.12));
   test::BoxBody box(&bw.world, Vec3::Constant(Real(0.06)), Real(0.5), centre);
   FluidCoupling coupling(bw.world, *fluid);
-  ASSERT_FALSE(coupling.addBody(*box.body, &error).isNull()) << error;
+  ASSERT_TRUE(test::succeeded(coupling.addBody(*box.body)));
   flotsam::coupling::TankDef tank;
   tank.box = Aabb{Vec3::Zero(), Vec3(Real(0.4), Real(0.4), Real(0.24))};
   tank.fillDepth = Real(0.2);
-  const auto made = makeTank(coupling, tank, &error);
-  ASSERT_TRUE(made) << error;
+  const auto made = makeTank(coupling, tank);
+  ASSERT_TRUE(test::succeeded(made));
   EXPECT_GT(made->excluded, 0u);
   EXPECT_EQ(made->particles + made->excluded,
             std::size_t(10 * 5 * 6));  // the lattice 0.4 x 0.2 x 0.24 at 2r

@@ -49,9 +49,7 @@ struct Teleport {
     FluidDef fdef;
     fdef.particleRadius = r;
     fdef.viscositySolver = std::move(viscositySolver);
-    std::string error;
-    fluid = FluidWorld::create(fdef, &error);
-    EXPECT_TRUE(fluid) << error;
+    fluid = test::createFluid(fdef);
     BoundaryDef wallDef;
     wallDef.localPoints = sampleContainerWalls(inner, r, kAllFaces);
     wallDef.reportLoad = false;
@@ -73,10 +71,11 @@ struct Teleport {
     def.abortOnMisuse = false;
     def.onMessage = [this](MessageKind k, std::string_view) { messages.push_back(k); };
     coupling = std::make_unique<FluidCoupling>(bw.world, *fluid, def);
-    EXPECT_FALSE(coupling->addBody(body, &error).isNull()) << error;
+    EXPECT_TRUE(test::succeeded(coupling->addBody(body)));
     if (floater) {
-      floaterHandle = coupling->addBody(*floater->body, &error);
-      EXPECT_FALSE(floaterHandle.isNull()) << error;
+      const Result<BodyHandle> added = coupling->addBody(*floater->body);
+      EXPECT_TRUE(test::succeeded(added));
+      floaterHandle = added.valueOr(BodyHandle{});
     }
   }
   ~Teleport() {
@@ -300,9 +299,7 @@ BudgetRun cratesUnderABudget(double budgetSeconds) {
   FluidDef fdef;
   fdef.particleRadius = Real(0.0125);
   fdef.viscositySolver = "implicit";
-  std::string error;
-  auto fluid = FluidWorld::create(fdef, &error);
-  EXPECT_TRUE(fluid) << error;
+  auto fluid = test::createFluid(fdef);
   double clock = 0;
   CouplingDef def;
   def.threads = 2;
@@ -321,14 +318,14 @@ BudgetRun cratesUnderABudget(double budgetSeconds) {
     const Vec3 at(Real(0.1 + 0.13 * i), Real(0.36), Real(0.18 + 0.04 * (i % 2)));
     crates.push_back(
         std::make_unique<test::BoxBody>(&bw.world, half, Real(densities[i] * 8 * half.prod()), at));
-    EXPECT_FALSE(coupling.addBody(*crates.back()->body, &error).isNull()) << error;
+    EXPECT_TRUE(test::succeeded(coupling.addBody(*crates.back()->body)));
   }
   TankDef tank;
   tank.box = Aabb{Vec3::Zero(), Vec3(Real(0.46), Real(0.6), Real(0.36))};
   tank.fillDepth = Real(0.3);
   tank.wallThickness = Real(0.2);
-  const auto made = makeTank(coupling, tank, &error);
-  EXPECT_TRUE(made) << error;
+  const auto made = makeTank(coupling, tank);
+  EXPECT_TRUE(test::succeeded(made));
   BudgetRun run;
   constexpr int kTicks = 90;
   for (; run.ticks < kTicks && !coupling.diverged(); ++run.ticks) {

@@ -89,18 +89,18 @@ struct Scene {
       if (onStep) onStep(st);
     };
     tank.coupling = std::make_unique<FluidCoupling>(tank.bw.world, *tank.fluid, def);
-    std::string error;
-    tank.handle = tank.coupling->addBody(*tank.box->body, &error);
-    EXPECT_FALSE(tank.handle.isNull()) << error;
+    const Result<BodyHandle> added = tank.coupling->addBody(*tank.box->body);
+    EXPECT_TRUE(test::succeeded(added));
+    tank.handle = added.valueOr(BodyHandle{});
   }
   FluidCoupling& coupling() { return *tank.coupling; }
 };
 
 // An empty fluid of the library's defaults at r = 20 mm.
-std::unique_ptr<FluidWorld> coarseFluid(std::string* error) {
+std::unique_ptr<FluidWorld> coarseFluid() {
   FluidDef def;
   def.particleRadius = Real(0.02);
-  return FluidWorld::create(def, error);
+  return test::createFluid(def);
 }
 
 // Fluid particles strictly inside the box `e` (half extents) at `pose`.
@@ -149,9 +149,9 @@ TEST(GameContract, NeverReadsABodyRemovedAndDeletedWithoutRemoveBody) {
   auto* body = new (storage)
       btRigidBody(btRigidBody::btRigidBodyConstructionInfo(Real(0.3), &motion, &shape, inertia));
   s.tank.bw.world.addRigidBody(body);
-  std::string error;
-  const BodyHandle h = s.coupling().addBody(*body, &error);
-  ASSERT_FALSE(h.isNull()) << error;
+  const Result<BodyHandle> added = s.coupling().addBody(*body);
+  ASSERT_TRUE(test::succeeded(added));
+  const BodyHandle h = added.valueOr(BodyHandle{});
   tick(s.tank.bw.world, 5);
   s.tank.bw.world.removeRigidBody(body);
   body->~btRigidBody();
@@ -168,9 +168,9 @@ TEST(GameContract, HoldsBackABodyRegisteredBeforeItIsInTheWorld) {
   Scene s(0, Real(0.14));
   BoxBody late(nullptr, Vec3::Constant(Real(0.03)), Real(0.1), Vec3(Real(0.07), Real(0.3), 0.07));
   const std::size_t boundary = s.tank.fluid->boundaryParticleCount();
-  std::string error;
-  const BodyHandle h = s.coupling().addBody(*late.body, &error);
-  ASSERT_FALSE(h.isNull()) << error;
+  const Result<BodyHandle> added = s.coupling().addBody(*late.body);
+  ASSERT_TRUE(test::succeeded(added));
+  const BodyHandle h = added.valueOr(BodyHandle{});
   EXPECT_TRUE(s.coupling().boundaryOf(h).isNull()) << "not in the fluid before it is in the world";
   tick(s.tank.bw.world, 2);
   EXPECT_EQ(s.tank.fluid->boundaryParticleCount(), boundary);
@@ -275,9 +275,8 @@ TEST(GameContract, FluidFallsWithTheWorldsGravity) {
   // Bullet world's gravity, set after the coupling was made, not at
   // FluidDef::gravity; symplectic Euler gives v = g t exactly.
   BulletWorld bw;
-  std::string error;
-  auto fluid = coarseFluid(&error);
-  ASSERT_TRUE(fluid) << error;
+  auto fluid = coarseFluid();
+  ASSERT_TRUE(fluid);
   const Vec3 start(5, 5, 5);
   fluid->addParticles(std::span(&start, 1));
   Messages log;
@@ -366,17 +365,17 @@ TEST(GameContract, DetachesWhenTheFluidWorldIsDestroyedFirst) {
   def.abortOnMisuse = true;  // detaching is not misuse: never aborts
   def.onMessage = s.log.hook();
   s.tank.coupling = std::make_unique<FluidCoupling>(s.tank.bw.world, *s.tank.fluid, def);
-  s.tank.handle = s.tank.coupling->addBody(*s.tank.box->body);
+  s.tank.handle = s.tank.coupling->addBody(*s.tank.box->body).valueOr(BodyHandle{});
   tick(s.tank.bw.world, 2);
   s.tank.fluid.reset();
   tick(s.tank.bw.world, 3);
   EXPECT_FALSE(s.coupling().attached());
   EXPECT_EQ(s.log.count(MessageKind::FluidDestroyed), 1);
   EXPECT_EQ(gamePreTicks, 5) << "the game's own callback keeps running";
-  std::string error;
   BoxBody other(&s.tank.bw.world, Vec3::Constant(Real(0.05)), 1, Vec3(1, 1, 1));
-  EXPECT_TRUE(s.coupling().addBody(*other.body, &error).isNull());
-  EXPECT_NE(error.find("detached"), std::string::npos) << error;
+  const Result<BodyHandle> refused = s.coupling().addBody(*other.body);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().find("detached"), std::string::npos) << refused.error();
   EXPECT_TRUE(s.coupling().removeBody(s.tank.handle));
   s.tank.coupling.reset();
   tick(s.tank.bw.world);
@@ -406,22 +405,22 @@ struct HeapScene {
   HeapScene() {
     FluidDef def;
     def.particleRadius = Real(0.02);
-    std::string error;
-    fluid = FluidWorld::create(def, &error);
-    EXPECT_TRUE(fluid) << error;
+    fluid = test::createFluid(def);
     CouplingDef cdef;
     cdef.threads = 1;
     cdef.abortOnMisuse = true;  // a world going first is not misuse: never aborts
     cdef.onMessage = log.hook();
-    coupling = FluidCoupling::create(bw->world, *fluid, cdef, &error);
-    EXPECT_TRUE(coupling) << error;
+    Result<std::unique_ptr<FluidCoupling>> created = FluidCoupling::create(bw->world, *fluid, cdef);
+    EXPECT_TRUE(test::succeeded(created));
+    coupling = std::move(created).valueOr(nullptr);
     bw->world.addRigidBody(floater);
-    EXPECT_FALSE(coupling->addBody(*floater, &error).isNull()) << error;
+    EXPECT_TRUE(test::succeeded(coupling->addBody(*floater)));
     TankDef t;
     t.box = Aabb{Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2))};
     t.fillDepth = Real(0.12);
-    tank = makeTank(*coupling, t, &error);
-    EXPECT_TRUE(tank) << error;
+    Result<Tank> made = makeTank(*coupling, t);
+    EXPECT_TRUE(test::succeeded(made));
+    tank = std::move(made).take();
   }
   void deleteFloater() {
     delete floater->getCollisionShape();
@@ -444,10 +443,10 @@ TEST(GameContract, DetachesWhenTheBulletWorldIsDestroyedFirst) {
   // The game tears its world down first, its bodies still in it.
   s.bw.reset();
   EXPECT_FALSE(s.coupling->attached());
-  std::string error;
   btRigidBody* late = newFloater(Vec3::Constant(1));
-  EXPECT_TRUE(s.coupling->addBody(*late, &error).isNull());
-  EXPECT_NE(error.find("Bullet world"), std::string::npos) << error;
+  const Result<BodyHandle> refused = s.coupling->addBody(*late);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().find("Bullet world"), std::string::npos) << refused.error();
   EXPECT_EQ(s.log.count(MessageKind::WorldDestroyed), 1);
   delete late->getCollisionShape();
   delete late;
@@ -493,12 +492,12 @@ TEST(GameContract, SharedOwnershipKeepsBothWorldsAliveWhateverTheGameDrops) {
   std::shared_ptr<btDiscreteDynamicsWorld> world(bullet, &bullet->world);  // aliasing
   FluidDef def;
   def.particleRadius = Real(0.02);
-  std::string error;
-  std::shared_ptr<FluidWorld> fluid = FluidWorld::create(def, &error);
-  ASSERT_TRUE(fluid) << error;
+  std::shared_ptr<FluidWorld> fluid = test::createFluid(def);
+  ASSERT_TRUE(fluid);
   fluid->addBlock(Vec3::Zero(), Vec3::Constant(Real(0.16)));
-  auto coupling = FluidCoupling::create(world, fluid, {}, &error);
-  ASSERT_TRUE(coupling) << error;
+  Result<std::unique_ptr<FluidCoupling>> created = FluidCoupling::create(world, fluid);
+  ASSERT_TRUE(test::succeeded(created));
+  std::unique_ptr<FluidCoupling> coupling = std::move(*created);
   const std::weak_ptr<BulletWorld> bulletAlive = bullet;
   const std::weak_ptr<FluidWorld> fluidAlive = fluid;
   world.reset();
@@ -512,26 +511,27 @@ TEST(GameContract, SharedOwnershipKeepsBothWorldsAliveWhateverTheGameDrops) {
   coupling.reset();
   EXPECT_TRUE(bulletAlive.expired());
   EXPECT_TRUE(fluidAlive.expired());
-  EXPECT_EQ(FluidCoupling::create(nullptr, nullptr, {}, &error), nullptr);
-  EXPECT_NE(error.find("null"), std::string::npos);
+  const auto refused = FluidCoupling::create(nullptr, nullptr);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().find("null"), std::string::npos);
 }
 
 TEST(GameContract, RefusesASecondTankOnTheSameBox) {
   BulletWorld bw;
   std::string error;
-  auto fluid = coarseFluid(&error);
-  ASSERT_TRUE(fluid) << error;
+  auto fluid = coarseFluid();
+  ASSERT_TRUE(fluid);
   FluidCoupling coupling(bw.world, *fluid);
   coupling::TankDef tank;
   tank.box = Aabb{Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2))};
   tank.fillDepth = Real(0.1);
-  auto first = makeTank(coupling, tank, &error);
-  ASSERT_TRUE(first) << error;
+  auto first = makeTank(coupling, tank);
+  ASSERT_TRUE(test::succeeded(first));
   const std::size_t particles = fluid->particleCount();
   const std::size_t boundary = fluid->boundaryParticleCount();
   coupling::TankDef same = tank;
   same.box.hi.x() += Real(0.005);  // the same box within r
-  EXPECT_FALSE(makeTank(coupling, same, &error));
+  error = test::errorOf(makeTank(coupling, same));
   EXPECT_NE(error.find("TankDef.box"), std::string::npos) << error;
   EXPECT_NE(error.find("coincides"), std::string::npos) << error;
   EXPECT_EQ(fluid->particleCount(), particles);
@@ -539,31 +539,31 @@ TEST(GameContract, RefusesASecondTankOnTheSameBox) {
   coupling::TankDef beside = tank;
   beside.box.lo.x() += 1;
   beside.box.hi.x() += 1;
-  EXPECT_TRUE(makeTank(coupling, beside, &error)) << error;
+  EXPECT_TRUE(test::succeeded(makeTank(coupling, beside)));
 }
 
 // Without a coupling, the world's walls say where the tanks are.
 TEST(GameContract, RefusesASecondTankOnTheSameBoxWithoutACoupling) {
   BulletWorld bw;
   std::string error;
-  auto fluid = coarseFluid(&error);
-  ASSERT_TRUE(fluid) << error;
+  auto fluid = coarseFluid();
+  ASSERT_TRUE(fluid);
   coupling::TankDef tank;
   tank.box = Aabb{Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2))};
   tank.fillDepth = Real(0.1);
-  auto first = makeTank(bw.world, *fluid, tank, &error);
-  ASSERT_TRUE(first) << error;
+  auto first = makeTank(bw.world, *fluid, tank);
+  ASSERT_TRUE(test::succeeded(first));
   const int objects = bw.world.getNumCollisionObjects();
   coupling::TankDef same = tank;
   same.box.lo.y() -= Real(0.01);
-  EXPECT_FALSE(makeTank(bw.world, *fluid, same, &error));
+  error = test::errorOf(makeTank(bw.world, *fluid, same));
   EXPECT_NE(error.find("coincides with a tank this Bullet world already has"), std::string::npos)
       << error;
   EXPECT_EQ(bw.world.getNumCollisionObjects(), objects) << "no wall added";
   // The first tank taken down, walls and samples: the box is free again.
   EXPECT_TRUE(fluid->removeBoundary(first->boundary));
-  first.reset();
-  EXPECT_TRUE(makeTank(bw.world, *fluid, same, &error)) << error;
+  first->walls.reset();
+  EXPECT_TRUE(test::succeeded(makeTank(bw.world, *fluid, same)));
 }
 
 TEST(GameContract, DefaultThreadsLeaveTheGameACore) {
@@ -573,9 +573,8 @@ TEST(GameContract, DefaultThreadsLeaveTheGameACore) {
   const int hardware = int(std::max(1u, std::thread::hardware_concurrency()));
   EXPECT_EQ(embeddedThreadCount(), std::max(1, hardware - 1));
   BulletWorld bw;
-  std::string error;
-  auto fluid = coarseFluid(&error);
-  ASSERT_TRUE(fluid) << error;
+  auto fluid = coarseFluid();
+  ASSERT_TRUE(fluid);
   {
     FluidCoupling coupling(bw.world, *fluid);
     EXPECT_EQ(coupling.threads(), std::max(1, hardware - 1));
@@ -635,9 +634,8 @@ struct HeldStep {
 };
 
 TEST(GameContract, QueriesFromAnotherThreadAreAnsweredFromASnapshotOrRefusedDuringAStep) {
-  std::string error;
-  auto fluid = coarseFluid(&error);
-  ASSERT_TRUE(fluid) << error;
+  auto fluid = coarseFluid();
+  ASSERT_TRUE(fluid);
   fluid->addBlock(Vec3::Zero(), Vec3(Real(0.4), Real(0.2), Real(0.4)), Vec3(Real(0.3), 0, 0));
   StepContext ctx;
   ctx.threads = 1;

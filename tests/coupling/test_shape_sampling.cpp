@@ -586,17 +586,16 @@ TEST(ShapeSampling, RefusesWithAMessageWhenShapeIsUnsupported) {
 
   // And the coupling passes the refusal on: a null handle and the message.
   test::BulletWorld bw;
-  std::string fluidError;
   FluidDef def;
   def.particleRadius = kR;
-  auto fluid = FluidWorld::create(def, &fluidError);
-  ASSERT_TRUE(fluid) << fluidError;
+  auto fluid = test::createFluid(def);
+  ASSERT_TRUE(fluid);
   FluidCoupling coupling(bw.world, *fluid);
   btDefaultMotionState motion;
   btRigidBody ground(btRigidBody::btRigidBodyConstructionInfo(0, &motion, &plane));
-  error.clear();
-  EXPECT_TRUE(coupling.addBody(ground, &error).isNull());
-  EXPECT_NE(error.find(plane.getName()), std::string::npos) << error;
+  const Result<BodyHandle> refused = coupling.addBody(ground);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().find(plane.getName()), std::string::npos) << refused.error();
 }
 
 TEST(SignedDistance, IsExactForPrimitivesInsideAndOutside) {
@@ -671,9 +670,8 @@ TEST(ShapeSampling, GivesRestDensityToFluidRestingOnAFace) {
   FluidDef def;
   def.particleRadius = kR;
   def.gravity = Vec3::Zero();
-  std::string error;
-  auto fluid = FluidWorld::create(def, &error);
-  ASSERT_TRUE(fluid) << error;
+  auto fluid = test::createFluid(def);
+  ASSERT_TRUE(fluid);
   BoundaryDef solid;
   solid.localPoints = *samples;
   solid.motion = BoundaryMotion::Rigid;

@@ -43,9 +43,7 @@ Floated floatCrate(bool sleep) {
   Aabb domain = kPool.inflated(2 * kR);
   domain.hi.y() += 10;
   def.domain = domain;
-  std::string error;
-  auto fluid = FluidWorld::create(def, &error);
-  EXPECT_TRUE(fluid) << error;
+  auto fluid = test::createFluid(def);
   Floated out;
   if (!fluid) return out;
   // Half dense, set at its draft: its centre on the level.
@@ -55,11 +53,11 @@ Floated floatCrate(bool sleep) {
   tank.box = kPool;
   tank.fillDepth = kDepth;
   tank.excludeBodies = {crate.body.get()};
-  const auto made = makeTank(bw.world, *fluid, tank, &error);
-  EXPECT_TRUE(made) << error;
+  const auto made = makeTank(bw.world, *fluid, tank);
+  EXPECT_TRUE(test::succeeded(made));
   if (!made) return out;
   FluidCoupling coupling(bw.world, *fluid);
-  EXPECT_FALSE(coupling.addBody(*crate.body, &error).isNull()) << error;
+  EXPECT_TRUE(test::succeeded(coupling.addBody(*crate.body)));
   const auto tick = [&] { bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60)); };
   for (int i = 0; i < int(kSettle * 60) && !coupling.diverged(); ++i) tick();
   double sum = 0;

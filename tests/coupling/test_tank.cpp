@@ -32,9 +32,7 @@ std::unique_ptr<FluidWorld> makeFluid(Real radius = kR) {
   FluidDef def;
   def.particleRadius = radius;
   def.solver = "dfsph";
-  std::string error;
-  auto fluid = FluidWorld::create(def, &error);
-  EXPECT_TRUE(fluid) << error;
+  auto fluid = test::createFluid(def);
   return fluid;
 }
 
@@ -72,9 +70,8 @@ TEST(Tank, MakesTheWallsInBulletAndInTheFluidAndTheFluidFromOneBox) {
   TankDef def;
   def.box = kBox;
   def.fillDepth = kDepth;
-  std::string error;
-  auto tank = makeTank(bw.world, *fluid, def, &error);
-  ASSERT_TRUE(tank) << error;
+  auto tank = makeTank(bw.world, *fluid, def);
+  ASSERT_TRUE(test::succeeded(tank));
   EXPECT_EQ(tank->walls->size(), 5u);
   EXPECT_EQ(tank->faces, kAllFaces & ~std::uint32_t(kFaceYMax));
   // The very samples of sampleContainerWalls, whose walls the core's
@@ -96,8 +93,8 @@ TEST(Tank, MakesTheWallsInBulletAndInTheFluidAndTheFluidFromOneBox) {
   ASSERT_TRUE(fluid2);
   def.openTop = false;
   def.fluidBox = Aabb{Vec3::Zero(), Vec3(Real(0.2), Real(0.12), Real(0.32))};
-  auto closed = makeTank(bw2.world, *fluid2, def, &error);
-  ASSERT_TRUE(closed) << error;
+  auto closed = makeTank(bw2.world, *fluid2, def);
+  ASSERT_TRUE(test::succeeded(closed));
   EXPECT_EQ(closed->walls->size(), 6u);
   EXPECT_EQ(closed->particles,
             latticeAlong(Real(0.2)) * latticeAlong(Real(0.12)) * latticeAlong(Real(0.32)));
@@ -112,8 +109,7 @@ TEST(Tank, RefusesABadDefinitionWithOneLinePerProblemAndAddsNothing) {
   def.box = Aabb{Vec3::Zero(), Vec3(Real(0.4), Real(-0.1), Real(0.3))};
   def.wallThickness = 0;
   def.excludeBodies.push_back(nullptr);
-  std::string error;
-  EXPECT_FALSE(makeTank(bw.world, *fluid, def, &error));
+  std::string error = test::errorOf(makeTank(bw.world, *fluid, def));
   EXPECT_EQ(std::count(error.begin(), error.end(), '\n'), 2) << error;
   EXPECT_NE(error.find("TankDef.box"), std::string::npos) << error;
   EXPECT_NE(error.find("TankDef.wallThickness"), std::string::npos) << error;
@@ -121,7 +117,7 @@ TEST(Tank, RefusesABadDefinitionWithOneLinePerProblemAndAddsNothing) {
   def = TankDef{};
   def.box = kBox;
   def.fluidBox = Aabb{Vec3::Zero(), Vec3(Real(0.5), Real(0.1), Real(0.1))};
-  EXPECT_FALSE(makeTank(bw.world, *fluid, def, &error));
+  error = test::errorOf(makeTank(bw.world, *fluid, def));
   EXPECT_NE(error.find("TankDef.fluidBox"), std::string::npos) << error;
   EXPECT_EQ(fluid->particleCount(), 0u);
   EXPECT_EQ(bw.world.getNumCollisionObjects(), 0);
@@ -161,9 +157,8 @@ TEST(Tank, LeavesNoFluidInOrWithinARadiusOfBodiesStandingInTheWater) {
   def.box = kBox;
   def.fillDepth = kDepth;
   def.excludeBodies = {box.body.get(), sphere.body.get(), capsule.body.get()};
-  std::string error;
-  auto tank = makeTank(bw.world, *fluid, def, &error);
-  ASSERT_TRUE(tank) << error;
+  auto tank = makeTank(bw.world, *fluid, def);
+  ASSERT_TRUE(test::succeeded(tank));
 
   const auto blocked = [&](const Vec3& p) {
     return boxDistance(boxHalf, turn.conjugate() * (p - boxAt)) <= kR ||

@@ -44,9 +44,7 @@ std::unique_ptr<FluidWorld> makeFluid(Real radius, const Aabb& box) {
   Aabb domain = box.inflated(2 * radius);
   domain.hi.y() += 10;
   def.domain = domain;
-  std::string error;
-  auto fluid = FluidWorld::create(def, &error);
-  EXPECT_TRUE(fluid) << error;
+  auto fluid = test::createFluid(def);
   return fluid;
 }
 
@@ -142,11 +140,10 @@ TEST(FloatingShape, FloatsACapsuleLyingAlongXAtArchimedesDraftWhenHalfDense) {
   def.box = kPool;
   def.fillDepth = kDepth;
   def.excludeBodies = {capsule.body.get()};
-  std::string error;
-  auto tank = makeTank(bw.world, *fluid, def, &error);
-  ASSERT_TRUE(tank) << error;
+  auto tank = makeTank(bw.world, *fluid, def);
+  ASSERT_TRUE(test::succeeded(tank));
   FluidCoupling coupling(bw.world, *fluid);
-  ASSERT_FALSE(coupling.addBody(*capsule.body, &error).isNull()) << error;
+  ASSERT_TRUE(test::succeeded(coupling.addBody(*capsule.body)));
   const double expected = halfDenseLevel(fluid->particleCount(), volume);
   const double y = settledHeight(bw, coupling, *capsule.body, 2.5);
   ASSERT_FALSE(std::isnan(y)) << "the coupling diverged";
@@ -177,11 +174,10 @@ TEST(FloatingShape, FloatsAnUprightConeAtArchimedesDraftWhenHalfDense) {
   def.box = kPool;
   def.fillDepth = kDepth;
   def.excludeBodies = {cone.body.get()};
-  std::string error;
-  auto tank = makeTank(bw.world, *fluid, def, &error);
-  ASSERT_TRUE(tank) << error;
+  auto tank = makeTank(bw.world, *fluid, def);
+  ASSERT_TRUE(test::succeeded(tank));
   FluidCoupling coupling(bw.world, *fluid);
-  ASSERT_FALSE(coupling.addBody(*cone.body, &error).isNull()) << error;
+  ASSERT_TRUE(test::succeeded(coupling.addBody(*cone.body)));
   // The origin of Bullet's cone is halfway up: the base is h/2 below it.
   const double expected = halfDenseLevel(fluid->particleCount(), volume) - draft + h / 2;
   const double y = settledHeight(bw, coupling, *cone.body, 2.5);

@@ -59,10 +59,9 @@ inline void bulkPressureByDepth(const FluidWorld& world, const Aabb& inner, doub
 
 /// A world for `def`; fails the test (non-fatally) and returns null if refused.
 inline std::unique_ptr<FluidWorld> createWorld(const FluidDef& def) {
-  std::string error;
-  auto world = FluidWorld::create(def, &error);
-  EXPECT_NE(world, nullptr) << "FluidWorld::create refused the test's settings: " << error;
-  return world;
+  auto world = FluidWorld::create(def);
+  EXPECT_TRUE(world) << "FluidWorld::create refused the test's settings: " << world.error();
+  return std::move(world).valueOr(nullptr);
 }
 
 /// Static Akinci walls on `faces` of the box the fluid lives in.

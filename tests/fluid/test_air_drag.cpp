@@ -138,17 +138,18 @@ TEST(AirDrag, IsOffByDefaultAndSlowsASplashWhenOn) {
 TEST(AirDrag, RefusesAirItCannotUse) {
   FluidDef def;
   def.particleRadius = Real(0.01);
-  std::string error;
   AirDragDef air;
   air.airDensity = 0;
   def.airDrag = air;
-  EXPECT_FALSE(FluidWorld::create(def, &error));
-  EXPECT_NE(error.find("air_drag.air_density"), std::string::npos) << error;
+  const auto thin = FluidWorld::create(def);
+  ASSERT_FALSE(thin);
+  EXPECT_NE(thin.error().find("air_drag.air_density"), std::string::npos) << thin.error();
   air = AirDragDef{};
   air.wind = Vec3(std::nan(""), 0, 0);
   def.airDrag = air;
-  EXPECT_FALSE(FluidWorld::create(def, &error));
-  EXPECT_NE(error.find("air_drag.wind"), std::string::npos) << error;
+  const auto windy = FluidWorld::create(def);
+  ASSERT_FALSE(windy);
+  EXPECT_NE(windy.error().find("air_drag.wind"), std::string::npos) << windy.error();
 }
 
 }  // namespace

@@ -124,7 +124,7 @@ TEST(ImplicitViscosity, GivesTheSameBitsOnOneAndTwoThreads) {
   auto run = [](int threads) {
     FluidDef def = diluteDef(0.1, 0.004);
     def.fixedDt = 0;
-    auto world = FluidWorld::create(def, nullptr);
+    auto world = FluidWorld::create(def).value();
     const std::vector<Vec3> x = diluteLattice(def.particleRadius, 12);
     world->addParticles(x, randomVelocities(x.size(), 0.1, 3));
     for (int k = 0; k < 5; ++k) world->step({.threads = threads});
@@ -197,18 +197,18 @@ TEST(ImplicitViscosity, LeavesTheStepUnboundedByViscosityAndRefusesUnknownNames)
   explicitWorld->addParticles(diluteLattice(def.particleRadius, 3));
   EXPECT_NEAR(explicitWorld->nextTimeStep(), 0.1 * 0.02 * 0.02 / 10, 1e-9);
   def.viscositySolver = "weiler";
-  std::string error;
-  EXPECT_EQ(FluidWorld::create(def, &error), nullptr);
-  EXPECT_NE(error.find("viscosity_solver"), std::string::npos) << error;
+  const auto unknown = FluidWorld::create(def);
+  ASSERT_FALSE(unknown);
+  EXPECT_NE(unknown.error().find("viscosity_solver"), std::string::npos) << unknown.error();
   def.viscositySolver = "implicit";
   def.viscosityMaxError = 1;
-  EXPECT_EQ(FluidWorld::create(def, &error), nullptr);
+  EXPECT_FALSE(FluidWorld::create(def));
   // ν dt / h² past what the precision resolves (kMaxImplicitViscousNumber).
   def.viscosityMaxError = Real(0.01);
   def.viscosity = Real(1e30);
-  error.clear();
-  EXPECT_EQ(FluidWorld::create(def, &error), nullptr);
-  EXPECT_EQ(error.rfind("viscosity:", 0), 0u) << error;
+  const auto stiff = FluidWorld::create(def);
+  ASSERT_FALSE(stiff);
+  EXPECT_EQ(stiff.error().rfind("viscosity:", 0), 0u) << stiff.error();
 }
 
 }  // namespace

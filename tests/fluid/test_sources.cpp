@@ -225,8 +225,9 @@ TEST(Sources, AreRefusedWithTheFieldNamedWhenInvalid) {
   bad.stop = 1;
   def.emitters = {rectangle(), bad};
   def.drains = {{Aabb{Vec3::Constant(1), Vec3::Zero()}}};
-  std::string error;
-  EXPECT_EQ(FluidWorld::create(def, &error), nullptr);
+  const auto refused = FluidWorld::create(def);
+  ASSERT_FALSE(refused);
+  const std::string& error = refused.error();
   for (const char* part :
        {"emitters[1].radius: must be > 0 m, got -1",
         "emitters[1].normal: must be finite and non-zero",

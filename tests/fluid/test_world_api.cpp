@@ -35,17 +35,17 @@ FluidDef validDef() {
 
 // Creates a world from `def`, expects a refusal and returns the message.
 std::string refusal(const FluidDef& def) {
-  std::string error;
-  auto world = FluidWorld::create(def, &error);
-  EXPECT_EQ(world, nullptr) << "accepted a bad setting";
-  EXPECT_FALSE(error.empty());
-  return error;
+  const auto world = FluidWorld::create(def);
+  EXPECT_FALSE(world) << "accepted a bad setting";
+  if (world) return {};
+  EXPECT_FALSE(world.error().empty());
+  return world.error();
 }
 
 TEST(FluidDefCheck, AcceptsTheDefaultsWhenOnlyTheRadiusIsSet) {
-  std::string error;
-  EXPECT_NE(FluidWorld::create(validDef(), &error), nullptr) << error;
-  EXPECT_TRUE(error.empty()) << error;
+  const auto world = FluidWorld::create(validDef());
+  ASSERT_TRUE(world) << world.error();
+  EXPECT_NE(*world, nullptr);
 }
 
 TEST(FluidDefCheck, RefusesRadiusAndNamesTheFieldWhenNotPositive) {

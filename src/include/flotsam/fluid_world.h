@@ -13,6 +13,7 @@
 #include <flotsam/fluid_def.h>
 #include <flotsam/kernels.h>
 #include <flotsam/real.h>
+#include <flotsam/result.h>
 #include <flotsam/snapshot.h>
 #include <flotsam/sources.h>
 #include <flotsam/task_system.h>
@@ -124,9 +125,9 @@ void getStepStats(SnapshotReader& r, StepStats& s);
 /// The fluid. Create with FluidWorld::create; not copyable.
 class FluidWorld {
  public:
-  /// Checks `def` and builds an empty world; nullptr and a message in `error`
-  /// when a setting is out of range or a name is unknown.
-  [[nodiscard]] static std::unique_ptr<FluidWorld> create(const FluidDef& def, std::string* error);
+  /// Checks `def` and builds an empty world; an error naming the setting
+  /// when one is out of range or a name is unknown.
+  [[nodiscard]] static Result<std::unique_ptr<FluidWorld>> create(const FluidDef& def);
   ~FluidWorld();
   FluidWorld(const FluidWorld&) = delete;
   FluidWorld& operator=(const FluidWorld&) = delete;

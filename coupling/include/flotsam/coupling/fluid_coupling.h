@@ -152,23 +152,21 @@ class FluidCoupling {
   /// before either world; one destroyed first is noticed (see the file
   /// comment): the coupling detaches itself (MessageKind::FluidDestroyed or
   /// WorldDestroyed, attached() false). Adds one inert collision object to
-  /// `world` (world_watch.h), removed by the destructor. Null and a message
-  /// in `error` when either already has a coupling or a setting is out of
-  /// range.
-  [[nodiscard]] static std::unique_ptr<FluidCoupling> create(btDiscreteDynamicsWorld& world,
-                                                             FluidWorld& fluid,
-                                                             const CouplingDef& def = {},
-                                                             std::string* error = nullptr);
+  /// `world` (world_watch.h), removed by the destructor. An error when
+  /// either already has a coupling or a setting is out of range.
+  [[nodiscard]] static Result<std::unique_ptr<FluidCoupling>> create(btDiscreteDynamicsWorld& world,
+                                                                     FluidWorld& fluid,
+                                                                     const CouplingDef& def = {});
   /// As above, sharing ownership of both worlds: the coupling keeps them
   /// alive until it is destroyed, whatever order the game drops its own
   /// pointers in (the world's dispatcher, broadphase, solver and collision
-  /// configuration must live as long as the world, as Bullet requires). Null
-  /// and a message in `error` also when either pointer is null.
-  [[nodiscard]] static std::unique_ptr<FluidCoupling> create(
+  /// configuration must live as long as the world, as Bullet requires). An
+  /// error also when either pointer is null.
+  [[nodiscard]] static Result<std::unique_ptr<FluidCoupling>> create(
       std::shared_ptr<btDiscreteDynamicsWorld> world, std::shared_ptr<FluidWorld> fluid,
-      const CouplingDef& def = {}, std::string* error = nullptr);
+      const CouplingDef& def = {});
   /// As create() borrowing both, throwing std::logic_error where create()
-  /// returns null.
+  /// returns an error.
   FluidCoupling(btDiscreteDynamicsWorld& world, FluidWorld& fluid, const CouplingDef& def = {});
   ~FluidCoupling();
   FluidCoupling(const FluidCoupling&) = delete;
@@ -181,9 +179,9 @@ class FluidCoupling {
   /// tick that finds it in the world; from then on, a tick that no longer
   /// finds it there drops it (see the file comment). Static, kinematic and
   /// dynamic bodies all work; static and kinematic ones are moved by nobody
-  /// but the user and report their load. Null handle and a message in
-  /// `error` when the shape cannot be sampled or the coupling is detached.
-  [[nodiscard]] BodyHandle addBody(btRigidBody& body, std::string* error = nullptr);
+  /// but the user and report their load. Its handle, or an error when the
+  /// shape cannot be sampled or the coupling is detached.
+  [[nodiscard]] Result<BodyHandle> addBody(btRigidBody& body);
   /// Unregisters a body; its samples leave the fluid. False if stale.
   bool removeBody(BodyHandle handle);
 

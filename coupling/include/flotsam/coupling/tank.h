@@ -6,6 +6,7 @@
 
 #include <flotsam/coupling/static_walls.h>
 #include <flotsam/fluid_world.h>
+#include <flotsam/result.h>
 
 #include <cstddef>
 #include <memory>
@@ -69,25 +70,24 @@ struct Tank {
 /// Makes the tank `def` in `world` and `fluid`: the walls (StaticWalls and
 /// sampleContainerWalls + addBoundary, load not reported: nobody reads it),
 /// then the fluid (addBlock, skipping points in or near excludeBodies and
-/// points already holding a particle). Both are borrowed. Refuses (nullopt
-/// and a message naming TankDef.box) a box that coincides, within the
+/// points already holding a particle). Both are borrowed. Refuses (an
+/// error naming TankDef.box) a box that coincides, within the
 /// particle radius on every face, with the box of walls of an earlier tank
 /// still in `world` (StaticWalls::boxesIn). Set the fluid's
 /// confinement and domain (FluidDef) yourself when you want them: they are
-/// fixed when the FluidWorld is created. nullopt, one line per problem in
-/// `error` (`TankDef.box: ...`), and nothing added when `def` is invalid.
-[[nodiscard]] std::optional<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid,
-                                           const TankDef& def, std::string* error = nullptr);
+/// fixed when the FluidWorld is created. An error, one line per problem
+/// (`TankDef.box: ...`), and nothing added when `def` is invalid.
+[[nodiscard]] Result<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid,
+                                    const TankDef& def);
 
 class FluidCoupling;
 
 /// As above, in the coupling's world and fluid, with the fluid kept out of
 /// every body registered with `coupling` (as well as def.excludeBodies):
-/// register the bodies first, then make the tank. Refuses (nullopt and a
-/// message naming TankDef.box) a box that coincides, within the particle
+/// register the bodies first, then make the tank. Refuses (an error naming
+/// TankDef.box) a box that coincides, within the particle
 /// radius on every face, with a tank made before through this coupling
 /// whose walls are still in the fluid.
-[[nodiscard]] std::optional<Tank> makeTank(FluidCoupling& coupling, const TankDef& def,
-                                           std::string* error = nullptr);
+[[nodiscard]] Result<Tank> makeTank(FluidCoupling& coupling, const TankDef& def);
 
 }  // namespace flotsam::coupling
