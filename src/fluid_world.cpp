@@ -73,7 +73,7 @@ FluidWorld::QueryHold::~QueryHold() {
   m_world->m_stepping.unlock();
 }
 
-EmitterId FluidWorld::addEmitter(const EmitterDef& def, std::string* error) {
+Result<EmitterId> FluidWorld::addEmitter(const EmitterDef& def) {
   std::string problems;
   for (const std::string& e : validateEmitter(def, "emitter"))
     problems += (problems.empty() ? "" : "; ") + e;
@@ -82,10 +82,7 @@ EmitterId FluidWorld::addEmitter(const EmitterDef& def, std::string* error) {
                " particles at r = " + std::to_string(double(m_def.particleRadius)) + " m";
   if (problems.empty() && m_nextSourceSerial == std::numeric_limits<std::uint32_t>::max())
     problems = "emitter: no handles left";
-  if (!problems.empty()) {
-    if (error) *error = problems;
-    return {};
-  }
+  if (!problems.empty()) return fail(problems);
   // Not while a step of another thread runs: it reads the lists.
   const auto stepping = lockForChange();
   EmitterDef opened = def;
@@ -108,16 +105,13 @@ bool FluidWorld::removeEmitter(EmitterId id) {
   return true;
 }
 
-DrainId FluidWorld::addDrain(const DrainDef& def, std::string* error) {
+Result<DrainId> FluidWorld::addDrain(const DrainDef& def) {
   std::string problems;
   for (const std::string& e : validateDrain(def, "drain"))
     problems += (problems.empty() ? "" : "; ") + e;
   if (problems.empty() && m_nextSourceSerial == std::numeric_limits<std::uint32_t>::max())
     problems = "drain: no handles left";
-  if (!problems.empty()) {
-    if (error) *error = problems;
-    return {};
-  }
+  if (!problems.empty()) return fail(problems);
   const auto stepping = lockForChange();
   m_def.drains.push_back(def);
   m_drainIds.push_back(DrainId{m_nextSourceSerial++, 1});

@@ -247,15 +247,10 @@ SnapshotBytes FluidWorld::save(std::uint64_t fingerprint) const {
   return w.seal(kFluidKind, fingerprint);
 }
 
-bool FluidWorld::restore(std::span<const std::byte> bytes, std::string* error,
-                         std::uint64_t fingerprint) {
-  auto refuse = [&](const std::string& why) {
-    if (error) *error = why;
-    return false;
-  };
-  std::string why;
-  const auto payload = openSnapshot(bytes, kFluidKind, fingerprint, &why);
-  if (!payload) return refuse(why);
+Result<void> FluidWorld::restore(std::span<const std::byte> bytes, std::uint64_t fingerprint) {
+  auto refuse = [](const std::string& why) -> Result<void> { return fail(why); };
+  const auto payload = openSnapshot(bytes, kFluidKind, fingerprint);
+  if (!payload) return refuse(payload.error());
   SnapshotReader r(*payload);
 
   std::string settings;
@@ -344,23 +339,20 @@ bool FluidWorld::restore(std::span<const std::byte> bytes, std::string* error,
     BoundarySlot& mine = s.sets[i];
     if (mine.alive) mine = std::move(sets[i]);
   }
-  return true;
+  return {};
 }
 
-bool FluidWorld::saveFile(const std::filesystem::path& path, std::string* error,
-                          std::uint64_t fingerprint) const {
-  return writeSnapshotFile(path, save(fingerprint), error);
+Result<void> FluidWorld::saveFile(const std::filesystem::path& path,
+                                  std::uint64_t fingerprint) const {
+  return writeSnapshotFile(path, save(fingerprint));
 }
 
-bool FluidWorld::restoreFile(const std::filesystem::path& path, std::string* error,
-                             std::uint64_t fingerprint) {
-  std::string why;
-  const std::optional<SnapshotBytes> bytes = readSnapshotFile(path, &why);
-  if (!bytes || !restore(*bytes, &why, fingerprint)) {
-    if (error) *error = path.string() + ": " + why;
-    return false;
-  }
-  return true;
+Result<void> FluidWorld::restoreFile(const std::filesystem::path& path, std::uint64_t fingerprint) {
+  const Result<SnapshotBytes> bytes = readSnapshotFile(path);
+  if (!bytes) return fail(path.string() + ": " + bytes.error());
+  if (auto restored = restore(*bytes, fingerprint); !restored)
+    return fail(path.string() + ": " + restored.error());
+  return {};
 }
 
 }  // namespace flotsam

@@ -96,12 +96,10 @@ bool SnapshotReader::getBlob(std::span<const std::byte>& blob, const char* what)
   return true;
 }
 
-std::optional<std::span<const std::byte>> openSnapshot(std::span<const std::byte> bytes,
-                                                       SnapshotKind kind, std::uint64_t fingerprint,
-                                                       std::string* error) {
-  auto refuse = [&](const std::string& why) -> std::optional<std::span<const std::byte>> {
-    if (error) *error = why;
-    return std::nullopt;
+Result<std::span<const std::byte>> openSnapshot(std::span<const std::byte> bytes, SnapshotKind kind,
+                                                std::uint64_t fingerprint) {
+  auto refuse = [](const std::string& why) -> Result<std::span<const std::byte>> {
+    return fail(why);
   };
   Header h{};
   if (bytes.size() < sizeof(Header))
@@ -140,53 +138,41 @@ std::optional<std::span<const std::byte>> openSnapshot(std::span<const std::byte
   return payload;
 }
 
-bool writeSnapshotFile(const std::filesystem::path& path, std::span<const std::byte> bytes,
-                       std::string* error) {
+Result<void> writeSnapshotFile(const std::filesystem::path& path,
+                               std::span<const std::byte> bytes) {
   std::filesystem::path tmp = path;
   tmp += ".tmp";
   {
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) {
-      if (error) *error = tmp.string() + ": cannot be created";
-      return false;
-    }
+    if (!f) return fail(tmp.string() + ": cannot be created");
     const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
     const bool flushed = std::fflush(f) == 0;
     const bool closed = std::fclose(f) == 0;
     if (!written || !flushed || !closed) {
       std::error_code ec;
       std::filesystem::remove(tmp, ec);
-      if (error) *error = tmp.string() + ": could not be written (disk full?)";
-      return false;
+      return fail(tmp.string() + ": could not be written (disk full?)");
     }
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::filesystem::remove(tmp, ec);
-    if (error) *error = path.string() + ": could not be renamed into place";
-    return false;
+    return fail(path.string() + ": could not be renamed into place");
   }
-  return true;
+  return {};
 }
 
-std::optional<SnapshotBytes> readSnapshotFile(const std::filesystem::path& path,
-                                              std::string* error) {
+Result<SnapshotBytes> readSnapshotFile(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (error) *error = "cannot be read";
-    return std::nullopt;
-  }
+  if (!in) return fail("cannot be read");
   SnapshotBytes bytes;
   char buffer[1 << 16];
   while (in.read(buffer, sizeof buffer) || in.gcount() > 0) {
     const auto* p = reinterpret_cast<const std::byte*>(buffer);
     bytes.insert(bytes.end(), p, p + in.gcount());
   }
-  if (in.bad()) {
-    if (error) *error = "cannot be read";
-    return std::nullopt;
-  }
+  if (in.bad()) return fail("cannot be read");
   return bytes;
 }
 

@@ -40,9 +40,8 @@ Result<void> writeCheckpoint(const std::filesystem::path& dir, std::uint64_t sce
   } else {
     w.putBlob(world.world->save());
   }
-  std::string why;
-  if (!writeSnapshotFile(dir / kCheckpointFile, w.seal(kCheckpointKind, 0), &why))
-    return fail("cannot write the checkpoint: " + why);
+  if (auto written = writeSnapshotFile(dir / kCheckpointFile, w.seal(kCheckpointKind, 0)); !written)
+    return fail("cannot write the checkpoint: " + written.error());
   return {};
 }
 
@@ -56,11 +55,10 @@ Result<CheckpointPlace> resumeCheckpoint(const std::filesystem::path& dir,
   if (!std::filesystem::exists(path, ec))
     return refuse(
         "no checkpoint to resume from (a run writes one with --checkpoint-every SECONDS)");
-  std::string why;
-  const std::optional<SnapshotBytes> bytes = readSnapshotFile(path, &why);
-  if (!bytes) return refuse(why);
-  const auto payload = openSnapshot(*bytes, kCheckpointKind, 0, &why);
-  if (!payload) return refuse(why);
+  const Result<SnapshotBytes> bytes = readSnapshotFile(path);
+  if (!bytes) return refuse(bytes.error());
+  const auto payload = openSnapshot(*bytes, kCheckpointKind, 0);
+  if (!payload) return refuse(payload.error());
   SnapshotReader r(*payload);
   std::string build;
   std::uint64_t scene = 0, files = 0;
@@ -96,10 +94,12 @@ Result<CheckpointPlace> resumeCheckpoint(const std::filesystem::path& dir,
                                : "saved with bodies, this scene has none");
   place.figures.assign(figures.begin(), figures.end());
   if (world.bodies) {
-    if (!world.bodies->coupling().restore(state, &why)) return refuse(why);
-    if (!coupling::restoreBulletState(world.bodies->world(), bullet, &why)) return refuse(why);
-  } else if (!world.world->restore(state, &why)) {
-    return refuse(why);
+    if (auto restored = world.bodies->coupling().restore(state); !restored)
+      return refuse(restored.error());
+    if (auto restored = coupling::restoreBulletState(world.bodies->world(), bullet); !restored)
+      return refuse(restored.error());
+  } else if (auto restored = world.world->restore(state); !restored) {
+    return refuse(restored.error());
   }
   return place;
 }

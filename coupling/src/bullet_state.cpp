@@ -148,15 +148,11 @@ SnapshotBytes saveBulletState(btDiscreteDynamicsWorld& world, bool contacts,
   return w.seal(kBulletKind, fingerprint);
 }
 
-bool restoreBulletState(btDiscreteDynamicsWorld& world, std::span<const std::byte> bytes,
-                        std::string* error, std::uint64_t fingerprint) {
-  auto refuse = [&](const std::string& why) {
-    if (error) *error = why;
-    return false;
-  };
-  std::string why;
-  const auto payload = openSnapshot(bytes, kBulletKind, fingerprint, &why);
-  if (!payload) return refuse(why);
+Result<void> restoreBulletState(btDiscreteDynamicsWorld& world, std::span<const std::byte> bytes,
+                                std::uint64_t fingerprint) {
+  auto refuse = [](const std::string& why) -> Result<void> { return fail(why); };
+  const auto payload = openSnapshot(bytes, kBulletKind, fingerprint);
+  if (!payload) return refuse(payload.error());
   SnapshotReader r(*payload);
   btScalar localTime = 0;
   std::int32_t count = 0;
@@ -241,7 +237,7 @@ bool restoreBulletState(btDiscreteDynamicsWorld& world, std::span<const std::byt
       if (body->getMotionState()) body->getMotionState()->setWorldTransform(s.motion);
     }
   }
-  if (!contacts) return true;
+  if (!contacts) return {};
 
   // The pairs and manifolds (the saved broadphase, or where there is none,
   // those found at the restored poses), then the saved points in them, the
@@ -251,7 +247,7 @@ bool restoreBulletState(btDiscreteDynamicsWorld& world, std::span<const std::byt
   else
     world.performDiscreteCollisionDetection();
   btCollisionDispatcher* dispatcher = dynamic_cast<btCollisionDispatcher*>(world.getDispatcher());
-  if (!dispatcher || dispatcher->getNumManifolds() == 0) return true;
+  if (!dispatcher || dispatcher->getNumManifolds() == 0) return {};
   btPersistentManifold** array = dispatcher->getInternalManifoldPointer();
   const int n = dispatcher->getNumManifolds();
   std::vector<btPersistentManifold*> pool(array, array + n);
@@ -282,7 +278,7 @@ bool restoreBulletState(btDiscreteDynamicsWorld& world, std::span<const std::byt
     array[i] = ordered[std::size_t(i)];
     array[i]->m_index1a = i;
   }
-  return true;
+  return {};
 }
 
 }  // namespace flotsam::coupling

@@ -127,15 +127,10 @@ SnapshotBytes FluidCoupling::save(std::uint64_t fingerprint) const {
   return w.seal(kCouplingKind, fingerprint);
 }
 
-bool FluidCoupling::restore(std::span<const std::byte> bytes, std::string* error,
-                            std::uint64_t fingerprint) {
-  auto refuse = [&](const std::string& why) {
-    if (error) *error = why;
-    return false;
-  };
-  std::string why;
-  const auto payload = openSnapshot(bytes, kCouplingKind, fingerprint, &why);
-  if (!payload) return refuse(why);
+Result<void> FluidCoupling::restore(std::span<const std::byte> bytes, std::uint64_t fingerprint) {
+  auto refuse = [](const std::string& why) -> Result<void> { return fail(why); };
+  const auto payload = openSnapshot(bytes, kCouplingKind, fingerprint);
+  if (!payload) return refuse(payload.error());
   SnapshotReader r(*payload);
   std::span<const std::byte> fluid;
   r.getBlob(fluid, "fluid");
@@ -212,7 +207,7 @@ bool FluidCoupling::restore(std::span<const std::byte> bytes, std::string* error
                   std::to_string(kMinBudgetStepScale) + ", 1]");
   // The fluid last: it checks its own settings and sets, and changes
   // nothing when it refuses.
-  if (!m_fluid->restore(fluid, &why, fingerprint)) return refuse(why);
+  if (auto restored = m_fluid->restore(fluid, fingerprint); !restored) return restored;
   for (std::size_t i = 0; i < loaded.size(); ++i) {
     Body& mine = (*m_bodies)[i];
     if (!mine.alive) continue;
@@ -230,7 +225,7 @@ bool FluidCoupling::restore(std::span<const std::byte> bytes, std::string* error
   m_budgetStepScale = budgetStepScale;
   m_diverged = diverged;
   m_window = window;
-  return true;
+  return {};
 }
 
 }  // namespace flotsam::coupling

@@ -71,9 +71,10 @@ void expectSameContinuation(Real density, Real y, bool contacts) {
     Tank restored(tankDef(density, y, threads));
     ASSERT_NE(restored.coupling, nullptr);
     restored.run((2 + threads) * kTick);  // a history of its own
-    std::string error;
-    ASSERT_TRUE(restored.coupling->restore(fluid, &error, 5)) << error;
-    ASSERT_TRUE(restoreBulletState(restored.bw.world, bodies, &error, 5)) << error;
+    const Result<void> coupled = restored.coupling->restore(fluid, 5);
+    ASSERT_TRUE(coupled) << coupled.error();
+    const Result<void> bullet = restoreBulletState(restored.bw.world, bodies, 5);
+    ASSERT_TRUE(bullet) << bullet.error();
     std::vector<unsigned char> got;
     for (int k = 0; k < kAfter; ++k) tickAndRecord(restored, got);
     EXPECT_TRUE(got == expected) << threads << " threads: the restored run differs";
@@ -96,39 +97,38 @@ TEST(CouplingSnapshot, RefusesAnotherBodyLayoutOrSettingsAndChangesNothing) {
   ASSERT_NE(a.coupling, nullptr);
   a.run(2 * kTick);
   const SnapshotBytes saved = a.coupling->save();
-  std::string error;
+  // Refused, with the message containing `why`.
+  const auto expectRefused = [](const Result<void>& restored, const std::string& why) {
+    ASSERT_FALSE(restored);
+    EXPECT_NE(restored.error().find(why), std::string::npos) << restored.error();
+  };
 
   // The body removed: another layout.
   Tank b(tankDef(500, kSmallDepth, 1));
   ASSERT_TRUE(b.coupling->removeBody(b.handle));
   const SnapshotBytes before = b.fluid->save();
-  EXPECT_FALSE(b.coupling->restore(saved, &error));
-  EXPECT_NE(error.find("bodies differ"), std::string::npos) << error;
+  expectRefused(b.coupling->restore(saved), "bodies differ");
   EXPECT_EQ(b.fluid->save(), before) << "a refused restore changed the fluid";
 
   // Another setting of the coupling.
   TankDef weak = tankDef(500, kSmallDepth, 1);
   weak.strongCoupling = false;
   Tank c(weak);
-  EXPECT_FALSE(c.coupling->restore(saved, &error));
-  EXPECT_NE(error.find("strongCoupling"), std::string::npos) << error;
+  expectRefused(c.coupling->restore(saved), "strongCoupling");
 
   // A bigger body: the fluid's boundary set differs.
   TankDef big = tankDef(500, kSmallDepth, 1);
   big.halfExtents = Vec3::Constant(Real(0.079));
   Tank d(big);
-  EXPECT_FALSE(d.coupling->restore(saved, &error));
-  EXPECT_NE(error.find("samples"), std::string::npos) << error;
+  expectRefused(d.coupling->restore(saved), "samples");
 
   // A fluid state is not a coupling state.
-  EXPECT_FALSE(a.coupling->restore(a.fluid->save(), &error));
-  EXPECT_NE(error.find("expected \"CPLG\""), std::string::npos) << error;
+  expectRefused(a.coupling->restore(a.fluid->save()), "expected \"CPLG\"");
 
   // Bullet: a world with another body count.
   const SnapshotBytes world = saveBulletState(a.bw.world);
   BulletWorld empty;
-  EXPECT_FALSE(restoreBulletState(empty.world, world, &error));
-  EXPECT_NE(error.find("collision objects"), std::string::npos) << error;
+  expectRefused(restoreBulletState(empty.world, world), "collision objects");
 }
 
 }  // namespace

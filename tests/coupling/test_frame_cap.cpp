@@ -497,9 +497,10 @@ TEST(FrameCap, ASnapshotInSlowMotionGoesOnAsTheRunDid) {
   t.tick(10);
   const std::uint64_t hash = t.fluid->stateHash();
   const double behindAfter = t.coupling->lastTick().fluidBehind;
-  std::string error;
-  ASSERT_TRUE(restoreBulletState(t.bw.world, bulletState, &error)) << error;
-  ASSERT_TRUE(t.coupling->restore(fluidState, &error)) << error;
+  const Result<void> bullet = restoreBulletState(t.bw.world, bulletState);
+  ASSERT_TRUE(bullet) << bullet.error();
+  const Result<void> coupled = t.coupling->restore(fluidState);
+  ASSERT_TRUE(coupled) << coupled.error();
   EXPECT_EQ(t.coupling->lastTick().fluidBehind, behind);
   EXPECT_TRUE(t.coupling->lastTick().slowMotion);
   const int before = t.count(MessageKind::FluidBehind);

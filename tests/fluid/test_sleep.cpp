@@ -261,8 +261,8 @@ TEST(SleepNextToABodyAtRest, FallsAsleepAndWakesWhenTheBodyMoves) {
   RigidState moved = held;
   moved.translation += Vec3(kR / 4, 0, 0);
   for (const RigidState& state : {moving, moved}) {
-    std::string error;
-    ASSERT_TRUE(world->restore(rest, &error)) << error;
+    const Result<void> restored = world->restore(rest);
+    ASSERT_TRUE(restored) << restored.error();
     ASSERT_TRUE(world->setRigidState(id, state));
     world->step({.threads = 2});
     EXPECT_EQ(nearBody().second, 0u)

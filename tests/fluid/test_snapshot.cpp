@@ -118,8 +118,8 @@ TEST_P(Snapshot, ContinuesBitIdenticallyWhenRestoredIntoAnotherWorldOnAnyThreadC
     // history's value, and the steps after it show it.
     Scene restored = makeScene(def);
     for (int k = 0; k < 5 + threads; ++k) step(restored, threads);
-    std::string error;
-    ASSERT_TRUE(restored.world->restore(saved, &error, 42)) << error;
+    const Result<void> restoredOk = restored.world->restore(saved, 42);
+    ASSERT_TRUE(restoredOk) << restoredOk.error();
     EXPECT_EQ(restored.world->steps(), std::uint64_t(kBefore));
     std::vector<unsigned char> got;
     for (int k = 0; k < kAfter; ++k) {
@@ -203,8 +203,8 @@ TEST_P(SnapshotFeatures, ContinuesBitIdenticallyWithEmittersDrainsSleepingAndImp
     // A world with a history of its own.
     Scene restored = makeScene(def, false);
     run(restored, 5 + threads, threads, nullptr);
-    std::string error;
-    ASSERT_TRUE(restored.world->restore(saved, &error, 7)) << error;
+    const Result<void> restoredOk = restored.world->restore(saved, 7);
+    ASSERT_TRUE(restoredOk) << restoredOk.error();
     EXPECT_TRUE(restored.world->save(7) == saved) << "a restored world saves another state";
     std::vector<unsigned char> got;
     run(restored, kAfter, threads, &got);
@@ -226,8 +226,8 @@ TEST(SnapshotParticles, ReplacesTheParticlesOfAWorldThatHoldsOthers) {
   Scene crowded = makeScene(def);
   const std::vector<Vec3> extra(40, Vec3(Real(0.1), Real(0.05), Real(0.015)));
   crowded.world->addParticles(extra);
-  std::string error;
-  ASSERT_TRUE(crowded.world->restore(saved, &error)) << error;
+  const Result<void> restored = crowded.world->restore(saved);
+  ASSERT_TRUE(restored) << restored.error();
   EXPECT_EQ(crowded.world->particleCount(), original.world->particleCount());
   for (int k = 0; k < 3; ++k) step(crowded, 2);
   EXPECT_TRUE(crowded.world->save() == original.world->save());
@@ -237,9 +237,9 @@ TEST(SnapshotParticles, ReplacesTheParticlesOfAWorldThatHoldsOthers) {
 void expectRefused(FluidWorld& world, std::span<const std::byte> bytes, const std::string& why,
                    std::uint64_t fingerprint = 7) {
   const SnapshotBytes before = world.save(7);
-  std::string error;
-  EXPECT_FALSE(world.restore(bytes, &error, fingerprint));
-  EXPECT_NE(error.find(why), std::string::npos) << "message: " << error;
+  const Result<void> refused = world.restore(bytes, fingerprint);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().find(why), std::string::npos) << "message: " << refused.error();
   EXPECT_TRUE(world.save(7) == before) << "a refused restore changed the world";
 }
 
@@ -267,8 +267,8 @@ TEST(SnapshotRefusal, RefusesCorruptTruncatedForeignPrecisionAndFingerprint) {
   notOurs[0] = std::byte{'X'};
   expectRefused(*b.world, notOurs, "magic");
   expectRefused(*b.world, saved, "another scene or build", 8);
-  std::string error;
-  EXPECT_TRUE(b.world->restore(saved, &error, 7)) << error;
+  const Result<void> restored = b.world->restore(saved, 7);
+  EXPECT_TRUE(restored) << restored.error();
 }
 
 TEST(SnapshotRefusal, RefusesOtherSettingsOrBoundarySetsNamingWhich) {
@@ -309,14 +309,16 @@ TEST(SnapshotFile, RoundTripsThroughAFileAndNamesItWhenRefused) {
       ("flotsam_snapshot_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
   std::filesystem::create_directories(dir);
   const auto path = dir / "fluid.bin";
-  std::string error;
-  ASSERT_TRUE(a.world->saveFile(path, &error, 3)) << error;
+  const Result<void> saved = a.world->saveFile(path, 3);
+  ASSERT_TRUE(saved) << saved.error();
   EXPECT_FALSE(std::filesystem::exists(dir / "fluid.bin.tmp"));
   Scene b = makeScene(def);
-  ASSERT_TRUE(b.world->restoreFile(path, &error, 3)) << error;
+  const Result<void> restored = b.world->restoreFile(path, 3);
+  ASSERT_TRUE(restored) << restored.error();
   EXPECT_TRUE(b.world->save(3) == a.world->save(3));
-  EXPECT_FALSE(b.world->restoreFile(dir / "missing.bin", &error, 3));
-  EXPECT_NE(error.find("missing.bin"), std::string::npos) << error;
+  const Result<void> missing = b.world->restoreFile(dir / "missing.bin", 3);
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().find("missing.bin"), std::string::npos) << missing.error();
   std::filesystem::remove_all(dir);
 }
 

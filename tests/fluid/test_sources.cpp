@@ -283,9 +283,10 @@ TEST(Emitter, AddedWhileRunningOpensNowWithoutABurstAndStopsWhenRemoved) {
   ASSERT_TRUE(world);
   while (world->time() < 0.1) (void)world->step({.threads = 1});
   const double opened = world->time();
-  std::string error;
-  const EmitterId tap = world->addEmitter(rectangle(), &error);
-  ASSERT_FALSE(tap.isNull()) << error;
+  const Result<EmitterId> added = world->addEmitter(rectangle());
+  ASSERT_TRUE(added) << added.error();
+  const EmitterId tap = *added;
+  ASSERT_FALSE(tap.isNull());
   ASSERT_EQ(world->emitters().size(), 1u);
   EXPECT_EQ(world->emitters()[0], tap);
   const StepStats first = world->step({.threads = 1});
@@ -316,7 +317,9 @@ TEST(Drain, PastAPlaneTakesExactlyTheParticlesBeyondItAndStopsWhenRemoved) {
   std::size_t beyond = 0;
   for (const Vec3& p : world->positions()) beyond += p.x() > Real(0.06) ? 1 : 0;
   ASSERT_EQ(beyond, 50u);  // x in {0.07, 0.09}, 5 × 5 each
-  const DrainId drain = world->addDrain(face);
+  const Result<DrainId> added = world->addDrain(face);
+  ASSERT_TRUE(added) << added.error();
+  const DrainId drain = *added;
   ASSERT_FALSE(drain.isNull());
   EXPECT_EQ(world->step({.threads = 1}).drainedParticles, beyond);
   for (const Vec3& p : world->positions()) EXPECT_LE(p.x(), Real(0.06));
@@ -331,19 +334,23 @@ TEST(Sources, AddedWhileRunningAreRefusedWithTheFieldNamedWhenInvalid) {
   ASSERT_TRUE(world);
   EmitterDef bad = rectangle();
   bad.speed = -1;
-  std::string error;
-  EXPECT_TRUE(world->addEmitter(bad, &error).isNull());
-  EXPECT_NE(error.find("emitter.speed: must be > 0 m/s, got -1"), std::string::npos) << error;
+  const Result<EmitterId> slow = world->addEmitter(bad);
+  ASSERT_FALSE(slow);
+  EXPECT_NE(slow.error().find("emitter.speed: must be > 0 m/s, got -1"), std::string::npos)
+      << slow.error();
   // A layer of 10^12 points is refused before anything is allocated.
   EmitterDef huge;
   huge.radius = Real(1e4);
-  EXPECT_TRUE(world->addEmitter(huge, &error).isNull());
-  EXPECT_NE(error.find("more than"), std::string::npos) << error;
+  const Result<EmitterId> wide = world->addEmitter(huge);
+  ASSERT_FALSE(wide);
+  EXPECT_NE(wide.error().find("more than"), std::string::npos) << wide.error();
   DrainDef plane;
   plane.shape = DrainShape::HalfSpace;
   plane.normal = Vec3::Zero();
-  EXPECT_TRUE(world->addDrain(plane, &error).isNull());
-  EXPECT_NE(error.find("drain.normal: must be finite and non-zero"), std::string::npos) << error;
+  const Result<DrainId> flat = world->addDrain(plane);
+  ASSERT_FALSE(flat);
+  EXPECT_NE(flat.error().find("drain.normal: must be finite and non-zero"), std::string::npos)
+      << flat.error();
   EXPECT_TRUE(world->emitters().empty());
   EXPECT_TRUE(world->drains().empty());
   // A stale or null handle is refused.
@@ -355,13 +362,14 @@ TEST(Sources, AddedWhileRunningAreRefusedWithTheFieldNamedWhenInvalid) {
 TEST(Sources, AddedWhileRunningMustBeBackBeforeASnapshotIsRestored) {
   auto world = test::createWorld(freeFlight());
   ASSERT_TRUE(world);
-  const EmitterId tap = world->addEmitter(rectangle());
+  const Result<EmitterId> tap = world->addEmitter(rectangle());
+  ASSERT_TRUE(tap) << tap.error();
   for (int k = 0; k < 5; ++k) (void)world->step({.threads = 1});
   const SnapshotBytes saved = world->save();
-  ASSERT_TRUE(world->removeEmitter(tap));
-  std::string error;
-  EXPECT_FALSE(world->restore(saved, &error));
-  EXPECT_NE(error.find("emitters"), std::string::npos) << error;
+  ASSERT_TRUE(world->removeEmitter(*tap));
+  const Result<void> restored = world->restore(saved);
+  ASSERT_FALSE(restored);
+  EXPECT_NE(restored.error().find("emitters"), std::string::npos) << restored.error();
 }
 
 }  // namespace

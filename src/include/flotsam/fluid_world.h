@@ -180,17 +180,17 @@ class FluidWorld {
   /// Opens an emitter from the next step on (sources.h): a tap the game
   /// turns on. Its start and stop are the world's times; a start already
   /// past is taken as now, so that no burst of the layers that would have
-  /// been due comes out. Returns its handle, or a null one and a message in
-  /// `error` naming `emitter.field` when `def` is invalid or one layer would
-  /// hold more than kMaxEmitterLayer points. The FluidDef's emitters have
+  /// been due comes out. Returns its handle, or a message naming
+  /// `emitter.field` when `def` is invalid or one layer would hold more than
+  /// kMaxEmitterLayer points. The FluidDef's emitters have
   /// handles too (emitters()). Emitters and drains are part of what a
   /// snapshot must find (restore refuses a world with others): put them
   /// back as they were at the save before restoring.
-  [[nodiscard]] EmitterId addEmitter(const EmitterDef& def, std::string* error = nullptr);
+  [[nodiscard]] Result<EmitterId> addEmitter(const EmitterDef& def);
   /// Closes and forgets an emitter; its particles stay. False if stale.
   bool removeEmitter(EmitterId id);
   /// Adds a drain from the next step's end on, as addEmitter (`drain.field`).
-  [[nodiscard]] DrainId addDrain(const DrainDef& def, std::string* error = nullptr);
+  [[nodiscard]] Result<DrainId> addDrain(const DrainDef& def);
   /// Removes a drain. False if stale.
   bool removeDrain(DrainId id);
   /// The handles of the emitters and drains, in def().emitters' and
@@ -285,20 +285,20 @@ class FluidWorld {
   /// give the same bits as those after save() in the world that was saved,
   /// on any thread count. The world must be made with the same settings and
   /// hold the same boundary sets (same handles, motion and samples: build it
-  /// as the saved one was built); its particles are replaced. False, the
-  /// world untouched, and the reason in `error` when the bytes are not a
-  /// whole FLUD snapshot of this build's precision and `fingerprint`, or the
-  /// settings or the boundary sets differ (the message names which).
-  [[nodiscard]] bool restore(std::span<const std::byte> bytes, std::string* error,
-                             std::uint64_t fingerprint = 0);
-  /// save() into `path` (through a temporary file and a rename); false and
-  /// `error` when it cannot be written.
-  [[nodiscard]] bool saveFile(const std::filesystem::path& path, std::string* error,
-                              std::uint64_t fingerprint = 0) const;
-  /// restore() from the bytes of `path`; false and `error` (naming the file)
-  /// when it cannot be read or is refused.
-  [[nodiscard]] bool restoreFile(const std::filesystem::path& path, std::string* error,
-                                 std::uint64_t fingerprint = 0);
+  /// as the saved one was built); its particles are replaced. The reason,
+  /// the world untouched, when the bytes are not a whole FLUD snapshot of
+  /// this build's precision and `fingerprint`, or the settings or the
+  /// boundary sets differ (the message names which).
+  [[nodiscard]] Result<void> restore(std::span<const std::byte> bytes,
+                                     std::uint64_t fingerprint = 0);
+  /// save() into `path` (through a temporary file and a rename); the reason
+  /// when it cannot be written.
+  [[nodiscard]] Result<void> saveFile(const std::filesystem::path& path,
+                                      std::uint64_t fingerprint = 0) const;
+  /// restore() from the bytes of `path`; the reason (naming the file) when
+  /// it cannot be read or is refused.
+  [[nodiscard]] Result<void> restoreFile(const std::filesystem::path& path,
+                                         std::uint64_t fingerprint = 0);
 
  private:
   explicit FluidWorld(const FluidDef& def);

@@ -16,13 +16,13 @@
 /// not for exchange.
 
 #include <flotsam/real.h>
+#include <flotsam/result.h>
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -160,19 +160,17 @@ class SnapshotReader {
 };
 
 /// The payload of snapshot `bytes` when its header is whole and matches
-/// `kind` and `fingerprint` and its checksum holds; nullopt and the reason
-/// in `error` otherwise.
-[[nodiscard]] std::optional<std::span<const std::byte>> openSnapshot(
-    std::span<const std::byte> bytes, SnapshotKind kind, std::uint64_t fingerprint,
-    std::string* error);
+/// `kind` and `fingerprint` and its checksum holds; the reason otherwise.
+[[nodiscard]] Result<std::span<const std::byte>> openSnapshot(std::span<const std::byte> bytes,
+                                                              SnapshotKind kind,
+                                                              std::uint64_t fingerprint);
 
 /// Writes `bytes` to `path` through a temporary file beside it
 /// (`path` + ".tmp"), flushed and renamed over `path`: a reader finds the
-/// old file or the new one, whole. False and `error` on failure.
-[[nodiscard]] bool writeSnapshotFile(const std::filesystem::path& path,
-                                     std::span<const std::byte> bytes, std::string* error);
-/// The bytes of `path`; nullopt and `error` when it cannot be read.
-[[nodiscard]] std::optional<SnapshotBytes> readSnapshotFile(const std::filesystem::path& path,
-                                                            std::string* error);
+/// old file or the new one, whole. The reason (naming the file) on failure.
+[[nodiscard]] Result<void> writeSnapshotFile(const std::filesystem::path& path,
+                                             std::span<const std::byte> bytes);
+/// The bytes of `path`; "cannot be read" when it cannot be read.
+[[nodiscard]] Result<SnapshotBytes> readSnapshotFile(const std::filesystem::path& path);
 
 }  // namespace flotsam

@@ -27,6 +27,7 @@
 /// state (warm-start impulses of joints); a user's contact callbacks' data
 /// (m_userPersistentData is saved as null).
 
+#include <flotsam/result.h>
 #include <flotsam/snapshot.h>
 
 #include <span>
@@ -48,11 +49,10 @@ namespace flotsam::coupling {
 /// cache, the broadphase is rebuilt as saved (or, without one, collision
 /// detection runs once at the restored poses), the pairs' manifolds are
 /// made by one dispatch, and each manifold's points are then replaced by
-/// the saved ones, the manifolds in the saved order. False, the world
-/// untouched, and the reason in `error` when the bytes are refused or the
-/// bodies differ.
-[[nodiscard]] bool restoreBulletState(btDiscreteDynamicsWorld& world,
-                                      std::span<const std::byte> bytes, std::string* error,
-                                      std::uint64_t fingerprint = 0);
+/// the saved ones, the manifolds in the saved order. The reason, the world
+/// untouched, when the bytes are refused or the bodies differ.
+[[nodiscard]] Result<void> restoreBulletState(btDiscreteDynamicsWorld& world,
+                                              std::span<const std::byte> bytes,
+                                              std::uint64_t fingerprint = 0);
 
 }  // namespace flotsam::coupling

@@ -251,11 +251,10 @@ class FluidCoupling {
   /// the same bodies registered in the same order (same handles and
   /// samples) and the same settings (the thread count and task system
   /// aside); the fluid the same settings and boundary sets (FluidWorld::
-  /// restore). False, nothing changed, and the reason in `error` otherwise,
-  /// or for bytes that are not a whole CPLG snapshot of this build's
-  /// precision and `fingerprint`.
-  [[nodiscard]] bool restore(std::span<const std::byte> bytes, std::string* error,
-                             std::uint64_t fingerprint = 0);
+  /// restore). The reason, nothing changed, otherwise, or for bytes that are
+  /// not a whole CPLG snapshot of this build's precision and `fingerprint`.
+  [[nodiscard]] Result<void> restore(std::span<const std::byte> bytes,
+                                     std::uint64_t fingerprint = 0);
 
   /// Internal: the pre- and post-tick hooks (public for Bullet's C callback).
   void preTick(btDynamicsWorld& world, double dt);
