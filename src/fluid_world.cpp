@@ -77,7 +77,7 @@ FluidWorld::QueryHold::~QueryHold() {
   m_world->m_stepping.unlock();
 }
 
-EmitterId FluidWorld::addEmitter(const EmitterDef& def, std::string* error) {
+Result<EmitterId> FluidWorld::addEmitter(const EmitterDef& def) {
   std::string problems;
   for (const std::string& e : validateEmitter(def, "emitter"))
     problems += (problems.empty() ? "" : "; ") + e;
@@ -86,10 +86,7 @@ EmitterId FluidWorld::addEmitter(const EmitterDef& def, std::string* error) {
                " particles at r = " + std::to_string(double(m_def.particleRadius)) + " m";
   if (problems.empty() && m_nextSourceSerial == std::numeric_limits<std::uint32_t>::max())
     problems = "emitter: no handles left";
-  if (!problems.empty()) {
-    if (error) *error = problems;
-    return {};
-  }
+  if (!problems.empty()) return fail(problems);
   // Not while a step of another thread runs: it reads the lists.
   const auto stepping = lockForChange();
   EmitterDef opened = def;
@@ -112,16 +109,13 @@ bool FluidWorld::removeEmitter(EmitterId id) {
   return true;
 }
 
-DrainId FluidWorld::addDrain(const DrainDef& def, std::string* error) {
+Result<DrainId> FluidWorld::addDrain(const DrainDef& def) {
   std::string problems;
   for (const std::string& e : validateDrain(def, "drain"))
     problems += (problems.empty() ? "" : "; ") + e;
   if (problems.empty() && m_nextSourceSerial == std::numeric_limits<std::uint32_t>::max())
     problems = "drain: no handles left";
-  if (!problems.empty()) {
-    if (error) *error = problems;
-    return {};
-  }
+  if (!problems.empty()) return fail(problems);
   const auto stepping = lockForChange();
   m_def.drains.push_back(def);
   m_drainIds.push_back(DrainId{m_nextSourceSerial++, 1});
@@ -161,11 +155,7 @@ bool FluidWorld::setGravity(const Vec3& gravity) {
   return true;
 }
 
-std::unique_ptr<FluidWorld> FluidWorld::create(const FluidDef& def, std::string* error) {
-  auto fail = [&](const std::string& message) -> std::unique_ptr<FluidWorld> {
-    if (error) *error = message;
-    return nullptr;
-  };
+Result<std::unique_ptr<FluidWorld>> FluidWorld::create(const FluidDef& def) {
   if (!positive(def.particleRadius)) return fail("particle_radius: must be > 0 m");
   if (!positive(def.restDensity)) return fail("rest_density: must be > 0 kg/m³");
   if (!nonNegative(def.viscosity)) return fail("viscosity: must be >= 0 m²/s");

@@ -18,6 +18,9 @@ std::size_t appendFluidParticles(WorldState& s, std::span<const Vec3> x, std::sp
   s.p.resize(first + n, 0);
   s.scratch0.resize(first + n, 0);
   s.scratch1.resize(first + n, 0);
+  // The volumes follow with the next densities; sized now, so that a world
+  // saved between an emission and its next step holds arrays of one length.
+  if (!s.volume.empty()) s.volume.resize(first + n, 0);
   // New particles are awake, their rest timers starting where they are.
   s.asleep.resize(first + n, 0);
   s.restTime.resize(first + n, 0);

@@ -110,31 +110,25 @@ std::string FluidCoupling::refusal(const btDynamicsWorld& world, const FluidWorl
   return {};
 }
 
-std::unique_ptr<FluidCoupling> FluidCoupling::create(btDiscreteDynamicsWorld& world,
-                                                     FluidWorld& fluid, const CouplingDef& def,
-                                                     std::string* error) {
+Result<std::unique_ptr<FluidCoupling>> FluidCoupling::create(btDiscreteDynamicsWorld& world,
+                                                             FluidWorld& fluid,
+                                                             const CouplingDef& def) {
   {
     std::lock_guard lock(registryMutex());
-    const std::string why = refusal(world, fluid, def);
-    if (!why.empty()) {
-      if (error) *error = why;
-      return nullptr;
-    }
+    std::string why = refusal(world, fluid, def);
+    if (!why.empty()) return fail(std::move(why));
   }
   return std::make_unique<FluidCoupling>(world, fluid, def);
 }
 
-std::unique_ptr<FluidCoupling> FluidCoupling::create(std::shared_ptr<btDiscreteDynamicsWorld> world,
-                                                     std::shared_ptr<FluidWorld> fluid,
-                                                     const CouplingDef& def, std::string* error) {
-  if (!world || !fluid) {
-    if (error) *error = world ? "the FluidWorld is null" : "the Bullet world is null";
-    return nullptr;
-  }
-  auto coupling = create(*world, *fluid, def, error);
+Result<std::unique_ptr<FluidCoupling>> FluidCoupling::create(
+    std::shared_ptr<btDiscreteDynamicsWorld> world, std::shared_ptr<FluidWorld> fluid,
+    const CouplingDef& def) {
+  if (!world || !fluid) return fail(world ? "the FluidWorld is null" : "the Bullet world is null");
+  Result<std::unique_ptr<FluidCoupling>> coupling = create(*world, *fluid, def);
   if (coupling) {
-    coupling->m_sharedWorld = std::move(world);
-    coupling->m_sharedFluid = std::move(fluid);
+    (*coupling)->m_sharedWorld = std::move(world);
+    (*coupling)->m_sharedFluid = std::move(fluid);
   }
   return coupling;
 }
@@ -303,19 +297,14 @@ std::size_t FluidCoupling::sampleCount(BodyHandle h) const {
   return b ? b->samples : 0;
 }
 
-bool FluidCoupling::setAdhesion(BodyHandle h, Real adhesion, std::string* error) {
+Result<void> FluidCoupling::setAdhesion(BodyHandle h, Real adhesion) {
   Body* b = m_bodies->find(h);
-  if (!b) {
-    if (error) *error = "adhesion: stale body handle";
-    return false;
-  }
-  if (!(std::isfinite(adhesion) && adhesion >= 0)) {
-    if (error) *error = "adhesion = " + std::to_string(adhesion) + ": must be >= 0 m⁴/(kg·s²)";
-    return false;
-  }
+  if (!b) return fail("adhesion: stale body handle");
+  if (!(std::isfinite(adhesion) && adhesion >= 0))
+    return fail("adhesion = " + std::to_string(adhesion) + ": must be >= 0 m⁴/(kg·s²)");
   b->adhesion = adhesion;
-  if (!b->set.isNull() && checkFluid()) m_fluid->setAdhesion(b->set, adhesion);
-  return true;
+  if (!b->set.isNull() && checkFluid()) (void)m_fluid->setAdhesion(b->set, adhesion);
+  return {};
 }
 
 BoundaryId FluidCoupling::boundaryOf(BodyHandle h) const {

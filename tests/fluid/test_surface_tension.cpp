@@ -316,12 +316,12 @@ TEST(SurfaceTensionAkinci2013, IsBitIdenticalWhateverTheThreadCount) {
 TEST(SurfaceTensionAkinci2013, RefusesUnknownModelsAndNegativeAdhesion) {
   FluidDef def = zeroGravity(1, 0);
   def.surfaceTensionModel = "akinci2014";
-  std::string error;
-  EXPECT_FALSE(FluidWorld::create(def, &error));
-  EXPECT_NE(error.find("surface_tension_model: unknown surface tension model \"akinci2014\" "
-                       "(available: becker2007, akinci2013)"),
+  const auto made = FluidWorld::create(def);
+  ASSERT_FALSE(made);
+  EXPECT_NE(made.error().find("surface_tension_model: unknown surface tension model "
+                              "\"akinci2014\" (available: becker2007, akinci2013)"),
             std::string::npos)
-      << error;
+      << made.error();
   auto w = test::createWorld(zeroGravity(1, 0));
   ASSERT_TRUE(w);
   BoundaryDef plate;

@@ -214,8 +214,8 @@ TEST(Vorticity, CheckpointResumesBitForBit) {
   const std::uint64_t hash = runSources(*through, 20, 2);
   auto resumed = sourcesWorld();
   ASSERT_TRUE(resumed);
-  std::string error;
-  ASSERT_TRUE(resumed->restore(saved, &error)) << error;
+  const Result<void> restored = resumed->restore(saved);
+  ASSERT_TRUE(restored) << restored.error();
   EXPECT_EQ(runSources(*resumed, 20, 3), hash);
   // A world without the model, or with another coefficient, refuses it.
   FluidDef other = sourcesDef();
@@ -227,8 +227,9 @@ TEST(Vorticity, CheckpointResumesBitForBit) {
     ASSERT_TRUE(world);
     test::addContainer(*world, Aabb{Vec3::Zero(), Vec3(Real(0.4), Real(0.3), Real(0.1))},
                        kAllFaces & ~kFaceYMax);
-    EXPECT_FALSE(world->restore(saved, &error));
-    EXPECT_NE(error.find("vorticity"), std::string::npos) << error;
+    const Result<void> refused = world->restore(saved);
+    ASSERT_FALSE(refused);
+    EXPECT_NE(refused.error().find("vorticity"), std::string::npos) << refused.error();
   }
 }
 
@@ -275,9 +276,9 @@ TEST(Vorticity, RefusesBadSettingsByName) {
     FluidDef def;
     def.particleRadius = Real(0.01);
     def.vorticity = c.def;
-    std::string error;
-    EXPECT_EQ(FluidWorld::create(def, &error), nullptr) << c.field;
-    EXPECT_EQ(error.rfind(c.field, 0), 0u) << error;
+    const auto made = FluidWorld::create(def);
+    ASSERT_FALSE(made) << c.field;
+    EXPECT_EQ(made.error().rfind(c.field, 0), 0u) << made.error();
   }
 }
 

@@ -152,23 +152,21 @@ class FluidCoupling {
   /// before either world; one destroyed first is noticed (see the file
   /// comment): the coupling detaches itself (MessageKind::FluidDestroyed or
   /// WorldDestroyed, attached() false). Adds one inert collision object to
-  /// `world` (world_watch.h), removed by the destructor. Null and a message
-  /// in `error` when either already has a coupling or a setting is out of
-  /// range.
-  [[nodiscard]] static std::unique_ptr<FluidCoupling> create(btDiscreteDynamicsWorld& world,
-                                                             FluidWorld& fluid,
-                                                             const CouplingDef& def = {},
-                                                             std::string* error = nullptr);
+  /// `world` (world_watch.h), removed by the destructor. An error when
+  /// either already has a coupling or a setting is out of range.
+  [[nodiscard]] static Result<std::unique_ptr<FluidCoupling>> create(btDiscreteDynamicsWorld& world,
+                                                                     FluidWorld& fluid,
+                                                                     const CouplingDef& def = {});
   /// As above, sharing ownership of both worlds: the coupling keeps them
   /// alive until it is destroyed, whatever order the game drops its own
   /// pointers in (the world's dispatcher, broadphase, solver and collision
-  /// configuration must live as long as the world, as Bullet requires). Null
-  /// and a message in `error` also when either pointer is null.
-  [[nodiscard]] static std::unique_ptr<FluidCoupling> create(
+  /// configuration must live as long as the world, as Bullet requires). An
+  /// error also when either pointer is null.
+  [[nodiscard]] static Result<std::unique_ptr<FluidCoupling>> create(
       std::shared_ptr<btDiscreteDynamicsWorld> world, std::shared_ptr<FluidWorld> fluid,
-      const CouplingDef& def = {}, std::string* error = nullptr);
+      const CouplingDef& def = {});
   /// As create() borrowing both, throwing std::logic_error where create()
-  /// returns null.
+  /// returns an error.
   FluidCoupling(btDiscreteDynamicsWorld& world, FluidWorld& fluid, const CouplingDef& def = {});
   ~FluidCoupling();
   FluidCoupling(const FluidCoupling&) = delete;
@@ -181,9 +179,9 @@ class FluidCoupling {
   /// tick that finds it in the world; from then on, a tick that no longer
   /// finds it there drops it (see the file comment). Static, kinematic and
   /// dynamic bodies all work; static and kinematic ones are moved by nobody
-  /// but the user and report their load. Null handle and a message in
-  /// `error` when the shape cannot be sampled or the coupling is detached.
-  [[nodiscard]] BodyHandle addBody(btRigidBody& body, std::string* error = nullptr);
+  /// but the user and report their load. Its handle, or an error when the
+  /// shape cannot be sampled or the coupling is detached.
+  [[nodiscard]] Result<BodyHandle> addBody(btRigidBody& body);
   /// Unregisters a body; its samples leave the fluid. False if stale.
   bool removeBody(BodyHandle handle);
 
@@ -206,9 +204,9 @@ class FluidCoupling {
   [[nodiscard]] BoundaryId boundaryOf(BodyHandle handle) const;
   /// The fluid's adhesion to the body (BoundaryDef::adhesion: β,
   /// m⁴/(kg·s²), ≥ 0 and finite; 0, the default, beads), kept across
-  /// resampling and for a body held back. False and a message in `error`
-  /// when the handle is stale or β out of range.
-  bool setAdhesion(BodyHandle handle, Real adhesion, std::string* error = nullptr);
+  /// resampling and for a body held back. An error when the handle is stale
+  /// or β out of range.
+  [[nodiscard]] Result<void> setAdhesion(BodyHandle handle, Real adhesion);
 
   /// Figures of the fluid steps since the last call; clears them. With
   /// abortOnMisuse, aborts with a message when callbacksReplaced().
@@ -258,11 +256,10 @@ class FluidCoupling {
   /// the same bodies registered in the same order (same handles and
   /// samples) and the same settings (the thread count and task system
   /// aside); the fluid the same settings and boundary sets (FluidWorld::
-  /// restore). False, nothing changed, and the reason in `error` otherwise,
-  /// or for bytes that are not a whole CPLG snapshot of this build's
-  /// precision and `fingerprint`.
-  [[nodiscard]] bool restore(std::span<const std::byte> bytes, std::string* error,
-                             std::uint64_t fingerprint = 0);
+  /// restore). The reason, nothing changed, otherwise, or for bytes that are
+  /// not a whole CPLG snapshot of this build's precision and `fingerprint`.
+  [[nodiscard]] Result<void> restore(std::span<const std::byte> bytes,
+                                     std::uint64_t fingerprint = 0);
 
   /// Internal: the pre- and post-tick hooks (public for Bullet's C callback).
   void preTick(btDynamicsWorld& world, double dt);
