@@ -20,6 +20,7 @@ add_library(flotsam_fluid
   time_step.cpp
   diagnostics.cpp
   sleep.cpp
+  fluid_def.cpp
   fluid_world.cpp
   particles.cpp
   sources.cpp

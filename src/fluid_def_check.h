@@ -1,0 +1,14 @@
+#pragma once
+// Private to the fluid core: the check of a FluidDef that FluidWorld::create
+// makes before it builds a world (fluid_def.cpp).
+#include <flotsam/fluid_def.h>
+#include <flotsam/result.h>
+
+namespace flotsam {
+
+/// Success when every field of `def` is in its documented range; else the
+/// first problem, naming the field (`viscosity: must be >= 0 m²/s`). The
+/// pressure solver's name is create's to check: it builds the solver.
+[[nodiscard]] Result<void> checkFluidDef(const FluidDef& def);
+
+}  // namespace flotsam
