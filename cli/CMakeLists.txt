@@ -8,6 +8,7 @@ add_library(flotsam_scene STATIC
   scene/body_reader.cpp
   scene/json_reader.cpp
   scene/load_scene.cpp
+  scene/probe_reader.cpp
   scene/scene_limits.cpp
   scene/scene_meshes.cpp
   scene/scene_overrides.cpp
