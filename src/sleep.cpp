@@ -13,11 +13,10 @@
 // sleep, as the water along the tank's walls does.
 //
 // What wakes it, checked every step before the solve:
-//   - an awake fluid neighbour moving faster than twice the rest speed (a
-//     wave front or a splash; twice, so that the jiggle of water at rest
-//     does not): the wake crosses one support, 4r, per step, while under
-//     the CFL step nothing moves more than cfl · 2r < 4r, so no moving
-//     fluid outruns it;
+//   - an awake fluid neighbour moving faster than the rest speed (a wave
+//     front or a splash; see kWakeSpeedFactor): the wake crosses one
+//     support, 4r, per step, while under the CFL step nothing moves more
+//     than cfl · 2r < 4r, so no moving fluid outruns it;
 //   - a moving set's sample within the support (a body arriving, or one
 //     at rest starting to move, given a velocity or a new pose): under the
 //     CFL step a body moves at most cfl · 2r a step, so the particle wakes
@@ -83,7 +82,10 @@ constexpr Real kSleepWindow = Real(0.5);  // s
 constexpr Real kPressureAverage = Real(0.05);  // s
 constexpr Real kResleepWindow = Real(0.05);    // s
 // A sleeper wakes when an awake neighbour moves faster than this many
-// times the sleep speed (hysteresis, above the jiggle of water at rest), or
+// times the sleep speed (once, no hysteresis: a wave running into sleeping
+// water moves it slower than the jiggle's tail; with twice the sleep speed
+// the water ahead of a towed boat slept through its waves, and a probe
+// behind it read a wave 27% lower than with every particle solved), or
 // when its density leaves a band around its density when it fell asleep:
 // compressed by more than kWakeCompressionFactor maxDensityError ρ0 (it no
 // longer pushes back as hard as it should: awake fluid would sink into
@@ -95,7 +97,7 @@ constexpr Real kResleepWindow = Real(0.05);    // s
 // (the tank's mean then passed the tolerance); with frozen pressures of one
 // step, not averaged, a band of the tolerance woke the sleepers as fast as
 // they fell asleep (bench/results/2core-x86_64/NOTES.md).
-constexpr Real kWakeSpeedFactor = 2;
+constexpr Real kWakeSpeedFactor = 1;
 constexpr Real kWakeCompressionFactor = 1;
 constexpr Real kWakeRarefactionFactor = 10;
 }  // namespace

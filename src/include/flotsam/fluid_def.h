@@ -257,7 +257,7 @@ struct FluidDef {
   /// integrated, and it stays in its neighbours' sums as frozen fluid with
   /// its pressure averaged over its last 0.05 s awake. It wakes, before the
   /// solve of the step in which it happens, when an awake neighbour moves
-  /// faster than twice that speed, a moving set's sample is within its
+  /// faster than that speed, a moving set's sample is within its
   /// support, its density rises by maxDensityError ρ0 or falls by 10
   /// maxDensityError ρ0 from its density when it fell asleep, or a velocity
   /// is written to it
