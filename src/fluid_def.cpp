@@ -16,9 +16,6 @@ namespace flotsam {
 namespace {
 constexpr std::string_view kViscositySolvers[] = {"explicit", "implicit"};
 constexpr std::string_view kSurfaceTensionModels[] = {kDefaultSurfaceTensionModel, "akinci2013"};
-
-bool positive(Real v) { return std::isfinite(v) && v > 0; }
-bool nonNegative(Real v) { return std::isfinite(v) && v >= 0; }
 }  // namespace
 
 std::span<const std::string_view> viscositySolverNames() { return kViscositySolvers; }

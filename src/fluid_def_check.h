@@ -4,7 +4,13 @@
 #include <flotsam/fluid_def.h>
 #include <flotsam/result.h>
 
+#include <cmath>
+
 namespace flotsam {
+
+/// A setting that must be finite and > 0, or finite and ≥ 0.
+[[nodiscard]] inline bool positive(Real v) { return std::isfinite(v) && v > 0; }
+[[nodiscard]] inline bool nonNegative(Real v) { return std::isfinite(v) && v >= 0; }
 
 /// Success when every field of `def` is in its documented range; else the
 /// first problem, naming the field (`viscosity: must be >= 0 m²/s`). The

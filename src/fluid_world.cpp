@@ -36,7 +36,6 @@ using Clock = std::chrono::steady_clock;
 double secondsBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
-bool nonNegative(Real v) { return std::isfinite(v) && v >= 0; }
 }  // namespace
 
 // The mass makes the rest lattice read ρ0: m = ρ0 / Σ_k W(x_k). With

@@ -93,28 +93,25 @@ void forEachSetting(const FluidDef& d, Fn&& fn) {
   box("confinement", d.confinement);
   field("escape_fraction", d.escapeFraction);
   field("reorder_interval", d.reorderInterval);
-  {
+  // An optional group of settings: a flag, then its fields when set.
+  auto optional = [&](const char* name, const auto& settings, auto&& putFields) {
     SnapshotWriter one;
-    one.put(std::uint8_t(d.airDrag ? 1 : 0));
-    if (d.airDrag) {
-      one.put(d.airDrag->airDensity);
-      one.put(d.airDrag->airViscosity);
-      one.put(d.airDrag->wind);
-      one.put(d.airDrag->liquidSurfaceTension);
-      one.put(d.airDrag->liquidViscosity);
-    }
-    fn("air_drag", one.payload());
-  }
-  {
-    SnapshotWriter one;
-    one.put(std::uint8_t(d.vorticity ? 1 : 0));
-    if (d.vorticity) {
-      one.put(d.vorticity->coefficient);
-      one.put(d.vorticity->inertia);
-      one.put(d.vorticity->angularViscosity);
-    }
-    fn("vorticity", one.payload());
-  }
+    one.put(std::uint8_t(settings ? 1 : 0));
+    if (settings) putFields(one, *settings);
+    fn(name, one.payload());
+  };
+  optional("air_drag", d.airDrag, [](SnapshotWriter& one, const AirDragDef& air) {
+    one.put(air.airDensity);
+    one.put(air.airViscosity);
+    one.put(air.wind);
+    one.put(air.liquidSurfaceTension);
+    one.put(air.liquidViscosity);
+  });
+  optional("vorticity", d.vorticity, [](SnapshotWriter& one, const VorticityDef& vort) {
+    one.put(vort.coefficient);
+    one.put(vort.inertia);
+    one.put(vort.angularViscosity);
+  });
 }
 
 void putBool(SnapshotWriter& w, bool b) { w.put(std::uint8_t(b ? 1 : 0)); }
