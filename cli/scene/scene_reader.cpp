@@ -15,6 +15,7 @@
 #include <array>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 namespace flotsam::cli {
@@ -373,14 +374,22 @@ void checkBlocksInContainer(const Scene& scene, Diagnostics& diag) {
 void checkParticleCounts(const Scene& scene, Diagnostics& diag) {
   const double r = scene.simulation.particleRadius;
   double total = 0;
-  for (const FluidBlock& b : scene.fluid.blocks) total += double(blockLatticeCount(b, r));
+  for (const FluidBlock& b : scene.fluid.blocks) {
+    // The lattice count saturates at 2⁶⁴; past what a double counts exactly
+    // the block's volume over (2r)³ says how many instead.
+    const double lattice = double(blockLatticeCount(b, r));
+    const SceneVec size = b.max - b.min;
+    total += lattice < 0x1p53 ? lattice : size.x() * size.y() * size.z() / std::pow(2 * r, 3);
+  }
   if (total == 0 && !scene.fluid.blocks.empty()) {
     diag.error("fluid.blocks",
                "the blocks hold no fluid particles at particle_radius = " + numberText(r) +
                    " m (a block must be at least 2r = " + numberText(2 * r) +
                    " m wide on every axis)");
   } else if (total > kMaxSceneParticles) {
-    diag.error("fluid.blocks", "the blocks hold about " + numberText(total) +
+    char about[32];  // three digits: an estimate, not a count
+    std::snprintf(about, sizeof about, "%.3g", total);
+    diag.error("fluid.blocks", std::string("the blocks hold about ") + about +
                                    " particles at particle_radius = " + numberText(r) +
                                    " m, more than " + numberText(kMaxSceneParticles));
   }
@@ -389,8 +398,10 @@ void checkParticleCounts(const Scene& scene, Diagnostics& diag) {
     // Two layers of wall samples at most 2r apart: below area / r², the bound used.
     const double area = 2 * (size.x() * size.y() + size.y() * size.z() + size.z() * size.x());
     const double samples = area / (r * r);
+    char about[32];
+    std::snprintf(about, sizeof about, "%.3g", samples);
     if (!(samples <= kMaxSceneParticles))
-      diag.error("container", "its walls would take about " + numberText(samples) +
+      diag.error("container", std::string("its walls would take about ") + about +
                                   " boundary particles at particle_radius = " + numberText(r) +
                                   " m, more than " + numberText(kMaxSceneParticles));
   }

@@ -229,6 +229,10 @@ TEST(SceneErrors, RefusesScenesTooLargeToHold) {
   EXPECT_ERROR(errorsOf(R"({ "simulation": { "particle_radius": 1e-6, "duration": 0.1 },
                             "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [1, 1, 1] } ] } })"),
                "fluid.blocks: the blocks hold about 1.25e+17 particles", "more than 2e+09");
+  // Past the 2⁶⁴ the lattice count saturates at, the volume's estimate.
+  EXPECT_ERROR(errorsOf(R"({ "simulation": { "particle_radius": 1e-9, "duration": 0.1 },
+                            "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [1, 1, 1] } ] } })"),
+               "fluid.blocks: the blocks hold about 1.25e+26 particles", "more than 2e+09");
   EXPECT_ERROR(errorsOf(withSimulation(R"("output_fps": 1e30)")),
                "simulation.output_fps: duration × output_fps asks for");
   EXPECT_ERROR(errorsOf(R"({ "simulation": { "particle_radius": 0.05, "duration": 0.1 },
