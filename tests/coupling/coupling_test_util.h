@@ -109,17 +109,18 @@ inline std::vector<Vec3> boxSurface(const Vec3& e, Real step,
 /// The fluid of an open-topped tank `inner` and its walls, sampled for the
 /// fluid and static in Bullet; with `domainCheck`, a particle that leaves the
 /// tank (grown by 2r, the open top reaching far up) counts as escaped, so a
-/// blow-up raises diverged(). `sleep`: FluidDef::sleep. Null fluid (and a
-/// test failure) when the settings are refused.
-inline std::unique_ptr<FluidWorld> makeTankFluid(BulletWorld& bw, const Aabb& inner, Real radius,
-                                                 bool domainCheck,
-                                                 std::unique_ptr<StaticWalls>& walls,
-                                                 const std::string& solver = "wcsph",
-                                                 bool sleep = kDefaultSleep) {
+/// blow-up raises diverged(). `sleep`: FluidDef::sleep; `boundaryViscosity`:
+/// FluidDef::boundaryViscosity. Null fluid (and a test failure) when the
+/// settings are refused.
+inline std::unique_ptr<FluidWorld> makeTankFluid(
+    BulletWorld& bw, const Aabb& inner, Real radius, bool domainCheck,
+    std::unique_ptr<StaticWalls>& walls, const std::string& solver = "wcsph",
+    bool sleep = kDefaultSleep, Real boundaryViscosity = FluidDef{}.boundaryViscosity) {
   FluidDef def;
   def.particleRadius = radius;
   def.solver = solver;
   def.sleep = sleep;
+  def.boundaryViscosity = boundaryViscosity;
   if (domainCheck) {
     Aabb domain = inner.inflated(2 * radius);
     domain.hi.y() += 10;
@@ -157,6 +158,8 @@ struct TankDef {
   std::string solver = "wcsph";
   /// Strong coupling where the solver has it (CouplingDef::strongCoupling).
   bool strongCoupling = true;
+  /// FluidDef::boundaryViscosity (0: free slip at the walls and the body).
+  Real boundaryViscosity = FluidDef{}.boundaryViscosity;
 };
 
 struct Tank {
@@ -170,7 +173,8 @@ struct Tank {
   Aabb inner;
 
   explicit Tank(const TankDef& d) : radius(d.particleRadius), inner{Vec3::Zero(), d.size} {
-    fluid = makeTankFluid(bw, inner, d.particleRadius, d.domainCheck, walls, d.solver);
+    fluid = makeTankFluid(bw, inner, d.particleRadius, d.domainCheck, walls, d.solver,
+                          kDefaultSleep, d.boundaryViscosity);
     if (!fluid) return;
     const Real mass = d.bodyDensity * 8 * d.halfExtents.prod();
     box = std::make_unique<BoxBody>(&bw.world, d.halfExtents, mass, d.bodyCentre);

@@ -131,10 +131,14 @@ constexpr Real kCrateR = Real(0.02);
 constexpr double kCrateSeconds = 6;
 
 // A 0.118 m cube of `ratio` ρ0 released at rest in the middle of a 0.24 m
-// deep tank (r = 20 mm), under the default solver, for kCrateSeconds.
-Landing releaseCrate(double ratio) {
+// deep tank, particle radius `r`, under the default solver, for
+// kCrateSeconds. `boundaryViscosity`: FluidDef::boundaryViscosity.
+Landing releaseCrate(double ratio, Real r = kCrateR,
+                     Real boundaryViscosity = FluidDef{}.boundaryViscosity) {
   TankDef def = test::smallTank(Real(ratio * kRho0), Real(0.12));
   def.solver = FluidDef{}.solver;
+  def.particleRadius = r;
+  def.boundaryViscosity = boundaryViscosity;
   Tank tank(def);
   Landing out;
   if (!tank.fluid) return out;
@@ -154,7 +158,7 @@ Landing releaseCrate(double ratio) {
   int touchDown = settle;
   for (int k = 0; k < settle; ++k) {
     tank.run(1.0 / 60);
-    if (touchDown == settle && lowest() < 3 * double(kCrateR)) touchDown = k;
+    if (touchDown == settle && lowest() < 3 * double(r)) touchDown = k;
   }
   out.film = double(settle - touchDown) / 60;
   tank.coupling->resetAverages();
@@ -166,11 +170,38 @@ Landing releaseCrate(double ratio) {
   out.load = double(tank.coupling->averageLoad(tank.handle)->force.y());
   out.buoyancy = kRho0 * kG * 8 * double(e.prod());
   std::printf(
-      "[ measured ] %.2f rho0 crate: lowest point %.4f m over the floor (%.2f r) %.2f s after "
-      "the gap was 3r, fluid load %.3f N, rho0 V g %.3f N (ratio %.3f), weight %.3f N\n",
-      ratio, out.lowest, out.lowest / double(kCrateR), out.film, out.load, out.buoyancy,
+      "[ measured ] %.2f rho0 crate, r = %.4f m: lowest point %.4f m over the floor (%.2f r) "
+      "%.2f s after the gap was 3r, fluid load %.3f N, rho0 V g %.3f N (ratio %.3f), weight "
+      "%.3f N\n",
+      ratio, double(r), out.lowest, out.lowest / double(r), out.film, out.load, out.buoyancy,
       out.load / out.buoyancy, ratio * out.buoyancy);
   return out;
+}
+
+// The fluid's mean vertical load over 1 s (after 2 s of settling) on the
+// crate of releaseCrate held still (static) with its bottom `gap` particle
+// radii over the floor of the same tank filled `depth` deep, in ρ0 V g.
+double heldCrateLoad(Real r, double gap, Real depth, const std::string& solver) {
+  const Real e = Real(0.059);
+  TankDef def = test::smallTank(0, Real(e + Real(gap) * r));
+  def.solver = solver;
+  def.particleRadius = r;
+  def.depth = depth;
+  Tank tank(def);
+  if (!tank.fluid) return 0;
+  tank.run(2.0);
+  tank.coupling->resetAverages();
+  tank.run(1.0);
+  EXPECT_FALSE(tank.coupling->diverged());
+  EXPECT_GT(double(tank.waterLevelFromVolume() - def.bodyCentre.y() - e), double(4 * r))
+      << "the crate's top must be under the surface by more than the support";
+  const double ratio = double(tank.coupling->averageLoad(tank.handle)->force.y()) /
+                       (kRho0 * kG * 8 * double(e * e * e));
+  std::printf(
+      "[ measured ] %s, r = %.4f m: crate held %.2f r over the floor in water %.3f m "
+      "deep, fluid load %.3f rho0 V g\n",
+      solver.c_str(), double(r), gap, double(depth), ratio);
+  return ratio;
 }
 
 // The film a viscous fluid leaves under a square plate of side a pressed
@@ -192,12 +223,14 @@ class SinkingCrate : public ::testing::TestWithParam<double> {};
 // infinite gap, so more than a film that started at 3r), and a quarter
 // radius (the target). With the default ν = 0.01 m²/s that film is
 // 0.25 r for 1.2 ρ0 after the 5 s here; 1.05 ρ0 would need 20 s to get
-// under r/4 and is left out. Known defect: 1.2 rho0 rests on one layer of
-// particles, 2.1–2.2 r up (the film stops at a particle's thickness),
-// carried entirely by the fluid; 2 rho0 reaches the floor, but the fluid
-// pushes it down with about ρ0 V g (nothing under its bottom face: the
-// pressure on its top alone). With ν = 0.001 m²/s, 1.2 rho0 drains to the
-// floor; free slip at the walls alone leaves the film.
+// under r/4 and is left out. Known defect (README, "Known defects";
+// bench/results/2core-x86_64/sinking_crate.md): 1.2 ρ0 stops 2.15 r up,
+// carried entirely by the fluid, because at r = 20 mm the coupling gives
+// this cube 1.20–1.27 ρ0 V g wherever it is held in the water (HeldCrate):
+// it is neutrally buoyant, not on a film that cannot drain (free slip and
+// sleep off leave it there too). 2 and 10 ρ0 reach the floor, where the
+// fluid pushes them down with 1.06–1.08 ρ0 V g (nothing under the bottom
+// face: the pressure on the top alone).
 TEST_P(SinkingCrate, RestsOnTheFloorWithItsBuoyancyAsItsFluidLoad) {
   const double ratio = GetParam();
   const Landing m = releaseCrate(ratio);
@@ -210,10 +243,33 @@ TEST_P(SinkingCrate, RestsOnTheFloorWithItsBuoyancyAsItsFluidLoad) {
   EXPECT_NEAR(m.load / m.buoyancy, 1.0, 0.05);
 }
 
-INSTANTIATE_TEST_SUITE_P(Densities, SinkingCrate, ::testing::Values(1.2, 2.0),
+INSTANTIATE_TEST_SUITE_P(Densities, SinkingCrate, ::testing::Values(1.2, 2.0, 10.0),
                          [](const auto& info) {
                            return "rho0_" + std::to_string(int(std::lround(info.param * 100)));
                          });
+
+// Truth: Archimedes. A cube held still in water at rest, its bottom 4r over
+// the floor and its top 7r under the surface (more than the support from
+// both), feels ρ0 V g up; 5% is the target for the load of a body at
+// rest. Known defect: at r = 20 mm (the cube 5.9 r across) it feels
+// 1.27 ρ0 V g under DFSPH (1.23 under WCSPH; 1.20 with its bottom 2.15 r over
+// the floor), so a 1.2 ρ0 crate there is neutrally buoyant and stops over the
+// floor (SinkingCrate); at r = 10 mm (11.8 r across) 1.04 (WCSPH 1.10).
+TEST(HeldCrate, FeelsItsBuoyancyWhenHeldUnderTheSurface) {
+  const double ratio = heldCrateLoad(kCrateR, 4, Real(0.34), FluidDef{}.solver);
+  EXPECT_NEAR(ratio, 1.0, 0.05);
+}
+
+// Not a test: prints the table of bench/results/2core-x86_64/sinking_crate.md
+// (run with --gtest_also_run_disabled_tests; about 3 minutes on two cores).
+TEST(CrateTable, DISABLED_PrintsLandingsAndHeldLoads) {
+  for (const Real r : {Real(0.02), Real(0.01)}) {
+    for (const double ratio : {1.05, 1.2, 1.5, 2.0, 10.0, 100.0}) (void)releaseCrate(ratio, r);
+    for (const double ratio : {1.2, 2.0}) (void)releaseCrate(ratio, r, 0);
+    for (const char* solver : {"dfsph", "wcsph"})
+      for (const double gap : {0.0, 2.15, 4.0}) (void)heldCrateLoad(r, gap, Real(0.34), solver);
+  }
+}
 
 }  // namespace
 }  // namespace flotsam::coupling
