@@ -172,9 +172,12 @@ Landing releaseCrate(double ratio, Real r = kCrateR,
   std::printf(
       "[ measured ] %.2f rho0 crate, r = %.4f m: lowest point %.4f m over the floor (%.2f r) "
       "%.2f s after the gap was 3r, fluid load %.3f N, rho0 V g %.3f N (ratio %.3f), weight "
-      "%.3f N\n",
+      "%.3f N%s\n",
       ratio, double(r), out.lowest, out.lowest / double(r), out.film, out.load, out.buoyancy,
-      out.load / out.buoyancy, ratio * out.buoyancy);
+      out.load / out.buoyancy, ratio * out.buoyancy,
+      out.diverged
+          ? (", DIVERGED at fluid time " + std::to_string(tank.fluid->time()) + " s").c_str()
+          : "");
   return out;
 }
 
