@@ -196,14 +196,15 @@ double heldCrateLoad(Real r, double gap, Real depth, const std::string& solver) 
   tank.coupling->resetAverages();
   tank.run(1.0);
   EXPECT_FALSE(tank.coupling->diverged());
-  EXPECT_GT(double(tank.waterLevelFromVolume() - def.bodyCentre.y() - e), double(4 * r))
+  const double level = double(tank.waterLevelFromVolume());
+  EXPECT_GT(level - double(def.bodyCentre.y() + e), double(4 * r))
       << "the crate's top must be under the surface by more than the support";
   const double ratio = double(tank.coupling->averageLoad(tank.handle)->force.y()) /
                        (kRho0 * kG * 8 * double(e * e * e));
   std::printf(
       "[ measured ] %s, r = %.4f m: crate held %.2f r over the floor in water %.3f m "
-      "deep, fluid load %.3f rho0 V g\n",
-      solver.c_str(), double(r), gap, double(depth), ratio);
+      "deep (level %.4f m), fluid load %.3f rho0 V g\n",
+      solver.c_str(), double(r), gap, double(depth), level, ratio);
   return ratio;
 }
 
