@@ -230,7 +230,7 @@ class SinkingCrate : public ::testing::TestWithParam<double> {};
 // under r/4 and is left out. Known defect (README, "Known defects";
 // bench/results/2core-x86_64/sinking_crate.md): 1.2 ρ0 stops 2.15 r up,
 // carried entirely by the fluid, because at r = 20 mm the coupling gives
-// this cube 1.20–1.27 ρ0 V g wherever it is held in the water (HeldCrate):
+// this cube 1.20–1.27 ρ0 V g held 2.15–4 r over the floor (HeldCrate):
 // it is neutrally buoyant, not on a film that cannot drain (free slip and
 // sleep off leave it there too). 2 and 10 ρ0 reach the floor, where the
 // fluid pushes them down with 1.06–1.08 ρ0 V g (nothing under the bottom
