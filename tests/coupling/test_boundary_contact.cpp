@@ -253,8 +253,8 @@ INSTANTIATE_TEST_SUITE_P(Densities, SinkingCrate, ::testing::Values(1.2, 2.0, 10
                          });
 
 // Truth: Archimedes. A cube held still in water at rest, its bottom 4r over
-// the floor and its top 7r under the surface (more than the support from
-// both), feels ρ0 V g up; 5% is the target for the load of a body at
+// the floor and its top 5.7 r under the surface (the level from the fluid's
+// volume, 0.31 m: more than the support from both), feels ρ0 V g up; 5% is the target for the load of a body at
 // rest. Known defect: at r = 20 mm (the cube 5.9 r across) it feels
 // 1.27 ρ0 V g under DFSPH (1.23 under WCSPH; 1.20 with its bottom 2.15 r over
 // the floor), so a 1.2 ρ0 crate there is neutrally buoyant and stops over the
