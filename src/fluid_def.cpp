@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <limits>
+#include <numbers>
 #include <string>
 
 namespace flotsam {
@@ -32,6 +34,13 @@ double akinci2013SurfaceTension(const FluidDef& def) {
   constexpr double kCohesion = 0.00298, kCurvature = 0.026;
   const double h = 4.0 * double(def.particleRadius), rho0 = double(def.restDensity);
   return double(def.surfaceTension) * (kCohesion * rho0 * rho0 * h * h + kCurvature * rho0 * h);
+}
+
+double akinci2013CapillaryStep(const FluidDef& def) {
+  const double sigma = akinci2013SurfaceTension(def);
+  if (!(sigma > 0)) return std::numeric_limits<double>::infinity();
+  const double dx = 2.0 * double(def.particleRadius);
+  return 0.5 * std::sqrt(double(def.restDensity) * dx * dx * dx / (2 * std::numbers::pi * sigma));
 }
 
 Result<void> checkFluidDef(const FluidDef& def) {

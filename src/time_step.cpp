@@ -45,16 +45,6 @@ double viscousBound(const FluidDef& def) {
   const double h = 2.0 * double(def.particleRadius);
   return kViscousDtFactor * h * h / nu;
 }
-// Surface tension's bound (FluidDef::surfaceTension under "akinci2013"):
-// half of Brackbill, Kothe & Zemach 1992's capillary bound √(ρ Δx³ / (2π σ)),
-// Δx = 2r; infinite without it. "becker2007" has none (its steps stay as
-// they were).
-double capillaryBound(const FluidDef& def) {
-  const double sigma = akinci2013SurfaceTension(def);
-  if (!(sigma > 0)) return std::numeric_limits<double>::infinity();
-  const double dx = 2.0 * double(def.particleRadius);
-  return 0.5 * std::sqrt(double(def.restDensity) * dx * dx * dx / (2 * std::numbers::pi * sigma));
-}
 }  // namespace
 
 double maxFluidSpeed(const WorldState& s) {
@@ -105,7 +95,7 @@ double healthyTimeStep(const FluidDef& def, Real stiffness) {
   double dt = def.dtMax;
   const double speed = std::sqrt(double(stiffness)) / double(kSoundSpeedFactor);
   dt = std::min(dt, cflBound(double(def.cfl), def, speed));
-  return std::min({dt, viscousBound(def), capillaryBound(def)});
+  return std::min({dt, viscousBound(def), akinci2013CapillaryStep(def)});
 }
 
 double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBound,
@@ -132,7 +122,7 @@ double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBou
   dt = std::min(dt, cflBound(cfl, def, solidSpeed));
   dt = std::min(dt, solverBound);
   dt = std::min(dt, viscousBound(def));
-  dt = std::min(dt, capillaryBound(def));
+  dt = std::min(dt, akinci2013CapillaryStep(def));
   // A fluid at rest stretched without bound would take one step of any
   // length: a stretched step stays within ten unstretched dt_max.
   constexpr double kStretchDtMaxFactor = 10;

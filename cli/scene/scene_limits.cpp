@@ -1,6 +1,7 @@
 #include "scene/scene_limits.h"
 
 #include <flotsam/coupling/static_walls.h>
+#include <flotsam/fluid_def.h>
 #include <flotsam/real.h>
 #include <flotsam/sampling.h>
 
@@ -433,6 +434,23 @@ std::vector<std::string> sceneWarnings(const Scene& scene,
           numberText(nu) + " m²/s limits the step to " + shortNumber(dt) + " s (0.1 h²/ν): the " +
               numberText(sim.duration) + " s run takes at least " + shortNumber(steps) +
               " steps (fluid.viscosity_solver \"implicit\" has no such bound)");
+  }
+  // So does a strong surface tension under "akinci2013": its capillary
+  // bound (FluidDef's akinci2013CapillaryStep) falls as 1/√σ.
+  if (!sim.fixedDt && scene.fluid.surfaceTensionModel == "akinci2013") {
+    FluidDef tension;
+    tension.particleRadius = Real(r);
+    tension.restDensity = Real(rho0);
+    tension.surfaceTension = Real(scene.fluid.surfaceTension);
+    tension.surfaceTensionModel = scene.fluid.surfaceTensionModel;
+    const double dt = std::min(sim.dtMax, akinci2013CapillaryStep(tension));
+    const double steps = sim.duration / dt;
+    if (steps > kWarnedSteps)
+      warn.error("fluid.surface_tension",
+                 numberText(scene.fluid.surfaceTension) + " (σ = " +
+                     shortNumber(akinci2013SurfaceTension(tension)) + " N/m) limits the step to " +
+                     shortNumber(dt) + " s (the capillary bound): the " + numberText(sim.duration) +
+                     " s run takes at least " + shortNumber(steps) + " steps");
   }
   for (std::size_t i = 0; i < scene.bodies.size(); ++i) {
     const BodySettings& b = scene.bodies[i];

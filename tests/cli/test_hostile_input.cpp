@@ -471,6 +471,29 @@ TEST_F(HostileProgram, CheckWarnsWhenTheViscousStepMakesTheRunTakeMillionsOfStep
   EXPECT_EQ(fixed.err.find("limits the step"), std::string::npos) << fixed.err;
 }
 
+// The same for Akinci 2013's surface tension, whose capillary bound falls
+// as 1/√σ: γ = 1e30 at r = 0.025 m bounds the step near 1e-17 s; the run
+// would end, wrongly, as a blow-up ("particles left the container") after a
+// few hundred steps with no word of why. Water's γ, and the contract's
+// cohesion (no bound of its own), are not warned of.
+TEST_F(HostileProgram, CheckWarnsWhenTheCapillaryStepMakesTheRunTakeMillionsOfSteps) {
+  write("t.json",
+        sceneWith("", "", R"(, "surface_tension_model": "akinci2013", "surface_tension": 1e30)"));
+  const Outcome w = flotsam({"check", "t.json"});
+  ASSERT_EQ(w.code, 0) << w.err;
+  EXPECT_NE(w.err.find("warning: t.json: fluid.surface_tension: 1e+30 (σ = "), std::string::npos)
+      << w.err;
+  EXPECT_NE(w.err.find(" (the capillary bound): the 0.02 s run takes at least "), std::string::npos)
+      << w.err;
+  write("water.json",
+        sceneWith("", "", R"(, "surface_tension_model": "akinci2013", "surface_tension": 0.01)"));
+  const Outcome water = flotsam({"check", "water.json"});
+  EXPECT_EQ(water.err.find("capillary"), std::string::npos) << water.err;
+  write("cohesion.json", sceneWith("", "", R"(, "surface_tension": 1e30)"));
+  const Outcome cohesion = flotsam({"check", "cohesion.json"});
+  EXPECT_EQ(cohesion.err.find("capillary"), std::string::npos) << cohesion.err;
+}
+
 TEST_F(HostileProgram, CheckListsEachBodyAndWarnsOutsideTheTestedRanges) {
   write(
       "s.json",

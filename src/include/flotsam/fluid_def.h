@@ -284,6 +284,12 @@ struct FluidDef {
 /// tension"). For γ from a wanted σ: γ = σ / (a ρ0² h² + b ρ0 h).
 [[nodiscard]] double akinci2013SurfaceTension(const FluidDef& def);
 
+/// The longest step, s, the explicit forces of "akinci2013" allow: half of
+/// Brackbill, Kothe & Zemach 1992's capillary bound √(ρ0 Δx³ / (2π σ)),
+/// Δx = 2r, σ = akinci2013SurfaceTension(def); infinite when that σ is 0
+/// ("becker2007" has no bound of its own). The time-step rule applies it.
+[[nodiscard]] double akinci2013CapillaryStep(const FluidDef& def);
+
 /// The kinematic viscosity FluidDef::artificialViscosity adds on approaching
 /// pairs, α h √(|g| h) with h = 2r, m²/s (0 when it is off).
 [[nodiscard]] double artificialViscosityNu(const FluidDef& def);
