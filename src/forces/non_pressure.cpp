@@ -24,6 +24,7 @@
 #include "../sleep.h"
 
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 namespace flotsam {
@@ -44,53 +45,64 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
   const Real wallFactor = 2 * (kDim + 2) * p.boundaryViscosity;
 
   visitKernel(kernel, support, [&](const auto& K) {
-    par.forEach(n, [&](std::size_t i) {
-      // A sleeping particle is not integrated (sleep.h); at rest against a
-      // wall at rest its friction pairs are zero.
-      if (isAsleep(s.asleep, i)) {
-        s.a[i] = Vec3::Zero();
-        return;
-      }
-      Vec3 a = p.gravity;
-      const Vec3 xi = s.x[i];
-      const Vec3 vi = s.v[i];
-      // Each term is skipped, loop and all, when its coefficient is zero.
-      if (viscous || cohesive) {
-        Vec3 visc = Vec3::Zero();
-        Vec3 coh = Vec3::Zero();
-        Vec3 closing = Vec3::Zero();  // the pairs closing in (artificial viscosity)
-        for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
-          const std::uint32_t j = s.fluidNbrs.indices[k];
-          const Vec3 xij = xi - s.x[j];
-          const Real r2 = xij.squaredNorm();
-          if (viscous) {
-            const Real vx = (vi - s.v[j]).dot(xij);
-            const Vec3 pair = s.volume[j] * vx / (r2 + eps) * (xij * s.fluidGradScale[k]);
-            visc += pair;
-            if (artificial && vx < 0) closing += pair;
+    // The artificial viscosity's test per pair only where it is on: off, the
+    // pair loop is the one it was before the term existed (its branch in the
+    // loop cost the dam break 6% of its non-pressure time).
+    const auto run = [&](auto artificialOn) {
+      constexpr bool kArtificial = decltype(artificialOn)::value;
+      par.forEach(n, [&](std::size_t i) {
+        // A sleeping particle is not integrated (sleep.h); at rest against a
+        // wall at rest its friction pairs are zero.
+        if (isAsleep(s.asleep, i)) {
+          s.a[i] = Vec3::Zero();
+          return;
+        }
+        Vec3 a = p.gravity;
+        const Vec3 xi = s.x[i];
+        const Vec3 vi = s.v[i];
+        // Each term is skipped, loop and all, when its coefficient is zero.
+        if (viscous || cohesive) {
+          Vec3 visc = Vec3::Zero();
+          Vec3 coh = Vec3::Zero();
+          Vec3 closing = Vec3::Zero();  // the pairs closing in (artificial viscosity)
+          for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
+            const std::uint32_t j = s.fluidNbrs.indices[k];
+            const Vec3 xij = xi - s.x[j];
+            const Real r2 = xij.squaredNorm();
+            if (viscous) {
+              const Real vx = (vi - s.v[j]).dot(xij);
+              const Vec3 pair = s.volume[j] * vx / (r2 + eps) * (xij * s.fluidGradScale[k]);
+              visc += pair;
+              if constexpr (kArtificial)
+                if (vx < 0) closing += pair;
+            }
+            if (cohesive) coh += xij * K.W(std::sqrt(r2));
           }
-          if (cohesive) coh += xij * K.W(std::sqrt(r2));
+          // The ρ0/ρ_i of the symmetric weight, taken out of the sum.
+          a += (viscFactor * p.restDensity / s.rho[i]) * visc - p.surfaceTension * coh;
+          if constexpr (kArtificial) a += (artificialFactor * p.restDensity / s.rho[i]) * closing;
         }
-        // The ρ0/ρ_i of the symmetric weight, taken out of the sum.
-        a += (viscFactor * p.restDensity / s.rho[i]) * visc - p.surfaceTension * coh;
-        if (artificial) a += (artificialFactor * p.restDensity / s.rho[i]) * closing;
-      }
-      if (wallFriction) {
-        const std::uint32_t begin = s.boundaryNbrs.begin[i];
-        const auto list = s.boundaryNbrs.of(i);
-        for (std::size_t k = 0; k < list.size(); ++k) {
-          const std::uint32_t b = list[k];
-          const Vec3 xib = xi - s.bx[b];
-          const Real r2 = xib.squaredNorm();
-          const Real vx = (vi - s.bv[b]).dot(xib);
-          const Vec3 ab = wallFactor * (s.bpsi[b] / s.rho[i]) * vx / (r2 + eps) *
-                          (xib * s.boundaryGradScale[begin + k]);
-          a += ab;
-          if (recordPairs) s.boundaryPairAccel[begin + k] = ab;
+        if (wallFriction) {
+          const std::uint32_t begin = s.boundaryNbrs.begin[i];
+          const auto list = s.boundaryNbrs.of(i);
+          for (std::size_t k = 0; k < list.size(); ++k) {
+            const std::uint32_t b = list[k];
+            const Vec3 xib = xi - s.bx[b];
+            const Real r2 = xib.squaredNorm();
+            const Real vx = (vi - s.bv[b]).dot(xib);
+            const Vec3 ab = wallFactor * (s.bpsi[b] / s.rho[i]) * vx / (r2 + eps) *
+                            (xib * s.boundaryGradScale[begin + k]);
+            a += ab;
+            if (recordPairs) s.boundaryPairAccel[begin + k] = ab;
+          }
         }
-      }
-      s.a[i] = a;
-    });
+        s.a[i] = a;
+      });
+    };
+    if (artificial)
+      run(std::true_type{});
+    else
+      run(std::false_type{});
   });
 }
 
