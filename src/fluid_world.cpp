@@ -311,14 +311,17 @@ void FluidWorld::computeNonPressure(double dt, int iterationCap, const TaskSyste
     if (!m_viscous) m_viscous = std::make_unique<ImplicitViscosityScratch>();
     const int cap = iterationCap > 0 ? std::min(iterationCap, m_def.viscosityMaxIterations)
                                      : m_def.viscosityMaxIterations;
+    // A light free body's friction limit inside the matrix: applied after
+    // the solve it unbalanced it (freeBodyFrictionKeep).
+    const std::vector<Real> keep = freeBodyFrictionKeep(params, m_mass, Real(dt), s);
     const ImplicitViscosityResult solve = solveViscosityWeiler2018(
-        params, Real(dt), m_def.viscosityMaxError, cap, s, *m_viscous, par);
+        params, Real(dt), m_def.viscosityMaxError, cap, s, *m_viscous, par, keep);
     stats.viscosityIterations = solve.iterations;
     if (!solve.converged) stats.flags |= kStepSolverNotConverged;
   } else {
     computeNonPressureAccelerations(m_def.kernel, supportRadius(), params, s, par);
+    limitFreeBodyFriction(params, m_mass, Real(dt), s, par);
   }
-  limitFreeBodyFriction(params, m_mass, Real(dt), s, par);
   // After the friction's limit, which scales the friction's pairs only.
   const bool cohesive = akinci && m_def.surfaceTension > 0;
   const bool adhesive = anyAdhesion(s);

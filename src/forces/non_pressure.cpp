@@ -94,18 +94,16 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
   });
 }
 
-void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s,
-                           const Parallel& par) {
-  if (!(p.boundaryViscosity > 0) || !s.anyLoadReported ||
-      s.boundaryPairAccel.size() != s.boundaryNbrs.indices.size())
-    return;
+std::vector<Real> freeBodyFrictionKeep(const NonPressureParams& p, Real mass, Real dt,
+                                       const WorldState& s) {
+  if (!(p.boundaryViscosity > 0) || !s.anyLoadReported) return {};
   const std::size_t sets = s.sets.size();
-  std::vector<double> trace(sets, 0.0);
   bool any = false;
   for (std::size_t slot = 0; slot < sets; ++slot)
     any = any || (s.sets[slot].active && s.sets[slot].motion == BoundaryMotion::Rigid &&
                   s.sets[slot].state.responds());
-  if (!any) return;
+  if (!any) return {};
+  std::vector<double> trace(sets, 0.0);
   constexpr Real kDim = 3;
   const Real eps = Real(0.01) * p.smoothingLength * p.smoothingLength;
   const Real wallFactor = 2 * (kDim + 2) * p.boundaryViscosity;
@@ -130,7 +128,15 @@ void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, World
   std::vector<Real> keep(sets, 1);
   for (std::size_t slot = 0; slot < sets; ++slot)
     keep[slot] = Real(1 / (1 + double(dt) * trace[slot]));
-  par.forEach(n, [&](std::size_t i) {
+  return keep;
+}
+
+void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s,
+                           const Parallel& par) {
+  if (s.boundaryPairAccel.size() != s.boundaryNbrs.indices.size()) return;
+  const std::vector<Real> keep = freeBodyFrictionKeep(p, mass, dt, s);
+  if (keep.empty()) return;
+  par.forEach(s.x.size(), [&](std::size_t i) {
     for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
       const Real beta = keep[s.bset[s.boundaryNbrs.indices[k]]];
       if (beta == 1) continue;

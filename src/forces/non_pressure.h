@@ -6,6 +6,8 @@
 
 #include "../world_state.h"
 
+#include <vector>
+
 namespace flotsam {
 
 struct NonPressureParams {
@@ -37,8 +39,20 @@ void computeNonPressureAccelerations(KernelType kernel, Real support, const NonP
 /// until it flies off. With β, dt β
 /// λ(W K) < 1 for every mode, so the body relaxes to the fluid's velocity
 /// instead; a heavy body (W K dt ≪ 1) keeps its friction. Needs the pairs
-/// recorded (s.boundaryPairAccel).
+/// recorded (s.boundaryPairAccel). For the explicit term only: the implicit
+/// solve takes β into its matrix (freeBodyFrictionKeep).
 void limitFreeBodyFriction(const NonPressureParams& p, Real mass, Real dt, WorldState& s,
                            const Parallel& par);
+
+/// The factor β of limitFreeBodyFriction per boundary slot (1 for a set that
+/// is not a free body), from positions alone; empty when no free body is
+/// near the fluid or there is no wall friction. The implicit viscosity
+/// takes it into its matrix (solveViscosityWeiler2018's `wallKeep`):
+/// applied after the solve, it took from each fluid particle a share of a
+/// wall pair that the solve had balanced against the fluid pairs, and mud
+/// (ν = 2 m²/s, ν dt/h² = 13) on which a crate sat threw particles off at
+/// 4 m/s.
+[[nodiscard]] std::vector<Real> freeBodyFrictionKeep(const NonPressureParams& p, Real mass, Real dt,
+                                                     const WorldState& s);
 
 }  // namespace flotsam

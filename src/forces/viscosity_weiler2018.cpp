@@ -51,7 +51,8 @@ double blockSum(std::size_t n, std::vector<double>& sums, const Parallel& par, T
 
 ImplicitViscosityResult solveViscosityWeiler2018(const NonPressureParams& p, Real dt, Real maxError,
                                                  int maxIterations, WorldState& s,
-                                                 ImplicitViscosityScratch& w, const Parallel& par) {
+                                                 ImplicitViscosityScratch& w, const Parallel& par,
+                                                 const std::vector<Real>& wallKeep) {
   ImplicitViscosityResult result;
   const std::size_t n = s.x.size();
   const bool viscous = p.viscosity > 0;
@@ -71,10 +72,12 @@ ImplicitViscosityResult solveViscosityWeiler2018(const NonPressureParams& p, Rea
     return -fluidFactor * s.volume[j] * s.fluidGradScale[k] /
            (s.rho[i] * (xij.squaredNorm() + eps));
   };
+  // A free body's pairs carry its friction limit (wallKeep) in the matrix.
   auto wallBeta = [&](std::size_t i, std::uint32_t k, const Vec3& xib) {
     const std::uint32_t b = s.boundaryNbrs.indices[k];
-    return -wallFactor * s.bpsi[b] * s.boundaryGradScale[k] /
-           (s.rho[i] * (xib.squaredNorm() + eps));
+    const Real beta =
+        -wallFactor * s.bpsi[b] * s.boundaryGradScale[k] / (s.rho[i] * (xib.squaredNorm() + eps));
+    return wallKeep.empty() ? beta : beta * wallKeep[s.bset[b]];
   };
   // (A u)_i without the identity's part: dt Σ β x (x · u_ij) (walls: u_i).
   auto applyOffIdentity = [&](std::size_t i, const std::vector<Vec3>& u) {

@@ -39,10 +39,14 @@ struct ImplicitViscosityResult {
 /// back to the block-Jacobi solution and reports itself not converged.
 /// Records the walls' part per fluid–boundary pair when loads are reported.
 /// Sums are taken over fixed blocks in index order: the same bits whatever
-/// the thread count.
+/// the thread count. `wallKeep`, when not empty, scales each wall pair's
+/// friction by its set's factor (freeBodyFrictionKeep, indexed by boundary
+/// slot: the limit on a light free body's friction) inside the matrix, so
+/// that the solve balances the friction the body will feel.
 ImplicitViscosityResult solveViscosityWeiler2018(const NonPressureParams& p, Real dt, Real maxError,
                                                  int maxIterations, WorldState& s,
                                                  ImplicitViscosityScratch& scratch,
-                                                 const Parallel& par);
+                                                 const Parallel& par,
+                                                 const std::vector<Real>& wallKeep = {});
 
 }  // namespace flotsam

@@ -62,6 +62,11 @@ flotsam_add_test_with_known_defects(test_strong_coupling_scenes physics flotsam:
   test_strong_coupling_scenes.cpp)
 target_compile_definitions(test_strong_coupling_scenes PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 
+# The mud scene (ν = 2 m²/s, implicit viscosity, a light crate on it):
+# Stokes speeds, a free body's friction limit inside the viscous solve.
+flotsam_add_test(test_viscous_scenes physics flotsam::scene test_viscous_scenes.cpp)
+target_compile_definitions(test_viscous_scenes PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+
 # Hostile input: generated scenes refused with exit 2 and their
 # key, or read in near-linear time; check and run agree.
 flotsam_add_test(test_hostile_input unit flotsam::scene test_hostile_input.cpp)

@@ -131,7 +131,7 @@ TEST_P(ShippedScene, RunsUnderTheDefaultSolverThroughItsBodiesLanding) {
 
 INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
                          ::testing::Values("buoyancy", "splash", "embed", "boat",
-                                           "dam_break_obstacle", "bench_bricks"));
+                                           "dam_break_obstacle", "bench_bricks", "mud"));
 
 }  // namespace
 }  // namespace flotsam::cli

@@ -1,0 +1,80 @@
+// Highly viscous material through the shipped scene: assets/scenes/mud.json,
+// mud at ν = 2 m²/s under the implicit viscosity (Weiler et al. 2018) with a
+// light crate riding on it, a free body whose friction limit
+// (freeBodyFrictionKeep) the solve takes into its matrix.
+#include <flotsam/cli/runner.h>
+#include <flotsam/cli/scene.h>
+#include <flotsam/cli/world_builder.h>
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace flotsam::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(MudScene, SlumpsAndCarriesItsCrateAtStokesSpeedsUnderTheImplicitViscosity) {
+  // The scene's first 0.2 s (50 steps of 4 ms, ν dt/h² = 13): a 0.35 m
+  // column of mud at ν = 2 m²/s slumps with a 600 kg/m³ crate on its top.
+  // Truth: at this viscosity the slump is a Stokes flow (Re = U H/ν ≈ 0.02),
+  // driven by gravity alone; no part of it can outrun the fastest such flow
+  // of a layer as deep as the column, a film H = 0.35 m thick falling down
+  // a vertical wall, whose free surface moves at g H²/(2ν) = 0.30 m/s (the
+  // crate, released 5 mm above the mud, is reported, not bound by it: its
+  // first fall is not a Stokes flow). With the friction limit applied after
+  // the solve, the wall pairs it scaled no longer balanced the fluid pairs
+  // the solve had matched them with, and particles beside the crate were
+  // thrown off at 5.0 m/s within the 0.2 s.
+  constexpr double kSeconds = 0.2;
+  const fs::path file = fs::path(FLOTSAM_ASSETS_DIR) / "scenes" / "mud.json";
+  const std::vector<std::string> overrides = {"simulation.duration=" + std::to_string(kSeconds),
+                                              "simulation.output_fps=100"};
+  const SceneResult parsed = loadScene(file, overrides);
+  for (const std::string& e : parsed.errors) ADD_FAILURE() << e;
+  ASSERT_TRUE(parsed.ok());
+  const Scene& scene = *parsed.scene;
+  ASSERT_EQ(scene.fluid.viscositySolver, "implicit");
+  ASSERT_EQ(scene.bodies.size(), 1u);
+  const double nu = scene.fluid.viscosity, g = 9.81;
+  double height = 0;
+  for (const auto& block : scene.fluid.blocks)
+    height = std::max(height, double(block.max.y() - block.min.y()));
+  const double stokesBound = g * height * height / (2 * nu);
+
+  RunOptions options;
+  options.outDir = fs::temp_directory_path() / ("flotsam_test_mud_" + std::to_string(::getpid()));
+  fs::remove_all(options.outDir);
+  options.threads = 2;
+  double fastestFluid = 0, fastestCrate = 0;
+  std::size_t frames = 0;
+  options.onFrame = [&](const SceneWorld& w, double) {
+    for (const Vec3& v : w.world->velocities())
+      fastestFluid = std::max(fastestFluid, double(v.norm()));
+    for (const BodyPose& pose : bodyPoses(w))
+      fastestCrate = std::max(fastestCrate, double(pose.linearVelocity.norm()));
+    ++frames;
+  };
+  const RunResult run = runScene(scene, options);
+  fs::remove_all(options.outDir);
+  std::printf(
+      "[ measured ] mud for %.1f s: fastest fluid %.3f m/s, crate %.3f m/s (Stokes bound %.2f "
+      "m/s), max density error %.2f%%, %llu unconverged steps, %zu frames\n",
+      kSeconds, fastestFluid, fastestCrate, stokesBound, 100 * run.summary.maxDensityError,
+      static_cast<unsigned long long>(run.summary.unconvergedSteps), frames);
+  ASSERT_EQ(run.status, RunStatus::Ok) << run.message;
+  EXPECT_GE(frames, 19u);
+  EXPECT_EQ(run.summary.unconvergedSteps, 0u);
+  EXPECT_LT(fastestFluid, stokesBound);
+}
+
+}  // namespace
+}  // namespace flotsam::cli
