@@ -164,5 +164,48 @@ TEST(ViscousFlows,
   }
 }
 
+// The trade-off's tank at rest (assets/scenes/tradeoff/hydrostatic.json):
+// 0.1 × 0.1 × 0.05 m of water 0.1 m deep at r = 2.5 mm (20 layers), ν =
+// 0.01 m²/s with no-slip walls, under DFSPH, whose steps the implicit
+// viscosity leaves at dt_max (5 ms, ν dt/h² = 2) while the water is still.
+// Truth: water let go at rest on the lattice stays at rest; nothing in it
+// may move faster than a fall through one particle diameter,
+// √(2 g 2r) = 0.31 m/s (the push-out speed of the strong coupling). Known
+// defect (README, "Known defects"): DFSPH's solves stop at their caps in
+// the third and fourth 5 ms steps and the tank blows up at 0.026 s. It is
+// the step's, not the viscosity's: inviscid, at the same steps, the water
+// reaches 0.99 m/s; the explicit term's bound 0.1 h²/ν = 0.25 ms hides it
+// (0.13 m/s), and so do dt_max = 2 ms (0.13 m/s) and r = 5 mm (0.15 m/s).
+TEST(ViscousFlows, FineTankAtRestStaysAtRestUnderDfsphsLongStepsWithTheImplicitViscosity) {
+  const Real r = Real(0.0025);
+  const Aabb tank{Vec3::Zero(), Vec3(Real(0.1), Real(0.15), Real(0.05))};
+  FluidDef def;
+  def.particleRadius = r;
+  def.solver = "dfsph";
+  def.viscositySolver = "implicit";
+  def.sleep = false;
+  def.domain = tank.inflated(4 * r);
+  auto world = createWorld(def);
+  ASSERT_TRUE(world);
+  world->addBlock(Vec3::Zero(), Vec3(Real(0.1), Real(0.1), Real(0.05)));
+  test::addContainer(*world, tank, kAllFaces & ~kFaceYMax);
+  const double bound = std::sqrt(2 * 9.81 * 2 * double(r));
+  double fastest = 0;
+  std::uint32_t flags = 0;
+  int steps = 0;
+  while (world->time() < 0.1 && fastest < 10 * bound) {
+    const StepStats st = world->step({.threads = 2});
+    flags |= st.flags;
+    fastest = std::max(fastest, st.maxSpeed);
+    ++steps;
+  }
+  std::printf(
+      "[ measured ] fine tank at rest: fastest %.3f m/s (bound %.2f) in %d steps to %.3f s, "
+      "flags %u\n",
+      fastest, bound, steps, world->time(), flags);
+  EXPECT_LT(fastest, bound);
+  EXPECT_EQ(flags & (kStepNonFinite | kStepEscaped), 0u);
+}
+
 }  // namespace
 }  // namespace flotsam
