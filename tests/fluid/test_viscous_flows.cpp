@@ -88,7 +88,9 @@ TEST(ViscousFlows, PlanePoiseuilleMatchesTheParabolaWithinThreePercentOfTheCentr
   // Truth: u(ξ) = g/(2ν) (D²/4 − ξ²), ξ from the gap's centre, with the
   // no-slip planes where the wall friction holds the fluid at the wall's
   // velocity: at the nearest layer of wall samples, r outside each face
-  // (sampleContainerWalls), so D = d + 2r.
+  // (sampleContainerWalls), so D = d + 2r. Known defect (README, "Known
+  // defects"): the pair term shears the rest lattice at 0.71 ν, and the
+  // profile reads ν = 0.712 m²/s, 42% of the centre speed off the parabola.
   const double nu = 1, dt = 1e-3, g = 9.81;
   const PoiseuilleRun run = runPoiseuille(nu, nu, dt, 0.02);
   ASSERT_FALSE(run.speeds.empty());
