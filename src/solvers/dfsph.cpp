@@ -131,6 +131,19 @@ constexpr int kMinDivergenceIterations = 0;
 // the budget's shortened steps.
 constexpr Real kCutShare = Real(0.5);
 
+// The longest step the density solve carries: over a step the water falls
+// g dt² before its pressure acts, which compresses it against a floor by
+// g dt² / 2r, and the Jacobi iterations that remove that grow faster than
+// the step (a settled 0.6 m lake at r = 18 mm: 8, 16, 25 and 31 iterations
+// a step at 0.7%, 1.5%, 2.7% and 3.9%; bench/results/2core-x86_64/NOTES.md).
+// Past a few percent the solves stop at their caps and still water blows
+// up: a first step of 1/60 s at r = 18 mm (7.6%) threw water 5 m up, and a
+// 0.1 m tank at rest at r = 2.5 mm reached 1.4 m/s within 0.1 s at 3% (the
+// ViscousFlows test), 0.14 m/s at 2% and 0.12 m/s at 1.5% and 1%. The
+// bound, √(0.02 · 2r / |g|), is 5 ms at r = 6.1 mm and 8.6 ms at 18 mm, so
+// dt_max's 5 ms still sets the step of still water above r = 6.1 mm.
+constexpr double kMaxFallCompression = 0.02;
+
 // Push-out speed (see solveWith): that of a fall through one particle
 // diameter, √(2 |g| 2r), at least kMinPushOutSpeed without gravity.
 constexpr Real kMinPushOutSpeed = Real(0.1);  // m/s
@@ -152,9 +165,13 @@ class Dfsph final : public PressureSolver, private dfsph::Jacobi {
     });
   }
 
-  // No acoustic bound: the world's CFL, viscous and dt_max bounds apply.
-  [[nodiscard]] double maxTimeStep(const FluidWorld&) const override {
-    return std::numeric_limits<double>::infinity();
+  // No acoustic bound, but one of gravity's (see kMaxFallCompression); the
+  // world's CFL, viscous and dt_max bounds apply as well.
+  [[nodiscard]] double maxTimeStep(const FluidWorld& world) const override {
+    const FluidDef& def = world.def();
+    const double g = double(def.gravity.norm());
+    if (!(g > 0)) return std::numeric_limits<double>::infinity();
+    return std::sqrt(kMaxFallCompression * 2.0 * double(def.particleRadius) / g);
   }
 
   [[nodiscard]] bool converged() const override { return m_converged; }

@@ -52,5 +52,5 @@ flotsam_add_test(test_surface_tension physics flotsam::fluid test_surface_tensio
 # term shears the rest lattice at 0.71 ν and the Poiseuille flow falls 1.49
 # times too fast.
 flotsam_add_test_with_known_defects(test_viscous_flows physics flotsam::fluid
-  "ViscousFlows.PlanePoiseuilleMatchesTheParabolaWithinThreePercentOfTheCentreSpeed:ViscousFlows.FineTankAtRestStaysAtRestUnderDfsphsLongStepsWithTheImplicitViscosity"
+  "ViscousFlows.PlanePoiseuilleMatchesTheParabolaWithinThreePercentOfTheCentreSpeed"
   test_viscous_flows.cpp)

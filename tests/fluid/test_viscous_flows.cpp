@@ -169,15 +169,14 @@ TEST(ViscousFlows,
 // The trade-off's tank at rest (assets/scenes/tradeoff/hydrostatic.json):
 // 0.1 × 0.1 × 0.05 m of water 0.1 m deep at r = 2.5 mm (20 layers), ν =
 // 0.01 m²/s with no-slip walls, under DFSPH, whose steps the implicit
-// viscosity leaves at dt_max (5 ms, ν dt/h² = 2) while the water is still.
-// Truth: water let go at rest on the lattice stays at rest; nothing in it
-// may move faster than a fall through one particle diameter,
-// √(2 g 2r) = 0.31 m/s (the push-out speed of the strong coupling). Known
-// defect (README, "Known defects"): DFSPH's solves stop at their caps in
-// the third and fourth 5 ms steps and the tank blows up at 0.026 s. It is
-// the step's, not the viscosity's: inviscid, at the same steps, the water
-// reaches 0.99 m/s; the explicit term's bound 0.1 h²/ν = 0.25 ms hides it
-// (0.13 m/s), and so do dt_max = 2 ms (0.13 m/s) and r = 5 mm (0.15 m/s).
+// viscosity leaves to dt_max and DFSPH's own bound √(0.02 · 2r/|g|) = 3.2 ms
+// while the water is still. Truth: water let go at rest on the lattice
+// stays at rest; nothing in it may move faster than a fall through one
+// particle diameter, √(2 g 2r) = 0.31 m/s (the push-out speed of the strong
+// coupling). At dt_max's 5 ms alone DFSPH's solves stopped at their caps in
+// the third and fourth steps and the tank blew up at 0.026 s (inviscid too:
+// 0.99 m/s); with the bound at 3% of 2r, 1.4 m/s within 0.1 s; at 2%,
+// 0.14 m/s.
 TEST(ViscousFlows, FineTankAtRestStaysAtRestUnderDfsphsLongStepsWithTheImplicitViscosity) {
   const Real r = Real(0.0025);
   const Aabb tank{Vec3::Zero(), Vec3(Real(0.1), Real(0.15), Real(0.05))};
