@@ -10,7 +10,12 @@
 // as a wall is (BoundarySlot::immovable: static, or rigid with zero
 // velocities, no response to the fluid and its samples where they were: a
 // mass-0 body held in the water) is a wall here: the water around it may
-// sleep, as the water along the tank's walls does.
+// sleep, as the water along the tank's walls does, unless the set's load is
+// reported (BoundaryDef::reportLoad, as every body of the coupling's is): a
+// sleeper's frozen pressure keeps the noise of its last 0.05 s awake, which
+// a solved particle's averages away, and a tall block held at 5° in a pool
+// falling asleep felt 3.2 times its hydrostatic torque after 3 s (1.1–1.25
+// times with every particle solved).
 //
 // What wakes it, checked every step before the solve:
 //   - an awake fluid neighbour moving faster than the rest speed (a wave
@@ -123,10 +128,13 @@ void updateSleep(WorldState& s, const SleepRule& rule, const Parallel& par) {
   const std::size_t n = s.x.size();
   s.sleepChange.assign(n, 0);
   const Real speed2 = rule.wakeSpeed * rule.wakeSpeed;
-  // A sample of a set that is not at rest as a wall is (BoundarySlot::immovable).
+  // A sample of a set that is not at rest as a wall is
+  // (BoundarySlot::immovable), or whose load is reported.
   auto nearMoving = [&](std::size_t i) {
-    for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k)
-      if (!s.sets[s.bset[s.boundaryNbrs.indices[k]]].immovable) return true;
+    for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
+      const BoundarySlot& set = s.sets[s.bset[s.boundaryNbrs.indices[k]]];
+      if (!set.immovable || set.reportLoad) return true;
+    }
     return false;
   };
   // Wake: decided from the state before the pass, applied after it.

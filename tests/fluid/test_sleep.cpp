@@ -197,11 +197,13 @@ TEST_F(SleepingTank, WakesASleeperGivenAVelocityAndTheWaterABodyReachesWithinThe
 }
 
 // A body held at rest in the water (a rigid set with zero velocities, as a
-// mass-0 body of the coupling is) is a wall to the sleep rule: the water
-// next to it falls asleep as the water along the tank's walls does, and
-// wakes within the step in which the body is given a velocity or a new
-// pose. An 8 cm cube in the middle of the tank, its faces r from the fill
-// lattice as the walls are; the lattice points inside it left out.
+// mass-0 body of the coupling is) whose load nobody reads is a wall to the
+// sleep rule: the water next to it falls asleep as the water along the
+// tank's walls does, and wakes within the step in which the body is given a
+// velocity or a new pose. Whose load is reported, the water next to it
+// stays solved (a frozen pressure would leave its noise in the load). An
+// 8 cm cube in the middle of the tank, its faces r from the fill lattice as
+// the walls are; the lattice points inside it left out.
 TEST(SleepNextToABodyAtRest, FallsAsleepAndWakesWhenTheBodyMoves) {
   FluidDef def;
   def.particleRadius = kR;
@@ -222,6 +224,7 @@ TEST(SleepNextToABodyAtRest, FallsAsleepAndWakesWhenTheBodyMoves) {
   body.localPoints = sampleBoxSurface(cube, 2 * kR, kAllFaces);
   body.motion = BoundaryMotion::Rigid;
   body.translation = centre;
+  body.reportLoad = false;
   const BoundaryId id = world->addBoundary(body);
   RigidState held;
   held.translation = centre;
@@ -268,6 +271,57 @@ TEST(SleepNextToABodyAtRest, FallsAsleepAndWakesWhenTheBodyMoves) {
     EXPECT_EQ(nearBody().second, 0u)
         << "sleepers within the support of a body given a velocity or a pose";
   }
+}
+
+// The same cube held at rest with its load reported (BoundaryDef::
+// reportLoad, as the coupling's bodies are): no particle within its
+// support sleeps, while the tank away from it does. Truth: the rule,
+// checked by brute force over the particles.
+TEST(SleepNextToABodyAtRest, StaysAwakeWhereTheBodysLoadIsReported) {
+  FluidDef def;
+  def.particleRadius = kR;
+  def.solver = "dfsph";
+  def.sleep = true;
+  def.domain = kInner.inflated(2 * kR);
+  auto world = test::createWorld(def);
+  ASSERT_TRUE(world);
+  const Vec3 centre = Vec3::Constant(Real(0.1));
+  const Aabb cube{Vec3::Constant(-Real(0.04)), Vec3::Constant(Real(0.04))};
+  ASSERT_GT(world->addBlock(kInner.lo, Vec3(kInner.hi.x(), kDepth, kInner.hi.z()), Vec3::Zero(),
+                            [&](const Vec3& p) {
+                              return ((p - centre).cwiseAbs().array() > Real(0.04)).any();
+                            }),
+            0u);
+  test::addContainer(*world, kInner, kAllFaces & ~kFaceYMax);
+  BoundaryDef body;
+  body.localPoints = sampleBoxSurface(cube, 2 * kR, kAllFaces);
+  body.motion = BoundaryMotion::Rigid;
+  body.translation = centre;
+  ASSERT_TRUE(body.reportLoad);
+  const BoundaryId id = world->addBoundary(body);
+  RigidState held;
+  held.translation = centre;
+  ASSERT_TRUE(world->setRigidState(id, held));
+  constexpr double kSettle = 6;  // s
+  while (world->time() < kSettle) world->step({.threads = 2});
+  const Real support = world->supportRadius();
+  const auto x = world->positions();
+  const auto sleeping = world->asleep();
+  const auto samples = world->boundaryPositions(id);
+  std::size_t near = 0, nearAsleep = 0, asleep = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    asleep += sleeping[i];
+    if (std::any_of(samples.begin(), samples.end(),
+                    [&](const Vec3& b) { return (x[i] - b).norm() < support; })) {
+      ++near;
+      nearAsleep += sleeping[i];
+    }
+  }
+  ASSERT_GT(near, 0u);
+  EXPECT_EQ(nearAsleep, 0u) << "of " << near << " particles within the support";
+  EXPECT_GT(asleep, 0u) << "the tank away from the body sleeps";
+  std::printf("[ measured ] load reported: %zu of %zu asleep next to the body, %zu in the tank\n",
+              nearAsleep, near, asleep);
 }
 
 }  // namespace

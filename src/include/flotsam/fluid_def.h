@@ -252,7 +252,9 @@ struct FluidDef {
   /// within 10 maxDensityError), whose fluid neighbours are all at rest or
   /// asleep and which has no sample of a moving set within its support
   /// (a static set, or a rigid one with zero velocities, not coupled
-  /// strongly and not moved since the last step, is a wall here),
+  /// strongly and not moved since the last step, is a wall here unless its
+  /// load is reported: BoundaryDef::reportLoad keeps the water it touches
+  /// solved, since a frozen pressure would leave its noise in the load),
   /// falls asleep: its velocity is set to zero, it is neither solved nor
   /// integrated, and it stays in its neighbours' sums as frozen fluid with
   /// its pressure averaged over its last 0.05 s awake. It wakes, before the
