@@ -3,7 +3,9 @@
 // inside the surface), how close to every surface point the nearest sample
 // must be (what the sampling's spacing allows), what the fluid beside a face
 // must see (rest density), and the exact distances of the primitives.
+#include "boundary/akinci2012.h"  // the core's own, from src/
 #include "coupling_test_util.h"
+#include "kernels/sph_kernels.h"  // the core's own, from src/
 
 #include <flotsam/boundary.h>
 #include <flotsam/coupling/shape_sampling.h>
@@ -687,6 +689,83 @@ TEST(ShapeSampling, GivesRestDensityToFluidRestingOnAFace) {
   const double rho = fluid->densities()[best];
   EXPECT_NEAR(rho / 1000, 1.0, kFaceDensityTol) << "rho = " << rho;
   std::printf("[ measured ] density r above a box face: %.2f kg/m³\n", rho);
+}
+
+// The relative error of the pressure gradient a cube's samples give the
+// fluid around it: at each point q of the rest lattice outside the cube
+// (spacing 2r, its first layer r out of every face) within the support,
+// the samples' Σ_b V_b ∇W(q − x_b) with their Akinci volumes against the
+// missing fluid's, Σ_j (2r)³ ∇W(q − x_j) over the same lattice inside the
+// cube, as √(Σ_q |error|² / Σ_q |missing|²). `faceOnly` keeps the points
+// over the +y face farther than the support from its edges. `half` in r,
+// a whole number (the lattice fills the cube in whole cells).
+double gradientErrorAroundCube(int half, bool faceOnly) {
+  const Real e = Real(half) * kR;
+  btBoxShape box(btVector3(e, e, e));
+  const auto samples = sampleShape(box, kR);
+  EXPECT_TRUE(samples) << failureOf(samples);
+  if (!samples) return 0;
+  const Real support = 4 * kR;
+  const std::vector<Real> volume =
+      akinciVolumes(*samples, KernelType::CubicSpline, support, Parallel());
+  const Real cell = 8 * kR * kR * kR;
+  std::vector<Vec3> inside, probes;
+  const int n = half + 4;
+  for (int i = -n; i <= n; ++i)
+    for (int j = -n; j <= n; ++j)
+      for (int k = -n; k <= n; ++k) {
+        const Vec3 x =
+            kR * Vec3(Real(half + 1 + 2 * i), Real(half + 1 + 2 * j), Real(half + 1 + 2 * k));
+        const Real out = x.cwiseAbs().maxCoeff() - e;
+        if (out < 0) inside.push_back(x);
+        const bool overFace =
+            x.y() > e && std::abs(x.x()) < e - support && std::abs(x.z()) < e - support;
+        if (out > kR / 2 && out < support && (!faceOnly || overFace)) probes.push_back(x);
+      }
+  return visitKernel(KernelType::CubicSpline, support, [&](const auto& K) {
+    double error = 0, norm = 0;
+    for (const Vec3& q : probes) {
+      Vec3 gs = Vec3::Zero(), gm = Vec3::Zero();
+      for (std::size_t b = 0; b < samples->size(); ++b) {
+        const Vec3 d = q - (*samples)[b];
+        if (d.norm() < support) gs += volume[b] * K.gradW(d, d.norm());
+      }
+      for (const Vec3& x : inside) {
+        const Vec3 d = q - x;
+        if (d.norm() < support) gm += cell * K.gradW(d, d.norm());
+      }
+      error += double((gs - gm).squaredNorm());
+      norm += double(gm.squaredNorm());
+    }
+    EXPECT_GT(norm, 0) << "no lattice point within the support";
+    return norm > 0 ? std::sqrt(error / norm) : 0.0;
+  });
+}
+
+// The tolerance of both: 5%, the target for a body's load at rest;
+// the wall term pushes a particle with this gradient times its pressure, so
+// the gradient's error is the load's (bench/results/2core-x86_64/
+// held_cube.md: a gain on it is a gain on the buoyancy).
+constexpr double kGradientTol = 0.05;
+
+TEST(ShapeSampling, GivesTheMissingFluidsGradientOverAFacesMiddle) {
+  // Truth: what the two layers stand for (sampling.h), the fluid missing
+  // beyond a face: over the middle of a 20 r cube's face the samples'
+  // gradient sum is the missing fluid lattice's (measured 1%).
+  const double error = gradientErrorAroundCube(10, true);
+  EXPECT_LT(error, kGradientTol);
+  std::printf("[ measured ] gradient error over a face's middle: %.4f\n", error);
+}
+
+TEST(ShapeSampling, GivesTheMissingFluidsGradientAroundASmallCube) {
+  // Truth: the same around a cube 6 r across (the held crate's at
+  // r = 20 mm), edges and corners included. Known defect (README, the held
+  // crate): 0.32, the Akinci volumes of the edges and corners (9.5 and
+  // 12.6 r³ against a face's 6.5 and a particle's 8), which give the cube
+  // 1.33 ρ0 V g at exact hydrostatic pressure.
+  const double error = gradientErrorAroundCube(3, false);
+  EXPECT_LT(error, kGradientTol);
+  std::printf("[ measured ] gradient error around a 6 r cube: %.4f\n", error);
 }
 
 // A regular octahedron |x| + |y| + |z| ≤ a as a Bullet hull of its six vertices.
