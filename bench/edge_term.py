@@ -18,23 +18,9 @@ Pure Python; a few seconds per case.
 import math
 import sys
 
+from cubic_spline import H, kernel, kernel_slope
+
 R = 1.0
-H = 2 * R
-ALPHA = 3 / (2 * math.pi * H**3)
-
-
-def kernel(d):
-    q = d / H
-    if q < 1:
-        return ALPHA * (2 / 3 - q * q + q**3 / 2)
-    return ALPHA * (2 - q) ** 3 / 6 if q < 2 else 0.0
-
-
-def kernel_slope(d):
-    q = d / H
-    if q < 1:
-        return ALPHA * (-2 * q + 1.5 * q * q) / H
-    return -ALPHA * (2 - q) ** 2 / 2 / H if q < 2 else 0.0
 
 
 def box_surface(e, spacing):

@@ -34,24 +34,9 @@ Pure Python. The results: bench/results/2core-x86_64/held_cube.md.
 import math
 import sys
 
-H = 2.0  # smoothing length, 2r
-SUPPORT = 2 * H
-ALPHA = 3 / (2 * math.pi * H**3)
+from cubic_spline import ALPHA, H, SUPPORT, kernel, kernel_slope
+
 CELL = 8.0  # (2r)^3
-
-
-def kernel(d):
-    q = d / H
-    if q < 1:
-        return ALPHA * (2 / 3 - q * q + q**3 / 2)
-    return ALPHA * (2 - q) ** 3 / 6 if q < 2 else 0.0
-
-
-def kernel_slope(d):
-    q = d / H
-    if q < 1:
-        return ALPHA * (-2 * q + 1.5 * q * q) / H
-    return -ALPHA * (2 - q) ** 2 / 2 / H if q < 2 else 0.0
 
 
 def grad(a, b):

@@ -204,33 +204,55 @@ TEST_F(SleepingTank, WakesASleeperGivenAVelocityAndTheWaterABodyReachesWithinThe
 // stays solved (a frozen pressure would leave its noise in the load). An
 // 8 cm cube in the middle of the tank, its faces r from the fill lattice as
 // the walls are; the lattice points inside it left out.
-TEST(SleepNextToABodyAtRest, FallsAsleepAndWakesWhenTheBodyMoves) {
+// The tank of the tests below with an 8 cm cube held at rest in its middle
+// (its load reported or not), settled for 6 s; null if it could not be made.
+struct TankWithHeldCube {
+  std::unique_ptr<FluidWorld> world;
+  BoundaryId id{};
+  RigidState held;
+};
+TankWithHeldCube settledTankWithHeldCube(bool reportLoad) {
   FluidDef def;
   def.particleRadius = kR;
   def.solver = "dfsph";
   def.sleep = true;
   def.domain = kInner.inflated(2 * kR);
-  auto world = test::createWorld(def);
-  ASSERT_TRUE(world);
+  TankWithHeldCube t;
+  t.world = test::createWorld(def);
+  if (!t.world) return t;
   const Vec3 centre = Vec3::Constant(Real(0.1));
   const Aabb cube{Vec3::Constant(-Real(0.04)), Vec3::Constant(Real(0.04))};
-  ASSERT_GT(world->addBlock(kInner.lo, Vec3(kInner.hi.x(), kDepth, kInner.hi.z()), Vec3::Zero(),
-                            [&](const Vec3& p) {
-                              return ((p - centre).cwiseAbs().array() > Real(0.04)).any();
-                            }),
-            0u);
-  test::addContainer(*world, kInner, kAllFaces & ~kFaceYMax);
+  const auto outside = [&](const Vec3& p) {
+    return ((p - centre).cwiseAbs().array() > Real(0.04)).any();
+  };
+  if (t.world->addBlock(kInner.lo, Vec3(kInner.hi.x(), kDepth, kInner.hi.z()), Vec3::Zero(),
+                        outside) == 0) {
+    t.world.reset();
+    return t;
+  }
+  test::addContainer(*t.world, kInner, kAllFaces & ~kFaceYMax);
   BoundaryDef body;
   body.localPoints = sampleBoxSurface(cube, 2 * kR, kAllFaces);
   body.motion = BoundaryMotion::Rigid;
   body.translation = centre;
-  body.reportLoad = false;
-  const BoundaryId id = world->addBoundary(body);
-  RigidState held;
-  held.translation = centre;
-  ASSERT_TRUE(world->setRigidState(id, held));
+  body.reportLoad = reportLoad;
+  t.id = t.world->addBoundary(body);
+  t.held.translation = centre;
+  if (!t.world->setRigidState(t.id, t.held)) {
+    t.world.reset();
+    return t;
+  }
   constexpr double kSettle = 6;  // s
-  while (world->time() < kSettle) world->step({.threads = 2});
+  while (t.world->time() < kSettle) t.world->step({.threads = 2});
+  return t;
+}
+
+TEST(SleepNextToABodyAtRest, FallsAsleepAndWakesWhenTheBodyMoves) {
+  TankWithHeldCube t = settledTankWithHeldCube(false);
+  ASSERT_TRUE(t.world);
+  FluidWorld* world = t.world.get();
+  const BoundaryId id = t.id;
+  const RigidState held = t.held;
 
   const Real support = world->supportRadius();
   // The particles with one of the body's samples within the support, and
@@ -278,32 +300,10 @@ TEST(SleepNextToABodyAtRest, FallsAsleepAndWakesWhenTheBodyMoves) {
 // support sleeps, while the tank away from it does. Truth: the rule,
 // checked by brute force over the particles.
 TEST(SleepNextToABodyAtRest, StaysAwakeWhereTheBodysLoadIsReported) {
-  FluidDef def;
-  def.particleRadius = kR;
-  def.solver = "dfsph";
-  def.sleep = true;
-  def.domain = kInner.inflated(2 * kR);
-  auto world = test::createWorld(def);
-  ASSERT_TRUE(world);
-  const Vec3 centre = Vec3::Constant(Real(0.1));
-  const Aabb cube{Vec3::Constant(-Real(0.04)), Vec3::Constant(Real(0.04))};
-  ASSERT_GT(world->addBlock(kInner.lo, Vec3(kInner.hi.x(), kDepth, kInner.hi.z()), Vec3::Zero(),
-                            [&](const Vec3& p) {
-                              return ((p - centre).cwiseAbs().array() > Real(0.04)).any();
-                            }),
-            0u);
-  test::addContainer(*world, kInner, kAllFaces & ~kFaceYMax);
-  BoundaryDef body;
-  body.localPoints = sampleBoxSurface(cube, 2 * kR, kAllFaces);
-  body.motion = BoundaryMotion::Rigid;
-  body.translation = centre;
-  ASSERT_TRUE(body.reportLoad);
-  const BoundaryId id = world->addBoundary(body);
-  RigidState held;
-  held.translation = centre;
-  ASSERT_TRUE(world->setRigidState(id, held));
-  constexpr double kSettle = 6;  // s
-  while (world->time() < kSettle) world->step({.threads = 2});
+  TankWithHeldCube t = settledTankWithHeldCube(true);
+  ASSERT_TRUE(t.world);
+  FluidWorld* world = t.world.get();
+  const BoundaryId id = t.id;
   const Real support = world->supportRadius();
   const auto x = world->positions();
   const auto sleeping = world->asleep();
