@@ -137,7 +137,7 @@ constexpr Real kCutShare = Real(0.5);
 // the step (a settled 0.6 m lake at r = 18 mm: 8, 16, 25 and 31 iterations
 // a step at 0.7%, 1.5%, 2.7% and 3.9%; bench/results/2core-x86_64/NOTES.md).
 // Past a few percent the solves stop at their caps and still water blows
-// up: a first step of 1/60 s at r = 18 mm (7.6%) threw water 5 m up, and a
+// up: a first step of 1/60 s at r = 18 mm (7.6%) threw water 2.3 m up, and a
 // 0.1 m tank at rest at r = 2.5 mm reached 1.4 m/s within 0.1 s at 3% (the
 // ViscousFlows test), 0.14 m/s at 2% and 0.12 m/s at 1.5% and 1%. The
 // bound, √(0.02 · 2r / |g|), is 5 ms at r = 6.1 mm and 8.6 ms at 18 mm, so
