@@ -15,6 +15,7 @@ add_library(flotsam_coupling
   src/bullet_broadphase_state.cpp
   src/shape_sampling.cpp
   src/shape_distance.cpp
+  src/sample_volumes.cpp
   src/static_walls.cpp
   src/world_watch.cpp
   src/tank.cpp

@@ -4,6 +4,7 @@ add_library(flotsam_fluid
   sampling/sampling.cpp
   neighbors/reorder.cpp
   boundary/akinci2012.cpp
+  boundary/volume_fit.cpp
   boundary/boundary_sets.cpp
   boundary/boundary_loads.cpp
   density.cpp

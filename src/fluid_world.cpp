@@ -207,6 +207,12 @@ std::size_t FluidWorld::addBlock(const Vec3& lo, const Vec3& hi, const Vec3& vel
 
 BoundaryId FluidWorld::addBoundary(const BoundaryDef& def) {
   if (!nonNegative(def.adhesion)) return {};
+  if (!def.localVolumes.empty()) {
+    if (def.motion != BoundaryMotion::Rigid || def.localVolumes.size() != def.localPoints.size())
+      return {};
+    for (const Real v : def.localVolumes)
+      if (!(v > 0) || !std::isfinite(v)) return {};
+  }
   return addBoundarySet(*m_s, def, m_def.kernel, supportRadius());
 }
 bool FluidWorld::removeBoundary(BoundaryId id) { return removeBoundarySet(*m_s, id); }

@@ -35,11 +35,13 @@ BoundaryId addBoundarySet(WorldState& s, const BoundaryDef& def, KernelType kern
   if (def.motion == BoundaryMotion::Static) {
     s.staticVolumesDirty = true;
     s.staticIndex.stale = true;
-  } else
+  } else if (def.localVolumes.empty())
     // On the calling thread, outside any step: a body's own samples take
     // milliseconds, and thousands of small bodies each waking threads spent
     // their set-up doing so.
     set.volume = akinciVolumes(set.local, kernel, support, Parallel());
+  else
+    set.volume = def.localVolumes;
   return s.sets.handleOf<BoundaryTag>(slot);
 }
 

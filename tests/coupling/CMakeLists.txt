@@ -1,9 +1,6 @@
 # Tests of the coupling (flotsam::coupling), one executable per subject.
 flotsam_add_test(test_static_walls unit flotsam::coupling test_static_walls.cpp)
-# Known defect (README, the held crate): a small cube's edge and corner
-# volumes give the fluid a gradient a third too large.
-flotsam_add_test_with_known_defects(test_shape_sampling unit flotsam::coupling
-  "ShapeSampling.GivesTheMissingFluidsGradientAroundASmallCube" test_shape_sampling.cpp)
+flotsam_add_test(test_shape_sampling unit flotsam::coupling test_shape_sampling.cpp)
 target_include_directories(test_shape_sampling PRIVATE ${PROJECT_SOURCE_DIR}/src)
 flotsam_add_test(test_tank unit flotsam::coupling test_tank.cpp)
 flotsam_add_test(test_tank_physics physics flotsam::coupling test_tank_physics.cpp)

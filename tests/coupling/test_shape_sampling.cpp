@@ -694,12 +694,13 @@ TEST(ShapeSampling, GivesRestDensityToFluidRestingOnAFace) {
 // The relative error of the pressure gradient a cube's samples give the
 // fluid around it: at each point q of the rest lattice outside the cube
 // (spacing 2r, its first layer r out of every face) within the support,
-// the samples' Σ_b V_b ∇W(q − x_b) with their Akinci volumes against the
+// the samples' Σ_b V_b ∇W(q − x_b) with the volumes fitSampleVolumes gives
+// them (Akinci's eq. 4, what bodies use today, when `akinci`) against the
 // missing fluid's, Σ_j (2r)³ ∇W(q − x_j) over the same lattice inside the
 // cube, as √(Σ_q |error|² / Σ_q |missing|²). `faceOnly` keeps the points
 // over the +y face farther than the support from its edges. `half` in r,
 // a whole number (the lattice fills the cube in whole cells).
-double gradientErrorAroundCube(int half, bool faceOnly) {
+double gradientErrorAroundCube(int half, bool faceOnly, bool akinci = false) {
   const Real e = Real(half) * kR;
   btBoxShape box(btVector3(e, e, e));
   const auto samples = sampleShape(box, kR);
@@ -707,7 +708,9 @@ double gradientErrorAroundCube(int half, bool faceOnly) {
   if (!samples) return 0;
   const Real support = 4 * kR;
   const std::vector<Real> volume =
-      akinciVolumes(*samples, KernelType::CubicSpline, support, Parallel());
+      akinci ? akinciVolumes(*samples, KernelType::CubicSpline, support, Parallel())
+             : fitSampleVolumes(box, *samples, kR, KernelType::CubicSpline);
+  EXPECT_EQ(volume.size(), samples->size());
   const Real cell = 8 * kR * kR * kR;
   std::vector<Vec3> inside, probes;
   const int n = half + 4;
@@ -759,13 +762,25 @@ TEST(ShapeSampling, GivesTheMissingFluidsGradientOverAFacesMiddle) {
 
 TEST(ShapeSampling, GivesTheMissingFluidsGradientAroundASmallCube) {
   // Truth: the same around a cube 6 r across (the held crate's at
-  // r = 20 mm), edges and corners included. Known defect (README, the held
-  // crate): 0.32, the Akinci volumes of the edges and corners (9.5 and
-  // 12.6 r³ against a face's 6.5 and a particle's 8), which give the cube
-  // 1.33 ρ0 V g at exact hydrostatic pressure.
+  // r = 20 mm), edges and corners included. Akinci's volumes miss by 0.32
+  // (those of the edges and corners, 9.5 and 12.6 r³ against a face's 6.5
+  // and a particle's 8, which give the cube 1.33 ρ0 V g at exact
+  // hydrostatic pressure, held_cube.md); the fitted ones must not.
   const double error = gradientErrorAroundCube(3, false);
+  const double akinci = gradientErrorAroundCube(3, false, true);
   EXPECT_LT(error, kGradientTol);
-  std::printf("[ measured ] gradient error around a 6 r cube: %.4f\n", error);
+  EXPECT_GT(akinci, kGradientTol) << "the measure no longer sees Akinci's edges";
+  std::printf("[ measured ] gradient error around a 6 r cube: %.4f fitted, %.4f Akinci\n", error,
+              akinci);
+}
+
+TEST(ShapeSampling, GivesTheMissingFluidsGradientAroundALargerCubeAndAcrossItsFace) {
+  // Truth: as above, around a 12 r cube (the held crate's at r = 10 mm;
+  // Akinci's: 0.16) and over a 20 r cube's face, where Akinci's volumes
+  // were already right (1%): the fit keeps them.
+  EXPECT_LT(gradientErrorAroundCube(6, false), kGradientTol);
+  EXPECT_LT(gradientErrorAroundCube(10, true), kGradientTol);
+  EXPECT_LT(gradientErrorAroundCube(10, true), gradientErrorAroundCube(10, true, true) + 0.005);
 }
 
 // A regular octahedron |x| + |y| + |z| ≤ a as a Bullet hull of its six vertices.

@@ -254,6 +254,81 @@ TEST(AkinciVolumes, GiveTheFluidTheSameWallWhenSamplingIsRefined) {
     }
 }
 
+TEST(GivenVolumes, AreWhatTheFluidFeelsAndAreRefusedWhenMalformed) {
+  // Truth: the density sum itself, by hand: a particle r over a plane of
+  // samples whose volumes BoundaryDef::localVolumes gives (uneven, so that
+  // Akinci's would differ) feels ρ0 Σ_b V_b W(x − x_b) from them. A list
+  // of the wrong length, with a volume that is not positive and finite, or
+  // for a static set is refused.
+  {
+    auto world = createWorld(restDef(KernelType::CubicSpline));
+    ASSERT_TRUE(world);
+    const Vec3 at(0, kRadius, 0);
+    world->addParticles(std::vector<Vec3>{at});
+    BoundaryDef plane;
+    plane.localPoints = planeSamples(2 * kRadius, 3 * world->supportRadius());
+    plane.motion = BoundaryMotion::Rigid;
+    plane.reportLoad = false;
+    const CubicSplineKernel K(world->supportRadius());
+    double expected = 0;
+    for (std::size_t b = 0; b < plane.localPoints.size(); ++b) {
+      plane.localVolumes.push_back(Real(1e-6) * Real(1 + b % 3));
+      expected +=
+          kRho0 * double(plane.localVolumes[b]) * double(K.W((at - plane.localPoints[b]).norm()));
+    }
+    BoundaryDef shorter = plane, negative = plane, infinite = plane, fixed = plane;
+    fixed.motion = BoundaryMotion::Static;
+    shorter.localVolumes.pop_back();
+    negative.localVolumes[1] = Real(-1e-6);
+    infinite.localVolumes[2] = std::numeric_limits<Real>::infinity();
+    EXPECT_TRUE(world->addBoundary(shorter).isNull());
+    EXPECT_TRUE(world->addBoundary(negative).isNull());
+    EXPECT_TRUE(world->addBoundary(infinite).isNull());
+    EXPECT_TRUE(world->addBoundary(fixed).isNull());
+    ASSERT_FALSE(world->addBoundary(plane).isNull());
+    world->computeDensities(1);
+    const double wall = double(world->densities()[0]) - double(world->particleMass()) * K.W0();
+    EXPECT_NEAR(wall / kRho0, expected / kRho0, 1e-5);
+  }
+}
+
+TEST(FittedVolumes, RecoverTheCellsOfALatticeStandingForItself) {
+  // Truth: a solid sampled by the rest lattice's own points, those points
+  // its missing fluid: volumes of one cell each, (2r)³, push every probe
+  // exactly as the missing fluid does, so the fit must find them (within
+  // the weak pull towards Akinci's start, 1e-3 of a sample's weight), the
+  // corners and edges included, where Akinci's eq. 4 gives far more (the
+  // block's own samples fill an eighth or a quarter of the kernel).
+  const Real cell = 8 * kRadius * kRadius * kRadius;
+  const Real support = 4 * kRadius;
+  RestLattice lattice;
+  for (int i = -6; i <= 6; ++i)
+    for (int j = -6; j <= 6; ++j)
+      for (int k = -6; k <= 6; ++k) {
+        const Vec3 x = kRadius * Vec3(Real(2 * i + 1), Real(2 * j + 1), Real(2 * k + 1));
+        const Real out = x.cwiseAbs().maxCoeff() - 4 * kRadius;  // a block 4 cells across
+        if (out < 0)
+          lattice.inside.push_back(x);
+        else if (out < support)
+          lattice.probes.push_back(x);
+      }
+  ASSERT_EQ(lattice.inside.size(), 64u);
+  const std::vector<Real> fitted =
+      fitBoundaryVolumes(lattice.inside, std::span<const RestLattice>(&lattice, 1), cell,
+                         KernelType::CubicSpline, support);
+  const std::vector<Real> akinci =
+      akinciVolumes(lattice.inside, KernelType::CubicSpline, support, Parallel());
+  double worstFit = 0, worstAkinci = 0;
+  for (std::size_t b = 0; b < fitted.size(); ++b) {
+    worstFit = std::max(worstFit, std::abs(double(fitted[b] / cell) - 1));
+    worstAkinci = std::max(worstAkinci, std::abs(double(akinci[b] / cell) - 1));
+  }
+  EXPECT_LT(worstFit, 0.01);
+  EXPECT_GT(worstAkinci, 0.1);  // the start is far from the answer
+  std::printf("[ measured ] fitted volumes off a cell by at most %.5f (Akinci's %.3f)\n", worstFit,
+              worstAkinci);
+}
+
 TEST(Density, GivesTheSameBitsOnItsVectorAndPortablePaths) {
   // The vector path takes the cubic spline's W and dW/dr / r eight pairs at
   // a time; each value, and so every density and gradient scale, must be

@@ -8,9 +8,11 @@
 /// and dense or sparse sampling does not change what the fluid feels.
 
 #include <flotsam/handle.h>
+#include <flotsam/kernels.h>
 #include <flotsam/real.h>
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 namespace flotsam {
@@ -48,7 +50,40 @@ struct BoundaryDef {
   /// FluidDef::surfaceTensionModel says; FluidWorld::addBoundary refuses
   /// a negative or non-finite β.
   Real adhesion = 0;
+  /// A rigid set's volume V_b for each sample, m³, in the order of
+  /// localPoints, used instead of Akinci's eq. 4 over the set's own samples
+  /// (e.g. fitBoundaryVolumes' fit to the fluid the solid displaces). Empty
+  /// (the default): Akinci's. Given, it must hold one finite, positive
+  /// volume per sample of a BoundaryMotion::Rigid set (static sets' volumes
+  /// are summed over every static set, again whenever one is added or
+  /// removed): FluidWorld::addBoundary refuses anything else.
+  std::vector<Real> localVolumes;
 };
+
+/// One placement of the fluid's rest lattice around a solid (one frame, m).
+struct RestLattice {
+  std::vector<Vec3> inside;  ///< lattice points inside the solid: the missing fluid
+  std::vector<Vec3> probes;  ///< lattice points outside it, within the support of its surface
+};
+
+/// Volumes for a solid's samples fitted so that they push the fluid as the
+/// fluid the solid displaces would: at every probe q of every lattice the
+/// samples' Σ_b V_b ∇W(q − x_b) matches that lattice's missing fluid's
+/// Σ_y cellVolume ∇W(q − y) (cellVolume its volume per point, m³, (2r)³
+/// for the fluid's own lattice), in the least-squares sense, each V_b at
+/// least 5% of its Akinci volume (eq. 4 over `samples`, the start of the
+/// fit) and drawn weakly back to it where the probes see the sample little.
+/// Several placements (a box whose width is not whole cells, aligned to
+/// either face) keep the fit from favouring one side. `support` the
+/// kernel's, m (4r). On the calling thread, deterministic; the Akinci
+/// volumes when there are no probes. For BoundaryDef::localVolumes:
+/// Akinci's volumes at a convex edge or corner, where a body's own samples
+/// fill a quarter or an eighth of the kernel, are a third to a half too
+/// large (bench/results/2core-x86_64/held_cube.md) and the fit is not.
+[[nodiscard]] std::vector<Real> fitBoundaryVolumes(std::span<const Vec3> samples,
+                                                   std::span<const RestLattice> lattices,
+                                                   Real cellVolume, KernelType kernel,
+                                                   Real support);
 
 /// Pose and velocity of a rigid set for the coming step, and, for a body
 /// the pressure solver may couple strongly, how it responds to a force.

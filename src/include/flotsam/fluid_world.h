@@ -146,8 +146,10 @@ class FluidWorld {
                        const std::function<bool(const Vec3&)>& keep = {});
 
   /// Adds a boundary set; its Akinci volumes are computed here (static sets
-  /// together with every other static set). Null when def.adhesion is
-  /// negative or not finite.
+  /// together with every other static set) unless def.localVolumes gives
+  /// them. Null when def.adhesion is negative or not finite, or
+  /// def.localVolumes is neither empty nor one finite, positive volume per
+  /// sample of a rigid set.
   BoundaryId addBoundary(const BoundaryDef& def);
   /// Removes a boundary set; the handle becomes stale. False if it was stale.
   bool removeBoundary(BoundaryId id);

@@ -3,11 +3,13 @@
 /// Boundary samples and signed distances for Bullet collision shapes, in the
 /// shape's own frame (a rigid body's centre-of-mass frame).
 
+#include <flotsam/kernels.h>
 #include <flotsam/real.h>
 #include <flotsam/result.h>
 
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -38,6 +40,25 @@ namespace flotsam::coupling {
 /// layer's apex.
 [[nodiscard]] Result<std::vector<Vec3>> sampleShape(const btCollisionShape& shape,
                                                     Real particleRadius);
+
+/// Volumes for `samples` (sampleShape's for `shape`, shape frame, m; fluid
+/// particles of radius `particleRadius`, m, and `kernel`) fitted to the
+/// fluid the shape displaces (flotsam::fitBoundaryVolumes): the rest lattice
+/// of spacing 2r aligned to the samples' bounds widened by r, low or high
+/// on each axis (eight placements; a box's faces
+/// midway between its planes), its points inside the shape the missing
+/// fluid, those r/2 to 4r outside the probes. For BoundaryDef::localVolumes:
+/// a box 6 r across then pushes the fluid around it within a few percent of
+/// what the missing fluid would, where Akinci's volumes push it 30% harder
+/// (held_cube.md). Empty (use Akinci's) for shapes whose inside is not
+/// known everywhere: triangle meshes, which may be open, and compounds
+/// holding one. Deterministic, on the calling thread. FluidCoupling's
+/// bodies do not use it yet: in the solver it takes a held 6 r cube from
+/// 1.27 to 1.11 ρ0 V g but leaves bodies that float at 0.8–0.95 ρ0 6% low
+/// and a box closing a tank's end 5% under its load (held_cube.md).
+[[nodiscard]] std::vector<Real> fitSampleVolumes(const btCollisionShape& shape,
+                                                 std::span<const Vec3> samples, Real particleRadius,
+                                                 KernelType kernel);
 
 /// Signed distance from `local` (shape frame, m) to the shape's surface:
 /// negative inside. Exact for the primitives (box, sphere, and capsule,
