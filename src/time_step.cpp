@@ -47,10 +47,11 @@ double viscousBound(const FluidDef& def) {
 }
 }  // namespace
 
-double maxFluidSpeed(const WorldState& s) {
+double maxFluidSpeed(const WorldState& s, const std::optional<Aabb>& domain) {
   Real v2 = 0;
-  for (const Vec3& v : s.v) {
-    const Real q = v.squaredNorm();
+  for (std::size_t i = 0; i < s.v.size(); ++i) {
+    if (domain && !domain->contains(s.x[i])) continue;
+    const Real q = s.v[i].squaredNorm();
     // NaN fails the comparison; diagnose() reports it.
     if (q > v2) v2 = q;
   }
@@ -105,8 +106,9 @@ double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBou
   const double cfl = stretched ? stretchCfl : double(def.cfl);
   double dt = stretched ? std::numeric_limits<double>::infinity() : double(def.dtMax);
   // An emitter adds particles at its speed at the end of the step.
-  const double v = std::max(
-      maxFluidSpeed(s), double(maxEmitterSpeed(def, 0, std::numeric_limits<double>::infinity())));
+  const double v =
+      std::max(maxFluidSpeed(s, def.domain),
+               double(maxEmitterSpeed(def, 0, std::numeric_limits<double>::infinity())));
   dt = std::min(dt, cflBound(cfl, def, v));
   // Solids near the fluid move its particles too: a fast body must not cross
   // more than the CFL fraction of a particle per step either.

@@ -203,7 +203,11 @@ TEST_F(SleepingTank, WakesASleeperGivenAVelocityAndTheWaterABodyReachesWithinThe
 // velocity or a new pose. Whose load is reported, the water next to it
 // stays solved (a frozen pressure would leave its noise in the load). An
 // 8 cm cube in the middle of the tank, its faces r from the fill lattice as
-// the walls are; the lattice points inside it left out.
+// the walls are and its samples r inside them, 2r from the nearest fluid,
+// as the walls' and the coupling's are (samples on the faces, r from the
+// fluid, started the tank 8% compressed: a violent first step that threw
+// water over the rim at shorter steps); the lattice points inside it left
+// out.
 // The tank of the tests below with an 8 cm cube held at rest in its middle
 // (its load reported or not), settled for 6 s; null if it could not be made.
 struct TankWithHeldCube {
@@ -232,7 +236,8 @@ TankWithHeldCube settledTankWithHeldCube(bool reportLoad) {
   }
   test::addContainer(*t.world, kInner, kAllFaces & ~kFaceYMax);
   BoundaryDef body;
-  body.localPoints = sampleBoxSurface(cube, 2 * kR, kAllFaces);
+  const Aabb inset{cube.lo + Vec3::Constant(kR), cube.hi - Vec3::Constant(kR)};
+  body.localPoints = sampleBoxSurface(inset, 2 * kR, kAllFaces);
   body.motion = BoundaryMotion::Rigid;
   body.translation = centre;
   body.reportLoad = reportLoad;

@@ -263,6 +263,39 @@ TEST(ComputeDensities, MatchesBruteForceSumsWhenCalledAfterParticlesMoved) {
                        << " relative";
 }
 
+// A droplet thrown out of the domain falls on outside it, faster and
+// faster; it must not set the step of the water left inside (a tank that
+// threw one particle over its rim slowed to 0.36 ms steps within 3 s).
+// Truth: the CFL bound of the water inside, cfl 2r / v_max, against the
+// same world without the stray.
+TEST(Stepping, LeavesAParticleOutsideTheDomainOutOfTheCflStep) {
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.12), Real(0.2), Real(0.06))};
+  FluidDef def = validDef();
+  def.domain = inner.inflated(2 * def.particleRadius);
+  auto tank = [&] {
+    auto world = createWorld(def);
+    if (!world) return world;
+    world->addBlock(inner.lo, Vec3(inner.hi.x(), Real(0.1), inner.hi.z()));
+    test::addContainer(*world, inner, kAllFaces & ~kFaceYMax);
+    return world;
+  };
+  auto withStray = tank(), without = tank();
+  ASSERT_TRUE(withStray && without);
+  const Aabb domain = *def.domain;
+  const Vec3 outside(domain.hi.x() + Real(1), domain.lo.y() - Real(1), domain.lo.z());
+  const std::vector<Vec3> stray{outside}, fast{Vec3(0, Real(-50), 0)};
+  withStray->addParticles(stray, fast);
+  for (int k = 0; k < 3; ++k) {
+    (void)withStray->step({.threads = 1});
+    (void)without->step({.threads = 1});
+  }
+  EXPECT_EQ(withStray->nextTimeStep(), without->nextTimeStep())
+      << "a 50 m/s stray outside the domain would give cfl 2r / 50 = "
+      << double(withStray->def().cfl) * 2 * double(withStray->def().particleRadius) / 50 << " s";
+  EXPECT_GT(withStray->nextTimeStep(),
+            10 * double(withStray->def().cfl) * 2 * double(withStray->def().particleRadius) / 50);
+}
+
 TEST(Stepping, AdvancesTimeByTheReportedStepWhenAdaptive) {
   auto world = smallTank(32);
   ASSERT_TRUE(world);

@@ -222,7 +222,9 @@ struct FluidDef {
   /// Gravity, m/s².
   Vec3 gravity = Vec3(0, Real(-9.81), 0);
   /// Fluid particles outside this box count as escaped; more than
-  /// `escapeFraction` of them flags divergence. Unset: no domain check.
+  /// `escapeFraction` of them flags divergence. An escaped particle no
+  /// longer sets the CFL step (a droplet thrown out of an open tank falls on
+  /// outside it without slowing the rest). Unset: no domain check.
   std::optional<Aabb> domain;
   /// A box the fluid's particle centres may not leave: a centre found past a
   /// face after a step is put back on it and its velocity into the face is
