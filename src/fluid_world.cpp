@@ -148,6 +148,8 @@ Result<std::unique_ptr<FluidWorld>> FluidWorld::create(const FluidDef& def) {
   std::unique_ptr<FluidWorld> world(new FluidWorld(def));
   world->m_solver = std::move(solver);
   world->m_implicitViscosity = def.viscositySolver == "implicit";
+  if (world->m_implicitViscosity && def.particleRadius > 0)
+    world->m_viscosityScale = Real(latticeShearViscosityScale(def.kernel, def.particleRadius));
   return world;
 }
 
@@ -302,8 +304,10 @@ void FluidWorld::computeNonPressure(double dt, int iterationCap, const TaskSyste
   NonPressureParams params;
   params.gravity = m_def.gravity;
   params.restDensity = m_def.restDensity;
-  params.viscosity = m_def.viscosity;
-  params.boundaryViscosity = m_def.boundaryViscosity;
+  // The pair term's ν: under the implicit solve scaled so that the rest
+  // lattice shears at the ν asked for (latticeShearViscosityScale).
+  params.viscosity = m_viscosityScale * m_def.viscosity;
+  params.boundaryViscosity = m_viscosityScale * m_def.boundaryViscosity;
   // Akinci 2013's cohesion is its own pass (below), not the pair loop's.
   const bool akinci = m_def.surfaceTensionModel != kDefaultSurfaceTensionModel;
   params.surfaceTension = akinci ? 0 : m_def.surfaceTension;

@@ -29,6 +29,26 @@
 
 namespace flotsam {
 
+double latticeShearViscosityScale(KernelType kernel, Real radius) {
+  const double spacing = 2 * double(radius), h = spacing;
+  const double eps = 0.01 * h * h;
+  return visitKernel(kernel, 4 * radius, [&](const auto& K) {
+    // a_y = 2(d+2) Σ_j V_j (u_i − u_j) y_ij² (dW/dr / r) / (r² + 0.01 h²) at
+    // the origin for u_j = x_j², V_j = 1/Σ_k W_k the rest lattice's volume.
+    double kernelSum = 0, term = 0;
+    for (int a = -2; a <= 2; ++a)
+      for (int b = -2; b <= 2; ++b)
+        for (int c = -2; c <= 2; ++c) {
+          const double x = a * spacing, y = b * spacing, z = c * spacing;
+          const double r = std::sqrt(x * x + y * y + z * z);
+          kernelSum += double(K.W(Real(r)));
+          if (r > 0) term += -x * x * y * y * double(K.dWdrOverR(Real(r))) / (r * r + eps);
+        }
+    const double laplacian = 2 * (3 + 2) * term / kernelSum;
+    return laplacian > 0 ? 2 / laplacian : 1.0;
+  });
+}
+
 void computeNonPressureAccelerations(KernelType kernel, Real support, const NonPressureParams& p,
                                      WorldState& s, const Parallel& par) {
   const std::size_t n = s.x.size();

@@ -22,6 +22,22 @@ struct NonPressureParams {
   Real smoothingLength = 0;  ///< h in the viscosity's 0.01 h² regulariser, m
 };
 
+/// The factor on ν that makes the viscosity's pair term give ν in simple
+/// shear on the rest lattice (spacing 2r, shear along its axes): for
+/// u = (0, x², 0), whose Laplacian is (0, 2, 0), the lattice sum of the term
+/// at ν = 1 gives 2 / scale. The term's 2(d+2) is the continuum's, for a
+/// neighbourhood that samples every direction alike; the rest lattice within
+/// the support 4r (the spacing is the smoothing length) does not, and with
+/// the cubic spline the unscaled term shears it at 0.708 ν: a plane
+/// Poiseuille flow fell 1.4 times too fast and a viscous current spread as
+/// at 0.6 ν. A property of the kernel alone (1.41 for the cubic spline).
+/// FluidWorld applies it under the implicit viscosity, to the fluid's and
+/// the walls' ν alike (both shear the lattice; on one alone the no-slip
+/// plane moves), not to the artificial viscosity, which acts on
+/// compression only. The explicit term keeps ν unscaled: scaled, its
+/// stable step falls from 0.1 to 0.057 h²/ν (README, "Known defects").
+[[nodiscard]] double latticeShearViscosityScale(KernelType kernel, Real radius);
+
 /// Writes a_i = g + viscosity (with the artificial viscosity on approaching
 /// pairs) + cohesion for every fluid particle into s.a,
 /// and, when a boundary set reports its load, the boundary viscosity's part

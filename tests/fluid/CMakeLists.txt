@@ -47,10 +47,6 @@ flotsam_add_test(test_vorticity physics flotsam::fluid test_vorticity.cpp)
 # against Rayleigh's, a cube turning round, wetting growing with adhesion.
 flotsam_add_test(test_surface_tension physics flotsam::fluid test_surface_tension.cpp)
 # Highly viscous flows under the implicit viscosity against their analytic
-# truths: plane Poiseuille flow, the solve's convergence and dissipation
-# from ν = 1 to 10⁹ m²/s. Known defect (README, "Known defects"): the pair
-# term shears the rest lattice at 0.71 ν and the Poiseuille flow falls 1.49
-# times too fast.
-flotsam_add_test_with_known_defects(test_viscous_flows physics flotsam::fluid
-  "ViscousFlows.PlanePoiseuilleMatchesTheParabolaWithinThreePercentOfTheCentreSpeed"
-  test_viscous_flows.cpp)
+# truths: plane Poiseuille flow, a viscous gravity current (Huppert 1982),
+# the solve's convergence and dissipation from ν = 1 to 10⁹ m²/s.
+flotsam_add_test(test_viscous_flows physics flotsam::fluid test_viscous_flows.cpp)

@@ -61,13 +61,40 @@ double cubicGradOverR(double dist, double r) {
   return 0;
 }
 
+// W of the same kernel, written out likewise.
+double cubicW(double dist, double r) {
+  const double h = 2 * r, q = dist / h, alpha = 3 / (2 * kPi * h * h * h);
+  if (q < 1) return alpha * (2.0 / 3 - q * q + 0.5 * q * q * q);
+  if (q < 2) return alpha / 6 * (2 - q) * (2 - q) * (2 - q);
+  return 0;
+}
+
+// The factor on ν that makes the pair term shear the rest lattice (spacing
+// 2r) at ν (FluidDef::viscosity): the continuum's Laplacian of u = (0, x², 0)
+// is 2, and the term's lattice sum at ν = 1 gives 2 / scale. Summed here
+// from the written-out kernel, not taken from the core.
+double latticeShearScale(double r) {
+  const double s = 2 * r, h = 2 * r;
+  double kernelSum = 0, term = 0;
+  for (int a = -2; a <= 2; ++a)
+    for (int b = -2; b <= 2; ++b)
+      for (int c = -2; c <= 2; ++c) {
+        const double x = a * s, y = b * s, z = c * s, d = std::sqrt(x * x + y * y + z * z);
+        kernelSum += cubicW(d, r);
+        if (d > 0) term += -x * x * y * y * cubicGradOverR(d, r) / (d * d + 0.01 * h * h);
+      }
+  return 2 / (2 * 5 * term / kernelSum);
+}
+
 TEST(ImplicitViscosity, SolvesTheBackwardEulerSystemOfADenseReference) {
   // Truth: the dense system of the explicit term's operator (every pair,
   // no neighbour lists, in double), solved by LDLᵀ:
   //   u_i + dt Σ_j β_ij x_ij x_ijᵀ (u_i − u_j) = v_i,
-  //   β_ij = −2(d+2) ν ρ0 m ∂W/∂r / (r ρ_i ρ_j (|x_ij|² + 0.01 h²)).
-  // At dt = 10 × 0.1 h²/ν the explicit update would overshoot; the implicit
-  // one must land on this solution.
+  //   β_ij = −2(d+2) s ν ρ0 m ∂W/∂r / (r ρ_i ρ_j (|x_ij|² + 0.01 h²)),
+  // s the lattice shear scale the implicit solve applies (latticeShearScale).
+  // At dt = 10 × 0.1 h²/ν
+  // the explicit update would overshoot; the implicit one must land on this
+  // solution.
   const double nu = 0.1, h = 0.02, dt = 10 * 0.1 * h * h / nu;
   FluidDef def = diluteDef(nu, dt);
   def.viscosityMaxError = Real(1e-5);
@@ -92,7 +119,7 @@ TEST(ImplicitViscosity, SolvesTheBackwardEulerSystemOfADenseReference) {
       const Eigen::Vector3d xij = (x[i] - x[j]).cast<double>();
       const double dist = xij.norm();
       if (dist >= 4 * r) continue;
-      const double beta = -2 * 5 * nu * rho0 * m * cubicGradOverR(dist, r) /
+      const double beta = -2 * 5 * latticeShearScale(r) * nu * rho0 * m * cubicGradOverR(dist, r) /
                           (double(rho[i]) * double(rho[j]) * (dist * dist + 0.01 * h * h));
       const Eigen::Matrix3d block = dt * beta * xij * xij.transpose();
       A.block<3, 3>(3 * long(i), 3 * long(i)) += block;

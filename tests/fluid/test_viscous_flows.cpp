@@ -1,12 +1,14 @@
 // Highly viscous flows under the implicit viscosity (FluidDef::viscositySolver
 // = "implicit", Weiler et al. 2018) against their analytic truths: plane
-// Poiseuille flow between two plates, and the solve's convergence and
-// dissipation from ν = 1 to 10⁹ m²/s.
+// Poiseuille flow between two plates, a viscous gravity current spreading on
+// a plane (Huppert 1982), and the solve's convergence and dissipation from
+// ν = 1 to 10⁹ m²/s.
 #include "fluid_test_util.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <vector>
 
 namespace flotsam {
@@ -88,9 +90,9 @@ TEST(ViscousFlows, PlanePoiseuilleMatchesTheParabolaWithinThreePercentOfTheCentr
   // Truth: u(ξ) = g/(2ν) (D²/4 − ξ²), ξ from the gap's centre, with the
   // no-slip planes where the wall friction holds the fluid at the wall's
   // velocity: at the nearest layer of wall samples, r outside each face
-  // (sampleContainerWalls), so D = d + 2r. Known defect (README, "Known
-  // defects"): the pair term shears the rest lattice at 0.71 ν, and the
-  // profile reads ν = 0.712 m²/s, 42% of the centre speed off the parabola.
+  // (sampleContainerWalls), so D = d + 2r. Without the pair term's lattice
+  // shear scale (latticeShearViscosityScale) the profile read ν = 0.712 m²/s,
+  // 42% of the centre speed off the parabola.
   const double nu = 1, dt = 1e-3, g = 9.81;
   const PoiseuilleRun run = runPoiseuille(nu, nu, dt, 0.02);
   ASSERT_FALSE(run.speeds.empty());
@@ -115,6 +117,62 @@ TEST(ViscousFlows, PlanePoiseuilleMatchesTheParabolaWithinThreePercentOfTheCentr
       fit.a, centreTruth, 100 * worst / centreTruth, nuShown, noSlip / r, run.maxIterations);
   EXPECT_EQ(run.flags, 0u);
   EXPECT_LE(worst, 0.03 * centreTruth);
+}
+
+// A viscous gravity current: a cylinder of fluid (radius 0.1 m, 0.12 m
+// tall, ν = 0.1 m²/s) released on a no-slip plane spreads as Huppert's
+// (1982, J. Fluid Mech. 121) axisymmetric similarity solution once thin and
+// slow, r_N(t) = η_N (g V³ t / (3ν))^(1/8) with η_N = (1024 / (81 π³))^(1/8)
+// = 0.894, V its volume. At 3 s and 4 s the current is 5-6 particles thick
+// and 0.2 m wide (aspect 0.2), at a Reynolds number U h / ν ≈ 0.006: thin
+// and slow, as the solution assumes. Its front reads 0.92 of r_N at 0.25 s
+// and catches up as the slump from rest becomes self-similar.
+// The front: the 99.5th percentile of the particles' distances from the
+// axis plus r (the front's last particles are its sparse rim). Tolerance 3%:
+// the front's place is known to ±r (2% of r_N) and the approach above. The
+// spread goes as ν^(−1/8): the unscaled pair term (0.71 ν in shear) put the
+// front 6.4% ahead at 4 s.
+TEST(ViscousFlows, AxisymmetricGravityCurrentSpreadsAsHupperts1982SimilaritySolution) {
+  const Real r = Real(0.004);
+  const double nu = 0.1, g = 9.81, R0 = 0.1, H0 = 0.12, s = 2 * double(r);
+  FluidDef def;
+  def.particleRadius = r;
+  def.viscosity = Real(nu);
+  def.viscositySolver = "implicit";
+  def.sleep = false;
+  const Aabb floor{Vec3(Real(-0.5), 0, Real(-0.5)), Vec3(Real(0.5), Real(0.4), Real(0.5))};
+  def.domain = floor.inflated(4 * r);
+  auto world = createWorld(def);
+  ASSERT_TRUE(world);
+  std::vector<Vec3> cylinder;
+  for (double y = double(r); y < H0; y += s)
+    for (double x = -R0 + double(r); x < R0; x += s)
+      for (double z = -R0 + double(r); z < R0; z += s)
+        if (x * x + z * z <= R0 * R0) cylinder.emplace_back(Real(x), Real(y), Real(z));
+  world->addParticles(cylinder);
+  BoundaryDef plane;
+  plane.localPoints = sampleContainerWalls(floor, r, kFaceYMin);
+  plane.reportLoad = false;
+  world->addBoundary(plane);
+  const double V = double(cylinder.size()) * s * s * s;
+  const double etaN = std::pow(1024 / (81 * std::pow(std::numbers::pi, 3)), 1.0 / 8);
+  auto similarity = [&](double t) {
+    return etaN * std::pow(g * V * V * V * t / (3 * nu), 1.0 / 8);
+  };
+  std::uint32_t flags = 0;
+  for (const double at : {3.0, 4.0}) {
+    while (world->time() < at - 1e-9) flags |= world->step({.threads = 2}).flags;
+    const auto x = world->positions();
+    std::vector<double> radial;
+    for (const Vec3& p : x) radial.push_back(std::hypot(double(p.x()), double(p.z())));
+    std::sort(radial.begin(), radial.end());
+    const double front = radial[radial.size() * 995 / 1000] + double(r);
+    const double truth = similarity(world->time());
+    std::printf("[ measured ] t = %.2f s: front %.4f m, Huppert's r_N %.4f m, ratio %.4f\n",
+                world->time(), front, truth, front / truth);
+    EXPECT_NEAR(front / truth, 1, 0.03) << "at t = " << world->time();
+  }
+  EXPECT_EQ(flags & (kStepNonFinite | kStepEscaped), 0u);
 }
 
 // A block of fluid slumping in a tank with no-slip walls at ν = 1, 10, 100

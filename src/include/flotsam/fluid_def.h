@@ -137,7 +137,12 @@ struct FluidDef {
   std::string solver = "dfsph";
   /// Rest density ρ0, kg/m³, > 0.
   Real restDensity = 1000;
-  /// Kinematic viscosity ν, m²/s, ≥ 0; 0 skips the term.
+  /// Kinematic viscosity ν, m²/s, ≥ 0; 0 skips the term. Under the
+  /// implicit viscosity the pair term is scaled so that the rest lattice
+  /// shears at this ν (latticeShearViscosityScale, 1.41 for the cubic
+  /// spline: plane Poiseuille flow and a viscous gravity current then read
+  /// ν within 2%); the explicit term is not yet, and shears it at 0.71 ν
+  /// (README, "Known defects").
   Real viscosity = Real(0.01);
   /// Kinematic viscosity between fluid and boundaries (wall friction), m²/s;
   /// 0 is free slip and skips the term; negative (the default) means "the

@@ -329,7 +329,8 @@ class FluidWorld {
 
   std::unique_ptr<WorldState> m_s;
   std::unique_ptr<PressureSolver> m_solver;
-  bool m_implicitViscosity = false;                     // viscositySolver == "implicit"
+  bool m_implicitViscosity = false;  // viscositySolver == "implicit"
+  Real m_viscosityScale = 1;  // on the implicit solve's ν and walls' ν (latticeShearViscosityScale)
   std::unique_ptr<ImplicitViscosityScratch> m_viscous;  // its scratch, made by the first step
   std::vector<Vec3> m_surfaceNormals;  // "akinci2013"'s normals, sized by its first step
   std::unique_ptr<ThreadPool> m_pool;  // made by the first step without StepContext::tasks
