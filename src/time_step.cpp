@@ -47,10 +47,33 @@ double viscousBound(const FluidDef& def) {
 }
 }  // namespace
 
-double maxFluidSpeed(const WorldState& s, const std::optional<Aabb>& domain) {
+double maxFluidSpeed(const WorldState& s, const std::optional<Aabb>& domain, const Vec3& gravity,
+                     Real reach) {
+  // How far along gravity the lowest boundary reaches, plus the support: a
+  // particle past it, moving on along gravity, can meet no wall or body
+  // again.
+  const Real g = gravity.norm();
+  const Vec3 down = g > 0 ? Vec3(gravity / g) : Vec3::Zero();
+  Real past = std::numeric_limits<Real>::infinity();
+  if (g > 0) {
+    Real lowest = -std::numeric_limits<Real>::infinity();
+    bool any = false;
+    for (const BoundarySlot& set : s.sets) {
+      if (!set.alive || set.local.empty()) continue;
+      const Aabb b = worldBounds(set);
+      for (int corner = 0; corner < 8; ++corner) {
+        const Vec3 c((corner & 1) ? b.hi.x() : b.lo.x(), (corner & 2) ? b.hi.y() : b.lo.y(),
+                     (corner & 4) ? b.hi.z() : b.lo.z());
+        lowest = std::max(lowest, down.dot(c));
+      }
+      any = true;
+    }
+    if (any && std::isfinite(double(lowest))) past = lowest + reach;
+  }
   Real v2 = 0;
   for (std::size_t i = 0; i < s.v.size(); ++i) {
     if (domain && !domain->contains(s.x[i])) continue;
+    if (down.dot(s.x[i]) > past && down.dot(s.v[i]) >= 0) continue;
     const Real q = s.v[i].squaredNorm();
     // NaN fails the comparison; diagnose() reports it.
     if (q > v2) v2 = q;
@@ -107,7 +130,7 @@ double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBou
   double dt = stretched ? std::numeric_limits<double>::infinity() : double(def.dtMax);
   // An emitter adds particles at its speed at the end of the step.
   const double v =
-      std::max(maxFluidSpeed(s, def.domain),
+      std::max(maxFluidSpeed(s, def.domain, def.gravity, 4 * def.particleRadius),
                double(maxEmitterSpeed(def, 0, std::numeric_limits<double>::infinity())));
   dt = std::min(dt, cflBound(cfl, def, v));
   // Solids near the fluid move its particles too: a fast body must not cross

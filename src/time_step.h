@@ -26,12 +26,15 @@ constexpr double kCollapsedDtFraction = 1e-6;
 [[nodiscard]] double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBound,
                                     double stretchCfl = 0);
 
-/// The largest fluid speed, m/s, of the particles inside `domain` (all of
-/// them without one): a droplet thrown out of an open tank falls on outside
-/// it, faster and faster, and would otherwise shorten every step after
-/// (a tank that threw one particle over its rim slowed to 0.36 ms steps in
-/// 3 s). NaN speeds are skipped; diagnose() reports them.
-[[nodiscard]] double maxFluidSpeed(const WorldState& s, const std::optional<Aabb>& domain = {});
+/// The largest fluid speed, m/s, of the particles that may still meet
+/// something: inside `domain` (all of them without one), and not past every
+/// boundary set along `gravity` by more than `reach` while moving on along
+/// it. A droplet thrown out of an open tank falls on outside it, faster and
+/// faster, and would otherwise shorten every step after (a tank that threw
+/// one particle over its rim slowed to 0.36 ms steps in 3 s). NaN speeds
+/// are skipped; diagnose() reports them.
+[[nodiscard]] double maxFluidSpeed(const WorldState& s, const std::optional<Aabb>& domain,
+                                   const Vec3& gravity, Real reach);
 
 /// WCSPH stiffness κ = c², m²/s², from c = 10 × the expected maximum speed:
 /// FluidDef::expectedSpeed, or √(2 |g| H + v0²) from the particles and

@@ -296,6 +296,38 @@ TEST(Stepping, LeavesAParticleOutsideTheDomainOutOfTheCflStep) {
             10 * double(withStray->def().cfl) * 2 * double(withStray->def().particleRadius) / 50);
 }
 
+// The same without a domain (a game's tank): a drop that has fallen past
+// every wall along gravity, and falls on, can meet nothing again and must
+// not set the step; a drop falling towards the water still does. Truth: the
+// CFL bound cfl 2r / v of the water inside, against the same world without
+// the drop, and of the drop's 50 m/s where it can still land.
+TEST(Stepping, LeavesADropThatFellPastEveryWallOutOfTheCflStep) {
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.12), Real(0.2), Real(0.06))};
+  const FluidDef def = validDef();
+  ASSERT_FALSE(def.domain);
+  auto tank = [&](const std::vector<Vec3>& x, const std::vector<Vec3>& v) {
+    auto world = createWorld(def);
+    if (!world) return world;
+    world->addBlock(inner.lo, Vec3(inner.hi.x(), Real(0.1), inner.hi.z()));
+    test::addContainer(*world, inner, kAllFaces & ~kFaceYMax);
+    if (!x.empty()) world->addParticles(x, v);
+    return world;
+  };
+  const std::vector<Vec3> down{Vec3(0, Real(-50), 0)};
+  auto fallen = tank({Vec3(Real(0.06), Real(-1), Real(0.03))}, down);
+  auto falling = tank({Vec3(Real(0.06), Real(3), Real(0.03))}, down);
+  auto without = tank({}, {});
+  ASSERT_TRUE(fallen && falling && without);
+  for (int k = 0; k < 3; ++k) {
+    (void)fallen->step({.threads = 1});
+    (void)falling->step({.threads = 1});
+    (void)without->step({.threads = 1});
+  }
+  EXPECT_EQ(fallen->nextTimeStep(), without->nextTimeStep());
+  const double dropCfl = double(def.cfl) * 2 * double(def.particleRadius) / 50;
+  EXPECT_LT(falling->nextTimeStep(), 1.01 * dropCfl) << "the drop above the water sets the step";
+}
+
 TEST(Stepping, AdvancesTimeByTheReportedStepWhenAdaptive) {
   auto world = smallTank(32);
   ASSERT_TRUE(world);
