@@ -63,7 +63,8 @@ flotsam_add_test_with_known_defects(test_strong_coupling_scenes physics flotsam:
 target_compile_definitions(test_strong_coupling_scenes PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 
 # The mud scene (ν = 2 m²/s, implicit viscosity, a light crate on it):
-# Stokes speeds, a free body's friction limit inside the viscous solve.
+# Stokes speeds, a free body's friction limit inside the viscous solve; the
+# honey scene's thread, slower than free fall, every particle kept.
 flotsam_add_test(test_viscous_scenes physics flotsam::scene test_viscous_scenes.cpp)
 target_compile_definitions(test_viscous_scenes PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 

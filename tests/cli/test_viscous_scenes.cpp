@@ -1,7 +1,8 @@
-// Highly viscous material through the shipped scene: assets/scenes/mud.json,
+// Highly viscous material through the shipped scenes: assets/scenes/mud.json,
 // mud at ν = 2 m²/s under the implicit viscosity (Weiler et al. 2018) with a
 // light crate riding on it, a free body whose friction limit
-// (freeBodyFrictionKeep) the solve takes into its matrix.
+// (freeBodyFrictionKeep) the solve takes into its matrix; and
+// assets/scenes/honey.json, a viscous thread falling from a tap.
 #include <flotsam/cli/runner.h>
 #include <flotsam/cli/scene.h>
 #include <flotsam/cli/world_builder.h>
@@ -74,6 +75,52 @@ TEST(MudScene, SlumpsAndCarriesItsCrateAtStokesSpeedsUnderTheImplicitViscosity) 
   EXPECT_GE(frames, 19u);
   EXPECT_EQ(run.summary.unconvergedSteps, 0u);
   EXPECT_LT(fastestFluid, stokesBound);
+}
+
+TEST(HoneyScene, FallsSlowerThanFreeFallAndKeepsEveryParticleItsTapGave) {
+  // The scene's first 2 s: a thread at ν = 11 m²/s leaves a tap 0.9 m up
+  // at 0.56 m/s and lands on the floor. Truths: viscosity only dissipates,
+  // so no particle is faster than a free fall from the tap,
+  // √(v0² + 2 g H); and nothing leaves the container or is lost: every
+  // particle in the world is one the tap gave. (A few steps reach a
+  // solver's cap as broken-off pieces land, 10 in these 2 s; they are
+  // counted, not asserted: README, "Highly viscous materials".)
+  constexpr double kSeconds = 2;
+  const fs::path file = fs::path(FLOTSAM_ASSETS_DIR) / "scenes" / "honey.json";
+  const std::vector<std::string> overrides = {"simulation.duration=" + std::to_string(kSeconds)};
+  const SceneResult parsed = loadScene(file, overrides);
+  for (const std::string& e : parsed.errors) ADD_FAILURE() << e;
+  ASSERT_TRUE(parsed.ok());
+  const Scene& scene = *parsed.scene;
+  ASSERT_EQ(scene.fluid.viscositySolver, "implicit");
+  ASSERT_EQ(scene.fluid.emitters.size(), 1u);
+  const EmitterSettings& tap = scene.fluid.emitters.front();
+  const double g = 9.81, height = double(tap.center.y());
+  const double freeFall = std::sqrt(tap.speed * tap.speed + 2 * g * height);
+
+  RunOptions options;
+  options.outDir = fs::temp_directory_path() / ("flotsam_test_honey_" + std::to_string(::getpid()));
+  fs::remove_all(options.outDir);
+  options.threads = 2;
+  double fastest = 0;
+  std::size_t count = 0;
+  std::uint64_t emitted = 0;
+  options.onFrame = [&](const SceneWorld& w, double) {
+    for (const Vec3& v : w.world->velocities()) fastest = std::max(fastest, double(v.norm()));
+    count = w.world->particleCount();
+    emitted = w.world->emittedParticles();
+  };
+  const RunResult run = runScene(scene, options);
+  fs::remove_all(options.outDir);
+  std::printf(
+      "[ measured ] honey for %.1f s: fastest %.3f m/s (free fall from the tap %.3f), "
+      "%zu particles of %llu emitted, %llu unconverged steps\n",
+      kSeconds, fastest, freeFall, count, static_cast<unsigned long long>(emitted),
+      static_cast<unsigned long long>(run.summary.unconvergedSteps));
+  ASSERT_EQ(run.status, RunStatus::Ok) << run.message;
+  EXPECT_GT(emitted, 1000u);
+  EXPECT_EQ(count, emitted);
+  EXPECT_LT(fastest, freeFall);
 }
 
 }  // namespace
