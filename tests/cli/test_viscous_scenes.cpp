@@ -2,7 +2,8 @@
 // mud at ν = 2 m²/s under the implicit viscosity (Weiler et al. 2018) with a
 // light crate riding on it, a free body whose friction limit
 // (freeBodyFrictionKeep) the solve takes into its matrix; and
-// assets/scenes/honey.json, a viscous thread falling from a tap.
+// assets/scenes/honey.json, a viscous thread falling from a tap. And the
+// air drag's shipped scene, assets/scenes/spray.json: a jet in a wind.
 #include <flotsam/cli/runner.h>
 #include <flotsam/cli/scene.h>
 #include <flotsam/cli/world_builder.h>
@@ -121,6 +122,55 @@ TEST(HoneyScene, FallsSlowerThanFreeFallAndKeepsEveryParticleItsTapGave) {
   EXPECT_GT(emitted, 1000u);
   EXPECT_EQ(count, emitted);
   EXPECT_LT(fastest, freeFall);
+}
+
+// The spray scene's jet, shot straight up, in its 6 m/s wind and in still
+// air, 1 s. Truths: gravity is vertical and the pressure and viscosity
+// between particles are pair forces, so in still air the airborne water
+// keeps the zero horizontal momentum it started with (the jet never
+// reaches a wall); in the wind the drag ½ ρ_a C_D A |v_a − v| (v_a − v)
+// pushes each droplet towards the wind's velocity and no further, so its
+// mean downwind speed lies between 0 and the wind's.
+double airborneMeanDownwindSpeed(const std::vector<std::string>& extra) {
+  const fs::path file = fs::path(FLOTSAM_ASSETS_DIR) / "scenes" / "spray.json";
+  std::vector<std::string> overrides = {"simulation.duration=1"};
+  overrides.insert(overrides.end(), extra.begin(), extra.end());
+  const SceneResult parsed = loadScene(file, overrides);
+  for (const std::string& e : parsed.errors) ADD_FAILURE() << e;
+  if (!parsed.ok()) return std::nan("");
+  RunOptions options;
+  options.outDir = fs::temp_directory_path() / ("flotsam_test_spray_" + std::to_string(::getpid()));
+  fs::remove_all(options.outDir);
+  options.threads = 2;
+  double mean = std::nan("");
+  options.onFrame = [&](const SceneWorld& w, double) {
+    double sum = 0;
+    std::size_t count = 0;
+    const auto x = w.world->positions();
+    const auto v = w.world->velocities();
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (x[i].y() > Real(0.1)) {
+        sum += double(v[i].x());
+        ++count;
+      }
+    mean = count ? sum / double(count) : std::nan("");
+  };
+  const RunResult run = runScene(*parsed.scene, options);
+  fs::remove_all(options.outDir);
+  EXPECT_EQ(run.status, RunStatus::Ok) << run.message;
+  return mean;
+}
+
+TEST(SprayScene, IsBlownDownwindNoFasterThanTheWindAndKeepsStillWhereTheAirIs) {
+  const double windy = airborneMeanDownwindSpeed({});
+  const double still = airborneMeanDownwindSpeed({"fluid.air_drag.wind=[0,0,0]"});
+  std::printf(
+      "[ measured ] spray at 1 s: airborne water's mean downwind speed %.3f m/s in the "
+      "6 m/s wind, %.4f m/s in still air\n",
+      windy, still);
+  EXPECT_GT(windy, 0.1);  // clear of still air's ±0.02
+  EXPECT_LT(windy, 6.0);
+  EXPECT_NEAR(still, 0, 0.02);
 }
 
 }  // namespace
