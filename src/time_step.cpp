@@ -70,13 +70,31 @@ double maxFluidSpeed(const WorldState& s, const std::optional<Aabb>& domain, con
     }
     if (any && std::isfinite(double(lowest))) past = lowest + reach;
   }
+  // The fallen particles count with their speed relative to their mean
+  // velocity: a clump or a sheet falling together still needs steps short
+  // enough for its own motion, not for its fall.
+  auto fallen = [&](std::size_t i) { return down.dot(s.x[i]) > past && down.dot(s.v[i]) >= 0; };
+  Eigen::Vector3d fallSum = Eigen::Vector3d::Zero();
+  std::size_t fallCount = 0;
   Real v2 = 0;
   for (std::size_t i = 0; i < s.v.size(); ++i) {
     if (domain && !domain->contains(s.x[i])) continue;
-    if (down.dot(s.x[i]) > past && down.dot(s.v[i]) >= 0) continue;
+    if (fallen(i)) {
+      fallSum += s.v[i].cast<double>();
+      ++fallCount;
+      continue;
+    }
     const Real q = s.v[i].squaredNorm();
     // NaN fails the comparison; diagnose() reports it.
     if (q > v2) v2 = q;
+  }
+  if (fallCount > 0) {
+    const Vec3 mean = (fallSum / double(fallCount)).cast<Real>();
+    for (std::size_t i = 0; i < s.v.size(); ++i) {
+      if ((domain && !domain->contains(s.x[i])) || !fallen(i)) continue;
+      const Real q = (s.v[i] - mean).squaredNorm();
+      if (q > v2) v2 = q;
+    }
   }
   return std::sqrt(double(v2));
 }

@@ -27,9 +27,11 @@ constexpr double kCollapsedDtFraction = 1e-6;
                                     double stretchCfl = 0);
 
 /// The largest fluid speed, m/s, of the particles that may still meet
-/// something: inside `domain` (all of them without one), and not past every
-/// boundary set along `gravity` by more than `reach` while moving on along
-/// it. A droplet thrown out of an open tank falls on outside it, faster and
+/// something: inside `domain` (all of them without one); a particle past
+/// every boundary set along `gravity` by more than `reach` while moving on
+/// along it counts with its speed relative to the mean velocity of all such
+/// particles (a clump falling together still needs steps for its own
+/// motion). A droplet thrown out of an open tank falls on outside it, faster and
 /// faster, and would otherwise shorten every step after (a tank that threw
 /// one particle over its rim slowed to 0.36 ms steps in 3 s). NaN speeds
 /// are skipped; diagnose() reports them.

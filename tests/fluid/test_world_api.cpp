@@ -298,7 +298,8 @@ TEST(Stepping, LeavesAParticleOutsideTheDomainOutOfTheCflStep) {
 
 // The same without a domain (a game's tank): a drop that has fallen past
 // every wall along gravity, and falls on, can meet nothing again and must
-// not set the step; a drop falling towards the water still does. Truth: the
+// not set the step by its fall; a drop falling towards the water still
+// does, and fallen drops moving apart set it by their relative speed. Truth: the
 // CFL bound cfl 2r / v of the water inside, against the same world without
 // the drop, and of the drop's 50 m/s where it can still land.
 TEST(Stepping, LeavesADropThatFellPastEveryWallOutOfTheCflStep) {
@@ -326,6 +327,13 @@ TEST(Stepping, LeavesADropThatFellPastEveryWallOutOfTheCflStep) {
   EXPECT_EQ(fallen->nextTimeStep(), without->nextTimeStep());
   const double dropCfl = double(def.cfl) * 2 * double(def.particleRadius) / 50;
   EXPECT_LT(falling->nextTimeStep(), 1.01 * dropCfl) << "the drop above the water sets the step";
+  // Two fallen drops 10 m/s apart still set the step by that: truth
+  // cfl 2r / 5, each 5 m/s from their mean.
+  auto pair = tank({Vec3(Real(0.05), Real(-1), Real(0.03)), Vec3(Real(0.07), Real(-1), Real(0.03))},
+                   {Vec3(0, Real(-45), 0), Vec3(0, Real(-55), 0)});
+  ASSERT_TRUE(pair);
+  const double pairCfl = double(def.cfl) * 2 * double(def.particleRadius) / 5;
+  EXPECT_NEAR(pair->nextTimeStep(), pairCfl, 1e-3 * pairCfl);
 }
 
 TEST(Stepping, AdvancesTimeByTheReportedStepWhenAdaptive) {
