@@ -71,11 +71,13 @@ struct Options {
   std::string viscositySolver = "explicit";  ///< FluidDef::viscositySolver
   bool lake = false;                         ///< --scene lake: one crate, sleeping off and on
   bool boat = false;                         ///< --scene boat: the lake and a towed boat
-  int sleep = -1;         ///< --sleep 0/1: that one only; -1: both (lake) or off (tank)
-  double budgetMs = 0;    ///< CouplingDef::tickBudgetSeconds, ms
-  bool teleport = false;  ///< --teleport: a kinematic crate set into the water
-  double stopAfter = 60;  ///< s of wall time after which a run stops (a runaway)
-  double dtMax = 0;       ///< FluidDef::dtMax, s; 0: its default
+  int sleep = -1;          ///< --sleep 0/1: that one only; -1: both (lake) or off (tank)
+  double budgetMs = 0;     ///< CouplingDef::tickBudgetSeconds, ms
+  bool teleport = false;   ///< --teleport: a kinematic crate set into the water
+  double stopAfter = 60;   ///< s of wall time after which a run stops (a runaway)
+  double dtMax = 0;        ///< FluidDef::dtMax, s; 0: its default
+  double viscosity = -1;   ///< FluidDef::viscosity, m²/s; < 0: its default
+  double artificial = -1;  ///< FluidDef::artificialViscosity; < 0: its default
 };
 
 struct Result {
@@ -174,6 +176,8 @@ Result run(const Options& o, int target, bool sleep) {
   def.viscositySolver = o.viscositySolver;
   def.sleep = sleep;
   if (o.dtMax > 0) def.dtMax = Real(o.dtMax);
+  if (o.viscosity >= 0) def.viscosity = Real(o.viscosity);
+  if (o.artificial >= 0) def.artificialViscosity = Real(o.artificial);
   auto madeFluid = flotsam::FluidWorld::create(def);
   flotsam::coupling::CouplingDef cdef;
   cdef.threads = o.threads;
@@ -372,6 +376,10 @@ int main(int argc, char** argv) {
       ok = parse(argv[++i], o.stopAfter) && o.stopAfter > 0 && o.stopAfter <= 86400;
     } else if (a == "--dt-max" && hasValue) {
       ok = parse(argv[++i], o.dtMax) && o.dtMax > 0 && o.dtMax <= 1;
+    } else if (a == "--viscosity" && hasValue) {
+      ok = parse(argv[++i], o.viscosity) && o.viscosity >= 0 && o.viscosity <= 1000;
+    } else if (a == "--artificial-viscosity" && hasValue) {
+      ok = parse(argv[++i], o.artificial) && o.artificial >= 0 && o.artificial <= 10;
     } else if (a == "--max-steps" && hasValue) {
       ok = parse(argv[++i], o.maxSteps) && o.maxSteps >= 0 && o.maxSteps <= 1000;
     } else {
@@ -384,7 +392,8 @@ int main(int argc, char** argv) {
           " [--warmup W] [--max-steps S] [--max-iterations I] [--crates N]"
           " [--viscosity-solver explicit|implicit] [--find-max] [--scene tank|lake|boat] [--sleep "
           "0|1]"
-          " [--teleport] [--budget-ms B] [--stop-after S] [--dt-max S]\n"
+          " [--teleport] [--budget-ms B] [--stop-after S] [--dt-max S] [--viscosity NU]"
+          " [--artificial-viscosity A]\n"
           "  --particles N  water particles, 100..2e6 (default 10000)\n"
           "  --radius R     particle radius, m, 0.004..0.1 (default 0.018)\n"
           "  --threads T    threads of the fluid's pool (default 2)\n"
@@ -404,7 +413,10 @@ int main(int argc, char** argv) {
           "                 frame; one row without a budget, one with the one given\n"
           "  --stop-after S a run stops after S s of wall time (default 60)\n"
           "  --dt-max S     FluidDef::dtMax, s, 0..1 (default the library's, 0.005):\n"
-          "                 1/60 lets a calm tank take one step a frame\n");
+          "                 1/60 lets a calm tank take one step a frame\n"
+          "  --viscosity NU FluidDef::viscosity, m²/s (default the library's)\n"
+          "  --artificial-viscosity A  FluidDef::artificialViscosity (default the\n"
+          "                 library's)\n");
       return 2;
     }
   }

@@ -54,7 +54,10 @@ inline constexpr double kWarnedSteps = 1e6;
 
 /// Bytes per fluid particle, neighbour lists included: 521 B at 1M
 /// particles (bench/results/2core-x86_64/performance.txt, DFSPH, peak
-/// RSS), rounded up for the set-up's transient copies.
+/// RSS), rounded up for the set-up's transient copies. Below about 370,000
+/// particles DFSPH keeps each pair's kernel gradient for its iterations
+/// (12 B a pair, 192 MiB at most; src/solvers/dfsph_jacobi.h), which no
+/// machine this check could refuse lacks.
 inline constexpr double kBytesPerFluidParticle = 600;
 /// Bytes per boundary sample: the core's local, world and gathered copies,
 /// volume and grid slots (~100 B), and the sampler's de-duplication set

@@ -24,6 +24,16 @@ namespace flotsam::dfsph {
 // neighbours has no density to correct, and ρ²/denominator would overflow.
 constexpr Real kMinFactorDenominator = Real(1e-6);
 
+// The most fluid pairs whose ∇W a step keeps (Jacobi::m_grad): 12 bytes a
+// pair, 192 MiB at most, about 370,000 particles at the rest lattice's 45
+// pairs each. Larger fluids recompute ∇W in each iteration, as smaller ones
+// did before, so that memory per particle does not grow with the cache.
+constexpr std::size_t kMaxCachedGradients = std::size_t(1) << 24;
+// The limit in force; tests lower it to compare the two paths, whose
+// results are the same to the bit.
+inline std::atomic<std::size_t> g_maxCachedGradients{kMaxCachedGradients};
+inline void limitCachedGradients(std::size_t pairs) { g_maxCachedGradients.store(pairs); }
+
 class Jacobi {
  protected:
   // Which pressure a wall sample mirrors (see the file comment).
@@ -55,6 +65,11 @@ class Jacobi {
     const Real half = K.support / 2;
     const Real gradRef = c.m * std::abs(K.dWdrOverR(half)) * half;
     const Real minDenominator = kMinFactorDenominator * gradRef * gradRef;
+    m_cacheGradients = s.fluidNbrs.indices.size() <= g_maxCachedGradients.load();
+    if (m_cacheGradients)
+      m_grad.resize(s.fluidNbrs.indices.size());
+    else
+      std::vector<Vec3>().swap(m_grad);  // its memory back too
     c.par.forEach(n, [&](std::size_t i) {
       if (isAsleep(s.asleep, i)) {
         // Not solved: frozen at its pressure (sleep.h).
@@ -66,6 +81,7 @@ class Jacobi {
       Real sumSquares = 0;
       for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
         const Vec3 xij = xi - s.x[s.fluidNbrs.indices[k]];
+        if (m_cacheGradients) m_grad[k] = xij * s.fluidGradScale[k];
         const Vec3 g = c.m * (xij * s.fluidGradScale[k]);
         sumGrad += g;
         sumSquares += g.squaredNorm();
@@ -110,6 +126,15 @@ class Jacobi {
     });
   }
 
+  // ∇W_ij of fluid pair k (j its neighbour of i at xi): the step's cached
+  // value where there is one, else computed as computeFactors computed it
+  // (the same operations, so the same bits either way).
+  [[nodiscard]] Vec3 fluidGradient(const WorldState& s, const Vec3& xi, std::uint32_t j,
+                                   std::uint32_t k) const {
+    if (m_cacheGradients) return m_grad[k];
+    return (xi - s.x[j]) * s.fluidGradScale[k];
+  }
+
   // Pressure of wall sample b as seen from fluid particle i (p_i > 0).
   static Real wallPressure(const Context& c, Mirror mirror, Real pi, Real rhoi, const Vec3& xib) {
     return dfsphWallPressure(c.g, mirror, pi, rhoi, xib);
@@ -132,8 +157,7 @@ class Jacobi {
       Vec3 a = Vec3::Zero();
       for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
         const std::uint32_t j = s.fluidNbrs.indices[k];
-        const Vec3 xij = xi - s.x[j];
-        a -= c.m * (pr2i + m_pr2[j]) * (xij * s.fluidGradScale[k]);
+        a -= c.m * (pr2i + m_pr2[j]) * fluidGradient(s, xi, j, k);
       }
       const Real rhoi = s.rho[i];
       if (!(P[i] > 0)) {
@@ -235,8 +259,7 @@ class Jacobi {
         Real fluid = 0;
         for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
           const std::uint32_t j = s.fluidNbrs.indices[k];
-          const Vec3 xij = xi - s.x[j];
-          fluid += (ui - m_u[j]).dot(xij * s.fluidGradScale[k]);
+          fluid += (ui - m_u[j]).dot(fluidGradient(s, xi, j, k));
         }
         // Σ_b Ψ_b (u_i − v_b)·∇W_ib from the step's wall sums; the samples of
         // a coupled body move with the body's velocity of this iterate.
@@ -345,6 +368,13 @@ class Jacobi {
   // The fused update's next pressures and their P/ρ² (densityRate).
   std::vector<Real> m_next, m_pr2Next;
   std::vector<Vec3> m_u, m_base, m_aDiv, m_aDens;
+  // ∇W_ij of every fluid pair of the step, in the order of s.fluidNbrs, when
+  // there are at most g_maxCachedGradients pairs (m_cacheGradients); empty
+  // otherwise. Each iteration's two pair loops read it instead of gathering
+  // the neighbour's position (bench/results/2core-x86_64/NOTES.md, "The
+  // pressure solve's pairs").
+  std::vector<Vec3> m_grad;
+  bool m_cacheGradients = false;
   // Per particle, the step's sums over its wall samples b, which the
   // iterations use instead of visiting the samples (the samples' positions,
   // velocities and volumes do not change within a step): Σ Ψ_b ∇W_ib,

@@ -28,7 +28,7 @@ flotsam_add_test_with_known_defects(test_extremes physics flotsam::fluid
   test_extremes.cpp)
 # Tests of the core's internals (kernels, neighbour search, Akinci volumes) read
 # its private headers from src/, as a user's code never does.
-foreach(target test_kernels test_task_system test_neighbors test_invariants test_density test_world_api test_conservation test_dfsph test_fluid_query)
+foreach(target test_kernels test_task_system test_neighbors test_invariants test_density test_world_api test_conservation test_dfsph test_fluid_query test_determinism)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
 endforeach()
 # Particle sleeping: a settled tank asleep at hydrostatic pressure, waking.

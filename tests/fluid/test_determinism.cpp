@@ -7,6 +7,8 @@
 #include <flotsam/sampling.h>
 #include <flotsam/task_system.h>
 
+#include "solvers/dfsph_jacobi.h"  // the core's own, from src/
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -173,6 +175,22 @@ TEST(Determinism, GivesBitIdenticalStateUnderAUserTaskSystem) {
     }
     EXPECT_EQ(spawned.ids, serial.ids);
   }
+}
+
+TEST(Determinism, GivesTheSameBitsWithAndWithoutDfsphsGradientCache) {
+  // A step keeps each fluid pair's ∇W for its Jacobi iterations only below
+  // a pair count (dfsph::kMaxCachedGradients); above it they recompute it.
+  // Both must give the state to the bit, so the size of a scene never
+  // changes its physics.
+  const SceneRun cached = runScene(2, nullptr, "dfsph");
+  dfsph::limitCachedGradients(0);
+  const SceneRun uncached = runScene(2, nullptr, "dfsph");
+  dfsph::limitCachedGradients(dfsph::kMaxCachedGradients);
+  ASSERT_EQ(cached.stats.size(), uncached.stats.size());
+  for (std::size_t k = 0; k < cached.stats.size(); ++k)
+    EXPECT_TRUE(sameBits(cached.stats[k], uncached.stats[k])) << "step " << k;
+  EXPECT_EQ(cached.hash, uncached.hash)
+      << std::hex << "cached 0x" << cached.hash << ", uncached 0x" << uncached.hash;
 }
 
 TEST(Determinism, MatchesThePinnedHashWhenBuiltInFloat) {
