@@ -111,6 +111,7 @@ void buildStaticIndex(WorldState& s, Real cell) {
   index.entries.clear();
   index.start.clear();
   index.stale = false;
+  ++index.epoch;
   Aabb box{Vec3::Constant(std::numeric_limits<Real>::max()),
            Vec3::Constant(std::numeric_limits<Real>::lowest())};
   for (const BoundarySlot& set : s.sets)
@@ -209,35 +210,48 @@ void hideCoveredStaticSamples(WorldState& s, Real particleRadius, const Aabb& re
       empty = empty || lo[a] > hi[a];
     }
     if (empty) continue;
-    const Mat3 Rt = body.state.rotation.toRotationMatrix().transpose();
     const Vec3 t = body.state.translation;
-    for (int z = lo[2]; z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y) {
-        const std::size_t row = (std::size_t(z) * std::size_t(index.dims[1]) + std::size_t(y)) *
-                                std::size_t(index.dims[0]);
-        for (std::uint32_t e = index.start[row + std::size_t(lo[0])];
-             e < index.start[row + std::size_t(hi[0]) + 1]; ++e) {
-          const auto [slot, k] = index.entries[e];
-          BoundarySlot& wall = s.sets[slot];
-          if (wall.hidden[k] || !box.contains(wall.world[k])) continue;
-          const Vec3 local = Rt * (wall.world[k] - t);
-          bool covered = false;
-          body.localGrid.forEachCandidate(local, [&](std::uint32_t j) {
-            covered = covered || (body.local[j] - local).squaredNorm() < contact2;
-          });
-          if (!covered) continue;
-          // A fluid particle that touches the wall here (trapped in a gap
-          // too thin for it) keeps the wall's sample: it would otherwise
-          // fall through.
-          bool touched = false;
-          const Vec3 x = wall.world[k];
-          s.fluidGrid.forEachCandidate(x, [&](std::uint32_t i) {
-            touched = touched || (s.x[i] - x).squaredNorm() < touch2;
-          });
-          wall.hidden[k] = touched ? 0 : 1;
-          index.marked = index.marked || !touched;
+    const bool cached = body.coverEpoch == index.epoch && body.coverTranslation == t &&
+                        body.coverRotation.coeffs() == body.state.rotation.coeffs();
+    if (!cached) {
+      // The static samples in the body's box that its samples cover, in
+      // the index's order (which the hiding below keeps).
+      body.cover.clear();
+      const Mat3 Rt = body.state.rotation.toRotationMatrix().transpose();
+      for (int z = lo[2]; z <= hi[2]; ++z)
+        for (int y = lo[1]; y <= hi[1]; ++y) {
+          const std::size_t row = (std::size_t(z) * std::size_t(index.dims[1]) + std::size_t(y)) *
+                                  std::size_t(index.dims[0]);
+          for (std::uint32_t e = index.start[row + std::size_t(lo[0])];
+               e < index.start[row + std::size_t(hi[0]) + 1]; ++e) {
+            const auto [slot, k] = index.entries[e];
+            const BoundarySlot& wall = s.sets[slot];
+            if (!box.contains(wall.world[k])) continue;
+            const Vec3 local = Rt * (wall.world[k] - t);
+            bool covered = false;
+            body.localGrid.forEachCandidate(local, [&](std::uint32_t j) {
+              covered = covered || (body.local[j] - local).squaredNorm() < contact2;
+            });
+            if (covered) body.cover.emplace_back(slot, k);
+          }
         }
-      }
+      body.coverEpoch = index.epoch;
+      body.coverTranslation = t;
+      body.coverRotation = body.state.rotation;
+    }
+    for (const auto& [slot, k] : body.cover) {
+      BoundarySlot& wall = s.sets[slot];
+      if (wall.hidden[k]) continue;  // an earlier body hid it
+      // A fluid particle that touches the wall here (trapped in a gap too
+      // thin for it) keeps the wall's sample: it would otherwise fall
+      // through.
+      bool touched = false;
+      const Vec3 x = wall.world[k];
+      s.fluidGrid.forEachCandidate(
+          x, [&](std::uint32_t i) { touched = touched || (s.x[i] - x).squaredNorm() < touch2; });
+      wall.hidden[k] = touched ? 0 : 1;
+      index.marked = index.marked || !touched;
+    }
   }
 }
 

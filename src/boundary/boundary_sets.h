@@ -44,14 +44,24 @@ struct BoundarySlot {
   /// comes without it).
   UniformGrid localGrid;
   bool localGridBuilt = false;
+  /// Rigid sets held still: the static samples (slot, sample) their
+  /// samples cover, in index order, at the pose and static index they were
+  /// found for (hideCoveredStaticSamples). A still body covers the same
+  /// samples step after step; only whether fluid touches them is tested
+  /// again. Derived: a restored slot comes without it.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> cover;
+  Vec3 coverTranslation = Vec3::Zero();
+  Quat coverRotation = Quat::Identity();
+  std::uint64_t coverEpoch = 0;  ///< the StaticSampleIndex::epoch it is for; 0: none
 };
 
 /// The static sets' samples in cells, for finding those near a rigid set:
 /// entries (slot, sample) sorted by cell, rebuilt when the static sets change.
 struct StaticSampleIndex {
   bool stale = true;
-  bool marked = false;  ///< some static sample was hidden in the last step
-  Real cell = 0;        ///< m
+  bool marked = false;      ///< some static sample was hidden in the last step
+  std::uint64_t epoch = 0;  ///< counts the builds (BoundarySlot::coverEpoch)
+  Real cell = 0;            ///< m
   Vec3 origin = Vec3::Zero();
   int dims[3] = {0, 0, 0};
   std::vector<std::uint32_t> start;  ///< per cell (x fastest), one past the end

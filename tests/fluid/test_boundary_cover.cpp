@@ -44,8 +44,10 @@ struct Gathered {
 };
 
 // One step of a container with water beside the body; the body held still
-// or moving at 1 mm/s (`moving`).
-Gathered firstStep(bool moving) {
+// or moving at 1 mm/s (`moving`). With `then`, that step has the body held
+// still and a second one follows with the body at `then` (held still or
+// moving as asked): the samples it covered at first must come back.
+Gathered firstStep(bool moving, const Vec3* then = nullptr) {
   FluidDef def;
   def.particleRadius = kR;
   def.solver = "wcsph";
@@ -66,14 +68,42 @@ Gathered firstStep(bool moving) {
   const BoundaryId id = world->addBoundary(body);
   RigidState state;
   state.translation = centre();
-  if (moving) state.linearVelocity = Vec3(0, 0, Real(0.001));
+  if (moving && !then) state.linearVelocity = Vec3(0, 0, Real(0.001));
   EXPECT_TRUE(world->setRigidState(id, state));
-  const auto x = world->positions();
-  out.fluid.assign(x.begin(), x.end());
   StepContext ctx;
   ctx.threads = 1;
+  if (then) {
+    (void)world->step(ctx);
+    state.translation = *then;
+    if (moving) state.linearVelocity = Vec3(0, 0, Real(0.001));
+    EXPECT_TRUE(world->setRigidState(id, state));
+  }
+  const auto x = world->positions();
+  out.fluid.assign(x.begin(), x.end());
   out.samples = world->step(ctx).activeBoundaryParticles;
   return out;
+}
+
+// The covered samples of the container with the body's samples at
+// `bodyWorld` and the fluid at `fluid`: all of them, and those within the
+// support of the fluid (see the test below).
+struct Covered {
+  std::size_t all = 0, nearFluid = 0;
+};
+Covered coveredSamples(const std::vector<Vec3>& bodyWorld, const std::vector<Vec3>& fluid) {
+  const Real contact = Real(2.5) * kR, support = 4 * kR;
+  Covered c;
+  for (const Vec3& w : sampleContainerWalls(kInner, kR, kAllFaces & ~kFaceYMax)) {
+    bool near = false;
+    for (const Vec3& b : bodyWorld) near = near || (b - w).norm() < contact;
+    if (!near) continue;
+    Real closest = std::numeric_limits<Real>::max();
+    for (const Vec3& p : fluid) closest = std::min(closest, (p - w).norm());
+    if (closest < contact) continue;  // touched: kept
+    ++c.all;
+    if (closest < support) ++c.nearFluid;
+  }
+  return c;
 }
 
 // Truth: the brute-force count. A sample within the support (4r) of a fluid
@@ -87,18 +117,8 @@ TEST(CoveredWalls, LeaveTheStepWhereABodyHeldStillLiesAgainstThem) {
   ASSERT_GT(moving.samples, 0u);
   std::vector<Vec3> bodyWorld = bodySamples();
   for (Vec3& p : bodyWorld) p += centre();
-  const Real contact = Real(2.5) * kR, support = 4 * kR;
-  std::size_t covered = 0, coveredNearFluid = 0;
-  for (const Vec3& w : sampleContainerWalls(kInner, kR, kAllFaces & ~kFaceYMax)) {
-    bool near = false;
-    for (const Vec3& b : bodyWorld) near = near || (b - w).norm() < contact;
-    if (!near) continue;
-    Real closest = std::numeric_limits<Real>::max();
-    for (const Vec3& p : held.fluid) closest = std::min(closest, (p - w).norm());
-    if (closest < contact) continue;  // touched: kept
-    ++covered;
-    if (closest < support) ++coveredNearFluid;
-  }
+  const Covered c = coveredSamples(bodyWorld, held.fluid);
+  const std::size_t covered = c.all, coveredNearFluid = c.nearFluid;
   ASSERT_GT(coveredNearFluid, 0u) << "the scene must put covered samples within the fluid's reach";
   const std::size_t left = moving.samples - held.samples;
   EXPECT_GE(left, coveredNearFluid);
@@ -107,6 +127,28 @@ TEST(CoveredWalls, LeaveTheStepWhereABodyHeldStillLiesAgainstThem) {
       "[ measured ] samples in the step: %zu moving, %zu held still (%zu left out; covered %zu, "
       "%zu of them within the support of the fluid)\n",
       moving.samples, held.samples, left, covered, coveredNearFluid);
+}
+
+// A body held still that is then set down elsewhere, still held: the
+// samples it covers are those of its new place, not the old one's (the
+// cover is kept from step to step while the body stays put). Moved off the
+// wall at x = 0 and along the floor, so that the x wall's samples it
+// covered come back and the floor's under its new place leave.
+TEST(CoveredWalls, FollowABodyHeldStillThatIsSetDownElsewhere) {
+  const Vec3 there = centre() + Vec3(Real(0.05), 0, 0);
+  const Gathered held = firstStep(false, &there);
+  const Gathered moving = firstStep(true, &there);
+  ASSERT_EQ(held.fluid.size(), moving.fluid.size());
+  std::vector<Vec3> bodyWorld = bodySamples();
+  for (Vec3& p : bodyWorld) p += there;
+  const Covered c = coveredSamples(bodyWorld, held.fluid);
+  ASSERT_GT(c.nearFluid, 0u);
+  const std::size_t left = moving.samples - held.samples;
+  EXPECT_GE(left, c.nearFluid);
+  EXPECT_LE(left, c.all);
+  std::printf(
+      "[ measured ] set down elsewhere: %zu left out; covered %zu, %zu within the support\n", left,
+      c.all, c.nearFluid);
 }
 
 }  // namespace
