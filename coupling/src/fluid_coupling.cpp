@@ -54,13 +54,15 @@ const char* messageKindName(MessageKind kind) {
       return "fluid_behind";
     case MessageKind::WorldDestroyed:
       return "world_destroyed";
+    case MessageKind::TankWallsLeftWorld:
+      return "tank_walls_left_world";
   }
   return "unknown";
 }
 
 namespace {
 
-constexpr std::size_t kMessageKinds = std::size_t(MessageKind::WorldDestroyed) + 1;
+constexpr std::size_t kMessageKinds = std::size_t(MessageKind::TankWallsLeftWorld) + 1;
 
 }  // namespace
 

@@ -10,12 +10,14 @@
 #include <flotsam/coupling/bullet_math.h>
 #include <flotsam/coupling/fluid_coupling.h>
 #include <flotsam/coupling/shape_sampling.h>
+#include <flotsam/coupling/static_walls.h>
 
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -125,6 +127,41 @@ bool FluidCoupling::removeBody(BodyHandle h) {
   if (!b->set.isNull() && checkFluid()) m_fluid->removeBoundary(b->set);
   m_bodies->release(h.index - 1);
   return true;
+}
+
+namespace {
+// "[[x, y, z], [x, y, z]]", m.
+std::string boxText(const Aabb& box) {
+  std::ostringstream s;
+  s << "[[" << box.lo.x() << ", " << box.lo.y() << ", " << box.lo.z() << "], [" << box.hi.x()
+    << ", " << box.hi.y() << ", " << box.hi.z() << "]]";
+  return s.str();
+}
+}  // namespace
+
+void FluidCoupling::watchTanks() {
+  // A game that lets the Tank makeTank returned go (a temporary, a local of
+  // its set-up) removes its Bullet walls with it: the water stays in its
+  // fluid walls, but bodies heavier than water sink through the floor
+  // without a word. One scan of the world a tick while a tank is unreported.
+  if (m_tanksWithoutWalls == m_tanks.size()) return;
+  m_tankReported.resize(m_tanks.size(), false);
+  const std::vector<Aabb> boxes = StaticWalls::boxesIn(*m_world);
+  for (std::size_t k = 0; k < m_tanks.size(); ++k) {
+    const auto& [box, walls] = m_tanks[k];
+    if (m_tankReported[k] || !m_fluid->load(walls)) continue;  // reported, or taken down
+    const bool inWorld = std::any_of(boxes.begin(), boxes.end(), [&](const Aabb& b) {
+      return b.lo == box.lo && b.hi == box.hi;
+    });
+    if (inWorld) continue;
+    m_tankReported[k] = true;
+    ++m_tanksWithoutWalls;
+    message(MessageKind::TankWallsLeftWorld,
+            "the Bullet walls of the tank " + boxText(box) +
+                " left the world (the Tank makeTank returned owns them and was destroyed) "
+                "while the fluid keeps its walls: bodies are no longer held by them and fall "
+                "through. Keep the Tank as long as the coupling, or remove its boundary set too");
+  }
 }
 
 void FluidCoupling::watchBodies(double tick) {

@@ -135,6 +135,7 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
   std::optional<FluidWorld::QueryHold> hold;
   hold.emplace(m_fluid->holdQueriesOff());
   watchBodies(tick);
+  watchTanks();
   m_times.watchSeconds += secondsSince(tickStart);
   for (Body& b : *m_bodies) {
     b.tickImpulse.setZero();

@@ -612,6 +612,47 @@ TEST(GameContract, RefusesASecondTankOnTheSameBox) {
   EXPECT_TRUE(test::succeeded(makeTank(coupling, beside)));
 }
 
+// A game that lets the Tank go (here a temporary) takes its Bullet walls
+// with it while the fluid keeps its own: the coupling says so once, and a
+// tank kept alive is never reported. Truth: the world's objects (the
+// walls' bodies gone) and the fluid's boundary set (still there).
+TEST(GameContract, SaysOnceWhenATanksBulletWallsLeaveTheWorldWhileTheFluidKeepsThem) {
+  BulletWorld bw;
+  auto fluid = coarseFluid();
+  ASSERT_TRUE(fluid);
+  Messages log;
+  CouplingDef def;
+  def.onMessage = log.hook();
+  FluidCoupling coupling(bw.world, *fluid, def);
+  coupling::TankDef kept;
+  kept.box = Aabb{Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2))};
+  kept.fillDepth = Real(0.1);
+  auto keptTank = makeTank(coupling, kept);
+  ASSERT_TRUE(test::succeeded(keptTank));
+  const int objects = bw.world.getNumCollisionObjects();
+  coupling::TankDef lost = kept;
+  lost.box.lo.x() += 1;
+  lost.box.hi.x() += 1;
+  BoundaryId lostWalls;
+  {
+    auto lostTank = makeTank(coupling, lost);
+    ASSERT_TRUE(test::succeeded(lostTank));
+    lostWalls = lostTank->boundary;
+  }  // the Tank goes, and its walls with it
+  EXPECT_EQ(bw.world.getNumCollisionObjects(), objects) << "the lost tank's walls are gone";
+  ASSERT_TRUE(fluid->load(lostWalls)) << "its fluid walls stay";
+  tick(bw.world, 3);
+  ASSERT_EQ(log.count(MessageKind::TankWallsLeftWorld), 1);
+  const std::string& text = log.got.back().second;
+  EXPECT_NE(text.find("[[1, 0, 0], [1.2, 0.3, 0.2]]"), std::string::npos) << text;
+  EXPECT_NE(text.find("Keep the Tank"), std::string::npos) << text;
+  // The game takes the fluid walls down too: nothing more to say.
+  EXPECT_TRUE(fluid->removeBoundary(lostWalls));
+  tick(bw.world, 2);
+  EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 1);
+  EXPECT_EQ(coupling.messageCount(MessageKind::TankWallsLeftWorld), 1u);
+}
+
 // Without a coupling, the world's walls say where the tanks are.
 TEST(GameContract, RefusesASecondTankOnTheSameBoxWithoutACoupling) {
   BulletWorld bw;

@@ -112,7 +112,11 @@
 ///   nor its bodies again, its destructor included. The same happens when
 ///   the game removes that object from the world or deletes it (a cleanup
 ///   loop over every object of the world). The create() that shares
-///   ownership of both worlds makes the order safe by construction.
+///   ownership of both worlds makes the order safe by construction. A
+///   Tank (tank.h) owns its Bullet walls: one that goes while the fluid
+///   keeps its walls leaves the water in place and lets bodies sink through
+///   the floor, which the next tick reports once per tank
+///   (TankWallsLeftWorld).
 /// - Threads: the fluid's pool defaults to one thread less than the machine
 ///   (embeddedThreadCount()), leaving a core for the game's own threads.
 
@@ -287,6 +291,9 @@ class FluidCoupling {
   // The watch of the pre-tick: the world's gravity, bodies gone, reshaped or
   // jumped; run before any body is read.
   void watchBodies(double tick);
+  // Says once of each tank made through this coupling whose Bullet walls
+  // left the world while its fluid walls stay (TankWallsLeftWorld).
+  void watchTanks();
   // True when `b` is in the world's collision-object array now; reads no body.
   bool inWorld(Body& b);
   // Adds b's samples to the fluid (its first tick in the world, or resampled).
@@ -342,6 +349,8 @@ class FluidCoupling {
   std::vector<std::uint64_t> m_messages;  // by MessageKind
   int m_threads = 0;
   std::vector<std::pair<Aabb, BoundaryId>> m_tanks;  // made by makeTank(coupling, ...)
+  std::size_t m_tanksWithoutWalls = 0;               // of m_tanks, those watchTanks has reported
+  std::vector<bool> m_tankReported;                  // by m_tanks' index
   double m_highest = -1e300;       // m: the highest the fluid started or was added at, along up
   std::size_t m_fluidCounted = 0;  // its particles at the last check (blowUpSpeed)
   double m_fluidStart = -1;        // m/s: its fastest particle at the first tick
