@@ -71,8 +71,18 @@
 //   Δp_i = α_i s_i⁺ scale − α_i J_iᵀ λ,  λ = (W⁻¹/2m + Σ_i J_i J_iᵀ α_i/ρ_i²)⁻¹ Σ_i J_i α_i s_i⁺/ρ_i²,
 // so a body's mode converges in one iteration whatever its mass, and a heavy
 // body (W → 0) leaves the update as it was. A pressure the correction would
-// take below zero is clipped at zero. Bodies are coupled one by one (a
-// particle touching two bodies sees both corrections, each exact alone).
+// take below zero is clipped at zero. Bodies are coupled one by one: each
+// body's correction is exact for it alone, and a particle touching k
+// bodies takes the sum of their k corrections, which takes the share of
+// its pressure each of them removes k times. While the solve converges
+// that is what it does (a resting two-box stack drifts 1.91 r in 5 s with
+// the sum, 2.59 r with the mean below); once its mean error has grown past
+// kSharedGrowth times the least it reached, such a particle takes the mean
+// of the k corrections instead, never more than the largest of them: in
+// the Valley at a coarse radius, particles pressed between light and heavy
+// bricks packed 5 mm apart blew the solve up within one step with the sum
+// (100 iterations, fluid at 4·10⁵ m/s). A particle touching one body is
+// never changed.
 // The viscous force of the step on the body (non-pressure pairs) and its
 // external acceleration are in V_base of the density solve, so the body's
 // velocity at the end of the solve is exactly the one its owner integrates
