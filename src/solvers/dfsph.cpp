@@ -73,16 +73,16 @@
 // body (W → 0) leaves the update as it was. A pressure the correction would
 // take below zero is clipped at zero. Bodies are coupled one by one: each
 // body's correction is exact for it alone, and a particle touching k
-// bodies takes the sum of their k corrections, which takes the share of
-// its pressure each of them removes k times. While the solve converges
-// that is what it does (a resting two-box stack drifts 1.91 r in 5 s with
-// the sum, 2.59 r with the mean below); once its mean error has grown past
-// kSharedGrowth times the least it reached, such a particle takes the mean
-// of the k corrections instead, never more than the largest of them: in
-// the Valley at a coarse radius, particles pressed between light and heavy
-// bricks packed 5 mm apart blew the solve up within one step with the sum
-// (100 iterations, fluid at 4·10⁵ m/s). A particle touching one body is
-// never changed.
+// bodies takes the mean of their k corrections, never more than the
+// largest of them. Their sum took the share of the particle's pressure
+// that each correction removes k times: in the Valley at a coarse radius,
+// particles pressed between light and heavy bricks packed 5 mm apart blew
+// the solve up within one step (100 iterations, fluid at 4·10⁵ m/s). A
+// particle touching one body is unchanged. The mean costs a resting
+// two-box stack: it walks 2.59 r in 5 s against 1.91 r with the sum (both
+// far from the 0.25 r asked; README, "Known defects"). Taking the mean
+// only once a solve's error had doubled over its least was tried: the
+// switch within a solve threw a particle of the shipped Valley at 6.5 m/s.
 // The viscous force of the step on the body (non-pressure pairs) and its
 // external acceleration are in V_base of the density solve, so the body's
 // velocity at the end of the solve is exactly the one its owner integrates

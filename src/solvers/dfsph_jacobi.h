@@ -34,11 +34,6 @@ constexpr std::size_t kMaxCachedGradients = std::size_t(1) << 24;
 inline std::atomic<std::size_t> g_maxCachedGradients{kMaxCachedGradients};
 inline void limitCachedGradients(std::size_t pairs) { g_maxCachedGradients.store(pairs); }
 
-// A solve with free bodies whose mean error grows past this many times the
-// least it has reached is diverging: from then on a particle touching
-// several bodies takes the mean of their corrections (dfsph.cpp).
-constexpr double kSharedGrowth = 2;
-
 class Jacobi {
  protected:
   // Which pressure a wall sample mirrors (see the file comment).
@@ -341,11 +336,6 @@ class Jacobi {
       return std::max(average, contact);
     };
     double err = averageError();
-    // Shared particles' corrections: summed while the solve converges, their
-    // mean from the first iteration whose error is over kSharedGrowth times
-    // the least so far (dfsph.cpp's file comment).
-    double least = err;
-    bool meanShared = false;
     int it = 0;
     while ((err > double(solve.tolerance) || it < solve.minIterations) && it < maxIterations) {
       if (fused) {
@@ -357,10 +347,12 @@ class Jacobi {
         c.par.forEach(n, [&](std::size_t i) {
           if (isAsleep(asleep, i)) return;
           Real source = std::max(Real(0), m_source[i]);
+          // The bodies' corrections, their mean where the particle touches
+          // more than one (dfsph.cpp's file comment).
           const std::uint32_t e0 = m_rigid.contactBegin[i], e1 = m_rigid.contactBegin[i + 1];
           Real correction = 0;
           for (std::uint32_t e = e0; e < e1; ++e) correction += m_rigid.contactLambda[e];
-          if (meanShared && e1 > e0 + 1) correction /= Real(e1 - e0);
+          if (e1 > e0 + 1) correction /= Real(e1 - e0);
           source -= correction;
           P[i] = std::max(Real(0), P[i] + m_alpha[i] * source * solve.stepScale);
           m_pr2[i] = P[i] / (rho[i] * rho[i]);
@@ -368,8 +360,6 @@ class Jacobi {
       }
       err = averageError();
       ++it;
-      if (!fused && !meanShared && err > kSharedGrowth * least) meanShared = true;
-      least = std::min(least, err);
     }
     m_lastConverged = err <= double(solve.tolerance);
     return it;
