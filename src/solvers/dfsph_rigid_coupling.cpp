@@ -65,22 +65,38 @@ void DfsphRigidCoupling::gatherContacts(const WorldState& s, const std::vector<R
                                         const Vec3& gravity, const Parallel& par) {
   const std::size_t n = s.x.size();
   contactBegin.resize(n + 1);
-  constexpr std::size_t kMaxBodiesPerParticle = 16;
-  auto distinctBodies = [&](std::size_t i, std::uint32_t* out) {
+  // The coupled bodies among particle i's boundary neighbours, each once,
+  // in the order first met, into `out`, which has room for `room`; returns
+  // how many, or kTooMany once they would not fit. Every body a particle
+  // touches has its entry: forEachBodySample finds each sample's body among
+  // them. A fixed cap of 16 let a particle of a coarse Valley (support
+  // 0.2 m over packed 5 cm bricks) touch a 17th body, whose samples then
+  // wrote past the particle's entries and corrupted the heap.
+  constexpr std::size_t kTooMany = ~std::size_t(0);
+  auto distinctBodies = [&](std::size_t i, std::uint32_t* out, std::size_t room) {
     std::size_t count = 0;
     for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
       const std::int32_t body = bodyOfSlot[s.bset[s.boundaryNbrs.indices[k]]];
       if (body < 0) continue;
       bool seen = false;
       for (std::size_t q = 0; q < count && !seen; ++q) seen = out[q] == std::uint32_t(body);
-      if (!seen && count < kMaxBodiesPerParticle) out[count++] = std::uint32_t(body);
+      if (seen) continue;
+      if (count == room) return kTooMany;
+      out[count++] = std::uint32_t(body);
     }
     return count;
   };
-  par.forEach(n, [&](std::size_t i) {
-    std::uint32_t ids[kMaxBodiesPerParticle];
-    contactBegin[i + 1] = std::uint32_t(distinctBodies(i, ids));
-  });
+  // How many: in a buffer for the usual few, else in one as long as the
+  // particle's boundary neighbours (which bounds the count).
+  constexpr std::size_t kFewBodies = 16;
+  auto countBodies = [&](std::size_t i) {
+    std::uint32_t few[kFewBodies];
+    const std::size_t count = distinctBodies(i, few, kFewBodies);
+    if (count != kTooMany) return count;
+    std::vector<std::uint32_t> many(s.boundaryNbrs.end[i] - s.boundaryNbrs.begin[i]);
+    return distinctBodies(i, many.data(), many.size());
+  };
+  par.forEach(n, [&](std::size_t i) { contactBegin[i + 1] = std::uint32_t(countBodies(i)); });
   contactBegin[0] = 0;
   for (std::size_t i = 0; i < n; ++i) contactBegin[i + 1] += contactBegin[i];
   const std::size_t contacts = contactBegin[n];
@@ -90,7 +106,7 @@ void DfsphRigidCoupling::gatherContacts(const WorldState& s, const std::vector<R
   par.forEach(n, [&](std::size_t i) {
     const std::uint32_t first = contactBegin[i];
     if (first == contactBegin[i + 1]) return;
-    distinctBodies(i, &contactBody[first]);
+    (void)distinctBodies(i, &contactBody[first], contactBegin[i + 1] - first);
     const Vec3 xi = s.x[i];
     forEachBodySample(s, i, [&](std::uint32_t k, std::uint32_t b, std::uint32_t e) {
       const Vec3 xib = xi - s.bx[b];

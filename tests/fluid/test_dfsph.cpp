@@ -425,6 +425,76 @@ TEST(DfsphMomentum, ChangesByGravityMinusWallLoadWhenFluidPushesOnWalls) {
   }
 }
 
+TEST(DfsphMomentum, IsExchangedWithEveryFreeBodyWhenAParticleTouchesMoreThanSixteen) {
+  // A particle may have samples of many free bodies in its support (a coarse
+  // radius over packed bricks): each body needs its contact entry, or its
+  // samples are summed into another body's entries or past the array (the
+  // strong coupling's per-particle list had a cap of 16; the checked build's
+  // address sanitizer stops there). Truth: Newton's third law with no walls
+  // and no gravity, ΔP_fluid = −dt Σ_b F_b over a step, to 8 float ε of the
+  // momentum moved as above; and every body next to the compressed fluid
+  // is loaded. A 3×3×3 cluster thrown at 24 one-sample free bodies on a
+  // sphere of 3.5 r about its centre, all in its centre particle's support.
+  constexpr double kRelativeTol = 1e-6;
+  constexpr Real kRadius = Real(0.01);
+  constexpr int kBodies = 24;
+  FluidDef def;
+  def.particleRadius = kRadius;
+  def.solver = "dfsph";
+  def.gravity = Vec3::Zero();
+  def.reorderInterval = 0;
+  auto world = createWorld(def);
+  ASSERT_TRUE(world);
+  const Real d = 2 * kRadius;  // the lattice spacing
+  world->addBlock(Vec3::Constant(-Real(1.5) * d), Vec3::Constant(Real(1.5) * d),
+                  Vec3(Real(0.5), 0, 0));
+  ASSERT_EQ(world->particleCount(), 27u);
+  std::vector<BoundaryId> bodies;
+  RigidState free;
+  free.inverseMass = Vec3::Constant(Real(200));  // 5 g each
+  free.inverseInertia = Mat3::Identity() * Real(1e6);
+  for (int b = 0; b < kBodies; ++b) {
+    // Spread over the sphere (a golden-angle spiral).
+    const double z = 1 - 2 * (b + 0.5) / kBodies, rho = std::sqrt(1 - z * z);
+    const double phi = 2.399963229728653 * b;
+    BoundaryDef body;
+    body.localPoints = {Vec3::Zero()};
+    body.motion = BoundaryMotion::Rigid;
+    body.translation =
+        Real(2.5) * kRadius * Vec3(Real(rho * std::cos(phi)), Real(rho * std::sin(phi)), Real(z));
+    bodies.push_back(world->addBoundary(body));
+    free.translation = body.translation;
+    ASSERT_TRUE(world->setRigidState(bodies.back(), free));
+  }
+  const double m = world->particleMass();
+  std::size_t loaded = 0;
+  for (int k = 0; k < 5; ++k) {
+    const std::vector<Vec3> before(world->velocities().begin(), world->velocities().end());
+    const StepStats stats = world->step({.threads = kThreads});
+    ASSERT_EQ(stats.flags & ~kStepSolverNotConverged, kStepOk);
+    const auto [dP, exchanged] = momentumChange(before, world->velocities(), m);
+    V3d F = V3d::Zero();
+    std::size_t loadedNow = 0;
+    for (const BoundaryId id : bodies) {
+      const BoundaryLoad load = *world->load(id);
+      ASSERT_TRUE(load.force.allFinite());
+      F += load.force.cast<double>();
+      loadedNow += load.force.norm() > 0;
+    }
+    loaded = std::max(loaded, loadedNow);
+    const V3d residual = dP + stats.dt * F;
+    EXPECT_LT(residual.norm(), kRelativeTol * (stats.dt * F.norm() + exchanged)) << "step " << k;
+    for (const BoundaryId id : bodies) {
+      RigidState st = free;
+      st.translation = world->boundaryPositions(id)[0];
+      ASSERT_TRUE(world->setRigidState(id, st));
+    }
+  }
+  std::printf("[ measured ] %zu of %d free bodies loaded by the cluster at once\n", loaded,
+              kBodies);
+  EXPECT_GT(loaded, std::size_t(16));
+}
+
 // ---------------------------------------------------------------------------
 // Dam break
 
