@@ -143,8 +143,16 @@ void FluidCoupling::watchTanks() {
   // A game that lets the Tank makeTank returned go (a temporary, a local of
   // its set-up) removes its Bullet walls with it: the water stays in its
   // fluid walls, but bodies heavier than water sink through the floor
-  // without a word. One scan of the world a tick while a tank is unreported.
+  // without a word. The world is scanned only when it holds fewer objects
+  // than at the last scan (walls leave by being removed) or a tank is new,
+  // so that a tick of a game with thousands of objects pays nothing for it.
   if (m_tanksWithoutWalls == m_tanks.size()) return;
+  const int objects = m_world->getNumCollisionObjects();
+  if (m_tankReported.size() == m_tanks.size() && objects >= m_objectsAtTankScan) {
+    m_objectsAtTankScan = objects;
+    return;
+  }
+  m_objectsAtTankScan = objects;
   m_tankReported.resize(m_tanks.size(), false);
   const std::vector<Aabb> boxes = StaticWalls::boxesIn(*m_world);
   for (std::size_t k = 0; k < m_tanks.size(); ++k) {

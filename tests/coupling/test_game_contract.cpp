@@ -646,11 +646,22 @@ TEST(GameContract, SaysOnceWhenATanksBulletWallsLeaveTheWorldWhileTheFluidKeepsT
   const std::string& text = log.got.back().second;
   EXPECT_NE(text.find("[[1, 0, 0], [1.2, 0.3, 0.2]]"), std::string::npos) << text;
   EXPECT_NE(text.find("Keep the Tank"), std::string::npos) << text;
+  // A tank whose Tank goes later, after ticks with its walls in place.
+  coupling::TankDef later = kept;
+  later.box.lo.z() += 1;
+  later.box.hi.z() += 1;
+  std::optional<Result<Tank>> laterTank(makeTank(coupling, later));
+  ASSERT_TRUE(test::succeeded(*laterTank));
+  tick(bw.world, 3);
+  EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 1);
+  laterTank.reset();
+  tick(bw.world);
+  EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 2);
   // The game takes the fluid walls down too: nothing more to say.
   EXPECT_TRUE(fluid->removeBoundary(lostWalls));
   tick(bw.world, 2);
-  EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 1);
-  EXPECT_EQ(coupling.messageCount(MessageKind::TankWallsLeftWorld), 1u);
+  EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 2);
+  EXPECT_EQ(coupling.messageCount(MessageKind::TankWallsLeftWorld), 2u);
 }
 
 // Without a coupling, the world's walls say where the tanks are.
