@@ -156,8 +156,10 @@ void FluidCoupling::watchTanks() {
   m_tankReported.resize(m_tanks.size(), false);
   const std::vector<Aabb> boxes = StaticWalls::boxesIn(*m_world);
   for (std::size_t k = 0; k < m_tanks.size(); ++k) {
-    const auto& [box, walls] = m_tanks[k];
-    if (m_tankReported[k] || !m_fluid->load(walls)) continue;  // reported, or taken down
+    // Not a structured binding: clang 14 cannot capture one in the lambda.
+    const Aabb& box = m_tanks[k].first;
+    if (m_tankReported[k] || !m_fluid->load(m_tanks[k].second))
+      continue;  // reported, or taken down
     const bool inWorld = std::any_of(boxes.begin(), boxes.end(), [&](const Aabb& b) {
       return b.lo == box.lo && b.hi == box.hi;
     });
