@@ -5,6 +5,7 @@
 #include "body_guard.h"
 #include "fluid_coupling_body.h"
 #include "invariants.h"
+#include "text.h"
 
 #include <flotsam/coupling/body_watch.h>
 #include <flotsam/coupling/bullet_math.h>
@@ -17,7 +18,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -128,16 +128,6 @@ bool FluidCoupling::removeBody(BodyHandle h) {
   m_bodies->release(h.index - 1);
   return true;
 }
-
-namespace {
-// "[[x, y, z], [x, y, z]]", m.
-std::string boxText(const Aabb& box) {
-  std::ostringstream s;
-  s << "[[" << box.lo.x() << ", " << box.lo.y() << ", " << box.lo.z() << "], [" << box.hi.x()
-    << ", " << box.hi.y() << ", " << box.hi.z() << "]]";
-  return s.str();
-}
-}  // namespace
 
 void FluidCoupling::watchTanks() {
   // A game that lets the Tank makeTank returned go (a temporary, a local of

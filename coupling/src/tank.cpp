@@ -1,4 +1,5 @@
 #include "body_guard.h"
+#include "text.h"
 
 #include <flotsam/coupling/bullet_math.h>
 #include <flotsam/coupling/fluid_coupling.h>
@@ -11,7 +12,6 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
-#include <sstream>
 
 namespace flotsam::coupling {
 
@@ -29,12 +29,6 @@ struct Obstacle {
   std::unique_ptr<MeshQuery> openMesh;  // an open mesh: no inside, both sides count
 };
 
-std::string vecText(const Vec3& v) {
-  std::ostringstream s;
-  s << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
-  return s.str();
-}
-
 // Why `box` may not be a new tank beside an existing one at `other` (of
 // `owner`): the same box within the particle radius r on every face; empty
 // when it may.
@@ -42,9 +36,9 @@ std::string coincidence(const Aabb& box, const Aabb& other, Real r, const char* 
   const Real apart = std::max((other.lo - box.lo).cwiseAbs().maxCoeff(),
                               (other.hi - box.hi).cwiseAbs().maxCoeff());
   if (!(apart <= r)) return {};
-  return "TankDef.box: [" + vecText(box.lo) + ", " + vecText(box.hi) + "] coincides with a tank " +
-         owner + " already has ([" + vecText(other.lo) + ", " + vecText(other.hi) +
-         "], within the particle radius " + std::to_string(r) + " m): its walls would be doubled";
+  return "TankDef.box: " + boxText(box) + " coincides with a tank " + owner + " already has ([" +
+         vecText(other.lo) + ", " + vecText(other.hi) + "], within the particle radius " +
+         std::to_string(r) + " m): its walls would be doubled";
 }
 
 bool isBox(const Aabb& b) {
@@ -69,9 +63,8 @@ Result<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid, const T
                          vecText(def.fluidBox->hi) + " on every axis, and finite (m)");
     else if (isBox(def.box) &&
              !(def.box.contains(def.fluidBox->lo) && def.box.contains(def.fluidBox->hi)))
-      problems.push_back("TankDef.fluidBox: [" + vecText(def.fluidBox->lo) + ", " +
-                         vecText(def.fluidBox->hi) + "] must lie inside the tank's box [" +
-                         vecText(def.box.lo) + ", " + vecText(def.box.hi) + "] (m)");
+      problems.push_back("TankDef.fluidBox: " + boxText(*def.fluidBox) +
+                         " must lie inside the tank's box " + boxText(def.box) + " (m)");
   }
   if (!def.velocity.allFinite()) problems.push_back("TankDef.velocity: must be finite (m/s)");
   if (!std::isfinite(def.clearance)) problems.push_back("TankDef.clearance: must be finite (m)");
