@@ -16,7 +16,11 @@ inline std::string vecText(const Vec3& v) {
 
 /// "[[x, y, z], [x, y, z]]": lo, then hi.
 inline std::string boxText(const Aabb& box) {
-  return "[" + vecText(box.lo) + ", " + vecText(box.hi) + "]";
+  // One stream, not "[" + std::string&&: GCC 12 at -O3 reports a false
+  // -Wrestrict overlap inside the inlined std::string::insert.
+  std::ostringstream s;
+  s << "[" << vecText(box.lo) << ", " << vecText(box.hi) << "]";
+  return s.str();
 }
 
 }  // namespace flotsam::coupling
