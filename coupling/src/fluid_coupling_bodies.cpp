@@ -133,27 +133,22 @@ void FluidCoupling::watchTanks() {
   // A game that lets the Tank makeTank returned go (a temporary, a local of
   // its set-up) removes its Bullet walls with it: the water stays in its
   // fluid walls, but bodies heavier than water sink through the floor
-  // without a word. The world is scanned only when it holds fewer objects
-  // than at the last scan (walls leave by being removed) or a tank is new,
-  // so that a tick of a game with thousands of objects pays nothing for it.
+  // without a word. Each tick looks at one slot of the world's object array
+  // per tank, where one of its walls stood at the last look: Bullet removes
+  // an object by moving the last one into its slot, so a wall that left (or
+  // moved) is noticed at the next tick, whatever else was added meanwhile,
+  // and only then is the world searched. A game with thousands of objects
+  // pays a few loads a tick for it.
   if (m_tanksWithoutWalls == m_tanks.size()) return;
-  const int objects = m_world->getNumCollisionObjects();
-  if (m_tankReported.size() == m_tanks.size() && objects >= m_objectsAtTankScan) {
-    m_objectsAtTankScan = objects;
-    return;
-  }
-  m_objectsAtTankScan = objects;
   m_tankReported.resize(m_tanks.size(), false);
-  const std::vector<Aabb> boxes = StaticWalls::boxesIn(*m_world);
+  m_tankWallAt.resize(m_tanks.size(), -1);
   for (std::size_t k = 0; k < m_tanks.size(); ++k) {
-    // Not a structured binding: clang 14 cannot capture one in the lambda.
     const Aabb& box = m_tanks[k].first;
     if (m_tankReported[k] || !m_fluid->load(m_tanks[k].second))
       continue;  // reported, or taken down
-    const bool inWorld = std::any_of(boxes.begin(), boxes.end(), [&](const Aabb& b) {
-      return b.lo == box.lo && b.hi == box.hi;
-    });
-    if (inWorld) continue;
+    if (StaticWalls::isWallAt(*m_world, m_tankWallAt[k], box)) continue;
+    m_tankWallAt[k] = StaticWalls::indexOfWall(*m_world, box);
+    if (m_tankWallAt[k] >= 0) continue;
     m_tankReported[k] = true;
     ++m_tanksWithoutWalls;
     message(MessageKind::TankWallsLeftWorld,

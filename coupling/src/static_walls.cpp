@@ -90,4 +90,17 @@ std::vector<Aabb> StaticWalls::boxesIn(const btCollisionWorld& world) {
   return boxes;
 }
 
+bool StaticWalls::isWallAt(const btCollisionWorld& world, int index, const Aabb& box) {
+  const btCollisionObjectArray& objects = world.getCollisionObjectArray();
+  if (index < 0 || index >= objects.size()) return false;
+  const auto* wall = dynamic_cast<const Wall*>(objects[index]);
+  return wall && wall->box.lo == box.lo && wall->box.hi == box.hi;
+}
+
+int StaticWalls::indexOfWall(const btCollisionWorld& world, const Aabb& box) {
+  for (int i = 0; i < world.getNumCollisionObjects(); ++i)
+    if (isWallAt(world, i, box)) return i;
+  return -1;
+}
+
 }  // namespace flotsam::coupling

@@ -657,11 +657,35 @@ TEST(GameContract, SaysOnceWhenATanksBulletWallsLeaveTheWorldWhileTheFluidKeepsT
   laterTank.reset();
   tick(bw.world);
   EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 2);
+  // A Tank that goes while the game adds more objects than its walls before
+  // the next tick: the world holds more objects than before, and the walls
+  // are still missed at that tick.
+  coupling::TankDef busy = kept;
+  busy.box.lo.z() += 2;
+  busy.box.hi.z() += 2;
+  std::optional<Result<Tank>> busyTank(makeTank(coupling, busy));
+  ASSERT_TRUE(test::succeeded(*busyTank));
+  tick(bw.world);
+  const int before = bw.world.getNumCollisionObjects();
+  busyTank.reset();
+  btSphereShape pebble(Real(0.01));
+  std::vector<std::unique_ptr<btCollisionObject>> added;
+  for (int k = 0; k < 12; ++k) {
+    added.push_back(std::make_unique<btCollisionObject>());
+    added.back()->setCollisionShape(&pebble);
+    bw.world.addCollisionObject(added.back().get());
+  }
+  ASSERT_GT(bw.world.getNumCollisionObjects(), before);
+  tick(bw.world);
+  EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 3) << "at the tick the walls went";
+  for (auto& object : added) bw.world.removeCollisionObject(object.get());
+  tick(bw.world);
+  EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 3);
   // The game takes the fluid walls down too: nothing more to say.
   EXPECT_TRUE(fluid->removeBoundary(lostWalls));
   tick(bw.world, 2);
-  EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 2);
-  EXPECT_EQ(coupling.messageCount(MessageKind::TankWallsLeftWorld), 2u);
+  EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 3);
+  EXPECT_EQ(coupling.messageCount(MessageKind::TankWallsLeftWorld), 3u);
 }
 
 // Without a coupling, the world's walls say where the tanks are.

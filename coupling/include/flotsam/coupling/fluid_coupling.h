@@ -351,7 +351,7 @@ class FluidCoupling {
   std::vector<std::pair<Aabb, BoundaryId>> m_tanks;  // made by makeTank(coupling, ...)
   std::size_t m_tanksWithoutWalls = 0;               // of m_tanks, those watchTanks has reported
   std::vector<bool> m_tankReported;                  // by m_tanks' index
-  int m_objectsAtTankScan = 0;                       // the world's objects at watchTanks' last look
+  std::vector<int> m_tankWallAt;   // by m_tanks' index: where a wall of it stood at the last look
   double m_highest = -1e300;       // m: the highest the fluid started or was added at, along up
   std::size_t m_fluidCounted = 0;  // its particles at the last check (blowUpSpeed)
   double m_fluidStart = -1;        // m/s: its fastest particle at the first tick

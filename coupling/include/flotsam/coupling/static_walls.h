@@ -48,6 +48,15 @@ class StaticWalls {
   /// its walls (makeTank refuses it).
   [[nodiscard]] static std::vector<Aabb> boxesIn(const btCollisionWorld& world);
 
+  /// Where in `world`'s object array a wall of the StaticWalls of `box`
+  /// stands: the first such index, or -1 when none is in the world.
+  [[nodiscard]] static int indexOfWall(const btCollisionWorld& world, const Aabb& box);
+
+  /// Whether the object at `index` of `world`'s array (any int: out of
+  /// range is false) is a wall of the StaticWalls of `box`. Reads only
+  /// objects in the world, so a wall deleted since is never touched.
+  [[nodiscard]] static bool isWallAt(const btCollisionWorld& world, int index, const Aabb& box);
+
  private:
   class Wall;
   btDiscreteDynamicsWorld* m_world;
