@@ -226,9 +226,7 @@ void FluidCoupling::misuse(MessageKind kind, const std::string& text, const std:
   message(kind, text + ". " + done);
 }
 
-std::vector<std::pair<Aabb, BoundaryId>>& tanksOf(FluidCoupling& coupling) {
-  return coupling.m_tanks;
-}
+std::vector<WatchedTank>& tanksOf(FluidCoupling& coupling) { return coupling.m_tanks; }
 
 std::uint64_t FluidCoupling::messageCount(MessageKind kind) const {
   FLOTSAM_ASSERT(std::size_t(kind) < m_messages.size(), "one count per message kind");

@@ -140,20 +140,17 @@ void FluidCoupling::watchTanks() {
   // and only then is the world searched. A game with thousands of objects
   // pays a few loads a tick for it.
   if (m_tanksWithoutWalls == m_tanks.size()) return;
-  m_tankReported.resize(m_tanks.size(), false);
-  m_tankWallAt.resize(m_tanks.size(), -1);
-  for (std::size_t k = 0; k < m_tanks.size(); ++k) {
-    const Aabb& box = m_tanks[k].first;
-    if (m_tankReported[k] || !m_fluid->load(m_tanks[k].second))
-      continue;  // reported, or taken down
-    if (StaticWalls::isWallAt(*m_world, m_tankWallAt[k], box)) continue;
-    m_tankWallAt[k] = StaticWalls::indexOfWall(*m_world, box);
-    if (m_tankWallAt[k] >= 0) continue;
-    m_tankReported[k] = true;
+  for (WatchedTank& tank : m_tanks) {
+    if (tank.reported || !m_fluid->load(tank.walls)) continue;  // reported, or taken down
+    if (StaticWalls::isWallAt(*m_world, tank.wallAt, tank.box)) continue;
+    tank.wallAt = StaticWalls::indexOfWall(*m_world, tank.box);
+    if (tank.wallAt >= 0) continue;
+    tank.reported = true;
     ++m_tanksWithoutWalls;
     message(MessageKind::TankWallsLeftWorld,
-            "the Bullet walls of the tank " + boxText(box) +
-                " left the world (the Tank makeTank returned owns them and was destroyed) "
+            "the Bullet walls of the tank " + boxText(tank.box) +
+                " left the world (removed, or destroyed with the Tank makeTank returned, which "
+                "owns them) "
                 "while the fluid keeps its walls: bodies are no longer held by them and fall "
                 "through. Keep the Tank as long as the coupling, or remove its boundary set too");
   }

@@ -7,6 +7,12 @@
 
 namespace flotsam::coupling {
 
+namespace {
+
+bool sameBox(const Aabb& a, const Aabb& b) { return a.lo == b.lo && a.hi == b.hi; }
+
+}  // namespace
+
 // A wall body that clears its slot when deleted, so that a game deleting
 // it does not make the walls delete it again.
 class StaticWalls::Wall final : public btRigidBody {
@@ -85,7 +91,7 @@ std::vector<Aabb> StaticWalls::boxesIn(const btCollisionWorld& world) {
   for (int i = 0; i < objects.size(); ++i)
     if (const auto* wall = dynamic_cast<const Wall*>(objects[i]))
       if (std::none_of(boxes.begin(), boxes.end(),
-                       [&](const Aabb& b) { return b.lo == wall->box.lo && b.hi == wall->box.hi; }))
+                       [&](const Aabb& b) { return sameBox(b, wall->box); }))
         boxes.push_back(wall->box);
   return boxes;
 }
@@ -94,7 +100,7 @@ bool StaticWalls::isWallAt(const btCollisionWorld& world, int index, const Aabb&
   const btCollisionObjectArray& objects = world.getCollisionObjectArray();
   if (index < 0 || index >= objects.size()) return false;
   const auto* wall = dynamic_cast<const Wall*>(objects[index]);
-  return wall && wall->box.lo == box.lo && wall->box.hi == box.hi;
+  return wall && sameBox(wall->box, box);
 }
 
 int StaticWalls::indexOfWall(const btCollisionWorld& world, const Aabb& box) {

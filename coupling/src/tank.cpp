@@ -16,7 +16,7 @@
 namespace flotsam::coupling {
 
 // fluid_coupling.cpp (a friend of FluidCoupling): the tanks a coupling has made.
-std::vector<std::pair<Aabb, BoundaryId>>& tanksOf(FluidCoupling& coupling);
+std::vector<WatchedTank>& tanksOf(FluidCoupling& coupling);
 
 namespace {
 
@@ -36,9 +36,9 @@ std::string coincidence(const Aabb& box, const Aabb& other, Real r, const char* 
   const Real apart = std::max((other.lo - box.lo).cwiseAbs().maxCoeff(),
                               (other.hi - box.hi).cwiseAbs().maxCoeff());
   if (!(apart <= r)) return {};
-  return "TankDef.box: " + boxText(box) + " coincides with a tank " + owner + " already has ([" +
-         vecText(other.lo) + ", " + vecText(other.hi) + "], within the particle radius " +
-         std::to_string(r) + " m): its walls would be doubled";
+  return "TankDef.box: " + boxText(box) + " coincides with a tank " + owner + " already has (" +
+         boxText(other) + ", within the particle radius " + std::to_string(r) +
+         " m): its walls would be doubled";
 }
 
 bool isBox(const Aabb& b) {
@@ -151,15 +151,15 @@ Result<Tank> makeTank(FluidCoupling& coupling, const TankDef& def) {
   FluidWorld& fluid = coupling.fluid();
   // A second tank on the same box would double its walls without a word.
   const Real r = fluid.def().particleRadius;
-  for (const auto& [box, walls] : tanksOf(coupling)) {
-    if (fluid.boundaryPositions(walls).empty()) continue;  // its walls were removed
-    if (std::string why = coincidence(def.box, box, r, "this coupling"); !why.empty())
+  for (const WatchedTank& other : tanksOf(coupling)) {
+    if (fluid.boundaryPositions(other.walls).empty()) continue;  // its walls were removed
+    if (std::string why = coincidence(def.box, other.box, r, "this coupling"); !why.empty())
       return fail(std::move(why));
   }
   TankDef withBodies = def;
   for (const btRigidBody* body : coupling.bodies()) withBodies.excludeBodies.push_back(body);
   Result<Tank> tank = makeTank(coupling.world(), fluid, withBodies);
-  if (tank) tanksOf(coupling).emplace_back(def.box, tank->boundary);
+  if (tank) tanksOf(coupling).push_back({def.box, tank->boundary});
   return tank;
 }
 

@@ -149,6 +149,15 @@ class WorldWatch;
 /// index + generation, null when index is 0; a removed body's is stale.
 using BodyHandle = Handle<struct BodyTag>;
 
+/// A tank made by makeTank(coupling, ...), as the coupling watches it
+/// (FluidCoupling::watchTanks; not for games).
+struct WatchedTank {
+  Aabb box;
+  BoundaryId walls;       ///< its fluid walls
+  int wallAt = -1;        ///< where one of its Bullet walls stood at the last look
+  bool reported = false;  ///< TankWallsLeftWorld said
+};
+
 /// The coupling; see the file comment for the contract.
 class FluidCoupling {
  public:
@@ -273,7 +282,7 @@ class FluidCoupling {
   struct Body;
   struct Bodies;  // the bodies' slots (the core's SlotPool), by handle
   // The boxes of the tanks made through makeTank(coupling, ...) (tank.cpp).
-  friend std::vector<std::pair<Aabb, BoundaryId>>& tanksOf(FluidCoupling& coupling);
+  friend std::vector<WatchedTank>& tanksOf(FluidCoupling& coupling);
 
   void message(MessageKind kind, const std::string& text);
   // A misuse by the game: aborts with `text` under CouplingDef::abortOnMisuse,
@@ -348,10 +357,8 @@ class FluidCoupling {
   bool m_worldGone = false;               // it did: m_world must not be touched
   std::vector<std::uint64_t> m_messages;  // by MessageKind
   int m_threads = 0;
-  std::vector<std::pair<Aabb, BoundaryId>> m_tanks;  // made by makeTank(coupling, ...)
-  std::size_t m_tanksWithoutWalls = 0;               // of m_tanks, those watchTanks has reported
-  std::vector<bool> m_tankReported;                  // by m_tanks' index
-  std::vector<int> m_tankWallAt;   // by m_tanks' index: where a wall of it stood at the last look
+  std::vector<WatchedTank> m_tanks;     // made by makeTank(coupling, ...)
+  std::size_t m_tanksWithoutWalls = 0;  // of m_tanks, those watchTanks has reported
   double m_highest = -1e300;       // m: the highest the fluid started or was added at, along up
   std::size_t m_fluidCounted = 0;  // its particles at the last check (blowUpSpeed)
   double m_fluidStart = -1;        // m/s: its fastest particle at the first tick
