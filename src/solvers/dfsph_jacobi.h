@@ -80,9 +80,9 @@ class Jacobi {
       Vec3 sumGrad = Vec3::Zero();
       Real sumSquares = 0;
       for (std::uint32_t k = s.fluidNbrs.begin[i]; k < s.fluidNbrs.end[i]; ++k) {
-        const Vec3 xij = xi - s.x[s.fluidNbrs.indices[k]];
-        if (m_cacheGradients) m_grad[k] = xij * s.fluidGradScale[k];
-        const Vec3 g = c.m * (xij * s.fluidGradScale[k]);
+        const Vec3 gradW = (xi - s.x[s.fluidNbrs.indices[k]]) * s.fluidGradScale[k];
+        if (m_cacheGradients) m_grad[k] = gradW;
+        const Vec3 g = c.m * gradW;
         sumGrad += g;
         sumSquares += g.squaredNorm();
       }
