@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <optional>
 #include <string>
@@ -28,6 +29,10 @@ namespace {
 // this many particle radii.
 constexpr std::size_t kGuardGridMinBodies = 16;
 constexpr Real kGuardCellRadii = 4;
+
+// Contacts closer than this many particle radii are held in the sub-cycle
+// (holdOffContacts), the gap allowed to close within a step.
+constexpr Real kContactReachRadii = Real(0.5);
 
 // q advanced by angular velocity w over dt (exponential map, as Bullet's
 // btTransformUtil::integrateTransform).
@@ -46,72 +51,229 @@ Vec3 angularVelocityBetween(const Quat& q0, const Quat& q1, Real dt) {
   return aa.axis() * (aa.angle() / dt);
 }
 
-// Static and kinematic objects the body at pose (x, q) overlaps, found by
-// Bullet's own narrow phase (contactTest): each contact point's normal (out
-// of the other object), the point on the body and the signed distance.
-struct StaticContact {
-  Vec3 normal, point;
-  Real distance;
+// A body the sub-cycle moves (a dynamic body the fluid touched this tick),
+// as the contact pass below reads and corrects it.
+struct Mover {
+  btRigidBody* body;
+  Vec3* x;
+  const Quat* q;
+  Vec3* v;
+  Vec3* w;
+  Real invMass;
+  Vec3 linearFactor, angularFactor;
+  Mat3 invI;  // world frame, at the step's pose
 };
-std::vector<StaticContact> staticContacts(btCollisionWorld& world, btRigidBody& body, const Vec3& x,
-                                          const Quat& q) {
+
+// A contact of the sub-cycle: mover a against a static or kinematic object
+// (b < 0, moving at otherV + otherW × (point - otherX)) or against mover b.
+// The normal points out of the other object into a; the point is on a.
+struct SubContact {
+  const btCollisionObject* other;
+  std::size_t a;
+  std::ptrdiff_t b;
+  Vec3 normal, point;
+  Real distance, friction;
+  Vec3 otherV, otherW, otherX;
+  Real jn = 0;             // accumulated normal impulse, N s
+  Vec3 jt = Vec3::Zero();  // accumulated friction impulse, N s
+};
+
+// Bullet's combined friction of two objects (btManifoldResult's rule).
+Real combinedFriction(const btCollisionObject& a, const btCollisionObject& b) {
+  return Real(std::clamp(a.getFriction() * b.getFriction(), btScalar(-10), btScalar(10)));
+}
+
+// The contacts of mover `self` at the poses Bullet holds now: against
+// static and kinematic objects, and against the movers of a higher index
+// (each pair once). Other dynamic bodies stay Bullet's, at the tick.
+void collectContacts(btCollisionWorld& world, const std::vector<Mover>& movers, std::size_t self,
+                     btScalar reach, std::vector<SubContact>& out) {
   struct Collect : btCollisionWorld::ContactResultCallback {
-    const btCollisionObject* self = nullptr;
-    std::vector<StaticContact> found;
+    const std::vector<Mover>* movers = nullptr;
+    std::size_t self = 0;
+    std::vector<SubContact>* out = nullptr;
     btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper* a, int, int,
                              const btCollisionObjectWrapper* b, int, int) override {
-      const bool selfIsA = a->getCollisionObject() == self;
+      const btCollisionObject* me = (*movers)[self].body;
+      const bool selfIsA = a->getCollisionObject() == me;
       const btCollisionObject* other = selfIsA ? b->getCollisionObject() : a->getCollisionObject();
-      if (!other->isStaticOrKinematicObject() || cp.getDistance() >= 0) return 0;
+      if (cp.getDistance() >= m_closestDistanceThreshold) return 0;
+      std::ptrdiff_t index = -1;
+      if (!other->isStaticOrKinematicObject()) {
+        const auto it = std::find_if(movers->begin(), movers->end(),
+                                     [&](const Mover& m) { return m.body == other; });
+        if (it == movers->end() || std::size_t(it - movers->begin()) <= self) return 0;
+        index = it - movers->begin();
+      }
       // m_normalWorldOnB points from B towards A.
       const btVector3 n = selfIsA ? cp.m_normalWorldOnB : -cp.m_normalWorldOnB;
-      found.push_back({fromBullet(n),
-                       fromBullet(selfIsA ? cp.getPositionWorldOnA() : cp.getPositionWorldOnB()),
-                       Real(cp.getDistance())});
+      SubContact c{other,
+                   self,
+                   index,
+                   fromBullet(n),
+                   fromBullet(selfIsA ? cp.getPositionWorldOnA() : cp.getPositionWorldOnB()),
+                   Real(cp.getDistance()),
+                   combinedFriction(*me, *other),
+                   Vec3::Zero(),
+                   Vec3::Zero(),
+                   Vec3::Zero()};
+      if (index < 0)
+        if (const btRigidBody* rb = btRigidBody::upcast(other)) {
+          c.otherV = fromBullet(rb->getLinearVelocity());
+          c.otherW = fromBullet(rb->getAngularVelocity());
+          c.otherX = fromBullet(rb->getCenterOfMassPosition());
+        }
+      out->push_back(c);
       return 0;
     }
   } collect;
-  collect.self = &body;
-  const btTransform saved = body.getWorldTransform();
-  body.setWorldTransform(btTransform(toBullet(q), toBullet(x)));
-  world.contactTest(&body, collect);
-  body.setWorldTransform(saved);
-  return collect.found;
+  collect.movers = &movers;
+  collect.self = self;
+  collect.out = &out;
+  collect.m_closestDistanceThreshold = std::getenv("NOSPEC") ? 0 : reach;
+  const std::size_t first = out.size();
+  world.contactTest(movers[self].body, collect);
+  // contactTest gives one closest point per object; a face resting on a
+  // face needs its corners, or the one point's normal impulse and friction
+  // turn the body about it. Where the objects overlap, Bullet's contact
+  // algorithm (box-box: up to four points) gives the points instead.
+  btCollisionObject* me = movers[self].body;
+  const btCollisionObjectWrapper meWrap(nullptr, me->getCollisionShape(), me,
+                                        me->getWorldTransform(), -1, -1);
+  struct Points : btManifoldResult {
+    Points(const btCollisionObjectWrapper* a, const btCollisionObjectWrapper* b)
+        : btManifoldResult(a, b) {}
+    std::vector<Vec3> onB, normal;
+    std::vector<Real> depth;
+    void addContactPoint(const btVector3& normalOnB, const btVector3& pointOnB,
+                         btScalar d) override {
+      if (!(d < 0)) return;
+      onB.push_back(fromBullet(pointOnB));
+      normal.push_back(fromBullet(normalOnB));
+      depth.push_back(Real(d));
+    }
+  };
+  const std::size_t found = out.size();
+  std::vector<SubContact> replaced;
+  std::vector<bool> drop(found - first, false);
+  for (std::size_t k = first; k < found; ++k) {
+    if (drop[k - first] || !(out[k].distance < 0)) continue;
+    const btCollisionObject* other = out[k].other;
+    const btCollisionObjectWrapper otherWrap(nullptr, other->getCollisionShape(), other,
+                                             other->getWorldTransform(), -1, -1);
+    btCollisionAlgorithm* algorithm = world.getDispatcher()->findAlgorithm(
+        &meWrap, &otherWrap, nullptr, BT_CONTACT_POINT_ALGORITHMS);
+    if (!algorithm) continue;
+    // B is `other`: its normals point from it into the mover, as the contacts'.
+    Points points(&meWrap, &otherWrap);
+    algorithm->processCollision(&meWrap, &otherWrap, world.getDispatchInfo(), &points);
+    algorithm->~btCollisionAlgorithm();
+    world.getDispatcher()->freeCollisionAlgorithm(algorithm);
+    if (points.onB.size() < 2) continue;
+    for (std::size_t m = k; m < found; ++m)
+      if (out[m].other == other) drop[m - first] = true;
+    for (std::size_t m = 0; m < points.onB.size(); ++m) {
+      SubContact c = out[k];
+      if (!std::getenv("GJKN")) c.normal = points.normal[m];
+      // The point on the mover: B's point carried along the normal by the depth.
+      c.point = points.onB[m] + points.depth[m] * c.normal;
+      c.distance = points.depth[m];
+      replaced.push_back(c);
+    }
+  }
+  std::size_t keep = first;
+  for (std::size_t k = first; k < found; ++k)
+    if (!drop[k - first]) out[keep++] = out[k];
+  out.resize(keep);
+  out.insert(out.end(), replaced.begin(), replaced.end());
 }
 
 // Bullet resolves contacts once per tick, from the poses at its start; a
 // body sub-cycled through a 1/60 s tick would meanwhile sink up to v·Δt into
 // the floor (25 mm, two particle radii, for a brick landing at 1.5 m/s),
-// swallowing the water under it. So after each fluid step a body overlapping
-// a static or kinematic object is moved out along the deepest contact's
-// normal and loses its velocity into each contact (an inelastic impulse at
-// the point, sequentially over the points); friction, restitution and
-// body–body contacts stay Bullet's, at the tick.
-void holdOffStaticContacts(btCollisionWorld& world, btRigidBody& body, Real invMass,
-                           const Vec3& linearFactor, const Vec3& angularFactor, const Mat3& invI,
-                           Vec3& x, const Quat& q, Vec3& v, Vec3& w) {
-  const std::vector<StaticContact> contacts = staticContacts(world, body, x, q);
+// swallowing the water under it, and slide and rock on another body with
+// nothing but the fluid acting on it (a box resting on a box walks off it
+// on the fluid's pressure noise). So after each fluid step, with every
+// mover at its new pose:
+//   - a mover overlapping a static or kinematic object is moved out along
+//     the deepest such contact's normal (movers overlapping each other are
+//     not moved: Bullet separates them at the tick);
+//   - sequential impulses over all contact points, accumulated per point,
+//     take out each point's approach velocity (inelastic) and its sliding
+//     velocity up to Coulomb's μ times the point's normal impulse, μ as
+//     Bullet combines the two objects' friction.
+// Restitution stays Bullet's, at the tick.
+void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h, Real reach) {
+  if (movers.empty()) return;
+  std::vector<btTransform> saved;
+  saved.reserve(movers.size());
+  for (const Mover& m : movers) {
+    saved.push_back(m.body->getWorldTransform());
+    m.body->setWorldTransform(btTransform(toBullet(*m.q), toBullet(*m.x)));
+  }
+  std::vector<SubContact> contacts;
+  for (std::size_t i = 0; i < movers.size(); ++i)
+    collectContacts(world, movers, i, btScalar(reach), contacts);
+  for (std::size_t i = 0; i < movers.size(); ++i) movers[i].body->setWorldTransform(saved[i]);
   if (contacts.empty()) return;
-  const StaticContact* deepest = &contacts[0];
-  for (const StaticContact& c : contacts)
-    if (c.distance < deepest->distance) deepest = &c;
-  const Vec3 push = -deepest->distance * deepest->normal;
-  x += linearFactor.cwiseProduct(push);
-  constexpr int kPasses =
-      4;  // sequential impulses over a face's four corners settle in a few passes
+  for (std::size_t i = 0; i < movers.size(); ++i) {
+    const SubContact* deepest = nullptr;
+    for (const SubContact& c : contacts)
+      if (c.a == i && c.b < 0 && (!deepest || c.distance < deepest->distance)) deepest = &c;
+    if (!deepest || !(deepest->distance < 0)) continue;
+    const Vec3 push = movers[i].linearFactor.cwiseProduct(-deepest->distance * deepest->normal);
+    *movers[i].x += push;
+    for (SubContact& c : contacts)
+      if (c.a == i) c.point += push;
+  }
+  // The velocity change of mover m per unit impulse along d at arm r.
+  auto response = [&](const Mover& m, const Vec3& r, const Vec3& d) {
+    const Vec3 rd = r.cross(d);
+    return m.invMass * d.dot(m.linearFactor.cwiseProduct(d)) +
+           rd.dot(m.angularFactor.cwiseProduct(m.invI * rd));
+  };
+  auto apply = [&](Mover& m, const Vec3& r, const Vec3& j) {
+    *m.v += m.linearFactor.cwiseProduct(j * m.invMass);
+    *m.w += m.angularFactor.cwiseProduct(m.invI * r.cross(j));
+  };
+  // Sequential impulses over a face's four corners settle in a few passes.
+  constexpr int kPasses = 4;
   for (int pass = 0; pass < kPasses; ++pass)
-    for (const StaticContact& c : contacts) {
-      const Vec3 arm = c.point + push - x;
-      const Vec3 vp = v + w.cross(arm);
-      const Real vn = vp.dot(c.normal);
-      if (vn >= 0) continue;
-      const Vec3 rn = arm.cross(c.normal);
-      const Real k = invMass * c.normal.dot(linearFactor.cwiseProduct(c.normal)) +
-                     rn.dot(angularFactor.cwiseProduct(invI * rn));
-      if (!(k > 0)) continue;
-      const Real j = -vn / k;
-      v += linearFactor.cwiseProduct(j * invMass * c.normal);
-      w += angularFactor.cwiseProduct(invI * (j * rn));
+    for (SubContact& c : contacts) {
+      Mover& a = movers[c.a];
+      Mover* b = c.b >= 0 ? &movers[std::size_t(c.b)] : nullptr;
+      const Vec3 ra = c.point - *a.x;
+      const Vec3 rb = b ? Vec3(c.point - *b->x) : Vec3(c.point - c.otherX);
+      auto relative = [&] {
+        const Vec3 va = *a.v + a.w->cross(ra);
+        const Vec3 vb = b ? Vec3(*b->v + b->w->cross(rb)) : Vec3(c.otherV + c.otherW.cross(rb));
+        return Vec3(va - vb);
+      };
+      const Vec3& n = c.normal;
+      const Real kn = response(a, ra, n) + (b ? response(*b, rb, n) : Real(0));
+      if (!(kn > 0)) continue;
+      // A gap may close within the step (speculative contact), no more.
+      const Real allowed = c.distance > 0 ? -c.distance / h : Real(0);
+      const Real jn = std::max(Real(0), c.jn + (allowed - relative().dot(n)) / kn);
+      const Vec3 dn = (jn - c.jn) * n;
+      c.jn = jn;
+      apply(a, ra, dn);
+      if (b) apply(*b, rb, -dn);
+      // Friction against the sliding velocity, within the cone μ jn.
+      const Vec3 vr = relative();
+      const Vec3 vt = vr - vr.dot(n) * n;
+      const Real slide = vt.norm();
+      if (!(slide > 0) || !(c.friction > 0) || std::getenv("NOFRIC")) continue;
+      const Vec3 t = vt / slide;
+      const Real kt = response(a, ra, t) + (b ? response(*b, rb, t) : Real(0));
+      if (!(kt > 0)) continue;
+      Vec3 jt = c.jt - (slide / kt) * t;
+      const Real limit = c.friction * c.jn;
+      if (jt.norm() > limit) jt *= limit / jt.norm();
+      const Vec3 dt = jt - c.jt;
+      c.jt = jt;
+      apply(a, ra, dt);
+      if (b) apply(*b, rb, -dt);
     }
 }
 
@@ -196,15 +358,21 @@ void FluidCoupling::applyFluidLoads(std::vector<LiveBody>& live, Real h) {
       l.w += h * l.angularFactor.cwiseProduct(invI * (load.torque + l.externalTorque));
       l.x += h * l.v;
       l.q = integrateRotation(l.q, l.w, h);
-      if (l.b->touched)
-        holdOffStaticContacts(*m_world, *l.b->body, l.invMass, l.linearFactor, l.angularFactor,
-                              invI, l.x, l.q, l.v, l.w);
     } else {
       // Static and kinematic bodies move as Bullet moves them.
       l.x += h * l.v;
       l.q = integrateRotation(l.q, l.w, h);
     }
   }
+  // The movers' contacts, at their new poses (holdOffContacts).
+  std::vector<Mover> movers;
+  for (LiveBody& l : live) {
+    if (!l.dynamic || !l.b->touched) continue;
+    const Mat3 R = l.q.toRotationMatrix();
+    movers.push_back({l.b->body, &l.x, &l.q, &l.v, &l.w, l.invMass, l.linearFactor, l.angularFactor,
+                      R * l.invInertiaLocal.asDiagonal() * R.transpose()});
+  }
+  holdOffContacts(*m_world, movers, h, kContactReachRadii * m_fluid->def().particleRadius);
 }
 
 void FluidCoupling::guardLeaks(const std::vector<LiveBody>& live, StepStats& stats) {

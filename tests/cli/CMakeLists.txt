@@ -54,11 +54,10 @@ target_link_libraries(test_extremes_scenes PRIVATE nlohmann_json::nlohmann_json)
 
 # Bodies stacked in a filled tank, and every shipped scene with bodies,
 # under the default solver (strong coupling); assets/ from the source tree.
-# Known defects (README, "Known defects"): under DFSPH the stacked boxes rock
-# on the pressure noise and the top one walks off by 2r in 5 s; a 0.001 ρ0
-# brick released under water in a coarse pool blows the fluid up.
+# Known defect (README, "Known defects"): a 0.001 ρ0 brick released under
+# water in a coarse pool blows the fluid up.
 flotsam_add_test_with_known_defects(test_strong_coupling_scenes physics flotsam::scene
-  "Stack.StaysStackedForFiveSecondsWhenATwoDenseBoxRestsOnAThreeDenseBoxOnTheFloor:LightBodyUnderWater.*"
+  "LightBodyUnderWater.*"
   test_strong_coupling_scenes.cpp)
 target_compile_definitions(test_strong_coupling_scenes PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 

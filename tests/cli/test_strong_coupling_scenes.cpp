@@ -22,16 +22,17 @@ namespace {
 
 namespace fs = std::filesystem;
 
-TEST(Stack, StaysStackedForFiveSecondsWhenATwoDenseBoxRestsOnAThreeDenseBoxOnTheFloor) {
+TEST(Stack, StaysStackedForTenSecondsWhenATwoDenseBoxRestsOnAThreeDenseBoxOnTheFloor) {
   // A 3 ρ0 box (0.16 × 0.06 × 0.16 m) on the floor of a tank filled 0.2 m
   // deep, a 2 ρ0 box (0.1 × 0.06 × 0.1 m) resting centred on it, both
   // released at rest. Truths: each weighs more than the water it displaces,
   // and nothing pushes sideways (the scene is symmetric about them), so for
-  // 5 s the top box stays over the bottom one (centres within r
-  // horizontally) and both stay where they rest (heights within r).
+  // 10 s the top box stays over the bottom one (centres within r/4
+  // horizontally, the target of issue "bodies at the right height") and
+  // both stay where they rest (heights within r/4).
   const std::string text = R"({
     "name": "stack",
-    "simulation": { "particle_radius": 0.0125, "duration": 5.0, "output_fps": 10 },
+    "simulation": { "particle_radius": 0.0125, "duration": 10.0, "output_fps": 10 },
     "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.3, 0.2, 0.3] } ] },
     "container": { "min": [0, 0, 0], "max": [0.3, 0.4, 0.3] },
     "bodies": [
@@ -64,15 +65,15 @@ TEST(Stack, StaysStackedForFiveSecondsWhenATwoDenseBoxRestsOnAThreeDenseBoxOnThe
   const RunResult run = runScene(scene, options);
   fs::remove_all(options.outDir);
   std::printf(
-      "[ measured ] stack over 5 s: top's drift off the bottom %.4f m (%.2f r), heights off rest: "
+      "[ measured ] stack over 10 s: top's drift off the bottom %.4f m (%.2f r), heights off rest: "
       "top "
       "%.4f m, bottom %.4f m, %zu frames, %.1f iterations per step\n",
       worstDrift, worstDrift / r, worstTop, worstBottom, frames, run.summary.avgSolverIterations);
   ASSERT_EQ(run.status, RunStatus::Ok) << run.message;
-  EXPECT_GT(frames, 40u);
-  EXPECT_LT(worstDrift, r);
-  EXPECT_LT(worstTop, r);
-  EXPECT_LT(worstBottom, r);
+  EXPECT_GT(frames, 90u);
+  EXPECT_LT(worstDrift, r / 4);
+  EXPECT_LT(worstTop, r / 4);
+  EXPECT_LT(worstBottom, r / 4);
 }
 
 TEST(LightBodyUnderWater, StaysInThePoolWhenAThousandthAsDenseAsWaterAndReleasedBelowTheSurface) {

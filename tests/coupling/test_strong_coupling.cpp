@@ -278,5 +278,56 @@ TEST(WallContact, StaysAfloatAtItsDraftWhenACurrentPressesItAgainstTheWall) {
   EXPECT_EQ(fluidInside(tank), 0u);
 }
 
+// Coulomb's law for a body on the floor of a filled tank: under a steady
+// sideways push below μ N it stays put, above μ N it slides. The fluid's
+// vertical load on a body resting on the floor is not known exactly (see
+// README, "Known defects"), so N is bracketed from below by full buoyancy,
+// (m - ρ0 V) g, and from above by no buoyancy and 1.2 ρ0 V g pushing down:
+// the push is half μ times the lower bound and twice μ times the upper one.
+// μ is Bullet's combined friction of the box and the floor (0.5 each by
+// Bullet's default, the box set to 1). Both solvers.
+TEST(Friction, HoldsABoxOnTheFloorUnderAPushBelowCoulombsLimitAndLetsItSlideAbove) {
+  for (const char* solver : {"dfsph", "wcsph"}) {
+    for (const bool above : {false, true}) {
+      TankDef def;
+      def.solver = solver;
+      def.bodyDensity = 3 * kRho0;
+      def.bodyCentre = Vec3(Real(0.15), Real(0.06), Real(0.15));
+      Tank tank(def);
+      ASSERT_TRUE(tank.fluid && tank.box);
+      btRigidBody& body = *tank.box->body;
+      body.setFriction(1);
+      const double mu = double(body.getFriction()) * 0.5;
+      const double volume = 8 * double(def.halfExtents.prod());
+      const double mass = 1 / double(body.getInvMass());
+      const double g = 9.81;
+      const double lowN = (mass - kRho0 * volume) * g, highN = (mass + 1.2 * kRho0 * volume) * g;
+      const double push = above ? 2 * mu * highN : 0.5 * mu * lowN;
+      tank.run(1.0);  // settle
+      ASSERT_FALSE(tank.coupling->diverged());
+      const double x0 = double(body.getCenterOfMassPosition().x());
+      const double seconds = above ? 0.15 : 2.0;
+      for (int i = 0; i < int(std::lround(seconds * 60)); ++i) {
+        body.activate(true);
+        body.applyCentralForce(btVector3(btScalar(push), 0, 0));
+        tank.bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60));
+      }
+      ASSERT_FALSE(tank.coupling->diverged());
+      const double moved = double(body.getCenterOfMassPosition().x()) - x0;
+      std::printf("[ measured ] %s, push %.1f N (%s mu N): moved %.4f m in %.1f s\n", solver, push,
+                  above ? "twice the most" : "half the least", moved, seconds);
+      if (above) {
+        // At least ½ a t² from rest, a = (push - μ N_high - drag) / (m + m_added):
+        // the drag of a 0.12 m cube at 1 m/s in water (½ ρ0 Cd A v², Cd
+        // 1.05) is under 3 N, its added mass under ρ0 V. The wall is 9 cm off.
+        const double a = (push - mu * highN - 3) / (mass + kRho0 * volume);
+        EXPECT_GT(moved, 0.5 * a * seconds * seconds) << solver;
+      } else {
+        EXPECT_LT(std::abs(moved), double(def.particleRadius) / 4) << solver;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace flotsam::coupling
