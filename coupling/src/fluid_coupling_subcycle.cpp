@@ -14,7 +14,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <optional>
 #include <string>
@@ -56,7 +55,7 @@ Vec3 angularVelocityBetween(const Quat& q0, const Quat& q1, Real dt) {
 struct Mover {
   btRigidBody* body;
   Vec3* x;
-  const Quat* q;
+  Quat* q;
   Vec3* v;
   Vec3* w;
   Real invMass;
@@ -130,16 +129,14 @@ void collectContacts(btCollisionWorld& world, const std::vector<Mover>& movers, 
   collect.movers = &movers;
   collect.self = self;
   collect.out = &out;
-  collect.m_closestDistanceThreshold = std::getenv("NOSPEC") ? 0 : reach;
+  collect.m_closestDistanceThreshold = reach;
   const std::size_t first = out.size();
   world.contactTest(movers[self].body, collect);
   // contactTest gives one closest point per object; a face resting on a
   // face needs its corners, or the one point's normal impulse and friction
-  // turn the body about it. Where the objects overlap, Bullet's contact
-  // algorithm (box-box: up to four points) gives the points instead.
+  // turn the body about it. Bullet's contact algorithm (box-box: up to
+  // four points) gives them instead, for every object within reach.
   btCollisionObject* me = movers[self].body;
-  const btCollisionObjectWrapper meWrap(nullptr, me->getCollisionShape(), me,
-                                        me->getWorldTransform(), -1, -1);
   struct Points : btManifoldResult {
     Points(const btCollisionObjectWrapper* a, const btCollisionObjectWrapper* b)
         : btManifoldResult(a, b) {}
@@ -157,8 +154,15 @@ void collectContacts(btCollisionWorld& world, const std::vector<Mover>& movers, 
   std::vector<SubContact> replaced;
   std::vector<bool> drop(found - first, false);
   for (std::size_t k = first; k < found; ++k) {
-    if (drop[k - first] || !(out[k].distance < 0)) continue;
+    if (drop[k - first]) continue;
     const btCollisionObject* other = out[k].other;
+    // Bullet's contact algorithms give points where the objects overlap: the
+    // mover is probed `reach` deeper along the contact's normal, and each
+    // point found there is `reach` farther off at the true pose.
+    const Real shift = Real(reach);
+    btTransform probe = me->getWorldTransform();
+    probe.setOrigin(probe.getOrigin() - toBullet(Vec3(shift * out[k].normal)));
+    const btCollisionObjectWrapper meWrap(nullptr, me->getCollisionShape(), me, probe, -1, -1);
     const btCollisionObjectWrapper otherWrap(nullptr, other->getCollisionShape(), other,
                                              other->getWorldTransform(), -1, -1);
     btCollisionAlgorithm* algorithm = world.getDispatcher()->findAlgorithm(
@@ -174,10 +178,12 @@ void collectContacts(btCollisionWorld& world, const std::vector<Mover>& movers, 
       if (out[m].other == other) drop[m - first] = true;
     for (std::size_t m = 0; m < points.onB.size(); ++m) {
       SubContact c = out[k];
-      if (!std::getenv("GJKN")) c.normal = points.normal[m];
-      // The point on the mover: B's point carried along the normal by the depth.
-      c.point = points.onB[m] + points.depth[m] * c.normal;
-      c.distance = points.depth[m];
+      const Vec3 back = shift * c.normal;
+      c.normal = points.normal[m];
+      // The point on the mover: B's point carried along the normal by the
+      // depth, and back from the probe.
+      c.point = points.onB[m] + points.depth[m] * c.normal + back;
+      c.distance = points.depth[m] + shift;
       replaced.push_back(c);
     }
   }
@@ -188,21 +194,55 @@ void collectContacts(btCollisionWorld& world, const std::vector<Mover>& movers, 
   out.insert(out.end(), replaced.begin(), replaced.end());
 }
 
+// Sequential impulses repeat their passes over the contacts until a pass
+// changes no accumulated impulse by more than kImpulseTolerance of the
+// largest, at most kMaxImpulsePasses times. A stack needs many: with four
+// passes a box resting on a box kept 5 mm/s of its step's fall and the
+// angular velocity of the unfinished impulses, and walked 1.3 r in 10 s;
+// with 16 or more it does not move.
+constexpr int kMaxImpulsePasses = 64;
+constexpr Real kImpulseTolerance = Real(1e-4);
+struct ImpulsePasses {
+  int done = 0;
+  Real change = 0, largest = 0;
+  bool more() {
+    const bool again =
+        done == 0 || (done < kMaxImpulsePasses && change > kImpulseTolerance * largest);
+    ++done;
+    change = 0;
+    largest = 0;
+    return again;
+  }
+  void changed(Real delta, Real total) {
+    change = std::max(change, std::abs(delta));
+    largest = std::max(largest, std::abs(total));
+  }
+};
+
 // Bullet resolves contacts once per tick, from the poses at its start; a
 // body sub-cycled through a 1/60 s tick would meanwhile sink up to v·Δt into
 // the floor (25 mm, two particle radii, for a brick landing at 1.5 m/s),
 // swallowing the water under it, and slide and rock on another body with
 // nothing but the fluid acting on it (a box resting on a box walks off it
-// on the fluid's pressure noise). So after each fluid step, with every
-// mover at its new pose:
-//   - a mover overlapping a static or kinematic object is moved out along
-//     the deepest such contact's normal (movers overlapping each other are
-//     not moved: Bullet separates them at the tick);
+// on the fluid's pressure noise). So within each fluid step, after the
+// movers' velocities have taken the step's loads and before their poses
+// advance, with every mover at its pose:
+//   - overlaps with static and kinematic objects are taken out at the
+//     contact points by pseudo-velocities (split impulses: accumulated per
+//     point, they move and turn the mover over the step without entering
+//     its velocity), so that a box landing on one edge is lifted at that
+//     edge and not as a whole, which would raise its other edge (movers
+//     overlapping each other are not moved: Bullet separates them at the
+//     tick);
 //   - sequential impulses over all contact points, accumulated per point,
-//     take out each point's approach velocity (inelastic) and its sliding
-//     velocity up to Coulomb's μ times the point's normal impulse, μ as
-//     Bullet combines the two objects' friction.
-// Restitution stays Bullet's, at the tick.
+//     take out each point's approach velocity (inelastic; a gap may close
+//     within the step, no more) and its sliding velocity up to Coulomb's μ
+//     times the point's normal impulse, μ as Bullet combines the two
+//     objects' friction.
+// The poses then advance with the corrected velocities, so that a push the
+// friction holds moves nothing (advanced first, a box pushed at half its
+// friction limit crept 14 mm in 2 s). Restitution stays Bullet's, at the
+// tick.
 void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h, Real reach) {
   if (movers.empty()) return;
   std::vector<btTransform> saved;
@@ -216,29 +256,44 @@ void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h
     collectContacts(world, movers, i, btScalar(reach), contacts);
   for (std::size_t i = 0; i < movers.size(); ++i) movers[i].body->setWorldTransform(saved[i]);
   if (contacts.empty()) return;
-  for (std::size_t i = 0; i < movers.size(); ++i) {
-    const SubContact* deepest = nullptr;
-    for (const SubContact& c : contacts)
-      if (c.a == i && c.b < 0 && (!deepest || c.distance < deepest->distance)) deepest = &c;
-    if (!deepest || !(deepest->distance < 0)) continue;
-    const Vec3 push = movers[i].linearFactor.cwiseProduct(-deepest->distance * deepest->normal);
-    *movers[i].x += push;
-    for (SubContact& c : contacts)
-      if (c.a == i) c.point += push;
-  }
   // The velocity change of mover m per unit impulse along d at arm r.
   auto response = [&](const Mover& m, const Vec3& r, const Vec3& d) {
     const Vec3 rd = r.cross(d);
     return m.invMass * d.dot(m.linearFactor.cwiseProduct(d)) +
            rd.dot(m.angularFactor.cwiseProduct(m.invI * rd));
   };
-  auto apply = [&](Mover& m, const Vec3& r, const Vec3& j) {
-    *m.v += m.linearFactor.cwiseProduct(j * m.invMass);
-    *m.w += m.angularFactor.cwiseProduct(m.invI * r.cross(j));
+  // Impulse j at arm r into a mover's velocity (v, w).
+  auto apply = [&](const Mover& m, const Vec3& r, const Vec3& j, Vec3& v, Vec3& w) {
+    v += m.linearFactor.cwiseProduct(j * m.invMass);
+    w += m.angularFactor.cwiseProduct(m.invI * r.cross(j));
   };
-  // Sequential impulses over a face's four corners settle in a few passes.
-  constexpr int kPasses = 4;
-  for (int pass = 0; pass < kPasses; ++pass)
+  // The overlaps, by split impulses.
+  std::vector<Vec3> pv(movers.size(), Vec3::Zero()), pw(movers.size(), Vec3::Zero());
+  std::vector<Real> pj(contacts.size(), 0);
+  ImpulsePasses overlapPasses;
+  while (overlapPasses.more()) {
+    for (std::size_t k = 0; k < contacts.size(); ++k) {
+      const SubContact& c = contacts[k];
+      if (c.b >= 0 || !(c.distance < 0)) continue;
+      const Mover& a = movers[c.a];
+      const Vec3 ra = c.point - *a.x;
+      const Real kn = response(a, ra, c.normal);
+      if (!(kn > 0)) continue;
+      const Real vn = (pv[c.a] + pw[c.a].cross(ra)).dot(c.normal);
+      const Real j = std::max(Real(0), pj[k] + (-c.distance / h - vn) / kn);
+      apply(a, ra, (j - pj[k]) * c.normal, pv[c.a], pw[c.a]);
+      overlapPasses.changed(j - pj[k], j);
+      pj[k] = j;
+    }
+  }
+  for (SubContact& c : contacts) c.point += h * (pv[c.a] + pw[c.a].cross(c.point - *movers[c.a].x));
+  for (std::size_t i = 0; i < movers.size(); ++i) {
+    *movers[i].x += h * pv[i];
+    *movers[i].q = integrateRotation(*movers[i].q, pw[i], h);
+  }
+  // Approach and sliding, by impulses.
+  ImpulsePasses passes;
+  while (passes.more()) {
     for (SubContact& c : contacts) {
       Mover& a = movers[c.a];
       Mover* b = c.b >= 0 ? &movers[std::size_t(c.b)] : nullptr;
@@ -249,32 +304,35 @@ void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h
         const Vec3 vb = b ? Vec3(*b->v + b->w->cross(rb)) : Vec3(c.otherV + c.otherW.cross(rb));
         return Vec3(va - vb);
       };
+      auto impulse = [&](const Vec3& j) {
+        apply(a, ra, j, *a.v, *a.w);
+        if (b) apply(*b, rb, -j, *b->v, *b->w);
+      };
       const Vec3& n = c.normal;
       const Real kn = response(a, ra, n) + (b ? response(*b, rb, n) : Real(0));
       if (!(kn > 0)) continue;
       // A gap may close within the step (speculative contact), no more.
       const Real allowed = c.distance > 0 ? -c.distance / h : Real(0);
       const Real jn = std::max(Real(0), c.jn + (allowed - relative().dot(n)) / kn);
-      const Vec3 dn = (jn - c.jn) * n;
+      impulse((jn - c.jn) * n);
+      passes.changed(jn - c.jn, jn);
       c.jn = jn;
-      apply(a, ra, dn);
-      if (b) apply(*b, rb, -dn);
       // Friction against the sliding velocity, within the cone μ jn.
       const Vec3 vr = relative();
       const Vec3 vt = vr - vr.dot(n) * n;
       const Real slide = vt.norm();
-      if (!(slide > 0) || !(c.friction > 0) || std::getenv("NOFRIC")) continue;
+      if (!(slide > 0) || !(c.friction > 0)) continue;
       const Vec3 t = vt / slide;
       const Real kt = response(a, ra, t) + (b ? response(*b, rb, t) : Real(0));
       if (!(kt > 0)) continue;
       Vec3 jt = c.jt - (slide / kt) * t;
       const Real limit = c.friction * c.jn;
       if (jt.norm() > limit) jt *= limit / jt.norm();
-      const Vec3 dt = jt - c.jt;
+      impulse(jt - c.jt);
+      passes.changed((jt - c.jt).norm(), jt.norm());
       c.jt = jt;
-      apply(a, ra, dt);
-      if (b) apply(*b, rb, -dt);
     }
+  }
 }
 
 }  // namespace
@@ -351,20 +409,19 @@ void FluidCoupling::applyFluidLoads(std::vector<LiveBody>& live, Real h) {
     l.b->tickAngularImpulse += (load.torque * h).cast<double>();
     if (load.contacts > 0) l.b->touched = true;
     if (l.dynamic) {
-      // Symplectic Euler for the body, at the fluid's step.
+      // Symplectic Euler for the body, at the fluid's step: the velocity
+      // here, the pose below, after the contacts.
       const Mat3 R = l.q.toRotationMatrix();
       const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
       l.v += h * l.linearFactor.cwiseProduct(load.force * l.invMass + l.externalAccel);
       l.w += h * l.angularFactor.cwiseProduct(invI * (load.torque + l.externalTorque));
-      l.x += h * l.v;
-      l.q = integrateRotation(l.q, l.w, h);
     } else {
       // Static and kinematic bodies move as Bullet moves them.
       l.x += h * l.v;
       l.q = integrateRotation(l.q, l.w, h);
     }
   }
-  // The movers' contacts, at their new poses (holdOffContacts).
+  // The movers' contacts, at their poses before the step (holdOffContacts).
   std::vector<Mover> movers;
   for (LiveBody& l : live) {
     if (!l.dynamic || !l.b->touched) continue;
@@ -373,6 +430,11 @@ void FluidCoupling::applyFluidLoads(std::vector<LiveBody>& live, Real h) {
                       R * l.invInertiaLocal.asDiagonal() * R.transpose()});
   }
   holdOffContacts(*m_world, movers, h, kContactReachRadii * m_fluid->def().particleRadius);
+  for (LiveBody& l : live) {
+    if (!l.dynamic) continue;
+    l.x += h * l.v;
+    l.q = integrateRotation(l.q, l.w, h);
+  }
 }
 
 void FluidCoupling::guardLeaks(const std::vector<LiveBody>& live, StepStats& stats) {

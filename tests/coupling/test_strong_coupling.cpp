@@ -286,6 +286,11 @@ TEST(WallContact, StaysAfloatAtItsDraftWhenACurrentPressesItAgainstTheWall) {
 // the push is half μ times the lower bound and twice μ times the upper one.
 // μ is Bullet's combined friction of the box and the floor (0.5 each by
 // Bullet's default, the box set to 1). Both solvers.
+// Sliding, the box follows Newton's law with kinetic friction μ N, N the
+// weight less the fluid's measured vertical load, and the fluid's measured
+// horizontal load (its drag and added mass at ν = 0.01 m²/s, where a 0.12 m
+// box at 0.5 m/s is at a Reynolds number of 6, many times water's drag):
+// integrated tick by tick from rest, within 10% (the loads are tick means).
 TEST(Friction, HoldsABoxOnTheFloorUnderAPushBelowCoulombsLimitAndLetsItSlideAbove) {
   for (const char* solver : {"dfsph", "wcsph"}) {
     for (const bool above : {false, true}) {
@@ -307,21 +312,28 @@ TEST(Friction, HoldsABoxOnTheFloorUnderAPushBelowCoulombsLimitAndLetsItSlideAbov
       ASSERT_FALSE(tank.coupling->diverged());
       const double x0 = double(body.getCenterOfMassPosition().x());
       const double seconds = above ? 0.15 : 2.0;
+      double coulombV = 0, coulombX = 0;  // Newton's law from rest, with the measured loads
       for (int i = 0; i < int(std::lround(seconds * 60)); ++i) {
         body.activate(true);
         body.applyCentralForce(btVector3(btScalar(push), 0, 0));
         tank.bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60));
+        const AverageLoad load = tank.coupling->tickLoad(tank.handle).value();
+        const double normal = mass * g - double(load.force.y());
+        const double a = (push + double(load.force.x()) - mu * normal) / mass;
+        const double v = std::max(0.0, coulombV + a / 60);
+        coulombX += (coulombV + v) / 120;
+        coulombV = v;
       }
       ASSERT_FALSE(tank.coupling->diverged());
       const double moved = double(body.getCenterOfMassPosition().x()) - x0;
-      std::printf("[ measured ] %s, push %.1f N (%s mu N): moved %.4f m in %.1f s\n", solver, push,
-                  above ? "twice the most" : "half the least", moved, seconds);
+      std::printf(
+          "[ measured ] %s, push %.1f N (%s mu N): moved %.4f m in %.2f s (Coulomb with the "
+          "measured fluid loads: %.4f m)\n",
+          solver, push, above ? "twice the most" : "half the least", moved, seconds, coulombX);
       if (above) {
-        // At least ½ a t² from rest, a = (push - μ N_high - drag) / (m + m_added):
-        // the drag of a 0.12 m cube at 1 m/s in water (½ ρ0 Cd A v², Cd
-        // 1.05) is under 3 N, its added mass under ρ0 V. The wall is 9 cm off.
-        const double a = (push - mu * highN - 3) / (mass + kRho0 * volume);
-        EXPECT_GT(moved, 0.5 * a * seconds * seconds) << solver;
+        // The wall is 9 cm off.
+        EXPECT_GT(coulombX, double(def.particleRadius)) << solver << ": the push must slide it";
+        EXPECT_NEAR(moved, coulombX, 0.1 * coulombX) << solver;
       } else {
         EXPECT_LT(std::abs(moved), double(def.particleRadius) / 4) << solver;
       }
