@@ -17,6 +17,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace flotsam::coupling {
@@ -85,10 +86,13 @@ Real combinedFriction(const btCollisionObject& a, const btCollisionObject& b) {
 // The contacts of mover `self` at the poses Bullet holds now: against
 // static and kinematic objects, and against the movers of a higher index
 // (each pair once). Other dynamic bodies stay Bullet's, at the tick.
-void collectContacts(btCollisionWorld& world, const std::vector<Mover>& movers, std::size_t self,
-                     btScalar reach, std::vector<SubContact>& out) {
+using MoverIndex = std::unordered_map<const btCollisionObject*, std::size_t>;
+void collectContacts(btCollisionWorld& world, const std::vector<Mover>& movers,
+                     const MoverIndex& index, std::size_t self, btScalar reach,
+                     std::vector<SubContact>& out) {
   struct Collect : btCollisionWorld::ContactResultCallback {
     const std::vector<Mover>* movers = nullptr;
+    const MoverIndex* moverIndex = nullptr;
     std::size_t self = 0;
     std::vector<SubContact>* out = nullptr;
     btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper* a, int, int,
@@ -99,10 +103,9 @@ void collectContacts(btCollisionWorld& world, const std::vector<Mover>& movers, 
       if (cp.getDistance() >= m_closestDistanceThreshold) return 0;
       std::ptrdiff_t index = -1;
       if (!other->isStaticOrKinematicObject()) {
-        const auto it = std::find_if(movers->begin(), movers->end(),
-                                     [&](const Mover& m) { return m.body == other; });
-        if (it == movers->end() || std::size_t(it - movers->begin()) <= self) return 0;
-        index = it - movers->begin();
+        const auto it = moverIndex->find(other);
+        if (it == moverIndex->end() || it->second <= self) return 0;
+        index = std::ptrdiff_t(it->second);
       }
       // m_normalWorldOnB points from B towards A.
       const btVector3 n = selfIsA ? cp.m_normalWorldOnB : -cp.m_normalWorldOnB;
@@ -127,6 +130,7 @@ void collectContacts(btCollisionWorld& world, const std::vector<Mover>& movers, 
     }
   } collect;
   collect.movers = &movers;
+  collect.moverIndex = &index;
   collect.self = self;
   collect.out = &out;
   collect.m_closestDistanceThreshold = reach;
@@ -194,29 +198,50 @@ void collectContacts(btCollisionWorld& world, const std::vector<Mover>& movers, 
   out.insert(out.end(), replaced.begin(), replaced.end());
 }
 
-// Sequential impulses repeat their passes over the contacts until a pass
-// changes no accumulated impulse by more than kImpulseTolerance of the
-// largest, at most kMaxImpulsePasses times. A stack needs many: with four
-// passes a box resting on a box kept 5 mm/s of its step's fall and the
-// angular velocity of the unfinished impulses, and walked 1.3 r in 10 s;
-// with 16 or more it does not move.
-constexpr int kMaxImpulsePasses = 64;
-constexpr Real kImpulseTolerance = Real(1e-4);
-struct ImpulsePasses {
-  int done = 0;
-  Real change = 0, largest = 0;
+// Sequential impulses repeat their passes over the contacts while a pass
+// changes the velocity of a contact point by more than would move it
+// kSettledMove particle radii within the step, at most kMaxImpulsePasses
+// times; after the first pass, a contact is visited only while one of its
+// movers took such a change in the pass before, so that the bodies at rest
+// cost little while a pile settles. A stack needs many: with four passes a
+// box resting on a box kept 5 mm/s of its step's fall and the angular
+// velocity of the unfinished impulses, and walked 1.3 r in 10 s; with 16
+// it walks 0.06 r. A brick resting on the Valley's terrain mesh settles
+// slowly on its many points: the cap keeps the Valley's 650 bricks at
+// 16 passes of their 1,400 contacts a step.
+constexpr int kMaxImpulsePasses = 16;
+constexpr Real kSettledMove = Real(1e-4);
+class ImpulsePasses {
+ public:
+  // `settled`: the velocity change, m/s, below which a contact has settled.
+  ImpulsePasses(std::size_t movers, Real settled)
+      : m_before(movers, 1), m_now(movers, 0), m_settled(settled) {}
+  // Whether another pass is due; starts it.
   bool more() {
-    const bool again =
-        done == 0 || (done < kMaxImpulsePasses && change > kImpulseTolerance * largest);
-    ++done;
-    change = 0;
-    largest = 0;
-    return again;
+    if (m_done > 0) {
+      m_before.swap(m_now);
+      std::fill(m_now.begin(), m_now.end(), 0);
+    }
+    ++m_done;
+    return m_done == 1 || (m_done <= kMaxImpulsePasses &&
+                           std::find(m_before.begin(), m_before.end(), 1) != m_before.end());
   }
-  void changed(Real delta, Real total) {
-    change = std::max(change, std::abs(delta));
-    largest = std::max(largest, std::abs(total));
+  // Whether the contact of movers a and b (b < 0: a static or kinematic
+  // object) waits this pass: neither changed in the pass before.
+  [[nodiscard]] bool settled(std::size_t a, std::ptrdiff_t b) const {
+    return !m_before[a] && !(b >= 0 && m_before[std::size_t(b)]);
   }
+  // A contact's impulse changed the velocity at its point by dv, m/s.
+  void changed(Real dv, std::size_t a, std::ptrdiff_t b) {
+    if (!(std::abs(dv) > m_settled)) return;
+    m_now[a] = 1;
+    if (b >= 0) m_now[std::size_t(b)] = 1;
+  }
+
+ private:
+  std::vector<char> m_before, m_now;  // per mover: changed in the pass before, in this one
+  Real m_settled;
+  int m_done = 0;
 };
 
 // Bullet resolves contacts once per tick, from the poses at its start; a
@@ -243,17 +268,20 @@ struct ImpulsePasses {
 // friction holds moves nothing (advanced first, a box pushed at half its
 // friction limit crept 14 mm in 2 s). Restitution stays Bullet's, at the
 // tick.
-void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h, Real reach) {
-  if (movers.empty()) return;
+void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h, Real radius,
+                     Real reach) {
+  if (movers.empty() || !(h > 0)) return;
   std::vector<btTransform> saved;
   saved.reserve(movers.size());
   for (const Mover& m : movers) {
     saved.push_back(m.body->getWorldTransform());
     m.body->setWorldTransform(btTransform(toBullet(*m.q), toBullet(*m.x)));
   }
+  MoverIndex index;
+  for (std::size_t i = 0; i < movers.size(); ++i) index.emplace(movers[i].body, i);
   std::vector<SubContact> contacts;
   for (std::size_t i = 0; i < movers.size(); ++i)
-    collectContacts(world, movers, i, btScalar(reach), contacts);
+    collectContacts(world, movers, index, i, btScalar(reach), contacts);
   for (std::size_t i = 0; i < movers.size(); ++i) movers[i].body->setWorldTransform(saved[i]);
   if (contacts.empty()) return;
   // The velocity change of mover m per unit impulse along d at arm r.
@@ -270,11 +298,12 @@ void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h
   // The overlaps, by split impulses.
   std::vector<Vec3> pv(movers.size(), Vec3::Zero()), pw(movers.size(), Vec3::Zero());
   std::vector<Real> pj(contacts.size(), 0);
-  ImpulsePasses overlapPasses;
+  const Real settledSpeed = kSettledMove * radius / h;
+  ImpulsePasses overlapPasses(movers.size(), settledSpeed);
   while (overlapPasses.more()) {
     for (std::size_t k = 0; k < contacts.size(); ++k) {
       const SubContact& c = contacts[k];
-      if (c.b >= 0 || !(c.distance < 0)) continue;
+      if (c.b >= 0 || !(c.distance < 0) || overlapPasses.settled(c.a, -1)) continue;
       const Mover& a = movers[c.a];
       const Vec3 ra = c.point - *a.x;
       const Real kn = response(a, ra, c.normal);
@@ -282,7 +311,7 @@ void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h
       const Real vn = (pv[c.a] + pw[c.a].cross(ra)).dot(c.normal);
       const Real j = std::max(Real(0), pj[k] + (-c.distance / h - vn) / kn);
       apply(a, ra, (j - pj[k]) * c.normal, pv[c.a], pw[c.a]);
-      overlapPasses.changed(j - pj[k], j);
+      overlapPasses.changed((j - pj[k]) * kn, c.a, -1);
       pj[k] = j;
     }
   }
@@ -292,9 +321,10 @@ void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h
     *movers[i].q = integrateRotation(*movers[i].q, pw[i], h);
   }
   // Approach and sliding, by impulses.
-  ImpulsePasses passes;
+  ImpulsePasses passes(movers.size(), settledSpeed);
   while (passes.more()) {
     for (SubContact& c : contacts) {
+      if (passes.settled(c.a, c.b)) continue;
       Mover& a = movers[c.a];
       Mover* b = c.b >= 0 ? &movers[std::size_t(c.b)] : nullptr;
       const Vec3 ra = c.point - *a.x;
@@ -315,7 +345,7 @@ void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h
       const Real allowed = c.distance > 0 ? -c.distance / h : Real(0);
       const Real jn = std::max(Real(0), c.jn + (allowed - relative().dot(n)) / kn);
       impulse((jn - c.jn) * n);
-      passes.changed(jn - c.jn, jn);
+      passes.changed((jn - c.jn) * kn, c.a, c.b);
       c.jn = jn;
       // Friction against the sliding velocity, within the cone μ jn.
       const Vec3 vr = relative();
@@ -329,7 +359,7 @@ void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h
       const Real limit = c.friction * c.jn;
       if (jt.norm() > limit) jt *= limit / jt.norm();
       impulse(jt - c.jt);
-      passes.changed((jt - c.jt).norm(), jt.norm());
+      passes.changed((jt - c.jt).norm() * kt, c.a, c.b);
       c.jt = jt;
     }
   }
@@ -429,7 +459,8 @@ void FluidCoupling::applyFluidLoads(std::vector<LiveBody>& live, Real h) {
     movers.push_back({l.b->body, &l.x, &l.q, &l.v, &l.w, l.invMass, l.linearFactor, l.angularFactor,
                       R * l.invInertiaLocal.asDiagonal() * R.transpose()});
   }
-  holdOffContacts(*m_world, movers, h, kContactReachRadii * m_fluid->def().particleRadius);
+  const Real radius = m_fluid->def().particleRadius;
+  holdOffContacts(*m_world, movers, h, radius, kContactReachRadii * radius);
   for (LiveBody& l : live) {
     if (!l.dynamic) continue;
     l.x += h * l.v;
