@@ -140,19 +140,38 @@ void FluidCoupling::watchTanks() {
   // and only then is the world searched. A game with thousands of objects
   // pays a few loads a tick for it.
   if (m_tanksWithoutWalls == m_tanks.size()) return;
+  static constexpr const char* kFaceNames[6] = {"-x", "+x", "-y", "+y", "-z", "+z"};
   for (WatchedTank& tank : m_tanks) {
     if (tank.reported || !m_fluid->load(tank.walls)) continue;  // reported, or taken down
-    if (StaticWalls::isWallAt(*m_world, tank.wallAt, tank.box)) continue;
-    tank.wallAt = StaticWalls::indexOfWall(*m_world, tank.box);
-    if (tank.wallAt >= 0) continue;
+    std::uint32_t gone = 0;
+    for (int face = 0; face < 6; ++face) {
+      if (!(tank.faces & (1u << face))) continue;
+      int& at = tank.wallAt[std::size_t(face)];
+      if (StaticWalls::isWallAt(*m_world, at, tank.box, face)) continue;
+      at = StaticWalls::indexOfWall(*m_world, tank.box, face);
+      if (at < 0) gone |= 1u << face;
+    }
+    if (!gone) continue;
     tank.reported = true;
     ++m_tanksWithoutWalls;
+    if (gone == tank.faces) {
+      message(MessageKind::TankWallsLeftWorld,
+              "the Bullet walls of the tank " + boxText(tank.box) +
+                  " left the world (removed, or destroyed with the Tank makeTank returned, which "
+                  "owns them) while the fluid keeps its walls: bodies are no longer held by them "
+                  "and fall through. Keep the Tank as long as the coupling, or remove its "
+                  "boundary set too");
+      continue;
+    }
+    std::string names;
+    for (int face = 0; face < 6; ++face)
+      if (gone & (1u << face)) names += std::string(names.empty() ? "" : ", ") + kFaceNames[face];
     message(MessageKind::TankWallsLeftWorld,
-            "the Bullet walls of the tank " + boxText(tank.box) +
-                " left the world (removed, or destroyed with the Tank makeTank returned, which "
-                "owns them) "
-                "while the fluid keeps its walls: bodies are no longer held by them and fall "
-                "through. Keep the Tank as long as the coupling, or remove its boundary set too");
+            "the Bullet wall on the " + names + " face of the tank " + boxText(tank.box) +
+                " left the world (removed by the game) while the fluid keeps its wall there: "
+                "bodies are no longer held on that face and pass through it. Leave the Tank's "
+                "walls in the world as long as the coupling, or remove its boundary set too "
+                "(said once per tank)");
   }
 }
 

@@ -17,8 +17,8 @@ bool sameBox(const Aabb& a, const Aabb& b) { return a.lo == b.lo && a.hi == b.hi
 // it does not make the walls delete it again.
 class StaticWalls::Wall final : public btRigidBody {
  public:
-  Wall(const btRigidBodyConstructionInfo& info, Wall** slot, const Aabb& box)
-      : btRigidBody(info), box(box), m_slot(slot) {}
+  Wall(const btRigidBodyConstructionInfo& info, Wall** slot, const Aabb& box, int face)
+      : btRigidBody(info), box(box), face(face), m_slot(slot) {}
   ~Wall() override {
     if (m_slot) *m_slot = nullptr;
   }
@@ -26,6 +26,7 @@ class StaticWalls::Wall final : public btRigidBody {
   Wall& operator=(const Wall&) = delete;
   void release() { m_slot = nullptr; }
   const Aabb box;  // the walls' box
+  const int face;  // the bit number of its flotsam::BoxFace
 
  private:
   Wall** m_slot;
@@ -37,7 +38,11 @@ StaticWalls::StaticWalls(btDiscreteDynamicsWorld& world, const Aabb& box, std::u
   const std::vector<Aabb> parts = slabs(box, faces, thickness);
   // Slots first, never moved after: each wall keeps a pointer to its own.
   m_bodies.reserve(parts.size());
-  for (const Aabb& slab : parts) {
+  std::vector<int> partFaces;  // slabs() gives one slab per face, in face order
+  for (int face = 0; face < 6; ++face)
+    if (faces & (1u << face)) partFaces.push_back(face);
+  for (std::size_t part = 0; part < parts.size(); ++part) {
+    const Aabb& slab = parts[part];
     const Vec3 slabHalf = (slab.hi - slab.lo) / 2;
     const Vec3 slabCentre = (slab.hi + slab.lo) / 2;
     auto shape = std::make_unique<btBoxShape>(toBullet(slabHalf));
@@ -47,7 +52,7 @@ StaticWalls::StaticWalls(btDiscreteDynamicsWorld& world, const Aabb& box, std::u
     btRigidBody::btRigidBodyConstructionInfo info(0, nullptr, shape.get());
     info.m_startWorldTransform = pose;
     m_bodies.push_back(nullptr);
-    m_bodies.back() = new Wall(info, &m_bodies.back(), box);
+    m_bodies.back() = new Wall(info, &m_bodies.back(), box, partFaces[part]);
     world.addRigidBody(m_bodies.back());
     m_shapes.push_back(std::move(shape));
   }
@@ -96,16 +101,16 @@ std::vector<Aabb> StaticWalls::boxesIn(const btCollisionWorld& world) {
   return boxes;
 }
 
-bool StaticWalls::isWallAt(const btCollisionWorld& world, int index, const Aabb& box) {
+bool StaticWalls::isWallAt(const btCollisionWorld& world, int index, const Aabb& box, int face) {
   const btCollisionObjectArray& objects = world.getCollisionObjectArray();
   if (index < 0 || index >= objects.size()) return false;
   const auto* wall = dynamic_cast<const Wall*>(objects[index]);
-  return wall && sameBox(wall->box, box);
+  return wall && sameBox(wall->box, box) && (face < 0 || wall->face == face);
 }
 
-int StaticWalls::indexOfWall(const btCollisionWorld& world, const Aabb& box) {
+int StaticWalls::indexOfWall(const btCollisionWorld& world, const Aabb& box, int face) {
   for (int i = 0; i < world.getNumCollisionObjects(); ++i)
-    if (isWallAt(world, i, box)) return i;
+    if (isWallAt(world, i, box, face)) return i;
   return -1;
 }
 

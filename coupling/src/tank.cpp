@@ -159,7 +159,7 @@ Result<Tank> makeTank(FluidCoupling& coupling, const TankDef& def) {
   TankDef withBodies = def;
   for (const btRigidBody* body : coupling.bodies()) withBodies.excludeBodies.push_back(body);
   Result<Tank> tank = makeTank(coupling.world(), fluid, withBodies);
-  if (tank) tanksOf(coupling).push_back({def.box, tank->boundary});
+  if (tank) tanksOf(coupling).push_back({def.box, tank->boundary, tank->faces});
   return tank;
 }
 

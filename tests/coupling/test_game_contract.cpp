@@ -15,6 +15,7 @@
 #include "coupling_test_util.h"
 
 #include <flotsam/coupling/fluid_coupling.h>
+#include <flotsam/coupling/static_walls.h>
 #include <flotsam/coupling/tank.h>
 #include <flotsam/fluid_query.h>
 #include <flotsam/fluid_world.h>
@@ -686,6 +687,45 @@ TEST(GameContract, SaysOnceWhenATanksBulletWallsLeaveTheWorldWhileTheFluidKeepsT
   tick(bw.world, 2);
   EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 3);
   EXPECT_EQ(coupling.messageCount(MessageKind::TankWallsLeftWorld), 3u);
+}
+
+// A game that removes one wall of a tank from the Bullet world (its floor)
+// while keeping the Tank lets bodies pass through that face while the water
+// stays: the coupling says so once, naming the face. Truth: the world's
+// objects (one wall gone, four in place).
+TEST(GameContract, SaysOnceWhichFaceOfATankLostItsBulletWall) {
+  BulletWorld bw;
+  auto fluid = coarseFluid();
+  ASSERT_TRUE(fluid);
+  Messages log;
+  CouplingDef def;
+  def.onMessage = log.hook();
+  FluidCoupling coupling(bw.world, *fluid, def);
+  coupling::TankDef one;
+  one.box = Aabb{Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2))};
+  one.fillDepth = Real(0.1);
+  auto tank = makeTank(coupling, one);
+  ASSERT_TRUE(test::succeeded(tank));
+  ASSERT_EQ(tank->walls->size(), 5u) << "an open top";
+  tick(bw.world, 2);
+  EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 0) << "a tank kept whole is not reported";
+  // The floor: the wall on the -y face (BoxFace bit 2).
+  const int at = StaticWalls::indexOfWall(bw.world, one.box, 2);
+  ASSERT_GE(at, 0);
+  btCollisionObject* floor = bw.world.getCollisionObjectArray()[at];
+  const int objects = bw.world.getNumCollisionObjects();
+  bw.world.removeCollisionObject(floor);
+  ASSERT_EQ(bw.world.getNumCollisionObjects(), objects - 1);
+  EXPECT_EQ(StaticWalls::indexOfWall(bw.world, one.box, 2), -1);
+  EXPECT_GE(StaticWalls::indexOfWall(bw.world, one.box), 0) << "the other four stay";
+  tick(bw.world);
+  ASSERT_EQ(log.count(MessageKind::TankWallsLeftWorld), 1) << "at the tick the floor went";
+  const std::string& text = log.got.back().second;
+  EXPECT_NE(text.find("-y face"), std::string::npos) << text;
+  EXPECT_NE(text.find("[[0, 0, 0], [0.2, 0.3, 0.2]]"), std::string::npos) << text;
+  tick(bw.world, 3);
+  EXPECT_EQ(log.count(MessageKind::TankWallsLeftWorld), 1) << "once per tank";
+  bw.world.addRigidBody(btRigidBody::upcast(floor));  // the Tank removes its walls at the end
 }
 
 // Without a coupling, the world's walls say where the tanks are.

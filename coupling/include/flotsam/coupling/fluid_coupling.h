@@ -116,7 +116,8 @@
 ///   Tank (tank.h) owns its Bullet walls: one that goes while the fluid
 ///   keeps its walls leaves the water in place and lets bodies sink through
 ///   the floor, which the next tick reports once per tank
-///   (TankWallsLeftWorld).
+///   (TankWallsLeftWorld); so does a single wall the game removes from the
+///   world (the message names its face).
 /// - Threads: the fluid's pool defaults to one thread less than the machine
 ///   (embeddedThreadCount()), leaving a core for the game's own threads.
 
@@ -128,6 +129,7 @@
 
 #include <LinearMath/btScalar.h>
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -153,8 +155,11 @@ using BodyHandle = Handle<struct BodyTag>;
 /// (FluidCoupling::watchTanks; not for games).
 struct WatchedTank {
   Aabb box;
-  BoundaryId walls;       ///< its fluid walls
-  int wallAt = -1;        ///< where one of its Bullet walls stood at the last look
+  BoundaryId walls;         ///< its fluid walls
+  std::uint32_t faces = 0;  ///< flotsam::BoxFace bits of its Bullet walls
+  /// Where the Bullet wall of each face (by bit number) stood at the last
+  /// look; -1 before the first.
+  std::array<int, 6> wallAt{-1, -1, -1, -1, -1, -1};
   bool reported = false;  ///< TankWallsLeftWorld said
 };
 

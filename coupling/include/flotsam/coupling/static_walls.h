@@ -49,13 +49,18 @@ class StaticWalls {
   [[nodiscard]] static std::vector<Aabb> boxesIn(const btCollisionWorld& world);
 
   /// Where in `world`'s object array a wall of the StaticWalls of `box`
-  /// stands: the first such index, or -1 when none is in the world.
-  [[nodiscard]] static int indexOfWall(const btCollisionWorld& world, const Aabb& box);
+  /// stands: the first such index, or -1 when none is in the world. With
+  /// `face` (0 to 5, the bit number of its flotsam::BoxFace), the wall on
+  /// that face only; -1: any.
+  [[nodiscard]] static int indexOfWall(const btCollisionWorld& world, const Aabb& box,
+                                       int face = -1);
 
   /// Whether the object at `index` of `world`'s array (any int: out of
-  /// range is false) is a wall of the StaticWalls of `box`. Reads only
-  /// objects in the world, so a wall deleted since is never touched.
-  [[nodiscard]] static bool isWallAt(const btCollisionWorld& world, int index, const Aabb& box);
+  /// range is false) is a wall of the StaticWalls of `box` (on `face`, as
+  /// above; -1: any). Reads only objects in the world, so a wall deleted
+  /// since is never touched.
+  [[nodiscard]] static bool isWallAt(const btCollisionWorld& world, int index, const Aabb& box,
+                                     int face = -1);
 
  private:
   class Wall;
