@@ -139,6 +139,7 @@ int checkScene(const CommandLine& cl) {
   const Scene& scene = *read;
   const SceneWorldResult built = buildSceneWorld(scene);
   if (!built.ok()) return setupFailed(scene, built.error());
+  printErrors(built->warnings);
   if (cl.quiet) return kExitOk;
   const SimulationSettings& sim = scene.simulation;
   const FluidWorld& world = *built->world;

@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -168,6 +169,7 @@ bool SceneRun::buildWorld() {
   SceneWorldResult built =
       buildSceneWorld(m_scene, m_threads, [this](const StepStats& s) { onFluidStep(s); });
   if (!built.ok()) return refuse(RunStatus::BadInput, built.error());
+  for (const std::string& line : built->warnings) std::fprintf(stderr, "%s\n", line.c_str());
   if (m_options.resume && m_options.html)
     return refuse(RunStatus::BadInput,
                   "--html cannot be combined with --resume: view.html is recorded from the "

@@ -182,6 +182,31 @@ Aabb SceneBodies::worldBox(std::size_t i) const {
   return {fromBullet(lo), fromBullet(hi)};
 }
 
+std::vector<SceneBodies::Overlap> SceneBodies::overlaps(double deeperThan) const {
+  struct Deepest : btCollisionWorld::ContactResultCallback {
+    double depth = 0;
+    btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper*, int, int,
+                             const btCollisionObjectWrapper*, int, int) override {
+      depth = std::max(depth, -double(cp.getDistance()));
+      return 0;
+    }
+  };
+  std::vector<Aabb> boxes;
+  boxes.reserve(m_bodies.size());
+  for (std::size_t i = 0; i < m_bodies.size(); ++i) boxes.push_back(worldBox(i));
+  std::vector<Overlap> found;
+  for (std::size_t i = 0; i < m_bodies.size(); ++i)
+    for (std::size_t j = i + 1; j < m_bodies.size(); ++j) {
+      const Aabb& a = boxes[i];
+      const Aabb& b = boxes[j];
+      if ((a.hi.array() <= b.lo.array()).any() || (b.hi.array() <= a.lo.array()).any()) continue;
+      Deepest deepest;
+      m_world->contactPairTest(m_bodies[i].get(), m_bodies[j].get(), deepest);
+      if (deepest.depth > deeperThan) found.push_back({i, j, deepest.depth});
+    }
+  return found;
+}
+
 namespace {
 // Cells of the box grid a body may fill; a larger body is asked for every point.
 constexpr double kMaxCellsPerBody = 4096;

@@ -51,6 +51,16 @@ class SceneBodies {
   /// Body i's axis-aligned box in the world as Bullet has it, m.
   [[nodiscard]] Aabb worldBox(std::size_t i) const;
 
+  /// Two bodies that overlap as they stand, by more than a depth.
+  struct Overlap {
+    std::size_t first, second;  ///< scene order, first < second
+    double depth;               ///< m, Bullet's deepest penetration
+  };
+  /// The pairs of bodies whose shapes overlap by more than `deeperThan` (m)
+  /// where they stand, found by Bullet's narrow phase on the pairs whose
+  /// boxes meet; in scene order.
+  [[nodiscard]] std::vector<Overlap> overlaps(double deeperThan) const;
+
   /// Couples the bodies with `fluid` (call once, after the fluid is filled).
   /// An error naming the body when a shape cannot be sampled.
   [[nodiscard]] Result<void> couple(FluidWorld& fluid, const coupling::CouplingDef& def);

@@ -2,6 +2,7 @@
 
 #include <flotsam/sampling.h>
 
+#include "scene/json_reader.h"
 #include "world/bullet_bodies.h"
 
 #include <flotsam/coupling/bullet_math.h>
@@ -9,6 +10,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <set>
 #include <unordered_map>
@@ -301,6 +303,24 @@ std::string noFluidError(const Scene& scene, const SceneWorld& built) {
 
 namespace {
 
+// Bodies that start inside each other by more than r are thrown apart by
+// Bullet at the first tick (40 bricks placed at one point threw the water
+// out of the container within a step, exit 3): said before the run.
+std::vector<std::string> overlapWarnings(const Scene& scene, const SceneBodies& bodies) {
+  Diagnostics warn(scene.sourceName, "warning");
+  const double r = scene.simulation.particleRadius;
+  for (const SceneBodies::Overlap& o : bodies.overlaps(r)) {
+    char depth[32];
+    std::snprintf(depth, sizeof depth, "%.3g", o.depth);
+    warn.error(indexPath("bodies", o.second) + ".position",
+               "the body starts " + std::string(depth) + " m inside " +
+                   indexPath("bodies", o.first) + " (\"" + scene.bodies[o.first].name +
+                   "\"): Bullet pushes the two apart at the first tick, throwing them and the "
+                   "water; move them apart");
+  }
+  return warn.take();
+}
+
 SceneWorldResult build(const Scene& scene, btDiscreteDynamicsWorld* external,
                        coupling::CouplingDef couplingDef) {
   SceneWorld built;
@@ -308,6 +328,7 @@ SceneWorldResult build(const Scene& scene, btDiscreteDynamicsWorld* external,
     Result<std::unique_ptr<SceneBodies>> bodies = SceneBodies::create(scene, external);
     if (!bodies) return fail(bodies.error());
     built.bodies = std::move(*bodies);
+    built.warnings = overlapWarnings(scene, *built.bodies);
   }
   FluidDef def = fluidDefFromScene(scene);
   if (built.bodies && !(def.stiffness > 0))

@@ -494,6 +494,31 @@ TEST_F(HostileProgram, CheckWarnsWhenTheCapillaryStepMakesTheRunTakeMillionsOfSt
   EXPECT_EQ(cohesion.err.find("capillary"), std::string::npos) << cohesion.err;
 }
 
+// Bodies placed inside each other are thrown apart by Bullet at the first
+// tick. check and run say so, naming both bodies and the depth of the
+// overlap from Bullet's narrow phase (a 0.1 m box and a sphere of radius
+// 0.05 m 0.03 m apart overlap by 0.07 m); a body resting on another (a
+// millimetre apart) is not warned of, nor are shapes whose boxes meet
+// while the shapes do not (a sphere against a box's corner).
+TEST_F(HostileProgram, CheckAndRunWarnOfBodiesThatStartInsideEachOther) {
+  write(
+      "o.json",
+      sceneWith(
+          R"({ "name": "box", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 500, "position": [0.25, 0.45, 0.25] },
+               { "name": "ball", "shape": { "type": "sphere", "radius": 0.05 }, "density": 500, "position": [0.28, 0.45, 0.25] },
+               { "name": "lid", "shape": { "type": "box", "half_extents": [0.05, 0.05, 0.05] }, "density": 500, "position": [0.25, 0.551, 0.25] },
+               { "name": "corner", "shape": { "type": "sphere", "radius": 0.05 }, "density": 500, "position": [0.34, 0.54, 0.34] })"));
+  const Outcome c = flotsam({"check", "o.json"});
+  ASSERT_EQ(c.code, 0) << c.err;
+  const std::string expected =
+      "warning: o.json: bodies[1].position: the body starts 0.07 m inside bodies[0] (\"box\"): "
+      "Bullet pushes the two apart at the first tick";
+  EXPECT_NE(c.err.find(expected), std::string::npos) << c.err;
+  EXPECT_EQ(linesStarting(c.err, "warning: o.json: bodies[").size(), 1u) << c.err;
+  const Outcome r = flotsam({"run", "o.json", "--out", "o"});
+  EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
+}
+
 TEST_F(HostileProgram, CheckListsEachBodyAndWarnsOutsideTheTestedRanges) {
   write(
       "s.json",

@@ -54,6 +54,11 @@ struct SceneWorld {
   std::vector<std::size_t> displacedByBody;
   /// Boundary samples of each body, in the scene's order; empty without bodies.
   std::vector<std::size_t> samplesByBody;
+  /// What the built world shows that the scene file alone did not, as
+  /// `warning: FILE: KEY: problem` lines (flotsam check and run print
+  /// them): bodies that start inside each other by more than a particle
+  /// radius, which Bullet pushes apart at the first tick.
+  std::vector<std::string> warnings;
   /// The Bullet world, its bodies and their coupling with `world`; null for
   /// a scene without bodies (it then runs on the fluid alone). Declared after
   /// `world`, so it is destroyed first: the coupling borrows the fluid.
