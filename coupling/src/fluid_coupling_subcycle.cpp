@@ -160,6 +160,9 @@ void collectContacts(btCollisionWorld& world, const std::vector<Mover>& movers,
   for (std::size_t k = first; k < found; ++k) {
     if (drop[k - first]) continue;
     const btCollisionObject* other = out[k].other;
+    // Against a triangle mesh (or as one), Bullet's algorithm gives one
+    // point per triangle, as contactTest already did.
+    if (me->getCollisionShape()->isConcave() || other->getCollisionShape()->isConcave()) continue;
     // Bullet's contact algorithms give points where the objects overlap: the
     // mover is probed `reach` deeper along the contact's normal, and each
     // point found there is `reach` farther off at the true pose.
