@@ -613,21 +613,36 @@ TEST(GameContract, RefusesASecondTankOnTheSameBox) {
   EXPECT_TRUE(test::succeeded(makeTank(coupling, beside)));
 }
 
+// A coupling over a coarse fluid that records its messages, and the tank
+// of the tank-watch tests (0.2 × 0.3 × 0.2 m, filled 0.1 m deep), not made.
+struct TankWatchWorld {
+  BulletWorld bw;
+  std::unique_ptr<FluidWorld> fluid = coarseFluid();
+  Messages log;
+  std::optional<FluidCoupling> coupling;
+  coupling::TankDef tank;
+  TankWatchWorld() {
+    tank.box = Aabb{Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2))};
+    tank.fillDepth = Real(0.1);
+    if (!fluid) return;
+    CouplingDef def;
+    def.onMessage = log.hook();
+    coupling.emplace(bw.world, *fluid, def);
+  }
+};
+
 // A game that lets the Tank go (here a temporary) takes its Bullet walls
 // with it while the fluid keeps its own: the coupling says so once, and a
 // tank kept alive is never reported. Truth: the world's objects (the
 // walls' bodies gone) and the fluid's boundary set (still there).
 TEST(GameContract, SaysOnceWhenATanksBulletWallsLeaveTheWorldWhileTheFluidKeepsThem) {
-  BulletWorld bw;
-  auto fluid = coarseFluid();
-  ASSERT_TRUE(fluid);
-  Messages log;
-  CouplingDef def;
-  def.onMessage = log.hook();
-  FluidCoupling coupling(bw.world, *fluid, def);
-  coupling::TankDef kept;
-  kept.box = Aabb{Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2))};
-  kept.fillDepth = Real(0.1);
+  TankWatchWorld w;
+  ASSERT_TRUE(w.coupling);
+  BulletWorld& bw = w.bw;
+  FluidWorld* fluid = w.fluid.get();
+  Messages& log = w.log;
+  FluidCoupling& coupling = *w.coupling;
+  const coupling::TankDef kept = w.tank;
   auto keptTank = makeTank(coupling, kept);
   ASSERT_TRUE(test::succeeded(keptTank));
   const int objects = bw.world.getNumCollisionObjects();
@@ -694,17 +709,12 @@ TEST(GameContract, SaysOnceWhenATanksBulletWallsLeaveTheWorldWhileTheFluidKeepsT
 // stays: the coupling says so once, naming the face. Truth: the world's
 // objects (one wall gone, four in place).
 TEST(GameContract, SaysOnceWhichFaceOfATankLostItsBulletWall) {
-  BulletWorld bw;
-  auto fluid = coarseFluid();
-  ASSERT_TRUE(fluid);
-  Messages log;
-  CouplingDef def;
-  def.onMessage = log.hook();
-  FluidCoupling coupling(bw.world, *fluid, def);
-  coupling::TankDef one;
-  one.box = Aabb{Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2))};
-  one.fillDepth = Real(0.1);
-  auto tank = makeTank(coupling, one);
+  TankWatchWorld w;
+  ASSERT_TRUE(w.coupling);
+  BulletWorld& bw = w.bw;
+  Messages& log = w.log;
+  const coupling::TankDef one = w.tank;
+  auto tank = makeTank(*w.coupling, one);
   ASSERT_TRUE(test::succeeded(tank));
   ASSERT_EQ(tank->walls->size(), 5u) << "an open top";
   tick(bw.world, 2);
