@@ -30,8 +30,9 @@ enum class MessageKind {
   FluidBlewUp,       ///< a fluid without a domain far faster than it can be: diverged, stopped
   FluidBehind,     ///< the frame budget could not cover a tick: the fluid fell behind (slow motion)
   WorldDestroyed,  ///< the Bullet world went before the coupling (world_watch.h): detached
-  /// A tank's Bullet walls left the world (its Tank, which owns them, was
-  /// destroyed) while the fluid keeps its walls: bodies fall through them
+  /// A tank's Bullet walls, or one of them, left the world (its Tank, which
+  /// owns them, was destroyed, or the game removed a wall) while the fluid
+  /// keeps its walls: bodies fall through there
   TankWallsLeftWorld,
 };
 
