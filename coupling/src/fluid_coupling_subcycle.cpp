@@ -255,13 +255,16 @@ class ImpulsePasses {
 // on the fluid's pressure noise). So within each fluid step, after the
 // movers' velocities have taken the step's loads and before their poses
 // advance, with every mover at its pose:
-//   - overlaps with static and kinematic objects are taken out at the
-//     contact points by pseudo-velocities (split impulses: accumulated per
-//     point, they move and turn the mover over the step without entering
-//     its velocity), so that a box landing on one edge is lifted at that
-//     edge and not as a whole, which would raise its other edge (movers
-//     overlapping each other are not moved: Bullet separates them at the
-//     tick);
+//   - overlaps with static and kinematic objects are taken out by a
+//     translation (pseudo-velocities solved over the overlapping points,
+//     accumulated per point, that move the mover over the step without
+//     entering its velocity; movers overlapping each other are not moved:
+//     Bullet separates them at the tick). Not a turn: with split impulses
+//     that also turned the body, the crates landing in a tank at 6.3 ms
+//     steps carried two of its 9,408 particles through the floor, where
+//     they fell for ever (the neighbour grid spanned them, and frames grew
+//     from 25 to 150 ms); the velocities' impulses below still turn a body
+//     that lands on an edge;
 //   - sequential impulses over all contact points, accumulated per point,
 //     take out each point's approach velocity (inelastic; a gap may close
 //     within the step, no more) and its sliding velocity up to Coulomb's μ
@@ -298,7 +301,7 @@ void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h
     v += m.linearFactor.cwiseProduct(j * m.invMass);
     w += m.angularFactor.cwiseProduct(m.invI * r.cross(j));
   };
-  // The overlaps, by split impulses.
+  // The overlaps, by a translation (pseudo-velocities at no arm).
   std::vector<Vec3> pv(movers.size(), Vec3::Zero()), pw(movers.size(), Vec3::Zero());
   std::vector<Real> pj(contacts.size(), 0);
   const Real settledSpeed = kSettledMove * radius / h;
@@ -308,12 +311,12 @@ void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h
       const SubContact& c = contacts[k];
       if (c.b >= 0 || !(c.distance < 0) || overlapPasses.settled(c.a, -1)) continue;
       const Mover& a = movers[c.a];
-      const Vec3 ra = c.point - *a.x;
-      const Real kn = response(a, ra, c.normal);
+      const Vec3 noArm = Vec3::Zero();
+      const Real kn = response(a, noArm, c.normal);
       if (!(kn > 0)) continue;
-      const Real vn = (pv[c.a] + pw[c.a].cross(ra)).dot(c.normal);
+      const Real vn = pv[c.a].dot(c.normal);
       const Real j = std::max(Real(0), pj[k] + (-c.distance / h - vn) / kn);
-      apply(a, ra, (j - pj[k]) * c.normal, pv[c.a], pw[c.a]);
+      apply(a, noArm, (j - pj[k]) * c.normal, pv[c.a], pw[c.a]);
       overlapPasses.changed((j - pj[k]) * kn, c.a, -1);
       pj[k] = j;
     }
