@@ -301,8 +301,8 @@ void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h
     v += m.linearFactor.cwiseProduct(j * m.invMass);
     w += m.angularFactor.cwiseProduct(m.invI * r.cross(j));
   };
-  // The overlaps, by a translation (pseudo-velocities at no arm).
-  std::vector<Vec3> pv(movers.size(), Vec3::Zero()), pw(movers.size(), Vec3::Zero());
+  // The overlaps, by a translation: pseudo-velocities at no arm.
+  std::vector<Vec3> pv(movers.size(), Vec3::Zero());
   std::vector<Real> pj(contacts.size(), 0);
   const Real settledSpeed = kSettledMove * radius / h;
   ImpulsePasses overlapPasses(movers.size(), settledSpeed);
@@ -311,21 +311,16 @@ void holdOffContacts(btCollisionWorld& world, std::vector<Mover>& movers, Real h
       const SubContact& c = contacts[k];
       if (c.b >= 0 || !(c.distance < 0) || overlapPasses.settled(c.a, -1)) continue;
       const Mover& a = movers[c.a];
-      const Vec3 noArm = Vec3::Zero();
-      const Real kn = response(a, noArm, c.normal);
+      const Real kn = a.invMass * c.normal.dot(a.linearFactor.cwiseProduct(c.normal));
       if (!(kn > 0)) continue;
-      const Real vn = pv[c.a].dot(c.normal);
-      const Real j = std::max(Real(0), pj[k] + (-c.distance / h - vn) / kn);
-      apply(a, noArm, (j - pj[k]) * c.normal, pv[c.a], pw[c.a]);
+      const Real j = std::max(Real(0), pj[k] + (-c.distance / h - pv[c.a].dot(c.normal)) / kn);
+      pv[c.a] += a.linearFactor.cwiseProduct(((j - pj[k]) * a.invMass) * c.normal);
       overlapPasses.changed((j - pj[k]) * kn, c.a, -1);
       pj[k] = j;
     }
   }
-  for (SubContact& c : contacts) c.point += h * (pv[c.a] + pw[c.a].cross(c.point - *movers[c.a].x));
-  for (std::size_t i = 0; i < movers.size(); ++i) {
-    *movers[i].x += h * pv[i];
-    *movers[i].q = integrateRotation(*movers[i].q, pw[i], h);
-  }
+  for (SubContact& c : contacts) c.point += h * pv[c.a];
+  for (std::size_t i = 0; i < movers.size(); ++i) *movers[i].x += h * pv[i];
   // Approach and sliding, by impulses.
   ImpulsePasses passes(movers.size(), settledSpeed);
   while (passes.more()) {
