@@ -24,6 +24,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -92,6 +93,8 @@ struct Result {
   double waveHeight = 0;        // m, the probe's highest water over its level at rest
   int maxSteps = 0, slowFrames = 0;  // teleport
   double behind = 0;                 // s the fluid fell behind Bullet
+  double lowestY = 0;                // m, the lowest particle at the end (the floor is at 0)
+  std::size_t belowFloor = 0;        // particles under the tank's floor at the end
   bool diverged = false, stopped = false;
 };
 
@@ -276,6 +279,12 @@ Result run(const Options& o, int target, bool sleep) {
     err += coupling->takeReport().last.avgDensityError;
   }
   r.diverged = coupling->diverged();
+  // Water that passed through the tank's floor (a leak) and falls on.
+  r.lowestY = std::numeric_limits<double>::infinity();
+  for (const Vec3& x : fluid->positions()) {
+    r.lowestY = std::min(r.lowestY, double(x.y()));
+    r.belowFloor += x.y() < box.lo.y() ? 1 : 0;
+  }
   if (r.diverged) std::fprintf(stderr, "bench_realtime: the fluid diverged\n");
   for (auto& crate : crates) world.removeRigidBody(crate.get());
   if (jumper) world.removeRigidBody(jumper.get());
@@ -310,6 +319,7 @@ void print(const Options& o, const Result& r) {
   std::fprintf(stderr, "# crate_y_m");
   for (double y : r.crateYs) std::fprintf(stderr, " %.4f", y);
   std::fprintf(stderr, "\n# awake_fraction mean %.3f last %.3f\n", r.meanAwake, r.finalAwake);
+  std::fprintf(stderr, "# lowest_particle_y_m %.4f below_floor %zu\n", r.lowestY, r.belowFloor);
   std::fflush(stdout);
 }
 

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <span>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -23,6 +24,11 @@
 namespace flotsam::coupling {
 
 namespace {
+
+// Whether p lies inside box b, off its faces.
+bool strictlyInside(const Aabb& b, const Vec3& p) {
+  return (p.array() > b.lo.array()).all() && (p.array() < b.hi.array()).all();
+}
 
 // The leak guard bins the particles when this many bodies or more guard
 // them (below, each body testing every particle is cheaper), in cells of
@@ -554,6 +560,43 @@ void FluidCoupling::guardLeaks(const std::vector<LiveBody>& live, StepStats& sta
     candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
     stats.rescuedParticles +=
         l->b->guard->applyTo(l->q, l->x, l->v, l->w, x, v, candidates, &moved);
+  }
+}
+
+void FluidCoupling::guardTankWalls(StepStats& stats) {
+  // The walls of a tank are solid slabs (StaticWalls), but the fluid only
+  // knows their samples, which push a particle back while it is compressed:
+  // one squeezed under a heavy crate that came to rest on the floor was
+  // driven through the floor's two layers of samples at 2 m/s and fell for
+  // ever (bench_realtime's crate tank under a 2-step budget). As the
+  // program's container does with its confinement, a particle centre found
+  // inside a slab after a step goes back to the slab's nearer face along
+  // its thickness, and its velocity into the slab is removed. Water that
+  // spilled over a rim lies outside every slab and is left alone.
+  if (!m_def.leakGuard || m_tanks.empty()) return;
+  const std::span<Vec3> x = m_fluid->correctablePositions();
+  const std::span<Vec3> v = m_fluid->correctableVelocities();
+  for (const WatchedTank& tank : m_tanks) {
+    if (tank.slabs.empty() || !m_fluid->load(tank.walls)) continue;  // its fluid walls taken down
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      Vec3& p = x[i];
+      // Most particles are inside the tank's box, or far from it.
+      if (!tank.outer.contains(p) || strictlyInside(tank.box, p)) continue;
+      bool moved = false;
+      std::size_t slab = 0;
+      for (int face = 0; face < 6; ++face) {
+        if (!(tank.faces & (1u << face))) continue;
+        const Aabb& b = tank.slabs[slab++];
+        if (!strictlyInside(b, p)) continue;
+        const int axis = face / 2;
+        // The nearer of the slab's two faces across its thickness.
+        const bool toHi = b.hi[axis] - p[axis] < p[axis] - b.lo[axis];
+        p[axis] = toHi ? b.hi[axis] : b.lo[axis];
+        v[i][axis] = toHi ? std::max(v[i][axis], Real(0)) : std::min(v[i][axis], Real(0));
+        moved = true;
+      }
+      stats.rescuedParticles += moved ? 1 : 0;
+    }
   }
 }
 

@@ -260,6 +260,7 @@ void FluidCoupling::preTick(btDynamicsWorld& world, double tick) {
       }
       applyFluidLoads(live, Real(stats.dt));
       guardLeaks(live, stats);
+      guardTankWalls(stats);
       m_report.last = stats;
       if (m_def.onFluidStep) m_def.onFluidStep(stats);
       lastStepSeconds = now() - stepStartBudget;

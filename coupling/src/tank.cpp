@@ -159,7 +159,17 @@ Result<Tank> makeTank(FluidCoupling& coupling, const TankDef& def) {
   TankDef withBodies = def;
   for (const btRigidBody* body : coupling.bodies()) withBodies.excludeBodies.push_back(body);
   Result<Tank> tank = makeTank(coupling.world(), fluid, withBodies);
-  if (tank) tanksOf(coupling).push_back({def.box, tank->boundary, tank->faces});
+  if (tank) {
+    WatchedTank watched;
+    watched.box = def.box;
+    watched.walls = tank->boundary;
+    watched.faces = tank->faces;
+    watched.slabs = StaticWalls::slabs(def.box, tank->faces, def.wallThickness);
+    watched.outer = def.box;
+    for (const Aabb& slab : watched.slabs)
+      watched.outer = Aabb{watched.outer.lo.cwiseMin(slab.lo), watched.outer.hi.cwiseMax(slab.hi)};
+    tanksOf(coupling).push_back(std::move(watched));
+  }
   return tank;
 }
 

@@ -6,6 +6,7 @@
 #include "coupling_test_util.h"
 
 #include <flotsam/coupling/fluid_coupling.h>
+#include <flotsam/coupling/static_walls.h>
 #include <flotsam/coupling/tank.h>
 #include <flotsam/fluid_world.h>
 
@@ -18,6 +19,7 @@
 #include <memory>
 #include <numbers>
 #include <string>
+#include <vector>
 
 namespace flotsam::coupling {
 namespace {
@@ -93,6 +95,63 @@ TEST(Tank, HoldsItsFluidAtTheLevelItsVolumeGivesWhenSettled) {
   EXPECT_NEAR(mean, kDepth / 2, kMeanHeightTol);
   std::printf("[ measured ] settled column's mean height %.4f m (fill %.4f m / 2)\n", mean,
               double(kDepth) / 2);
+}
+
+TEST(Tank, KeepsWaterFiredAtItsFloorAndWallOutOfTheSlabs) {
+  // Truth: a tank's walls are solid (its Bullet slabs), so no particle
+  // centre ever lies inside one. Drops of a few particles fired at the floor
+  // and at a side wall of an empty tank at 4 m/s, 1.6 r per 8 ms step (the
+  // step of a 2-step budget at 60 Hz), meet no compressed water there: a
+  // wall's samples push a particle only while its density is above rest,
+  // and a drop's never is, so they passed the floor's samples and fell on.
+  // The coupling keeps the fluid out of its tanks' slabs (a drop that
+  // bounces over the open top's rim may leave the box, never through it).
+  constexpr Real kSpeed = 4;
+  BulletWorld bw;
+  FluidDef fdef;
+  fdef.particleRadius = kR;
+  fdef.fixedDt = Real(1) / 120;
+  auto fluid = test::createFluid(fdef);
+  ASSERT_TRUE(fluid);
+  std::size_t rescued = 0;
+  CouplingDef cdef;
+  cdef.onFluidStep = [&](const StepStats& stats) { rescued += stats.rescuedParticles; };
+  auto created = FluidCoupling::create(bw.world, *fluid, cdef);
+  ASSERT_TRUE(created) << created.error();
+  FluidCoupling& coupling = **created;
+  TankDef def;
+  def.box = kBox;
+  def.fillDepth = 0;
+  auto tank = makeTank(coupling, def);
+  ASSERT_TRUE(tank);
+  std::vector<Vec3> at, velocity;
+  const Real d = 2 * kR;
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) {
+      // Two drops of four: one down at the floor, one along +x at a wall.
+      at.emplace_back(Real(0.1) + Real(a) * d, Real(0.1), Real(0.1) + Real(b) * d);
+      velocity.emplace_back(0, -kSpeed, 0);
+      at.emplace_back(Real(0.3), Real(0.3) + Real(a) * d, Real(0.2) + Real(b) * d);
+      velocity.emplace_back(kSpeed, 0, 0);
+    }
+  fluid->addParticles(at, velocity);
+  const std::vector<Aabb> slabs = StaticWalls::slabs(kBox, tank->faces, def.wallThickness);
+  std::size_t inside = 0, below = 0;
+  for (int i = 0; i < 60 && !coupling.diverged(); ++i) {
+    bw.world.stepSimulation(Real(1) / 60, 1, Real(1) / 60);
+    for (const Vec3& p : fluid->positions()) {
+      for (const Aabb& slab : slabs)
+        inside += (p.array() > slab.lo.array()).all() && (p.array() < slab.hi.array()).all();
+      const bool over =
+          p.x() > kBox.lo.x() && p.x() < kBox.hi.x() && p.z() > kBox.lo.z() && p.z() < kBox.hi.z();
+      below += over && p.y() < kBox.lo.y() ? 1 : 0;
+    }
+  }
+  ASSERT_FALSE(coupling.diverged());
+  ASSERT_EQ(fluid->particleCount(), at.size());
+  EXPECT_EQ(inside, 0u) << "particle-ticks inside a wall";
+  EXPECT_EQ(below, 0u) << "particle-ticks under the floor, over its footprint";
+  std::printf("[ measured ] %zu particle rescues in 1 s\n", rescued);
 }
 
 // Where SPH puts a solid's face is known to about half a particle radius

@@ -149,9 +149,11 @@ struct CouplingDef {
   std::function<void(const StepStats&)> onFluidStep;
   /// After every fluid step, put back fluid particles that ended inside a
   /// body that fluid touches (leak_guard.h: libccd's MPR for convex shapes
-  /// and compounds of them, the inside test for closed triangle meshes) and
+  /// and compounds of them, the inside test for closed triangle meshes) or
+  /// inside the wall slabs of a tank made by makeTank(coupling, ...), and
   /// count them in StepStats::rescuedParticles. A safety net for the
-  /// extremes (fast bodies, large steps): an ordinary scene rescues nothing.
+  /// extremes (fast bodies, large steps, water squeezed under a heavy body
+  /// on a tank's floor): an ordinary scene rescues nothing.
   bool leakGuard = true;
   /// Strong coupling: with a pressure solver that has a strong form (DFSPH),
   /// a dynamic body's velocity is solved together with the fluid's pressure

@@ -161,6 +161,11 @@ struct WatchedTank {
   /// look; -1 before the first.
   std::array<int, 6> wallAt{-1, -1, -1, -1, -1, -1};
   bool reported = false;  ///< TankWallsLeftWorld said
+  /// The slabs of its walls (StaticWalls::slabs), solid: the fluid is kept
+  /// out of them (FluidCoupling::guardTankWalls), one per face in `faces`,
+  /// in face order; `outer` holds them all.
+  std::vector<Aabb> slabs;
+  Aabb outer;
 };
 
 /// The coupling; see the file comment for the contract.
@@ -334,6 +339,7 @@ class FluidCoupling {
   void poseBodiesForStep(const std::vector<LiveBody>& live);
   void applyFluidLoads(std::vector<LiveBody>& live, Real h);
   void guardLeaks(const std::vector<LiveBody>& live, StepStats& stats);
+  void guardTankWalls(StepStats& stats);
   void fallBehind(std::vector<LiveBody>& live, double tick, double elapsed, int cap, bool wasSlow);
   void handBodiesToBullet(std::vector<LiveBody>& live, double tick);
   void measureStepCost(double stepSeconds, long long iterations);

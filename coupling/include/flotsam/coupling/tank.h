@@ -87,7 +87,11 @@ class FluidCoupling;
 /// register the bodies first, then make the tank. Refuses (an error naming
 /// TankDef.box) a box that coincides, within the particle
 /// radius on every face, with a tank made before through this coupling
-/// whose walls are still in the fluid.
+/// whose walls are still in the fluid. The coupling then keeps the fluid out
+/// of the tank's slabs, which the walls' samples alone do not always do
+/// (CouplingDef::leakGuard): a particle centre found inside one after a
+/// fluid step goes back to the slab's nearer face, its velocity into the
+/// slab removed, while the tank's fluid walls are in the fluid.
 [[nodiscard]] Result<Tank> makeTank(FluidCoupling& coupling, const TankDef& def);
 
 }  // namespace flotsam::coupling
