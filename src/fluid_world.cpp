@@ -27,6 +27,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <mutex>
 
 namespace flotsam {
@@ -254,20 +255,61 @@ Parallel awakeBalancedOn(const TaskSystem& tasks, const WorldState& s, bool slee
 }
 }  // namespace
 
+namespace {
+// The region the neighbour grid spans: every finite particle, except water
+// that fell far past every wall and body (fallLevel), farther than the
+// rest of the fluid is deep, plus the support, beyond its bounds. Such water
+// can meet nothing again; left out, it falls on with no neighbours (its lists
+// are empty, so no particle in the grid lists it either), and it no longer
+// stretches the grid: one particle that passed a tank's floor and fell for
+// ever had grown the search from 1.5 to 68 ms a step within 4 s, and a
+// grid past 2^24 cells widens its cells until every particle shares a few.
+// `leavesOut` says whether any particle lies outside the region.
+Aabb searchRegion(const WorldState& s, const Vec3& gravity, Real support, bool& leavesOut) {
+  leavesOut = false;
+  const FallLevel level = fallLevel(s, gravity, support);
+  if (!std::isfinite(double(level.past))) return finiteBounds(s.x);
+  const Vec3 lowest = Vec3::Constant(std::numeric_limits<Real>::lowest());
+  const Vec3 highest = Vec3::Constant(std::numeric_limits<Real>::max());
+  Aabb all{highest, lowest}, kept{highest, lowest};
+  bool fell = false;
+  for (const Vec3& p : s.x) {
+    if (!p.allFinite()) continue;
+    all = Aabb{all.lo.cwiseMin(p), all.hi.cwiseMax(p)};
+    if (level.down.dot(p) > level.past) {
+      fell = true;
+    } else {
+      kept = Aabb{kept.lo.cwiseMin(p), kept.hi.cwiseMax(p)};
+    }
+  }
+  if (!(all.lo.array() <= all.hi.array()).all()) return Aabb{};
+  if (!fell || !(kept.lo.array() <= kept.hi.array()).all()) return all;
+  // The fluid's own depth along gravity: water falls that far past the
+  // level with its neighbours (a stream off a ledge, a sheet).
+  const Real depth = level.down.cwiseAbs().dot(kept.hi - kept.lo);
+  const Aabb grown = kept.inflated(support + depth);
+  const Aabb region{grown.lo.cwiseMax(all.lo), grown.hi.cwiseMin(all.hi)};
+  leavesOut =
+      (region.lo.array() > all.lo.array()).any() || (region.hi.array() < all.hi.array()).any();
+  return leavesOut ? region : all;
+}
+}  // namespace
+
 void FluidWorld::prepareStep(const TaskSystem& tasks, StepTimes* times) {
   const Parallel par(&tasks);
   const auto searchStart = Clock::now();
   WorldState& s = *m_s;
   const Real support = supportRadius();
+  bool leavesOut = false;
+  const Aabb bounds = searchRegion(s, m_def.gravity, support, leavesOut);
   if (m_def.reorderInterval > 0 && m_steps % std::uint64_t(m_def.reorderInterval) == 0)
-    reorderParticles(s, support, par);
+    reorderParticles(s, support, bounds, leavesOut, par);
   if (s.staticVolumesDirty) updateStaticVolumes(s, m_def.kernel, support, par);
 
-  const Aabb bounds = finiteBounds(s.x);
   s.fluidBounds = bounds;
   const Aabb reach = bounds.inflated(support);
   constexpr std::size_t kMaxCells = std::size_t(1) << 24;
-  s.fluidGrid.build(s.x, support, bounds, false, kMaxCells, par);
+  s.fluidGrid.build(s.x, support, bounds, leavesOut, kMaxCells, par);
   s.fluidGrid.markNeighborhoods(s.nearFluid);
   gatherBoundarySamples(s, m_def.restDensity, m_def.particleRadius, reach, s.nearFluid, par);
   s.boundaryGrid.build(s.bx, support, reach, true, kMaxCells, par);

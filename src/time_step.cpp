@@ -47,29 +47,35 @@ double viscousBound(const FluidDef& def) {
 }
 }  // namespace
 
-double maxFluidSpeed(const WorldState& s, const std::optional<Aabb>& domain, const Vec3& gravity,
-                     Real reach) {
-  // How far along gravity the lowest boundary reaches, plus the support: a
+FallLevel fallLevel(const WorldState& s, const Vec3& gravity, Real reach) {
+  // How far along gravity the lowest boundary reaches, plus `reach`: a
   // particle past it, moving on along gravity, can meet no wall or body
   // again.
+  FallLevel level;
   const Real g = gravity.norm();
-  const Vec3 down = g > 0 ? Vec3(gravity / g) : Vec3::Zero();
-  Real past = std::numeric_limits<Real>::infinity();
-  if (g > 0) {
-    Real lowest = -std::numeric_limits<Real>::infinity();
-    bool any = false;
-    for (const BoundarySlot& set : s.sets) {
-      if (!set.alive || set.local.empty()) continue;
-      const Aabb b = worldBounds(set);
-      for (int corner = 0; corner < 8; ++corner) {
-        const Vec3 c((corner & 1) ? b.hi.x() : b.lo.x(), (corner & 2) ? b.hi.y() : b.lo.y(),
-                     (corner & 4) ? b.hi.z() : b.lo.z());
-        lowest = std::max(lowest, down.dot(c));
-      }
-      any = true;
+  if (!(g > 0)) return level;
+  level.down = Vec3(gravity / g);
+  Real lowest = -std::numeric_limits<Real>::infinity();
+  bool any = false;
+  for (const BoundarySlot& set : s.sets) {
+    if (!set.alive || set.local.empty()) continue;
+    const Aabb b = worldBounds(set);
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3 c((corner & 1) ? b.hi.x() : b.lo.x(), (corner & 2) ? b.hi.y() : b.lo.y(),
+                   (corner & 4) ? b.hi.z() : b.lo.z());
+      lowest = std::max(lowest, level.down.dot(c));
     }
-    if (any && std::isfinite(double(lowest))) past = lowest + reach;
+    any = true;
   }
+  if (any && std::isfinite(double(lowest))) level.past = lowest + reach;
+  return level;
+}
+
+double maxFluidSpeed(const WorldState& s, const std::optional<Aabb>& domain, const Vec3& gravity,
+                     Real reach) {
+  const FallLevel level = fallLevel(s, gravity, reach);
+  const Vec3 down = level.down;
+  const Real past = level.past;
   // The fallen particles count with their speed relative to their mean
   // velocity: a clump or a sheet falling together still needs steps short
   // enough for its own motion, not for its fall.

@@ -3,6 +3,7 @@
 
 #include <flotsam/fluid_world.h>
 
+#include <limits>
 #include <optional>
 
 namespace flotsam {
@@ -25,6 +26,16 @@ constexpr double kCollapsedDtFraction = 1e-6;
 /// replaces cfl in the CFL bounds and lifts dt_max (StepContext::stretchCfl).
 [[nodiscard]] double chooseTimeStep(const FluidDef& def, const WorldState& s, double solverBound,
                                     double stretchCfl = 0);
+
+/// Where the fluid's fall leaves everything behind: the unit vector along
+/// gravity, and the level along it (down·x) past which a particle is
+/// farther than `reach` beyond every boundary set's bounds. `past` is
+/// infinite without gravity or without boundary sets.
+struct FallLevel {
+  Vec3 down = Vec3::Zero();
+  Real past = std::numeric_limits<Real>::infinity();
+};
+[[nodiscard]] FallLevel fallLevel(const WorldState& s, const Vec3& gravity, Real reach);
 
 /// The largest fluid speed, m/s, of the particles that may still meet
 /// something: inside `domain` (all of them without one); a particle past

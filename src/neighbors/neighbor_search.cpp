@@ -161,7 +161,7 @@ void UniformGrid::build(std::span<const Vec3> points, Real radius, const Aabb& r
   const Aabb inside = region;
   m_cellOfPoint.resize(points.size());
   m_cellStart.assign(cells + 1, 0);
-  constexpr std::uint32_t kSkipped = ~0u;
+  constexpr std::uint32_t kSkipped = kNotInGrid;
   // The cells in parallel (the double arithmetic is most of the work), the
   // counts and the scatter in order.
   par.forEach(points.size(), [&](std::size_t i) {
@@ -294,6 +294,10 @@ void buildNeighborLists(const UniformGrid& grid, std::span<const Vec3> points,
       std::size_t took = 0, candidates = 0;
       std::size_t lastKey = ~std::size_t(0);
       for (std::size_t i = k0; i < k1; ++i) {
+        if (excludeSelf && grid.slotOf(std::uint32_t(i)) == kNotInGrid) {
+          out.begin[i] = out.end[i] = std::uint32_t(at);  // left out of the grid
+          continue;
+        }
         const Vec3 xi = queries[i];
         int c[3];
         grid.cellOf(xi, c);
@@ -428,6 +432,8 @@ std::vector<std::uint32_t> UniformGrid::zOrder() const {
   for (const Cell& cell : cells)
     perm.insert(perm.end(), m_sorted.begin() + m_cellStart[cell.index],
                 m_sorted.begin() + m_cellStart[cell.index + 1]);
+  for (std::size_t i = 0; i < m_slotOfPoint.size(); ++i)
+    if (m_slotOfPoint[i] == kNotInGrid) perm.push_back(std::uint32_t(i));
   return perm;
 }
 

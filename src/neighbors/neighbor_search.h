@@ -20,6 +20,9 @@
 
 namespace flotsam {
 
+/// UniformGrid::slotOf of a point build() skipped.
+constexpr std::uint32_t kNotInGrid = ~0u;
+
 /// Points sorted into a uniform grid.
 class UniformGrid {
  public:
@@ -86,7 +89,7 @@ class UniformGrid {
   /// The point in sorted slot s, and its index in the points given to build().
   [[nodiscard]] const Vec3& sortedPoint(std::uint32_t s) const { return m_sortedPoints[s]; }
   [[nodiscard]] std::uint32_t sortedIndex(std::uint32_t s) const { return m_sorted[s]; }
-  /// The sorted slot of point i (~0u for a point skipped by build()).
+  /// The sorted slot of point i (kNotInGrid for a point build() skipped).
   [[nodiscard]] std::uint32_t slotOf(std::uint32_t i) const { return m_slotOfPoint[i]; }
 
   /// Number of points that were sorted in (skipped ones excluded).
@@ -96,7 +99,8 @@ class UniformGrid {
   /// A permutation that orders the points given to build() along a
   /// Z-order (Morton) curve of this grid's cells: perm[k] is the old index
   /// of the point that goes to k. Points of one cell keep their index order
-  /// (deterministic). Points that build() skipped are left out. O(cells +
+  /// (deterministic). Points that build() skipped follow, in index order.
+  /// O(cells +
   /// points + occupied cells · log): the cells are sorted, not the points.
   [[nodiscard]] std::vector<std::uint32_t> zOrder() const;
   /// One number per cell: points in cells of equal keys have the same candidates.
@@ -191,7 +195,9 @@ void resizeWithoutCopy(std::vector<T>& v, std::size_t size) {
 
 /// For each query point, the points of `grid` (indexing `points`, which the
 /// grid was built from) closer than `radius`. With `excludeSelf`, queries and
-/// points are the same set and i is left out of its own list. Runs on
+/// points are the same set and i is left out of its own list, and a point
+/// the grid skipped (outside its region) gets an empty list, so that
+/// neighbourhoods stay mutual: none of the grid's points lists it. Runs on
 /// `par`. Queries that share a cell and come one after the
 /// other (points in UniformGrid::zOrder) share the work of gathering their
 /// candidates. The lists are the same for any task system. Throws

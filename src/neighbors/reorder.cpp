@@ -12,8 +12,9 @@
 
 namespace flotsam {
 
-void reorderParticles(WorldState& s, Real support, const Parallel& par) {
-  s.fluidGrid.build(s.x, support, finiteBounds(s.x), false, std::size_t(1) << 24, par);
+void reorderParticles(WorldState& s, Real support, const Aabb& region, bool skipOutside,
+                      const Parallel& par) {
+  s.fluidGrid.build(s.x, support, region, skipOutside, std::size_t(1) << 24, par);
   const std::vector<std::uint32_t> perm = s.fluidGrid.zOrder();
   applyPermutation(s.x, perm, par);
   applyPermutation(s.v, perm, par);

@@ -25,8 +25,10 @@ void applyPermutation(std::vector<T>& data, const std::vector<std::uint32_t>& pe
 }
 
 /// Sorts every per-particle array of `s` along a Z-curve of the cells of
-/// the grid the next search builds (the same points, bounds and cell size,
-/// `support`, m).
-void reorderParticles(WorldState& s, Real support, const Parallel& par = Parallel());
+/// the grid the next search builds (the same points, `region` and cell size,
+/// `support`, m; with `skipOutside`, the particles outside `region` go last,
+/// in their order).
+void reorderParticles(WorldState& s, Real support, const Aabb& region, bool skipOutside,
+                      const Parallel& par = Parallel());
 
 }  // namespace flotsam

@@ -223,6 +223,42 @@ TEST(NeighborSearch, DropsExactlyThePointsOutsideTheRegionWhenSkipOutside) {
   EXPECT_EQ(sortedLists(lists), expected);
 }
 
+TEST(NeighborSearch, KeepsListsMutualWhenTheGridSkipsSomeOfItsOwnPoints) {
+  // The fluid's grid leaves out water that fell past everything: its own
+  // points, queried with excludeSelf. Truth: brute force over the points
+  // inside the region for the inside ones, an empty list for each point
+  // left out, so that j lists i exactly when i lists j.
+  const auto points = uniformPoints(3000, Aabb{Vec3::Zero(), Vec3::Ones()}, 11);
+  const Aabb region{Vec3(Real(0.1), Real(0.2), Real(0.1)), Vec3(Real(0.9), Real(0.7), Real(0.8))};
+  const Real radius = Real(0.08);
+  UniformGrid grid;
+  grid.build(points, radius, region, true);
+  NeighborLists lists;
+  buildNeighborLists(grid, points, points, radius, true, lists, Parallel());
+  std::vector<Vec3> inside;
+  std::vector<std::uint32_t> insideIndex;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (region.contains(points[i])) {
+      inside.push_back(points[i]);
+      insideIndex.push_back(std::uint32_t(i));
+    }
+  ASSERT_GT(inside.size(), 100u);
+  ASSERT_LT(inside.size(), points.size());
+  const auto expectedInside = bruteForce(inside, inside, radius, true);
+  std::vector<List> expected(points.size());
+  for (std::size_t k = 0; k < inside.size(); ++k)
+    for (std::uint32_t j : expectedInside[k]) expected[insideIndex[k]].push_back(insideIndex[j]);
+  EXPECT_EQ(sortedLists(lists), expected);
+  // The reordering keeps every point: those left out follow, in index order.
+  const auto perm = grid.zOrder();
+  ASSERT_EQ(perm.size(), points.size());
+  std::vector<std::uint32_t> outside;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!region.contains(points[i])) outside.push_back(std::uint32_t(i));
+  EXPECT_EQ(std::vector<std::uint32_t>(perm.end() - std::ptrdiff_t(outside.size()), perm.end()),
+            outside);
+}
+
 TEST(NeighborSearch, ReturnsEmptyListsWhenThereAreNoPoints) {
   UniformGrid grid;
   const std::vector<Vec3> none;

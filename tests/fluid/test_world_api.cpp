@@ -336,6 +336,54 @@ TEST(Stepping, LeavesADropThatFellPastEveryWallOutOfTheCflStep) {
   EXPECT_NEAR(pair->nextTimeStep(), pairCfl, 1e-3 * pairCfl);
 }
 
+// Water that fell far past every wall (through a leak, over an edge) falls
+// on for ever; the neighbour grid must not span it, or one stray grows the
+// search without bound (and past 2^24 cells the grid widens its cells).
+// Truth: the water in the tank can never meet the stray, so how far it
+// fell cannot matter: with the stray 1000 km down the water evolves, to the
+// bit, as with the stray 10 m down (the grid's cells are fixed in space),
+// reordering included; and the stray, which meets nothing, falls freely,
+// v = v0 + g t.
+TEST(Stepping, LeavesWaterThatFellFarPastEveryWallOutOfTheSearch) {
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.12), Real(0.2), Real(0.06))};
+  FluidDef def = validDef();
+  def.reorderInterval = 2;
+  auto tank = [&](Real strayY) {
+    auto world = createWorld(def);
+    if (!world) return world;
+    world->addBlock(inner.lo, Vec3(inner.hi.x(), Real(0.1), inner.hi.z()));
+    test::addContainer(*world, inner, kAllFaces & ~kFaceYMax);
+    const std::vector<Vec3> x{Vec3(Real(0.06), strayY, Real(0.03))}, v{Vec3(0, Real(-100), 0)};
+    world->addParticles(x, v);
+    return world;
+  };
+  // 1000 km at cells of 4r: 10^8 cells along y alone.
+  auto far = tank(Real(-1e6)), near = tank(Real(-10));
+  ASSERT_TRUE(far && near);
+  const std::size_t n = near->particleCount();
+  double t = 0;
+  for (int k = 0; k < 12; ++k) {
+    t += far->step({.threads = 2}).dt;
+    (void)near->step({.threads = 2});
+  }
+  ASSERT_EQ(far->time(), near->time());
+  const std::uint32_t strayId = std::uint32_t(n - 1);  // the last id given
+  std::size_t differ = 0, at = n;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (far->ids()[i] == strayId) at = i;
+    if (far->ids()[i] != near->ids()[i])
+      ++differ;
+    else if (far->ids()[i] != strayId)
+      differ += far->positions()[i] != near->positions()[i];
+  }
+  EXPECT_EQ(differ, 0u) << "of " << n - 1 << " water particles";
+  ASSERT_LT(at, n);
+  const Vec3 v = far->velocities()[at];
+  EXPECT_NEAR(double(v.y()), -100 + double(def.gravity.y()) * t, 1e-5 * 100);
+  EXPECT_EQ(double(v.x()), 0);
+  EXPECT_EQ(double(v.z()), 0);
+}
+
 TEST(Stepping, AdvancesTimeByTheReportedStepWhenAdaptive) {
   auto world = smallTank(32);
   ASSERT_TRUE(world);
