@@ -564,15 +564,17 @@ void FluidCoupling::guardLeaks(const std::vector<LiveBody>& live, StepStats& sta
 }
 
 void FluidCoupling::guardTankWalls(StepStats& stats) {
-  // The walls of a tank are solid slabs (StaticWalls), but the fluid only
-  // knows their samples, which push a particle back while it is compressed:
+  // The walls of a tank are solid (its Bullet slabs; in the fluid two layers
+  // of samples, 4r of wall), but the samples push a particle back only while
+  // it is compressed:
   // one squeezed under a heavy crate that came to rest on the floor was
   // driven through the floor's two layers of samples at 2 m/s and fell for
   // ever (bench_realtime's crate tank under a 2-step budget). As the
   // program's container does with its confinement, a particle centre found
-  // inside a slab after a step goes back to the slab's nearer face along
+  // inside a wall (WatchedTank::slabs) after a step goes back to its nearer face along
   // its thickness, and its velocity into the slab is removed. Water that
-  // spilled over a rim lies outside every slab and is left alone.
+  // spilled over a rim lies outside every slab and is left alone, and so is
+  // water inside another tank's box.
   if (!m_def.leakGuard || m_tanks.empty()) return;
   const std::span<Vec3> x = m_fluid->correctablePositions();
   const std::span<Vec3> v = m_fluid->correctableVelocities();
@@ -582,6 +584,12 @@ void FluidCoupling::guardTankWalls(StepStats& stats) {
       Vec3& p = x[i];
       // Most particles are inside the tank's box, or far from it.
       if (!tank.outer.contains(p) || strictlyInside(tank.box, p)) continue;
+      // A tank set against another may reach into it with its slabs: the
+      // other's water is left alone there.
+      bool inOther = false;
+      for (const WatchedTank& other : m_tanks)
+        inOther = inOther || (&other != &tank && strictlyInside(other.box, p));
+      if (inOther) continue;
       bool moved = false;
       std::size_t slab = 0;
       for (int face = 0; face < 6; ++face) {

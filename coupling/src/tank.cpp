@@ -164,7 +164,13 @@ Result<Tank> makeTank(FluidCoupling& coupling, const TankDef& def) {
     watched.box = def.box;
     watched.walls = tank->boundary;
     watched.faces = tank->faces;
-    watched.slabs = StaticWalls::slabs(def.box, tank->faces, def.wallThickness);
+    // The solid as the fluid has it: its walls' two layers of samples, r and
+    // 3r outside each face, stand for 4r of wall (or the Bullet slab's
+    // thickness where that is thinner). Water outside a tank beside its
+    // walls, or between two tanks closer than the Bullet slabs' 0.5 m, is
+    // not inside it.
+    const Real solid = std::min(def.wallThickness, 4 * r);
+    watched.slabs = StaticWalls::slabs(def.box, tank->faces, solid);
     watched.outer = def.box;
     for (const Aabb& slab : watched.slabs)
       watched.outer = Aabb{watched.outer.lo.cwiseMin(slab.lo), watched.outer.hi.cwiseMax(slab.hi)};

@@ -154,6 +154,52 @@ TEST(Tank, KeepsWaterFiredAtItsFloorAndWallOutOfTheSlabs) {
   std::printf("[ measured ] %zu particle rescues in 1 s\n", rescued);
 }
 
+TEST(Tank, LeavesTheWaterOfATankBesideItAndOfTheGapWhereTheyAre) {
+  // Two tanks 0.2 m apart, closer than their 0.5 m Bullet slabs reach: the
+  // second's water lies inside the first's +x slab, and so do drops let go
+  // in the gap, 4r from either tank's walls. Truth: water at rest in two
+  // tanks stays in each (its count conserved) and drops in the gap fall
+  // down it, into neither; nothing is put back. The wall the coupling keeps
+  // the fluid out of is the fluid walls' 4r, not the Bullet slab, and the
+  // second's box is not the first's wall.
+  BulletWorld bw;
+  FluidDef fdef;
+  fdef.particleRadius = kR;
+  auto fluid = test::createFluid(fdef);
+  ASSERT_TRUE(fluid);
+  std::size_t rescued = 0;
+  CouplingDef cdef;
+  cdef.onFluidStep = [&](const StepStats& stats) { rescued += stats.rescuedParticles; };
+  auto created = FluidCoupling::create(bw.world, *fluid, cdef);
+  ASSERT_TRUE(created) << created.error();
+  FluidCoupling& coupling = **created;
+  const Aabb a{Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2))};
+  const Aabb b{Vec3(Real(0.4), 0, 0), Vec3(Real(0.6), Real(0.3), Real(0.2))};
+  TankDef def;
+  def.fillDepth = Real(0.12);
+  def.box = a;
+  auto first = makeTank(coupling, def);
+  def.box = b;
+  auto second = makeTank(coupling, def);
+  ASSERT_TRUE(first && second);
+  const std::vector<Vec3> drops{Vec3(Real(0.3), Real(0.15), Real(0.06)),
+                                Vec3(Real(0.3), Real(0.15), Real(0.1)),
+                                Vec3(Real(0.3), Real(0.15), Real(0.14))};
+  fluid->addParticles(drops);
+  auto countIn = [&](const Aabb& box) {
+    std::size_t k = 0;
+    for (const Vec3& p : fluid->positions()) k += box.contains(p) ? 1 : 0;
+    return k;
+  };
+  for (int i = 0; i < 30 && !coupling.diverged(); ++i)
+    bw.world.stepSimulation(Real(1) / 60, 1, Real(1) / 60);
+  ASSERT_FALSE(coupling.diverged());
+  ASSERT_EQ(fluid->particleCount(), first->particles + second->particles + drops.size());
+  EXPECT_EQ(countIn(a), first->particles);
+  EXPECT_EQ(countIn(b), second->particles);
+  EXPECT_EQ(rescued, 0u);
+}
+
 // Where SPH puts a solid's face is known to about half a particle radius
 // (the first fluid layer settles r ± r/2 from it, test_coupling_physics.cpp),
 // so a floating body's height is known to r/2.

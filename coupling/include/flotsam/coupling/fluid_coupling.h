@@ -161,9 +161,10 @@ struct WatchedTank {
   /// look; -1 before the first.
   std::array<int, 6> wallAt{-1, -1, -1, -1, -1, -1};
   bool reported = false;  ///< TankWallsLeftWorld said
-  /// The slabs of its walls (StaticWalls::slabs), solid: the fluid is kept
-  /// out of them (FluidCoupling::guardTankWalls), one per face in `faces`,
-  /// in face order; `outer` holds them all.
+  /// Its walls as the fluid has them (StaticWalls::slabs 4r thick, or the
+  /// Bullet walls' thickness where thinner), solid: the fluid is kept out of
+  /// them (FluidCoupling::guardTankWalls), one per face in `faces`, in face
+  /// order; `outer` holds them all.
   std::vector<Aabb> slabs;
   Aabb outer;
 };

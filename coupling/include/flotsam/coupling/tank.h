@@ -88,10 +88,12 @@ class FluidCoupling;
 /// TankDef.box) a box that coincides, within the particle
 /// radius on every face, with a tank made before through this coupling
 /// whose walls are still in the fluid. The coupling then keeps the fluid out
-/// of the tank's slabs, which the walls' samples alone do not always do
-/// (CouplingDef::leakGuard): a particle centre found inside one after a
-/// fluid step goes back to the slab's nearer face, its velocity into the
-/// slab removed, while the tank's fluid walls are in the fluid.
+/// of the tank's walls, which their samples alone do not always do
+/// (CouplingDef::leakGuard): a particle centre found inside a wall (4r thick
+/// past each face, as its two layers of samples, or the Bullet slab's
+/// thickness where thinner) after a fluid step goes back to the wall's
+/// nearer face, its velocity into the wall removed, while the tank's fluid
+/// walls are in the fluid. Water inside another tank's box is left alone.
 [[nodiscard]] Result<Tank> makeTank(FluidCoupling& coupling, const TankDef& def);
 
 }  // namespace flotsam::coupling
