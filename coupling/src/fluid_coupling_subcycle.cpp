@@ -565,7 +565,7 @@ void FluidCoupling::guardLeaks(const std::vector<LiveBody>& live, StepStats& sta
 
 void FluidCoupling::guardTankWalls(StepStats& stats) {
   // The walls of a tank are solid (its Bullet slabs; in the fluid two layers
-  // of samples, 4r of wall), but the samples push a particle back only while
+  // of samples, 3r of wall), but the samples push a particle back only while
   // it is compressed:
   // one squeezed under a heavy crate that came to rest on the floor was
   // driven through the floor's two layers of samples at 2 m/s and fell for

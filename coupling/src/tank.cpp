@@ -165,11 +165,12 @@ Result<Tank> makeTank(FluidCoupling& coupling, const TankDef& def) {
     watched.walls = tank->boundary;
     watched.faces = tank->faces;
     // The solid as the fluid has it: its walls' two layers of samples, r and
-    // 3r outside each face, stand for 4r of wall (or the Bullet slab's
-    // thickness where that is thinner). Water outside a tank beside its
+    // 2r outside each face, r apart, stand for 3r of wall (as the program's
+    // container walls in Bullet), or the Bullet slab's thickness where that
+    // is thinner. Water outside a tank beside its
     // walls, or between two tanks closer than the Bullet slabs' 0.5 m, is
     // not inside it.
-    const Real solid = std::min(def.wallThickness, 4 * r);
+    const Real solid = std::min(def.wallThickness, 3 * r);
     watched.slabs = StaticWalls::slabs(def.box, tank->faces, solid);
     watched.outer = def.box;
     for (const Aabb& slab : watched.slabs)

@@ -157,10 +157,10 @@ TEST(Tank, KeepsWaterFiredAtItsFloorAndWallOutOfTheSlabs) {
 TEST(Tank, LeavesTheWaterOfATankBesideItAndOfTheGapWhereTheyAre) {
   // Two tanks 0.2 m apart, closer than their 0.5 m Bullet slabs reach: the
   // second's water lies inside the first's +x slab, and so do drops let go
-  // in the gap, 4r from either tank's walls. Truth: water at rest in two
+  // in the gap, 2r from either tank's fluid walls. Truth: water at rest in two
   // tanks stays in each (its count conserved) and drops in the gap fall
   // down it, into neither; nothing is put back. The wall the coupling keeps
-  // the fluid out of is the fluid walls' 4r, not the Bullet slab, and the
+  // the fluid out of is the fluid walls' 3r, not the Bullet slab, and the
   // second's box is not the first's wall.
   BulletWorld bw;
   FluidDef fdef;

@@ -161,7 +161,7 @@ struct WatchedTank {
   /// look; -1 before the first.
   std::array<int, 6> wallAt{-1, -1, -1, -1, -1, -1};
   bool reported = false;  ///< TankWallsLeftWorld said
-  /// Its walls as the fluid has them (StaticWalls::slabs 4r thick, or the
+  /// Its walls as the fluid has them (StaticWalls::slabs 3r thick, or the
   /// Bullet walls' thickness where thinner), solid: the fluid is kept out of
   /// them (FluidCoupling::guardTankWalls), one per face in `faces`, in face
   /// order; `outer` holds them all.

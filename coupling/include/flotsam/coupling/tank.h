@@ -89,7 +89,7 @@ class FluidCoupling;
 /// radius on every face, with a tank made before through this coupling
 /// whose walls are still in the fluid. The coupling then keeps the fluid out
 /// of the tank's walls, which their samples alone do not always do
-/// (CouplingDef::leakGuard): a particle centre found inside a wall (4r thick
+/// (CouplingDef::leakGuard): a particle centre found inside a wall (3r thick
 /// past each face, as its two layers of samples, or the Bullet slab's
 /// thickness where thinner) after a fluid step goes back to the wall's
 /// nearer face, its velocity into the wall removed, while the tank's fluid
