@@ -105,7 +105,24 @@ constexpr std::uint32_t kDivergenceFlags =
 // The scaling's way: the world from the scene, `warmup` untimed steps, then
 // `steps` timed ones, the fluid alone. Exactly the steps asked for, none of
 // runScene's shortening to land on frames, and set-up outside the clock.
-void stepDirectly(const Scene& scene, int threads, int warmup, int steps, Measured& m) {
+// The fluid's arrays after the timed steps (FluidWorld::memory), one row
+// each: what the memory model and the scaling's memory table read.
+void writeMemory(const fs::path& path, const flotsam::FluidWorld& world) {
+  static constexpr const char* kScales[] = {"particle", "fluid_pair", "boundary_pair",
+                                            "sample",   "cell",       "other"};
+  std::ofstream out(path);
+  out << "array,scale,bytes,bytes_per_fluid_particle\n";
+  const double n = std::max<double>(1, double(world.particleCount()));
+  for (const flotsam::MemoryItem& item : world.memory()) {
+    char line[256];
+    std::snprintf(line, sizeof line, "\"%s\",%s,%zu,%.1f\n", item.name,
+                  kScales[std::size_t(item.scale)], item.bytes, double(item.bytes) / n);
+    out << line;
+  }
+}
+
+void stepDirectly(const Scene& scene, int threads, int warmup, int steps, Measured& m,
+                  const fs::path& memoryCsv) {
   if (!scene.bodies.empty()) {
     m.message = "--steps runs the fluid alone, and the scene has bodies";
     return;
@@ -152,6 +169,7 @@ void stepDirectly(const Scene& scene, int threads, int warmup, int steps, Measur
   m.divergenceIterations /= m.steps;
   m.avgDensityError = m.simulated > 0 ? errorTimesDt / m.simulated : 0;
   m.hash = world.stateHash();
+  writeMemory(memoryCsv, world);
   if (m.status != "diverged") m.status = "ok";
 }
 
@@ -245,7 +263,8 @@ int runOne(const ChildOptions& c) {
     code = 2;
   } else {
     if (c.steps > 0)
-      stepDirectly(*parsed.scene, c.threads, c.warmup, c.steps, m);
+      stepDirectly(*parsed.scene, c.threads, c.warmup, c.steps, m,
+                   c.result.parent_path() / "memory.csv");
     else
       runThroughRunner(*parsed.scene, c.threads, c.work, m);
     code = m.ok() ? 0 : m.status == "diverged" ? 3 : 1;

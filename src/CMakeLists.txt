@@ -25,6 +25,7 @@ add_library(flotsam_fluid
   fluid_world.cpp
   particles.cpp
   sources.cpp
+  fluid_world_memory.cpp
   fluid_world_snapshot.cpp
   snapshot.cpp
   thread_pool.cpp

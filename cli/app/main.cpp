@@ -205,6 +205,17 @@ void printProfile(const RunSummary& s) {
   for (const auto& r : rows)
     std::printf("  %-22s %9.3f  %5.1f %%\n", r.name, r.seconds,
                 s.wallSeconds > 0 ? 100 * r.seconds / s.wallSeconds : 0.0);
+  // The fluid's arrays at the end (summary.json's memory_bytes).
+  static constexpr const char* kGroups[] = {"particles",        "fluid pairs", "boundary pairs",
+                                            "boundary samples", "grid cells",  "other"};
+  std::size_t total = 0;
+  for (std::size_t bytes : s.memoryBytes) total += bytes;
+  const double perParticle = s.fluidParticles > 0 ? double(s.fluidParticles) : 1;
+  std::printf("memory (the fluid's arrays, MB, bytes per fluid particle):\n");
+  for (std::size_t k = 0; k < s.memoryBytes.size(); ++k)
+    std::printf("  %-22s %9.1f  %7.0f\n", kGroups[k], double(s.memoryBytes[k]) / 1e6,
+                double(s.memoryBytes[k]) / perParticle);
+  std::printf("  %-22s %9.1f  %7.0f\n", "total", double(total) / 1e6, double(total) / perParticle);
 }
 
 int runSceneCommand(const CommandLine& cl) {

@@ -351,6 +351,16 @@ Result<void> RunOutputs::writeSummary(const RunResult& result,
                        {"coupling", s.couplingSeconds},
                        {"bullet", s.bulletSeconds},
                        {"output", s.outputSeconds}};
+  {
+    // The fluid's arrays at the end, by what they grow with.
+    const auto& m = s.memoryBytes;
+    std::size_t total = 0;
+    for (std::size_t bytes : m) total += bytes;
+    j["memory_bytes"] = {{"particles", m[0]},      {"fluid_pairs", m[1]},
+                         {"boundary_pairs", m[2]}, {"boundary_samples", m[3]},
+                         {"grid_cells", m[4]},     {"other", m[5]},
+                         {"total", total}};
+  }
   if (stopped) {
     j[result.status == RunStatus::Interrupted ? "interrupted_at" : "diverged_at"] = {
         {"time", stopped->time}, {"step", stopped->step}, {"reason", stopped->reason}};

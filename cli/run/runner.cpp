@@ -410,6 +410,9 @@ void SceneRun::finishSummary() {
   summary.simulatedSeconds = world.time();
   summary.steps = world.steps();
   summary.fluidParticles = world.particleCount();  // emitters and drains change it
+  summary.memoryBytes = {};
+  for (const MemoryItem& item : world.memory())
+    summary.memoryBytes[std::size_t(item.scale)] += item.bytes;
   summary.avgSolverIterations = m_totals.steps ? m_totals.iterations / double(m_totals.steps) : 0;
   summary.avgDivergenceIterations =
       m_totals.steps ? m_totals.divergenceIterations / double(m_totals.steps) : 0;

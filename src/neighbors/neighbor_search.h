@@ -20,6 +20,12 @@
 
 namespace flotsam {
 
+/// Bytes a vector holds on the heap.
+template <class T>
+[[nodiscard]] std::size_t capacityBytes(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+
 /// UniformGrid::slotOf of a point build() skipped.
 constexpr std::uint32_t kNotInGrid = ~0u;
 
@@ -108,6 +114,15 @@ class UniformGrid {
     return (std::size_t(c[2]) * m_dims[1] + c[1]) * m_dims[0] + c[0];
   }
   [[nodiscard]] const int* dims() const { return m_dims; }
+  /// Heap bytes held per point (the sorted points and their slots) and per
+  /// cell (the cells' starts and the scatter's cursors).
+  [[nodiscard]] std::size_t pointBytes() const {
+    return capacityBytes(m_sorted) + capacityBytes(m_sortedPoints) + capacityBytes(m_slotOfPoint) +
+           capacityBytes(m_cellOfPoint);
+  }
+  [[nodiscard]] std::size_t cellBytes() const {
+    return capacityBytes(m_cellStart) + capacityBytes(m_cursor);
+  }
 
  private:
   // Cell coordinates are computed in double from cells a millionth wider

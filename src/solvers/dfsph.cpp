@@ -184,6 +184,7 @@ class Dfsph final : public PressureSolver, private dfsph::Jacobi {
     return std::sqrt(kMaxFallCompression * 2.0 * double(def.particleRadius) / g);
   }
 
+  void addMemory(std::vector<MemoryItem>& out) const override { addJacobiMemory(out); }
   [[nodiscard]] bool converged() const override { return m_converged; }
   [[nodiscard]] int divergenceIterations() const override { return m_divergenceIterations; }
 

@@ -365,6 +365,20 @@ class Jacobi {
     return it;
   }
 
+  // The arrays below (FluidWorld::memory).
+  void addJacobiMemory(std::vector<MemoryItem>& out) const {
+    std::size_t perParticle = 0;
+    for (const std::vector<Real>* v :
+         {&m_alpha, &m_pr2, &m_source, &m_pv, &m_next, &m_pr2Next, &m_wallVelocity, &m_wallReach})
+      perParticle += capacityBytes(*v);
+    for (const std::vector<Vec3>* v : {&m_u, &m_base, &m_aDiv, &m_aDens, &m_wallGrad, &m_wallHead})
+      perParticle += capacityBytes(*v);
+    out.push_back({"DFSPH scratch", MemoryScale::Particle, perParticle});
+    out.push_back({"DFSPH fluid pairs: gradients", MemoryScale::FluidPair, capacityBytes(m_grad)});
+    out.push_back(
+        {"DFSPH coupled bodies' contacts", MemoryScale::BoundaryPair, m_rigid.memoryBytes()});
+  }
+
   // Per particle, rebuilt each step (particles are reordered between steps;
   // what must survive a step lives in State, permuted with the particles: the
   // density pressure in scratch0, Pa, the divergence impulse p^v dt in

@@ -113,6 +113,13 @@ class DfsphRigidCoupling {
     Matrix6d gain = Matrix6d::Zero();     ///< (W⁻¹/2m + gramian)⁻¹
     Vector6d rhs = Vector6d::Zero(), lambda = Vector6d::Zero();
   };
+  /// Heap bytes of the arrays below (FluidWorld::memory).
+  [[nodiscard]] std::size_t memoryBytes() const {
+    return capacityBytes(bodies) + capacityBytes(bodyOfSlot) + capacityBytes(contactBegin) +
+           capacityBytes(contactBody) + capacityBytes(contactG) + capacityBytes(contactT) +
+           capacityBytes(contactH) + capacityBytes(contactTH) + capacityBytes(contactForce) +
+           capacityBytes(contactTorque) + capacityBytes(contactLambda);
+  }
   std::vector<CoupledBody> bodies;
   std::vector<std::int32_t> bodyOfSlot;  ///< body of a boundary slot, −1 for none
   // Contacts: particle i's are [contactBegin[i], contactBegin[i + 1]).

@@ -7,6 +7,7 @@
 
 #include <memory>
 #include <string_view>
+#include <vector>
 
 namespace flotsam {
 
@@ -29,6 +30,8 @@ class PressureSolver {
   /// Of the last solve's iterations, those spent on the divergence (0 for
   /// a solver without a divergence solve).
   [[nodiscard]] virtual int divergenceIterations() const { return 0; }
+  /// Appends the solver's own arrays (FluidWorld::memory).
+  virtual void addMemory(std::vector<MemoryItem>& out) const { (void)out; }
 };
 
 /// The registry: a solver by its scene name, or nullptr for an unknown name.

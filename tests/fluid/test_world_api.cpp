@@ -11,6 +11,7 @@
 #include "kernels/sph_kernels.h"
 
 #include <gtest/gtest.h>
+#include <malloc.h>
 
 #include <algorithm>
 #include <cmath>
@@ -382,6 +383,44 @@ TEST(Stepping, LeavesWaterThatFellFarPastEveryWallOutOfTheSearch) {
   EXPECT_NEAR(double(v.y()), -100 + double(def.gravity.y()) * t, 1e-5 * 100);
   EXPECT_EQ(double(v.x()), 0);
   EXPECT_EQ(double(v.z()), 0);
+}
+
+// FluidWorld::memory lists the arrays the fluid holds; the allocator counts
+// what it handed out. Truth: the allocator's own count of the bytes in use
+// (glibc's mallinfo2, main arena: one thread, so every allocation is made
+// there) grows, from before the world is made to after three steps, by the
+// listed arrays and the few objects that hold them: within 5%, never less
+// than the list (capacities are what was asked for).
+TEST(Memory, ListsWhatTheAllocatorHandedOutForTheFluid) {
+  const auto heap = [] {
+    const struct mallinfo2 m = mallinfo2();
+    return double(m.uordblks + m.hblkhd);
+  };
+  const double before = heap();
+  {
+    FluidDef def = validDef();
+    def.solver = "dfsph";
+    auto world = createWorld(def);
+    ASSERT_TRUE(world);
+    const Aabb inner{Vec3::Zero(), Vec3(Real(0.4), Real(0.4), Real(0.2))};
+    world->addBlock(inner.lo, Vec3(inner.hi.x(), Real(0.2), inner.hi.z()));
+    test::addContainer(*world, inner, kAllFaces & ~kFaceYMax);
+    for (int k = 0; k < 3; ++k) (void)world->step({.threads = 1});
+    const double grown = heap() - before;
+    double listed = 0, particles = 0;
+    for (const MemoryItem& item : world->memory()) {
+      listed += double(item.bytes);
+      if (item.scale == MemoryScale::Particle) particles += double(item.bytes);
+    }
+    std::printf(
+        "[ measured ] %zu particles: heap grew %.0f B, listed %.0f B (%.4f), %.0f B a "
+        "particle of which %.0f per-particle arrays\n",
+        world->particleCount(), grown, listed, listed / grown,
+        listed / double(world->particleCount()), particles / double(world->particleCount()));
+    ASSERT_GT(world->particleCount(), 1000u);
+    EXPECT_LE(listed, grown);
+    EXPECT_GE(listed, 0.95 * grown);
+  }
 }
 
 TEST(Stepping, AdvancesTimeByTheReportedStepWhenAdaptive) {

@@ -122,6 +122,23 @@ struct StepContext {
 void putStepStats(SnapshotWriter& w, const StepStats& s);
 void getStepStats(SnapshotReader& r, StepStats& s);
 
+/// What the length of an array of FluidWorld::memory() grows with.
+enum class MemoryScale : std::uint8_t {
+  Particle,      ///< fluid particles
+  FluidPair,     ///< fluid–fluid neighbour pairs
+  BoundaryPair,  ///< fluid–sample neighbour pairs
+  Sample,        ///< boundary samples (of every set, or of this step's gather)
+  Cell,          ///< cells of the neighbour grids
+  Other,         ///< bodies, emitters, threads: small
+};
+
+/// One array the fluid holds (FluidWorld::memory).
+struct MemoryItem {
+  const char* name;   ///< the array, e.g. "x" or "fluid pairs: indices"
+  MemoryScale scale;  ///< what its length grows with
+  std::size_t bytes;  ///< its capacity, bytes (what the allocator holds for it)
+};
+
 /// The fluid. Create with FluidWorld::create; not copyable.
 class FluidWorld {
  public:
@@ -243,6 +260,12 @@ class FluidWorld {
   /// vorticity), same order as positions(); empty when the model is off.
   [[nodiscard]] std::span<const Vec3> angularVelocities() const;
   [[nodiscard]] std::size_t boundaryParticleCount() const;
+  /// Every array the fluid holds on the heap, by capacity: the particles'
+  /// attributes, the neighbour grids and lists, the boundary sets' samples,
+  /// the solvers' scratch (sized by the last step). The sum is the fluid's
+  /// memory less the objects themselves (a few kB) and the allocator's
+  /// overhead; the bench's memory model is built on it.
+  [[nodiscard]] std::vector<MemoryItem> memory() const;
 
   /// Writable positions (m) and velocities (m/s) of the fluid particles, for
   /// corrections between steps, e.g. a leak guard putting back particles

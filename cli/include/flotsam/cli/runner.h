@@ -12,6 +12,7 @@
 #include <flotsam/cli/surface_mesh.h>
 #include <flotsam/cli/world_builder.h>
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -129,6 +130,10 @@ struct RunSummary {
   double couplingSeconds = 0;
   double bulletSeconds = 0;
   double outputSeconds = 0;
+  /// The fluid's arrays at the end of the run, bytes (FluidWorld::memory),
+  /// by what they grow with, in MemoryScale's order: particles, fluid pairs,
+  /// boundary pairs, samples, cells, other.
+  std::array<std::size_t, 6> memoryBytes{};
 };
 
 /// The result of runScene.
