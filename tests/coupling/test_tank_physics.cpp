@@ -97,6 +97,26 @@ TEST(Tank, HoldsItsFluidAtTheLevelItsVolumeGivesWhenSettled) {
               double(kDepth) / 2);
 }
 
+// A Bullet world, a fluid of `def` and their coupling, counting the
+// particles the coupling puts back (StepStats::rescuedParticles) over every
+// fluid step. `coupling` is null when any of them failed (reported).
+struct CountingRescues {
+  BulletWorld bw;
+  std::unique_ptr<FluidWorld> fluid;
+  std::unique_ptr<FluidCoupling> coupling;
+  std::size_t rescued = 0;
+  explicit CountingRescues(const FluidDef& def) : fluid(test::createFluid(def)) {
+    if (!fluid) return;
+    CouplingDef cdef;
+    cdef.onFluidStep = [this](const StepStats& stats) { rescued += stats.rescuedParticles; };
+    auto created = FluidCoupling::create(bw.world, *fluid, cdef);
+    if (created)
+      coupling = std::move(*created);
+    else
+      ADD_FAILURE() << created.error();
+  }
+};
+
 TEST(Tank, KeepsWaterFiredAtItsFloorAndWallOutOfTheSlabs) {
   // Truth: a tank's walls are solid (its Bullet slabs), so no particle
   // centre ever lies inside one. Drops of a few particles fired at the floor
@@ -107,22 +127,15 @@ TEST(Tank, KeepsWaterFiredAtItsFloorAndWallOutOfTheSlabs) {
   // The coupling keeps the fluid out of its tanks' slabs (a drop that
   // bounces over the open top's rim may leave the box, never through it).
   constexpr Real kSpeed = 4;
-  BulletWorld bw;
   FluidDef fdef;
   fdef.particleRadius = kR;
   fdef.fixedDt = Real(1) / 120;
-  auto fluid = test::createFluid(fdef);
-  ASSERT_TRUE(fluid);
-  std::size_t rescued = 0;
-  CouplingDef cdef;
-  cdef.onFluidStep = [&](const StepStats& stats) { rescued += stats.rescuedParticles; };
-  auto created = FluidCoupling::create(bw.world, *fluid, cdef);
-  ASSERT_TRUE(created) << created.error();
-  FluidCoupling& coupling = **created;
+  CountingRescues world(fdef);
+  ASSERT_TRUE(world.coupling);
   TankDef def;
   def.box = kBox;
   def.fillDepth = 0;
-  auto tank = makeTank(coupling, def);
+  auto tank = makeTank(*world.coupling, def);
   ASSERT_TRUE(tank);
   std::vector<Vec3> at, velocity;
   const Real d = 2 * kR;
@@ -134,12 +147,12 @@ TEST(Tank, KeepsWaterFiredAtItsFloorAndWallOutOfTheSlabs) {
       at.emplace_back(Real(0.3), Real(0.3) + Real(a) * d, Real(0.2) + Real(b) * d);
       velocity.emplace_back(kSpeed, 0, 0);
     }
-  fluid->addParticles(at, velocity);
+  world.fluid->addParticles(at, velocity);
   const std::vector<Aabb> slabs = StaticWalls::slabs(kBox, tank->faces, def.wallThickness);
   std::size_t inside = 0, below = 0;
-  for (int i = 0; i < 60 && !coupling.diverged(); ++i) {
-    bw.world.stepSimulation(Real(1) / 60, 1, Real(1) / 60);
-    for (const Vec3& p : fluid->positions()) {
+  for (int i = 0; i < 60 && !world.coupling->diverged(); ++i) {
+    world.bw.world.stepSimulation(Real(1) / 60, 1, Real(1) / 60);
+    for (const Vec3& p : world.fluid->positions()) {
       for (const Aabb& slab : slabs)
         inside += (p.array() > slab.lo.array()).all() && (p.array() < slab.hi.array()).all();
       const bool over =
@@ -147,11 +160,11 @@ TEST(Tank, KeepsWaterFiredAtItsFloorAndWallOutOfTheSlabs) {
       below += over && p.y() < kBox.lo.y() ? 1 : 0;
     }
   }
-  ASSERT_FALSE(coupling.diverged());
-  ASSERT_EQ(fluid->particleCount(), at.size());
+  ASSERT_FALSE(world.coupling->diverged());
+  ASSERT_EQ(world.fluid->particleCount(), at.size());
   EXPECT_EQ(inside, 0u) << "particle-ticks inside a wall";
   EXPECT_EQ(below, 0u) << "particle-ticks under the floor, over its footprint";
-  std::printf("[ measured ] %zu particle rescues in 1 s\n", rescued);
+  std::printf("[ measured ] %zu particle rescues in 1 s\n", world.rescued);
 }
 
 TEST(Tank, LeavesTheWaterOfATankBesideItAndOfTheGapWhereTheyAre) {
@@ -162,42 +175,35 @@ TEST(Tank, LeavesTheWaterOfATankBesideItAndOfTheGapWhereTheyAre) {
   // down it, into neither; nothing is put back. The wall the coupling keeps
   // the fluid out of is the fluid walls' 3r, not the Bullet slab, and the
   // second's box is not the first's wall.
-  BulletWorld bw;
   FluidDef fdef;
   fdef.particleRadius = kR;
-  auto fluid = test::createFluid(fdef);
-  ASSERT_TRUE(fluid);
-  std::size_t rescued = 0;
-  CouplingDef cdef;
-  cdef.onFluidStep = [&](const StepStats& stats) { rescued += stats.rescuedParticles; };
-  auto created = FluidCoupling::create(bw.world, *fluid, cdef);
-  ASSERT_TRUE(created) << created.error();
-  FluidCoupling& coupling = **created;
+  CountingRescues world(fdef);
+  ASSERT_TRUE(world.coupling);
   const Aabb a{Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2))};
   const Aabb b{Vec3(Real(0.4), 0, 0), Vec3(Real(0.6), Real(0.3), Real(0.2))};
   TankDef def;
   def.fillDepth = Real(0.12);
   def.box = a;
-  auto first = makeTank(coupling, def);
+  auto first = makeTank(*world.coupling, def);
   def.box = b;
-  auto second = makeTank(coupling, def);
+  auto second = makeTank(*world.coupling, def);
   ASSERT_TRUE(first && second);
   const std::vector<Vec3> drops{Vec3(Real(0.3), Real(0.15), Real(0.06)),
                                 Vec3(Real(0.3), Real(0.15), Real(0.1)),
                                 Vec3(Real(0.3), Real(0.15), Real(0.14))};
-  fluid->addParticles(drops);
+  world.fluid->addParticles(drops);
   auto countIn = [&](const Aabb& box) {
     std::size_t k = 0;
-    for (const Vec3& p : fluid->positions()) k += box.contains(p) ? 1 : 0;
+    for (const Vec3& p : world.fluid->positions()) k += box.contains(p) ? 1 : 0;
     return k;
   };
-  for (int i = 0; i < 30 && !coupling.diverged(); ++i)
-    bw.world.stepSimulation(Real(1) / 60, 1, Real(1) / 60);
-  ASSERT_FALSE(coupling.diverged());
-  ASSERT_EQ(fluid->particleCount(), first->particles + second->particles + drops.size());
+  for (int i = 0; i < 30 && !world.coupling->diverged(); ++i)
+    world.bw.world.stepSimulation(Real(1) / 60, 1, Real(1) / 60);
+  ASSERT_FALSE(world.coupling->diverged());
+  ASSERT_EQ(world.fluid->particleCount(), first->particles + second->particles + drops.size());
   EXPECT_EQ(countIn(a), first->particles);
   EXPECT_EQ(countIn(b), second->particles);
-  EXPECT_EQ(rescued, 0u);
+  EXPECT_EQ(world.rescued, 0u);
 }
 
 // Where SPH puts a solid's face is known to about half a particle radius

@@ -10,6 +10,8 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <span>
+#include <utility>
 #include <vector>
 
 namespace flotsam {
@@ -197,19 +199,25 @@ TEST(NeighborSearch, GivesIdenticalListsWhenRunOnOneOrTwoThreads) {
   }
 }
 
+// The points inside `region` and their indices in `points`.
+std::pair<std::vector<Vec3>, std::vector<std::uint32_t>> pointsInside(std::span<const Vec3> points,
+                                                                      const Aabb& region) {
+  std::pair<std::vector<Vec3>, std::vector<std::uint32_t>> out;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (region.contains(points[i])) {
+      out.first.push_back(points[i]);
+      out.second.push_back(std::uint32_t(i));
+    }
+  return out;
+}
+
 TEST(NeighborSearch, DropsExactlyThePointsOutsideTheRegionWhenSkipOutside) {
   const auto points = uniformPoints(4000, Aabb{Vec3::Zero(), Vec3::Ones()}, 8);
   const Aabb region{Vec3(Real(0.2), Real(0.1), Real(0.3)), Vec3(Real(0.7), Real(0.9), Real(0.6))};
   const Real radius = Real(0.07);
   UniformGrid grid;
   grid.build(points, radius, region, true);
-  std::vector<Vec3> inside;
-  std::vector<std::uint32_t> insideIndex;
-  for (std::size_t i = 0; i < points.size(); ++i)
-    if (region.contains(points[i])) {
-      inside.push_back(points[i]);
-      insideIndex.push_back(std::uint32_t(i));
-    }
+  const auto [inside, insideIndex] = pointsInside(points, region);
   ASSERT_GT(inside.size(), 100u);
   ASSERT_LT(inside.size(), points.size());
   EXPECT_EQ(grid.size(), inside.size());
@@ -235,13 +243,7 @@ TEST(NeighborSearch, KeepsListsMutualWhenTheGridSkipsSomeOfItsOwnPoints) {
   grid.build(points, radius, region, true);
   NeighborLists lists;
   buildNeighborLists(grid, points, points, radius, true, lists, Parallel());
-  std::vector<Vec3> inside;
-  std::vector<std::uint32_t> insideIndex;
-  for (std::size_t i = 0; i < points.size(); ++i)
-    if (region.contains(points[i])) {
-      inside.push_back(points[i]);
-      insideIndex.push_back(std::uint32_t(i));
-    }
+  const auto [inside, insideIndex] = pointsInside(points, region);
   ASSERT_GT(inside.size(), 100u);
   ASSERT_LT(inside.size(), points.size());
   const auto expectedInside = bruteForce(inside, inside, radius, true);
