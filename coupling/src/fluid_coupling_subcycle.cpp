@@ -584,11 +584,14 @@ void FluidCoupling::guardTankWalls(StepStats& stats) {
       Vec3& p = x[i];
       // Most particles are inside the tank's box, or far from it.
       if (!tank.outer.contains(p) || strictlyInside(tank.box, p)) continue;
-      // A tank set against another may reach into it with its slabs: the
-      // other's water is left alone there.
+      // A tank set against another may reach into it with its walls: the
+      // other's water is left alone there. A tank that holds this one (a
+      // tank standing in a pool) is not such another.
       bool inOther = false;
       for (const WatchedTank& other : m_tanks)
-        inOther = inOther || (&other != &tank && strictlyInside(other.box, p));
+        inOther =
+            inOther || (&other != &tank && strictlyInside(other.box, p) &&
+                        !(other.box.contains(tank.box.lo) && other.box.contains(tank.box.hi)));
       if (inOther) continue;
       bool moved = false;
       std::size_t slab = 0;

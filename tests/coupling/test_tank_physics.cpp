@@ -206,6 +206,44 @@ TEST(Tank, LeavesTheWaterOfATankBesideItAndOfTheGapWhereTheyAre) {
   EXPECT_EQ(world.rescued, 0u);
 }
 
+TEST(Tank, KeepsWaterOutOfTheWallsOfATankStandingInAnother) {
+  // A tank standing in a bigger one (a tank in a pool): its walls are solid
+  // to the water inside it as to a tank alone. Truth: no particle centre
+  // ever inside the inner tank's fluid walls (3r past its faces), with
+  // drops fired at one of its walls at 4 m/s, 1.7 r a step.
+  FluidDef fdef;
+  fdef.particleRadius = kR;
+  fdef.fixedDt = Real(1) / 120;
+  CountingRescues world(fdef);
+  ASSERT_TRUE(world.coupling);
+  const Aabb pool{Vec3::Zero(), Vec3(Real(1), Real(0.6), Real(0.6))};
+  const Aabb inner{Vec3(Real(0.3), Real(0.1), Real(0.2)), Vec3(Real(0.7), Real(0.4), Real(0.4))};
+  TankDef def;
+  def.box = pool;
+  auto outer = makeTank(*world.coupling, def);
+  def.box = inner;
+  auto tank = makeTank(*world.coupling, def);
+  ASSERT_TRUE(outer && tank);
+  std::vector<Vec3> at, velocity;
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) {
+      at.emplace_back(Real(0.6), Real(0.2) + Real(a) * 2 * kR, Real(0.28) + Real(b) * 2 * kR);
+      velocity.emplace_back(Real(4), 0, 0);
+    }
+  world.fluid->addParticles(at, velocity);
+  const std::vector<Aabb> walls = StaticWalls::slabs(inner, tank->faces, 3 * kR);
+  std::size_t inside = 0;
+  for (int i = 0; i < 30 && !world.coupling->diverged(); ++i) {
+    world.bw.world.stepSimulation(Real(1) / 60, 1, Real(1) / 60);
+    for (const Vec3& p : world.fluid->positions())
+      for (const Aabb& w : walls)
+        inside += (p.array() > w.lo.array()).all() && (p.array() < w.hi.array()).all();
+  }
+  ASSERT_FALSE(world.coupling->diverged());
+  EXPECT_EQ(inside, 0u) << "particle-ticks inside the inner tank's walls";
+  EXPECT_GT(world.rescued, 0u);
+}
+
 // Where SPH puts a solid's face is known to about half a particle radius
 // (the first fluid layer settles r ± r/2 from it, test_coupling_physics.cpp),
 // so a floating body's height is known to r/2.
