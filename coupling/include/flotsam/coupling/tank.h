@@ -93,7 +93,9 @@ class FluidCoupling;
 /// past each face, as its two layers of samples, or the Bullet slab's
 /// thickness where thinner) after a fluid step goes back to the wall's
 /// nearer face, its velocity into the wall removed, while the tank's fluid
-/// walls are in the fluid. Water inside another tank's box is left alone.
+/// walls are in the fluid. Water inside another tank's box (a neighbour
+/// whose box this tank's walls reach into; not a pool this tank stands in)
+/// is left alone.
 [[nodiscard]] Result<Tank> makeTank(FluidCoupling& coupling, const TankDef& def);
 
 }  // namespace flotsam::coupling
