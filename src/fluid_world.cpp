@@ -178,6 +178,17 @@ std::size_t FluidWorld::addParticles(std::span<const Vec3> positions,
   return appendFluidParticles(*m_s, positions, velocities, m_def.restDensity);
 }
 
+std::size_t FluidWorld::removeParticlesIn(const Aabb& box) {
+  WorldState& s = *m_s;
+  std::vector<std::uint8_t> remove(s.x.size());
+  bool any = false;
+  for (std::size_t i = 0; i < s.x.size(); ++i) {
+    remove[i] = box.contains(s.x[i]) ? 1 : 0;
+    any = any || remove[i];
+  }
+  return any ? removeFluidParticles(s, remove) : 0;
+}
+
 std::uint64_t FluidWorld::emittedParticles() const { return m_s->emittedParticles; }
 std::uint64_t FluidWorld::drainedParticles() const { return m_s->drainedParticles; }
 

@@ -95,6 +95,14 @@ Result<Tank> makeTank(btDiscreteDynamicsWorld& world, FluidWorld& fluid, const T
   walls.motion = BoundaryMotion::Static;
   walls.reportLoad = false;  // nobody reads the load on the walls
   tank.boundary = fluid.addBoundary(walls);
+  // Water already there (a pool filled before a tank is set into it) that
+  // lies in the new walls, 3r past each face as their two layers of
+  // samples, or closer to them than the clearance, is displaced: the samples
+  // on top of it compressed it a hundredfold, and a tank made in a filled
+  // pool threw the water out at 60 m/s in its first steps.
+  for (const Aabb& slab :
+       StaticWalls::slabs(def.box, tank.faces, std::min(def.wallThickness, 3 * r)))
+    tank.displaced += fluid.removeParticlesIn(slab.inflated(clearance));
 
   // The fluid: the whole floor to fillDepth along up, or the fluid box.
   std::optional<Aabb> block = def.fluidBox;

@@ -14,6 +14,7 @@
 #include <btBulletDynamicsCommon.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -242,6 +243,46 @@ TEST(Tank, KeepsWaterOutOfTheWallsOfATankStandingInAnother) {
   ASSERT_FALSE(world.coupling->diverged());
   EXPECT_EQ(inside, 0u) << "particle-ticks inside the inner tank's walls";
   EXPECT_GT(world.rescued, 0u);
+}
+
+TEST(Tank, SetIntoAFilledPoolDisplacesTheWaterInItsWalls) {
+  // A game fills a pool, then sets an aquarium into it. Truth: the pool's
+  // water was at rest, and setting a solid into it adds no energy, so no
+  // particle may move faster than a fall from the water's whole depth,
+  // sqrt(2 g D), and none is inside the new walls; before, the walls'
+  // samples landed on the pool's particles and threw them out at 60 m/s.
+  FluidDef fdef;
+  fdef.particleRadius = kR;
+  CountingRescues world(fdef);
+  ASSERT_TRUE(world.coupling);
+  const Aabb pool{Vec3::Zero(), Vec3(Real(0.8), Real(0.5), Real(0.5))};
+  const Aabb aquarium{Vec3(Real(0.2), Real(0.04), Real(0.12)),
+                      Vec3(Real(0.6), Real(0.4), Real(0.36))};
+  constexpr Real kDepth = Real(0.3);
+  TankDef def;
+  def.box = pool;
+  def.fillDepth = kDepth;
+  auto first = makeTank(*world.coupling, def);
+  def.box = aquarium;
+  def.fillDepth = 0;
+  auto second = makeTank(*world.coupling, def);
+  ASSERT_TRUE(first && second);
+  EXPECT_GT(second->displaced, 0u);
+  const std::vector<Aabb> walls = StaticWalls::slabs(aquarium, second->faces, 3 * kR);
+  std::size_t inside = 0;
+  for (const Vec3& p : world.fluid->positions())
+    for (const Aabb& w : walls) inside += w.contains(p) ? 1 : 0;
+  EXPECT_EQ(inside, 0u) << "particles in the aquarium's walls";
+  const double fall = std::sqrt(2 * 9.81 * double(kDepth));
+  double fastest = 0;
+  for (int i = 0; i < 30 && !world.coupling->diverged(); ++i) {
+    world.bw.world.stepSimulation(Real(1) / 60, 1, Real(1) / 60);
+    for (const Vec3& v : world.fluid->velocities()) fastest = std::max(fastest, double(v.norm()));
+  }
+  ASSERT_FALSE(world.coupling->diverged());
+  EXPECT_LT(fastest, fall);
+  std::printf("[ measured ] %zu displaced; fastest particle %.3f m/s in 0.5 s (bound %.2f)\n",
+              second->displaced, fastest, fall);
 }
 
 // Where SPH puts a solid's face is known to about half a particle radius

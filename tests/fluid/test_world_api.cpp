@@ -423,6 +423,31 @@ TEST(Memory, ListsWhatTheAllocatorHandedOutForTheFluid) {
   }
 }
 
+TEST(Particles, RemovesExactlyThoseInABoxAndKeepsTheOthersOrderAndIds) {
+  // Truth: counted by hand over the same positions.
+  auto world = createWorld(validDef());
+  ASSERT_TRUE(world);
+  world->addBlock(Vec3::Zero(), Vec3(Real(0.2), Real(0.2), Real(0.2)));
+  const Aabb box{Vec3(Real(0.05), 0, 0), Vec3(Real(0.1), Real(0.2), Real(0.2))};
+  std::vector<std::uint32_t> keptIds;
+  std::vector<Vec3> keptAt;
+  for (std::size_t i = 0; i < world->particleCount(); ++i)
+    if (!box.contains(world->positions()[i])) {
+      keptIds.push_back(world->ids()[i]);
+      keptAt.push_back(world->positions()[i]);
+    }
+  const std::size_t before = world->particleCount();
+  const std::size_t removed = world->removeParticlesIn(box);
+  ASSERT_GT(removed, 0u);
+  EXPECT_EQ(removed, before - keptIds.size());
+  ASSERT_EQ(world->particleCount(), keptIds.size());
+  EXPECT_TRUE(std::equal(keptIds.begin(), keptIds.end(), world->ids().begin()));
+  EXPECT_TRUE(std::equal(keptAt.begin(), keptAt.end(), world->positions().begin()));
+  EXPECT_EQ(world->removeParticlesIn(box), 0u);
+  const StepStats stats = world->step({.threads = 1});
+  EXPECT_FALSE(stats.flags & kStepNonFinite);
+}
+
 TEST(Stepping, AdvancesTimeByTheReportedStepWhenAdaptive) {
   auto world = smallTank(32);
   ASSERT_TRUE(world);

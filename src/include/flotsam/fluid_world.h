@@ -154,6 +154,11 @@ class FluidWorld {
   /// particles get ids never given before, also after others were drained.
   std::size_t addParticles(std::span<const Vec3> positions, std::span<const Vec3> velocities = {});
 
+  /// Removes the fluid particles whose centres lie in `box` (faces
+  /// included), e.g. the water a solid placed in it displaces; the others
+  /// keep their order and ids. Returns how many went. Between steps.
+  std::size_t removeParticlesIn(const Aabb& box);
+
   /// Fills the box [lo, hi] with particles on a cubic lattice of spacing 2r,
   /// the first at lo + r and none past hi − r (tolerance 1e-6·2r). Lattice
   /// points that already hold a particle (overlapping blocks) or for which

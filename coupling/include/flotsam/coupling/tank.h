@@ -65,12 +65,16 @@ struct Tank {
   std::uint32_t faces = 0;             ///< flotsam::BoxFace bits of the walls made
   std::size_t particles = 0;           ///< fluid particles added
   std::size_t excluded = 0;            ///< lattice points left empty for excludeBodies
+  /// Fluid particles already in the fluid that the walls displaced (in a
+  /// wall, 3r past a face, or closer than the clearance to one): removed.
+  std::size_t displaced = 0;
 };
 
 /// Makes the tank `def` in `world` and `fluid`: the walls (StaticWalls and
 /// sampleContainerWalls + addBoundary, load not reported: nobody reads it),
-/// then the fluid (addBlock, skipping points in or near excludeBodies and
-/// points already holding a particle). Both are borrowed. Refuses (an
+/// removing the fluid already there that they displace (a tank set into a
+/// filled pool: Tank::displaced), then the fluid (addBlock, skipping points in
+/// or near excludeBodies and points already holding a particle). Both are borrowed. Refuses (an
 /// error naming TankDef.box) a box that coincides, within the
 /// particle radius on every face, with the box of walls of an earlier tank
 /// still in `world` (StaticWalls::boxesIn). Set the fluid's
