@@ -391,7 +391,23 @@ TEST(Stepping, LeavesWaterThatFellFarPastEveryWallOutOfTheSearch) {
 // there) grows, from before the world is made to after three steps, by the
 // listed arrays and the few objects that hold them: within 5%, never less
 // than the list (capacities are what was asked for).
+// Whether AddressSanitizer's allocator stands in for glibc's (mallinfo2 then
+// counts nothing).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitizedAllocator = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kSanitizedAllocator = true;
+#else
+constexpr bool kSanitizedAllocator = false;
+#endif
+#else
+constexpr bool kSanitizedAllocator = false;
+#endif
+
 TEST(Memory, ListsWhatTheAllocatorHandedOutForTheFluid) {
+  if (kSanitizedAllocator)
+    GTEST_SKIP() << "AddressSanitizer's allocator stands in for glibc's: mallinfo2 counts nothing";
   const auto heap = [] {
     const struct mallinfo2 m = mallinfo2();
     return double(m.uordblks + m.hblkhd);
