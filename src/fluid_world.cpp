@@ -253,6 +253,13 @@ std::span<const Vec3> FluidWorld::boundaryPositions(BoundaryId id) const {
   return set->world;
 }
 
+std::vector<BoundaryId> FluidWorld::boundarySets() const {
+  std::vector<BoundaryId> ids;
+  for (std::uint32_t slot = 0; slot < m_s->sets.size(); ++slot)
+    if (m_s->sets[slot].alive) ids.push_back(m_s->sets.handleOf<BoundaryTag>(slot));
+  return ids;
+}
+
 namespace {
 // The step's loops over particles, cut by the particles' costs
 // (WorldState::workCosts, set by prepareStep).

@@ -11,6 +11,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <unordered_map>
 
 namespace flotsam::coupling {
 
@@ -233,11 +235,12 @@ bool BodyGuard::inside(const Vec3& local) const {
 
 std::size_t BodyGuard::pushOut(const Quat& q, const Vec3& x, const Vec3& v, const Vec3& w,
                                const Vec3& up, Real spread, std::span<Vec3> positions,
-                               std::span<Vec3> velocities) const {
+                               std::span<Vec3> velocities,
+                               const std::function<Obstacles()>& obstacles) const {
   const Mat3 R = q.toRotationMatrix();
   const Vec3 upLocal = R.transpose() * up;
   const Real reach2 = m_reach * m_reach;
-  std::size_t moved = 0;
+  std::vector<std::uint32_t> moved;
   for (std::size_t i = 0; i < positions.size(); ++i) {
     const Vec3 arm = positions[i] - x;
     if (arm.squaredNorm() > reach2) continue;
@@ -255,13 +258,107 @@ std::size_t BodyGuard::pushOut(const Quat& q, const Vec3& x, const Vec3& v, cons
       if (!inside(placed)) {
         positions[i] = x + R * placed;
         velocities[i] = v + w.cross(positions[i] - x);
-        ++moved;
+        moved.push_back(std::uint32_t(i));
         continue;
       }
     }
-    moved += apply(q, x, v, w, positions.subspan(i, 1), velocities.subspan(i, 1));
+    if (apply(q, x, v, w, positions.subspan(i, 1), velocities.subspan(i, 1)) > 0)
+      moved.push_back(std::uint32_t(i));
   }
-  return moved;
+  if (!moved.empty() && up.squaredNorm() > 0)
+    liftIntoRoom(R, x, v, w, up, spread, moved, positions, velocities,
+                 obstacles ? obstacles() : Obstacles{});
+  return moved.size();
+}
+
+void BodyGuard::liftIntoRoom(const Mat3& R, const Vec3& x, const Vec3& v, const Vec3& w,
+                             const Vec3& up, Real radius, std::span<const std::uint32_t> moved,
+                             std::span<Vec3> positions, std::span<Vec3> velocities,
+                             const Obstacles& obstacles) const {
+  // Room: no other particle nearer than kRoomSpacing radii (at rest they
+  // sit two radii apart). The particles that can be in the way are those
+  // of the columns over and under the body: within its reach of the line
+  // along up through its origin, and the room's spacing more.
+  constexpr Real kRoomSpacing = Real(1.8);
+  const Real gap = kRoomSpacing * radius;
+  const Real column = m_reach + 2 * gap;
+  const auto sideways = [&](const Vec3& p) {
+    const Vec3 arm = p - x;
+    return (arm - arm.dot(up) * up).norm();
+  };
+  const auto cellOf = [&](const Vec3& p) {
+    // 21 bits an axis about the body's origin: ±2^20 cells of the spacing.
+    std::uint64_t key = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double c = std::floor(double(p[a] - x[a]) / double(gap));
+      const auto k = std::uint64_t(std::int64_t(std::clamp(c, -1048575.0, 1048575.0)) + 1048576);
+      key = (key << 21) | k;
+    }
+    return key;
+  };
+  std::vector<char> lifting(positions.size(), 0);
+  for (const std::uint32_t i : moved) lifting[i] = 1;
+  using Cells = std::unordered_map<std::uint64_t, std::vector<Vec3>>;
+  Cells water, solid;  // the columns' particles, and the other boundaries' samples there
+  Real top = std::numeric_limits<Real>::lowest();  // along up, of the columns' water
+  for (std::size_t j = 0; j < positions.size(); ++j) {
+    if (lifting[j] || !(sideways(positions[j]) <= column)) continue;
+    water[cellOf(positions[j])].push_back(positions[j]);
+    top = std::max(top, positions[j].dot(up));
+  }
+  for (const std::span<const Vec3> samples : obstacles)
+    for (const Vec3& b : samples)
+      if (sideways(b) <= column) solid[cellOf(b)].push_back(b);
+  // Whether a point of `cells` lies nearer p than `within` (≤ gap).
+  const auto near = [&](const Cells& cells, const Vec3& p, Real within) {
+    const Vec3 c = (p - x) / gap;
+    const Vec3 base(std::floor(c.x()), std::floor(c.y()), std::floor(c.z()));
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const Vec3 probe = x + gap * (base + Vec3(Real(dx) + Real(0.5), Real(dy) + Real(0.5),
+                                                    Real(dz) + Real(0.5)));
+          const auto it = cells.find(cellOf(probe));
+          if (it == cells.end()) continue;
+          for (const Vec3& q : it->second)
+            if ((q - p).squaredNorm() < within * within) return true;
+        }
+    return false;
+  };
+  const auto roomAt = [&](const Vec3& p) {
+    // A radius clear of the body along up too: water rests there, its
+    // samples a radius inside the surface (shape_sampling.h).
+    if (inside(R.transpose() * (p - x)) || inside(R.transpose() * (p - radius * up - x)))
+      return false;
+    return !near(water, p, gap) && !near(solid, p, gap);
+  };
+  // Each particle, in turn, up its column to the first room, half a radius
+  // at a time; above the columns' highest water there is always room. Each
+  // one placed takes its room from those after it. A column that meets
+  // another boundary's samples (a lid, a body over this one; a layer of
+  // samples 2r apart passes within √2 r of any line through it) is shut:
+  // the particle stays where it was put out of the body, never through a
+  // wall.
+  const Real stride = Real(0.5) * radius;
+  const Real shut = Real(1.5) * radius;
+  for (const std::uint32_t i : moved) {
+    Vec3 p = positions[i];
+    const Real climb = std::max(Real(0), top - p.dot(up)) + 2 * gap;
+    const int strides = int(std::min(Real(1e6), std::ceil(climb / stride)));
+    bool open = true;
+    for (int k = 0; k < strides && !roomAt(p); ++k) {
+      p += stride * up;
+      if (near(solid, p, shut)) {
+        open = false;
+        break;
+      }
+    }
+    if (!open) p = positions[i];
+    positions[i] = p;
+    velocities[i] = v + w.cross(p - x);
+    water[cellOf(p)].push_back(p);
+    top = std::max(top, p.dot(up));
+  }
 }
 
 }  // namespace flotsam::coupling

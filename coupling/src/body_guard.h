@@ -8,6 +8,7 @@
 #include <flotsam/real.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -53,10 +54,19 @@ class BodyGuard {
   /// displaced water goes, never into a floor or a wall below), as far
   /// above the body's surface there as it was below it plus `spread` (m),
   /// so that a column keeps its spacing instead of landing on one point;
-  /// it takes the body's velocity at its new place. With `up` zero, or where
-  /// the way up does not leave the body, as apply(). Returns how many moved.
+  /// where that is nearer another particle than 1.8 `spread` (the water
+  /// over a sunk body), on up its column to the first room, so that the
+  /// water it displaces raises the level instead of landing on water
+  /// already there. Each takes the body's velocity at its new place. With
+  /// `up` zero, or where the way up does not leave the body, as apply().
+  /// Returns how many moved.
+  /// `obstacles`: the other boundaries' samples (walls, other bodies),
+  /// which the way up never crosses and the room keeps 1.8 `spread` from;
+  /// asked for only when a particle moved.
+  using Obstacles = std::vector<std::span<const Vec3>>;
   std::size_t pushOut(const Quat& q, const Vec3& x, const Vec3& v, const Vec3& w, const Vec3& up,
-                      Real spread, std::span<Vec3> positions, std::span<Vec3> velocities) const;
+                      Real spread, std::span<Vec3> positions, std::span<Vec3> velocities,
+                      const std::function<Obstacles()>& obstacles = {}) const;
 
  private:
   struct Piece {
@@ -65,6 +75,10 @@ class BodyGuard {
     Vec3 translation;  // m, body frame
   };
   BodyGuard() = default;
+  // pushOut's second half: the particles `moved` up, each to the first room.
+  void liftIntoRoom(const Mat3& R, const Vec3& x, const Vec3& v, const Vec3& w, const Vec3& up,
+                    Real radius, std::span<const std::uint32_t> moved, std::span<Vec3> positions,
+                    std::span<Vec3> velocities, const Obstacles& obstacles) const;
   // apply() for one particle (R the body's rotation); true when it moved.
   bool rescueOne(const Mat3& R, const Vec3& x, const Vec3& v, const Vec3& w, Vec3& position,
                  Vec3& velocity) const;

@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -72,10 +73,18 @@ std::size_t FluidCoupling::pushFluidOut(const Body& b) {
   const btTransform& pose = body.getCenterOfMassTransform();
   const Vec3 g = m_fluid->def().gravity;
   const Vec3 up = g.squaredNorm() > 0 ? Vec3(-g.normalized()) : Vec3::Zero();
+  // Every other boundary's samples: the way up goes through none of them.
+  const auto obstacles = [&] {
+    BodyGuard::Obstacles out;
+    for (const BoundaryId id : m_fluid->boundarySets())
+      if (id != b.set) out.push_back(m_fluid->boundaryPositions(id));
+    return out;
+  };
   return b.guard->pushOut(fromBullet(pose.getRotation()), fromBullet(pose.getOrigin()),
                           fromBullet(body.getLinearVelocity()) - b.jumpVelocity,
                           fromBullet(body.getAngularVelocity()), up, m_fluid->def().particleRadius,
-                          m_fluid->correctablePositions(), m_fluid->correctableVelocities());
+                          m_fluid->correctablePositions(), m_fluid->correctableVelocities(),
+                          obstacles);
 }
 
 void FluidCoupling::drop(std::uint32_t slot, const std::string& why) {

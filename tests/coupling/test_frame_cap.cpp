@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -104,6 +105,17 @@ struct Teleport {
     crate->motion.setWorldTransform(into);
     crate->body->setWorldTransform(into);
   }
+  // The water within 0.2 m of where the crate lands thrown up at `speed`,
+  // as a game's explosion does. A teleport alone no longer stirs the water
+  // to more steps than water at rest takes (the water it lands on goes up
+  // its column to the surface, BodyGuard::pushOut); this does.
+  void explode(Real speed) {
+    const Vec3 centre(Real(0.14), Real(0.07), Real(0.14));
+    const std::span<const Vec3> x = fluid->positions();
+    const std::span<Vec3> v = fluid->correctableVelocities();
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if ((x[i] - centre).norm() < Real(0.2)) v[i].y() += speed;
+  }
   [[nodiscard]] int count(MessageKind k) const {
     return int(std::count(messages.begin(), messages.end(), k));
   }
@@ -154,6 +166,7 @@ TeleportRun teleport(CouplingDef def, int after) {
   EXPECT_FALSE(t.coupling->lastTick().slowMotion) << "the water at rest already falls behind";
   EXPECT_EQ(t.coupling->lastTick().fluidBehind, 0);
   t.jump();
+  t.explode(Real(8));
   bool slow = false;
   for (int k = 0; k < after; ++k) {
     const double before = t.fluid->time();
@@ -176,13 +189,14 @@ TeleportRun teleport(CouplingDef def, int after) {
 TEST(FrameCap, ATeleportIntoTheWaterTakesNoMoreStepsThanTheCapAndTheFluidFallsBehind) {
   constexpr int kCap = 4;  // the water at rest takes 4 steps a tick (dt_max)
   constexpr int kAfter = 90;
-  // Without a cap the jump's ticks take several times the steps.
+  // Without a cap the ticks of the jump and the explosion take several
+  // times the steps.
   CouplingDef none;
   const TeleportRun free = teleport(none, 5);
   int most = 0;
   for (const TickStats& s : free.ticks) most = std::max(most, s.fluidSteps);
   ASSERT_GT(most, 2 * kCap)
-      << "the jump no longer needs more than the cap: the test proves nothing";
+      << "the jump and the explosion no longer need more than the cap: the test proves nothing";
   EXPECT_EQ(free.behindMessages, 0);
 
   CouplingDef capped;
@@ -487,6 +501,7 @@ TEST(FrameCap, ASnapshotInSlowMotionGoesOnAsTheRunDid) {
   Teleport t(def);
   for (int k = 0; k < 20; ++k) t.tick();
   t.jump();
+  t.explode(Real(8));
   t.tick(2);
   ASSERT_TRUE(t.coupling->lastTick().slowMotion);
   const double behind = t.coupling->lastTick().fluidBehind;

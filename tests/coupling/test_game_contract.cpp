@@ -235,6 +235,100 @@ TEST(GameContract, ResamplesABodyWhoseScalingOrShapeChanged) {
   tick(s.tank.bw.world);
 }
 
+TEST(GameContract, GrowingASunkBodyLiftsTheWaterItDisplacesToTheSurface) {
+  // A 1000 ρ0 cube resting on a tank's floor under 10 cm of water (r =
+  // 15 mm, the default solver), grown by half on every axis as a game does
+  // it: the water in its new volume goes up its column to the surface, not
+  // onto the water over the cube. Truth: energy. Nothing in the tank gives
+  // more than a fall from the water's top to the floor, √(2 g D) = 2.0 m/s.
+  // Put out of the cube where the way up first leaves it, the displaced
+  // particles sat a fraction of a spacing from the water above, and the
+  // water was thrown at 2.3 m/s.
+  BulletWorld bw;
+  FluidDef fdef;
+  fdef.particleRadius = Real(0.015);
+  auto fluid = test::createFluid(fdef);
+  ASSERT_TRUE(fluid);
+  const Vec3 half = Vec3::Constant(Real(0.05));
+  BoxBody cube(&bw.world, half, Real(1e6) * 8 * half.prod(),
+               Vec3(Real(0.15), half.y(), Real(0.15)));
+  Messages log;
+  CouplingDef def;
+  def.threads = 1;
+  def.abortOnMisuse = false;
+  def.onMessage = log.hook();
+  double fastest = 0;
+  def.onFluidStep = [&](const StepStats& st) { fastest = std::max(fastest, st.maxSpeed); };
+  FluidCoupling coupling(bw.world, *fluid, def);
+  ASSERT_TRUE(test::succeeded(coupling.addBody(*cube.body)));
+  coupling::TankDef tank;
+  tank.box = Aabb{Vec3::Zero(), Vec3(Real(0.3), Real(0.5), Real(0.3))};
+  tank.fillDepth = Real(0.2);
+  tank.wallThickness = Real(0.1);
+  tank.excludeBodies = {cube.body.get()};
+  auto made = makeTank(coupling, tank);
+  ASSERT_TRUE(test::succeeded(made));
+  const auto run = [&](int ticks) {
+    for (int k = 0; k < ticks; ++k) bw.world.stepSimulation(kTick, 4, kTick / 4);
+  };
+  run(60);
+  const std::size_t particles = fluid->particleCount();
+  fastest = 0;
+  cube.shape.setLocalScaling(btVector3(Real(1.5), Real(1.5), Real(1.5)));
+  bw.world.updateSingleAabb(cube.body.get());
+  const Vec3 grown = fromBullet(cube.shape.getHalfExtentsWithMargin());
+  ASSERT_GT(particlesInside(*fluid, cube.body->getCenterOfMassTransform(), grown), 20u)
+      << "the test needs displaced water";
+  run(15);
+  EXPECT_EQ(log.count(MessageKind::BodyReshaped), 1);
+  EXPECT_FALSE(coupling.diverged());
+  EXPECT_EQ(fluid->particleCount(), particles) << "the displaced water is kept";
+  EXPECT_EQ(particlesInside(*fluid, cube.body->getCenterOfMassTransform(), grown), 0u);
+  EXPECT_LE(fastest, std::sqrt(2 * 9.81 * 0.2));
+  std::printf("[ measured ] fastest water after the growth %.2f m/s\n", fastest);
+}
+
+TEST(GameContract, NeverLiftsTheWaterABodyDisplacesThroughALid) {
+  // A closed tank filled to 2 cm under its lid (r = 2 cm), a kinematic crate
+  // teleported into the middle of the water. The way up to the surface is
+  // shut by the lid's samples: the displaced water stays by the crate
+  // (compressed; the solver pushes it out), never above the lid, outside
+  // the tank, where it would lie on the lid for ever.
+  BulletWorld bw;
+  FluidDef fdef;
+  fdef.particleRadius = Real(0.02);
+  auto fluid = test::createFluid(fdef);
+  ASSERT_TRUE(fluid);
+  const Vec3 away(Real(1), Real(0.2), Real(0.14));
+  BoxBody crate(&bw.world, Vec3::Constant(Real(0.059)), 0, away);
+  btRigidBody& body = *crate.body;
+  body.setCollisionFlags(body.getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+  body.setActivationState(DISABLE_DEACTIVATION);
+  CouplingDef def;
+  def.threads = 1;
+  def.abortOnMisuse = false;
+  FluidCoupling coupling(bw.world, *fluid, def);
+  ASSERT_TRUE(test::succeeded(coupling.addBody(body)));
+  coupling::TankDef tank;
+  tank.box = Aabb{Vec3::Zero(), Vec3(Real(0.28), Real(0.36), Real(0.28))};
+  tank.openTop = false;
+  tank.fillDepth = Real(0.34);
+  tank.wallThickness = Real(0.1);
+  auto made = makeTank(coupling, tank);
+  ASSERT_TRUE(test::succeeded(made));
+  tick(bw.world, 2);
+  const btTransform into(btQuaternion::getIdentity(), btVector3(0.14, 0.18, 0.14));
+  crate.motion.setWorldTransform(into);
+  body.setWorldTransform(into);
+  const Vec3 half = Vec3::Constant(Real(0.059));
+  ASSERT_GT(particlesInside(*fluid, into, half), 20u) << "the test needs displaced water";
+  tick(bw.world);
+  std::size_t overTheLid = 0;
+  for (const Vec3& p : fluid->positions()) overTheLid += p.y() > tank.box.hi.y();
+  EXPECT_EQ(overTheLid, 0u);
+  EXPECT_EQ(particlesInside(*fluid, into, half), 0u);
+}
+
 TEST(GameContract, PutsTheFluidOutOfAKinematicBodyTeleportedIntoIt) {
   // A kinematic crate moved by its motion state from above the tank into
   // the water in one tick, as a game teleports one. Truth: no particle

@@ -185,6 +185,8 @@ class FluidWorld {
   [[nodiscard]] std::optional<BoundaryLoad> load(BoundaryId id) const;
   /// World positions of a set's samples (as of the last step). Empty if stale.
   [[nodiscard]] std::span<const Vec3> boundaryPositions(BoundaryId id) const;
+  /// The live boundary sets, in slot order.
+  [[nodiscard]] std::vector<BoundaryId> boundarySets() const;
 
   /// Advances one time step, adaptive unless fixed_dt is set. At its end the
   /// drains remove the particles in them and the emitters add the layers
