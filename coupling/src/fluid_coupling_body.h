@@ -56,6 +56,15 @@ struct FluidCoupling::Body {
   Vec3 x0 = Vec3::Zero(), x1 = Vec3::Zero(), v1 = Vec3::Zero(), w1 = Vec3::Zero();
   Vec3 vTick = Vec3::Zero(), wTick = Vec3::Zero();
   Quat q0 = Quat::Identity(), q1 = Quat::Identity();
+  // The blow-up bound's share of a dynamic body (FluidCoupling::blowUpSpeed),
+  // J/kg: the mechanical energy ½v² + ½(ω reach)² + g h that its start, the
+  // game and Bullet gave it, never the fluid (a light body the fluid throws
+  // must not license the fluid to move faster); and its energy when the
+  // coupling last saw it (handed it to Bullet, or found it untouched), so
+  // that what arrives between two ticks is told apart. Negative: not yet.
+  double licensedEnergy = -1;
+  double seenEnergy = -1;
+  bool energyKnown = false;
 };
 
 // A registered body as one tick's fluid steps see it: read from Bullet at

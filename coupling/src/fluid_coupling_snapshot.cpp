@@ -91,6 +91,9 @@ void FluidCoupling::forEachBodyState(Fn&& fn, B&... b) {
   fn(b.expectQ...);
   fn(b.expectSlack...);
   fn(b.jumpVelocity...);
+  fn(b.energyKnown...);
+  fn(b.licensedEnergy...);
+  fn(b.seenEnergy...);
 }
 
 SnapshotBytes FluidCoupling::save(std::uint64_t fingerprint) const {

@@ -406,7 +406,7 @@ std::vector<FluidCoupling::LiveBody> FluidCoupling::gatherLiveBodies(double tick
     // A bounce reverses the velocity within the tick: 2 |v| Δt off the
     // prediction without any jump.
     b.expectSlack = b.reach + Real(2 * tick) * (l.v.norm() + l.w.norm() * b.reach);
-    bodySpeed = std::max(bodySpeed, double(l.v.norm() + l.w.norm() * b.reach));
+    bodySpeed = std::max(bodySpeed, licensedSpeed(l));
     live.push_back(l);
   }
   return live;
@@ -672,7 +672,36 @@ void FluidCoupling::handBodiesToBullet(std::vector<LiveBody>& live, double tick)
     const Vec3 wSet = b.wTick - T * l.angularFactor.cwiseProduct(invI * l.externalTorque);
     b.body->setLinearVelocity(toBullet(vSet));
     b.body->setAngularVelocity(toBullet(wSet));
+    // What the fluid gave it in the tick is its own, not licensed.
+    b.seenEnergy = mechanicalEnergy(l.x, l.v, l.w, b.reach);
   }
+}
+
+double FluidCoupling::mechanicalEnergy(const Vec3& x, const Vec3& v, const Vec3& w,
+                                       Real reach) const {
+  const double spin = double(w.norm()) * double(reach);
+  return 0.5 * (double(v.squaredNorm()) + spin * spin) - double(m_fluid->def().gravity.dot(x));
+}
+
+double FluidCoupling::licensedSpeed(const LiveBody& l) {
+  Body& b = *l.b;
+  const double moving = double(l.v.norm() + l.w.norm() * b.reach);
+  // Static and kinematic bodies move as the game moves them: their speed
+  // is the game's.
+  if (!l.dynamic) return moving;
+  const double e = mechanicalEnergy(l.x, l.v, l.w, b.reach);
+  if (!b.energyKnown) {
+    b.energyKnown = true;
+    b.licensedEnergy = e;
+  } else if (e > b.seenEnergy) {
+    // Energy that came between the ticks: the game's velocity or forces, a
+    // kinematic body's push, a motor (Bullet's gravity keeps the energy).
+    b.licensedEnergy += e - b.seenEnergy;
+  }
+  b.seenEnergy = e;
+  // As fast as the licensed energy makes it at its height now.
+  const double potential = -double(m_fluid->def().gravity.dot(l.x));
+  return std::sqrt(2 * std::max(0.0, b.licensedEnergy - potential));
 }
 
 }  // namespace flotsam::coupling

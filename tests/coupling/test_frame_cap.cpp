@@ -493,6 +493,45 @@ TEST(FrameCap, ABlowUpThatThrowsTheWaterUpIsFlaggedAsItSpeedsUp) {
   std::printf("[ measured ] flagged after %d ticks, at up to %.1f m/s\n", ticks, fastest(*fluid));
 }
 
+TEST(FrameCap, ABodyTheFluidThrowsLicensesNoFasterFluid) {
+  // The pumped tank of the test above with a 0.001 ρ0 box floating on it:
+  // the water throws the box far faster than itself. Truth: energy again.
+  // The box's energy came from the fluid, so it licenses nothing, and the
+  // blow-up is flagged before the water passes 43 m/s. Counted as a body
+  // the game moves, the thrown box licensed kBlowUpFactor times its own
+  // speed, and the water ran at 118 m/s unflagged through the 60 ticks.
+  test::BulletWorld bw;
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.28), Real(0.36), Real(0.28))};
+  std::unique_ptr<StaticWalls> walls;
+  auto fluid = test::makeTankFluid(bw, inner, Real(0.02), /*domainCheck=*/false, walls, "dfsph");
+  ASSERT_TRUE(fluid);
+  const Vec3 half = Vec3::Constant(Real(0.04));
+  const Vec3 centre(Real(0.14), Real(0.24) + half.y(), Real(0.14));
+  test::BoxBody box(&bw.world, half, Real(1) * 8 * half.prod(), centre);
+  fluid->addBlock(Vec3::Zero(), Vec3(Real(0.28), Real(0.24), Real(0.28)));
+  CouplingDef def;
+  def.threads = 1;
+  def.maxStepsPerTick = 4;
+  def.abortOnMisuse = false;
+  FluidCoupling coupling(bw.world, *fluid, def);
+  ASSERT_TRUE(test::succeeded(coupling.addBody(*box.body)));
+  for (int k = 0; k < 5; ++k) bw.world.stepSimulation(kTick, 1, kTick);
+  int ticks = 0;
+  double boxFastest = 0;
+  for (; ticks < 60 && !coupling.diverged(); ++ticks) {
+    for (Vec3& v : fluid->correctableVelocities()) v.y() += 2;
+    bw.world.stepSimulation(kTick, 1, kTick);
+    boxFastest = std::max(boxFastest, double(box.body->getLinearVelocity().length()));
+  }
+  ASSERT_GT(boxFastest, kBlowUpFactor * std::sqrt(2 * 9.81 * 0.24) / 4)
+      << "the water did not throw the box fast: the test proves nothing";
+  EXPECT_TRUE(coupling.diverged());
+  EXPECT_TRUE(coupling.lastTick().blewUp);
+  EXPECT_LE(fastest(*fluid), kBlowUpFactor * std::sqrt(2 * 9.81 * 0.24));
+  std::printf("[ measured ] flagged after %d ticks, water at up to %.1f m/s, the box at %.1f\n",
+              ticks, fastest(*fluid), boxFastest);
+}
+
 TEST(FrameCap, ASnapshotInSlowMotionGoesOnAsTheRunDid) {
   // Saved in the middle of a run of slow ticks: the lag, the run's state
   // (no second FluidBehind) and the ticks after it come back bit for bit.

@@ -45,6 +45,10 @@ struct TickStats {
   /// A fluid without FluidDef::domain moved kBlowUpFactor times faster than
   /// its fall (from the highest point it held to its lowest now), its start
   /// speed and its bodies allow: flagged diverged (MessageKind::FluidBlewUp).
+  /// A kinematic body allows its speed; a dynamic one what the energy its
+  /// start, the game and Bullet gave it makes at its height, never what the
+  /// fluid gave it (a 0.001 ρ0 body the fluid threw at 50 m/s let the
+  /// fluid run at 90 m/s unflagged).
   bool blewUp = false;
   std::uint64_t missedTicks =
       0;  ///< ticks so far in which the fluid did not run: callback replaced

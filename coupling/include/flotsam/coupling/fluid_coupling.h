@@ -320,6 +320,9 @@ class FluidCoupling {
   void activate(Body& b, std::vector<Vec3> samples);
   // Moves fluid particles inside b at its current pose out to its surface.
   std::size_t pushFluidOut(const Body& b);
+  // ½v² + ½(ω reach)² − g·x, J/kg, with the fluid's gravity.
+  [[nodiscard]] double mechanicalEnergy(const Vec3& x, const Vec3& v, const Vec3& w,
+                                        Real reach) const;
   void drop(std::uint32_t slot, const std::string& why);
   // A body's saved state, field by field (fluid_coupling_snapshot.cpp).
   template <class Fn, class... B>
@@ -336,6 +339,10 @@ class FluidCoupling {
   // back to Bullet (fluid_coupling_subcycle.cpp); the steps' cost measured
   // (fluid_coupling_tick.cpp).
   struct LiveBody;
+  // The speed a body licenses the fluid's blow-up bound (blowUpSpeed): a
+  // kinematic one its own, a dynamic one what its licensed energy gives at
+  // its height (Body::licensedEnergy, updated here).
+  double licensedSpeed(const LiveBody& l);
   std::vector<LiveBody> gatherLiveBodies(double tick, double& bodySpeed);
   void poseBodiesForStep(const std::vector<LiveBody>& live);
   void applyFluidLoads(std::vector<LiveBody>& live, Real h);
