@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -462,74 +463,79 @@ TEST(FrameCap, ABodyBulletMovesAfterTheFluidDivergedIsNoJump) {
   EXPECT_EQ(t.count(MessageKind::FluidBlewUp), 1);
 }
 
-TEST(FrameCap, ABlowUpThatThrowsTheWaterUpIsFlaggedAsItSpeedsUp) {
-  // A fluid pumped up by 2 m/s every tick (a blow-up's growth, played by
-  // the test): the water rises as it speeds up. Truth: energy. Nothing in
-  // the tank gives more than √(2 g 0.24 m) ≈ 2.2 m/s, so it is flagged
-  // before it passes kBlowUpFactor times that (43 m/s). A bound that
-  // followed the highest water ever held grew with the speed: flagged after
-  // 40 ticks, at 78 m/s.
-  // An open tank, 0.24 m of water (r = 2 cm, the default solver), no domain.
+// An open tank of 0.24 m of water (r = 2 cm, the default solver), no
+// domain, a cap of 4 steps a tick; pumped up by 2 m/s every tick after
+// five (a blow-up's growth, played by the test) until flagged, 60 ticks at
+// most. A body made in `bw` before pump() may join it.
+struct PumpedTank {
   test::BulletWorld bw;
-  const Aabb inner{Vec3::Zero(), Vec3(Real(0.28), Real(0.36), Real(0.28))};
   std::unique_ptr<StaticWalls> walls;
-  auto fluid = test::makeTankFluid(bw, inner, Real(0.02), /*domainCheck=*/false, walls, "dfsph");
-  ASSERT_TRUE(fluid);
-  fluid->addBlock(Vec3::Zero(), Vec3(Real(0.28), Real(0.24), Real(0.28)));
-  CouplingDef def;
-  def.threads = 1;
-  def.maxStepsPerTick = 4;
-  def.abortOnMisuse = false;
-  FluidCoupling coupling(bw.world, *fluid, def);
-  for (int k = 0; k < 5; ++k) bw.world.stepSimulation(kTick, 1, kTick);
-  int ticks = 0;
-  for (; ticks < 60 && !coupling.diverged(); ++ticks) {
-    for (Vec3& v : fluid->correctableVelocities()) v.y() += 2;
-    bw.world.stepSimulation(kTick, 1, kTick);
+  std::unique_ptr<FluidWorld> fluid =
+      test::makeTankFluid(bw, Aabb{Vec3::Zero(), Vec3(Real(0.28), Real(0.36), Real(0.28))},
+                          Real(0.02), /*domainCheck=*/false, walls, "dfsph");
+  std::unique_ptr<FluidCoupling> coupling;
+  // Ticks pumped; `each` after every one of them.
+  int pump(btRigidBody* body, const std::function<void()>& each = {}) {
+    fluid->addBlock(Vec3::Zero(), Vec3(Real(0.28), Real(0.24), Real(0.28)));
+    CouplingDef def;
+    def.threads = 1;
+    def.maxStepsPerTick = 4;
+    def.abortOnMisuse = false;
+    coupling = std::make_unique<FluidCoupling>(bw.world, *fluid, def);
+    if (body) {
+      EXPECT_TRUE(test::succeeded(coupling->addBody(*body)));
+    }
+    for (int k = 0; k < 5; ++k) bw.world.stepSimulation(kTick, 1, kTick);
+    int ticks = 0;
+    for (; ticks < 60 && !coupling->diverged(); ++ticks) {
+      for (Vec3& v : fluid->correctableVelocities()) v.y() += 2;
+      bw.world.stepSimulation(kTick, 1, kTick);
+      if (each) each();
+    }
+    return ticks;
   }
-  EXPECT_TRUE(coupling.diverged());
-  EXPECT_TRUE(coupling.lastTick().blewUp);
-  EXPECT_LE(fastest(*fluid), kBlowUpFactor * std::sqrt(2 * 9.81 * 0.24));
-  std::printf("[ measured ] flagged after %d ticks, at up to %.1f m/s\n", ticks, fastest(*fluid));
+  ~PumpedTank() { coupling.reset(); }
+};
+
+TEST(FrameCap, ABlowUpThatThrowsTheWaterUpIsFlaggedAsItSpeedsUp) {
+  // The pumped tank: the water rises as it speeds up. Truth: energy.
+  // Nothing in the tank gives more than √(2 g 0.24 m) ≈ 2.2 m/s, so it is
+  // flagged before it passes kBlowUpFactor times that (43 m/s). A bound
+  // that followed the highest water ever held grew with the speed: flagged
+  // after 40 ticks, at 78 m/s.
+  PumpedTank t;
+  ASSERT_TRUE(t.fluid);
+  const int ticks = t.pump(nullptr);
+  EXPECT_TRUE(t.coupling->diverged());
+  EXPECT_TRUE(t.coupling->lastTick().blewUp);
+  EXPECT_LE(fastest(*t.fluid), kBlowUpFactor * std::sqrt(2 * 9.81 * 0.24));
+  std::printf("[ measured ] flagged after %d ticks, at up to %.1f m/s\n", ticks, fastest(*t.fluid));
 }
 
 TEST(FrameCap, ABodyTheFluidThrowsLicensesNoFasterFluid) {
-  // The pumped tank of the test above with a 0.001 ρ0 box floating on it:
-  // the water throws the box far faster than itself. Truth: energy again.
-  // The box's energy came from the fluid, so it licenses nothing, and the
-  // blow-up is flagged before the water passes 43 m/s. Counted as a body
-  // the game moves, the thrown box licensed kBlowUpFactor times its own
-  // speed, and the water ran at 118 m/s unflagged through the 60 ticks.
-  test::BulletWorld bw;
-  const Aabb inner{Vec3::Zero(), Vec3(Real(0.28), Real(0.36), Real(0.28))};
-  std::unique_ptr<StaticWalls> walls;
-  auto fluid = test::makeTankFluid(bw, inner, Real(0.02), /*domainCheck=*/false, walls, "dfsph");
-  ASSERT_TRUE(fluid);
+  // The pumped tank with a 0.001 ρ0 box floating on it: the water throws
+  // the box far faster than itself. Truth: energy again. The box's energy
+  // came from the fluid, so it licenses nothing, and the blow-up is flagged
+  // before the water passes 43 m/s. Counted as a body the game moves, the
+  // thrown box licensed kBlowUpFactor times its own speed, and the water
+  // ran at 118 m/s unflagged through the 60 ticks.
+  PumpedTank t;
+  ASSERT_TRUE(t.fluid);
   const Vec3 half = Vec3::Constant(Real(0.04));
   const Vec3 centre(Real(0.14), Real(0.24) + half.y(), Real(0.14));
-  test::BoxBody box(&bw.world, half, Real(1) * 8 * half.prod(), centre);
-  fluid->addBlock(Vec3::Zero(), Vec3(Real(0.28), Real(0.24), Real(0.28)));
-  CouplingDef def;
-  def.threads = 1;
-  def.maxStepsPerTick = 4;
-  def.abortOnMisuse = false;
-  FluidCoupling coupling(bw.world, *fluid, def);
-  ASSERT_TRUE(test::succeeded(coupling.addBody(*box.body)));
-  for (int k = 0; k < 5; ++k) bw.world.stepSimulation(kTick, 1, kTick);
-  int ticks = 0;
+  test::BoxBody box(&t.bw.world, half, Real(1) * 8 * half.prod(), centre);
   double boxFastest = 0;
-  for (; ticks < 60 && !coupling.diverged(); ++ticks) {
-    for (Vec3& v : fluid->correctableVelocities()) v.y() += 2;
-    bw.world.stepSimulation(kTick, 1, kTick);
+  const int ticks = t.pump(box.body.get(), [&] {
     boxFastest = std::max(boxFastest, double(box.body->getLinearVelocity().length()));
-  }
+  });
   ASSERT_GT(boxFastest, kBlowUpFactor * std::sqrt(2 * 9.81 * 0.24) / 4)
       << "the water did not throw the box fast: the test proves nothing";
-  EXPECT_TRUE(coupling.diverged());
-  EXPECT_TRUE(coupling.lastTick().blewUp);
-  EXPECT_LE(fastest(*fluid), kBlowUpFactor * std::sqrt(2 * 9.81 * 0.24));
+  EXPECT_TRUE(t.coupling->diverged());
+  EXPECT_TRUE(t.coupling->lastTick().blewUp);
+  EXPECT_LE(fastest(*t.fluid), kBlowUpFactor * std::sqrt(2 * 9.81 * 0.24));
   std::printf("[ measured ] flagged after %d ticks, water at up to %.1f m/s, the box at %.1f\n",
-              ticks, fastest(*fluid), boxFastest);
+              ticks, fastest(*t.fluid), boxFastest);
+  t.coupling.reset();  // before the box
 }
 
 TEST(FrameCap, ASnapshotInSlowMotionGoesOnAsTheRunDid) {

@@ -97,12 +97,15 @@ struct Scene {
   FluidCoupling& coupling() { return *tank.coupling; }
 };
 
-// An empty fluid of the library's defaults at r = 20 mm.
-std::unique_ptr<FluidWorld> coarseFluid() {
+// An empty fluid of the library's defaults at radius r.
+std::unique_ptr<FluidWorld> fluidOfRadius(Real r) {
   FluidDef def;
-  def.particleRadius = Real(0.02);
+  def.particleRadius = r;
   return test::createFluid(def);
 }
+
+// The same at r = 20 mm.
+std::unique_ptr<FluidWorld> coarseFluid() { return fluidOfRadius(Real(0.02)); }
 
 // Fluid particles strictly inside the box `e` (half extents) at `pose`.
 std::size_t particlesInside(const FluidWorld& fluid, const btTransform& pose, const Vec3& e) {
@@ -245,9 +248,7 @@ TEST(GameContract, GrowingASunkBodyLiftsTheWaterItDisplacesToTheSurface) {
   // particles sat a fraction of a spacing from the water above, and the
   // water was thrown at 2.3 m/s.
   BulletWorld bw;
-  FluidDef fdef;
-  fdef.particleRadius = Real(0.015);
-  auto fluid = test::createFluid(fdef);
+  auto fluid = fluidOfRadius(Real(0.015));
   ASSERT_TRUE(fluid);
   const Vec3 half = Vec3::Constant(Real(0.05));
   BoxBody cube(&bw.world, half, Real(1e6) * 8 * half.prod(),
@@ -295,9 +296,7 @@ TEST(GameContract, NeverLiftsTheWaterABodyDisplacesThroughALid) {
   // (compressed; the solver pushes it out), never above the lid, outside
   // the tank, where it would lie on the lid for ever.
   BulletWorld bw;
-  FluidDef fdef;
-  fdef.particleRadius = Real(0.02);
-  auto fluid = test::createFluid(fdef);
+  auto fluid = fluidOfRadius(Real(0.02));
   ASSERT_TRUE(fluid);
   const Vec3 away(Real(1), Real(0.2), Real(0.14));
   BoxBody crate(&bw.world, Vec3::Constant(Real(0.059)), 0, away);
