@@ -95,7 +95,9 @@
 ///   further than its own size beyond where its last tick left it (a
 ///   teleport, a kinematic body's motion state set somewhere else) keeps its
 ///   samples; either way the fluid inside its new volume is pushed out
-///   upwards, as at addBody (BodyReshaped, BodyJumped). A kinematic body's
+///   upwards, as at addBody, up its column to the first room at the surface
+///   (never through another boundary's samples: under a lid it stays by the
+///   body) (BodyReshaped, BodyJumped). A kinematic body's
 ///   velocity from the jump does not reach the fluid. Changes inside a
 ///   compound's children are not seen: set the shape again.
 /// - The fluid follows the world's gravity, read every tick
