@@ -61,9 +61,10 @@ struct FluidCoupling::Body {
   // game and Bullet gave it, never the fluid (a light body the fluid throws
   // must not license the fluid to move faster); and its energy when the
   // coupling last saw it (handed it to Bullet, or found it untouched), so
-  // that what arrives between two ticks is told apart. Negative: not yet.
-  double licensedEnergy = -1;
-  double seenEnergy = -1;
+  // that what arrives between two ticks is told apart; both unset until
+  // energyKnown.
+  double licensedEnergy = 0;
+  double seenEnergy = 0;
   bool energyKnown = false;
 };
 

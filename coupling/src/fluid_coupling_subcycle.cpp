@@ -578,21 +578,23 @@ void FluidCoupling::guardTankWalls(StepStats& stats) {
   if (!m_def.leakGuard || m_tanks.empty()) return;
   const std::span<Vec3> x = m_fluid->correctablePositions();
   const std::span<Vec3> v = m_fluid->correctableVelocities();
+  std::vector<const Aabb*> neighbours;
   for (const WatchedTank& tank : m_tanks) {
     if (tank.slabs.empty() || !m_fluid->load(tank.walls)) continue;  // its fluid walls taken down
+    // A tank set against another may reach into it with its walls: the
+    // other's water is left alone there. A tank that holds this one (a tank
+    // standing in a pool) is not such another.
+    neighbours.clear();
+    for (const WatchedTank& other : m_tanks)
+      if (&other != &tank && !(other.box.contains(tank.box.lo) && other.box.contains(tank.box.hi)))
+        neighbours.push_back(&other.box);
     for (std::size_t i = 0; i < x.size(); ++i) {
       Vec3& p = x[i];
       // Most particles are inside the tank's box, or far from it.
       if (!tank.outer.contains(p) || strictlyInside(tank.box, p)) continue;
-      // A tank set against another may reach into it with its walls: the
-      // other's water is left alone there. A tank that holds this one (a
-      // tank standing in a pool) is not such another.
-      bool inOther = false;
-      for (const WatchedTank& other : m_tanks)
-        inOther =
-            inOther || (&other != &tank && strictlyInside(other.box, p) &&
-                        !(other.box.contains(tank.box.lo) && other.box.contains(tank.box.hi)));
-      if (inOther) continue;
+      if (std::any_of(neighbours.begin(), neighbours.end(),
+                      [&](const Aabb* box) { return strictlyInside(*box, p); }))
+        continue;
       bool moved = false;
       std::size_t slab = 0;
       for (int face = 0; face < 6; ++face) {

@@ -101,6 +101,15 @@ TEST(Tank, HoldsItsFluidAtTheLevelItsVolumeGivesWhenSettled) {
 // A Bullet world, a fluid of `def` and their coupling, counting the
 // particles the coupling puts back (StepStats::rescuedParticles) over every
 // fluid step. `coupling` is null when any of them failed (reported).
+// The fluid of these tests: the library's defaults at kR, with a fixed
+// step when `fixedDt` > 0.
+FluidDef tankFluid(Real fixedDt = 0) {
+  FluidDef def;
+  def.particleRadius = kR;
+  def.fixedDt = fixedDt;
+  return def;
+}
+
 struct CountingRescues {
   BulletWorld bw;
   std::unique_ptr<FluidWorld> fluid;
@@ -128,10 +137,7 @@ TEST(Tank, KeepsWaterFiredAtItsFloorAndWallOutOfTheSlabs) {
   // The coupling keeps the fluid out of its tanks' slabs (a drop that
   // bounces over the open top's rim may leave the box, never through it).
   constexpr Real kSpeed = 4;
-  FluidDef fdef;
-  fdef.particleRadius = kR;
-  fdef.fixedDt = Real(1) / 120;
-  CountingRescues world(fdef);
+  CountingRescues world(tankFluid(Real(1) / 120));
   ASSERT_TRUE(world.coupling);
   TankDef def;
   def.box = kBox;
@@ -176,9 +182,7 @@ TEST(Tank, LeavesTheWaterOfATankBesideItAndOfTheGapWhereTheyAre) {
   // down it, into neither; nothing is put back. The wall the coupling keeps
   // the fluid out of is the fluid walls' 3r, not the Bullet slab, and the
   // second's box is not the first's wall.
-  FluidDef fdef;
-  fdef.particleRadius = kR;
-  CountingRescues world(fdef);
+  CountingRescues world(tankFluid());
   ASSERT_TRUE(world.coupling);
   const Aabb a{Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2))};
   const Aabb b{Vec3(Real(0.4), 0, 0), Vec3(Real(0.6), Real(0.3), Real(0.2))};
@@ -212,10 +216,7 @@ TEST(Tank, KeepsWaterOutOfTheWallsOfATankStandingInAnother) {
   // to the water inside it as to a tank alone. Truth: no particle centre
   // ever inside the inner tank's fluid walls (3r past its faces), with
   // drops fired at one of its walls at 4 m/s, 1.7 r a step.
-  FluidDef fdef;
-  fdef.particleRadius = kR;
-  fdef.fixedDt = Real(1) / 120;
-  CountingRescues world(fdef);
+  CountingRescues world(tankFluid(Real(1) / 120));
   ASSERT_TRUE(world.coupling);
   const Aabb pool{Vec3::Zero(), Vec3(Real(1), Real(0.6), Real(0.6))};
   const Aabb inner{Vec3(Real(0.3), Real(0.1), Real(0.2)), Vec3(Real(0.7), Real(0.4), Real(0.4))};
@@ -251,9 +252,7 @@ TEST(Tank, SetIntoAFilledPoolDisplacesTheWaterInItsWalls) {
   // particle may move faster than a fall from the water's whole depth,
   // sqrt(2 g D), and none is inside the new walls; before, the walls'
   // samples landed on the pool's particles and threw them out at 60 m/s.
-  FluidDef fdef;
-  fdef.particleRadius = kR;
-  CountingRescues world(fdef);
+  CountingRescues world(tankFluid());
   ASSERT_TRUE(world.coupling);
   const Aabb pool{Vec3::Zero(), Vec3(Real(0.8), Real(0.5), Real(0.5))};
   const Aabb aquarium{Vec3(Real(0.2), Real(0.04), Real(0.12)),
