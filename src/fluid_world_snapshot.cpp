@@ -144,12 +144,13 @@ void putSlot(SnapshotWriter& w, const BoundarySlot& set) {
   w.put(set.load.force);
   w.put(set.load.torque);
   w.put(std::uint64_t(set.load.contacts));
+  w.put(std::uint64_t(set.load.particles));
   putBool(w, set.active);
 }
 
 bool getSlot(SnapshotReader& r, BoundarySlot& set) {
   std::uint8_t motion = 0;
-  std::uint64_t contacts = 0;
+  std::uint64_t contacts = 0, particles = 0;
   RigidState& st = set.state;
   const bool ok =
       getBool(r, set.alive, "boundary alive") && r.get(set.generation, "boundary generation") &&
@@ -165,11 +166,12 @@ bool getSlot(SnapshotReader& r, BoundarySlot& set) {
       r.get(st.externalAngularAcceleration, "boundary external angular acceleration") &&
       r.get(set.localBounds, "boundary bounds") && r.get(set.load.force, "boundary load") &&
       r.get(set.load.torque, "boundary load") && r.get(contacts, "boundary contacts") &&
-      getBool(r, set.active, "boundary active");
+      r.get(particles, "boundary particles") && getBool(r, set.active, "boundary active");
   if (!ok) return false;
   if (motion > 1) return r.fail("boundary motion", "unknown motion");
   set.motion = motion == 1 ? BoundaryMotion::Rigid : BoundaryMotion::Static;
   set.load.contacts = std::size_t(contacts);
+  set.load.particles = std::size_t(particles);
   return true;
 }
 

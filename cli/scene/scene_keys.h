@@ -26,6 +26,7 @@ inline constexpr std::array kSimulation = {"particle_radius"sv,
                                            "duration"sv,
                                            "output_fps"sv,
                                            "coupling"sv,
+                                           "added_mass"sv,
                                            "sleep"sv};
 inline constexpr std::array kFluid = {"rest_density"sv,       "viscosity"sv,
                                       "boundary_viscosity"sv, "surface_tension"sv,

@@ -9,6 +9,7 @@
 #include "scene/scene_limits.h"
 #include "scene/scene_meshes.h"
 
+#include <flotsam/coupling/coupling_settings.h>
 #include <flotsam/fluid_world.h>
 
 #include <algorithm>
@@ -103,6 +104,14 @@ void readSimulation(const Json& object, Diagnostics& diag, SimulationSettings& s
     else
       diag.error(r.pathOf("coupling"),
                  "unknown coupling " + quoteText(*coupling) + " (expected strong or weak)");
+  }
+
+  if (const auto v = r.nonNegative("added_mass", "")) {
+    if (*v > coupling::kMaxAddedMass)
+      diag.error(r.pathOf("added_mass"), "must be at most " + numberText(coupling::kMaxAddedMass) +
+                                             ", got " + numberText(*v));
+    else
+      sim.addedMass = *v;
   }
 
   if (const Json* k = r.find("stiffness"); k && !k->is_null())

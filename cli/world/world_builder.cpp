@@ -355,6 +355,7 @@ SceneWorldResult build(const Scene& scene, btDiscreteDynamicsWorld* external,
   if (built.bodies) {
     coupling::CouplingDef def = std::move(couplingDef);
     def.strongCoupling = scene.simulation.strongCoupling;
+    def.addedMass = scene.simulation.addedMass;
     if (Result<void> coupled = built.bodies->couple(*built.world, def); !coupled)
       return fail(coupled.error());
     for (std::size_t i = 0; i < built.bodies->size(); ++i) {

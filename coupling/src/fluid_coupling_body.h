@@ -79,6 +79,10 @@ struct FluidCoupling::LiveBody {
   Vec3 externalAccel, externalTorque;
   Vec3 x, v, w;
   Quat q;
+  // CouplingDef::addedMass: C ρ0 V, kg (before the water near bounds it),
+  // and the share m / max(m, m_a) of its loads the body takes this step.
+  Real addedMassCap = 0;
+  Real responseScale = 1;
 };
 
 struct FluidCoupling::Bodies : SlotPool<FluidCoupling::Body> {

@@ -34,6 +34,7 @@ void forEachCouplingSetting(const CouplingDef& d, Fn&& fn) {
   field("budgetMaxIterations", d.budgetMaxIterations);
   field("leakGuard", std::uint8_t(d.leakGuard));
   field("strongCoupling", std::uint8_t(d.strongCoupling));
+  field("addedMass", d.addedMass);
 }
 
 void getFlag(SnapshotReader& r, bool& b, const char* what) {

@@ -57,6 +57,42 @@ Vec3 angularVelocityBetween(const Quat& q0, const Quat& q1, Real dt) {
   return aa.axis() * (aa.angle() / dt);
 }
 
+// The volume V of CouplingDef::addedMass's C ρ0 V, m³: the least of the
+// shape's bounding box (scaling included) and the box whose inertia the
+// body has (Bullet's diagonal inertia I and mass m: a box of sides L has
+// L_x² = 6 (I_y + I_z − I_x) / m); the box's own volume for a box, 0.89 of
+// a sphere's, 1.9 times a thin rod's bounds' nothing. 0 when neither is
+// known (no mass, a locked axis, an unbounded shape).
+double addedMassVolume(const btRigidBody& rb) {
+  double volume = std::numeric_limits<double>::infinity();
+  btVector3 lo, hi;
+  rb.getCollisionShape()->getAabb(btTransform::getIdentity(), lo, hi);
+  const btVector3 size = hi - lo;
+  const double bounds = double(size.x()) * double(size.y()) * double(size.z());
+  if (std::isfinite(bounds) && bounds > 0) volume = bounds;
+  const btVector3 inv = rb.getInvInertiaDiagLocal();
+  const double invMass = double(rb.getInvMass());
+  if (invMass > 0 && inv.x() > 0 && inv.y() > 0 && inv.z() > 0) {
+    const double ix = 1 / double(inv.x()), iy = 1 / double(inv.y()), iz = 1 / double(inv.z());
+    const double m = 1 / invMass;
+    const double lx2 = 6 * (iy + iz - ix) / m, ly2 = 6 * (ix + iz - iy) / m,
+                 lz2 = 6 * (ix + iy - iz) / m;
+    if (lx2 > 0 && ly2 > 0 && lz2 > 0) volume = std::min(volume, std::sqrt(lx2 * ly2 * lz2));
+  }
+  return std::isfinite(volume) ? volume : 0;
+}
+
+// The share m / max(m, m_a) of its loads that a dynamic body takes
+// (CouplingDef::addedMass): m_a = C ρ0 V, at most the mass of the `near`
+// fluid particles of `particleMass` each (near = ~0: no bound).
+// `cap` is C ρ0 V, kg; `invMass` the body's 1/m.
+Real addedMassScale(Real cap, Real invMass, std::size_t near, Real particleMass) {
+  if (!(cap > 0) || !(invMass > 0)) return 1;
+  const Real water = near == ~std::size_t(0) ? cap : Real(near) * particleMass;
+  const Real inertia = std::min(cap, water) * invMass;  // m_a / m
+  return inertia > 1 ? 1 / inertia : Real(1);
+}
+
 // A body the sub-cycle moves (a dynamic body the fluid touched this tick),
 // as the contact pass below reads and corrects it.
 struct Mover {
@@ -406,26 +442,42 @@ std::vector<FluidCoupling::LiveBody> FluidCoupling::gatherLiveBodies(double tick
     // A bounce reverses the velocity within the tick: 2 |v| Δt off the
     // prediction without any jump.
     b.expectSlack = b.reach + Real(2 * tick) * (l.v.norm() + l.w.norm() * b.reach);
+    if (l.dynamic && m_def.addedMass > 0)
+      l.addedMassCap =
+          Real(m_def.addedMass * double(m_fluid->def().restDensity) * addedMassVolume(rb));
     bodySpeed = std::max(bodySpeed, licensedSpeed(l));
     live.push_back(l);
   }
   return live;
 }
 
-void FluidCoupling::poseBodiesForStep(const std::vector<LiveBody>& live) {
-  for (const LiveBody& l : live) {
+void FluidCoupling::poseBodiesForStep(std::vector<LiveBody>& live) {
+  const Real particleMass = m_fluid->particleMass();
+  for (LiveBody& l : live) {
     RigidState state{l.q, l.x, l.v, l.w};
+    // The inertia the pressure solve lets the body meet the fluid with: the
+    // water near it in the last step bounds its added mass, the whole
+    // C ρ0 V when none was (a body just added or in air, where no fluid the
+    // solve moves touches it); applyFluidLoads applies the step's own.
+    if (l.dynamic) {
+      const std::optional<BoundaryLoad> last = m_fluid->load(l.b->set);
+      const std::size_t near = last ? last->particles : 0;
+      l.responseScale = addedMassScale(l.addedMassCap, l.invMass, near > 0 ? near : ~std::size_t(0),
+                                       particleMass);
+    }
     if (l.dynamic && m_def.strongCoupling) {
       // How the body responds to the fluid within the pressure solve
       // (boundary.h): the same mass properties and external loads as
       // the sub-cycled integration below, so the solver's end velocity
       // is the one that integration gives from the reported load.
+      // A body lighter than its added mass meets them with max(m, m_a).
       const Mat3 R = l.q.toRotationMatrix();
       const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
-      state.inverseMass = l.linearFactor * l.invMass;
-      state.inverseInertia = l.angularFactor.asDiagonal() * invI;
-      state.externalAcceleration = l.linearFactor.cwiseProduct(l.externalAccel);
-      state.externalAngularAcceleration = l.angularFactor.cwiseProduct(invI * l.externalTorque);
+      const Real k = l.responseScale;
+      state.inverseMass = k * l.linearFactor * l.invMass;
+      state.inverseInertia = k * (l.angularFactor.asDiagonal() * invI);
+      state.externalAcceleration = k * l.linearFactor.cwiseProduct(l.externalAccel);
+      state.externalAngularAcceleration = k * l.angularFactor.cwiseProduct(invI * l.externalTorque);
     }
     m_fluid->setRigidState(l.b->set, state);
   }
@@ -435,6 +487,7 @@ void FluidCoupling::applyFluidLoads(std::vector<LiveBody>& live, Real h) {
   // The fluid's force and torque over the step reach each body here: into
   // its impulses, and, for a dynamic body, into its sub-cycled motion.
   FLOTSAM_ASSERT(h >= 0 && std::isfinite(h), "a step that did not diverge has a length");
+  const Real particleMass = m_fluid->particleMass();
   for (LiveBody& l : live) {
     const std::optional<BoundaryLoad> setLoad = m_fluid->load(l.b->set);
     FLOTSAM_ASSERT(setLoad.has_value(),
@@ -447,24 +500,29 @@ void FluidCoupling::applyFluidLoads(std::vector<LiveBody>& live, Real h) {
     if (load.contacts > 0) l.b->touched = true;
     if (l.dynamic) {
       // Symplectic Euler for the body, at the fluid's step: the velocity
-      // here, the pose below, after the contacts.
+      // here, the pose below, after the contacts. Its inertia is at least
+      // that of the water it moves (CouplingDef::addedMass).
+      l.responseScale = addedMassScale(l.addedMassCap, l.invMass, load.particles, particleMass);
       const Mat3 R = l.q.toRotationMatrix();
       const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
-      l.v += h * l.linearFactor.cwiseProduct(load.force * l.invMass + l.externalAccel);
-      l.w += h * l.angularFactor.cwiseProduct(invI * (load.torque + l.externalTorque));
+      const Real k = h * l.responseScale;
+      l.v += k * l.linearFactor.cwiseProduct(load.force * l.invMass + l.externalAccel);
+      l.w += k * l.angularFactor.cwiseProduct(invI * (load.torque + l.externalTorque));
     } else {
       // Static and kinematic bodies move as Bullet moves them.
       l.x += h * l.v;
       l.q = integrateRotation(l.q, l.w, h);
     }
   }
-  // The movers' contacts, at their poses before the step (holdOffContacts).
+  // The movers' contacts, at their poses before the step (holdOffContacts),
+  // with the inertia the loads met.
   std::vector<Mover> movers;
   for (LiveBody& l : live) {
     if (!l.dynamic || !l.b->touched) continue;
     const Mat3 R = l.q.toRotationMatrix();
-    movers.push_back({l.b->body, &l.x, &l.q, &l.v, &l.w, l.invMass, l.linearFactor, l.angularFactor,
-                      R * l.invInertiaLocal.asDiagonal() * R.transpose()});
+    const Real k = l.responseScale;
+    movers.push_back({l.b->body, &l.x, &l.q, &l.v, &l.w, k * l.invMass, l.linearFactor,
+                      l.angularFactor, k * (R * l.invInertiaLocal.asDiagonal() * R.transpose())});
   }
   const Real radius = m_fluid->def().particleRadius;
   holdOffContacts(*m_world, movers, h, radius, kContactReachRadii * radius);

@@ -13,7 +13,10 @@ void computeBoundaryLoads(WorldState& s, Real mass) {
   if (!s.anyLoadReported) return;
   std::vector<Eigen::Vector3d> force(s.sets.size(), Eigen::Vector3d::Zero());
   std::vector<Eigen::Vector3d> torque(s.sets.size(), Eigen::Vector3d::Zero());
-  std::vector<std::size_t> contacts(s.sets.size(), 0);
+  std::vector<std::size_t> contacts(s.sets.size(), 0), particles(s.sets.size(), 0);
+  // The last particle counted for each set: a particle's pairs with one set
+  // are not always adjacent in its list.
+  std::vector<std::size_t> lastParticle(s.sets.size(), ~std::size_t(0));
   const double m = mass;
   const std::size_t n = s.x.size();
   FLOTSAM_ASSERT(s.boundaryPairAccel.size() == s.boundaryNbrs.indices.size(),
@@ -30,12 +33,17 @@ void computeBoundaryLoads(WorldState& s, Real mass) {
       force[slot] += f;
       torque[slot] += arm.cross(f);
       ++contacts[slot];
+      if (lastParticle[slot] != i) {
+        lastParticle[slot] = i;
+        ++particles[slot];
+      }
     }
   }
   for (std::size_t slot = 0; slot < s.sets.size(); ++slot) {
     s.sets[slot].load.force = force[slot].cast<Real>();
     s.sets[slot].load.torque = torque[slot].cast<Real>();
     s.sets[slot].load.contacts = contacts[slot];
+    s.sets[slot].load.particles = particles[slot];
   }
 }
 

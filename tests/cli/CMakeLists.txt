@@ -52,13 +52,10 @@ flotsam_add_test_with_known_defects(test_extremes_scenes physics flotsam::scene
   test_extremes_scenes.cpp)
 target_link_libraries(test_extremes_scenes PRIVATE nlohmann_json::nlohmann_json)
 
-# Bodies stacked in a filled tank, and every shipped scene with bodies,
-# under the default solver (strong coupling); assets/ from the source tree.
-# Known defect (README, "Known defects"): a 0.001 ρ0 brick released under
-# water in a coarse pool blows the fluid up.
-flotsam_add_test_with_known_defects(test_strong_coupling_scenes physics flotsam::scene
-  "LightBodyUnderWater.*"
-  test_strong_coupling_scenes.cpp)
+# Bodies stacked in a filled tank, a 0.001 ρ0 brick released under water,
+# and every shipped scene with bodies, under the default solver (strong
+# coupling); assets/ from the source tree.
+flotsam_add_test(test_strong_coupling_scenes physics flotsam::scene test_strong_coupling_scenes.cpp)
 target_compile_definitions(test_strong_coupling_scenes PRIVATE FLOTSAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 
 # The mud scene (ν = 2 m²/s, implicit viscosity, a light crate on it):

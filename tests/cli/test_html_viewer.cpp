@@ -329,12 +329,13 @@ TEST_F(HtmlRun, RefusesAMissingThreeJsWithExitTwoBeforeWritingAnything) {
 }
 
 TEST_F(HtmlRun, WritesThePageOfARunThatDiverged) {
-  // The fault tests' thrown body: 1 kg/m³ under water, coupled weakly, is
-  // thrown faster than the scene allows within a few frames.
+  // The fault tests' thrown body: 1 kg/m³ under water, coupled weakly with
+  // no least inertia, is thrown faster than the scene allows within a few
+  // frames.
   const ChildOutcome o =
       run({"run", "pool.json", "--out", "o", "--quiet", "--html", "--set", "simulation.duration=1",
            "--set", "bodies.0.density=1", "--set", "bodies.0.position=[0.2,0.15,0.1]", "--set",
-           "simulation.coupling=weak"});
+           "simulation.coupling=weak", "--set", "simulation.added_mass=0"});
   ASSERT_EQ(o.code, 3) << o.err;
   expectFramesOfTheRows(m_dir / "o");
 }

@@ -237,12 +237,13 @@ void expectNoNonFiniteInSummary(const fs::path& dir) {
 // ---- class: bodies thrown out of the scene -------------------------------
 
 TEST_F(RunFaults, StopsAsDivergedWhenALightBodyIsThrownFasterThanTheSceneAllows) {
-  // A body of 1 kg/m³ under water, coupled weakly: the explicit coupling,
-  // which has no added mass, throws it at ~100 m/s; a fall across this
-  // scene's domain gives ~13 m/s. It ended 95 m up with exit 0.
-  const Outcome o =
-      run({"run", "pool.json", "--out", "o", "--quiet", "--set", "bodies.0.density=1", "--set",
-           "bodies.0.position=[0.2,0.15,0.1]", "--set", "simulation.coupling=weak"});
+  // A body of 1 kg/m³ under water, coupled weakly and with no least
+  // inertia (simulation.added_mass 0): the explicit coupling throws it at
+  // ~100 m/s; a fall across this scene's domain gives ~13 m/s. It ended
+  // 95 m up with exit 0.
+  const Outcome o = run({"run", "pool.json", "--out", "o", "--quiet", "--set", "bodies.0.density=1",
+                         "--set", "bodies.0.position=[0.2,0.15,0.1]", "--set",
+                         "simulation.coupling=weak", "--set", "simulation.added_mass=0"});
   ASSERT_EQ(o.code, 3) << o.err;
   EXPECT_EQ(o.err.rfind("error: pool.json: diverged at t = ", 0), 0u) << o.err;
   EXPECT_NE(o.err.find("(step "), std::string::npos) << o.err;

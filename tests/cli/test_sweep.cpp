@@ -369,12 +369,15 @@ TEST_F(Sweep, RefusesABadKnownAnswerOrCurveBeforeRunningAny) {
 namespace {
 
 TEST_F(Sweep, CountsADivergedRunAsAFinishedResultAndItsRowSaysSo) {
-  // A 1 kg/m³ box under water, coupled weakly, is thrown out of the scene
-  // (as in RunFaults): exit 3 for `flotsam run`, a row for the sweep.
-  const std::vector<std::string> vary = {
-      "--vary", "bodies.0.density=500,1",   "--vary",    "bodies.0.position=[0.15,0.08,0.1]",
-      "--vary", "simulation.coupling=weak", "--threads", "1",
-      "--quiet"};
+  // A 1 kg/m³ box under water, coupled weakly with no least inertia, is
+  // thrown out of the scene (as in RunFaults): exit 3 for `flotsam run`, a
+  // row for the sweep.
+  const std::vector<std::string> vary = {"--vary",    "bodies.0.density=500,1",
+                                         "--vary",    "bodies.0.position=[0.15,0.08,0.1]",
+                                         "--vary",    "simulation.coupling=weak",
+                                         "--vary",    "simulation.added_mass=0",
+                                         "--threads", "1",
+                                         "--quiet"};
   std::vector<std::string> local = {"sweep", "tiny.json", "--out", "local"};
   local.insert(local.end(), vary.begin(), vary.end());
   const Outcome o = flotsam(local, "local");
@@ -390,10 +393,11 @@ TEST_F(Sweep, CountsADivergedRunAsAFinishedResultAndItsRowSaysSo) {
   emitted.insert(emitted.end(), vary.begin(), vary.end());
   ASSERT_EQ(flotsam(emitted, "emit").code, 0);
   EXPECT_EQ(flotsam({"sweep", "--run-one", "jobs", "1", "--quiet"}, "one").code, 0);
-  EXPECT_NE(readText(m_dir / "jobs" / "001_density-1_position-_0.15_0.08_0.1__coupling-weak" /
-                     "summary.json")
-                .find("\"diverged\""),
-            std::string::npos);
+  EXPECT_NE(
+      readText(m_dir / "jobs" /
+               "001_density-1_position-_0.15_0.08_0.1__coupling-weak_added_mass-0" / "summary.json")
+          .find("\"diverged\""),
+      std::string::npos);
 }
 
 TEST_F(Sweep, RunsFifteenVariedKeysInFoldersOfBoundedNames) {

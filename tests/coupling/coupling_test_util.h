@@ -160,6 +160,8 @@ struct TankDef {
   bool strongCoupling = true;
   /// FluidDef::boundaryViscosity (0: free slip at the walls and the body).
   Real boundaryViscosity = FluidDef{}.boundaryViscosity;
+  /// CouplingDef::addedMass.
+  double addedMass = kDefaultAddedMass;
 };
 
 struct Tank {
@@ -186,6 +188,7 @@ struct Tank {
     CouplingDef cdef;
     cdef.threads = d.threads;
     cdef.strongCoupling = d.strongCoupling;
+    cdef.addedMass = d.addedMass;
     coupling = std::make_unique<FluidCoupling>(bw.world, *fluid, cdef);
     const Result<BodyHandle> added = coupling->addBody(*box->body);
     EXPECT_TRUE(added) << added.error();

@@ -466,8 +466,10 @@ TEST(FrameCap, ABodyBulletMovesAfterTheFluidDivergedIsNoJump) {
 // An open tank of 0.24 m of water (r = 2 cm, the default solver), no
 // domain, a cap of 4 steps a tick; pumped up by 2 m/s every tick after
 // five (a blow-up's growth, played by the test) until flagged, 60 ticks at
-// most. A body made in `bw` before pump() may join it.
+// most. A body made in `bw` before pump() may join it, with the coupling's
+// `addedMass`.
 struct PumpedTank {
+  double addedMass = kDefaultAddedMass;
   test::BulletWorld bw;
   std::unique_ptr<StaticWalls> walls;
   std::unique_ptr<FluidWorld> fluid =
@@ -481,6 +483,7 @@ struct PumpedTank {
     def.threads = 1;
     def.maxStepsPerTick = 4;
     def.abortOnMisuse = false;
+    def.addedMass = addedMass;
     coupling = std::make_unique<FluidCoupling>(bw.world, *fluid, def);
     if (body) {
       EXPECT_TRUE(test::succeeded(coupling->addBody(*body)));
@@ -518,8 +521,12 @@ TEST(FrameCap, ABodyTheFluidThrowsLicensesNoFasterFluid) {
   // came from the fluid, so it licenses nothing, and the blow-up is flagged
   // before the water passes 43 m/s. Counted as a body the game moves, the
   // thrown box licensed kBlowUpFactor times its own speed, and the water
-  // ran at 118 m/s unflagged through the 60 ticks.
+  // ran at 118 m/s unflagged through the 60 ticks. The box's least
+  // inertia (CouplingDef::addedMass) is off: with it the water carries the
+  // box along instead of throwing it, and the rule must hold for any body
+  // the fluid throws.
   PumpedTank t;
+  t.addedMass = 0;
   ASSERT_TRUE(t.fluid);
   const Vec3 half = Vec3::Constant(Real(0.04));
   const Vec3 centre(Real(0.14), Real(0.24) + half.y(), Real(0.14));

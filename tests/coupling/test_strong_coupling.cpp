@@ -195,6 +195,54 @@ TEST(HeavyLanding, RestsWithNothingThrownOutWhenATwentyTimesDenseBrickDropsFromT
   EXPECT_EQ(fluidInside(tank), 0u);
 }
 
+TEST(LightBody, StartsToRiseNoFasterThanTheWaterItMustPushAsideAllows) {
+  // A 0.001 ρ0 cube of 8 cm held with its top 4r under the surface until
+  // the water has settled, then released at rest, under both couplings. Truth: potential flow. A body starting
+  // from rest in water accelerates at (ρ0 − ρ) V g / (m + m_a), m_a the
+  // water it must move with it: 0.64 ρ0 V for a cube in unbounded water,
+  // less near a free surface; a sphere's ½ ρ0 V gives 2 g. So its mean
+  // acceleration over its first 50 ms (it then has 1.5 cm left to the
+  // surface) lies between 0.5 g (it rises, carried by its buoyancy) and
+  // 2.5 g (the room left for the free surface). Without the body's least
+  // inertia (CouplingDef::addedMass 0) the strong coupling gives it
+  // hundreds of g and the weak one blows the fluid up.
+  for (const bool strong : {true, false}) {
+    TankDef def;
+    def.solver = "dfsph";
+    def.strongCoupling = strong;
+    def.halfExtents = Vec3::Constant(Real(0.04));
+    def.bodyDensity = 1;
+    def.bodyCentre.y() = def.depth - def.halfExtents.y() - 4 * def.particleRadius;
+    Tank tank(def);
+    ASSERT_TRUE(tank.fluid);
+    // Held still (Bullet's linear and angular factors 0) while the water
+    // settles round it into its hydrostatic pressure, then let go.
+    btRigidBody& body = *tank.box->body;
+    body.setLinearFactor(btVector3(0, 0, 0));
+    body.setAngularFactor(btVector3(0, 0, 0));
+    tank.run(1.0);
+    ASSERT_FALSE(tank.coupling->diverged()) << (strong ? "strong" : "weak");
+    body.setLinearFactor(btVector3(1, 1, 1));
+    body.setAngularFactor(btVector3(1, 1, 1));
+    body.setLinearVelocity(btVector3(0, 0, 0));
+    body.setAngularVelocity(btVector3(0, 0, 0));
+    const double y0 = tank.box->centre().y();
+    constexpr int kTicks = 3;
+    tank.run(kTicks / 60.0);
+    ASSERT_FALSE(tank.coupling->diverged()) << (strong ? "strong" : "weak");
+    const double t = kTicks / 60.0;
+    const double rise = tank.box->centre().y() - y0;
+    const double mean = 2 * rise / (t * t);  // m/s², from rest
+    const double g = 9.81;
+    std::printf("[ measured ] %s: risen %.4f m in %.3f s, mean acceleration %.2f g\n",
+                strong ? "strong" : "weak", rise, t, mean / g);
+    EXPECT_GT(mean, 0.5 * g) << (strong ? "strong" : "weak");
+    EXPECT_LT(mean, 2.5 * g) << (strong ? "strong" : "weak");
+    tank.run(2.0);
+    EXPECT_FALSE(tank.coupling->diverged()) << "it floats on: " << (strong ? "strong" : "weak");
+  }
+}
+
 TEST(FloatingLoad, ReadsTheBodysWeightFrameToFrameWithinAFewPercentWhenAfloatAtRest) {
   // A 0.5 ρ0 cube released half submerged floats at rest after 2 s. Truth:
   // at rest the fluid carries the body's weight, so the fluid's force read

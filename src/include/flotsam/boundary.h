@@ -121,6 +121,10 @@ struct BoundaryLoad {
   Vec3 torque = Vec3::Zero();  ///< N·m about the set's frame origin, world frame
   /// Fluid–sample pairs that produced the load; 0 when no fluid touched the set.
   std::size_t contacts = 0;
+  /// Fluid particles among those pairs, each counted once: the water within
+  /// a support radius of the set's samples (its mass is this × the
+  /// particle mass).
+  std::size_t particles = 0;
 };
 
 }  // namespace flotsam

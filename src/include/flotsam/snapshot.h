@@ -32,7 +32,7 @@
 namespace flotsam {
 
 /// Version of the format; a change of layout bumps it.
-inline constexpr std::uint32_t kSnapshotVersion = 4;
+inline constexpr std::uint32_t kSnapshotVersion = 5;
 
 /// Bytes of a saved state.
 using SnapshotBytes = std::vector<std::byte>;

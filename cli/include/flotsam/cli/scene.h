@@ -10,6 +10,7 @@
 /// round `0.3` before the lattice count is taken. They are converted to Real
 /// once, when the world is built (world_builder.h).
 
+#include <flotsam/coupling/coupling_settings.h>
 #include <flotsam/fluid_world.h>
 #include <flotsam/kernels.h>
 
@@ -52,6 +53,10 @@ struct SimulationSettings {
   /// strong form, DFSPH) or "weak" (the body's velocity is fixed during the
   /// pressure solve and its load applied after it; WCSPH is always weak).
   bool strongCoupling = true;
+  /// Extra key `added_mass`: coupling::CouplingDef::addedMass, the least
+  /// inertia a light body meets the fluid with, as a coefficient of the
+  /// water it displaces, 0 to kMaxAddedMass (0: off).
+  double addedMass = coupling::kDefaultAddedMass;
   /// WCSPH stiffness κ, m²/s², > 0; nullopt (key absent or null): derived by
   /// the core from 10 × the expected maximum speed.
   std::optional<double> stiffness;

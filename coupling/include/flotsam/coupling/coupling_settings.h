@@ -73,6 +73,11 @@ inline constexpr double kBudgetStepRecovery = 1.25;
 /// The shortest step the scale above gives, as a fraction of the stretched one.
 inline constexpr double kMinBudgetStepScale = 1.0 / 64;
 
+/// CouplingDef::addedMass's default, a sphere's added-mass coefficient, and
+/// the largest a scene may ask for.
+inline constexpr double kDefaultAddedMass = 0.5;
+inline constexpr double kMaxAddedMass = 10;
+
 /// Settings of a coupling.
 struct CouplingDef {
   /// The task system the fluid steps run their parallel loops on, e.g. the
@@ -164,6 +169,22 @@ struct CouplingDef {
   /// applies either way). Solvers without a strong form (WCSPH) are always
   /// coupled weakly.
   bool strongCoupling = true;
+  /// The least inertia a dynamic body meets the fluid with, as a
+  /// coefficient C of the water it displaces (a sphere's added mass is
+  /// 1/2 of it), ≥ 0: a body lighter than m_a = C ρ0 V (V the least of its
+  /// shape's bounding box and the box of its inertia: a box's own volume),
+  /// with m_a at most the mass of the water within a support radius of its
+  /// samples in the step (none in air), takes its fluid and external loads
+  /// and its contacts in the sub-cycle as if it had the mass m_a (and the
+  /// inertia I m_a / m). A stabilisation for light bodies: the water's
+  /// pressure peaks no longer throw a 0.001 ρ0 body at hundreds of g, where
+  /// SPH's own added mass cannot hold it back (it needs the water behind the
+  /// body to pull it, which pressures ≥ 0 cannot at a free surface). A body
+  /// at rest floats where Archimedes puts it, as before; one at least as
+  /// heavy as C ρ0 V is not changed at all; for a lighter one the fluid's
+  /// load (reported as it acts) changes its momentum by max(m, m_a) / m
+  /// times less than it changes the water's. 0: off.
+  double addedMass = kDefaultAddedMass;
 };
 
 }  // namespace flotsam::coupling

@@ -346,7 +346,7 @@ class FluidCoupling {
   // its height (Body::licensedEnergy, updated here).
   double licensedSpeed(const LiveBody& l);
   std::vector<LiveBody> gatherLiveBodies(double tick, double& bodySpeed);
-  void poseBodiesForStep(const std::vector<LiveBody>& live);
+  void poseBodiesForStep(std::vector<LiveBody>& live);
   void applyFluidLoads(std::vector<LiveBody>& live, Real h);
   void guardLeaks(const std::vector<LiveBody>& live, StepStats& stats);
   void guardTankWalls(StepStats& stats);
