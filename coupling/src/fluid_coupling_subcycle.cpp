@@ -90,7 +90,9 @@ Real addedMassScale(Real cap, Real invMass, std::size_t near, Real particleMass)
   if (!(cap > 0) || !(invMass > 0)) return 1;
   const Real water = near == ~std::size_t(0) ? cap : Real(near) * particleMass;
   const Real inertia = std::min(cap, water) * invMass;  // m_a / m
-  return inertia > 1 ? 1 / inertia : Real(1);
+  // A body of exactly C ρ0 (its volume and mass rounded) is left alone.
+  constexpr Real kRounding = Real(1e-4);
+  return inertia > 1 + kRounding ? 1 / inertia : Real(1);
 }
 
 // A body the sub-cycle moves (a dynamic body the fluid touched this tick),
