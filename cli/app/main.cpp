@@ -148,6 +148,15 @@ int checkScene(const CommandLine& cl) {
   std::printf("solver:             %s\n", sim.solver.c_str());
   std::printf("kernel:             %s\n", kernelName(sim.kernel));
   std::printf("sleep:              %s\n", sim.sleep ? "on" : "off");
+  if (!scene.bodies.empty()) {
+    if (sim.addedMass > 0)
+      std::printf(
+          "coupling:           %s, bodies lighter than %g ρ0 meet the fluid with the "
+          "inertia of %g of the water they displace\n",
+          sim.strongCoupling ? "strong" : "weak", sim.addedMass, sim.addedMass);
+    else
+      std::printf("coupling:           %s\n", sim.strongCoupling ? "strong" : "weak");
+  }
   if (const auto& air = scene.fluid.airDrag)
     std::printf("air drag:           on, wind %s m/s\n", vecText(air->wind).c_str());
   if (const auto& vort = scene.fluid.vorticity)

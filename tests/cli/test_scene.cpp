@@ -139,6 +139,29 @@ TEST(SceneParsing, ReadsTheArtificialViscosityAndRefusesItOutOfRange) {
       << joined(r.errors);
 }
 
+TEST(SceneParsing, ReadsTheAddedMassAndRefusesItOutOfRange) {
+  const auto with = [](const std::string& c) {
+    return parse(R"({ "simulation": { "particle_radius": 0.02, "duration": 0.1, "added_mass": )" +
+                 c +
+                 R"( }, "fluid": { "blocks": [ { "min": [0,0,0], "max": [0.2,0.2,0.2] } ] } })");
+  };
+  SceneResult r = parse(kMinimal);
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  EXPECT_EQ(r.scene->simulation.addedMass, coupling::kDefaultAddedMass) << "the library's default";
+  r = with("0");
+  ASSERT_TRUE(r.ok()) << joined(r.errors);
+  EXPECT_EQ(r.scene->simulation.addedMass, 0.0);
+  r = with("10.5");
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(joined(r.errors).find("simulation.added_mass: must be at most 10, got 10.5"),
+            std::string::npos)
+      << joined(r.errors);
+  r = with("-1");
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(joined(r.errors).find("simulation.added_mass: must be >= 0"), std::string::npos)
+      << joined(r.errors);
+}
+
 TEST(SceneParsing, ReadsVorticityAsTrueFalseOrTheModelsSettings) {
   const auto withModel = [](const std::string& model) {
     return parse(R"({ "simulation": { "particle_radius": 0.02, "duration": 0.1 },
