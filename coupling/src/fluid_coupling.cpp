@@ -109,6 +109,9 @@ std::string FluidCoupling::refusal(const btDynamicsWorld& world, const FluidWorl
   if (def.budgetMaxIterations < 0)
     return "CouplingDef::budgetMaxIterations must be >= 0, got " +
            std::to_string(def.budgetMaxIterations);
+  if (!(def.addedMass >= 0 && def.addedMass <= kMaxAddedMass))
+    return "CouplingDef::addedMass must be from 0 to " + std::to_string(int(kMaxAddedMass)) +
+           ", got " + std::to_string(def.addedMass);
   return {};
 }
 

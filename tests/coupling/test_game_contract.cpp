@@ -680,6 +680,28 @@ TEST(GameContract, SharedOwnershipKeepsBothWorldsAliveWhateverTheGameDrops) {
   EXPECT_NE(refused.error().find("null"), std::string::npos);
 }
 
+TEST(GameContract, RefusesSettingsOutOfTheirRangeNamingThem) {
+  BulletWorld bw;
+  auto fluid = coarseFluid();
+  ASSERT_TRUE(fluid);
+  const auto refusal = [&](const std::function<void(CouplingDef&)>& set) {
+    CouplingDef def;
+    set(def);
+    const auto created = FluidCoupling::create(bw.world, *fluid, def);
+    return created ? std::string() : created.error();
+  };
+  EXPECT_EQ(refusal([](CouplingDef&) {}), "");
+  EXPECT_EQ(refusal([](CouplingDef& d) { d.addedMass = 0; }), "") << "off is allowed";
+  for (const double bad : {-0.5, 11.0, std::numeric_limits<double>::quiet_NaN()})
+    EXPECT_NE(refusal([&](CouplingDef& d) { d.addedMass = bad; }).find("CouplingDef::addedMass"),
+              std::string::npos)
+        << bad;
+  EXPECT_NE(refusal([](CouplingDef& d) { d.budgetCfl = 0; }).find("CouplingDef::budgetCfl"),
+            std::string::npos);
+  EXPECT_NE(refusal([](CouplingDef& d) { d.maxStepsPerTick = -1; }).find("maxStepsPerTick"),
+            std::string::npos);
+}
+
 TEST(GameContract, RefusesASecondTankOnTheSameBox) {
   BulletWorld bw;
   std::string error;
