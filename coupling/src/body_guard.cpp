@@ -1,5 +1,7 @@
 #include "body_guard.h"
 
+#include "point_hash_grid.h"
+
 #include <flotsam/coupling/bullet_math.h>
 
 #include <BulletCollision/CollisionShapes/btCompoundShape.h>
@@ -12,7 +14,6 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <unordered_map>
 
 namespace flotsam::coupling {
 
@@ -286,51 +287,40 @@ void BodyGuard::liftIntoRoom(const Mat3& R, const Vec3& x, const Vec3& v, const 
     const Vec3 arm = p - x;
     return (arm - arm.dot(up) * up).norm();
   };
-  const auto cellOf = [&](const Vec3& p) {
-    // 21 bits an axis about the body's origin: ±2^20 cells of the spacing.
-    std::uint64_t key = 0;
-    for (int a = 0; a < 3; ++a) {
-      const double c = std::floor(double(p[a] - x[a]) / double(gap));
-      const auto k = std::uint64_t(std::int64_t(std::clamp(c, -1048575.0, 1048575.0)) + 1048576);
-      key = (key << 21) | k;
+  // Points by cells of the spacing: a query sees every point within it.
+  struct Points {
+    detail::PointHashGrid grid;
+    std::vector<Vec3> at;
+    explicit Points(Real cell) : grid(double(cell)) {}
+    void add(const Vec3& p) {
+      grid.insert(p.cast<double>(), std::uint32_t(at.size()));
+      at.push_back(p);
     }
-    return key;
+    // Whether a point lies nearer p than `within` (≤ the cell).
+    [[nodiscard]] bool near(const Vec3& p, Real within) const {
+      return !grid.forEachNear(p.cast<double>(), [&](std::uint32_t id) {
+        return !((at[id] - p).squaredNorm() < within * within);
+      });
+    }
   };
   std::vector<char> lifting(positions.size(), 0);
   for (const std::uint32_t i : moved) lifting[i] = 1;
-  using Cells = std::unordered_map<std::uint64_t, std::vector<Vec3>>;
-  Cells water, solid;  // the columns' particles, and the other boundaries' samples there
+  Points water(gap), solid(gap);  // the columns' particles, and the other boundaries' samples there
   Real top = std::numeric_limits<Real>::lowest();  // along up, of the columns' water
   for (std::size_t j = 0; j < positions.size(); ++j) {
     if (lifting[j] || !(sideways(positions[j]) <= column)) continue;
-    water[cellOf(positions[j])].push_back(positions[j]);
+    water.add(positions[j]);
     top = std::max(top, positions[j].dot(up));
   }
   for (const std::span<const Vec3> samples : obstacles)
     for (const Vec3& b : samples)
-      if (sideways(b) <= column) solid[cellOf(b)].push_back(b);
-  // Whether a point of `cells` lies nearer p than `within` (≤ gap).
-  const auto near = [&](const Cells& cells, const Vec3& p, Real within) {
-    const Vec3 c = (p - x) / gap;
-    const Vec3 base(std::floor(c.x()), std::floor(c.y()), std::floor(c.z()));
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          const Vec3 probe = x + gap * (base + Vec3(Real(dx) + Real(0.5), Real(dy) + Real(0.5),
-                                                    Real(dz) + Real(0.5)));
-          const auto it = cells.find(cellOf(probe));
-          if (it == cells.end()) continue;
-          for (const Vec3& q : it->second)
-            if ((q - p).squaredNorm() < within * within) return true;
-        }
-    return false;
-  };
+      if (sideways(b) <= column) solid.add(b);
   const auto roomAt = [&](const Vec3& p) {
     // A radius clear of the body along up too: water rests there, its
     // samples a radius inside the surface (shape_sampling.h).
     if (inside(R.transpose() * (p - x)) || inside(R.transpose() * (p - radius * up - x)))
       return false;
-    return !near(water, p, gap) && !near(solid, p, gap);
+    return !water.near(p, gap) && !solid.near(p, gap);
   };
   // Each particle, in turn, up its column to the first room, half a radius
   // at a time; above the columns' highest water there is always room. Each
@@ -348,7 +338,7 @@ void BodyGuard::liftIntoRoom(const Mat3& R, const Vec3& x, const Vec3& v, const 
     bool open = true;
     for (int k = 0; k < strides && !roomAt(p); ++k) {
       p += stride * up;
-      if (near(solid, p, shut)) {
+      if (solid.near(p, shut)) {
         open = false;
         break;
       }
@@ -356,7 +346,7 @@ void BodyGuard::liftIntoRoom(const Mat3& R, const Vec3& x, const Vec3& v, const 
     if (!open) p = positions[i];
     positions[i] = p;
     velocities[i] = v + w.cross(p - x);
-    water[cellOf(p)].push_back(p);
+    water.add(p);
     top = std::max(top, p.dot(up));
   }
 }

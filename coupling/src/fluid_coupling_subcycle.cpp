@@ -83,12 +83,10 @@ double addedMassVolume(const btRigidBody& rb) {
 }
 
 // The share m / max(m, m_a) of its loads that a dynamic body takes
-// (CouplingDef::addedMass): m_a = C ρ0 V, at most the mass of the `near`
-// fluid particles of `particleMass` each (near = ~0: no bound).
-// `cap` is C ρ0 V, kg; `invMass` the body's 1/m.
-Real addedMassScale(Real cap, Real invMass, std::size_t near, Real particleMass) {
+// (CouplingDef::addedMass): m_a = C ρ0 V (`cap`, kg), at most the mass of
+// the water near it (`water`, kg); `invMass` the body's 1/m.
+Real addedMassScale(Real cap, Real water, Real invMass) {
   if (!(cap > 0) || !(invMass > 0)) return 1;
-  const Real water = near == ~std::size_t(0) ? cap : Real(near) * particleMass;
   const Real inertia = std::min(cap, water) * invMass;  // m_a / m
   // A body of exactly C ρ0 (its volume and mass rounded) is left alone.
   constexpr Real kRounding = Real(1e-4);
@@ -464,8 +462,8 @@ void FluidCoupling::poseBodiesForStep(std::vector<LiveBody>& live) {
     if (l.dynamic) {
       const std::optional<BoundaryLoad> last = m_fluid->load(l.b->set);
       const std::size_t near = last ? last->particles : 0;
-      l.responseScale = addedMassScale(l.addedMassCap, l.invMass, near > 0 ? near : ~std::size_t(0),
-                                       particleMass);
+      const Real water = near > 0 ? Real(near) * particleMass : l.addedMassCap;
+      l.responseScale = addedMassScale(l.addedMassCap, water, l.invMass);
     }
     if (l.dynamic && m_def.strongCoupling) {
       // How the body responds to the fluid within the pressure solve
@@ -504,7 +502,8 @@ void FluidCoupling::applyFluidLoads(std::vector<LiveBody>& live, Real h) {
       // Symplectic Euler for the body, at the fluid's step: the velocity
       // here, the pose below, after the contacts. Its inertia is at least
       // that of the water it moves (CouplingDef::addedMass).
-      l.responseScale = addedMassScale(l.addedMassCap, l.invMass, load.particles, particleMass);
+      l.responseScale =
+          addedMassScale(l.addedMassCap, Real(load.particles) * particleMass, l.invMass);
       const Mat3 R = l.q.toRotationMatrix();
       const Mat3 invI = R * l.invInertiaLocal.asDiagonal() * R.transpose();
       const Real k = h * l.responseScale;
