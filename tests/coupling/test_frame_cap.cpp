@@ -154,11 +154,17 @@ struct TeleportRun {
 TeleportRun teleport(CouplingDef def, int after) {
   TeleportRun run;
   // The CFL number of each step: its dt times the fastest particle it
-  // started from (after the leak guard of the step before), over 2r.
+  // started from (after the leak guard of the step before), over 2r. Not
+  // for the first step after the jump: the tick pushes the water out of
+  // the crate's new volume before it (BodyJumped), so the velocities it
+  // starts from are not those the test set (8.03304 m/s set, 8.03288 at
+  // the step's start in one run).
   const FluidWorld* fluid = nullptr;
   double speedBefore = 0;
+  bool measured = false;
   def.onFluidStep = [&](const StepStats& s) {
-    run.worstCfl = std::max(run.worstCfl, s.dt * speedBefore / 0.04);
+    if (measured) run.worstCfl = std::max(run.worstCfl, s.dt * speedBefore / 0.04);
+    measured = true;
     speedBefore = fastest(*fluid);
   };
   Teleport t(def);
@@ -168,6 +174,7 @@ TeleportRun teleport(CouplingDef def, int after) {
   EXPECT_EQ(t.coupling->lastTick().fluidBehind, 0);
   t.jump();
   t.explode(Real(8));
+  measured = false;
   bool slow = false;
   for (int k = 0; k < after; ++k) {
     const double before = t.fluid->time();
@@ -261,7 +268,10 @@ TEST(FrameCap, AWallBudgetStopsTheStepsOfATickBeforeItRunsPastOneAndAHalfTimesIt
     for (int k = 0; k < 20; ++k) t.tick();
     EXPECT_FALSE(t.coupling->lastTick().slowMotion);
     EXPECT_FALSE(t.coupling->lastTick().budgetBound) << "at rest the budget holds without a bound";
+    // The teleport alone stirs the water to a bound or not by a few
+    // iterations (BodyGuard::pushOut); the explosion always does.
     t.jump();
+    t.explode(Real(2));
     for (int k = 0; k < 90; ++k) {
       const double before = t.fluid->time();
       const double start = clock;
