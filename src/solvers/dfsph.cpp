@@ -15,10 +15,11 @@
 // (the wall term is the boundary pressure force of Akinci et al. 2012,
 // eq. 10, with the boundary volume V_b of eq. 4 in Ψ_b = ρ0 V_b)
 // with the wall sample's pressure mirrored from the fluid particle exactly as
-// wcsph.cpp does (for the density solve p_b = max(0, p_i + ρ_i g·(x_b − x_i)),
-// the hydrostatic extrapolation of Adami et al. 2012, which makes a submerged
-// body feel the pressure at its face; for the divergence solve p_b = p_i,
-// since that pressure has no hydrostatic part). Both solvers thus push on a
+// wcsph.cpp does (for the density solve p_b = p_i + ρ_i g·(x_b − x_i), the
+// hydrostatic extrapolation of Adami et al. 2012, which makes a submerged
+// body feel the pressure at its face, the pair's p_i + p_b clipped at zero
+// (wall_pressure.h); for the divergence solve p_b = p_i, since that
+// pressure has no hydrostatic part). Both solvers thus push on a
 // wall and on a body with the same law, and a body's load is exactly minus
 // the wall terms on the fluid (WorldState::boundaryPairAccel).
 //

@@ -135,9 +135,9 @@ class Jacobi {
     return (xi - s.x[j]) * s.fluidGradScale[k];
   }
 
-  // Pressure of wall sample b as seen from fluid particle i (p_i > 0).
-  static Real wallPressure(const Context& c, Mirror mirror, Real pi, Real rhoi, const Vec3& xib) {
-    return dfsphWallPressure(c.g, mirror, pi, rhoi, xib);
+  // p_i + p_b of fluid particle i and wall sample b (p_i > 0; wall_pressure.h).
+  static Real pairPressure(const Context& c, Mirror mirror, Real pi, Real rhoi, const Vec3& xib) {
+    return dfsphPairPressure(c.g, mirror, pi, rhoi, xib);
   }
 
   // a = a(P) for pressures P (Pa), into `out`, given m_pr2 = P/ρ²; and the
@@ -165,17 +165,17 @@ class Jacobi {
       } else if (mirror == Mirror::Plain) {
         // p_b = p_i: Σ_b Ψ_b 2 p_i/ρ_i² ∇W_ib.
         a -= 2 * pr2i * m_wallGrad[i];
-      } else if (P[i] >= rhoi * m_wallReach[i]) {
-        // No sample's extrapolated pressure is clipped at zero, so the sum
-        // is linear in p_i: Σ_b Ψ_b (2 p_i − ρ_i g·x_ib)/ρ_i² ∇W_ib.
+      } else if (2 * P[i] >= rhoi * m_wallReach[i]) {
+        // No pair's midpoint pressure is clipped at zero (wall_pressure.h),
+        // so the sum is linear in p_i: Σ_b Ψ_b (2 p_i − ρ_i g·x_ib)/ρ_i² ∇W_ib.
         a -= 2 * pr2i * m_wallGrad[i] - m_wallHead[i] / rhoi;
       } else {
         const Real invRho2 = 1 / (rhoi * rhoi);
         for (std::uint32_t k = s.boundaryNbrs.begin[i]; k < s.boundaryNbrs.end[i]; ++k) {
           const std::uint32_t b = s.boundaryNbrs.indices[k];
           const Vec3 xib = xi - s.bx[b];
-          const Real pb = wallPressure(c, mirror, P[i], rhoi, xib);
-          a -= s.bpsi[b] * (pr2i + pb * invRho2) * (xib * s.boundaryGradScale[k]);
+          const Real sum = pairPressure(c, mirror, P[i], rhoi, xib);
+          a -= s.bpsi[b] * (sum * invRho2) * (xib * s.boundaryGradScale[k]);
         }
       }
       out[i] = a;
@@ -195,15 +195,14 @@ class Jacobi {
       const Vec3 xi = s.x[i];
       const Real rhoi = s.rho[i];
       const Real invRho2 = 1 / (rhoi * rhoi);
-      const Real pr2i = P[i] / (rhoi * rhoi);
       const std::uint32_t begin = s.boundaryNbrs.begin[i];
       const auto list = s.boundaryNbrs.of(i);
       for (std::size_t k = 0; k < list.size(); ++k) {
         const std::uint32_t b = list[k];
         const Vec3 xib = xi - s.bx[b];
-        const Real pb = wallPressure(c, mirror, P[i], rhoi, xib);
+        const Real sum = pairPressure(c, mirror, P[i], rhoi, xib);
         s.boundaryPairAccel[begin + k] -=
-            s.bpsi[b] * (pr2i + pb * invRho2) * (xib * s.boundaryGradScale[begin + k]);
+            s.bpsi[b] * (sum * invRho2) * (xib * s.boundaryGradScale[begin + k]);
       }
     });
   }
@@ -398,7 +397,7 @@ class Jacobi {
   // iterations use instead of visiting the samples (the samples' positions,
   // velocities and volumes do not change within a step): Σ Ψ_b ∇W_ib,
   // Σ Ψ_b (g·x_ib) ∇W_ib, Σ Ψ_b v_b·∇W_ib, and max g·x_ib (−∞ with no
-  // samples), beyond which the hydrostatic mirror clips no sample at zero.
+  // samples): p_i ≥ ρ_i reach / 2 clips no pair at zero (wall_pressure.h).
   std::vector<Vec3> m_wallGrad, m_wallHead;
   std::vector<Real> m_wallVelocity, m_wallReach;
   DfsphRigidCoupling m_rigid;  // strong coupling with free bodies (dfsph_rigid_coupling.h)

@@ -8,6 +8,7 @@
 #include <flotsam/real.h>
 
 #include "../world_state.h"
+#include "wall_pressure.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -18,11 +19,12 @@ namespace flotsam {
 /// Which pressure a wall sample mirrors from the fluid particle (dfsph.cpp).
 enum class DfsphMirror { Plain, Hydrostatic };
 
-/// Pressure of wall sample b as seen from fluid particle i (p_i > 0); xib = x_i − x_b.
-inline Real dfsphWallPressure(const Vec3& g, DfsphMirror mirror, Real pi, Real rhoi,
+/// p_i + p_b of a fluid–sample pair (xib = x_i − x_b, p_i > 0): under the
+/// hydrostatic mirror, twice the pressure at the pair's midpoint clipped at
+/// zero (wall_pressure.h); under the plain one, 2 p_i.
+inline Real dfsphPairPressure(const Vec3& g, DfsphMirror mirror, Real pi, Real rhoi,
                               const Vec3& xib) {
-  // x_b − x_i = −xib.
-  return mirror == DfsphMirror::Hydrostatic ? std::max(Real(0), pi - rhoi * g.dot(xib)) : pi;
+  return mirror == DfsphMirror::Hydrostatic ? hydrostaticPairPressure(g, pi, rhoi, xib) : 2 * pi;
 }
 
 /// The coupled bodies of a step and their contacts with the fluid. The
@@ -61,7 +63,7 @@ class DfsphRigidCoupling {
       contactTorque[e] = Vec3::Zero();
     }
     if (!(P[i] > 0)) return;
-    if (mirror == DfsphMirror::Plain || P[i] >= rhoi * wallReach) {
+    if (mirror == DfsphMirror::Plain || 2 * P[i] >= rhoi * wallReach) {
       const Real head = mirror == DfsphMirror::Hydrostatic ? 1 / rhoi : 0;
       for (std::uint32_t e = first; e < last; ++e) {
         contactForce[e] = m * (2 * pr2i * contactG[e] - head * contactH[e]);
@@ -73,8 +75,8 @@ class DfsphRigidCoupling {
     const Vec3 xi = s.x[i];
     forEachBodySample(s, i, [&](std::uint32_t k, std::uint32_t b, std::uint32_t e) {
       const Vec3 xib = xi - s.bx[b];
-      const Real pb = dfsphWallPressure(g, mirror, P[i], rhoi, xib);
-      const Vec3 f = m * s.bpsi[b] * (pr2i + pb * invRho2) * (xib * s.boundaryGradScale[k]);
+      const Real sum = dfsphPairPressure(g, mirror, P[i], rhoi, xib);
+      const Vec3 f = m * s.bpsi[b] * (sum * invRho2) * (xib * s.boundaryGradScale[k]);
       contactForce[e] += f;
       contactTorque[e] += (s.bx[b] - bodies[contactBody[e]].centre).cross(f);
     });

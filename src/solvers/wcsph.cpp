@@ -7,7 +7,7 @@
 // and against solids (Akinci et al. 2012, eq. 10, in the symmetric form with
 // the sample's pressure mirrored from the fluid particle):
 //   a_i −= Σ_b Ψ_b (p_i/ρ_i² + p_b/ρ_i²) ∇W_ib,
-//   p_b = max(0, p_i + ρ_i g·(x_b − x_i))
+//   p_i + p_b = max(0, 2 p_i + ρ_i g·(x_b − x_i))
 // (the hydrostatic extrapolation of Adami, Hu & Adams 2012, "A generalized
 // wall boundary condition for SPH", JCP 231, eq. 27, without the wall's own
 // acceleration). Why extrapolate: a fluid particle's centre sits about r
@@ -15,11 +15,13 @@
 // mirroring (p_b = p_i) a submerged body feels the pressure of the particle
 // layer below its bottom and above its top, a column 2r taller than the
 // body: a 0.12 m box at r = 12.5 mm felt 1.2 times its Archimedes force.
-// The extrapolated pair averages to the pressure at the face. The mirrored
+// The extrapolated pair averages to the pressure at the face, and is clipped
+// at zero there, where that pressure is negative (wall_pressure.h). The mirrored
 // form as a whole makes a wall push back as hard as the fluid pushes on it;
 // Akinci's one-sided p_i/ρ_i² gives half that, and the first layer sinks
 // into the wall until compression makes up the difference.
 #include "pressure_solver.h"
+#include "wall_pressure.h"
 
 #include "../sleep.h"
 #include "../world_state.h"
@@ -68,10 +70,8 @@ class Wcsph final : public PressureSolver {
           for (std::size_t k = 0; k < list.size(); ++k) {
             const std::uint32_t b = list[k];
             const Vec3 xib = xi - s.bx[b];
-            // x_b − x_i = −xib.
-            const Real pb = std::max(Real(0), s.p[i] - rhoi * g.dot(xib));
-            const Vec3 ab =
-                -s.bpsi[b] * (dpi + pb * invRho2) * (xib * s.boundaryGradScale[begin + k]);
+            const Real sum = hydrostaticPairPressure(g, s.p[i], rhoi, xib);
+            const Vec3 ab = -s.bpsi[b] * (sum * invRho2) * (xib * s.boundaryGradScale[begin + k]);
             a += ab;
             if (recordPairs) s.boundaryPairAccel[begin + k] += ab;
           }

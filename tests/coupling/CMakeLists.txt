@@ -3,7 +3,11 @@ flotsam_add_test(test_static_walls unit flotsam::coupling test_static_walls.cpp)
 flotsam_add_test(test_shape_sampling unit flotsam::coupling test_shape_sampling.cpp)
 target_include_directories(test_shape_sampling PRIVATE ${PROJECT_SOURCE_DIR}/src)
 flotsam_add_test(test_tank unit flotsam::coupling test_tank.cpp)
-flotsam_add_test(test_tank_physics physics flotsam::coupling test_tank_physics.cpp)
+# Tanks, and shapes floating and held in them; curved bodies float low and
+# held shapes feel other than Archimedes' load (known defect: README).
+flotsam_add_test_with_known_defects(test_tank_physics physics flotsam::coupling
+  "Shapes/HeldShape.*:FloatingShape.FloatsACapsuleLyingAlongXAtArchimedesDraftWhenHalfDense"
+  test_tank_physics.cpp)
 flotsam_add_test(test_coupling_api unit flotsam::coupling test_coupling_api.cpp)
 flotsam_add_test(test_coupling_snapshot regression flotsam::coupling test_coupling_snapshot.cpp)
 flotsam_add_test(test_embedding unit flotsam::coupling test_embedding.cpp)

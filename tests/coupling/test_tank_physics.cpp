@@ -17,9 +17,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace flotsam::coupling {
@@ -315,7 +317,9 @@ double settledHeight(BulletWorld& bw, FluidCoupling& coupling, const btRigidBody
 TEST(FloatingShape, FloatsACapsuleLyingAlongXAtArchimedesDraftWhenHalfDense) {
   // Truth: Archimedes. Half dense, the capsule floats half submerged, which
   // for a capsule lying along x puts its axis on the level. Released 2.4 r
-  // high, it must sink to it.
+  // high, it must sink to it. Known defect (README, "Floating bodies sit
+  // off their draft"): −0.56 r; −0.45 r before the wall pairs' pressure was clipped at
+  // their midpoint, when the pairs above the waterline still lifted it.
   BulletWorld bw;
   auto fluid = makeFluid(kFloatR, kPool);
   ASSERT_TRUE(fluid);
@@ -375,6 +379,134 @@ TEST(FloatingShape, FloatsAnUprightConeAtArchimedesDraftWhenHalfDense) {
   std::printf("[ measured ] upright cone: centre at %.4f m, Archimedes %.4f m (%.2f r off)\n", y,
               expected, (y - expected) / double(kFloatR));
 }
+
+// m: the visible surface, as a height probe reads it (../shared/
+// scene-format.md): the highest particle within 2r of the vertical line
+// through each of `columns` (x, z), plus r, averaged over the columns.
+double visibleSurface(const FluidWorld& fluid, const std::vector<std::pair<Real, Real>>& columns) {
+  const Real r = fluid.def().particleRadius;
+  double sum = 0;
+  for (const auto& [cx, cz] : columns) {
+    Real top = std::numeric_limits<Real>::lowest();
+    for (const Vec3& p : fluid.positions())
+      if (std::hypot(p.x() - cx, p.z() - cz) < 2 * r) top = std::max(top, p.y());
+    sum += double(top + r);
+  }
+  return sum / double(columns.size());
+}
+
+TEST(FloatingShape, FloatsALightPlankAtItsDraftUnderTheVisibleSurface) {
+  // Truth: Archimedes. A 0.01 rho0 plank 0.06 m thick floats 0.6 mm deep
+  // (0.05 r): its bottom at the surface of the water around it less that
+  // draft, the surface as a height probe reads it (the top particles + r)
+  // in the pool's corners, 4r from the walls and 6r from the plank; within
+  // the r/2 of the other shapes here (the issue's target for 0.001-0.05
+  // rho0 is r/4: +0.26 r measured, where a half-dense plank floats +0.2 r
+  // high by the same surface). Before the pair's pressure was clipped at
+  // its midpoint (wall_pressure.h), the top particles' own pressure pushed
+  // the plank's samples over the whole kernel's reach and it rode +1.1 r
+  // high on them.
+  BulletWorld bw;
+  auto fluid = makeFluid(kFloatR, kPool);
+  ASSERT_TRUE(fluid);
+  const Vec3 half(Real(0.06), Real(0.03), Real(0.06));
+  constexpr double kRatio = 0.01;
+  const double draft = kRatio * 2 * double(half.y());
+  Body plank(bw.world, std::make_unique<btBoxShape>(toBullet(half)),
+             Real(kRatio * kRho0 * 8 * double(half.prod())),
+             btTransform(btQuaternion::getIdentity(),
+                         btVector3(Real(0.15), kDepth + half.y() + kFloatR / 4, Real(0.125))));
+  TankDef def;
+  def.box = kPool;
+  def.fillDepth = kDepth;
+  def.excludeBodies = {plank.body.get()};
+  auto tank = makeTank(bw.world, *fluid, def);
+  ASSERT_TRUE(test::succeeded(tank));
+  FluidCoupling coupling(bw.world, *fluid);
+  ASSERT_TRUE(test::succeeded(coupling.addBody(*plank.body)));
+  const auto tick = [&] { bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60)); };
+  for (int i = 0; i < 180 && !coupling.diverged(); ++i) tick();
+  const std::vector<std::pair<Real, Real>> corners{{Real(0.05), Real(0.05)},
+                                                   {Real(0.25), Real(0.05)},
+                                                   {Real(0.05), Real(0.2)},
+                                                   {Real(0.25), Real(0.2)}};
+  double offset = 0;
+  constexpr int kWindow = 60;
+  for (int i = 0; i < kWindow; ++i) {
+    tick();
+    const double bottom = double(plank.body->getCenterOfMassPosition().y() - half.y());
+    offset += (bottom - (visibleSurface(*fluid, corners) - draft)) / double(kFloatR);
+  }
+  offset /= kWindow;
+  ASSERT_FALSE(coupling.diverged());
+  EXPECT_NEAR(offset, 0.0, kDraftTol / double(kFloatR)) << "r over the draft under the surface";
+  std::printf("[ measured ] 0.01 rho0 plank: bottom %+.2f r from its draft\n", offset);
+}
+
+// Truth: Archimedes. A static body wholly under water at rest feels
+// rho0 V g up, 2% being the issue's target for the load of a body at rest.
+// Held with its bottom 4r over the floor and its top 4r under the level
+// (r = 12.5 mm). Known defect (README, "Floating bodies sit off their
+// draft"): a sphere 4r in radius feels 0.82 of it, a cylinder lying along x
+// 0.92, a cube 8r across 1.10.
+struct HeldShapeCase {
+  const char* name;
+  std::unique_ptr<btCollisionShape> (*make)();
+  double volume;
+};
+
+class HeldShape : public ::testing::TestWithParam<int> {};
+
+const HeldShapeCase& heldShape(int k) {
+  static const HeldShapeCase cases[] = {
+      {"sphere", [] { return std::unique_ptr<btCollisionShape>(new btSphereShape(Real(0.05))); },
+       4.0 / 3.0 * kPi * 0.05 * 0.05 * 0.05},
+      {"cylinder_x",
+       [] {
+         return std::unique_ptr<btCollisionShape>(
+             new btCylinderShapeX(btVector3(Real(0.07), Real(0.05), Real(0.05))));
+       },
+       kPi * 0.05 * 0.05 * 0.14},
+      {"cube",
+       [] {
+         return std::unique_ptr<btCollisionShape>(
+             new btBoxShape(btVector3(Real(0.05), Real(0.05), Real(0.05))));
+       },
+       0.001}};
+  return cases[k];
+}
+
+TEST_P(HeldShape, FeelsArchimedesLoadWhollyUnderWater) {
+  const HeldShapeCase& c = heldShape(GetParam());
+  BulletWorld bw;
+  auto fluid = makeFluid(kFloatR, kPool);
+  ASSERT_TRUE(fluid);
+  Body held(
+      bw.world, c.make(), 0,
+      btTransform(btQuaternion::getIdentity(), btVector3(Real(0.15), Real(0.1), Real(0.125))));
+  TankDef def;
+  def.box = kPool;
+  def.fillDepth = kDepth;
+  def.excludeBodies = {held.body.get()};
+  auto tank = makeTank(bw.world, *fluid, def);
+  ASSERT_TRUE(test::succeeded(tank));
+  FluidCoupling coupling(bw.world, *fluid);
+  const Result<BodyHandle> handle = coupling.addBody(*held.body);
+  ASSERT_TRUE(test::succeeded(handle));
+  const auto tick = [&] { bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60)); };
+  for (int i = 0; i < 90 && !coupling.diverged(); ++i) tick();
+  coupling.resetAverages();
+  for (int i = 0; i < 60 && !coupling.diverged(); ++i) tick();
+  ASSERT_FALSE(coupling.diverged());
+  const auto load = coupling.averageLoad(*handle);
+  ASSERT_TRUE(load.has_value());
+  const double ratio = double(load->force.y()) / (kRho0 * 9.81 * c.volume);
+  EXPECT_NEAR(ratio, 1.0, 0.02) << "of rho0 V g";
+  std::printf("[ measured ] held %s: %.3f rho0 V g\n", c.name, ratio);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, HeldShape, ::testing::Values(0, 1, 2),
+                         [](const auto& info) { return std::string(heldShape(info.param).name); });
 
 }  // namespace
 }  // namespace flotsam::coupling

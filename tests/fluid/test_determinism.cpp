@@ -198,7 +198,7 @@ TEST(Determinism, MatchesThePinnedHashWhenBuiltInFloat) {
   // above. It changes whenever the numbers do: if a change is intended,
   // update the constant to the value printed here, in the same commit.
   // Pinned for float builds (double builds compute other bits).
-  constexpr std::uint64_t kPinnedHash = 0x5b043d75660b06c1ULL;
+  constexpr std::uint64_t kPinnedHash = 0x2424924ce7a17e6bULL;
   if constexpr (!std::is_same_v<Real, float>) GTEST_SKIP() << "hash pinned for float builds";
   const std::uint64_t hash = runScene(2).hash;
   EXPECT_EQ(hash, kPinnedHash) << "state hash after " << kSteps << " steps is 0x" << std::hex
