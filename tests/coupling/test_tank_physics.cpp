@@ -314,6 +314,27 @@ double settledHeight(BulletWorld& bw, FluidCoupling& coupling, const btRigidBody
   return coupling.diverged() ? NAN : sum / kWindow;
 }
 
+// kPool filled kDepth deep round `body` (none of its water inside it) and
+// a coupling that has the body: what the floating and held shapes share.
+struct PoolAround {
+  Result<Tank> tank;
+  std::unique_ptr<FluidCoupling> coupling;
+  Result<BodyHandle> handle;
+};
+
+PoolAround poolAround(BulletWorld& bw, FluidWorld& fluid, btRigidBody& body) {
+  TankDef def;
+  def.box = kPool;
+  def.fillDepth = kDepth;
+  def.excludeBodies = {&body};
+  PoolAround pool{makeTank(bw.world, fluid, def), nullptr, Result<BodyHandle>(BodyHandle{})};
+  EXPECT_TRUE(test::succeeded(pool.tank));
+  pool.coupling = std::make_unique<FluidCoupling>(bw.world, fluid);
+  pool.handle = pool.coupling->addBody(body);
+  EXPECT_TRUE(test::succeeded(pool.handle));
+  return pool;
+}
+
 TEST(FloatingShape, FloatsACapsuleLyingAlongXAtArchimedesDraftWhenHalfDense) {
   // Truth: Archimedes. Half dense, the capsule floats half submerged, which
   // for a capsule lying along x puts its axis on the level. Released 2.4 r
@@ -329,14 +350,9 @@ TEST(FloatingShape, FloatsACapsuleLyingAlongXAtArchimedesDraftWhenHalfDense) {
   Body capsule(bw.world, std::make_unique<btCapsuleShapeX>(Real(R), Real(2 * H)),
                Real(0.5 * kRho0 * volume),
                btTransform(btQuaternion::getIdentity(), btVector3(Real(0.15), start, Real(0.125))));
-  TankDef def;
-  def.box = kPool;
-  def.fillDepth = kDepth;
-  def.excludeBodies = {capsule.body.get()};
-  auto tank = makeTank(bw.world, *fluid, def);
-  ASSERT_TRUE(test::succeeded(tank));
-  FluidCoupling coupling(bw.world, *fluid);
-  ASSERT_TRUE(test::succeeded(coupling.addBody(*capsule.body)));
+  PoolAround pool = poolAround(bw, *fluid, *capsule.body);
+  ASSERT_TRUE(pool.tank && pool.handle);
+  FluidCoupling& coupling = *pool.coupling;
   const double expected = halfDenseLevel(fluid->particleCount(), volume);
   const double y = settledHeight(bw, coupling, *capsule.body, 2.5);
   ASSERT_FALSE(std::isnan(y)) << "the coupling diverged";
@@ -363,14 +379,9 @@ TEST(FloatingShape, FloatsAnUprightConeAtArchimedesDraftWhenHalfDense) {
   Body cone(bw.world, std::move(shape), Real(0.5 * kRho0 * volume),
             btTransform(btQuaternion::getIdentity(), btVector3(Real(0.15), start, Real(0.125))));
   cone.body->setAngularFactor(0);
-  TankDef def;
-  def.box = kPool;
-  def.fillDepth = kDepth;
-  def.excludeBodies = {cone.body.get()};
-  auto tank = makeTank(bw.world, *fluid, def);
-  ASSERT_TRUE(test::succeeded(tank));
-  FluidCoupling coupling(bw.world, *fluid);
-  ASSERT_TRUE(test::succeeded(coupling.addBody(*cone.body)));
+  PoolAround pool = poolAround(bw, *fluid, *cone.body);
+  ASSERT_TRUE(pool.tank && pool.handle);
+  FluidCoupling& coupling = *pool.coupling;
   // The origin of Bullet's cone is halfway up: the base is h/2 below it.
   const double expected = halfDenseLevel(fluid->particleCount(), volume) - draft + h / 2;
   const double y = settledHeight(bw, coupling, *cone.body, 2.5);
@@ -416,14 +427,9 @@ TEST(FloatingShape, FloatsALightPlankAtItsDraftUnderTheVisibleSurface) {
              Real(kRatio * kRho0 * 8 * double(half.prod())),
              btTransform(btQuaternion::getIdentity(),
                          btVector3(Real(0.15), kDepth + half.y() + kFloatR / 4, Real(0.125))));
-  TankDef def;
-  def.box = kPool;
-  def.fillDepth = kDepth;
-  def.excludeBodies = {plank.body.get()};
-  auto tank = makeTank(bw.world, *fluid, def);
-  ASSERT_TRUE(test::succeeded(tank));
-  FluidCoupling coupling(bw.world, *fluid);
-  ASSERT_TRUE(test::succeeded(coupling.addBody(*plank.body)));
+  PoolAround pool = poolAround(bw, *fluid, *plank.body);
+  ASSERT_TRUE(pool.tank && pool.handle);
+  FluidCoupling& coupling = *pool.coupling;
   const auto tick = [&] { bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60)); };
   for (int i = 0; i < 180 && !coupling.diverged(); ++i) tick();
   const std::vector<std::pair<Real, Real>> corners{{Real(0.05), Real(0.05)},
@@ -484,15 +490,10 @@ TEST_P(HeldShape, FeelsArchimedesLoadWhollyUnderWater) {
   Body held(
       bw.world, c.make(), 0,
       btTransform(btQuaternion::getIdentity(), btVector3(Real(0.15), Real(0.1), Real(0.125))));
-  TankDef def;
-  def.box = kPool;
-  def.fillDepth = kDepth;
-  def.excludeBodies = {held.body.get()};
-  auto tank = makeTank(bw.world, *fluid, def);
-  ASSERT_TRUE(test::succeeded(tank));
-  FluidCoupling coupling(bw.world, *fluid);
-  const Result<BodyHandle> handle = coupling.addBody(*held.body);
-  ASSERT_TRUE(test::succeeded(handle));
+  PoolAround pool = poolAround(bw, *fluid, *held.body);
+  ASSERT_TRUE(pool.tank && pool.handle);
+  FluidCoupling& coupling = *pool.coupling;
+  const Result<BodyHandle>& handle = pool.handle;
   const auto tick = [&] { bw.world.stepSimulation(btScalar(1.0 / 60), 1, btScalar(1.0 / 60)); };
   for (int i = 0; i < 90 && !coupling.diverged(); ++i) tick();
   coupling.resetAverages();
