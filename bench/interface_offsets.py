@@ -94,7 +94,11 @@ def run(flotsam, shape, fraction, r, extra, root):
     sets = [a for s in extra for a in ("--set", s)]
     done = subprocess.run([flotsam, "run", str(out / "scene.json"), "--out", str(out), "--quiet",
                            "--threads", "1"] + sets, capture_output=True, text=True)
-    summary = json.loads((out / "summary.json").read_text())
+    summary_file = out / "summary.json"
+    if not summary_file.exists():  # refused before it ran (exit 2): say why
+        lines = done.stderr.strip().splitlines()
+        return shape, fraction, r, None, None, lines[-1] if lines else "failed"
+    summary = json.loads(summary_file.read_text())
     if done.returncode != 0 or summary["status"] != "ok":
         return shape, fraction, r, None, None, summary["status"]
     level = (summary["fluid_particles"] * (2 * r) ** 3 + fraction * volume) / (WIDTH * WIDTH)
