@@ -10,11 +10,20 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <string_view>
 
 namespace flotsam::cli {
 namespace {
 
 using namespace scene_test;
+
+// The scene was refused, and one of its errors says `message`.
+::testing::AssertionResult refusedWith(const SceneResult& r, std::string_view message) {
+  if (r.ok()) return ::testing::AssertionFailure() << "accepted; expected \"" << message << "\"";
+  if (joined(r.errors).find(message) == std::string::npos)
+    return ::testing::AssertionFailure() << "no \"" << message << "\" in: " << joined(r.errors);
+  return ::testing::AssertionSuccess();
+}
 
 TEST(SceneDefaults, TakesTheFormatsDefaultsWhenKeysAreAbsent) {
   const SceneResult r = parse(kMinimal);
@@ -129,14 +138,9 @@ TEST(SceneParsing, ReadsTheArtificialViscosityAndRefusesItOutOfRange) {
   ASSERT_TRUE(r.ok()) << joined(r.errors);
   EXPECT_EQ(r.scene->fluid.artificialViscosity, 0.3);
   r = with("11");
-  EXPECT_FALSE(r.ok());
-  EXPECT_NE(joined(r.errors).find("fluid.artificial_viscosity: must be at most 10, got 11"),
-            std::string::npos)
-      << joined(r.errors);
+  EXPECT_TRUE(refusedWith(r, "fluid.artificial_viscosity: must be at most 10, got 11"));
   r = with("-0.1");
-  EXPECT_FALSE(r.ok());
-  EXPECT_NE(joined(r.errors).find("fluid.artificial_viscosity: must be >= 0"), std::string::npos)
-      << joined(r.errors);
+  EXPECT_TRUE(refusedWith(r, "fluid.artificial_viscosity: must be >= 0"));
 }
 
 TEST(SceneParsing, ReadsTheAddedMassAndRefusesItOutOfRange) {
@@ -152,14 +156,9 @@ TEST(SceneParsing, ReadsTheAddedMassAndRefusesItOutOfRange) {
   ASSERT_TRUE(r.ok()) << joined(r.errors);
   EXPECT_EQ(r.scene->simulation.addedMass, 0.0);
   r = with("10.5");
-  EXPECT_FALSE(r.ok());
-  EXPECT_NE(joined(r.errors).find("simulation.added_mass: must be at most 10, got 10.5"),
-            std::string::npos)
-      << joined(r.errors);
+  EXPECT_TRUE(refusedWith(r, "simulation.added_mass: must be at most 10, got 10.5"));
   r = with("-1");
-  EXPECT_FALSE(r.ok());
-  EXPECT_NE(joined(r.errors).find("simulation.added_mass: must be >= 0"), std::string::npos)
-      << joined(r.errors);
+  EXPECT_TRUE(refusedWith(r, "simulation.added_mass: must be >= 0"));
 }
 
 TEST(SceneParsing, ReadsVorticityAsTrueFalseOrTheModelsSettings) {
@@ -201,10 +200,7 @@ TEST(SceneParsing, ReadsVorticityAsTrueFalseOrTheModelsSettings) {
         "fluid.vorticity.angular_viscosity: must be >= 0", "fluid.vorticity.spin"})
     EXPECT_NE(joined(r.errors).find(problem), std::string::npos) << joined(r.errors);
   r = withModel("0.01");
-  EXPECT_FALSE(r.ok());
-  EXPECT_NE(joined(r.errors).find("fluid.vorticity: expected true, false or an object"),
-            std::string::npos)
-      << joined(r.errors);
+  EXPECT_TRUE(refusedWith(r, "fluid.vorticity: expected true, false or an object"));
 }
 
 TEST(SceneParsing, ReadsTheSurfaceTensionModelAndTheAdhesionOfWallsAndBodies) {
@@ -263,16 +259,10 @@ TEST(SceneParsing, ReadsAirDragAsTrueFalseOrTheAirsSettings) {
   EXPECT_EQ(r.scene->fluid.airDrag->liquidViscosity, 0.002);
   EXPECT_EQ(r.scene->fluid.airDrag->liquidSurfaceTension, 0.0724);
   r = withAir(R"({ "air_density": -1, "gust": 2 })");
-  EXPECT_FALSE(r.ok());
-  EXPECT_NE(joined(r.errors).find("fluid.air_drag.air_density: must be > 0 kg/m³, got -1"),
-            std::string::npos)
-      << joined(r.errors);
+  EXPECT_TRUE(refusedWith(r, "fluid.air_drag.air_density: must be > 0 kg/m³, got -1"));
   EXPECT_NE(joined(r.errors).find("fluid.air_drag.gust"), std::string::npos) << joined(r.errors);
   r = withAir("2");
-  EXPECT_FALSE(r.ok());
-  EXPECT_NE(joined(r.errors).find("fluid.air_drag: expected true, false or an object"),
-            std::string::npos)
-      << joined(r.errors);
+  EXPECT_TRUE(refusedWith(r, "fluid.air_drag: expected true, false or an object"));
 }
 
 TEST(SceneParsing, AcceptsNullForOptionalStiffnessAndFixedDt) {
