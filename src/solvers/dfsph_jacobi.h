@@ -165,7 +165,7 @@ class Jacobi {
       } else if (mirror == Mirror::Plain) {
         // p_b = p_i: Σ_b Ψ_b 2 p_i/ρ_i² ∇W_ib.
         a -= 2 * pr2i * m_wallGrad[i];
-      } else if (2 * P[i] >= rhoi * m_wallReach[i]) {
+      } else if (noPairClipped(P[i], rhoi, m_wallReach[i])) {
         // No pair's midpoint pressure is clipped at zero (wall_pressure.h),
         // so the sum is linear in p_i: Σ_b Ψ_b (2 p_i − ρ_i g·x_ib)/ρ_i² ∇W_ib.
         a -= 2 * pr2i * m_wallGrad[i] - m_wallHead[i] / rhoi;

@@ -63,7 +63,7 @@ class DfsphRigidCoupling {
       contactTorque[e] = Vec3::Zero();
     }
     if (!(P[i] > 0)) return;
-    if (mirror == DfsphMirror::Plain || 2 * P[i] >= rhoi * wallReach) {
+    if (mirror == DfsphMirror::Plain || noPairClipped(P[i], rhoi, wallReach)) {
       const Real head = mirror == DfsphMirror::Hydrostatic ? 1 / rhoi : 0;
       for (std::uint32_t e = first; e < last; ++e) {
         contactForce[e] = m * (2 * pr2i * contactG[e] - head * contactH[e]);

@@ -28,4 +28,11 @@ namespace flotsam {
   return std::max(Real(0), 2 * pi - rhoi * g.dot(xib));
 }
 
+/// Whether no pair of particle i is clipped (hydrostaticPairPressure), so
+/// that its wall sum is linear in p_i: `reach` is max_b g·x_ib over its
+/// samples.
+[[nodiscard]] inline bool noPairClipped(Real pi, Real rhoi, Real reach) {
+  return 2 * pi >= rhoi * reach;
+}
+
 }  // namespace flotsam
