@@ -185,7 +185,11 @@ class Dfsph final : public PressureSolver, private dfsph::Jacobi {
     return std::sqrt(kMaxFallCompression * 2.0 * double(def.particleRadius) / g);
   }
 
-  void addMemory(std::vector<MemoryItem>& out) const override { addJacobiMemory(out); }
+  void addMemory(std::vector<MemoryItem>& out) const override {
+    addJacobiMemory(out);
+    out.push_back(
+        {"DFSPH last density pressure", MemoryScale::Particle, capacityBytes(m_lastPressure)});
+  }
   [[nodiscard]] bool converged() const override { return m_converged; }
   [[nodiscard]] int divergenceIterations() const override { return m_divergenceIterations; }
 
@@ -261,20 +265,26 @@ class Dfsph final : public PressureSolver, private dfsph::Jacobi {
         error = std::min(error, pushOut);
       m_source[i] = error + dt * m_source[i];
     };
-    if (share < kCutShare) {
-      m_fullStepPressure.resize(n);
-      c.par.forEach(n, [&](std::size_t i) { m_fullStepPressure[i] = s.scratch0[i]; });
-    }
+    // The density pressure the last step ended with (its warm start's base),
+    // for the pressure reported below and for a step cut short.
+    m_lastPressure.resize(n);
+    c.par.forEach(n, [&](std::size_t i) { m_lastPressure[i] = s.scratch0[i]; });
     const int densityIterations =
         iterate(c, density, maxIterations, s.scratch0, m_aDens, densitySource);
     m_converged = divergenceConverged && m_lastConverged;
 
-    // The pressure reported (WorldState::p) is what acted over the step: both
-    // solves' pressure accelerations are applied for the same dt, so it is
-    // their sum, Pa (in the settled tank the divergence part adds 0.1%).
+    // The pressure reported (WorldState::p) is what acted over the last two
+    // steps. A step's is the two solves' sum, Pa: both accelerations act for
+    // the same dt (in the settled tank the divergence part adds 0.1%). But
+    // in still water the density solve's alternates from step to step, as
+    // each step ends where its warm start lets the iterations stop, so a
+    // reading every other step (a probe at half the step rate) saw one phase
+    // of it (bench/results/2core-x86_64/NOTES.md, "The pressure's swing").
+    // The mean of two steps' density pressure takes the swing out and lags
+    // half a step.
     c.par.forEach(n, [&](std::size_t i) {
       s.a[i] += m_aDiv[i] + m_aDens[i];
-      s.p[i] = s.scratch0[i] + m_pv[i];
+      s.p[i] = (s.scratch0[i] + m_lastPressure[i]) / 2 + m_pv[i];
     });
     if (s.anyLoadReported) {
       recordWallPairs(c, m_pv, Mirror::Plain);
@@ -290,7 +300,7 @@ class Dfsph final : public PressureSolver, private dfsph::Jacobi {
     if (share < kCutShare) {
       const Real kept = share / kCutShare;
       c.par.forEach(n, [&](std::size_t i) {
-        s.scratch0[i] = m_fullStepPressure[i] + kept * (s.scratch0[i] - m_fullStepPressure[i]);
+        s.scratch0[i] = m_lastPressure[i] + kept * (s.scratch0[i] - m_lastPressure[i]);
       });
     }
     return divergenceIterations + densityIterations;
@@ -298,7 +308,7 @@ class Dfsph final : public PressureSolver, private dfsph::Jacobi {
 
   bool m_converged = true;
   int m_divergenceIterations = 0;
-  std::vector<Real> m_fullStepPressure;  // the density pressure before a step cut short
+  std::vector<Real> m_lastPressure;  // the density pressure the last step ended with
 };
 
 }  // namespace
