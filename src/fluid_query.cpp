@@ -82,7 +82,8 @@ struct FluidQuery::Index {
   }
 };
 
-FluidQuery::FluidQuery(const FluidWorld& world) : m_index(std::make_unique<Index>()) {
+FluidQuery::FluidQuery(const FluidWorld& world, PressureReading reading)
+    : m_index(std::make_unique<Index>()) {
   Index& s = *m_index;
   {
     // The thread holding queries off (FluidWorld::holdQueriesOff) reads its
@@ -95,7 +96,10 @@ FluidQuery::FluidQuery(const FluidWorld& world) : m_index(std::make_unique<Index
     }
     s.x.assign(world.positions().begin(), world.positions().end());
     s.v.assign(world.velocities().begin(), world.velocities().end());
-    s.p.assign(world.pressures().begin(), world.pressures().end());
+    if (reading == PressureReading::Averaged)
+      s.p = world.averagedPressures();
+    else
+      s.p.assign(world.pressures().begin(), world.pressures().end());
     s.rho.assign(world.densities().begin(), world.densities().end());
     s.gravity = world.def().gravity;
     s.kernel = world.def().kernel;

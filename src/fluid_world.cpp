@@ -161,6 +161,22 @@ std::span<Vec3> FluidWorld::correctablePositions() { return m_s->x; }
 std::span<Vec3> FluidWorld::correctableVelocities() { return m_s->v; }
 std::span<const Real> FluidWorld::densities() const { return m_s->rho; }
 std::span<const Real> FluidWorld::pressures() const { return m_s->p; }
+
+void FluidWorld::startPressureAverage() {
+  WorldState& s = *m_s;
+  s.averagingPressure = true;
+  s.pressureSum.assign(s.x.size(), 0);
+  s.pressureTime.assign(s.x.size(), 0);
+}
+
+std::vector<Real> FluidWorld::averagedPressures() const {
+  const WorldState& s = *m_s;
+  std::vector<Real> out(s.p.begin(), s.p.end());
+  if (!s.averagingPressure) return out;
+  for (std::size_t i = 0; i < out.size(); ++i)
+    if (s.pressureTime[i] > 0) out[i] = s.pressureSum[i] / s.pressureTime[i];
+  return out;
+}
 std::span<const std::uint32_t> FluidWorld::ids() const { return m_s->id; }
 std::span<const std::uint8_t> FluidWorld::asleep() const { return m_s->asleep; }
 std::size_t FluidWorld::awakeParticleCount() const { return m_s->awakeCount; }
@@ -471,6 +487,13 @@ StepStats FluidWorld::step(const StepContext& ctx) {
   const int iterationCap = ctx.maxIterations > 0 ? std::min(ctx.maxIterations, m_def.maxIterations)
                                                  : m_def.maxIterations;
   stats.solverIterations = m_solver->solve(*this, *m_s, dt, iterationCap, par);
+  if (m_s->averagingPressure) {
+    WorldState& s = *m_s;
+    par.forEach(s.p.size(), [&](std::size_t i) {
+      s.pressureSum[i] += Real(dt) * s.p[i];
+      s.pressureTime[i] += Real(dt);
+    });
+  }
   stats.divergenceIterations = m_solver->divergenceIterations();
   if (!m_solver->converged()) stats.flags |= kStepSolverNotConverged;
   next = Clock::now();

@@ -33,6 +33,8 @@ std::vector<MemoryItem> FluidWorld::memory() const {
   add("work costs (all, awake)", S::Particle,
       capacityBytes(s.workCosts) + capacityBytes(s.awakeCosts));
   add("vorticity (omega, next)", S::Particle, capacityBytes(s.omega) + capacityBytes(s.omegaNext));
+  add("pressure average (sum, time)", S::Particle,
+      capacityBytes(s.pressureSum) + capacityBytes(s.pressureTime));
   add("emitters' and drains' scratch", S::Particle,
       capacityBytes(s.removeFlags) + capacityBytes(s.held));
   add("fluid grid: points", S::Particle, s.fluidGrid.pointBytes());

@@ -357,6 +357,8 @@ Result<void> FluidWorld::restore(std::span<const std::byte> bytes, std::uint64_t
     if (mine.alive) mine = std::move(sets[i]);
     mine.adhesion = adhesion;
   }
+  // A pressure average in progress starts anew (WorldState::pressureSum).
+  if (s.averagingPressure) startPressureAverage();
   return {};
 }
 

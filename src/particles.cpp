@@ -28,6 +28,11 @@ std::size_t appendFluidParticles(WorldState& s, std::span<const Vec3> x, std::sp
   s.restPressure.resize(first + n, 0);
   s.restAnchor.insert(s.restAnchor.end(), x.begin(), x.end());
   if (s.spinning) s.omega.resize(first + n, Vec3::Zero());  // new fluid does not spin
+  if (s.averagingPressure) {
+    // Its average starts with its first step.
+    s.pressureSum.resize(first + n, 0);
+    s.pressureTime.resize(first + n, 0);
+  }
   s.awakeCount += n;
   for (std::size_t i = 0; i < n; ++i) s.id.push_back(s.nextId + std::uint32_t(i));
   s.nextId += std::uint32_t(n);
@@ -54,6 +59,10 @@ std::size_t removeFluidParticles(WorldState& s, std::span<const std::uint8_t> re
       s.restPressure[kept] = s.restPressure[i];
       s.restAnchor[kept] = s.restAnchor[i];
       if (s.spinning) s.omega[kept] = s.omega[i];
+      if (s.averagingPressure) {
+        s.pressureSum[kept] = s.pressureSum[i];
+        s.pressureTime[kept] = s.pressureTime[i];
+      }
       if (s.a.size() == n) s.a[kept] = s.a[i];
       if (s.volume.size() == n) s.volume[kept] = s.volume[i];
     }
@@ -70,6 +79,10 @@ std::size_t removeFluidParticles(WorldState& s, std::span<const std::uint8_t> re
   s.restPressure.resize(kept);
   s.restAnchor.resize(kept);
   if (s.spinning) s.omega.resize(kept);
+  if (s.averagingPressure) {
+    s.pressureSum.resize(kept);
+    s.pressureTime.resize(kept);
+  }
   std::size_t awake = 0;
   for (std::uint8_t a : s.asleep) awake += a ? 0 : 1;
   s.awakeCount = awake;

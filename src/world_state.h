@@ -75,6 +75,13 @@ struct WorldState {
   std::vector<Vec3> omega, omegaNext;
   bool spinning = false;
 
+  /// The pressure's time average (FluidWorld::startPressureAverage): per
+  /// particle Σ p dt, Pa·s, and Σ dt, s, over the steps since its start;
+  /// sized with the particles when `averagingPressure`, empty otherwise.
+  /// Not saved: a restored world starts its average anew.
+  std::vector<Real> pressureSum, pressureTime;
+  bool averagingPressure = false;
+
   /// Every per-particle array above that carries state from one step to
   /// the next, by name, for FluidWorld::save and restore (fluid_world_snapshot.cpp):
   /// a new per-particle array is added here, one line, and saving, restoring

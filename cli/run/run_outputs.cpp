@@ -73,6 +73,7 @@ Result<void> RunOutputs::open() {
     if (auto r = m_bodiesPvd.open(m_frames / "bodies.pvd"); !r) return r;
   }
   openRenderer();
+  startPressureAverage();
   return {};
 }
 
@@ -103,6 +104,8 @@ Result<void> RunOutputs::resume(const std::vector<CsvSize>& sizes, std::uint64_t
       return fail((dir / "checkpoint.bin").string() + ": holds no size for probes.csv");
     if (auto r = m_probesCsv.openToContinue(dir / "probes.csv", *probesSize); !r) return r;
   }
+  // The checkpoint is at a frame: the next row averages from here.
+  startPressureAverage();
   if (auto r = removeStaleFrames(lastFrame); !r) return r;
   if (m_options.vtk) {
     if (auto r = m_fluidPvd.open(m_frames / "fluid.pvd"); !r) return r;
@@ -161,7 +164,17 @@ Result<void> RunOutputs::writeFrame(std::uint64_t index, const FluidRow& row) {
       error += " (and frame " + std::to_string(index) + "'s rows could not be taken back)";
     return fail(std::move(error));
   }
+  // The next row's pressure probes average over the steps from this frame.
+  startPressureAverage();
   return {};
+}
+
+void RunOutputs::startPressureAverage() {
+  for (const ProbeSettings& p : m_scene.probes)
+    if (p.kind == ProbeKind::Pressure) {
+      m_world.world->startPressureAverage();
+      return;
+    }
 }
 
 void RunOutputs::bodyRowValues(std::size_t i, double (&values)[19]) const {
@@ -253,7 +266,11 @@ std::string RunOutputs::findNonFinite(const FluidRow& row) const {
 const std::vector<double>& RunOutputs::probeValues(double time) const {
   if (m_probeTime == time && !m_probeValues.empty()) return m_probeValues;
   const FluidWorld& world = *m_world.world;
-  const FluidQuery query(world);
+  // A pressure probe reads the pressure averaged over the steps since the
+  // last row (startPressureAverage), as a sensor sampled at the frame rate
+  // behind its low-pass filter: a single step's pressure swings from step to
+  // step, and the frame's last steps are cut to land on it.
+  const FluidQuery query(world, PressureReading::Averaged);
   const Vec3 g = world.def().gravity;
   const Vec3 up = g.norm() > 0 ? Vec3(-g.normalized()) : Vec3::UnitY();
   m_probeValues.clear();

@@ -106,6 +106,9 @@ class RunOutputs {
   // The values of probes.csv's row now, after its time (probes' order, a
   // velocity probe's three), cached for the frame at `time`.
   [[nodiscard]] const std::vector<double>& probeValues(double time) const;
+  // With a pressure probe, starts the fluid's pressure average anew (at the
+  // first row, after each row and at a resume).
+  void startPressureAverage();
   // Whether boundary set `set` (an index into m_world.boundaries) never moves.
   [[nodiscard]] bool isStaticSet(std::size_t set) const;
   // Boundary samples in the static sets, or in the moving ones.

@@ -29,6 +29,10 @@ void reorderParticles(WorldState& s, Real support, const Aabb& region, bool skip
   applyPermutation(s.restPressure, perm, par);
   applyPermutation(s.restAnchor, perm, par);
   if (s.spinning) applyPermutation(s.omega, perm, par);
+  if (s.averagingPressure) {
+    applyPermutation(s.pressureSum, perm, par);
+    applyPermutation(s.pressureTime, perm, par);
+  }
 }
 
 }  // namespace flotsam

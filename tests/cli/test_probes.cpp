@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -99,6 +100,48 @@ TEST(Probes, WriteOneRowPerFrameFromTheFirstAtTimeZero) {
   // Later, the pressure on the floor is the column's weight's order of magnitude.
   EXPECT_GT(std::stod(probes[3][2]), 0.5 * 1000 * 9.81 * 0.28);
   EXPECT_LT(std::stod(probes[3][2]), 1.5 * 1000 * 9.81 * 0.28);
+  fs::remove_all(dir);
+}
+
+// Truth: the time mean of still water's pressure does not depend on how
+// often it is read. A 0.1 m column settling in a 0.1 × 0.05 m tank at
+// r = 5 mm, a pressure probe on the floor, read at 100 and at 30 frames a
+// second: its mean over the rows of the last 0.5 s of 1 s must agree
+// within 2% (the probe's hydrostatic target). A single step's pressure
+// swings from step to step, and the last steps before a frame are cut to
+// land on it: a probe that read the frame's last step read 970 and 1019 Pa
+// here (1.49 and 1.13 of ρ0 g H at r = 2.5 mm). It reads the pressure
+// averaged over the frame's steps (0.915 and 0.913 of ρ0 g H there).
+TEST(Probes, ReadTheSameMeanPressureInStillWaterAtAnyFrameRate) {
+  constexpr double kSameTol = 0.02;
+  const fs::path dir = tempDir("probes_rate");
+  std::ofstream(dir / "still.json") << R"({ "name": "still",
+    "simulation": { "particle_radius": 0.005, "duration": 1.0, "output_fps": 100 },
+    "fluid": { "blocks": [ { "min": [0, 0, 0], "max": [0.1, 0.1, 0.05] } ] },
+    "container": { "min": [0, 0, 0], "max": [0.1, 0.15, 0.05], "open_top": true },
+    "probes": [ { "name": "floor", "kind": "pressure", "at": [0.05, 0, 0.025] } ] })";
+  double mean[2] = {0, 0};
+  const char* rates[2] = {"100", "30"};
+  for (int k = 0; k < 2; ++k) {
+    const fs::path out = dir / rates[k];
+    std::string command = FLOTSAM_EXE;
+    command += " run " + (dir / "still.json").string() + " --out " + out.string();
+    command += " --quiet --set simulation.output_fps=";
+    command += rates[k];
+    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    const auto rows = readCsv(out / "probes.csv");
+    int count = 0;
+    for (std::size_t r = 1; r < rows.size(); ++r)
+      if (std::stod(rows[r][0]) >= 0.5 - 1e-9) {
+        mean[k] += std::stod(rows[r][1]);
+        ++count;
+      }
+    ASSERT_GT(count, 10);
+    mean[k] /= count;
+  }
+  std::printf("[ measured ] floor probe's mean %.1f Pa at 100 frames/s, %.1f Pa at 30 (%+.2f%%)\n",
+              mean[0], mean[1], 100 * (mean[1] - mean[0]) / mean[0]);
+  EXPECT_NEAR(mean[1] / mean[0], 1, kSameTol);
   fs::remove_all(dir);
 }
 

@@ -523,5 +523,52 @@ TEST(Confinement, PutsAnEscapedCentreBackOnTheFaceAndStopsItsOutwardMotion) {
   EXPECT_EQ(world->step({}).rescuedParticles, 0u);  // moving along the face: inside
 }
 
+// FluidWorld::startPressureAverage: each particle's averaged pressure is
+// Σ p dt / Σ dt over the steps since the start, the particle followed
+// through the reordering the steps do; a start again forgets what came
+// before. Truth: the same sums taken here from pressures() after every step,
+// by particle id. A block collapsing in a tank, so that the pressures change.
+TEST(PressureAverage, IsEachParticlesPressureOverItsStepsSinceTheStart) {
+  FluidDef def;
+  def.particleRadius = Real(0.02);
+  auto world = createWorld(def);
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.6), Real(0.4), Real(0.2))};
+  test::addContainer(*world, inner, kAllFaces);
+  world->addBlock(Vec3::Zero(), Vec3(Real(0.2), Real(0.3), Real(0.2)));
+  // Before the first start the averages are the last step's pressures.
+  for (int k = 0; k < 10; ++k) (void)world->step({});
+  const std::vector<Real> before = world->averagedPressures();
+  EXPECT_TRUE(std::ranges::equal(before, world->pressures()));
+  world->startPressureAverage();
+  std::vector<double> sum(world->particleCount(), 0), time(sum.size(), 0);
+  for (int k = 0; k < 25; ++k) {
+    const StepStats stats = world->step({});
+    const auto p = world->pressures();
+    const auto ids = world->ids();
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      sum[ids[i]] += stats.dt * double(p[i]);
+      time[ids[i]] += stats.dt;
+    }
+  }
+  const std::vector<Real> mean = world->averagedPressures();
+  const auto ids = world->ids();
+  ASSERT_EQ(mean.size(), ids.size());
+  double worst = 0, scale = 0;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const double expected = sum[ids[i]] / time[ids[i]];
+    worst = std::max(worst, std::abs(double(mean[i]) - expected));
+    scale = std::max(scale, std::abs(expected));
+  }
+  ASSERT_GT(scale, 100);  // pressures of a 0.3 m column, Pa
+  // float sums of 25 terms: a few ulps of the largest.
+  EXPECT_LT(worst, 1e-5 * scale) << "largest mean " << scale << " Pa";
+  // Started again: one step's average is that step's pressure.
+  world->startPressureAverage();
+  (void)world->step({});
+  const std::vector<Real> one = world->averagedPressures();
+  const auto p = world->pressures();
+  for (std::size_t i = 0; i < p.size(); ++i) ASSERT_NEAR(one[i], p[i], 1e-6 * scale) << i;
+}
+
 }  // namespace
 }  // namespace flotsam

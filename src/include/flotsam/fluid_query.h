@@ -31,10 +31,16 @@ class FluidWorld;
 /// j within the support radius 4r of a point with the world's kernel W and
 /// the rest volume V = m / ρ0 of a particle (m the particle mass), so they
 /// need no density from a step.
+/// Which pressure a FluidQuery reads: the last step's
+/// (FluidWorld::pressures) or its time average since
+/// FluidWorld::startPressureAverage (FluidWorld::averagedPressures).
+enum class PressureReading { LastStep, Averaged };
+
 class FluidQuery {
  public:
   /// Indexes `world`'s fluid particles as they are now; `world` is borrowed.
-  explicit FluidQuery(const FluidWorld& world);
+  /// `reading`: the pressures pressure() reads.
+  explicit FluidQuery(const FluidWorld& world, PressureReading reading = PressureReading::LastStep);
   ~FluidQuery();
   FluidQuery(FluidQuery&&) noexcept;
   FluidQuery& operator=(FluidQuery&&) noexcept;
@@ -77,7 +83,8 @@ class FluidQuery {
   /// j within 4r of each one's pressure carried to `x` along the hydrostatic
   /// gradient, Σ_j (p_j + ρ_j g·(x − x_j)) W_j / Σ_j W_j (the wall pressure
   /// of Adami, Hu & Adams 2012), from the pressures of the world's last step
-  /// (FluidWorld::pressures: for DFSPH the pressure that acted over it).
+  /// (FluidWorld::pressures: for DFSPH the pressure that acted over it) or
+  /// their time average, as the query was built to read.
   /// On a floor, where every particle lies above the point, the plain mean
   /// would read ρ g · 2r low. nullopt when no fluid particle is within 4r.
   [[nodiscard]] std::optional<Real> pressure(const Vec3& x) const;

@@ -257,6 +257,18 @@ class FluidWorld {
   [[nodiscard]] std::span<const Vec3> velocities() const;
   [[nodiscard]] std::span<const Real> densities() const;
   [[nodiscard]] std::span<const Real> pressures() const;
+  /// Starts (or starts again) a time average of each particle's pressure:
+  /// from now on every step adds its pressure times its dt. For readings
+  /// that must not depend on which step they land on: a single step's
+  /// pressure is noisy (README, "Known defects"), and so are a frame's
+  /// sensors read off it. Off until first called, at no cost; on, 8 bytes a
+  /// particle and one pass a step. A restore starts the average anew.
+  void startPressureAverage();
+  /// Each particle's pressure averaged over the steps since
+  /// startPressureAverage() (a particle added since, over its own steps),
+  /// Pa, same order as positions(); pressures() for a particle with no step
+  /// since, and for all of them before the first call.
+  [[nodiscard]] std::vector<Real> averagedPressures() const;
   [[nodiscard]] std::span<const std::uint32_t> ids() const;
   /// Per particle, 1 where it sleeps (FluidDef::sleep), else 0; same order
   /// as positions().
