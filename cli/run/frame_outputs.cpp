@@ -29,17 +29,20 @@ constexpr double kMinPreviewSpeed = 0.5;
 
 // What a fluid frame holds beside the positions, the same in a VTU and a
 // PLY frame (shared/scene-format.md, "Frames"): its point data and fields.
+// The pressure is each particle's averaged over the frame's steps
+// (RunOutputs::startPressureAverage), as the pressure probes read it.
 struct FluidFrameData {
   std::array<VtkPointData, 4> points;
   std::array<VtkFieldValue, 2> fields;
 };
 
-FluidFrameData fluidFrameData(const FluidWorld& world, double time, double particleRadius) {
+FluidFrameData fluidFrameData(const FluidWorld& world, std::span<const Real> pressures, double time,
+                              double particleRadius) {
   return {{{
               {"id", 1, world.ids()},
               {"velocity", 3, flat(world.velocities())},
               {"density", 1, world.densities()},
-              {"pressure", 1, world.pressures()},
+              {"pressure", 1, pressures},
           }},
           {{{"time", time}, {"particle_radius", particleRadius}}}};
 }
@@ -133,7 +136,9 @@ Result<void> RunOutputs::writeVtkFrame(std::uint64_t index, double time) {
       if (auto r = writeBoundarySets(m_frames / "boundary.vtu", true); !r) return r;
     m_boundaryWritten = true;
   }
-  const FluidFrameData frame = fluidFrameData(world, time, m_scene.simulation.particleRadius);
+  const std::vector<Real> pressures = world.averagedPressures();
+  const FluidFrameData frame =
+      fluidFrameData(world, pressures, time, m_scene.simulation.particleRadius);
   const std::string fluidFile = frameName("fluid", index, "vtu");
   if (auto r = writeVtuPoints(m_frames / fluidFile, world.positions(), frame.points, frame.fields);
       !r)
@@ -148,7 +153,9 @@ Result<void> RunOutputs::writeVtkFrame(std::uint64_t index, double time) {
 
 Result<void> RunOutputs::writePlyFrame(std::uint64_t index, double time) {
   const FluidWorld& world = *m_world.world;
-  const FluidFrameData frame = fluidFrameData(world, time, m_scene.simulation.particleRadius);
+  const std::vector<Real> pressures = world.averagedPressures();
+  const FluidFrameData frame =
+      fluidFrameData(world, pressures, time, m_scene.simulation.particleRadius);
   return writePlyPoints(m_frames / frameName("fluid", index, "ply"), world.positions(),
                         frame.points, frame.fields);
 }

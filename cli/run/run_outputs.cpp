@@ -170,11 +170,11 @@ Result<void> RunOutputs::writeFrame(std::uint64_t index, const FluidRow& row) {
 }
 
 void RunOutputs::startPressureAverage() {
-  for (const ProbeSettings& p : m_scene.probes)
-    if (p.kind == ProbeKind::Pressure) {
-      m_world.world->startPressureAverage();
-      return;
-    }
+  // Frames with point data and the playback page show each particle's
+  // pressure over the frame's steps too.
+  bool averaged = m_options.vtk || m_options.ply || m_options.html;
+  for (const ProbeSettings& p : m_scene.probes) averaged |= p.kind == ProbeKind::Pressure;
+  if (averaged) m_world.world->startPressureAverage();
 }
 
 void RunOutputs::bodyRowValues(std::size_t i, double (&values)[19]) const {
@@ -253,7 +253,7 @@ std::string RunOutputs::findNonFinite(const FluidRow& row) const {
     bad = firstNonFinite("the velocity", flat(world.velocities()), 3);
   if (bad.empty() && pointData) bad = firstNonFinite("the density", world.densities(), 1);
   if (bad.empty() && (pointData || m_options.html))
-    bad = firstNonFinite("the pressure", world.pressures(), 1);
+    bad = firstNonFinite("the pressure", std::span<const Real>(world.averagedPressures()), 1);
   if (!bad.empty()) return "fluid: " + bad;
   if (m_options.vtk || m_options.png)
     for (std::size_t s = 0; s < m_world.boundaries.size(); ++s) {

@@ -106,8 +106,10 @@ class RunOutputs {
   // The values of probes.csv's row now, after its time (probes' order, a
   // velocity probe's three), cached for the frame at `time`.
   [[nodiscard]] const std::vector<double>& probeValues(double time) const;
-  // With a pressure probe, starts the fluid's pressure average anew (at the
-  // first row, after each row and at a resume).
+  // With a pressure probe, point-data frames or the playback page, starts
+  // the fluid's pressure average anew (at the first row, after each row and
+  // at a resume): what they show of the pressure is its mean over the
+  // frame's steps.
   void startPressureAverage();
   // Whether boundary set `set` (an index into m_world.boundaries) never moves.
   [[nodiscard]] bool isStaticSet(std::size_t set) const;

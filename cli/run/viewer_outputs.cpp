@@ -122,7 +122,8 @@ void RunOutputs::recordViewerFrame(std::uint64_t index, double time) {
                        float(q.w())});
     }
   }
-  m_viewer->addFrame(index, time, world.positions(), world.velocities(), world.pressures(), poses);
+  m_viewer->addFrame(index, time, world.positions(), world.velocities(), world.averagedPressures(),
+                     poses);
 }
 
 Result<void> RunOutputs::writeViewer() {
