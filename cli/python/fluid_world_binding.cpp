@@ -78,7 +78,8 @@ std::vector<py::ssize_t> leadingShape(const Points& points, const char* what) {
 // Answers of `ask` (one optional value or vector per point) over `points`,
 // NaN where it has none, with the GIL released; one query index for all.
 template <int Width, class Ask>
-py::array_t<double> ask(const FluidWorld& world, const Points& points, const char* what, Ask fn) {
+py::array_t<double> ask(const FluidWorld& world, const Points& points, const char* what, Ask fn,
+                        PressureReading reading = PressureReading::LastStep) {
   std::vector<py::ssize_t> shape = leadingShape(points, what);
   const std::size_t n = std::size_t(points.size() / 3);
   if (Width > 1) shape.push_back(Width);
@@ -87,7 +88,7 @@ py::array_t<double> ask(const FluidWorld& world, const Points& points, const cha
   double* o = out.mutable_data();
   {
     py::gil_scoped_release release;
-    const FluidQuery query(world);
+    const FluidQuery query(world, reading);
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 x(Real(in[3 * i]), Real(in[3 * i + 1]), Real(in[3 * i + 2]));
       fn(query, x, o + Width * i);
@@ -340,6 +341,23 @@ void bindFluidWorld(py::module_& m) {
           },
           "Pressures of the last step, Pa: a read-only (N,) view, valid until the next step.")
       .def(
+          "start_pressure_average",
+          [](PyFluidWorld& w) { ownWorld(w, "start_pressure_average").startPressureAverage(); },
+          "Starts (or starts again) each particle's time average of its pressure: every step "
+          "from now on adds its pressure times its dt (a single step's pressure is noisy).")
+      .def(
+          "averaged_pressures",
+          [](const PyFluidWorld& w) {
+            const std::vector<Real> p = w.world->averagedPressures();
+            py::array_t<double> out(py::ssize_t(p.size()));
+            double* o = out.mutable_data();
+            for (std::size_t i = 0; i < p.size(); ++i) o[i] = double(p[i]);
+            return out;
+          },
+          "Each particle's pressure averaged over its steps since start_pressure_average(), "
+          "Pa, slot order as pressures(): a (N,) copy; the last step's pressure where no step "
+          "has run since, and for all before the first start.")
+      .def(
           "ids",
           [](py::object self) {
             const PyFluidWorld& w = self.cast<const PyFluidWorld&>();
@@ -402,16 +420,19 @@ void bindFluidWorld(py::module_& m) {
           "m/s, shape (..., 3); NaN where no particle is within 4r.")
       .def(
           "pressure_at",
-          [](const PyFluidWorld& w, const Points& at) {
-            return ask<1>(*w.world, at, "FluidWorld.pressure_at",
-                          [](const FluidQuery& q, const Vec3& x, double* o) {
-                            const auto p = q.pressure(x);
-                            o[0] = p ? double(*p) : kNaN;
-                          });
+          [](const PyFluidWorld& w, const Points& at, bool averaged) {
+            return ask<1>(
+                *w.world, at, "FluidWorld.pressure_at",
+                [](const FluidQuery& q, const Vec3& x, double* o) {
+                  const auto p = q.pressure(x);
+                  o[0] = p ? double(*p) : kNaN;
+                },
+                averaged ? PressureReading::Averaged : PressureReading::LastStep);
           },
-          py::arg("at"),
+          py::arg("at"), py::arg("averaged") = false,
           "The fluid's pressure at each point of `at` (..., 3), Pa (also on a wall or a body's "
-          "face); NaN where no particle is within 4r.");
+          "face), from the last step's pressures or, with averaged=True, from their time "
+          "averages since start_pressure_average(); NaN where no particle is within 4r.");
 }
 
 }  // namespace flotsam::python

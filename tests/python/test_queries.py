@@ -56,3 +56,25 @@ def test_pressure_at_grows_with_depth_and_answers_per_point():
     assert (np.diff(p) > 0).all()
     np.testing.assert_array_equal(p, [w.pressure_at(x) for x in at])
     assert np.isnan(w.pressure_at([0.1, 1.0, 0.1]))
+
+
+def test_averaged_pressures_are_each_particles_mean_over_its_steps():
+    # Truth: the same mean taken here from pressures() after each step, by
+    # particle id (the core reorders its slots).
+    w = flotsam.FluidWorld(flotsam.FluidDef(R), threads=1)
+    w.add_walls([0, 0, 0], [0.2, 0.4, 0.2])
+    w.add_block([0, 0, 0], [0.2, 0.3, 0.2])
+    w.advance(0.05)
+    np.testing.assert_array_equal(w.averaged_pressures(), w.pressures())
+    w.start_pressure_average()
+    total = np.zeros(len(w.pressures()))
+    time = 0.0
+    for _ in range(12):
+        dt = w.step()["dt"]
+        order = np.argsort(w.ids())
+        total += dt * np.asarray(w.pressures())[order]
+        time += dt
+    mean = w.averaged_pressures()[np.argsort(w.ids())]
+    np.testing.assert_allclose(mean, total / time, rtol=1e-4, atol=1e-3 * total.max() / time)
+    at = [0.1, 0.1, 0.1]
+    assert w.pressure_at(at, averaged=True) != w.pressure_at(at)
