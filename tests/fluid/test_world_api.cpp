@@ -568,6 +568,62 @@ TEST(PressureAverage, IsEachParticlesPressureOverItsStepsSinceTheStart) {
   const std::vector<Real> one = world->averagedPressures();
   const auto p = world->pressures();
   for (std::size_t i = 0; i < p.size(); ++i) ASSERT_NEAR(one[i], p[i], 1e-6 * scale) << i;
+  // A restore starts it anew: no step since, so the restored pressures.
+  const auto saved = world->save();
+  for (int k = 0; k < 3; ++k) (void)world->step({});
+  ASSERT_TRUE(world->restore(saved));
+  EXPECT_TRUE(std::ranges::equal(world->averagedPressures(), world->pressures()));
+}
+
+// The same through an emitter and a drain: a particle emitted after the
+// start averages over its own steps, a drained one leaves with its sums.
+// Truth: the sums here by id.
+TEST(PressureAverage, FollowsEmittedAndDrainedParticles) {
+  FluidDef def;
+  def.particleRadius = Real(0.01);
+  EmitterDef e;
+  e.center = Vec3(Real(0.02), Real(0.2), Real(0.05));
+  e.normal = Vec3(1, Real(-0.3), 0);
+  e.shape = EmitterShape::Rectangle;
+  e.width = Real(0.08);
+  e.height = Real(0.06);
+  e.speed = Real(1);
+  def.emitters = {e};
+  DrainDef drain;
+  drain.box = Aabb{Vec3(Real(0.12), 0, 0), Vec3(Real(0.4), Real(0.03), Real(0.1))};
+  def.drains = {drain};
+  auto world = createWorld(def);
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.4), Real(0.3), Real(0.1))};
+  world->addBlock(inner.lo, Vec3(Real(0.1), Real(0.1), Real(0.1)));
+  test::addContainer(*world, inner, kAllFaces & ~kFaceYMax);
+  for (int k = 0; k < 10; ++k) (void)world->step({});
+  world->startPressureAverage();
+  std::vector<double> sum, time;
+  for (int k = 0; k < 40; ++k) {
+    const StepStats stats = world->step({});
+    const auto p = world->pressures();
+    const auto ids = world->ids();
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      if (ids[i] >= sum.size()) {
+        sum.resize(ids[i] + 1, 0);
+        time.resize(ids[i] + 1, 0);
+      }
+      sum[ids[i]] += stats.dt * double(p[i]);
+      time[ids[i]] += stats.dt;
+    }
+  }
+  ASSERT_GT(world->emittedParticles(), 0u);
+  ASSERT_GT(world->drainedParticles(), 0u);
+  const std::vector<Real> mean = world->averagedPressures();
+  const auto ids = world->ids();
+  ASSERT_EQ(mean.size(), ids.size());
+  double worst = 0, scale = 1;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const double expected = sum[ids[i]] / time[ids[i]];
+    worst = std::max(worst, std::abs(double(mean[i]) - expected));
+    scale = std::max(scale, std::abs(expected));
+  }
+  EXPECT_LT(worst, 1e-5 * scale) << "largest mean " << scale << " Pa";
 }
 
 }  // namespace
