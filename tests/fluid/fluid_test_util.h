@@ -89,6 +89,35 @@ inline LoadedBox addThrownBlockInClosedBox(FluidWorld& world) {
   return {id, std::move(walls.localPoints)};
 }
 
+/// A tank filled by an emitter and emptied by a drain (the vorticity and
+/// pressure-average tests): a 0.1 m block at r = 10 mm in a 0.4 × 0.3 ×
+/// 0.1 m open tank, a jet at 1 m/s falling into it from 0.2 m, and a drain
+/// along the floor's far end, so that the particle count changes every few
+/// steps. `def` is the world's settings with the jet and the drain added.
+inline FluidDef withJetAndDrain(FluidDef def) {
+  def.particleRadius = Real(0.01);
+  EmitterDef e;
+  e.center = Vec3(Real(0.02), Real(0.2), Real(0.05));
+  e.normal = Vec3(1, Real(-0.3), 0);
+  e.shape = EmitterShape::Rectangle;
+  e.width = Real(0.08);
+  e.height = Real(0.06);
+  e.speed = Real(1);
+  def.emitters = {e};
+  DrainDef drain;
+  drain.box = Aabb{Vec3(Real(0.12), 0, 0), Vec3(Real(0.4), Real(0.03), Real(0.1))};
+  def.drains = {drain};
+  return def;
+}
+inline std::unique_ptr<FluidWorld> jetAndDrainWorld(const FluidDef& def) {
+  auto world = createWorld(def);
+  if (!world) return world;
+  const Aabb inner{Vec3::Zero(), Vec3(Real(0.4), Real(0.3), Real(0.1))};
+  world->addBlock(inner.lo, Vec3(Real(0.1), Real(0.1), Real(0.1)), Vec3::Zero());
+  addContainer(*world, inner, kAllFaces & ~kFaceYMax);
+  return world;
+}
+
 /// Slot of the particle nearest to `target` (particles are reordered, so
 /// tests look particles up by where they are or by id).
 inline std::size_t nearestParticle(const FluidWorld& world, const Vec3& target) {

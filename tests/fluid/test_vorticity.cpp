@@ -127,30 +127,13 @@ TEST(Vorticity, MicropolarModelBringsTaylorGreenDecayRateTowardsTheAnalyticalOne
 // every 8, and ω must follow them.
 FluidDef sourcesDef() {
   FluidDef def;
-  def.particleRadius = Real(0.01);
   def.sleep = false;
   def.vorticity = VorticityDef{};
-  EmitterDef e;
-  e.center = Vec3(Real(0.02), Real(0.2), Real(0.05));
-  e.normal = Vec3(1, Real(-0.3), 0);
-  e.shape = EmitterShape::Rectangle;
-  e.width = Real(0.08);
-  e.height = Real(0.06);
-  e.speed = Real(1);
-  def.emitters = {e};
-  DrainDef drain;
-  drain.box = Aabb{Vec3(Real(0.12), 0, 0), Vec3(Real(0.4), Real(0.03), Real(0.1))};
-  def.drains = {drain};
-  return def;
+  return test::withJetAndDrain(def);
 }
 
 std::unique_ptr<FluidWorld> sourcesWorld(const FluidDef& def = sourcesDef()) {
-  auto world = test::createWorld(def);
-  if (!world) return world;
-  const Aabb inner{Vec3::Zero(), Vec3(Real(0.4), Real(0.3), Real(0.1))};
-  world->addBlock(inner.lo, Vec3(Real(0.1), Real(0.1), Real(0.1)), Vec3::Zero());
-  test::addContainer(*world, inner, kAllFaces & ~kFaceYMax);
-  return world;
+  return test::jetAndDrainWorld(def);
 }
 
 std::uint64_t runSources(FluidWorld& world, int steps, int threads) {

@@ -523,6 +523,41 @@ TEST(Confinement, PutsAnEscapedCentreBackOnTheFaceAndStopsItsOutwardMotion) {
   EXPECT_EQ(world->step({}).rescuedParticles, 0u);  // moving along the face: inside
 }
 
+// The pressure averages' truth: Σ p dt and Σ dt of each particle id over
+// `steps` steps, taken from pressures() after each one.
+struct PressureSums {
+  std::vector<double> sum, time;
+  void step(FluidWorld& world, int steps) {
+    for (int k = 0; k < steps; ++k) {
+      const StepStats stats = world.step({});
+      const auto p = world.pressures();
+      const auto ids = world.ids();
+      for (std::size_t i = 0; i < ids.size(); ++i) {
+        if (ids[i] >= sum.size()) {
+          sum.resize(ids[i] + 1, 0);
+          time.resize(ids[i] + 1, 0);
+        }
+        sum[ids[i]] += stats.dt * double(p[i]);
+        time[ids[i]] += stats.dt;
+      }
+    }
+  }
+  // The largest difference of averagedPressures() from these means, and the
+  // largest mean (at least 1 Pa).
+  std::pair<double, double> worstAndLargest(const FluidWorld& world) const {
+    const std::vector<Real> mean = world.averagedPressures();
+    const auto ids = world.ids();
+    EXPECT_EQ(mean.size(), ids.size());
+    double worst = 0, largest = 1;
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      const double expected = sum[ids[i]] / time[ids[i]];
+      worst = std::max(worst, std::abs(double(mean[i]) - expected));
+      largest = std::max(largest, std::abs(expected));
+    }
+    return {worst, largest};
+  }
+};
+
 // FluidWorld::startPressureAverage: each particle's averaged pressure is
 // Σ p dt / Σ dt over the steps since the start, the particle followed
 // through the reordering the steps do; a start again forgets what came
@@ -540,25 +575,9 @@ TEST(PressureAverage, IsEachParticlesPressureOverItsStepsSinceTheStart) {
   const std::vector<Real> before = world->averagedPressures();
   EXPECT_TRUE(std::ranges::equal(before, world->pressures()));
   world->startPressureAverage();
-  std::vector<double> sum(world->particleCount(), 0), time(sum.size(), 0);
-  for (int k = 0; k < 25; ++k) {
-    const StepStats stats = world->step({});
-    const auto p = world->pressures();
-    const auto ids = world->ids();
-    for (std::size_t i = 0; i < ids.size(); ++i) {
-      sum[ids[i]] += stats.dt * double(p[i]);
-      time[ids[i]] += stats.dt;
-    }
-  }
-  const std::vector<Real> mean = world->averagedPressures();
-  const auto ids = world->ids();
-  ASSERT_EQ(mean.size(), ids.size());
-  double worst = 0, scale = 0;
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    const double expected = sum[ids[i]] / time[ids[i]];
-    worst = std::max(worst, std::abs(double(mean[i]) - expected));
-    scale = std::max(scale, std::abs(expected));
-  }
+  PressureSums sums;
+  sums.step(*world, 25);
+  const auto [worst, scale] = sums.worstAndLargest(*world);
   ASSERT_GT(scale, 100);  // pressures of a 0.3 m column, Pa
   // float sums of 25 terms: a few ulps of the largest.
   EXPECT_LT(worst, 1e-5 * scale) << "largest mean " << scale << " Pa";
@@ -579,50 +598,15 @@ TEST(PressureAverage, IsEachParticlesPressureOverItsStepsSinceTheStart) {
 // start averages over its own steps, a drained one leaves with its sums.
 // Truth: the sums here by id.
 TEST(PressureAverage, FollowsEmittedAndDrainedParticles) {
-  FluidDef def;
-  def.particleRadius = Real(0.01);
-  EmitterDef e;
-  e.center = Vec3(Real(0.02), Real(0.2), Real(0.05));
-  e.normal = Vec3(1, Real(-0.3), 0);
-  e.shape = EmitterShape::Rectangle;
-  e.width = Real(0.08);
-  e.height = Real(0.06);
-  e.speed = Real(1);
-  def.emitters = {e};
-  DrainDef drain;
-  drain.box = Aabb{Vec3(Real(0.12), 0, 0), Vec3(Real(0.4), Real(0.03), Real(0.1))};
-  def.drains = {drain};
-  auto world = createWorld(def);
-  const Aabb inner{Vec3::Zero(), Vec3(Real(0.4), Real(0.3), Real(0.1))};
-  world->addBlock(inner.lo, Vec3(Real(0.1), Real(0.1), Real(0.1)));
-  test::addContainer(*world, inner, kAllFaces & ~kFaceYMax);
+  auto world = test::jetAndDrainWorld(test::withJetAndDrain(FluidDef{}));
+  ASSERT_TRUE(world);
   for (int k = 0; k < 10; ++k) (void)world->step({});
   world->startPressureAverage();
-  std::vector<double> sum, time;
-  for (int k = 0; k < 40; ++k) {
-    const StepStats stats = world->step({});
-    const auto p = world->pressures();
-    const auto ids = world->ids();
-    for (std::size_t i = 0; i < ids.size(); ++i) {
-      if (ids[i] >= sum.size()) {
-        sum.resize(ids[i] + 1, 0);
-        time.resize(ids[i] + 1, 0);
-      }
-      sum[ids[i]] += stats.dt * double(p[i]);
-      time[ids[i]] += stats.dt;
-    }
-  }
+  PressureSums sums;
+  sums.step(*world, 40);
   ASSERT_GT(world->emittedParticles(), 0u);
   ASSERT_GT(world->drainedParticles(), 0u);
-  const std::vector<Real> mean = world->averagedPressures();
-  const auto ids = world->ids();
-  ASSERT_EQ(mean.size(), ids.size());
-  double worst = 0, scale = 1;
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    const double expected = sum[ids[i]] / time[ids[i]];
-    worst = std::max(worst, std::abs(double(mean[i]) - expected));
-    scale = std::max(scale, std::abs(expected));
-  }
+  const auto [worst, scale] = sums.worstAndLargest(*world);
   EXPECT_LT(worst, 1e-5 * scale) << "largest mean " << scale << " Pa";
 }
 
