@@ -136,9 +136,8 @@ Result<void> RunOutputs::writeVtkFrame(std::uint64_t index, double time) {
       if (auto r = writeBoundarySets(m_frames / "boundary.vtu", true); !r) return r;
     m_boundaryWritten = true;
   }
-  const std::vector<Real> pressures = world.averagedPressures();
   const FluidFrameData frame =
-      fluidFrameData(world, pressures, time, m_scene.simulation.particleRadius);
+      fluidFrameData(world, framePressures(), time, m_scene.simulation.particleRadius);
   const std::string fluidFile = frameName("fluid", index, "vtu");
   if (auto r = writeVtuPoints(m_frames / fluidFile, world.positions(), frame.points, frame.fields);
       !r)
@@ -153,9 +152,8 @@ Result<void> RunOutputs::writeVtkFrame(std::uint64_t index, double time) {
 
 Result<void> RunOutputs::writePlyFrame(std::uint64_t index, double time) {
   const FluidWorld& world = *m_world.world;
-  const std::vector<Real> pressures = world.averagedPressures();
   const FluidFrameData frame =
-      fluidFrameData(world, pressures, time, m_scene.simulation.particleRadius);
+      fluidFrameData(world, framePressures(), time, m_scene.simulation.particleRadius);
   return writePlyPoints(m_frames / frameName("fluid", index, "ply"), world.positions(),
                         frame.points, frame.fields);
 }

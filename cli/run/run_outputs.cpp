@@ -175,6 +175,15 @@ void RunOutputs::startPressureAverage() {
   bool averaged = m_options.vtk || m_options.ply || m_options.html;
   for (const ProbeSettings& p : m_scene.probes) averaged |= p.kind == ProbeKind::Pressure;
   if (averaged) m_world.world->startPressureAverage();
+  m_framePressuresValid = false;
+}
+
+const std::vector<Real>& RunOutputs::framePressures() const {
+  if (!m_framePressuresValid) {
+    m_framePressures = m_world.world->averagedPressures();
+    m_framePressuresValid = true;
+  }
+  return m_framePressures;
 }
 
 void RunOutputs::bodyRowValues(std::size_t i, double (&values)[19]) const {
@@ -253,7 +262,7 @@ std::string RunOutputs::findNonFinite(const FluidRow& row) const {
     bad = firstNonFinite("the velocity", flat(world.velocities()), 3);
   if (bad.empty() && pointData) bad = firstNonFinite("the density", world.densities(), 1);
   if (bad.empty() && (pointData || m_options.html))
-    bad = firstNonFinite("the pressure", std::span<const Real>(world.averagedPressures()), 1);
+    bad = firstNonFinite("the pressure", std::span<const Real>(framePressures()), 1);
   if (!bad.empty()) return "fluid: " + bad;
   if (m_options.vtk || m_options.png)
     for (std::size_t s = 0; s < m_world.boundaries.size(); ++s) {

@@ -111,6 +111,10 @@ class RunOutputs {
   // at a resume): what they show of the pressure is its mean over the
   // frame's steps.
   void startPressureAverage();
+  // Each particle's pressure as the frame shows it (averaged over its
+  // steps): computed once a frame for its checks, frames and page, and
+  // forgotten when the average starts anew.
+  [[nodiscard]] const std::vector<Real>& framePressures() const;
   // Whether boundary set `set` (an index into m_world.boundaries) never moves.
   [[nodiscard]] bool isStaticSet(std::size_t set) const;
   // Boundary samples in the static sets, or in the moving ones.
@@ -135,6 +139,8 @@ class RunOutputs {
   CsvFile m_probesCsv;  // with the scene's probes only
   mutable std::vector<double> m_probeValues;
   mutable double m_probeTime = -1;
+  mutable std::vector<Real> m_framePressures;
+  mutable bool m_framePressuresValid = false;
   PvdCollection m_fluidPvd;
   PvdCollection m_bodiesPvd;
   bool m_boundaryWritten = false;           // boundary.vtu, with the first VTK frame

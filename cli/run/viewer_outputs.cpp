@@ -122,8 +122,7 @@ void RunOutputs::recordViewerFrame(std::uint64_t index, double time) {
                        float(q.w())});
     }
   }
-  m_viewer->addFrame(index, time, world.positions(), world.velocities(), world.averagedPressures(),
-                     poses);
+  m_viewer->addFrame(index, time, world.positions(), world.velocities(), framePressures(), poses);
 }
 
 Result<void> RunOutputs::writeViewer() {
