@@ -206,8 +206,11 @@ std::optional<Real> FluidQuery::pressure(const Vec3& at) const {
       if (!(d < s.support)) return;
       const Real w = W.W(d);
       // Each particle's pressure carried to `at` along the hydrostatic
-      // gradient ρ g (Adami et al. 2012's wall pressure).
-      sum += w * (s.p[j] + s.rho[j] * s.gravity.dot(at - s.x[j]));
+      // gradient ρ g (Adami et al. 2012's wall pressure), clipped at zero
+      // where that puts `at` above the water's surface, as the solvers clip
+      // a wall pair (solvers/wall_pressure.h): the fluid never pulls, and a
+      // probe in the air over the water read −700 Pa.
+      sum += w * std::max(Real(0), s.p[j] + s.rho[j] * s.gravity.dot(at - s.x[j]));
       weight += w;
     });
     if (!(weight > 0)) return std::nullopt;

@@ -207,7 +207,7 @@ TEST(FluidQuery, ProbesAgreeWithABruteForceSumOverEveryParticle) {
         const Real d = (at - x[j]).norm();
         if (d >= support) continue;
         const double w = W.W(d);
-        sum += w * double(p[j] + rho[j] * g.dot(at - x[j]));
+        sum += w * std::max(0.0, double(p[j] + rho[j] * g.dot(at - x[j])));
         weight += w;
       }
     });
@@ -227,6 +227,39 @@ TEST(FluidQuery, ProbesAgreeWithABruteForceSumOverEveryParticle) {
   }
   EXPECT_FALSE(query.pressure(Vec3(5, 5, 5)));
   EXPECT_FALSE(query.waterTop(Vec3(5, 0, 5)));
+}
+
+// Truth: the air over the water is at the surface's (gauge) pressure, 0,
+// and the water under it at a little more; a fluid never pulls. Probes over
+// the middle of the block's top, from r under the top particles' centres to
+// 3r over them (within the kernel's reach of them): none reads below zero,
+// and those over the top read less than ρ0 g r, the pressure one particle
+// radius down. (2r over the top they read −500 Pa, −2.6 ρ0 g r, before
+// the clip.)
+TEST(FluidQuery, ReadsNoNegativePressureOverTheWater) {
+  FluidDef def;
+  def.particleRadius = kR;
+  auto world = createWorld(def);
+  ASSERT_TRUE(world);
+  world->addBlock(kBlock.lo, kBlock.hi);
+  test::addContainer(*world, Aabb{kBlock.lo, kBlock.hi + Vec3(0, 1, 0)},
+                     kAllFaces & ~std::uint32_t(kFaceYMax));
+  for (int k = 0; k < 20; ++k) (void)world->step({.threads = 1});
+  const FluidQuery query(*world);
+  const Vec3 column(Real(0.32), 0, Real(0.32));
+  const auto top = query.waterTop(column);  // the top particles' centres + r
+  ASSERT_TRUE(top);
+  const double rhogr = 1000 * 9.81 * double(kR);
+  for (const double above : {-2.0, -1.0, 0.0, 1.0, 2.0}) {
+    const Vec3 at(column.x(), *top + Real(above) * kR, column.z());
+    const auto p = query.pressure(at);
+    ASSERT_TRUE(p) << above;
+    std::printf("[ measured ] %+.0f r over the water's top: %.1f Pa\n", above, double(*p));
+    EXPECT_GE(*p, 0) << above << " r over the top";
+    if (above >= 0) {
+      EXPECT_LT(*p, rhogr) << above << " r over the top";
+    }
+  }
 }
 
 }  // namespace

@@ -81,8 +81,9 @@ class FluidQuery {
   /// Fluid pressure at `x` (Pa), also on a wall or a body's face (the
   /// pressure the fluid exerts there): the Shepard mean over the particles
   /// j within 4r of each one's pressure carried to `x` along the hydrostatic
-  /// gradient, Σ_j (p_j + ρ_j g·(x − x_j)) W_j / Σ_j W_j (the wall pressure
-  /// of Adami, Hu & Adams 2012), from the pressures of the world's last step
+  /// gradient, Σ_j max(0, p_j + ρ_j g·(x − x_j)) W_j / Σ_j W_j (the wall
+  /// pressure of Adami, Hu & Adams 2012, clipped at zero above the water's
+  /// surface as the solvers' wall pairs are), from the pressures of the world's last step
   /// (FluidWorld::pressures: for DFSPH the pressure that acted over it) or
   /// their time average, as the query was built to read.
   /// On a floor, where every particle lies above the point, the plain mean
