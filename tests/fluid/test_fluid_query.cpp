@@ -181,18 +181,23 @@ TEST(FluidQuery, AnswersAQueryInMicrosecondsNotInTheParticleCount) {
               kQueries, seconds * 1e3, seconds / kQueries * 1e6);
 }
 
+// The block in an open tank that fits it, after `steps` steps under
+// gravity on one thread (the probe tests' pressures from the solver).
+std::unique_ptr<FluidWorld> blockInTank(int steps) {
+  auto world = blockWorld();
+  if (!world) return world;
+  test::addContainer(*world, Aabb{kBlock.lo, kBlock.hi + Vec3(0, 1, 0)},
+                     kAllFaces & ~std::uint32_t(kFaceYMax));
+  for (int k = 0; k < steps; ++k) (void)world->step({.threads = 1});
+  return world;
+}
+
 // The pressure probe and the water-top probe against brute force over every
 // particle of a block after a few steps under gravity (pressures from the
 // solver): the same sums, computed here without the query's index.
 TEST(FluidQuery, ProbesAgreeWithABruteForceSumOverEveryParticle) {
-  FluidDef def;
-  def.particleRadius = kR;
-  auto world = createWorld(def);
+  auto world = blockInTank(5);
   ASSERT_TRUE(world);
-  world->addBlock(kBlock.lo, kBlock.hi);
-  test::addContainer(*world, Aabb{kBlock.lo, kBlock.hi + Vec3(0, 1, 0)},
-                     kAllFaces & ~std::uint32_t(kFaceYMax));
-  for (int k = 0; k < 5; ++k) (void)world->step({.threads = 1});
   const FluidQuery query(*world);
   const Real support = world->supportRadius();
   const auto x = world->positions();
@@ -202,7 +207,7 @@ TEST(FluidQuery, ProbesAgreeWithABruteForceSumOverEveryParticle) {
   for (const Vec3& at : {Vec3(Real(0.32), Real(0.1), Real(0.32)), Vec3(0, Real(0.1), Real(0.32)),
                          Vec3(Real(0.32), 0, Real(0.32)), Vec3(Real(0.01), Real(0.3), Real(0.6))}) {
     double sum = 0, weight = 0;
-    visitKernel(def.kernel, support, [&](const auto& W) {
+    visitKernel(world->def().kernel, support, [&](const auto& W) {
       for (std::size_t j = 0; j < x.size(); ++j) {
         const Real d = (at - x[j]).norm();
         if (d >= support) continue;
@@ -237,14 +242,8 @@ TEST(FluidQuery, ProbesAgreeWithABruteForceSumOverEveryParticle) {
 // radius down. (2r over the top they read −500 Pa, −2.6 ρ0 g r, before
 // the clip.)
 TEST(FluidQuery, ReadsNoNegativePressureOverTheWater) {
-  FluidDef def;
-  def.particleRadius = kR;
-  auto world = createWorld(def);
+  auto world = blockInTank(20);
   ASSERT_TRUE(world);
-  world->addBlock(kBlock.lo, kBlock.hi);
-  test::addContainer(*world, Aabb{kBlock.lo, kBlock.hi + Vec3(0, 1, 0)},
-                     kAllFaces & ~std::uint32_t(kFaceYMax));
-  for (int k = 0; k < 20; ++k) (void)world->step({.threads = 1});
   const FluidQuery query(*world);
   const Vec3 column(Real(0.32), 0, Real(0.32));
   const auto top = query.waterTop(column);  // the top particles' centres + r
